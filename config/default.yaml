@@ -1,0 +1,47 @@
+# uvsitl defaults. SI units throughout; z is depth, positive down.
+# Override with --config FILE (any subset of these keys) and --set section.key=value.
+
+vehicle:            # Table 1 of the paper: estimates and uncertainty bounds, A z'' + C z'|z'| + N = U + D
+  A: 89.0           # kg, mass plus added mass (A^)
+  C: 52.0           # kg/m, quadratic heave drag (C^)
+  N: 6.0            # N, net buoyancy B - W (> 0 floats up with thrust off)
+  dA: 17.8          # kg, bound on |A - A^| the controller is designed for
+  dC: 10.4          # kg/m, bound on |C - C^|
+  dN: 0.0           # N, bound on |N - N^|
+  d: 5.0            # N, bound on the disturbance |D|
+
+thrust:             # Table 2 and the thrust bounds; positive pushes down
+  U1: 0.0           # N, braking thrust of a descent (thrust off: coast)
+  U2: 46.0          # N, cruise thrust of a descent (the designed "most efficient" thrust)
+  min: -100.0       # N, lower thrust bound
+  max: 100.0        # N, upper thrust bound
+
+controller:         # Table 2: sliding-mode controller, Eqs. 38-47
+  lambda: 5.0       # 1/s, sliding surface slope
+  phi: 0.1          # m/s, boundary layer thickness of sat(s/phi)
+  eta: 0.001        # m/s^2, sliding condition margin
+  xi: 0.996         # -, the acceleration segment ends at xi * v_m (Eq. 26)
+  switch: sat       # sat | sign, Eq. 47 or Eq. 45
+
+planner:
+  kind: eet         # eet | time-optimal (Loc et al. 2014: full thrust, then full reverse)
+  continuous: false # true: cruise at xi * v_m, removing the paper's (1 - xi) v_m velocity step at t1
+  max_depth: 100.0  # m, deepest goal accepted
+
+energy:             # electrical power of the thrusters plus a hotel load
+  curve: t200_16v   # t200_12v | t200_16v (BlueRobotics T200 table) | power_law
+  thrusters: 2      # vertical thrusters sharing the thrust equally
+  power_law_k: 0.12 # kgf per W^exponent for curve: power_law, T = k P^exponent
+  power_law_exponent: 0.64
+  hotel_w: 15.0     # W, electronics and sensors, drawn all the time
+  battery_wh: 200.0 # Wh, battery capacity for the remaining-charge figure
+
+uncertainty:        # plant-only variations, Eqs. 48-51; the controller never sees them
+  a: 0.0            # -, A = A^ (1 + a sin(2|z'| t)), C = C^ (1 + a sin(2|z'| t))
+  disturbance: 0.0  # N, D = disturbance * sin(disturbance_omega t + disturbance_phase)
+  disturbance_omega: 2.0   # rad/s
+  disturbance_phase: 3.141592653589793  # rad
+
+simulate:
+  dt: 0.001         # s, fixed RK4 step of the offline simulation (controller runs every step)
+  settle_time: 5.0  # s, simulated after the planned arrival

@@ -1,0 +1,60 @@
+"""Electrical power and energy of thrust: thruster power curve plus a hotel load (REFERENCE.md section 6)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from firmware_sim.trajectory import Trajectory
+
+GRAVITY = 9.80665  # m/s^2, standard gravity, for kgf
+
+# BlueRobotics T200 near bollard conditions: thrust (kgf) -> electrical power (W), one thruster.
+T200_CURVES: dict[str, tuple[tuple[float, ...], tuple[float, ...]]] = {
+    "t200_12v": ((0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 3.71), (0.0, 3.6, 8.8, 26.4, 51.0, 79.0, 144.0, 203.0)),
+    "t200_16v": ((0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 5.25), (0.0, 3.2, 9.2, 26.4, 54.0, 84.0, 157.0, 381.0)),
+}
+CURVES = (*T200_CURVES, "power_law")
+
+
+@dataclass(frozen=True)
+class PowerModel:
+    """Power drawn for a thrust: |U| shared by `thrusters` identical thrusters, plus hotel_w always.
+
+    curve: a T200 table (linear interpolation, extrapolated along its last slope) or 'power_law',
+    T = k P^exponent per thruster (kgf, W). Reverse thrust is taken as efficient as forward.
+    """
+
+    curve: str = "t200_16v"
+    thrusters: int = 2
+    power_law_k: float = 0.12
+    power_law_exponent: float = 0.64
+    hotel_w: float = 15.0
+
+    def thruster_power_w(self, thrust_n: np.ndarray | float) -> np.ndarray | float:
+        """Electrical power of all thrusters (W) producing a total thrust of thrust_n (N)."""
+        per_kgf = np.abs(thrust_n) / (self.thrusters * GRAVITY)
+        if self.curve == "power_law":
+            per_w = (per_kgf / self.power_law_k) ** (1.0 / self.power_law_exponent)
+        else:
+            kgf, watts = T200_CURVES[self.curve]
+            slope = (watts[-1] - watts[-2]) / (kgf[-1] - kgf[-2])
+            per_w = np.where(per_kgf <= kgf[-1], np.interp(per_kgf, kgf, watts), watts[-1] + slope * (per_kgf - kgf[-1]))
+        return self.thrusters * per_w
+
+    def power_w(self, thrust_n: np.ndarray | float) -> np.ndarray | float:
+        """Total electrical power (W): thrusters plus hotel load."""
+        return self.thruster_power_w(thrust_n) + self.hotel_w
+
+
+def plan_energy_j(traj: Trajectory, power: PowerModel, t_until: float | None = None) -> float:
+    """Energy (J) of flying the plan's designed thrust from its start to arrival (or to t_until)."""
+    end = traj.t_end if t_until is None else t_until
+    total = 0.0
+    for seg in traj.segments:
+        span = min(seg.t_end, end) - seg.t_start
+        if span > 0.0 and math.isfinite(span):
+            total += float(power.power_w(seg.thrust_n)) * span
+    return total

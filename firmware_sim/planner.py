@@ -1,0 +1,200 @@
+"""Closed-form dive planners: the paper's energy-efficient trajectory (EET) and a time-optimal baseline.
+
+Both reduce to one "leg" in the frame of the direction of travel: drive at a constant net force
+towards the target, optionally cruise, then brake at another constant net force to a stop exactly
+at the target (paper Eqs. 19-36). The EET descends with U2 and brakes with U1 (thrust off, coast);
+it ascends the mirrored way the paper recommends, thrust U1 (off) floating up on the net buoyancy,
+then braking with U2 -- the same Eqs. 19-25 with z -> -z and F -> -F. The time-optimal baseline
+(Loc et al. 2014) drives and brakes at the thrust bounds.
+
+Beyond the paper, a plan may start at any depth and velocity: moving away from the target it
+first stops; too fast to stop by braking force alone it brakes harder, with the constant thrust
+that stops exactly at the target (or, beyond the thrust bounds, stops past it and comes back).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from firmware_sim.errors import PlanError
+from firmware_sim.model import PlannerConfig, ThrustConfig, VehicleModel
+from firmware_sim.trajectory import Segment, Trajectory, arc
+
+_EPS_Z = 1e-9
+_EPS_V = 1e-9
+_MAX_STAGES = 4
+
+
+@dataclass(frozen=True)
+class _Frame:
+    """Forces of one travel direction, in its own frame (positive = along the motion), N."""
+
+    sign: int
+    drive: float
+    brake: float
+    hardest_brake: float
+
+
+def _coast_distance(u: float, brake: float, A: float, C: float) -> float:
+    """Distance to stop from speed u under a braking net force brake < 0 (Eq. 32 generalised), m."""
+    return (A / (2.0 * C)) * math.log1p(C * u * u / -brake)
+
+
+def _drive_distance(u_a: float, u_b: float, drive: float, A: float, C: float) -> float:
+    """Distance to change speed from u_a to u_b under a driving net force (Eq. 20), m."""
+    vt2 = drive / C
+    return (A / (2.0 * C)) * math.log((vt2 - u_a * u_a) / (vt2 - u_b * u_b))
+
+
+def _drive_time(u_a: float, u_b: float, drive: float, A: float, C: float) -> float:
+    """Time to change speed from u_a to u_b under a driving net force (inverse of Eq. 19), s."""
+    vt = math.sqrt(drive / C)
+    k = math.sqrt(C * drive) / A
+    if u_a < vt:
+        return (math.atanh(u_b / vt) - math.atanh(u_a / vt)) / k
+    return (math.atanh(vt / u_b) - math.atanh(vt / u_a)) / k
+
+
+def _brake_time(u: float, brake: float, A: float, C: float) -> float:
+    """Time to stop from speed u under a braking net force (Eq. 29, second line), s."""
+    return math.atan(u / math.sqrt(-brake / C)) * A / math.sqrt(-C * brake)
+
+
+def _switch_speed(dz: float, u0: float, drive: float, brake: float, A: float, C: float) -> float:
+    """Speed at which to start braking so drive-then-brake from u0 covers exactly dz (Eqs. 33-36).
+
+    From drive and brake distances: (vt^2 - u0^2)(w^2 + u1^2) = L w^2 (vt^2 - u1^2), L = exp(2 C dz / A).
+    """
+    vt2 = drive / C
+    w2 = -brake / C
+    big_l = math.exp(min(2.0 * C * dz / A, 700.0))
+    head = vt2 - u0 * u0
+    return math.sqrt(w2 * (big_l * vt2 - head) / (head + big_l * w2))
+
+
+class _Builder:
+    """Accumulates segments from a running state (t, z, v)."""
+
+    def __init__(self, t: float, z: float, v: float, vehicle: VehicleModel) -> None:
+        self.t, self.z, self.v = t, z, v
+        self.vehicle = vehicle
+        self.segments: list[Segment] = []
+
+    def add(self, kind: str, duration: float, frame: _Frame, force: float, cruise_speed: float = 0.0) -> None:
+        A, C = self.vehicle.A, self.vehicle.C
+        if kind == "cruise":
+            v0 = frame.sign * cruise_speed
+            seg_force = C * cruise_speed * cruise_speed
+            z_end, v_end = self.z + v0 * duration, v0
+        else:
+            v0 = self.v
+            seg_force = force
+            dist, nu, _ = arc(frame.sign * v0, force, A, C, duration)
+            z_end, v_end = self.z + frame.sign * float(dist), frame.sign * float(nu)
+        thrust = self.vehicle.N + frame.sign * seg_force
+        self.segments.append(
+            Segment(kind, self.t, self.t + duration, self.z, v0, z_end, v_end, thrust, seg_force, frame.sign, A, C)
+        )
+        self.t, self.z, self.v = self.t + duration, z_end, v_end
+
+    def snap(self, z: float) -> None:
+        """Remove round-off at a planned stop: the state is exactly at rest at z."""
+        self.z, self.v = z, 0.0
+
+
+def _frames(vehicle: VehicleModel, thrust: ThrustConfig, u_down: float, u_up: float) -> tuple[_Frame, _Frame]:
+    f_down = u_down - vehicle.N
+    f_up = u_up - vehicle.N
+    if not f_down > 0.0:
+        raise PlanError(
+            f"cannot descend: the downward thrust {u_down:g} N does not exceed the net buoyancy N = {vehicle.N:g} N"
+        )
+    if not f_up < 0.0:
+        raise PlanError(
+            f"cannot ascend or brake a descent: the upward thrust {u_up:g} N is not below the net buoyancy N = {vehicle.N:g} N"
+        )
+    down = _Frame(+1, f_down, f_up, thrust.min_n - vehicle.N)
+    up = _Frame(-1, -f_up, -f_down, -(thrust.max_n - vehicle.N))
+    return down, up
+
+
+def _check_inputs(z0: float, v0: float, z_target: float, t0: float, vehicle: VehicleModel,
+                  thrust: ThrustConfig, cfg: PlannerConfig) -> None:
+    for name, value in (("start depth", z0), ("start velocity", v0), ("target depth", z_target), ("start time", t0)):
+        if not math.isfinite(value):
+            raise PlanError(f"{name} must be a finite number, got {value!r}")
+    if not 0.0 <= z_target <= cfg.max_depth_m:
+        raise PlanError(f"target depth {z_target:g} m is outside [0, {cfg.max_depth_m:g}] m")
+    if not (vehicle.A > 0.0 and vehicle.C > 0.0):
+        raise PlanError("vehicle A and C must be positive")
+    if not thrust.min_n < thrust.max_n:
+        raise PlanError("thrust min must be below thrust max")
+
+
+def plan(z0: float, v0: float, z_target: float, vehicle: VehicleModel, thrust: ThrustConfig,
+         cfg: PlannerConfig, t0: float = 0.0) -> Trajectory:
+    """Plan a dive from depth z0 (m) and velocity v0 (m/s) at time t0 (s) to rest at z_target (m).
+
+    cfg.kind selects the EET (thrust U2 down, U1 up) or the time-optimal baseline (the bounds).
+    """
+    _check_inputs(z0, v0, z_target, t0, vehicle, thrust, cfg)
+    if cfg.kind == "eet":
+        down, up = _frames(vehicle, thrust, thrust.u2_n, thrust.u1_n)
+        cruise = True
+    elif cfg.kind == "time-optimal":
+        down, up = _frames(vehicle, thrust, thrust.max_n, thrust.min_n)
+        cruise = False
+    else:
+        raise PlanError(f"unknown planner {cfg.kind!r} (eet | time-optimal)")
+    A, C = vehicle.A, vehicle.C
+    b = _Builder(t0, z0, v0, vehicle)
+    stages: list[str] = []
+    first_leg: tuple[float, float] | None = None
+    for _ in range(_MAX_STAGES):
+        dz = z_target - b.z
+        if abs(dz) <= _EPS_Z and abs(b.v) <= _EPS_V:
+            break
+        frame = down if (dz > 0.0 or (dz == 0.0 and b.v < 0.0)) else up
+        u = frame.sign * b.v
+        if u < -_EPS_V:
+            away = up if frame is down else down
+            b.add("brake", _brake_time(-u, away.brake, A, C), away, away.brake)
+            b.snap(b.z)
+            stages.append("stop")
+            continue
+        u = max(u, 0.0)
+        dist = abs(dz)
+        if _coast_distance(u, frame.brake, A, C) >= dist:
+            needed = -C * u * u / math.expm1(2.0 * C * dist / A)
+            force = max(needed, frame.hardest_brake)
+            b.add("brake", _brake_time(u, force, A, C), frame, force)
+            b.snap(z_target if force == needed else b.z)
+            stages.append("brake")
+            continue
+        v_m = math.sqrt(frame.drive / C)
+        accel_end = cfg.xi * v_m
+        cruise_speed = accel_end if cfg.continuous else v_m
+        threshold = math.inf
+        if cruise and u < accel_end:
+            threshold = (_drive_distance(u, accel_end, frame.drive, A, C)
+                         + _coast_distance(cruise_speed, frame.brake, A, C))
+        if first_leg is None:
+            first_leg = (v_m, threshold)
+        if dist > threshold:
+            b.add("accelerate", _drive_time(u, accel_end, frame.drive, A, C), frame, frame.drive)
+            b.add("cruise", (dist - threshold) / cruise_speed, frame, 0.0, cruise_speed)
+            b.add("decelerate", _brake_time(cruise_speed, frame.brake, A, C), frame, frame.brake)
+            stages.append("I")
+        else:
+            u1 = _switch_speed(dist, u, frame.drive, frame.brake, A, C)
+            if abs(u1 - u) > _EPS_V:
+                b.add("accelerate", _drive_time(u, u1, frame.drive, A, C), frame, frame.drive)
+            b.add("decelerate", _brake_time(u1, frame.brake, A, C), frame, frame.brake)
+            stages.append("II")
+        b.snap(z_target)
+    b.segments.append(Segment("hold", b.t, math.inf, z_target, 0.0, z_target, 0.0, vehicle.N, 0.0, +1, A, C))
+    v_m, z_e_star = first_leg if first_leg is not None else (0.0, 0.0)
+    t1 = next((s.t_end for s in b.segments if s.kind == "accelerate"), t0)
+    t2 = next((s.t_start for s in b.segments if s.kind in ("decelerate", "brake") and s.t_start >= t1), t1)
+    return Trajectory(cfg.kind, "+".join(stages) or "hold", tuple(b.segments), z_target, v_m, z_e_star, t1, t2)

@@ -1,0 +1,1 @@
+"""Ground-station library and the `uvgcs` CLI: scripted dive missions, monitoring, logs and plots."""

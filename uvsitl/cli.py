@@ -1,0 +1,57 @@
+"""`uvsitl` command line: one subcommand per module, common --config/--set, one-line errors (exit 2)."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from firmware_sim.errors import UvsitlError
+
+# subcommand -> module providing add_arguments(parser) and run(args, config) -> int
+COMMANDS: dict[str, str] = {
+    "plan": "uvsitl.plan_cmd",
+    "simulate": "uvsitl.simulate_cmd",
+    "compare": "uvsitl.compare_cmd",
+    "design": "uvsitl.design_cmd",
+}
+
+
+def build_parser(prog: str = "uvsitl", commands: dict[str, str] = COMMANDS) -> argparse.ArgumentParser:
+    """The argument parser with every subcommand and the options they share."""
+    parser = argparse.ArgumentParser(prog=prog, description=sys.modules[__name__].__doc__)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name, module_name in commands.items():
+        module = importlib.import_module(module_name)
+        p = sub.add_parser(name, help=module.__doc__.splitlines()[0], description=module.__doc__)
+        p.add_argument("--config", metavar="FILE", help="YAML file overriding the shipped defaults")
+        p.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                       help="override one configuration value (repeatable)")
+        module.add_arguments(p)
+        p.set_defaults(_module=module)
+    return parser
+
+
+def run_cli(argv: Sequence[str] | None, prog: str, commands: dict[str, str], load: bool = True) -> int:
+    """Parse argv, load the configuration and run the subcommand; project errors become one line, exit 2."""
+    from uvsitl.config import load_config
+
+    args = build_parser(prog, commands).parse_args(argv)
+    try:
+        config = load_config(args.config, args.overrides) if load else None
+        return int(args._module.run(args, config) or 0)
+    except UvsitlError as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the `uvsitl` console script."""
+    return run_cli(argv, "uvsitl", COMMANDS)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,225 @@
+"""Configuration: the shipped defaults, a user file and --set overrides, validated in one place.
+
+The shipped ``config/default.yaml`` is the schema: a key it lacks is unknown, and each value must
+have the type of its default (an int is accepted for a float). ``RULES`` adds the physical limits.
+Every error is a ``ConfigError`` naming the file, line and key.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from firmware_sim.energy import CURVES, PowerModel
+from firmware_sim.errors import UvsitlError
+from firmware_sim.model import ControllerConfig, PlannerConfig, ThrustConfig, VehicleModel
+
+
+class ConfigError(UvsitlError):
+    """A configuration file or override that is missing, malformed, unknown or non-physical."""
+
+
+def _positive(x: Any) -> bool:
+    return x > 0
+
+
+def _non_negative(x: Any) -> bool:
+    return x >= 0
+
+
+def _one_of(*choices: str) -> Callable[[Any], bool]:
+    def check(x: Any) -> bool:
+        return x in choices
+
+    check.__doc__ = "one of " + ", ".join(choices)
+    return check
+
+
+# (section, key) -> (check, what the check means)
+RULES: dict[tuple[str, str], tuple[Callable[[Any], bool], str]] = {
+    ("vehicle", "A"): (_positive, "> 0"),
+    ("vehicle", "C"): (_positive, "> 0"),
+    ("vehicle", "dA"): (_non_negative, ">= 0"),
+    ("vehicle", "dC"): (_non_negative, ">= 0"),
+    ("vehicle", "dN"): (_non_negative, ">= 0"),
+    ("vehicle", "d"): (_non_negative, ">= 0"),
+    ("controller", "lambda"): (_positive, "> 0"),
+    ("controller", "phi"): (_positive, "> 0"),
+    ("controller", "eta"): (_positive, "> 0"),
+    ("controller", "xi"): (lambda x: 0 < x < 1, "in (0, 1)"),
+    ("controller", "switch"): (_one_of("sat", "sign"), "sat or sign"),
+    ("planner", "kind"): (_one_of("eet", "time-optimal"), "eet or time-optimal"),
+    ("planner", "max_depth"): (_positive, "> 0"),
+    ("energy", "curve"): (_one_of(*CURVES), " or ".join(CURVES)),
+    ("energy", "thrusters"): (lambda x: x >= 1, ">= 1"),
+    ("energy", "power_law_k"): (_positive, "> 0"),
+    ("energy", "power_law_exponent"): (_positive, "> 0"),
+    ("energy", "hotel_w"): (_non_negative, ">= 0"),
+    ("energy", "battery_wh"): (_positive, "> 0"),
+    ("uncertainty", "a"): (lambda x: 0 <= x < 1, "in [0, 1)"),
+    ("uncertainty", "disturbance"): (_non_negative, ">= 0"),
+    ("simulate", "dt"): (lambda x: 0 < x <= 0.1, "in (0, 0.1] s"),
+    ("simulate", "settle_time"): (_non_negative, ">= 0"),
+}
+
+# Checks across keys: (keys it concerns, check on the whole config, message)
+CROSS_RULES: list[tuple[tuple[str, ...], Callable[[dict], bool], str]] = [
+    (("thrust.min", "thrust.max"), lambda c: c["thrust"]["min"] < c["thrust"]["max"], "thrust.min must be below thrust.max"),
+    (("thrust.U2",), lambda c: c["thrust"]["min"] <= c["thrust"]["U2"] <= c["thrust"]["max"],
+     "thrust.U2 must lie within [thrust.min, thrust.max]"),
+    (("thrust.U1",), lambda c: c["thrust"]["min"] <= c["thrust"]["U1"] <= c["thrust"]["max"],
+     "thrust.U1 must lie within [thrust.min, thrust.max]"),
+]
+
+
+def _default_text() -> str:
+    return resources.files("uvsitl.defaults").joinpath("default.yaml").read_text(encoding="utf-8")
+
+
+def _load_with_lines(text: str, source: str) -> tuple[dict, dict[tuple[str, ...], int]]:
+    """Parse YAML text into a dict and a map from key path to its line number (1-based)."""
+    try:
+        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"{source}:{mark.line + 1}" if mark is not None else source
+        raise ConfigError(f"{where}: not valid YAML ({getattr(exc, 'problem', exc)})") from None
+    lines: dict[tuple[str, ...], int] = {}
+
+    def walk(n: Any, path: tuple[str, ...]) -> None:
+        if isinstance(n, yaml.MappingNode):
+            for key_node, value_node in n.value:
+                key_path = (*path, str(key_node.value))
+                lines[key_path] = key_node.start_mark.line + 1
+                walk(value_node, key_path)
+
+    walk(node, ())
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{source}: the top level must be a mapping of sections")
+    return data, lines
+
+
+def _type_ok(value: Any, default: Any) -> bool:
+    if isinstance(default, bool):
+        return isinstance(value, bool)
+    if isinstance(default, float):
+        return isinstance(value, (int, float)) and not isinstance(value, bool)
+    if isinstance(default, int):
+        return isinstance(value, int) and not isinstance(value, bool)
+    return isinstance(value, type(default))
+
+
+def _merge(base: dict, overlay: dict, where: Callable[[tuple[str, ...]], str]) -> None:
+    """Merge overlay into base in place, checking section and key names and value types."""
+    for section, values in overlay.items():
+        if section not in base:
+            raise ConfigError(f"{where((section,))}: unknown section '{section}' (known: {', '.join(base)})")
+        if not isinstance(values, dict):
+            raise ConfigError(f"{where((section,))}: section '{section}' must be a mapping")
+        for key, value in values.items():
+            path = (section, str(key))
+            if key not in base[section]:
+                raise ConfigError(
+                    f"{where(path)}: unknown key '{section}.{key}' (known: {', '.join(base[section])})"
+                )
+            default = base[section][key]
+            if not _type_ok(value, default):
+                raise ConfigError(
+                    f"{where(path)}: '{section}.{key}' must be {type(default).__name__}, got {value!r}"
+                )
+            if isinstance(value, float) and not math.isfinite(value):
+                raise ConfigError(f"{where(path)}: '{section}.{key}' must be finite, got {value!r}")
+            base[section][key] = float(value) if isinstance(default, float) else value
+
+
+@dataclass(frozen=True)
+class Config:
+    """A validated configuration: ``data[section][key]`` plus typed views for the firmware."""
+
+    data: dict
+
+    def __getitem__(self, section: str) -> dict:
+        return self.data[section]
+
+    def vehicle(self) -> VehicleModel:
+        return VehicleModel(**self.data["vehicle"])
+
+    def thrust(self) -> ThrustConfig:
+        t = self.data["thrust"]
+        return ThrustConfig(t["U1"], t["U2"], t["min"], t["max"])
+
+    def controller(self) -> ControllerConfig:
+        c = self.data["controller"]
+        return ControllerConfig(c["lambda"], c["phi"], c["eta"], c["switch"])
+
+    def planner(self) -> PlannerConfig:
+        p = self.data["planner"]
+        return PlannerConfig(p["kind"], self.data["controller"]["xi"], p["continuous"], p["max_depth"])
+
+    def power(self) -> PowerModel:
+        e = self.data["energy"]
+        return PowerModel(e["curve"], e["thrusters"], e["power_law_k"], e["power_law_exponent"], e["hotel_w"])
+
+    def with_overrides(self, overrides: Iterable[str]) -> Config:
+        """A copy with ``section.key=value`` overrides applied and validated."""
+        data = copy.deepcopy(self.data)
+        _merge(data, _parse_overrides(overrides), lambda p: "--set " + ".".join(p))
+        return _validated(data, lambda p: "--set " + ".".join(p))
+
+
+def _parse_overrides(overrides: Iterable[str]) -> dict:
+    out: dict[str, dict] = {}
+    for item in overrides:
+        name, sep, raw = item.partition("=")
+        section, dot, key = name.strip().partition(".")
+        if not sep or not dot or not section or not key:
+            raise ConfigError(f"--set {item}: expected section.key=value")
+        try:
+            value = yaml.safe_load(raw) if raw.strip() else raw
+        except yaml.YAMLError:
+            value = raw
+        out.setdefault(section, {})[key] = value
+    return out
+
+
+def _validated(data: dict, where: Callable[[tuple[str, ...]], str]) -> Config:
+    for (section, key), (check, meaning) in RULES.items():
+        value = data[section][key]
+        if not check(value):
+            raise ConfigError(f"{where((section, key))}: '{section}.{key}' must be {meaning}, got {value!r}")
+    for keys, check, message in CROSS_RULES:
+        if not check(data):
+            raise ConfigError(f"{where(tuple(keys[0].split('.')))}: {message}")
+    return Config(data)
+
+
+def load_config(path: str | Path | None = None, overrides: Iterable[str] = ()) -> Config:
+    """The shipped defaults, overlaid by the YAML file at path (if any), then by overrides."""
+    data, _ = _load_with_lines(_default_text(), "default.yaml")
+    if path is not None:
+        source = str(path)
+        try:
+            text = Path(path).read_text(encoding="utf-8")
+        except OSError as exc:
+            raise ConfigError(f"{source}: cannot read config file ({exc.strerror})") from None
+        user, lines = _load_with_lines(text, source)
+
+        def where(p: tuple[str, ...]) -> str:
+            line = lines.get(p) or lines.get(p[:1])
+            return f"{source}:{line}" if line else source
+
+        _merge(data, user, where)
+        config = _validated(data, where)
+    else:
+        config = _validated(data, lambda p: "default.yaml")
+    return config.with_overrides(overrides) if overrides else config
