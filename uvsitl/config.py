@@ -1,6 +1,6 @@
 """Configuration: the shipped defaults, a user file and --set overrides, validated in one place.
 
-The shipped ``config/default.yaml`` is the schema: a key it lacks is unknown, and each value must
+The shipped ``config/*.yaml`` files are the schema: a key they lack is unknown, and each value must
 have the type of its default (an int is accepted for a float). ``RULES`` adds the physical limits.
 Every error is a ``ConfigError`` naming the file, line and key.
 """
@@ -79,8 +79,18 @@ CROSS_RULES: list[tuple[tuple[str, ...], Callable[[dict], bool], str]] = [
 ]
 
 
-def _default_text() -> str:
-    return resources.files("uvsitl.defaults").joinpath("default.yaml").read_text(encoding="utf-8")
+def _defaults() -> dict:
+    """Merge every shipped config/*.yaml; a section may be defined in one file only."""
+    merged: dict = {}
+    files = sorted((f for f in resources.files("uvsitl.defaults").iterdir() if f.name.endswith(".yaml")),
+                   key=lambda f: f.name)
+    for f in files:
+        data, _ = _load_with_lines(f.read_text(encoding="utf-8"), f.name)
+        for section, values in data.items():
+            if section in merged:
+                raise ConfigError(f"{f.name}: section '{section}' is already defined by another shipped file")
+            merged[section] = values
+    return merged
 
 
 def _load_with_lines(text: str, source: str) -> tuple[dict, dict[tuple[str, ...], int]]:
@@ -205,7 +215,7 @@ def _validated(data: dict, where: Callable[[tuple[str, ...]], str]) -> Config:
 
 def load_config(path: str | Path | None = None, overrides: Iterable[str] = ()) -> Config:
     """The shipped defaults, overlaid by the YAML file at path (if any), then by overrides."""
-    data, _ = _load_with_lines(_default_text(), "default.yaml")
+    data = _defaults()
     if path is not None:
         source = str(path)
         try:
@@ -221,5 +231,5 @@ def load_config(path: str | Path | None = None, overrides: Iterable[str] = ()) -
         _merge(data, user, where)
         config = _validated(data, where)
     else:
-        config = _validated(data, lambda p: "default.yaml")
+        config = _validated(data, lambda p: "shipped defaults")
     return config.with_overrides(overrides) if overrides else config

@@ -1,5 +1,6 @@
-# uvsitl defaults. SI units throughout; z is depth, positive down.
-# Override with --config FILE (any subset of these keys) and --set section.key=value.
+# uvsitl defaults, one file per area; every *.yaml here is merged (each section in one file only).
+# SI units throughout; z is depth, positive down. Override with --config FILE (any subset of the
+# sections of all these files) and --set section.key=value.
 
 vehicle:            # Table 1 of the paper: estimates and uncertainty bounds, A z'' + C z'|z'| + N = U + D
   A: 89.0           # kg, mass plus added mass (A^)
@@ -16,18 +17,6 @@ thrust:             # Table 2 and the thrust bounds; positive pushes down
   min: -100.0       # N, lower thrust bound
   max: 100.0        # N, upper thrust bound
 
-controller:         # Table 2: sliding-mode controller, Eqs. 38-47
-  lambda: 5.0       # 1/s, sliding surface slope
-  phi: 0.1          # m/s, boundary layer thickness of sat(s/phi)
-  eta: 0.001        # m/s^2, sliding condition margin
-  xi: 0.996         # -, the acceleration segment ends at xi * v_m (Eq. 26)
-  switch: sat       # sat | sign, Eq. 47 or Eq. 45
-
-planner:
-  kind: eet         # eet | time-optimal (Loc et al. 2014: full thrust, then full reverse)
-  continuous: false # true: cruise at xi * v_m, removing the paper's (1 - xi) v_m velocity step at t1
-  max_depth: 100.0  # m, deepest goal accepted
-
 energy:             # electrical power of the thrusters plus a hotel load
   curve: t200_16v   # t200_12v | t200_16v (BlueRobotics T200 table) | power_law
   thrusters: 2      # vertical thrusters sharing the thrust equally
@@ -41,7 +30,3 @@ uncertainty:        # plant-only variations, Eqs. 48-51; the controller never se
   disturbance: 0.0  # N, D = disturbance * sin(disturbance_omega t + disturbance_phase)
   disturbance_omega: 2.0   # rad/s
   disturbance_phase: 3.141592653589793  # rad
-
-simulate:
-  dt: 0.001         # s, fixed RK4 step of the offline simulation (controller runs every step)
-  settle_time: 5.0  # s, simulated after the planned arrival

@@ -1,0 +1,19 @@
+# uvsitl defaults, one file per area; every *.yaml here is merged (each section in one file only).
+# SI units throughout; z is depth, positive down. Override with --config FILE (any subset of the
+# sections of all these files) and --set section.key=value.
+
+controller:         # Table 2: sliding-mode controller, Eqs. 38-47
+  lambda: 5.0       # 1/s, sliding surface slope
+  phi: 0.1          # m/s, boundary layer thickness of sat(s/phi)
+  eta: 0.001        # m/s^2, sliding condition margin
+  xi: 0.996         # -, the acceleration segment ends at xi * v_m (Eq. 26)
+  switch: sat       # sat | sign, Eq. 47 or Eq. 45
+
+planner:
+  kind: eet         # eet | time-optimal (Loc et al. 2014: full thrust, then full reverse)
+  continuous: false # true: cruise at xi * v_m, removing the paper's (1 - xi) v_m velocity step at t1
+  max_depth: 100.0  # m, deepest goal accepted
+
+simulate:
+  dt: 0.001         # s, fixed RK4 step of the offline simulation (controller runs every step)
+  settle_time: 5.0  # s, simulated after the planned arrival

@@ -1,0 +1,20 @@
+"""`uvgcs` command line: ground-station commands against a running uvsitl (or any ArduSub)."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Sequence
+
+from uvsitl.cli import run_cli
+
+# subcommand -> module providing add_arguments(parser) and run(args, config) -> int
+COMMANDS: dict[str, str] = {}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the `uvgcs` console script."""
+    return run_cli(argv, "uvgcs", COMMANDS)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
