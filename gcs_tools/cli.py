@@ -7,13 +7,13 @@ from collections.abc import Sequence
 
 from uvsitl.cli import run_cli
 
-# subcommand -> module providing add_arguments(parser) and run(args, config) -> int
+# subcommand -> module providing add_arguments(parser) and run(args, config) -> int (config is None)
 COMMANDS: dict[str, str] = {}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the `uvgcs` console script."""
-    return run_cli(argv, "uvgcs", COMMANDS)
+    return run_cli(argv, "uvgcs", COMMANDS, with_config=False)
 
 
 if __name__ == "__main__":

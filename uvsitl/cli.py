@@ -18,28 +18,33 @@ COMMANDS: dict[str, str] = {
 }
 
 
-def build_parser(prog: str = "uvsitl", commands: dict[str, str] = COMMANDS) -> argparse.ArgumentParser:
-    """The argument parser with every subcommand and the options they share."""
+def build_parser(prog: str = "uvsitl", commands: dict[str, str] = COMMANDS,
+                 with_config: bool = True) -> argparse.ArgumentParser:
+    """The argument parser with every subcommand and, with_config, the shared --config/--set."""
     parser = argparse.ArgumentParser(prog=prog, description=sys.modules[__name__].__doc__)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, module_name in commands.items():
         module = importlib.import_module(module_name)
         p = sub.add_parser(name, help=module.__doc__.splitlines()[0], description=module.__doc__)
-        p.add_argument("--config", metavar="FILE", help="YAML file overriding the shipped defaults")
-        p.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
-                       help="override one configuration value (repeatable)")
+        if with_config:
+            p.add_argument("--config", metavar="FILE", help="YAML file overriding the shipped defaults")
+            p.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                           help="override one configuration value (repeatable)")
         module.add_arguments(p)
         p.set_defaults(_module=module)
     return parser
 
 
-def run_cli(argv: Sequence[str] | None, prog: str, commands: dict[str, str], load: bool = True) -> int:
-    """Parse argv, load the configuration and run the subcommand; project errors become one line, exit 2."""
+def run_cli(argv: Sequence[str] | None, prog: str, commands: dict[str, str], with_config: bool = True) -> int:
+    """Parse argv, load the configuration (with_config) and run the subcommand.
+
+    Project errors (UvsitlError) become one line on stderr and exit code 2; Ctrl-C exits 130.
+    """
     from uvsitl.config import load_config
 
-    args = build_parser(prog, commands).parse_args(argv)
+    args = build_parser(prog, commands, with_config).parse_args(argv)
     try:
-        config = load_config(args.config, args.overrides) if load else None
+        config = load_config(args.config, args.overrides) if with_config else None
         return int(args._module.run(args, config) or 0)
     except UvsitlError as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
