@@ -17,3 +17,4 @@ planner:
 simulate:
   dt: 0.001         # s, fixed RK4 step of the offline simulation (controller runs every step)
   settle_time: 5.0  # s, simulated after the planned arrival
+  arrival_tolerance: 0.02  # m, arrival = first time after which |z - target| stays below this

@@ -67,6 +67,7 @@ RULES: dict[tuple[str, str], tuple[Callable[[Any], bool], str]] = {
     ("uncertainty", "disturbance"): (_non_negative, ">= 0"),
     ("simulate", "dt"): (lambda x: 0 < x <= 0.1, "in (0, 0.1] s"),
     ("simulate", "settle_time"): (_non_negative, ">= 0"),
+    ("simulate", "arrival_tolerance"): (_positive, "> 0"),
 }
 
 # Checks across keys: (keys it concerns, check on the whole config, message)
