@@ -1,0 +1,151 @@
+"""Start a real `uvsitl run` on a free loopback port, wait for its ready line, and stop it cleanly.
+
+Shared by the pytest fixtures and the demo so both drive the same process a user would start.
+"""
+
+from __future__ import annotations
+
+import os
+import queue
+import signal
+import socket
+import subprocess
+import sys
+import threading
+from collections import deque
+from collections.abc import Sequence
+from pathlib import Path
+
+from firmware_sim.errors import UvsitlError
+
+READY_PREFIX = "uvsitl ready:"
+
+
+class SitlStartError(UvsitlError):
+    """The SITL process exited or stayed silent before printing its ready line."""
+
+
+def free_udp_port(host: str = "127.0.0.1") -> int:
+    """A UDP port nobody is bound to right now on host (the OS picks it by binding port 0)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+        sock.bind((host, 0))
+        return sock.getsockname()[1]
+
+
+def parse_ready_line(line: str) -> dict[str, str]:
+    """The key=value endpoints of a "uvsitl ready: k=v k=v ..." line."""
+    if not line.startswith(READY_PREFIX):
+        raise ValueError(f"not a ready line: {line!r}")
+    fields = (item.partition("=") for item in line[len(READY_PREFIX):].split())
+    return {key: value for key, sep, value in fields if sep}
+
+
+def mavlink_client_url(endpoint: str) -> str:
+    """The pymavlink URL a ground station uses to reach a "udp:HOST:PORT" listen endpoint."""
+    scheme, _, address = endpoint.partition(":")
+    if scheme != "udp" or not address:
+        raise ValueError(f"unsupported MAVLink endpoint {endpoint!r}")
+    return f"udpout:{address}"
+
+
+def sitl_command(port: int, speedup: float, args: Sequence[str] = (), tlog: str | Path | None = None) -> list[str]:
+    """The argv of a loopback-only `uvsitl run` on port: no stream to 14550, no Zenoh, faster than real time."""
+    cmd = [sys.executable, "-m", "uvsitl.cli", "run",
+           "--mavlink-listen", f"udp:127.0.0.1:{port}", "--mavlink-out", "none", "--no-zenoh",
+           "--speedup", f"{speedup:g}"]
+    if tlog is not None:
+        cmd += ["--tlog", str(tlog)]
+    return cmd + list(args)
+
+
+class SitlProcess:
+    """A running `uvsitl run` child process; a context manager that always stops it.
+
+    ``args`` are extra `uvsitl run` options (e.g. ["--set", "vehicle.N=4"]); the output of the child is
+    kept (last lines) for error messages. The child runs in its own session so a Ctrl-C in the terminal
+    reaches only us, and we stop it in order (SIGINT, then SIGTERM, then SIGKILL).
+    """
+
+    def __init__(self, args: Sequence[str] = (), speedup: float = 10.0, tlog: str | Path | None = None,
+                 ready_timeout_s: float = 30.0, port: int | None = None):
+        self.argv = sitl_command(port or free_udp_port(), speedup, args, tlog)
+        self.ready_timeout_s = ready_timeout_s
+        self.speedup = speedup
+        self.ready: dict[str, str] = {}
+        self.output: deque[str] = deque(maxlen=200)
+        self._lines: queue.Queue[str | None] = queue.Queue()
+        self._proc: subprocess.Popen | None = None
+        self._reader: threading.Thread | None = None
+
+    @property
+    def mavlink_url(self) -> str:
+        """Where a ground station connects (pymavlink URL), from the ready line."""
+        return mavlink_client_url(self.ready["mavlink"])
+
+    @property
+    def pid(self) -> int | None:
+        return self._proc.pid if self._proc else None
+
+    def start(self) -> "SitlProcess":
+        """Spawn the process and block until its ready line (SitlStartError on exit or timeout)."""
+        env = dict(os.environ, PYTHONUNBUFFERED="1")
+        self._proc = subprocess.Popen(self.argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                                      stderr=subprocess.STDOUT, text=True, env=env, start_new_session=True)
+        self._reader = threading.Thread(target=self._read_output, name="uvsitl-output", daemon=True)
+        self._reader.start()
+        try:
+            self.ready = parse_ready_line(self._wait_ready())
+        except BaseException:
+            self.stop()
+            raise
+        return self
+
+    def _read_output(self) -> None:
+        assert self._proc is not None and self._proc.stdout is not None
+        for raw in self._proc.stdout:
+            line = raw.rstrip("\n")
+            self.output.append(line)
+            self._lines.put(line)
+        self._lines.put(None)
+
+    def _wait_ready(self) -> str:
+        while True:
+            try:
+                line = self._lines.get(timeout=self.ready_timeout_s)
+            except queue.Empty:
+                raise SitlStartError(f"uvsitl run printed no ready line within {self.ready_timeout_s:g} s"
+                                     f"{self._tail()}") from None
+            if line is None:
+                raise SitlStartError(f"uvsitl run exited with code {self._proc.wait()} before it was ready"
+                                     f"{self._tail()}")
+            if line.startswith(READY_PREFIX):
+                return line
+
+    def _tail(self) -> str:
+        return (": " + " | ".join(list(self.output)[-5:])) if self.output else ""
+
+    def stop(self, timeout_s: float = 5.0) -> int | None:
+        """Stop the child (SIGINT so it flushes its tlog, then harder); returns its exit code."""
+        proc = self._proc
+        if proc is None:
+            return None
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+            if proc.poll() is not None:
+                break
+            proc.send_signal(sig)
+            try:
+                proc.wait(timeout=timeout_s)
+            except subprocess.TimeoutExpired:
+                continue
+        code = proc.wait()
+        if self._reader is not None:
+            self._reader.join(timeout=2.0)
+        if proc.stdout is not None and not (self._reader and self._reader.is_alive()):
+            proc.stdout.close()
+        return code
+
+    def __enter__(self) -> "SitlProcess":
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
