@@ -14,9 +14,12 @@ from pathlib import Path
 import numpy as np
 
 from firmware_sim.energy import PowerModel
+from firmware_sim.errors import PlanError
 from firmware_sim.model import ControllerConfig, ThrustConfig, VehicleModel
+from firmware_sim.planner import plan
 from firmware_sim.smc import smc_step
 from firmware_sim.trajectory import Trajectory
+from uvsitl.config import Config
 from uvsitl.plant import PlantParams, acceleration, rk4_step
 
 CSV_COLUMNS = ("t", "z", "v", "a", "z_d", "v_d", "a_d", "U", "s", "energy_j")
@@ -92,3 +95,22 @@ def simulate(traj: Trajectory, vehicle: VehicleModel, ctrl: ControllerConfig, th
         z, v = rk4_step(t[k], z, v, u, dt, plant)
     energy = np.cumsum(power.power_w(u_log)) * dt
     return SimResult(traj, t, z_log, v_log, a_log, z_d, v_d, a_d, u_log, s_log, energy)
+
+
+def plant_from_config(config: Config) -> PlantParams:
+    """The true plant: the vehicle's nominal values plus the `uncertainty` section (Eqs. 48-51)."""
+    u = config["uncertainty"]
+    return PlantParams.nominal(config.vehicle(), a=u["a"], disturbance_n=u["disturbance"],
+                               omega=u["disturbance_omega"], phase=u["disturbance_phase"])
+
+
+def simulate_dive(config: Config, target_m: float, start_m: float = 0.0, start_velocity_mps: float = 0.0,
+                  duration_s: float | None = None) -> SimResult:
+    """Plan with the configured planner and fly it offline; duration defaults to arrival + settle_time."""
+    traj = plan(start_m, start_velocity_mps, target_m, config.vehicle(), config.thrust(), config.planner())
+    sim = config["simulate"]
+    duration = traj.duration + sim["settle_time"] if duration_s is None else duration_s
+    if not (math.isfinite(duration) and duration > 0.0):
+        raise PlanError(f"duration must be a positive number of seconds, got {duration!r}")
+    return simulate(traj, config.vehicle(), config.controller(), config.thrust(), config.power(),
+                    plant_from_config(config), sim["dt"], duration)

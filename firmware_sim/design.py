@@ -1,0 +1,100 @@
+"""Closed-form design tools: the energy-optimal cruise thrust, worst cases over the uncertainty box,
+and the thrust the SMC needs along a plan (Eqs. 44 and 46), so a thruster can be sized.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+from firmware_sim.energy import PowerModel
+from firmware_sim.errors import PlanError
+from firmware_sim.model import ControllerConfig, PlannerConfig, ThrustConfig, VehicleModel
+from firmware_sim.planner import plan
+from firmware_sim.trajectory import Trajectory
+
+
+@dataclass(frozen=True)
+class CruiseOptimum:
+    """The cruise that minimises energy per metre: thrust U (N), speed v (m/s), energy J/m."""
+
+    thrust_n: float
+    speed_mps: float
+    energy_per_m_j: float
+
+
+def cruise_energy_per_m(speed_mps: float, vehicle: VehicleModel, power: PowerModel) -> float:
+    """(P(U) + P_hotel) / v at a steady descent, U = N + C v^2 (J per metre)."""
+    thrust = vehicle.N + vehicle.C * speed_mps * speed_mps
+    return float(power.power_w(thrust)) / speed_mps
+
+
+def optimal_cruise_thrust(vehicle: VehicleModel, thrust: ThrustConfig, power: PowerModel) -> CruiseOptimum:
+    """The energy-optimal U2 within the thrust bounds (a bounded 1-D minimisation of energy per metre)."""
+    if not thrust.max_n > vehicle.N:
+        raise PlanError(f"thrust max {thrust.max_n:g} N does not exceed the net buoyancy {vehicle.N:g} N")
+    v_top = math.sqrt((thrust.max_n - vehicle.N) / vehicle.C)
+    res = minimize_scalar(cruise_energy_per_m, bounds=(1e-4 * v_top, v_top), args=(vehicle, power),
+                          method="bounded", options={"xatol": 1e-9})
+    v = float(res.x)
+    return CruiseOptimum(vehicle.N + vehicle.C * v * v, v, float(res.fun))
+
+
+def peak_acceleration(traj: Trajectory) -> float:
+    """Largest |z_d''| of a plan (m/s^2); |a| is monotone inside each constant-force segment."""
+    moving = [s for s in traj.segments if s.kind != "hold"]
+    edges = [float(s.sample(t)[2]) for s in moving for t in (s.t_start, s.t_end)]
+    return max((abs(a) for a in edges), default=0.0)
+
+
+def smc_thrust_envelope(traj: Trajectory, vehicle: VehicleModel, ctrl: ControllerConfig,
+                        samples: int = 2000) -> tuple[float, float]:
+    """Largest and smallest thrust (N) of Eq. 44 with the full switching gain K of Eq. 46, at zero
+    tracking error: U = C^ v|v| + N^ + A^ a_d -/+ K, the bound a thruster must reach along the plan."""
+    t = np.linspace(traj.t_start, traj.t_end, samples)
+    _, v, a = traj.sample(t)
+    gain = vehicle.dC * v * v + vehicle.dA * np.abs(a) + vehicle.dN + vehicle.d + ctrl.eta * (vehicle.A + vehicle.dA)
+    u_hat = vehicle.C * v * np.abs(v) + vehicle.N + vehicle.A * a
+    return float(np.max(u_hat + gain)), float(np.min(u_hat - gain))
+
+
+def uncertainty_corners(vehicle: VehicleModel) -> list[VehicleModel]:
+    """The vehicles at the corners of the (A, C, N) uncertainty box of Table 1."""
+    corners = []
+    for sa, sc, sn in itertools.product((-1, 1), repeat=3):
+        corners.append(replace(vehicle, A=vehicle.A + sa * vehicle.dA, C=vehicle.C + sc * vehicle.dC,
+                               N=vehicle.N + sn * vehicle.dN))
+    return corners
+
+
+def design_report(z0: float, z_target: float, vehicle: VehicleModel, thrust: ThrustConfig,
+                  ctrl: ControllerConfig, planner: PlannerConfig, power: PowerModel) -> dict:
+    """What a designer sizes a vehicle with (SI units): optimal U2, worst cases, SMC thrust envelope."""
+    nominal = plan(z0, 0.0, z_target, vehicle, thrust, planner)
+    best = optimal_cruise_thrust(vehicle, thrust, power)
+    worst_time, worst_accel = nominal.duration, peak_acceleration(nominal)
+    for corner in uncertainty_corners(vehicle):
+        traj = plan(z0, 0.0, z_target, corner, thrust, planner)
+        worst_time = max(worst_time, traj.duration)
+        worst_accel = max(worst_accel, peak_acceleration(traj))
+    u_max, u_min = smc_thrust_envelope(nominal, vehicle, ctrl)
+    return {
+        "target_m": z_target,
+        "optimal_U2_n": best.thrust_n,
+        "optimal_cruise_speed_mps": best.speed_mps,
+        "optimal_energy_per_m_j": best.energy_per_m_j,
+        "configured_U2_n": thrust.u2_n,
+        "configured_energy_per_m_j": cruise_energy_per_m(math.sqrt((thrust.u2_n - vehicle.N) / vehicle.C),
+                                                         vehicle, power),
+        "nominal_arrival_s": nominal.duration,
+        "worst_case_arrival_s": worst_time,
+        "nominal_peak_accel_mps2": peak_acceleration(nominal),
+        "worst_case_peak_accel_mps2": worst_accel,
+        "smc_thrust_max_n": u_max,
+        "smc_thrust_min_n": u_min,
+        "within_thrust_bounds": thrust.min_n <= u_min and u_max <= thrust.max_n,
+    }

@@ -1,0 +1,34 @@
+"""Size a vehicle: energy-optimal cruise thrust, worst-case arrival and acceleration, SMC thrust envelope."""
+
+from __future__ import annotations
+
+import argparse
+
+from firmware_sim.design import design_report
+from uvsitl.cli_options import finite_float, print_json
+from uvsitl.config import Config
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--target", type=finite_float, required=True, metavar="Z", help="goal depth (m)")
+    p.add_argument("--start", type=finite_float, default=0.0, metavar="Z0", help="start depth (m)")
+    p.add_argument("--json", action="store_true", help="print a JSON object instead of text")
+
+
+def run(args: argparse.Namespace, config: Config) -> int:
+    r = design_report(args.start, args.target, config.vehicle(), config.thrust(), config.controller(),
+                      config.planner(), config.power())
+    if args.json:
+        print_json(r)
+        return 0
+    print(f"energy-optimal cruise: U2 = {r['optimal_U2_n']:.2f} N at {r['optimal_cruise_speed_mps']:.3f} m/s, "
+          f"{r['optimal_energy_per_m_j']:.1f} J/m (configured U2 {r['configured_U2_n']:g} N: "
+          f"{r['configured_energy_per_m_j']:.1f} J/m)")
+    print(f"arrival: nominal {r['nominal_arrival_s']:.2f} s, worst case over the uncertainty box "
+          f"{r['worst_case_arrival_s']:.2f} s")
+    print(f"peak acceleration: nominal {r['nominal_peak_accel_mps2']:.3f} m/s^2, worst case "
+          f"{r['worst_case_peak_accel_mps2']:.3f} m/s^2")
+    verdict = "within" if r["within_thrust_bounds"] else "OUTSIDE"
+    print(f"SMC thrust along the plan (Eqs. 44, 46): {r['smc_thrust_min_n']:.2f} .. {r['smc_thrust_max_n']:.2f} N, "
+          f"{verdict} the thrust bounds")
+    return 0
