@@ -68,6 +68,12 @@ RULES: dict[tuple[str, str], tuple[Callable[[Any], bool], str]] = {
     ("simulate", "dt"): (lambda x: 0 < x <= 0.1, "in (0, 0.1] s"),
     ("simulate", "settle_time"): (_non_negative, ">= 0"),
     ("simulate", "arrival_tolerance"): (_positive, "> 0"),
+    ("zenoh", "mode"): (_one_of("peer", "client"), "peer or client"),
+    ("zenoh", "listen"): (lambda x: all(isinstance(e, str) and e for e in x), "a list of endpoint strings"),
+    ("zenoh", "connect"): (lambda x: all(isinstance(e, str) and e for e in x), "a list of endpoint strings"),
+    ("zenoh", "prefix"): (lambda x: bool(x) and not any(c in x for c in "*$?#"), "a key expression without wildcards"),
+    ("zenoh", "rate_hz"): (lambda x: 0 < x <= 1000, "in (0, 1000] Hz"),
+    ("zenoh", "connect_timeout_s"): (_positive, "> 0"),
 }
 
 # Checks across keys: (keys it concerns, check on the whole config, message)

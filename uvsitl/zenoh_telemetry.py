@@ -1,0 +1,383 @@
+"""Zenoh telemetry plane: the vehicle's state, plans and events as JSON under ``<prefix>/...``.
+
+The fixed-rate loop calls the ``publish_*`` methods; they only enqueue (a bounded queue) and a
+background thread does the Zenoh puts, so a slow network never slows the loop. Simulated time is
+carried in every payload (``time_s``), never in the Zenoh timestamp. Key expressions and payload
+fields are documented in docs/zenoh.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import math
+import queue
+import re
+import threading
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import zenoh
+
+from uvsitl.config import Config, ConfigError
+
+PAYLOAD_VERSION = 1
+QUEUE_SIZE = 10_000              # samples waiting for the publisher thread
+CLOSE_TIMEOUT_S = 5.0            # longest close() waits for the queue to drain
+PORT_STEP = 10                   # listen port offset per instance
+
+log = logging.getLogger("uvsitl.zenoh")
+
+_ENDPOINT = re.compile(r"^(?P<proto>[a-z][a-z0-9+-]*)/(?P<addr>[^?#]+?)(?P<rest>[?#].*)?$")
+_HOST_PORT = re.compile(r"^(?P<host>\[[0-9a-fA-F:.]+\]|[^:\[\]]+):(?P<port>\d{1,5})$")
+_PORT_PROTOCOLS = ("tcp", "udp", "tls", "quic", "ws")
+
+
+def add_zenoh_arguments(parser: argparse.ArgumentParser) -> None:
+    """The Zenoh options of `uvsitl run`; unset ones fall back to the config's zenoh section."""
+    g = parser.add_argument_group("zenoh")
+    g.add_argument("--no-zenoh", action="store_true", help="do not start the Zenoh telemetry plane")
+    g.add_argument("--zenoh-mode", choices=("peer", "client"), help="zenoh session mode (default: zenoh.mode)")
+    g.add_argument("--zenoh-listen", action="append", metavar="ENDPOINT",
+                   help="endpoint to listen on, taken as given (repeatable; default: zenoh.listen + 10*instance)")
+    g.add_argument("--zenoh-connect", action="append", metavar="ENDPOINT",
+                   help="router or peer endpoint to connect to (repeatable; default: zenoh.connect)")
+    g.add_argument("--zenoh-prefix", metavar="KEYEXPR",
+                   help="key prefix, {sysid} and {instance} filled in (default: zenoh.prefix)")
+    g.add_argument("--zenoh-multicast", action=argparse.BooleanOptionalAction, default=None,
+                   help="multicast scouting (default: zenoh.multicast)")
+
+
+@dataclass(frozen=True)
+class ZenohSettings:
+    """Everything needed to open the session and name the keys, resolved from config and CLI."""
+
+    mode: str
+    listen: tuple[str, ...]
+    connect: tuple[str, ...]
+    multicast: bool
+    prefix: str
+    rate_hz: float
+    mavlink_mirror: bool
+    connect_timeout_s: float
+    config_file: str
+    sysid: int
+
+
+def check_endpoint(endpoint: str) -> str:
+    """The endpoint unchanged if it reads like a Zenoh locator ``proto/address``; else ConfigError."""
+    m = _ENDPOINT.match(endpoint)
+    if m is None:
+        raise ConfigError(f"zenoh endpoint {endpoint!r}: expected PROTOCOL/ADDRESS, e.g. tcp/127.0.0.1:7447")
+    if m["proto"] in _PORT_PROTOCOLS:
+        hp = _HOST_PORT.match(m["addr"])
+        if hp is None or int(hp["port"]) > 65535:
+            raise ConfigError(f"zenoh endpoint {endpoint!r}: expected {m['proto']}/HOST:PORT with PORT in 0..65535")
+    return endpoint
+
+
+def offset_endpoint(endpoint: str, offset: int) -> str:
+    """The endpoint with its port moved by offset (port 0, meaning any free port, stays 0)."""
+    m = _ENDPOINT.match(check_endpoint(endpoint))
+    hp = _HOST_PORT.match(m["addr"]) if m["proto"] in _PORT_PROTOCOLS else None
+    if hp is None or int(hp["port"]) == 0 or offset == 0:
+        return endpoint
+    port = int(hp["port"]) + offset
+    if port > 65535:
+        raise ConfigError(f"zenoh endpoint {endpoint!r}: port + {offset} for this instance is beyond 65535")
+    return f"{m['proto']}/{hp['host']}:{port}{m['rest'] or ''}"
+
+
+def expand_prefix(template: str, sysid: int, instance: int) -> str:
+    """The key prefix with {sysid} and {instance} filled in, checked to be a wildcard-free key expression."""
+    try:
+        prefix = template.format(sysid=sysid, instance=instance)
+    except (KeyError, IndexError, ValueError) as exc:
+        raise ConfigError(f"zenoh prefix {template!r}: only {{sysid}} and {{instance}} can be filled in ({exc})") from None
+    if any(c in prefix for c in "*$?#"):
+        raise ConfigError(f"zenoh prefix {prefix!r}: wildcards (* $*) and ? # are not allowed")
+    try:
+        zenoh.KeyExpr(prefix)
+    except zenoh.ZError:
+        raise ConfigError(f"zenoh prefix {prefix!r}: not a key expression (no empty chunks or leading or trailing /)") from None
+    return prefix
+
+
+def resolve_settings(config: Config, args: argparse.Namespace | None, instance: int, sysid: int) -> ZenohSettings:
+    """Config's zenoh section overlaid by the CLI options; config listen ports get +10*instance."""
+    z = config["zenoh"]
+
+    def opt(name: str) -> Any:
+        return getattr(args, name, None)
+
+    listen = opt("zenoh_listen")
+    listen = [check_endpoint(e) for e in listen] if listen else [offset_endpoint(e, PORT_STEP * instance) for e in z["listen"]]
+    connect = [check_endpoint(e) for e in (opt("zenoh_connect") or z["connect"])]
+    multicast = z["multicast"] if opt("zenoh_multicast") is None else bool(opt("zenoh_multicast"))
+    mode = opt("zenoh_mode") or z["mode"]
+    if mode == "client":
+        listen = []
+        if not connect and not multicast:
+            raise ConfigError("zenoh client mode needs a router: give zenoh.connect (--zenoh-connect) or enable multicast")
+    return ZenohSettings(
+        mode=mode, listen=tuple(listen), connect=tuple(connect), multicast=multicast,
+        prefix=expand_prefix(opt("zenoh_prefix") or z["prefix"], sysid, instance),
+        rate_hz=z["rate_hz"], mavlink_mirror=z["mavlink_mirror"],
+        connect_timeout_s=z["connect_timeout_s"], config_file=z["config_file"], sysid=sysid,
+    )
+
+
+def zenoh_config(s: ZenohSettings) -> zenoh.Config:
+    """The zenoh.Config for the settings: the optional JSON5 file, overridden by mode, endpoints, scouting."""
+    try:
+        conf = zenoh.Config.from_file(s.config_file) if s.config_file else zenoh.Config()
+    except zenoh.ZError as exc:
+        raise ConfigError(f"zenoh.config_file {s.config_file}: {_zenoh_message(exc)}") from None
+    conf.insert_json5("mode", json.dumps(s.mode))
+    conf.insert_json5("listen/endpoints", json.dumps(list(s.listen)))
+    conf.insert_json5("connect/endpoints", json.dumps(list(s.connect)))
+    conf.insert_json5("scouting/multicast/enabled", json.dumps(s.multicast))
+    if s.mode == "client":
+        conf.insert_json5("connect/timeout_ms", json.dumps(round(s.connect_timeout_s * 1000)))
+    return conf
+
+
+def _zenoh_message(exc: Exception) -> str:
+    """A ZError's text without the Rust source location it ends with."""
+    return re.sub(r"\s+at /\S+:\d+\.?\s*$", "", str(exc)).strip().rstrip(".!") or type(exc).__name__
+
+
+class SimRate:
+    """Decides which samples to publish so they come at rate_hz of simulated time, without drift."""
+
+    def __init__(self, rate_hz: float):
+        self.period_s = 1.0 / rate_hz
+        self._next_slot = -math.inf
+
+    def due(self, time_s: float) -> bool:
+        """True at the first sample of each period; a clock that jumps back restarts the schedule."""
+        slot = math.floor(time_s / self.period_s + 1e-9)
+        if slot >= self._next_slot or slot < self._next_slot - 2:
+            self._next_slot = slot + 1
+            return True
+        return False
+
+
+def _jsonable(x: Any) -> Any:
+    """x with numpy scalars and arrays as Python values, bytes as text and non-finite floats as null."""
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, float):
+        return x if math.isfinite(x) else None
+    if isinstance(x, (bytes, bytearray)):
+        return bytes(x).decode("utf-8", errors="replace").rstrip("\x00")
+    if isinstance(x, (str, int, bool)) or x is None:
+        return x
+    if hasattr(x, "tolist"):
+        return _jsonable(x.tolist())
+    return str(x)
+
+
+def to_json(obj: Any) -> bytes:
+    """Strict JSON (no NaN) of obj, compact, UTF-8."""
+    return json.dumps(_jsonable(obj), separators=(",", ":"), allow_nan=False).encode()
+
+
+def stamped(body: dict, sysid: int) -> dict:
+    """A payload: the version and sysid first, then body (a snapshot, an event, a plan)."""
+    return {"version": PAYLOAD_VERSION, "sysid": sysid, **body}
+
+
+@dataclass(frozen=True)
+class Keys:
+    """The key expressions under one vehicle's prefix."""
+
+    prefix: str
+
+    @property
+    def telemetry(self) -> str:
+        return f"{self.prefix}/telemetry"
+
+    @property
+    def plan(self) -> str:
+        return f"{self.prefix}/plan"
+
+    @property
+    def event(self) -> str:
+        return f"{self.prefix}/event"
+
+    @property
+    def state(self) -> str:
+        return f"{self.prefix}/state"
+
+    @property
+    def params(self) -> str:
+        return f"{self.prefix}/params"
+
+    def mavlink(self, msg_name: str) -> str:
+        return f"{self.prefix}/mavlink/{msg_name}"
+
+
+_STOP = object()
+_JSON = zenoh.Encoding.APPLICATION_JSON
+
+
+class ZenohTelemetry:
+    """One vehicle's Zenoh session: publishers, liveliness token and the state/params queryables."""
+
+    def __init__(self, settings: ZenohSettings):
+        """Open the session (ConfigError if Zenoh refuses the endpoints or no router answers) and declare."""
+        self.settings = settings
+        self.keys = Keys(settings.prefix)
+        self._rate = SimRate(settings.rate_hz)
+        self._lock = threading.Lock()
+        self._latest: dict | None = None
+        self._params: dict[str, float] = {}
+        self._lost_link = False
+        self._dropped = 0
+        self._closed = False
+        self._queue: queue.Queue = queue.Queue(maxsize=QUEUE_SIZE)
+        try:
+            self._session = zenoh.open(zenoh_config(settings))
+        except zenoh.ZError as exc:
+            raise ConfigError(f"zenoh: cannot open a {settings.mode} session (listen {list(settings.listen)}, "
+                              f"connect {list(settings.connect)}): {_zenoh_message(exc)}") from None
+        s = self._session
+        self._publishers = {
+            "telemetry": s.declare_publisher(self.keys.telemetry, encoding=_JSON),
+            "plan": s.declare_publisher(self.keys.plan, encoding=_JSON, congestion_control=zenoh.CongestionControl.BLOCK),
+            "event": s.declare_publisher(self.keys.event, encoding=_JSON, congestion_control=zenoh.CongestionControl.BLOCK),
+        }
+        self._mavlink_publishers: dict[str, zenoh.Publisher] = {}
+        self._declared = [
+            s.declare_queryable(self.keys.state, self._answer_state),
+            s.declare_queryable(self.keys.params, self._answer_params),
+            s.info.declare_transport_events_listener(self._on_transport_event, history=False),
+            s.liveliness().declare_token(self.keys.prefix),
+        ]
+        if settings.mode == "peer" and settings.connect and not s.info.peers_zid() and not s.info.routers_zid():
+            log.warning("zenoh: none of %s reachable yet; zenoh keeps trying", list(settings.connect))
+        self._worker = threading.Thread(target=self._run_worker, name="zenoh-publisher", daemon=True)
+        self._worker.start()
+
+    @classmethod
+    def from_config(cls, config: Config, args: argparse.Namespace | None, instance: int,
+                    sysid: int) -> ZenohTelemetry | None:
+        """The telemetry plane of `uvsitl run`, or None with --no-zenoh; ConfigError on bad settings."""
+        if getattr(args, "no_zenoh", False):
+            return None
+        return cls(resolve_settings(config, args, instance, sysid))
+
+    def endpoints(self) -> list[str]:
+        """Where a subscriber can reach this vehicle: the listen endpoints, else the router(s)."""
+        return list(self.settings.listen or self.settings.connect)
+
+    def publish_telemetry(self, snapshot: dict) -> None:
+        """Keep snapshot for <prefix>/state and publish it when due at rate_hz of snapshot["time_s"]."""
+        with self._lock:
+            self._latest = snapshot
+        if self._rate.due(snapshot["time_s"]):
+            self._enqueue("telemetry", snapshot)
+
+    def publish_events(self, events: list[dict]) -> None:
+        """Publish each event: "plan" events to <prefix>/plan, the others to <prefix>/event."""
+        for event in events:
+            self._enqueue("plan" if event.get("type") == "plan" else "event", event)
+
+    def publish_mavlink(self, msg: Any) -> None:
+        """Mirror one outgoing pymavlink message to <prefix>/mavlink/<MSG_NAME> when mavlink_mirror is on."""
+        if self.settings.mavlink_mirror:
+            self._enqueue("mavlink", msg)
+
+    def set_params(self, params: dict[str, float]) -> None:
+        """Replace the parameter table the <prefix>/params queryable answers with."""
+        with self._lock:
+            self._params = dict(params)
+
+    @property
+    def dropped(self) -> int:
+        """Samples dropped because the publisher queue was full."""
+        return self._dropped
+
+    def close(self) -> None:
+        """Publish what is queued, then withdraw the token and close the session; safe to call twice."""
+        with self._lock:
+            if self._closed:
+                return
+            self._closed = True
+        try:
+            self._queue.put(_STOP, timeout=CLOSE_TIMEOUT_S)
+        except queue.Full:
+            log.warning("zenoh: publisher queue still full after %.0f s at close", CLOSE_TIMEOUT_S)
+        self._worker.join(CLOSE_TIMEOUT_S)
+        if self._worker.is_alive():
+            log.warning("zenoh: publisher thread did not finish within %.0f s; closing anyway", CLOSE_TIMEOUT_S)
+        if self._dropped:
+            log.warning("zenoh: %d samples dropped (publisher queue full)", self._dropped)
+        for entity in self._declared:
+            entity.undeclare()
+        self._session.close()
+
+    def __enter__(self) -> ZenohTelemetry:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _enqueue(self, kind: str, item: Any) -> None:
+        if self._closed:
+            return
+        try:
+            self._queue.put_nowait((kind, item))
+        except queue.Full:
+            self._dropped += 1
+
+    def _run_worker(self) -> None:
+        """Publisher thread: serialise and put every queued sample, in order, until _STOP."""
+        while (entry := self._queue.get()) is not _STOP:
+            kind, item = entry
+            try:
+                self._put(kind, item)
+            except Exception as exc:  # a failed put must not end the thread and lose the rest
+                log.warning("zenoh: cannot publish %s: %s", kind, exc)
+
+    def _put(self, kind: str, item: Any) -> None:
+        if kind == "mavlink":
+            name = item.get_type()
+            pub = self._mavlink_publishers.get(name)
+            if pub is None:
+                pub = self._mavlink_publishers[name] = self._session.declare_publisher(self.keys.mavlink(name), encoding=_JSON)
+            pub.put(to_json(item.to_dict()))
+        else:
+            self._publishers[kind].put(to_json(stamped(item, self.settings.sysid)))
+
+    def _answer_state(self, query: zenoh.Query) -> None:
+        """Queryable callback: the latest snapshot (no Zenoh call but the reply, no blocking)."""
+        with self._lock:
+            latest = self._latest
+        if latest is None:
+            query.reply_err(to_json({"error": "no telemetry yet"}), encoding=_JSON)
+        else:
+            query.reply(self.keys.state, to_json(stamped(latest, self.settings.sysid)), encoding=_JSON)
+
+    def _answer_params(self, query: zenoh.Query) -> None:
+        """Queryable callback: every parameter by name."""
+        with self._lock:
+            params = self._params
+        query.reply(self.keys.params, to_json(stamped({"params": params}, self.settings.sysid)), encoding=_JSON)
+
+    def _on_transport_event(self, event: zenoh.TransportEvent) -> None:
+        """Warn when the link to the router (client mode) goes and comes back; zenoh reconnects by itself."""
+        if self.settings.mode != "client":
+            return
+        if event.kind == zenoh.SampleKind.DELETE:
+            self._lost_link = True
+            log.warning("zenoh: lost the router %s; zenoh keeps reconnecting to %s", event.transport.zid,
+                        list(self.settings.connect))
+        elif self._lost_link:
+            self._lost_link = False
+            log.warning("zenoh: reconnected to %s", event.transport.zid)
