@@ -8,7 +8,9 @@ from collections.abc import Sequence
 from uvsitl.cli import run_cli
 
 # subcommand -> module providing add_arguments(parser) and run(args, config) -> int (config is None)
-COMMANDS: dict[str, str] = {}
+COMMANDS: dict[str, str] = {
+    "zenoh-echo": "gcs_tools.zenoh_echo",
+}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

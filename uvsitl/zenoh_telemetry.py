@@ -134,7 +134,7 @@ def zenoh_config(s: ZenohSettings) -> zenoh.Config:
     try:
         conf = zenoh.Config.from_file(s.config_file) if s.config_file else zenoh.Config()
     except zenoh.ZError as exc:
-        raise ConfigError(f"zenoh.config_file {s.config_file}: {_zenoh_message(exc)}") from None
+        raise ConfigError(f"zenoh.config_file {s.config_file}: {zenoh_message(exc)}") from None
     conf.insert_json5("mode", json.dumps(s.mode))
     conf.insert_json5("listen/endpoints", json.dumps(list(s.listen)))
     conf.insert_json5("connect/endpoints", json.dumps(list(s.connect)))
@@ -144,7 +144,7 @@ def zenoh_config(s: ZenohSettings) -> zenoh.Config:
     return conf
 
 
-def _zenoh_message(exc: Exception) -> str:
+def zenoh_message(exc: Exception) -> str:
     """A ZError's text without the Rust source location it ends with."""
     return re.sub(r"\s+at /\S+:\d+\.?\s*$", "", str(exc)).strip().rstrip(".!") or type(exc).__name__
 
@@ -245,7 +245,7 @@ class ZenohTelemetry:
             self._session = zenoh.open(zenoh_config(settings))
         except zenoh.ZError as exc:
             raise ConfigError(f"zenoh: cannot open a {settings.mode} session (listen {list(settings.listen)}, "
-                              f"connect {list(settings.connect)}): {_zenoh_message(exc)}") from None
+                              f"connect {list(settings.connect)}): {zenoh_message(exc)}") from None
         s = self._session
         self._publishers = {
             "telemetry": s.declare_publisher(self.keys.telemetry, encoding=_JSON),
