@@ -47,13 +47,22 @@ def _drive_distance(u_a: float, u_b: float, drive: float, A: float, C: float) ->
     return (A / (2.0 * C)) * math.log((vt2 - u_a * u_a) / (vt2 - u_b * u_b))
 
 
-def _drive_time(u_a: float, u_b: float, drive: float, A: float, C: float) -> float:
-    """Time to change speed from u_a to u_b under a driving net force (inverse of Eq. 19), s."""
+def _drive_time(u_a: float, u_b: float, drive: float, A: float, C: float,
+                log_gap_b: float | None = None) -> float:
+    """Time to change speed from u_a to u_b under a driving net force (inverse of Eq. 19), s.
+
+    Near the terminal speed vt the inverse tanh is ill-conditioned, so it is taken as the rapidity
+    ln((vt + u)^2 / |vt^2 - u^2|) / 2, with log_gap_b = ln|vt^2 - u_b^2| when known without cancellation.
+    """
     vt = math.sqrt(drive / C)
     k = math.sqrt(C * drive) / A
-    if u_a < vt:
-        return (math.atanh(u_b / vt) - math.atanh(u_a / vt)) / k
-    return (math.atanh(vt / u_b) - math.atanh(vt / u_a)) / k
+
+    def rapidity(u: float, log_gap: float) -> float:
+        return math.log(vt + u) - 0.5 * log_gap
+
+    if log_gap_b is None:
+        log_gap_b = math.log(abs(vt * vt - u_b * u_b))
+    return abs(rapidity(u_b, log_gap_b) - rapidity(u_a, math.log(abs(vt * vt - u_a * u_a)))) / k
 
 
 def _brake_time(u: float, brake: float, A: float, C: float) -> float:
@@ -61,16 +70,20 @@ def _brake_time(u: float, brake: float, A: float, C: float) -> float:
     return math.atan(u / math.sqrt(-brake / C)) * A / math.sqrt(-C * brake)
 
 
-def _switch_speed(dz: float, u0: float, drive: float, brake: float, A: float, C: float) -> float:
-    """Speed at which to start braking so drive-then-brake from u0 covers exactly dz (Eqs. 33-36).
+def _switch_speed(dz: float, u0: float, drive: float, brake: float, A: float, C: float) -> tuple[float, float]:
+    """Speed u1 at which to start braking so drive-then-brake from u0 covers exactly dz (Eqs. 33-36),
+    and ln|vt^2 - u1^2|, both computed without overflow or cancellation for long legs.
 
     From drive and brake distances: (vt^2 - u0^2)(w^2 + u1^2) = L w^2 (vt^2 - u1^2), L = exp(2 C dz / A).
     """
     vt2 = drive / C
     w2 = -brake / C
-    big_l = math.exp(min(2.0 * C * dz / A, 700.0))
+    log_l = 2.0 * C * dz / A
+    inv_l = math.exp(-log_l)
     head = vt2 - u0 * u0
-    return math.sqrt(w2 * (big_l * vt2 - head) / (head + big_l * w2))
+    tail = w2 + head * inv_l
+    u1 = math.sqrt(w2 * (vt2 - head * inv_l) / tail)
+    return u1, math.log(abs(head)) + math.log(vt2 + w2) - log_l - math.log(tail)
 
 
 class _Builder:
@@ -186,10 +199,14 @@ def plan(z0: float, v0: float, z_target: float, vehicle: VehicleModel, thrust: T
             b.add("cruise", (dist - threshold) / cruise_speed, frame, 0.0, cruise_speed)
             b.add("decelerate", _brake_time(cruise_speed, frame.brake, A, C), frame, frame.brake)
             stages.append("I")
+        elif abs(u - v_m) <= _EPS_V:
+            b.add("cruise", (dist - _coast_distance(u, frame.brake, A, C)) / u, frame, 0.0, u)
+            b.add("decelerate", _brake_time(u, frame.brake, A, C), frame, frame.brake)
+            stages.append("I")
         else:
-            u1 = _switch_speed(dist, u, frame.drive, frame.brake, A, C)
+            u1, log_gap = _switch_speed(dist, u, frame.drive, frame.brake, A, C)
             if abs(u1 - u) > _EPS_V:
-                b.add("accelerate", _drive_time(u, u1, frame.drive, A, C), frame, frame.drive)
+                b.add("accelerate", _drive_time(u, u1, frame.drive, A, C, log_gap), frame, frame.drive)
             b.add("decelerate", _brake_time(u1, frame.brake, A, C), frame, frame.brake)
             stages.append("II")
         b.snap(z_target)

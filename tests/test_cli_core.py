@@ -1,0 +1,78 @@
+"""The offline commands as a user runs them: exit codes, JSON keys, files, one-line errors."""
+
+import csv
+import json
+import subprocess
+import sys
+
+import pytest
+
+
+def uvsitl(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "uvsitl.cli", *args], capture_output=True, text=True,
+                          timeout=120, cwd=cwd)
+
+
+def test_plan_json():
+    out = uvsitl("plan", "--target", "12", "--json")
+    assert out.returncode == 0, out.stderr
+    d = json.loads(out.stdout)
+    for key in ("plan", "t1", "t2", "t_end", "v_max", "z_e_star", "segments", "energy_j"):
+        assert key in d
+    assert d["plan"] == "I" and abs(d["t_end"] - 19.1) < 0.1 and d["energy_j"] > 0
+
+
+def test_plan_text_and_time_optimal():
+    out = uvsitl("plan", "--target", "2", "--start", "1", "--planner", "time-optimal")
+    assert out.returncode == 0
+    assert "time-optimal plan II" in out.stdout and "accelerate" in out.stdout
+
+
+def test_simulate_writes_csv_plot_and_json(tmp_path):
+    csv_path, png = tmp_path / "run.csv", tmp_path / "run.png"
+    out = uvsitl("simulate", "--target", "2", "--dt", "0.002", "--out", str(csv_path), "--plot", str(png), "--json")
+    assert out.returncode == 0, out.stderr
+    s = json.loads(out.stdout)
+    for key in ("arrival_time_s", "final_depth_m", "max_abs_error", "thrust_max_n", "thrust_min_n", "energy_j"):
+        assert key in s
+    assert set(s["max_abs_error"]) == {"depth_m", "velocity_mps", "accel_mps2"}
+    with open(csv_path) as f:
+        rows = list(csv.DictReader(f))
+    assert list(rows[0]) == ["t", "z", "v", "a", "z_d", "v_d", "a_d", "U", "s", "energy_j"]
+    assert float(rows[-1]["energy_j"]) == pytest.approx(s["energy_j"])
+    assert png.stat().st_size > 10_000
+
+
+def test_compare_and_design(tmp_path):
+    png = tmp_path / "cmp.png"
+    out = uvsitl("compare", "--target", "5", "--plot", str(png), "--json")
+    assert out.returncode == 0, out.stderr
+    rows = json.loads(out.stdout)["planners"]
+    assert rows["eet"]["planned_arrival_s"] > rows["time-optimal"]["planned_arrival_s"]
+    assert rows["eet"]["energy_to_arrival_j"] < rows["time-optimal"]["energy_to_arrival_j"]
+    assert png.exists()
+    out = uvsitl("design", "--target", "12", "--json")
+    d = json.loads(out.stdout)
+    assert 6.0 < d["optimal_U2_n"] < 100.0
+    assert d["optimal_energy_per_m_j"] <= d["configured_energy_per_m_j"]
+    assert d["worst_case_arrival_s"] >= d["nominal_arrival_s"]
+
+
+@pytest.mark.parametrize("args,fragment", [
+    (["plan", "--target", "nan"], "must be finite"),
+    (["plan", "--target", "500"], "outside [0, 100] m"),
+    (["plan", "--target", "5", "--set", "thrust.U2=5"], "cannot descend"),
+    (["plan", "--target", "5", "--set", "vehicle.X=5"], "unknown key 'vehicle.X'"),
+    (["simulate", "--target", "5", "--config", "/nonexistent.yaml"], "cannot read config file"),
+    (["simulate", "--target", "5", "--uncertainty", "1.5"], "'uncertainty.a' must be in [0, 1)"),
+])
+def test_bad_input_is_one_line_exit_2(tmp_path, args, fragment):
+    written = tmp_path / "x.csv"
+    extra = ["--out", str(written)] if args[0] == "simulate" else ["--json"]
+    out = uvsitl(*args, *extra)
+    assert out.returncode == 2
+    assert "Traceback" not in out.stderr
+    last = out.stderr.strip().splitlines()[-1]  # argparse prints its usage above; the error is one line
+    assert last.startswith("uvsitl") and fragment in last
+    assert out.stdout == ""
+    assert not written.exists()

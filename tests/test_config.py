@@ -1,0 +1,55 @@
+"""Configuration: every bad key, type or value is one clear error naming file, line and key."""
+
+import pytest
+
+from uvsitl.config import ConfigError, load_config
+
+
+def write(tmp_path, text):
+    path = tmp_path / "c.yaml"
+    path.write_text(text)
+    return path
+
+
+def test_defaults_are_the_paper_tables(config):
+    v, t, c = config.vehicle(), config.thrust(), config.controller()
+    assert (v.A, v.C, v.N, v.dA, v.dC, v.dN, v.d) == (89.0, 52.0, 6.0, 17.8, 10.4, 0.0, 5.0)
+    assert (t.u1_n, t.u2_n, t.min_n, t.max_n) == (0.0, 46.0, -100.0, 100.0)
+    assert (c.lam, c.phi, c.eta, c.switch) == (5.0, 0.1, 0.001, "sat")
+    assert config.planner().xi == 0.996
+
+
+@pytest.mark.parametrize("text,fragment", [
+    ("vehicle:\n  A: 80\n  Q: 1\n", "c.yaml:3: unknown key 'vehicle.Q'"),
+    ("vehicle:\n  C: fast\n", "c.yaml:2: 'vehicle.C' must be float"),
+    ("vehicle:\n  A: -1\n", "c.yaml:2: 'vehicle.A' must be > 0"),
+    ("thrust:\n  min: 10\n  max: 5\n", "thrust.min must be below thrust.max"),
+    ("nonsense:\n  x: 1\n", "c.yaml:1: unknown section 'nonsense'"),
+    ("vehicle: [1, 2\n", "not valid YAML"),
+    ("controller:\n  switch: maybe\n", "'controller.switch' must be sat or sign"),
+    ("vehicle:\n  A: .nan\n", "must be finite"),
+])
+def test_bad_files(tmp_path, text, fragment):
+    with pytest.raises(ConfigError) as err:
+        load_config(write(tmp_path, text))
+    assert fragment in str(err.value)
+    assert "\n" not in str(err.value)
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(ConfigError, match="cannot read config file"):
+        load_config(tmp_path / "absent.yaml")
+
+
+def test_overrides(config):
+    assert config.with_overrides(["vehicle.A=100"]).vehicle().A == 100.0
+    assert config.vehicle().A == 89.0  # the original is unchanged
+    with pytest.raises(ConfigError, match="expected section.key=value"):
+        config.with_overrides(["vehicleA=1"])
+    with pytest.raises(ConfigError, match="unknown key 'vehicle.B'"):
+        config.with_overrides(["vehicle.B=1"])
+
+
+def test_file_then_overrides(tmp_path):
+    cfg = load_config(write(tmp_path, "vehicle:\n  A: 70\n"), ["vehicle.C=40"])
+    assert (cfg.vehicle().A, cfg.vehicle().C, cfg.vehicle().N) == (70.0, 40.0, 6.0)
