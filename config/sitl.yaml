@@ -1,0 +1,21 @@
+# uvsitl defaults, one file per area; every *.yaml here is merged (each section in one file only).
+# SI units throughout; z is depth, positive down. Override with --config FILE (any subset of the
+# sections of all these files) and --set section.key=value.
+
+sitl:               # `uvsitl run`: the fixed-rate loop and its MAVLink endpoints
+  physics_hz: 1000  # Hz, plant integration rate (fixed-step RK4)
+  autopilot_hz: 400 # Hz, firmware loop rate (ArduSub's main loop)
+  speedup: 1.0      # simulated seconds per wall second (--speedup overrides; --speedup max runs flat out)
+  miss_tolerance_s: 0.001  # s (wall), lateness of a tick beyond which it counts as a deadline miss
+  max_lag_s: 0.2    # s (wall), lag after which the loop stops catching up and reports the shortfall
+  report_interval_s: 5.0   # s (wall), window over which the achieved speedup is checked and reported
+  max_peers: 16     # ground stations answered at once; the longest-silent is forgotten first
+  params_save_interval_s: 1.0  # s (wall), how often changed parameters are written to --params-file
+
+sensors:            # the external depth sensor the firmware sees (ArduSub's SCALED_PRESSURE2)
+  water_density: 1000.0     # kg/m^3, fresh water (ArduSub's BARO_SPEC_GRAV 1.0); sea water ~1025
+  gravity: 9.80665          # m/s^2
+  atmosphere_pa: 101325.0   # Pa, pressure at the surface
+  pressure_noise_pa: 0.0    # Pa, standard deviation of the reading's noise (0: none; ~100 Pa = 1 cm)
+  temperature_c: 15.0       # degC, water temperature
+  seed: 0                   # noise generator seed, for reproducible runs

@@ -1,0 +1,66 @@
+"""The tlog reads back with pymavlink; the params file is atomic and never lets a bad file through."""
+
+import json
+
+import pytest
+from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from uvsitl import params_file
+from uvsitl.tlog import TlogWriter
+
+
+def test_every_frame_of_a_tlog_reads_back(tmp_path):
+    path = tmp_path / "run.tlog"
+    mav = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+    writer = TlogWriter(path)
+    for i in range(50):
+        writer.write(mavlink2.MAVLink_named_value_float_message(i, b"s", float(i)).pack(mav))
+    writer.close()
+    writer.close()
+    log = mavutil.mavlink_connection(str(path))
+    values = []
+    while (msg := log.recv_match(type="NAMED_VALUE_FLOAT")) is not None:
+        values.append(msg.value)
+    assert values == [float(i) for i in range(50)]
+
+
+def test_params_round_trip_atomically(tmp_path):
+    path = tmp_path / "vehicle.params"
+    stored = params_file.Stored({"SMC_LAMBDA": 4.0, "FS_GCS_ENABLE": 1}, [{"command": 16, "z": -5.0}])
+    params_file.save(path, stored)
+    params_file.save(path, stored)
+    loaded = params_file.load(path)
+    assert loaded.message is None and loaded.stored == stored
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["vehicle.params"]
+
+
+def test_a_missing_file_is_an_empty_store(tmp_path):
+    loaded = params_file.load(tmp_path / "none.params")
+    assert loaded.stored == params_file.Stored() and loaded.message is None and loaded.may_save
+
+
+@pytest.mark.parametrize("text, reason", [
+    ("{not json", "Expecting"),
+    (json.dumps({"format": "something-else", "params": {}}), "not a uvsitl parameters file"),
+    (json.dumps({"format": "uvsitl-params", "version": 99, "params": {}}), "version 99"),
+    (json.dumps({"format": "uvsitl-params", "version": 1, "params": {"X": "high"}}), "finite numbers"),
+    ("\udcff", ""),
+])
+def test_a_bad_file_is_kept_aside_and_defaults_are_used(tmp_path, text, reason):
+    path = tmp_path / "vehicle.params"
+    raw = text.encode("utf-8", "surrogateescape")
+    path.write_bytes(raw)
+    loaded = params_file.load(path)
+    assert loaded.stored == params_file.Stored() and loaded.may_save
+    assert reason in loaded.message and "vehicle.params.bad" in loaded.message
+    assert not path.exists() and (tmp_path / "vehicle.params.bad").read_bytes() == raw
+
+
+def test_a_second_bad_file_does_not_overwrite_the_first(tmp_path):
+    path = tmp_path / "vehicle.params"
+    for n in range(2):
+        path.write_text(f"garbage {n}")
+        params_file.load(path)
+    assert (tmp_path / "vehicle.params.bad").read_text() == "garbage 0"
+    assert (tmp_path / "vehicle.params.bad.1").read_text() == "garbage 1"

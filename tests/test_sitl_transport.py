@@ -1,0 +1,115 @@
+"""The UDP transport: peers as links with their own parsers, bad frames counted, streams to targets."""
+
+import socket
+import time
+
+import pytest
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from uvsitl.mavlink_udp import EndpointError, MavlinkUdp, parse_endpoint
+
+
+def gcs(sysid=255):
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", 0))
+    sock.settimeout(2.0)
+    return sock, mavlink2.MAVLink(None, srcSystem=sysid, srcComponent=190)
+
+
+def heartbeat(mav):
+    msg = mavlink2.MAVLink_heartbeat_message(mavlink2.MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3)
+    return msg.pack(mav)
+
+
+def poll_until(transport, count, timeout=2.0):
+    got = []
+    deadline = time.monotonic() + timeout
+    while len(got) < count and time.monotonic() < deadline:
+        transport.wait(0.05)
+        got += transport.poll(time.monotonic())
+    return got
+
+
+@pytest.fixture
+def transport():
+    t = MavlinkUdp(("127.0.0.1", 0), [], sysid=7, max_peers=3)
+    yield t
+    t.close()
+
+
+def test_endpoints_are_checked():
+    assert parse_endpoint("udp:127.0.0.1:14551") == ("127.0.0.1", 14551)
+    for bad in ("tcp:127.0.0.1:1", "udp:localhost:1", "udp:127.0.0.1:99999", "udp:127.0.0.1", "127.0.0.1:5"):
+        with pytest.raises(EndpointError):
+            parse_endpoint(bad)
+
+
+def test_a_taken_port_is_a_clear_error(transport):
+    with pytest.raises(EndpointError, match="cannot listen"):
+        MavlinkUdp(transport.address, [], sysid=1)
+
+
+def test_each_peer_is_a_link_and_replies_go_to_that_peer(transport):
+    (a, mav_a), (b, mav_b) = gcs(255), gcs(254)
+    a.sendto(heartbeat(mav_a), transport.address)
+    b.sendto(heartbeat(mav_b), transport.address)
+    got = poll_until(transport, 2)
+    assert sorted(r.msg.get_srcSystem() for r in got) == [254, 255]
+    link_of = {r.msg.get_srcSystem(): r.link for r in got}
+    assert link_of[254] != link_of[255]
+    transport.send(mavlink2.MAVLink_statustext_message(6, b"to b"), link_of[254])
+    transport.send(mavlink2.MAVLink_statustext_message(6, b"to all"), None)
+    parser = mavlink2.MAVLink(None)
+    texts_b = [parser.parse_char(b.recv(512)).text for _ in range(2)]
+    assert texts_b == ["to b", "to all"]
+    msg = parser.parse_char(a.recv(512))
+    assert msg.text == "to all" and msg.get_srcSystem() == 7 and msg.get_srcComponent() == 1
+    a.close(), b.close()
+
+
+def test_garbage_and_truncated_frames_are_counted_and_do_not_spoil_the_next_frame(transport):
+    sock, mav = gcs()
+    frame = heartbeat(mav)
+    sock.sendto(b"\x00\x01garbage", transport.address)
+    sock.sendto(frame[:7], transport.address)          # truncated
+    corrupt = bytearray(heartbeat(mav))
+    corrupt[-1] ^= 0xFF                                 # bad checksum
+    sock.sendto(bytes(corrupt), transport.address)
+    sock.sendto(heartbeat(mav), transport.address)
+    got = poll_until(transport, 1)
+    time.sleep(0.05)
+    got += transport.poll(0.0)
+    assert [r.msg.get_type() for r in got] == ["HEARTBEAT"]
+    assert transport.rx_bad >= 3
+    assert bytes(got[0].raw)[0] == 0xFD
+    sock.close()
+
+
+def test_out_targets_get_broadcasts_and_a_station_on_a_target_keeps_its_link():
+    listener, mav = gcs()
+    t = MavlinkUdp(("127.0.0.1", 0), [listener.getsockname()], sysid=1)
+    try:
+        t.send(mavlink2.MAVLink_statustext_message(6, b"hello"), None)
+        assert mavlink2.MAVLink(None).parse_char(listener.recv(512)).text == "hello"
+        listener.sendto(heartbeat(mav), t.address)
+        got = poll_until(t, 1)
+        assert got[0].link == 0 and len(t.links) == 1
+    finally:
+        t.close(), listener.close()
+
+
+def test_a_flood_of_peers_is_bounded_and_forgets_the_longest_silent(transport):
+    socks = [gcs() for _ in range(5)]
+    for i, (sock, mav) in enumerate(socks):
+        sock.sendto(heartbeat(mav), transport.address)
+        poll_until(transport, 1)
+    assert len(transport.links) == 3
+    kept = {lk.address for lk in transport.links.values()}
+    assert kept == {s.getsockname() for s, _ in socks[2:]}
+    for sock, _ in socks:
+        sock.close()
+
+
+def test_sequence_numbers_advance_per_frame(transport):
+    frames = [transport.pack(mavlink2.MAVLink_statustext_message(6, b"x")) for _ in range(3)]
+    assert [f[4] for f in frames] == [0, 1, 2]

@@ -1,0 +1,195 @@
+"""MAVLink over UDP: one socket that answers every peer and streams to configured targets.
+
+Each peer address is a link (a small int id the firmware uses to reply to that ground station) with
+its own pymavlink parser, so one station's garbage never corrupts another's frames. Out targets are
+links from the start; a station that listens on a target and talks back from it stays on that link.
+One pymavlink encoder (srcSystem = sysid, srcComponent = MAV_COMP_ID_AUTOPILOT1) packs every frame.
+The socket is non-blocking and polled from the fixed-rate loop; nothing here raises on bad input.
+"""
+
+from __future__ import annotations
+
+import ipaddress
+import select
+import socket
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from firmware_sim.errors import UvsitlError
+
+Address = tuple[str, int]
+
+
+class EndpointError(UvsitlError):
+    """An endpoint string that is not udp:HOST:PORT, or an address that cannot be bound."""
+
+
+def parse_endpoint(text: str) -> Address:
+    """`udp:HOST:PORT` -> (host, port); HOST must be a numeric IPv4 address, PORT 0-65535 (0: any free port)."""
+    scheme, _, rest = text.partition(":")
+    host, _, port_text = rest.rpartition(":")
+    if scheme != "udp" or not host or not port_text.isdigit() or int(port_text) > 65535:
+        raise EndpointError(f"'{text}': expected udp:HOST:PORT, e.g. udp:127.0.0.1:14551")
+    try:
+        ipaddress.IPv4Address(host)
+    except ValueError:
+        raise EndpointError(f"'{text}': HOST must be an IPv4 address such as 127.0.0.1") from None
+    return host, int(port_text)
+
+
+def format_endpoint(address: Address) -> str:
+    """(host, port) -> `udp:HOST:PORT`."""
+    return f"udp:{address[0]}:{address[1]}"
+
+
+def is_loopback(host: str) -> bool:
+    """True when host only reaches this machine."""
+    return ipaddress.IPv4Address(host).is_loopback
+
+
+@dataclass
+class Link:
+    """One ground station (or stream target): its address, its parser and its counters."""
+
+    link_id: int
+    address: Address
+    parser: mavlink2.MAVLink
+    last_rx_s: float = -1.0
+    rx_frames: int = 0
+    rx_bad: int = 0
+    tx_frames: int = 0
+
+
+@dataclass
+class Received:
+    """A decoded frame: the message, the link it came on, and its raw bytes (for the tlog)."""
+
+    msg: mavlink2.MAVLink_message
+    link: int
+    raw: bytes
+
+
+def _new_parser() -> mavlink2.MAVLink:
+    parser = mavlink2.MAVLink(None)
+    parser.robust_parsing = True
+    return parser
+
+
+def _reset_parser(parser: mavlink2.MAVLink) -> None:
+    """Drop a datagram's unparsed tail: UDP frames never span datagrams, so a tail is a truncated frame."""
+    parser.buf = bytearray()
+    parser.buf_index = 0
+    parser.expected_length = mavlink2.HEADER_LEN_V1 + 2
+
+
+class MavlinkUdp:
+    """The UDP transport. max_peers bounds the links a flood of source addresses can create
+    (the longest-silent peer is forgotten first); out targets are never forgotten."""
+
+    def __init__(self, listen: Address, outs: list[Address], sysid: int, max_peers: int = 16,
+                 max_datagrams_per_poll: int = 256) -> None:
+        self.encoder = mavlink2.MAVLink(None, srcSystem=sysid, srcComponent=mavlink2.MAV_COMP_ID_AUTOPILOT1)
+        self.max_peers = max_peers
+        self.max_datagrams_per_poll = max_datagrams_per_poll
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            self.sock.bind(listen)
+        except OSError as exc:
+            self.sock.close()
+            raise EndpointError(f"cannot listen on {format_endpoint(listen)}: {exc.strerror}") from None
+        self.sock.setblocking(False)
+        self.address: Address = self.sock.getsockname()
+        self.links: dict[int, Link] = {}
+        self._by_address: dict[Address, Link] = {}
+        self._targets = len(outs)
+        self._next_id = 0
+        self.rx_bytes = 0
+        self.tx_errors = 0
+        self.rx_errors = 0
+        self.rx_bad = 0
+        for out in outs:
+            self._add_link(out)
+
+    def _add_link(self, address: Address) -> Link:
+        link = Link(self._next_id, address, _new_parser())
+        self._next_id += 1
+        self.links[link.link_id] = link
+        self._by_address[address] = link
+        return link
+
+    def _peer(self, address: Address, now_s: float) -> Link:
+        link = self._by_address.get(address)
+        if link is None:
+            peers = [lk for lk in self.links.values() if lk.link_id >= self._targets]
+            if len(peers) >= self.max_peers:
+                oldest = min(peers, key=lambda lk: lk.last_rx_s)
+                del self.links[oldest.link_id], self._by_address[oldest.address]
+            link = self._add_link(address)
+        link.last_rx_s = now_s
+        return link
+
+    def wait(self, timeout_s: float) -> bool:
+        """Block up to timeout_s (s) for a datagram; True when one is waiting."""
+        readable, _, _ = select.select([self.sock], [], [], timeout_s)
+        return bool(readable)
+
+    def poll(self, now_s: float) -> list[Received]:
+        """Read the waiting datagrams (at most max_datagrams_per_poll) and decode them; bad frames are counted and dropped."""
+        out: list[Received] = []
+        for _ in range(self.max_datagrams_per_poll):
+            try:
+                data, address = self.sock.recvfrom(65535)
+            except BlockingIOError:
+                break
+            except OSError:
+                self.rx_errors += 1
+                continue
+            self.rx_bytes += len(data)
+            link = self._peer(address[:2], now_s)
+            self._decode(link, data, out)
+        return out
+
+    def _decode(self, link: Link, data: bytes, out: list[Received]) -> None:
+        parser = link.parser
+        try:
+            msgs = parser.parse_buffer(data) or []
+        except Exception:  # noqa: BLE001 - pymavlink raises assorted errors on hostile frames
+            msgs = [mavlink2.MAVLink_bad_data(data, "undecodable")]
+        for msg in msgs:
+            if isinstance(msg, mavlink2.MAVLink_bad_data):
+                link.rx_bad += 1
+                self.rx_bad += 1
+            else:
+                link.rx_frames += 1
+                out.append(Received(msg, link.link_id, bytes(msg.get_msgbuf())))
+        if parser.buf_len():
+            link.rx_bad += 1
+            self.rx_bad += 1
+            _reset_parser(parser)
+
+    def pack(self, msg: mavlink2.MAVLink_message) -> bytes:
+        """Encode msg with this vehicle's system and component ids and the next sequence number."""
+        encoder = self.encoder
+        frame = msg.pack(encoder)
+        encoder.seq = (encoder.seq + 1) % 256
+        return frame
+
+    def send(self, msg: mavlink2.MAVLink_message, link: int | None,
+             record: Callable[[bytes], None] | None = None) -> None:
+        """Send msg to one link, or to every link when link is None; record(frame) sees each frame once."""
+        frame = self.pack(msg)
+        if record is not None:
+            record(frame)
+        targets = self.links.values() if link is None else [self.links[link]] if link in self.links else []
+        for lk in targets:
+            try:
+                self.sock.sendto(frame, lk.address)
+                lk.tx_frames += 1
+            except OSError:
+                self.tx_errors += 1
+
+    def close(self) -> None:
+        """Release the socket (idempotent)."""
+        self.sock.close()

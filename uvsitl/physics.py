@@ -1,0 +1,47 @@
+"""The SITL loop's plant integration: plant.py's Eq. 37 with Eqs. 48-51, in plain float math.
+
+uvsitl.plant works on numpy arrays for offline and Monte-Carlo runs; the fixed-rate loop steps one
+vehicle thousands of times a second, where numpy's per-call overhead dominates, so this module runs
+the same classic RK4 on floats for several steps under one constant thrust (the zero-order hold
+between two autopilot ticks). The sea surface bounds the plant: a floating vehicle stops at z = 0.
+"""
+
+from __future__ import annotations
+
+from math import sin
+
+from uvsitl.plant import PlantParams
+
+
+def integrate(t_s: float, z_m: float, v_mps: float, thrust_n: float, dt_s: float, steps: int,
+              p: PlantParams) -> tuple[float, float, float]:
+    """Advance (z, v) by `steps` RK4 steps of dt_s under a constant thrust; returns (z, v, z'') at the end."""
+    A, C, N, a = p.A, p.C, p.N, p.a
+    dist, omega, phase, current = p.disturbance_n, p.omega, p.phase, p.current_n
+    h = 0.5 * dt_s
+    sixth = dt_s / 6.0
+
+    def acc(t: float, v: float) -> float:
+        wobble = 1.0 + a * sin(2.0 * abs(v) * t) if a else 1.0
+        d = dist * sin(omega * t + phase) + current if dist else current
+        return (thrust_n + d - C * wobble * v * abs(v) - N) / (A * wobble)
+
+    z, v = z_m, v_mps
+    t = t_s
+    for _ in range(steps):
+        a1 = acc(t, v)
+        v2 = v + h * a1
+        a2 = acc(t + h, v2)
+        v3 = v + h * a2
+        a3 = acc(t + h, v3)
+        v4 = v + dt_s * a3
+        a4 = acc(t + dt_s, v4)
+        z += sixth * (v + 2.0 * v2 + 2.0 * v3 + v4)
+        v += sixth * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+        t += dt_s
+        if z < 0.0:
+            z = 0.0
+            if v < 0.0:
+                v = 0.0
+    a_end = acc(t, v)
+    return z, v, 0.0 if z <= 0.0 and a_end < 0.0 else a_end

@@ -1,0 +1,151 @@
+"""Run the simulated vehicle: an ArduSub-compatible MAVLink vehicle over UDP (and Zenoh telemetry).
+
+Listens on udp:127.0.0.1:14551 + 10*instance and answers every ground station that sends to it, and
+streams to udp:127.0.0.1:14550 + 10*instance (QGroundControl and MAVProxy listen there). Prints one
+"uvsitl ready: ..." line once it is served; SIGINT or SIGTERM stop it cleanly (exit 0).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import math
+import signal
+import sys
+from pathlib import Path
+
+from firmware_sim.errors import UvsitlError
+from uvsitl.config import Config
+from uvsitl.mavlink_udp import Address, parse_endpoint
+from uvsitl.scheduler import US_PER_S
+
+LISTEN_PORT = 14551
+OUT_PORT = 14550
+PORT_STEP = 10
+MAX_INSTANCE = 5000
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of `uvsitl run` (values are checked in run(), so every mistake is one line)."""
+    p.add_argument("--instance", default="0", metavar="I",
+                   help="instance number: ports + 10*I, system id I+1 (default 0)")
+    p.add_argument("--sysid", metavar="N", help="MAVLink system id 1-255 (default: instance + 1)")
+    p.add_argument("--speedup", metavar="S", help="simulated seconds per wall second, or 'max' (default: sitl.speedup)")
+    p.add_argument("--mavlink-listen", metavar="udp:HOST:PORT",
+                   help="where ground stations send to (default udp:127.0.0.1:14551 + 10*I; port 0: any free port)")
+    p.add_argument("--mavlink-out", action="append", metavar="udp:HOST:PORT",
+                   help="stream target, repeatable, or 'none' (default udp:127.0.0.1:14550 + 10*I)")
+    p.add_argument("--params-file", metavar="FILE", help="keep parameters and the mission here across restarts")
+    p.add_argument("--tlog", metavar="FILE", help="write every MAVLink frame, both directions, to this .tlog")
+    p.add_argument("--duration", metavar="S", help="stop after S simulated seconds (exit 0)")
+    try:
+        from uvsitl.zenoh_telemetry import add_zenoh_arguments
+    except ImportError:
+        return
+    add_zenoh_arguments(p)
+
+
+def _int_in(text: str, name: str, low: int, high: int) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise UvsitlError(f"{name} {text!r}: expected an integer") from None
+    if not low <= value <= high:
+        raise UvsitlError(f"{name} {value}: must be in {low}..{high}")
+    return value
+
+
+def parse_speedup(text: str) -> float | None:
+    """'max' -> None (as fast as possible), else a finite positive float."""
+    if text.strip().lower() == "max":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise UvsitlError(f"--speedup {text!r}: expected a positive number or 'max'") from None
+    if not (math.isfinite(value) and value > 0):
+        raise UvsitlError(f"--speedup {text!r}: must be a finite number > 0, or 'max'")
+    return value
+
+
+def parse_duration(text: str | None) -> float | None:
+    """Simulated seconds to run (None: until stopped)."""
+    if text is None:
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise UvsitlError(f"--duration {text!r}: expected seconds") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise UvsitlError(f"--duration {text!r}: must be a finite number of seconds >= 0")
+    return value
+
+
+def _offset_port(port: int, instance: int) -> int:
+    value = port + PORT_STEP * instance
+    if value > 65535:
+        raise UvsitlError(f"--instance {instance}: port {port} + {PORT_STEP}*{instance} is beyond 65535")
+    return value
+
+
+def resolve_endpoints(listen: str | None, outs: list[str] | None, instance: int) -> tuple[Address, tuple[Address, ...]]:
+    """The listen address and the stream targets after defaults (instance offsets apply to defaults only)."""
+    listen_addr = parse_endpoint(listen) if listen else ("127.0.0.1", _offset_port(LISTEN_PORT, instance))
+    if not outs:
+        return listen_addr, (("127.0.0.1", _offset_port(OUT_PORT, instance)),)
+    if "none" in outs:
+        if len(outs) > 1:
+            raise UvsitlError("--mavlink-out none cannot be combined with other --mavlink-out targets")
+        return listen_addr, ()
+    return listen_addr, tuple(dict.fromkeys(parse_endpoint(o) for o in outs))
+
+
+def _configure_logging() -> None:
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("uvsitl: %(levelname)s: %(message)s"))
+    root = logging.getLogger()
+    root.addHandler(handler)
+    root.setLevel(logging.INFO)
+
+
+def run(args: argparse.Namespace, config: Config) -> int:
+    """Build the vehicle, print the ready line, run until stopped; 0 on a clean stop, 1 on a loop fault."""
+    from uvsitl.sitl import Sitl, SitlOptions
+
+    instance = _int_in(args.instance, "--instance", 0, MAX_INSTANCE)
+    sysid = _int_in(args.sysid, "--sysid", 1, 255) if args.sysid is not None else min(instance + 1, 255)
+    speedup = parse_speedup(args.speedup) if args.speedup is not None else config["sitl"]["speedup"]
+    listen, outs = resolve_endpoints(args.mavlink_listen, args.mavlink_out, instance)
+    options = SitlOptions(instance=instance, sysid=sysid, speedup=speedup, listen=listen, outs=outs,
+                          params_file=Path(args.params_file) if args.params_file else None,
+                          tlog=Path(args.tlog) if args.tlog else None, duration_s=parse_duration(args.duration))
+    _configure_logging()
+    sitl = Sitl(config, options, _zenoh_factory(config, args, instance))
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, sitl.request_stop)
+    print(sitl.ready_line(), flush=True)
+    code = sitl.run()
+    logging.getLogger("uvsitl.sitl").info("%s", _summary(sitl))
+    return code
+
+
+def _zenoh_factory(config: Config, args: argparse.Namespace, instance: int):
+    try:
+        from uvsitl.zenoh_telemetry import ZenohTelemetry
+    except ImportError:
+        return lambda sysid: None
+    return lambda sysid: ZenohTelemetry.from_config(config, args, instance, sysid)
+
+
+def _summary(sitl) -> str:
+    """One line on how the run went: simulated time, real-time factor, deadline quality, dropped frames."""
+    pacer = sitl.pacer
+    if pacer is None:
+        return "stopped before the loop started"
+    st = pacer.stats
+    t_s = sitl.now_us / US_PER_S
+    timing = (f"; tick lateness p50 {st.percentile_s(50) * 1e3:.3f} ms, p99 {st.percentile_s(99) * 1e3:.3f} ms, "
+              f"max {st.max_s * 1e3:.3f} ms; deadline misses {st.misses} of {st.count}; re-anchored {pacer.slips} times"
+              if pacer.speedup is not None else "")
+    return (f"stopped at t={t_s:.3f} s simulated, real-time factor {pacer.real_time_factor(sitl.now_us):.1f}x"
+            f"{timing}; bad frames dropped {sitl.transport.rx_bad}")

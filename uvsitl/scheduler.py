@@ -1,0 +1,134 @@
+"""Fixed-rate scheduling: physics and autopilot on one simulated timeline, paced against the wall clock.
+
+Simulated time is integer microseconds; tick k of a task at rate f (Hz) falls at floor(k * 1e6 / f),
+an absolute deadline computed from k, so rounding never accumulates and rates that do not divide one
+another (1000 Hz physics, 400 Hz autopilot) share the timeline exactly. Wall-clock pacing also uses
+absolute deadlines (start + simulated / speedup) on time.monotonic, so the clock never drifts.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+US_PER_S = 1_000_000
+
+
+def tick_time_us(k: int, rate_hz: int) -> int:
+    """Simulated time (us) of tick k of a task running at rate_hz."""
+    return k * US_PER_S // rate_hz
+
+
+def steps_until(time_us: int, rate_hz: int) -> int:
+    """How many fixed steps of 1/rate_hz end at or before time_us: the physics steps run before a tick at time_us."""
+    return time_us * rate_hz // US_PER_S
+
+
+@dataclass
+class LatenessStats:
+    """Distribution of how late each autopilot tick started against its wall deadline (s).
+
+    A fixed histogram (10 us bins up to 100 ms, then an overflow bin) keeps memory bounded on long runs.
+    """
+
+    bin_s: float = 10e-6
+    bins: list[int] = field(default_factory=lambda: [0] * 10_001)
+    count: int = 0
+    misses: int = 0
+    max_s: float = 0.0
+
+    def add(self, late_s: float, missed: bool) -> None:
+        """Record one tick's lateness (s, >= 0) and whether it missed its deadline."""
+        self.count += 1
+        self.misses += missed
+        if late_s > self.max_s:
+            self.max_s = late_s
+        self.bins[min(int(late_s / self.bin_s), len(self.bins) - 1)] += 1
+
+    def percentile_s(self, q: float) -> float:
+        """The q-th percentile (0-100) of lateness (s), to the histogram's resolution (upper bin edge)."""
+        if not self.count:
+            return 0.0
+        rank = math.ceil(q / 100.0 * self.count)
+        seen = 0
+        for i, n in enumerate(self.bins):
+            seen += n
+            if seen >= max(rank, 1):
+                return min((i + 1) * self.bin_s, self.max_s)
+        return self.max_s
+
+
+@dataclass(frozen=True)
+class Shortfall:
+    """The loop could not keep up with the promised speedup over the last window (wall seconds)."""
+
+    promised: float
+    achieved: float
+    window_s: float
+
+
+class Pacer:
+    """Holds simulated time to speedup x wall time on absolute deadlines; speedup None runs flat out.
+
+    miss_tolerance_s: lateness (wall s) above which a tick counts as a deadline miss;
+    max_lag_s: lag beyond which the pacer stops trying to catch up (the deadlines are re-anchored, so a
+    stall is not followed by a burst) and reports a Shortfall; report_interval_s: at most one report per
+    this many wall seconds.
+    """
+
+    def __init__(self, speedup: float | None, miss_tolerance_s: float = 1e-3, max_lag_s: float = 0.2,
+                 report_interval_s: float = 5.0, clock: Callable[[], float] = time.monotonic) -> None:
+        self.speedup = speedup
+        self.miss_tolerance_s = miss_tolerance_s
+        self.max_lag_s = max_lag_s
+        self.report_interval_s = report_interval_s
+        self.clock = clock
+        self.stats = LatenessStats()
+        self.slips = 0
+        self._anchor_wall = clock()
+        self._anchor_sim_us = 0
+        self._window_wall = self._anchor_wall
+        self._window_sim_us = 0
+        self._short_in_window = False
+        self._start_wall = self._anchor_wall
+
+    def deadline(self, sim_us: int) -> float:
+        """Wall time (monotonic s) at which simulated time sim_us (us) is due."""
+        return self._anchor_wall + (sim_us - self._anchor_sim_us) / (US_PER_S * self.speedup)
+
+    def wait_until(self, sim_us: int, wait: Callable[[float], None], max_wait_s: float = 0.05) -> None:
+        """Block until sim_us is due, calling wait(timeout_s) (e.g. a socket poll) in slices of at most max_wait_s."""
+        if self.speedup is None:
+            return
+        due = self.deadline(sim_us)
+        while True:
+            remaining = due - self.clock()
+            if remaining <= 0.0:
+                return
+            wait(min(remaining, max_wait_s))
+
+    def record(self, sim_us: int) -> Shortfall | None:
+        """Note that the tick due at sim_us starts now; returns a Shortfall when the speedup is not being held."""
+        now = self.clock()
+        if self.speedup is not None:
+            late = max(now - self.deadline(sim_us), 0.0)
+            self.stats.add(late, late > self.miss_tolerance_s)
+            if late > self.max_lag_s:
+                self._anchor_wall, self._anchor_sim_us = now, sim_us
+                self.slips += 1
+                self._short_in_window = True
+        window = now - self._window_wall
+        if window < self.report_interval_s:
+            return None
+        achieved = (sim_us - self._window_sim_us) / US_PER_S / window
+        report = (Shortfall(self.speedup, achieved, window)
+                  if self.speedup is not None and self._short_in_window else None)
+        self._window_wall, self._window_sim_us, self._short_in_window = now, sim_us, False
+        return report
+
+    def real_time_factor(self, sim_us: int) -> float:
+        """Simulated seconds per wall second since the pacer started."""
+        elapsed = self.clock() - self._start_wall
+        return sim_us / US_PER_S / elapsed if elapsed > 0 else 0.0

@@ -1,0 +1,256 @@
+"""The SITL process's wiring: plant, depth sensor, firmware, fixed-rate loop, MAVLink, tlog, params, Zenoh.
+
+Each autopilot tick: integrate the plant up to the tick under the last thrust (zero-order hold),
+read the sensor, serve the ground stations, run Autopilot.tick, send what the firmware queued and
+hand its snapshot and events to Zenoh. Between ticks the loop waits on the socket, so commands are
+answered as they arrive instead of at the next tick.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from firmware_sim.autopilot import Autopilot, FirmwareConfig
+from uvsitl import params_file
+from uvsitl.config import Config
+from uvsitl.mavlink_udp import Address, MavlinkUdp, format_endpoint, is_loopback
+from uvsitl.physics import integrate
+from uvsitl.plant import PlantParams
+from uvsitl.scheduler import US_PER_S, Pacer, Shortfall, steps_until, tick_time_us
+from uvsitl.sensors import DepthSensor, DepthSensorModel
+from uvsitl.tlog import TlogWriter
+
+log = logging.getLogger("uvsitl.sitl")
+
+HOUSEKEEPING_S = 0.25  # wall s between tlog flushes, params saves and similar slow chores
+
+
+@dataclass(frozen=True)
+class SitlOptions:
+    """What `uvsitl run` was asked for, after defaults: speedup None runs as fast as possible."""
+
+    instance: int
+    sysid: int
+    speedup: float | None
+    listen: Address
+    outs: tuple[Address, ...]
+    params_file: Path | None = None
+    tlog: Path | None = None
+    duration_s: float | None = None
+
+
+def firmware_config(config: Config, sysid: int) -> FirmwareConfig:
+    """The firmware's configuration (its parameter defaults) from the validated Config."""
+    return FirmwareConfig(vehicle=config.vehicle(), thrust=config.thrust(), controller=config.controller(),
+                          planner=config.planner(), power=config.power(),
+                          battery_wh=config["energy"]["battery_wh"], sysid=sysid)
+
+
+def plant_params(config: Config) -> PlantParams:
+    """The true plant: the vehicle's estimates varied by the `uncertainty:` section (Eqs. 48-51)."""
+    u = config["uncertainty"]
+    return PlantParams.nominal(config.vehicle(), a=u["a"], disturbance_n=u["disturbance"],
+                               omega=u["disturbance_omega"], phase=u["disturbance_phase"])
+
+
+def shortfall_text(s: Shortfall) -> str:
+    """The operator's warning when the loop cannot hold its speedup (fits a 50-character STATUSTEXT)."""
+    return f"SITL slow: {s.achieved:.3g}x of {s.promised:g}x"
+
+
+def ready_line(sysid: int, listen: Address, outs: tuple[Address, ...], zenoh: list[str] | None,
+               speedup: float | None) -> str:
+    """The single line that tells tests and tools where this vehicle is served."""
+    out = ",".join(format_endpoint(a) for a in outs) or "none"
+    z = ",".join(zenoh) if zenoh else "off"
+    rate = "max" if speedup is None else f"{speedup:g}"
+    return f"uvsitl ready: sysid={sysid} mavlink={format_endpoint(listen)} out={out} zenoh={z} speedup={rate}"
+
+
+class Sitl:
+    """One simulated vehicle. Build it (binds sockets, opens files), print ready_line(), then run()."""
+
+    def __init__(self, config: Config, options: SitlOptions,
+                 zenoh_factory: Callable[[int], object | None] = lambda sysid: None) -> None:
+        s = config["sitl"]
+        self.options = options
+        self.physics_hz: int = s["physics_hz"]
+        self.autopilot_hz: int = s["autopilot_hz"]
+        self.plant = plant_params(config)
+        self.sensor = DepthSensor(DepthSensorModel.from_section(config["sensors"]))
+        self._save_interval_s = s["params_save_interval_s"]
+        self._pacer_args = (s["miss_tolerance_s"], s["max_lag_s"], s["report_interval_s"])
+        self._stored = params_file.Stored()
+        self._may_save = True
+        if options.params_file is not None:
+            loaded = params_file.load(options.params_file)
+            if loaded.message:
+                log.warning("%s", loaded.message)
+            self._stored, self._may_save = loaded.stored, loaded.may_save
+        self.autopilot = Autopilot(firmware_config(config, options.sysid), stored_params=self._stored.params,
+                                   stored_mission=self._stored.mission or None)
+        if not is_loopback(options.listen[0]):
+            log.warning("MAVLink listens on %s: other hosts can command this vehicle",
+                        format_endpoint(options.listen))
+        self.transport = MavlinkUdp(options.listen, list(options.outs), options.sysid, max_peers=s["max_peers"])
+        self.tlog: TlogWriter | None = None
+        self.zenoh = None
+        try:
+            self.tlog = TlogWriter(options.tlog) if options.tlog is not None else None
+            self.zenoh = zenoh_factory(options.sysid)
+        except BaseException:
+            self.close()
+            raise
+        self._zenoh_period_s = 1.0 / config["zenoh"]["rate_hz"] if self.zenoh is not None else 0.0
+        if self.zenoh is not None:
+            self.zenoh.set_params(self.autopilot.param_values())
+        self._saved_mission = self.autopilot.mission_items()
+        self.stop_requested = False
+        self.pacer: Pacer | None = None
+        self.z_m = 0.0
+        self.v_mps = 0.0
+        self.thrust_n = 0.0
+        self.now_us = 0
+
+    def ready_line(self) -> str:
+        """The ready line for this vehicle's bound endpoints."""
+        return ready_line(self.options.sysid, self.transport.address, self.options.outs,
+                          self.zenoh.endpoints() if self.zenoh is not None else None, self.options.speedup)
+
+    def request_stop(self, *_: object) -> None:
+        """Ask the loop to finish after the current tick (safe from a signal handler)."""
+        self.stop_requested = True
+
+    def _record(self) -> Callable[[bytes], None] | None:
+        return self.tlog.write if self.tlog is not None else None
+
+    def _send(self, msg: object, link: int | None) -> None:
+        self.transport.send(msg, link, self._record())
+        if self.zenoh is not None:
+            self.zenoh.publish_mavlink(msg)
+
+    def _serve(self) -> None:
+        """Feed every waiting frame to the firmware and send its replies to the link it came on."""
+        now_s = self.now_us / US_PER_S
+        tlog = self.tlog
+        for rx in self.transport.poll(now_s):
+            if tlog is not None:
+                tlog.write(rx.raw)
+            for reply in self.autopilot.handle_message(rx.msg, rx.link, now_s):
+                self._send(reply, rx.link)
+
+    def _wait(self, timeout_s: float) -> None:
+        if self.transport.wait(timeout_s):
+            self._serve()
+
+    def _warn_shortfall(self, shortfall: Shortfall) -> None:
+        text = shortfall_text(shortfall)
+        log.warning("%s over the last %.1f s (wall); deadline misses so far: %d", text, shortfall.window_s,
+                    self.pacer.stats.misses)
+        self._send(mavlink2.MAVLink_statustext_message(mavlink2.MAV_SEVERITY_WARNING, text.encode()), None)
+
+    def _housekeeping(self) -> None:
+        """Slow chores, a few times a wall second: tlog flush, parameters and mission to the params file."""
+        if self.tlog is not None:
+            self.tlog.maybe_flush()
+        changed = self.autopilot.drain_changed_params()
+        if changed and self.zenoh is not None:
+            self.zenoh.set_params(self.autopilot.param_values())
+        if changed:
+            self._stored = params_file.Stored({**self._stored.params, **changed}, self._stored.mission)
+        mission = self.autopilot.mission_items()
+        if mission != self._saved_mission:
+            self._stored = params_file.Stored(self._stored.params, mission)
+            self._saved_mission = mission
+            changed = True
+        if changed:
+            self.save_params()
+
+    def save_params(self) -> None:
+        """Write parameters and mission to --params-file now (when one was given and may be written)."""
+        path = self.options.params_file
+        if path is None or not self._may_save:
+            return
+        try:
+            params_file.save(path, self._stored)
+        except OSError as exc:
+            log.warning("%s: cannot save parameters (%s)", path, exc.strerror)
+
+    def run(self) -> int:
+        """The fixed-rate loop until stop, --duration, or a fault; returns the exit code (0, or 1 on a fault)."""
+        try:
+            self._loop()
+            return 0
+        except Exception as exc:  # noqa: BLE001 - a loop fault must stop the vehicle, logged with its cause
+            log.error("fixed-rate loop failed at t=%.3f s: %s: %s", self.now_us / US_PER_S, type(exc).__name__, exc,
+                      exc_info=True)
+            return 1
+        finally:
+            self._housekeeping_safely()
+            self.close()
+
+    def _housekeeping_safely(self) -> None:
+        try:
+            self._housekeeping()
+        except Exception as exc:  # noqa: BLE001 - best effort on the way out; the cause is logged
+            log.error("saving state at exit failed: %s: %s", type(exc).__name__, exc)
+
+    def _loop(self) -> None:
+        opts = self.options
+        phys_hz, ap_hz, plant = self.physics_hz, self.autopilot_hz, self.plant
+        dt = 1.0 / phys_hz
+        pacer = self.pacer = Pacer(opts.speedup, *self._pacer_args)
+        end_us = None if opts.duration_s is None else round(opts.duration_s * US_PER_S)
+        autopilot, sensor = self.autopilot, self.sensor
+        send, serve, wait = self._send, self._serve, self._wait
+        zenoh = self.zenoh
+        next_zenoh_s = 0.0
+        next_chores = time.monotonic() + HOUSEKEEPING_S
+        done_steps = 0
+        z, v, thrust = self.z_m, self.v_mps, self.thrust_n
+        k = 0
+        while not self.stop_requested:
+            now_us = tick_time_us(k, ap_hz)
+            if end_us is not None and now_us > end_us:
+                break
+            pacer.wait_until(now_us, wait)
+            steps = steps_until(now_us, phys_hz) - done_steps
+            if steps:
+                z, v, _ = integrate(done_steps * dt, z, v, thrust, dt, steps, plant)
+                done_steps += steps
+            self.now_us, self.z_m, self.v_mps = now_us, z, v
+            shortfall = pacer.record(now_us)
+            if shortfall is not None:
+                self._warn_shortfall(shortfall)
+            serve()
+            now_s = now_us / US_PER_S
+            thrust = self.thrust_n = autopilot.tick(sensor.read(now_s, z, v))
+            for msg, link in autopilot.drain_outgoing():
+                send(msg, link)
+            if zenoh is not None:
+                events = autopilot.drain_events()
+                if events:
+                    zenoh.publish_events(events)
+                if now_s >= next_zenoh_s:
+                    zenoh.publish_telemetry(autopilot.snapshot())
+                    next_zenoh_s = (now_s // self._zenoh_period_s + 1.0) * self._zenoh_period_s
+            else:
+                autopilot.drain_events()
+            if k % 64 == 0 and time.monotonic() >= next_chores:
+                self._housekeeping()
+                next_chores = time.monotonic() + HOUSEKEEPING_S
+            k += 1
+
+    def close(self) -> None:
+        """Flush and release everything (idempotent)."""
+        if self.tlog is not None:
+            self.tlog.close()
+        if self.zenoh is not None:
+            self.zenoh.close()
+        self.transport.close()
