@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 from firmware_sim.errors import PlanError
 from firmware_sim.model import PlannerConfig, ThrustConfig, VehicleModel
-from firmware_sim.trajectory import Segment, Trajectory, arc
+from firmware_sim.trajectory import Segment, Trajectory
 
 _EPS_Z = 1e-9
 _EPS_V = 1e-9
@@ -94,26 +94,19 @@ class _Builder:
         self.vehicle = vehicle
         self.segments: list[Segment] = []
 
-    def add(self, kind: str, duration: float, frame: _Frame, force: float, cruise_speed: float = 0.0) -> None:
-        A, C = self.vehicle.A, self.vehicle.C
-        if kind == "cruise":
-            v0 = frame.sign * cruise_speed
-            seg_force = C * cruise_speed * cruise_speed
-            z_end, v_end = self.z + v0 * duration, v0
-        else:
-            v0 = self.v
-            seg_force = force
-            dist, nu, _ = arc(frame.sign * v0, force, A, C, duration)
-            z_end, v_end = self.z + frame.sign * float(dist), frame.sign * float(nu)
-        thrust = self.vehicle.N + frame.sign * seg_force
-        self.segments.append(
-            Segment(kind, self.t, self.t + duration, self.z, v0, z_end, v_end, thrust, seg_force, frame.sign, A, C)
-        )
-        self.t, self.z, self.v = self.t + duration, z_end, v_end
+    def add(self, kind: str, duration: float, frame: _Frame, force: float, distance: float, end_speed: float,
+            z_end: float | None = None) -> None:
+        """Append a segment whose closed-form end state (distance travelled, end speed) is known.
 
-    def snap(self, z: float) -> None:
-        """Remove round-off at a planned stop: the state is exactly at rest at z."""
-        self.z, self.v = z, 0.0
+        z_end, when given, is the exact planned stop that replaces z + sign * distance (round-off).
+        """
+        start_v = frame.sign * end_speed if kind == "cruise" else self.v
+        z_stop = self.z + frame.sign * distance if z_end is None else z_end
+        v_stop = frame.sign * end_speed
+        thrust = self.vehicle.N + frame.sign * force
+        self.segments.append(Segment(kind, self.t, self.t + duration, self.z, start_v, z_stop, v_stop, thrust, force,
+                                     frame.sign, self.vehicle.A, self.vehicle.C))
+        self.t, self.z, self.v = self.t + duration, z_stop, v_stop
 
 
 def _frames(vehicle: VehicleModel, thrust: ThrustConfig, u_down: float, u_up: float) -> tuple[_Frame, _Frame]:
@@ -172,8 +165,8 @@ def plan(z0: float, v0: float, z_target: float, vehicle: VehicleModel, thrust: T
         u = frame.sign * b.v
         if u < -_EPS_V:
             away = up if frame is down else down
-            b.add("brake", _brake_time(-u, away.brake, A, C), away, away.brake)
-            b.snap(b.z)
+            b.add("brake", _brake_time(-u, away.brake, A, C), away, away.brake,
+                  _coast_distance(-u, away.brake, A, C), 0.0)
             stages.append("stop")
             continue
         u = max(u, 0.0)
@@ -181,8 +174,9 @@ def plan(z0: float, v0: float, z_target: float, vehicle: VehicleModel, thrust: T
         if _coast_distance(u, frame.brake, A, C) >= dist:
             needed = -C * u * u / math.expm1(2.0 * C * dist / A)
             force = max(needed, frame.hardest_brake)
-            b.add("brake", _brake_time(u, force, A, C), frame, force)
-            b.snap(z_target if force == needed else b.z)
+            exact = force == needed
+            b.add("brake", _brake_time(u, force, A, C), frame, force, _coast_distance(u, force, A, C), 0.0,
+                  z_target if exact else None)
             stages.append("brake")
             continue
         v_m = math.sqrt(frame.drive / C)
@@ -190,26 +184,32 @@ def plan(z0: float, v0: float, z_target: float, vehicle: VehicleModel, thrust: T
         cruise_speed = accel_end if cfg.continuous else v_m
         threshold = math.inf
         if cruise and u < accel_end:
-            threshold = (_drive_distance(u, accel_end, frame.drive, A, C)
-                         + _coast_distance(cruise_speed, frame.brake, A, C))
+            accel_dist = _drive_distance(u, accel_end, frame.drive, A, C)
+            threshold = accel_dist + _coast_distance(cruise_speed, frame.brake, A, C)
         if first_leg is None:
             first_leg = (v_m, threshold)
         if dist > threshold:
-            b.add("accelerate", _drive_time(u, accel_end, frame.drive, A, C), frame, frame.drive)
-            b.add("cruise", (dist - threshold) / cruise_speed, frame, 0.0, cruise_speed)
-            b.add("decelerate", _brake_time(cruise_speed, frame.brake, A, C), frame, frame.brake)
+            b.add("accelerate", _drive_time(u, accel_end, frame.drive, A, C), frame, frame.drive, accel_dist, accel_end)
+            cruise_dist = dist - threshold
+            cruise_force = C * cruise_speed * cruise_speed
+            b.add("cruise", cruise_dist / cruise_speed, frame, cruise_force, cruise_dist, cruise_speed)
+            brake_from = cruise_speed
             stages.append("I")
         elif abs(u - v_m) <= _EPS_V:
-            b.add("cruise", (dist - _coast_distance(u, frame.brake, A, C)) / u, frame, 0.0, u)
-            b.add("decelerate", _brake_time(u, frame.brake, A, C), frame, frame.brake)
+            cruise_dist = dist - _coast_distance(u, frame.brake, A, C)
+            b.add("cruise", cruise_dist / u, frame, C * u * u, cruise_dist, u)
+            brake_from = u
             stages.append("I")
         else:
             u1, log_gap = _switch_speed(dist, u, frame.drive, frame.brake, A, C)
             if abs(u1 - u) > _EPS_V:
-                b.add("accelerate", _drive_time(u, u1, frame.drive, A, C, log_gap), frame, frame.drive)
-            b.add("decelerate", _brake_time(u1, frame.brake, A, C), frame, frame.brake)
+                drive_dist = (A / (2.0 * C)) * (math.log(abs(frame.drive / C - u * u)) - log_gap)
+                b.add("accelerate", _drive_time(u, u1, frame.drive, A, C, log_gap), frame, frame.drive,
+                      drive_dist, u1)
+            brake_from = u1
             stages.append("II")
-        b.snap(z_target)
+        b.add("decelerate", _brake_time(brake_from, frame.brake, A, C), frame, frame.brake,
+              _coast_distance(brake_from, frame.brake, A, C), 0.0, z_target)
     b.segments.append(Segment("hold", b.t, math.inf, z_target, 0.0, z_target, 0.0, vehicle.N, 0.0, +1, A, C))
     v_m, z_e_star = first_leg if first_leg is not None else (0.0, 0.0)
     t1 = next((s.t_end for s in b.segments if s.kind == "accelerate"), t0)

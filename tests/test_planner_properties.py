@@ -47,6 +47,10 @@ def test_reference_is_continuous_bounded_and_ends_at_rest(d):
     for prev, nxt in zip(traj.segments, traj.segments[1:]):
         assert math.isclose(prev.z_end, nxt.z_start, abs_tol=1e-7), (prev, nxt)
         assert nxt.t_start == prev.t_end
+    for seg in traj.segments[:-1]:
+        z_seg, v_seg, _ = seg.sample(seg.t_end)
+        assert math.isclose(float(z_seg), seg.z_end, abs_tol=1e-7), seg
+        assert math.isclose(float(v_seg), seg.v_end, abs_tol=1e-6), seg
     for seg in traj.segments:
         assert thrust.min_n - 1e-9 <= seg.thrust_n <= thrust.max_n + 1e-9
         assert seg.t_end >= seg.t_start
