@@ -20,7 +20,7 @@ $(STAMP_TEST): pyproject.toml | $(BIN)/python
 	touch $@ $(STAMP_RUN)
 
 run: $(STAMP_RUN)
-	$(BIN)/python -m uvsitl.demo
+	$(BIN)/python -m gcs_tools.demo
 
 test: $(STAMP_TEST)
 	$(BIN)/python -m pytest
