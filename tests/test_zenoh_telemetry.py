@@ -17,28 +17,9 @@ from uvsitl.config import ConfigError, load_config
 from uvsitl.zenoh_telemetry import (
     PAYLOAD_VERSION, SimRate, ZenohTelemetry, offset_endpoint, resolve_settings, to_json,
 )
-from zenoh_support import free_endpoint, peer_session, query, subscribe, subscribe_liveliness, wait_until
-
-SYSID = 7
-
-
-def snapshot(t: float) -> dict:
-    """A synthetic autopilot snapshot at simulated time t (a steady 0.5 m/s descent)."""
-    return {"time_s": t, "depth_m": 0.5 * t, "velocity_mps": 0.5, "accel_mps2": 0.0, "thrust_n": 30.0,
-            "z_d_m": 0.5 * t, "v_d_mps": 0.5, "a_d_mps2": 0.0, "s_mps": 0.0, "mode": "GUIDED", "armed": True,
-            "target_depth_m": 10.0, "energy_j": 12.0 * t, "battery_remaining_pct": 99.0,
-            "battery_voltage_v": 16.0, "failsafe": None}
-
-
-def make(*overrides: str, args: Namespace | None = None, instance: int = 0) -> ZenohTelemetry:
-    """A ZenohTelemetry listening on a free loopback port (unless overrides say otherwise)."""
-    config = load_config(None, [f"zenoh.listen=[{free_endpoint()}]", *overrides])
-    return ZenohTelemetry(resolve_settings(config, args, instance, SYSID))
-
-
-def wait_matched(zt: ZenohTelemetry, kind: str = "telemetry") -> None:
-    """Wait until the subscriber's declaration reached the vehicle, so no sample is published into the void."""
-    assert wait_until(lambda: zt._publishers[kind].matching_status.matching)
+from zenoh_support import (
+    SYSID, free_endpoint, make, peer_session, query, snapshot, subscribe, subscribe_liveliness, wait_matched, wait_until,
+)
 
 
 @pytest.fixture

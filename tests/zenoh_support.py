@@ -7,10 +7,15 @@ import socket
 import threading
 import time
 from collections.abc import Callable, Iterator
+from argparse import Namespace
 from contextlib import contextmanager
 
 import zenoh
 
+from uvsitl.config import load_config
+from uvsitl.zenoh_telemetry import ZenohTelemetry, resolve_settings
+
+SYSID = 7
 WAIT_S = 10.0  # generous: behaviour, not timing, is what the tests check
 
 
@@ -83,3 +88,23 @@ def wait_until(predicate: Callable[[], bool], timeout: float = WAIT_S, period: f
     while not (ok := predicate()) and time.monotonic() < deadline:
         time.sleep(period)
     return ok
+
+
+
+def snapshot(t: float) -> dict:
+    """A synthetic autopilot snapshot at simulated time t (a steady 0.5 m/s descent)."""
+    return {"time_s": t, "depth_m": 0.5 * t, "velocity_mps": 0.5, "accel_mps2": 0.0, "thrust_n": 30.0,
+            "z_d_m": 0.5 * t, "v_d_mps": 0.5, "a_d_mps2": 0.0, "s_mps": 0.0, "mode": "GUIDED", "armed": True,
+            "target_depth_m": 10.0, "energy_j": 12.0 * t, "battery_remaining_pct": 99.0,
+            "battery_voltage_v": 16.0, "failsafe": None}
+
+
+def make(*overrides: str, args: Namespace | None = None, instance: int = 0) -> ZenohTelemetry:
+    """A ZenohTelemetry listening on a free loopback port (unless overrides say otherwise)."""
+    config = load_config(None, [f"zenoh.listen=[{free_endpoint()}]", *overrides])
+    return ZenohTelemetry(resolve_settings(config, args, instance, SYSID))
+
+
+def wait_matched(zt: ZenohTelemetry, kind: str = "telemetry") -> None:
+    """Wait until the subscriber's declaration reached the vehicle, so no sample is published into the void."""
+    assert wait_until(lambda: zt._publishers[kind].matching_status.matching)

@@ -16,7 +16,6 @@ import queue
 import re
 import threading
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import zenoh
