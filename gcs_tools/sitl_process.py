@@ -1,4 +1,4 @@
-"""Start a real `uvsitl run` on a free loopback port, wait for its ready line, and stop it cleanly.
+"""Start a real `uvsitl run` on a free loopback port (it binds port 0), wait for its ready line, and stop it cleanly.
 
 Shared by the pytest fixtures and the demo so both drive the same process a user would start.
 """
@@ -8,7 +8,6 @@ from __future__ import annotations
 import os
 import queue
 import signal
-import socket
 import subprocess
 import sys
 import threading
@@ -23,13 +22,6 @@ READY_PREFIX = "uvsitl ready:"
 
 class SitlStartError(UvsitlError):
     """The SITL process exited or stayed silent before printing its ready line."""
-
-
-def free_udp_port(host: str = "127.0.0.1") -> int:
-    """A UDP port nobody is bound to right now on host (the OS picks it by binding port 0)."""
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
-        sock.bind((host, 0))
-        return sock.getsockname()[1]
 
 
 def parse_ready_line(line: str) -> dict[str, str]:
@@ -67,8 +59,8 @@ class SitlProcess:
     """
 
     def __init__(self, args: Sequence[str] = (), speedup: float = 10.0, tlog: str | Path | None = None,
-                 ready_timeout_s: float = 30.0, port: int | None = None):
-        self.argv = sitl_command(port or free_udp_port(), speedup, args, tlog)
+                 ready_timeout_s: float = 30.0, port: int = 0):
+        self.argv = sitl_command(port, speedup, args, tlog)
         self.ready_timeout_s = ready_timeout_s
         self.speedup = speedup
         self.ready: dict[str, str] = {}

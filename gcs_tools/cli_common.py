@@ -1,0 +1,33 @@
+"""What every `uvgcs` subcommand shares: the connection options and one-line checks of numeric arguments."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from firmware_sim.errors import UvsitlError
+from gcs_tools.vehicle import DEFAULT_URL, Vehicle
+
+
+def add_connection_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--connect", default=DEFAULT_URL, metavar="URL",
+                   help=f"pymavlink URL of the vehicle (default {DEFAULT_URL}, where uvsitl run listens)")
+    p.add_argument("--wait", default="10", metavar="S", help="seconds to wait for the vehicle's heartbeat (default 10)")
+
+
+def connect(args: argparse.Namespace) -> Vehicle:
+    """A Vehicle on --connect, heartbeat seen within --wait seconds."""
+    return Vehicle(args.connect, heartbeat_timeout_s=number(args.wait, "--wait", minimum=0.0, strict=True))
+
+
+def number(text: str, name: str, minimum: float | None = None, strict: bool = False) -> float:
+    """A finite float from a command-line argument, at least (or, strict, above) minimum; else UvsitlError."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise UvsitlError(f"{name} {text!r}: expected a number") from None
+    if not math.isfinite(value):
+        raise UvsitlError(f"{name} {text!r}: must be finite")
+    if minimum is not None and (value <= minimum if strict else value < minimum):
+        raise UvsitlError(f"{name} {text!r}: must be {'>' if strict else '>='} {minimum:g}")
+    return value

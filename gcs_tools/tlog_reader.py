@@ -1,0 +1,66 @@
+"""Read a MAVLink telemetry log (.tlog: `uvsitl run --tlog`, MAVProxy, QGroundControl) into depth-axis series."""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from firmware_sim.errors import UvsitlError
+from gcs_tools.telemetry import TelemetrySeries
+from gcs_tools.vehicle import StatusText, mavlink2, mavutil, mode_name
+
+
+class TlogError(UvsitlError):
+    """A tlog that is missing, unreadable or holds no MAVLink from a vehicle."""
+
+
+@dataclass
+class TlogContents:
+    """What a tlog says about the depth axis: series, STATUSTEXTs, mode changes and message counts."""
+
+    series: TelemetrySeries = field(default_factory=TelemetrySeries)
+    statustexts: list[StatusText] = field(default_factory=list)
+    modes: list[tuple[float | None, str, bool]] = field(default_factory=list)  # (time s, mode, armed) changes
+    counts: Counter = field(default_factory=Counter)
+    sysid: int | None = None
+
+
+def _is_vehicle_heartbeat(msg) -> bool:
+    return msg.type != mavlink2.MAV_TYPE_GCS and msg.autopilot != mavlink2.MAV_AUTOPILOT_INVALID
+
+
+def read_tlog(path: str | Path) -> TlogContents:
+    """Parse every frame of a tlog; the vehicle is the first system that sends a vehicle HEARTBEAT."""
+    if not Path(path).is_file():
+        raise TlogError(f"{path}: no such tlog file")
+    try:
+        log = mavutil.mavlink_connection(str(path), dialect="ardupilotmega", notimestamps=False)
+    except (OSError, ValueError) as exc:
+        raise TlogError(f"{path}: cannot open tlog: {exc}") from None
+    out = TlogContents()
+    try:
+        while (msg := log.recv_match()) is not None:
+            kind = msg.get_type()
+            if kind == "BAD_DATA":
+                continue
+            if out.sysid is None and kind == "HEARTBEAT" and _is_vehicle_heartbeat(msg):
+                out.sysid = msg.get_srcSystem()
+            if out.sysid is None:
+                continue
+            if msg.get_srcSystem() != out.sysid:
+                out.series.feed_goal(msg)
+                continue
+            out.counts[kind] += 1
+            out.series.feed(msg)
+            if kind == "STATUSTEXT":
+                out.statustexts.append(StatusText(out.series.time_s, msg.severity, msg.text))
+            elif kind == "HEARTBEAT" and msg.get_srcComponent() == mavlink2.MAV_COMP_ID_AUTOPILOT1:
+                state = (mode_name(msg.custom_mode), bool(msg.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED))
+                if not out.modes or out.modes[-1][1:] != state:
+                    out.modes.append((out.series.time_s, *state))
+    finally:
+        log.close()
+    if out.sysid is None:
+        raise TlogError(f"{path}: no vehicle HEARTBEAT in the log (not a MAVLink tlog?)")
+    return out
