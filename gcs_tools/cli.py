@@ -10,6 +10,8 @@ from uvsitl.cli import run_cli
 # subcommand -> module providing add_arguments(parser) and run(args, config) -> int (config is None)
 COMMANDS: dict[str, str] = {
     "zenoh-echo": "gcs_tools.zenoh_echo",
+    "dive": "gcs_tools.dive_cmd", "mission": "gcs_tools.mission_cmd", "monitor": "gcs_tools.monitor_cmd",
+    "params": "gcs_tools.params_cmd", "log": "gcs_tools.log_cmd",
 }
 
 
