@@ -239,7 +239,7 @@ class ZenohTelemetry:
         self._lost_link = False
         self._dropped = 0
         self._closed = False
-        self._queue: queue.Queue = queue.Queue(maxsize=QUEUE_SIZE)
+        self._queue: queue.SimpleQueue = queue.SimpleQueue()  # C-level put: the cheapest hand-off
         try:
             self._session = zenoh.open(zenoh_config(settings))
         except zenoh.ZError as exc:
@@ -308,10 +308,7 @@ class ZenohTelemetry:
             if self._closed:
                 return
             self._closed = True
-        try:
-            self._queue.put(_STOP, timeout=CLOSE_TIMEOUT_S)
-        except queue.Full:
-            log.warning("zenoh: publisher queue still full after %.0f s at close", CLOSE_TIMEOUT_S)
+        self._queue.put(_STOP)
         self._worker.join(CLOSE_TIMEOUT_S)
         if self._worker.is_alive():
             log.warning("zenoh: publisher thread did not finish within %.0f s; closing anyway", CLOSE_TIMEOUT_S)
@@ -330,10 +327,10 @@ class ZenohTelemetry:
     def _enqueue(self, kind: str, item: Any) -> None:
         if self._closed:
             return
-        try:
-            self._queue.put_nowait((kind, item))
-        except queue.Full:
+        if self._queue.qsize() >= QUEUE_SIZE:
             self._dropped += 1
+        else:
+            self._queue.put((kind, item))
 
     def _run_worker(self) -> None:
         """Publisher thread: serialise and put every queued sample, in order, until _STOP."""
