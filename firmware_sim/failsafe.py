@@ -1,0 +1,155 @@
+"""Failsafes as ArduSub runs them (ArduSub/failsafe.cpp): GCS heartbeat, pilot input, depth limit, battery, sensor.
+
+Pure decisions on simulated time: FailsafeMonitor says what tripped and which action to take; the
+autopilot applies the action (disarm, mode change) and announces it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+# FS_GCS_ENABLE (ArduSub defines.h): what to do when the GCS heartbeat is lost
+FS_GCS_DISABLED, FS_GCS_WARN_ONLY, FS_GCS_DISARM, FS_GCS_HOLD, FS_GCS_SURFACE = range(5)
+# FS_PILOT_INPUT: 0 disabled, 1 warn only, 2 disarm
+FS_PILOT_INPUT_DISABLED, FS_PILOT_INPUT_WARN, FS_PILOT_INPUT_DISARM = range(3)
+# BATT_FS_LOW_ACT / BATT_FS_CRT_ACT (Sub's Failsafe_Action): 0 none, 1 warn, 2 disarm, 3 surface
+BATT_ACTION_NONE, BATT_ACTION_WARN, BATT_ACTION_DISARM, BATT_ACTION_SURFACE = range(4)
+GCS_WARN_PERIOD_S = 30.0
+
+# Actions the autopilot knows how to apply.
+WARN, DISARM, HOLD, SURFACE, NEUTRAL, MANUAL = "warn", "disarm", "hold", "surface", "neutral", "manual"
+
+
+@dataclass(frozen=True)
+class FailsafeConfig:
+    """Defaults of the failsafe parameters (ArduSub names in the comments)."""
+
+    gcs_enable: int = FS_GCS_DISARM          # FS_GCS_ENABLE
+    gcs_timeout_s: float = 5.0               # FS_GCS_TIMEOUT
+    gcs_sysid: int = 255                     # SYSID_MYGCS: whose heartbeat counts
+    pilot_input: int = FS_PILOT_INPUT_WARN   # FS_PILOT_INPUT
+    pilot_timeout_s: float = 3.0             # FS_PILOT_TIMEOUT
+    leak_enable: int = 1                     # FS_LEAK_ENABLE (no leak sensor is simulated)
+    batt_low_mah: float = 0.0                # BATT_LOW_MAH (0: off)
+    batt_low_act: int = BATT_ACTION_NONE     # BATT_FS_LOW_ACT
+    batt_crt_mah: float = 0.0                # BATT_CRT_MAH (0: off)
+    batt_crt_act: int = BATT_ACTION_NONE     # BATT_FS_CRT_ACT
+
+
+@dataclass(frozen=True)
+class Trip:
+    """One failsafe firing: its kind, the action to apply and the STATUSTEXT (severity as MAV_SEVERITY name)."""
+
+    kind: str
+    action: str
+    text: str
+    severity: str = "CRITICAL"
+
+
+@dataclass(slots=True)
+class FailsafeInputs:
+    """What the monitor looks at (SI units, simulated seconds); the autopilot updates one instance in place."""
+
+    now_s: float = 0.0
+    armed: bool = False
+    depth_m: float = 0.0
+    depth_healthy: bool = True
+    remaining_mah: float = math.inf
+    voltage_v: float = 0.0
+    consumed_mah: float = 0.0
+
+
+_GCS_ACTIONS = {FS_GCS_WARN_ONLY: WARN, FS_GCS_DISARM: DISARM, FS_GCS_HOLD: HOLD, FS_GCS_SURFACE: SURFACE}
+_BATT_ACTIONS = {BATT_ACTION_NONE: WARN, BATT_ACTION_WARN: WARN, BATT_ACTION_DISARM: DISARM,
+                 BATT_ACTION_SURFACE: SURFACE}
+
+
+class FailsafeMonitor:
+    """Latches ArduSub's failsafe flags; `active` (any set) makes HEARTBEAT.system_status CRITICAL."""
+
+    def __init__(self) -> None:
+        self.active: set[str] = set()
+        self.gcs_last_seen_s: float | None = None
+        self.pilot_last_seen_s: float | None = None
+        self._gcs_last_warn_s = -math.inf
+
+    def gcs_heartbeat(self, now_s: float) -> None:
+        """A heartbeat from our GCS (SYSID_MYGCS) arrived."""
+        self.gcs_last_seen_s = now_s
+
+    def pilot_input(self, now_s: float) -> None:
+        """A MANUAL_CONTROL from our GCS arrived."""
+        self.pilot_last_seen_s = now_s
+
+    def check(self, x: FailsafeInputs, p: dict[str, float]) -> list[Trip]:
+        """Every failsafe that fires now, given the parameter values p (by name); ArduSub runs these at 3-10 Hz."""
+        trips: list[Trip] = []
+        self._check_gcs(x, p, trips)
+        self._check_pilot(x, p, trips)
+        self._check_sensor(x, trips)
+        self._check_depth(x, p, trips)
+        self._check_battery(x, p, trips)
+        return trips
+
+    def _check_gcs(self, x: FailsafeInputs, p: dict[str, float], trips: list[Trip]) -> None:
+        enable = int(p["FS_GCS_ENABLE"])
+        if enable == FS_GCS_DISABLED or self.gcs_last_seen_s is None:
+            self.active.discard("gcs")
+            return
+        if x.now_s - self.gcs_last_seen_s < p["FS_GCS_TIMEOUT"]:
+            self.active.discard("gcs")
+            return
+        if x.now_s - self._gcs_last_warn_s > GCS_WARN_PERIOD_S:
+            self._gcs_last_warn_s = x.now_s
+            trips.append(Trip("gcs_warning", WARN, f"MYGCS: {int(p['SYSID_MYGCS'])}, heartbeat lost", "WARNING"))
+        if "gcs" in self.active or not x.armed:
+            return
+        self.active.add("gcs")
+        action = _GCS_ACTIONS[enable]
+        trips.append(Trip("gcs", action, f"GCS failsafe: {action}"))
+
+    def _check_pilot(self, x: FailsafeInputs, p: dict[str, float], trips: list[Trip]) -> None:
+        mode = int(p["FS_PILOT_INPUT"])
+        if mode == FS_PILOT_INPUT_DISABLED or self.pilot_last_seen_s is None:
+            self.active.discard("pilot_input")
+            return
+        if x.now_s - self.pilot_last_seen_s < p["FS_PILOT_TIMEOUT"]:
+            self.active.discard("pilot_input")
+            return
+        if "pilot_input" in self.active:
+            return
+        self.active.add("pilot_input")
+        trips.append(Trip("pilot_input", DISARM if mode == FS_PILOT_INPUT_DISARM else NEUTRAL, "Lost manual control"))
+
+    def _check_sensor(self, x: FailsafeInputs, trips: list[Trip]) -> None:
+        if x.depth_healthy:
+            self.active.discard("sensor")
+            return
+        if "sensor" in self.active:
+            return
+        self.active.add("sensor")
+        trips.append(Trip("sensor", MANUAL, "Depth sensor error!"))
+
+    def _check_depth(self, x: FailsafeInputs, p: dict[str, float], trips: list[Trip]) -> None:
+        limit = p["FS_DEPTH_MAX"]
+        if x.depth_m <= limit:
+            self.active.discard("depth")
+            return
+        if "depth" in self.active or not x.armed:
+            return
+        self.active.add("depth")
+        trips.append(Trip("depth", SURFACE, f"Depth limit {limit:g} m exceeded: surfacing"))
+
+    def _check_battery(self, x: FailsafeInputs, p: dict[str, float], trips: list[Trip]) -> None:
+        if "battery_critical" in self.active:
+            return
+        for kind, level, mah_key, act_key in (("battery_critical", "critical", "BATT_CRT_MAH", "BATT_FS_CRT_ACT"),
+                                              ("battery_low", "low", "BATT_LOW_MAH", "BATT_FS_LOW_ACT")):
+            threshold = p[mah_key]
+            if kind in self.active or threshold <= 0.0 or x.remaining_mah >= threshold or not x.armed:
+                continue
+            self.active.add(kind)
+            trips.append(Trip(kind, _BATT_ACTIONS[int(p[act_key])],
+                              f"Battery 1 is {level} {x.voltage_v:.2f}V used {x.consumed_mah:.0f} mAh"))
+            return

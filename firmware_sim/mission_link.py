@@ -1,0 +1,66 @@
+"""The autopilot's side of missions: routes MISSION_* messages to the store and runs its executor in AUTO.
+
+firmware_sim.mission (the mission engineer's) owns the protocol and the item semantics; this adapter
+connects it to the autopilot's modes, clock, events and outgoing queue.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from firmware_sim.mission import MissionCommand, MissionStore
+
+_SEVERITY_NAMES = {e: v.name.removeprefix("MAV_SEVERITY_") for e, v in mavlink2.enums["MAV_SEVERITY"].items()}
+
+
+class MissionLink:
+    """The mission store (item 0 is home) and its executor, started or resumed on entering AUTO."""
+
+    def __init__(self, stored: list[dict] | None, max_depth_m: float, event: Callable[..., None]) -> None:
+        self.store = MissionStore(max_depth_m)
+        if stored:
+            self.store.load_items(stored)
+        self._event = event
+
+    def handle(self, msg, link: int, now_s: float) -> list | None:
+        """Replies to a mission message, or None if the store does not take it (not a mission message,
+        or a MISSION_ITEM with current=2/3: a guided goto, for the autopilot)."""
+        return self.store.handle(msg, link, now_s)
+
+    def has_mission(self) -> bool:
+        """ArduSub's AUTO needs home plus at least one command."""
+        return len(self.store.items) >= 2
+
+    def set_max_depth(self, depth_m: float) -> None:
+        self.store.max_depth_m = depth_m
+
+    def enter_auto(self, now_s: float) -> None:
+        """Start the mission, or resume it where it stopped (ArduSub's MIS_RESTART = 0)."""
+        self.store.executor.resume(now_s)
+
+    def leave_auto(self) -> None:
+        self.store.executor.stop()
+
+    def update(self, now_s: float, depth_m: float, arrived: bool) -> MissionCommand | None:
+        return self.store.executor.update(now_s, depth_m, arrived)
+
+    def drain_outgoing(self, now_s: float) -> list[tuple[object, int | None]]:
+        """Upload retries for their link, and the executor's reports (with their events) for every link."""
+        out: list[tuple[object, int | None]] = list(self.store.tick(now_s))
+        for msg in self.store.executor.drain_messages():
+            out.append((msg, None))
+            if msg.get_type() == "STATUSTEXT":
+                self._event("mission", msg.text, _SEVERITY_NAMES.get(msg.severity, "INFO"))
+            elif msg.get_type() == "MISSION_ITEM_REACHED":
+                self._event("mission", f"Mission item {msg.seq} reached", "INFO", seq=msg.seq)
+        return out
+
+    def current(self) -> tuple[int, int, int]:
+        """MISSION_CURRENT's seq, total and mission_state."""
+        s = self.store
+        return s.current_seq, s.total, s.mission_state
+
+    def items(self) -> list[dict]:
+        return self.store.to_dicts()

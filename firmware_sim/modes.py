@@ -1,0 +1,54 @@
+"""ArduSub flight modes: numbers (ArduSub/mode.h), names as ground stations show them, HEARTBEAT base_mode bits."""
+
+from __future__ import annotations
+
+import math
+from enum import IntEnum
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+
+class Mode(IntEnum):
+    """ArduSub's custom_mode numbers."""
+
+    STABILIZE = 0
+    ACRO = 1
+    ALT_HOLD = 2
+    AUTO = 3
+    GUIDED = 4
+    CIRCLE = 7
+    SURFACE = 9
+    POSHOLD = 16
+    MANUAL = 19
+    MOTOR_DETECT = 20
+    SURFTRAK = 21
+
+
+# The modes this depth-only vehicle flies; the others exist in ArduSub but need sensors it lacks.
+SUPPORTED: frozenset[Mode] = frozenset({Mode.MANUAL, Mode.STABILIZE, Mode.ALT_HOLD, Mode.AUTO, Mode.GUIDED,
+                                        Mode.SURFACE})
+# Modes whose depth the autopilot controls (plan + SMC); MANUAL and STABILIZE pass the pilot's throttle through.
+DEPTH_CONTROLLED: frozenset[Mode] = frozenset({Mode.ALT_HOLD, Mode.AUTO, Mode.GUIDED, Mode.SURFACE})
+_GUIDED_FLAG_MODES = frozenset({Mode.AUTO, Mode.GUIDED, Mode.CIRCLE, Mode.POSHOLD})
+_BASE = (mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mavlink2.MAV_MODE_FLAG_STABILIZE_ENABLED
+         | mavlink2.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED)
+
+
+def base_mode(mode: Mode, armed: bool) -> int:
+    """HEARTBEAT.base_mode as GCS_MAVLINK_Sub::base_mode builds it: 81, + GUIDED_ENABLED, + SAFETY_ARMED."""
+    bits = _BASE
+    if mode in _GUIDED_FLAG_MODES:
+        bits |= mavlink2.MAV_MODE_FLAG_GUIDED_ENABLED
+    if armed:
+        bits |= mavlink2.MAV_MODE_FLAG_SAFETY_ARMED
+    return bits
+
+
+def mode_from_number(value: float) -> Mode | None:
+    """The Mode for a custom_mode number (a float from a command parameter), or None if ArduSub has none."""
+    if not math.isfinite(value) or value != int(value):
+        return None
+    try:
+        return Mode(int(value))
+    except ValueError:
+        return None

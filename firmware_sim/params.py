@@ -1,0 +1,175 @@
+"""The parameter table: ArduPilot-style names, defaults from FirmwareConfig, limits, and PARAM_* replies.
+
+Integer parameters travel as MAV_PARAM_TYPE_INT32 with the value cast to float, as ArduPilot does
+(MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST); the rest as REAL32.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from firmware_sim.model import ControllerConfig, PlannerConfig, ThrustConfig, VehicleModel
+from firmware_sim.streams import GROUPS
+
+if TYPE_CHECKING:
+    from firmware_sim.autopilot import FirmwareConfig
+
+PLANNERS = ("eet", "time-optimal")   # EET_PLANNER 0, 1
+SWITCHES = ("sat", "sign")           # SMC_SWITCH 0, 1
+NOMINAL_CELL_V = 3.7                 # V, Li-ion cell, for BATT_CAPACITY from the configured Wh
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One parameter: name (<= 16 chars), default, inclusive limits, integer or float, what it means.
+
+    read_only: fixed by the process that runs the firmware (e.g. SYSID_THISMAV comes from --sysid).
+    """
+
+    name: str
+    default: float
+    min: float
+    max: float
+    integer: bool
+    doc: str
+    read_only: bool = False
+
+
+def param_specs(cfg: FirmwareConfig) -> tuple[ParamSpec, ...]:
+    """Every parameter the firmware has, defaults from cfg, in index order (sorted by name as ArduPilot lists)."""
+    v, t, c, pl, fs = cfg.vehicle, cfg.thrust, cfg.controller, cfg.planner, cfg.failsafe
+    capacity_mah = cfg.battery_wh / (cfg.battery_cells * NOMINAL_CELL_V) * 1000.0
+    specs = [
+        ParamSpec("SYSID_THISMAV", cfg.sysid, 1, 255, True, "MAVLink system id (the SITL's --sysid)", True),
+        ParamSpec("SYSID_MYGCS", fs.gcs_sysid, 1, 255, True, "system id of the GCS whose heartbeat counts"),
+        ParamSpec("SMC_LAMBDA", c.lam, 1e-3, 100.0, False, "1/s, sliding surface slope (Eq. 38)"),
+        ParamSpec("SMC_PHI", c.phi, 1e-4, 10.0, False, "m/s, boundary layer of sat(s/phi) (Eq. 47)"),
+        ParamSpec("SMC_ETA", c.eta, 1e-6, 10.0, False, "m/s^2, sliding condition margin (Eq. 46)"),
+        ParamSpec("SMC_SWITCH", SWITCHES.index(c.switch), 0, 1, True, "0 sat (Eq. 47), 1 sign (Eq. 45)"),
+        ParamSpec("EET_XI", pl.xi, 0.5, 0.9999, False, "acceleration ends at xi v_m (Eq. 26)"),
+        ParamSpec("EET_U1", t.u1_n, -1000.0, 1000.0, False, "N, braking thrust of a descent"),
+        ParamSpec("EET_U2", t.u2_n, -1000.0, 1000.0, False, "N, cruise thrust of a descent"),
+        ParamSpec("EET_CONT", int(pl.continuous), 0, 1, True, "1: cruise at xi v_m (no velocity step)"),
+        ParamSpec("EET_PLANNER", PLANNERS.index(pl.kind), 0, 1, True, "0 EET, 1 time-optimal"),
+        ParamSpec("THR_MIN", t.min_n, -1000.0, 0.0, False, "N, lower thrust bound (up)"),
+        ParamSpec("THR_MAX", t.max_n, 0.0, 1000.0, False, "N, upper thrust bound (down)"),
+        ParamSpec("VEH_A", v.A, 0.1, 1e5, False, "kg, mass plus added mass A^"),
+        ParamSpec("VEH_C", v.C, 1e-3, 1e5, False, "kg/m, quadratic drag C^"),
+        ParamSpec("VEH_N", v.N, -1000.0, 1000.0, False, "N, net buoyancy N^ (> 0 floats)"),
+        ParamSpec("VEH_DA", v.dA, 0.0, 1e5, False, "kg, bound on |A - A^|"),
+        ParamSpec("VEH_DC", v.dC, 0.0, 1e5, False, "kg/m, bound on |C - C^|"),
+        ParamSpec("VEH_DN", v.dN, 0.0, 1000.0, False, "N, bound on |N - N^|"),
+        ParamSpec("VEH_D", v.d, 0.0, 1000.0, False, "N, bound on the disturbance"),
+        ParamSpec("FS_GCS_ENABLE", fs.gcs_enable, 0, 4, True, "GCS loss: 0 off, 1 warn, 2 disarm, 3 depth hold, 4 surface"),
+        ParamSpec("FS_GCS_TIMEOUT", fs.gcs_timeout_s, 0.1, 120.0, False, "s, GCS heartbeat timeout"),
+        ParamSpec("FS_PILOT_INPUT", fs.pilot_input, 0, 2, True, "pilot input loss: 0 off, 1 warn, 2 disarm"),
+        ParamSpec("FS_PILOT_TIMEOUT", fs.pilot_timeout_s, 0.1, 3.0, False, "s, pilot input timeout"),
+        ParamSpec("FS_LEAK_ENABLE", fs.leak_enable, 0, 2, True, "leak: 0 off, 1 warn, 2 surface (no leak sensor)"),
+        ParamSpec("FS_DEPTH_MAX", pl.max_depth_m, 0.1, pl.max_depth_m, False,
+                  "m, deepest goal accepted; deeper while armed surfaces"),
+        ParamSpec("SURFACE_DEPTH", -cfg.surface_depth_m * 100.0, -100.0, 0.0, False, "cm, at the surface above this"),
+        ParamSpec("BATT_CAPACITY", round(capacity_mah), 0, 1e6, True, "mAh, battery capacity"),
+        ParamSpec("BATT_LOW_MAH", fs.batt_low_mah, 0, 1e6, True, "mAh remaining that is low (0 off)"),
+        ParamSpec("BATT_CRT_MAH", fs.batt_crt_mah, 0, 1e6, True, "mAh remaining that is critical (0 off)"),
+        ParamSpec("BATT_FS_LOW_ACT", fs.batt_low_act, 0, 3, True, "low battery: 0 none, 1 warn, 2 disarm, 3 surface"),
+        ParamSpec("BATT_FS_CRT_ACT", fs.batt_crt_act, 0, 3, True, "critical battery: as BATT_FS_LOW_ACT"),
+    ]
+    specs += [ParamSpec("SR0_" + g.param, getattr(cfg.streams, g.param), 0, 400, True, "Hz, stream group rate")
+              for g in GROUPS]
+    return tuple(sorted(specs, key=lambda s: s.name))
+
+
+# Checks across parameters: (check on all values, message when it fails)
+CROSS_CHECKS: tuple[tuple[Callable[[Mapping[str, float]], bool], str], ...] = (
+    (lambda p: p["THR_MIN"] < p["THR_MAX"], "THR_MIN must be below THR_MAX"),
+    (lambda p: p["THR_MIN"] <= p["EET_U1"] <= p["THR_MAX"], "EET_U1 must lie within THR_MIN..THR_MAX"),
+    (lambda p: p["THR_MIN"] <= p["EET_U2"] <= p["THR_MAX"], "EET_U2 must lie within THR_MIN..THR_MAX"),
+    (lambda p: p["EET_U2"] > p["VEH_N"], "EET_U2 must exceed VEH_N to descend"),
+    (lambda p: p["EET_U1"] < p["VEH_N"], "EET_U1 must be below VEH_N to ascend"),
+)
+
+
+class ParamTable:
+    """Current values by name with their specs; PARAM_VALUE messages; changes to persist."""
+
+    def __init__(self, specs: tuple[ParamSpec, ...]) -> None:
+        self.specs = {s.name: s for s in specs}
+        self.names = tuple(s.name for s in specs)
+        self._index = {name: i for i, name in enumerate(self.names)}
+        self.values: dict[str, float] = {s.name: float(s.default) for s in specs}
+        self._changed: dict[str, float] = {}
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+    def problem(self, name: str, value: float) -> str | None:
+        """Why setting name to value is refused, or None if it is fine."""
+        spec = self.specs.get(name)
+        if spec is None:
+            return f"Unknown parameter {name}"
+        if spec.read_only and value != self.values[name]:
+            return f"{name} is read-only"
+        if not math.isfinite(value):
+            return f"{name}: not a finite number"
+        if spec.integer and value != round(value):
+            return f"{name}: must be an integer"
+        if not spec.min <= value <= spec.max:
+            return f"{name}: {value:g} outside {spec.min:g}..{spec.max:g}"
+        candidate = {**self.values, name: float(value)}
+        for check, message in CROSS_CHECKS:
+            if not check(candidate):
+                return message
+        return None
+
+    def set(self, name: str, value: float, persist: bool = True) -> None:
+        """Store an accepted value; persist marks it for drain_changed."""
+        self.values[name] = float(value)
+        if persist:
+            self._changed[name] = float(value)
+
+    def restore(self, stored: Mapping[str, float]) -> list[str]:
+        """Apply stored values at boot; returns one problem line per value refused (kept at its default)."""
+        problems = []
+        for name, value in stored.items():
+            issue = self.problem(name, float(value))
+            if issue is None:
+                self.values[name] = float(value)
+            else:
+                problems.append(issue)
+        return problems
+
+    def drain_changed(self) -> dict[str, float]:
+        """Values set since the last call (to persist)."""
+        out, self._changed = self._changed, {}
+        return out
+
+    def index_of(self, name: str) -> int | None:
+        return self._index.get(name)
+
+    def value_message(self, name: str) -> mavlink2.MAVLink_param_value_message:
+        """PARAM_VALUE for name with param_count / param_index of the whole table."""
+        spec = self.specs[name]
+        ptype = mavlink2.MAV_PARAM_TYPE_INT32 if spec.integer else mavlink2.MAV_PARAM_TYPE_REAL32
+        return mavlink2.MAVLink_param_value_message(name.encode(), self.values[name], ptype, len(self.names),
+                                                    self._index[name])
+
+    def vehicle(self) -> VehicleModel:
+        p = self.values
+        return VehicleModel(p["VEH_A"], p["VEH_C"], p["VEH_N"], p["VEH_DA"], p["VEH_DC"], p["VEH_DN"], p["VEH_D"])
+
+    def thrust(self) -> ThrustConfig:
+        p = self.values
+        return ThrustConfig(p["EET_U1"], p["EET_U2"], p["THR_MIN"], p["THR_MAX"])
+
+    def controller(self) -> ControllerConfig:
+        p = self.values
+        return ControllerConfig(p["SMC_LAMBDA"], p["SMC_PHI"], p["SMC_ETA"], SWITCHES[int(p["SMC_SWITCH"])])
+
+    def planner(self) -> PlannerConfig:
+        p = self.values
+        return PlannerConfig(PLANNERS[int(p["EET_PLANNER"])], p["EET_XI"], bool(p["EET_CONT"]), p["FS_DEPTH_MAX"])

@@ -1,0 +1,210 @@
+"""Telemetry messages built from the vehicle state, with ArduSub's signs and units (REFERENCE.md section 4).
+
+Depth z is positive down: altitudes are -z (GLOBAL_POSITION_INT mm, VFR_HUD m), NED z is +z.
+Each builder returns a tuple of pymavlink messages; BUILDERS maps a message id to its builder.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from firmware_sim.modes import Mode, base_mode
+
+UINT16_MAX = 65535
+INT16_MAX = 32767
+PWM_NEUTRAL = 1500
+PWM_SPAN = 400
+FIRST_VERTICAL_SERVO = 5   # BlueROV2: motors 5 and 6 (and 7, 8 on the heavy frame) push vertically
+_SENSORS = (mavlink2.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE | mavlink2.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
+            | mavlink2.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | mavlink2.MAV_SYS_STATUS_SENSOR_BATTERY)
+# Position targets carry z, vz, az only: ignore x, y, vx, vy, ax, ay, yaw, yaw rate.
+TARGET_TYPE_MASK = (mavlink2.POSITION_TARGET_TYPEMASK_X_IGNORE | mavlink2.POSITION_TARGET_TYPEMASK_Y_IGNORE
+                    | mavlink2.POSITION_TARGET_TYPEMASK_VX_IGNORE | mavlink2.POSITION_TARGET_TYPEMASK_VY_IGNORE
+                    | mavlink2.POSITION_TARGET_TYPEMASK_AX_IGNORE | mavlink2.POSITION_TARGET_TYPEMASK_AY_IGNORE
+                    | mavlink2.POSITION_TARGET_TYPEMASK_YAW_IGNORE | mavlink2.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE)
+
+
+@dataclass(slots=True)
+class VehicleState:
+    """Latest state the streams report, updated in place every autopilot tick (SI units)."""
+
+    time_s: float = 0.0
+    depth_m: float = 0.0
+    velocity_mps: float = 0.0
+    accel_mps2: float = 0.0
+    pressure_pa: float = 101325.0
+    temperature_c: float = 15.0
+    depth_healthy: bool = True
+    thrust_n: float = 0.0
+    thrust_min_n: float = -100.0
+    thrust_max_n: float = 100.0
+    thrusters: int = 2
+    s_mps: float = 0.0
+    z_d_m: float = math.nan
+    v_d_mps: float = 0.0
+    a_d_mps2: float = 0.0
+    target_depth_m: float = math.nan
+    mode: Mode = Mode.MANUAL
+    armed: bool = False
+    critical: bool = False
+    energy_j: float = 0.0
+    consumed_mah: float = 0.0
+    current_a: float = 0.0
+    voltage_v: float = 0.0
+    remaining_pct: float = 100.0
+    pilot_z: int = 500
+    mission_seq: int = 0
+    mission_total: int = 0
+    mission_state: int = mavlink2.MISSION_STATE_NO_MISSION
+
+    @property
+    def time_boot_ms(self) -> int:
+        return int(self.time_s * 1000.0)
+
+    @property
+    def system_status(self) -> int:
+        """STANDBY disarmed, ACTIVE armed, CRITICAL in any failsafe (GCS_MAVLINK_Sub::vehicle_system_status)."""
+        if self.critical:
+            return mavlink2.MAV_STATE_CRITICAL
+        return mavlink2.MAV_STATE_ACTIVE if self.armed else mavlink2.MAV_STATE_STANDBY
+
+
+def thrust_fraction(st: VehicleState) -> float:
+    """Thrust as a fraction of its bound in its direction, -1 (full up) .. +1 (full down)."""
+    u = st.thrust_n
+    if u >= 0.0:
+        return u / st.thrust_max_n if st.thrust_max_n > 0.0 else 0.0
+    return -u / st.thrust_min_n if st.thrust_min_n < 0.0 else 0.0
+
+
+def thrust_pwm(st: VehicleState) -> int:
+    """The vertical thrusters' PWM: 1500 neutral, +-400 over the thrust range (positive pushes down)."""
+    return int(round(PWM_NEUTRAL + PWM_SPAN * thrust_fraction(st)))
+
+
+def _ref_depth(st: VehicleState) -> float:
+    return st.depth_m if math.isnan(st.z_d_m) else st.z_d_m
+
+
+def heartbeat(st: VehicleState) -> tuple:
+    return (mavlink2.MAVLink_heartbeat_message(mavlink2.MAV_TYPE_SUBMARINE, mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA,
+                                               base_mode(st.mode, st.armed), int(st.mode), st.system_status, 3),)
+
+
+def sys_status(st: VehicleState) -> tuple:
+    health = _SENSORS if st.depth_healthy else _SENSORS & ~mavlink2.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+    return (mavlink2.MAVLink_sys_status_message(_SENSORS, _SENSORS, health, 0, int(st.voltage_v * 1000.0),
+                                                int(st.current_a * 100.0), int(st.remaining_pct),
+                                                0, 0, 0, 0, 0, 0),)
+
+
+def battery_status(st: VehicleState) -> tuple:
+    voltages = (min(int(st.voltage_v * 1000.0), UINT16_MAX - 1),) + (UINT16_MAX,) * 9
+    return (mavlink2.MAVLink_battery_status_message(0, mavlink2.MAV_BATTERY_FUNCTION_ALL, mavlink2.MAV_BATTERY_TYPE_LION,
+                                                    INT16_MAX, voltages, int(st.current_a * 100.0),
+                                                    int(st.consumed_mah), int(st.energy_j / 100.0),
+                                                    int(st.remaining_pct)),)
+
+
+def system_time(st: VehicleState) -> tuple:
+    return (mavlink2.MAVLink_system_time_message(0, st.time_boot_ms),)
+
+
+def global_position_int(st: VehicleState) -> tuple:
+    alt_mm = int(round(-st.depth_m * 1000.0))
+    return (mavlink2.MAVLink_global_position_int_message(st.time_boot_ms, 0, 0, alt_mm, alt_mm, 0, 0,
+                                                         int(round(st.velocity_mps * 100.0)), 0),)
+
+
+def local_position_ned(st: VehicleState) -> tuple:
+    return (mavlink2.MAVLink_local_position_ned_message(st.time_boot_ms, 0.0, 0.0, st.depth_m, 0.0, 0.0,
+                                                        st.velocity_mps),)
+
+
+def vfr_hud(st: VehicleState) -> tuple:
+    throttle = int(round(50.0 - 50.0 * thrust_fraction(st)))   # ArduSub: 50 % neutral, above climbs
+    return (mavlink2.MAVLink_vfr_hud_message(0.0, 0.0, 0, throttle, -st.depth_m, -st.velocity_mps),)
+
+
+def attitude(st: VehicleState) -> tuple:
+    return (mavlink2.MAVLink_attitude_message(st.time_boot_ms, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),)
+
+
+def ahrs2(st: VehicleState) -> tuple:
+    return (mavlink2.MAVLink_ahrs2_message(0.0, 0.0, 0.0, -st.depth_m, 0, 0),)
+
+
+def scaled_pressure2(st: VehicleState) -> tuple:
+    return (mavlink2.MAVLink_scaled_pressure2_message(st.time_boot_ms, st.pressure_pa / 100.0, 0.0,
+                                                      int(round(st.temperature_c * 100.0))),)
+
+
+def servo_output_raw(st: VehicleState) -> tuple:
+    servos = [PWM_NEUTRAL] * 16
+    pwm = thrust_pwm(st) if st.armed else PWM_NEUTRAL
+    for i in range(FIRST_VERTICAL_SERVO - 1, min(FIRST_VERTICAL_SERVO - 1 + st.thrusters, 16)):
+        servos[i] = pwm
+    return (mavlink2.MAVLink_servo_output_raw_message(int(st.time_s * 1e6) & 0xFFFFFFFF, 0, *servos),)
+
+
+def rc_channels(st: VehicleState) -> tuple:
+    chans = [PWM_NEUTRAL] * 8 + [0] * 10
+    chans[2] = PWM_NEUTRAL + int(round((st.pilot_z - 500) * 0.8))   # ArduSub: z 0..1000 -> throttle 1100..1900
+    return (mavlink2.MAVLink_rc_channels_message(st.time_boot_ms, 8, *chans, 255),)
+
+
+def position_target_global_int(st: VehicleState) -> tuple:
+    return (mavlink2.MAVLink_position_target_global_int_message(
+        st.time_boot_ms, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, TARGET_TYPE_MASK, 0, 0, -_ref_depth(st),
+        0.0, 0.0, st.v_d_mps, 0.0, 0.0, st.a_d_mps2, 0.0, 0.0),)
+
+
+def position_target_local_ned(st: VehicleState) -> tuple:
+    return (mavlink2.MAVLink_position_target_local_ned_message(
+        st.time_boot_ms, mavlink2.MAV_FRAME_LOCAL_NED, TARGET_TYPE_MASK, 0.0, 0.0, _ref_depth(st),
+        0.0, 0.0, st.v_d_mps, 0.0, 0.0, st.a_d_mps2, 0.0, 0.0),)
+
+
+def nav_controller_output(st: VehicleState) -> tuple:
+    """alt_error = altitude target - altitude = depth - reference depth (m); wp_dist to the goal depth."""
+    goal = st.depth_m if math.isnan(st.target_depth_m) else st.target_depth_m
+    wp_dist = min(int(round(abs(goal - st.depth_m))), UINT16_MAX)
+    return (mavlink2.MAVLink_nav_controller_output_message(0.0, 0.0, 0, 0, wp_dist, st.depth_m - _ref_depth(st),
+                                                           0.0, 0.0),)
+
+
+def named_value_float(st: VehicleState) -> tuple:
+    """What MAVLink has no field for: sliding variable s (m/s), thrust U (N), energy used (J)."""
+    t = st.time_boot_ms
+    return (mavlink2.MAVLink_named_value_float_message(t, b"SMC_S", st.s_mps),
+            mavlink2.MAVLink_named_value_float_message(t, b"THRUST_N", st.thrust_n),
+            mavlink2.MAVLink_named_value_float_message(t, b"ENERGY_J", st.energy_j))
+
+
+def mission_current(st: VehicleState) -> tuple:
+    return (mavlink2.MAVLink_mission_current_message(st.mission_seq, st.mission_total, st.mission_state),)
+
+
+BUILDERS: dict[int, Callable[[VehicleState], tuple]] = {
+    mavlink2.MAVLINK_MSG_ID_HEARTBEAT: heartbeat,
+    mavlink2.MAVLINK_MSG_ID_SYS_STATUS: sys_status,
+    mavlink2.MAVLINK_MSG_ID_BATTERY_STATUS: battery_status,
+    mavlink2.MAVLINK_MSG_ID_SYSTEM_TIME: system_time,
+    mavlink2.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: global_position_int,
+    mavlink2.MAVLINK_MSG_ID_LOCAL_POSITION_NED: local_position_ned,
+    mavlink2.MAVLINK_MSG_ID_VFR_HUD: vfr_hud,
+    mavlink2.MAVLINK_MSG_ID_ATTITUDE: attitude,
+    mavlink2.MAVLINK_MSG_ID_AHRS2: ahrs2,
+    mavlink2.MAVLINK_MSG_ID_SCALED_PRESSURE2: scaled_pressure2,
+    mavlink2.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: servo_output_raw,
+    mavlink2.MAVLINK_MSG_ID_RC_CHANNELS: rc_channels,
+    mavlink2.MAVLINK_MSG_ID_POSITION_TARGET_GLOBAL_INT: position_target_global_int,
+    mavlink2.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: position_target_local_ned,
+    mavlink2.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT: nav_controller_output,
+    mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT: named_value_float,
+    mavlink2.MAVLINK_MSG_ID_MISSION_CURRENT: mission_current,
+}
