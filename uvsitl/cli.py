@@ -15,6 +15,7 @@ COMMANDS: dict[str, str] = {
     "simulate": "uvsitl.simulate_cmd",
     "compare": "uvsitl.compare_cmd",
     "design": "uvsitl.design_cmd",
+    "montecarlo": "uvsitl.montecarlo_cmd",
     "run": "uvsitl.run_cmd",
 }
 

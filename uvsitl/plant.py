@@ -18,9 +18,11 @@ from firmware_sim.model import VehicleModel
 class PlantParams:
     """True plant coefficients and the time-varying uncertainty.
 
-    A (kg), C (kg/m), N (N) are the nominal values; the plant uses A (1 + a sin(2|z'| t)) and
-    C (1 + a sin(2|z'| t)) (Eqs. 48-49), N unchanged (Eq. 50), and the disturbance
-    D = disturbance_n sin(omega t + phase) (Eq. 51) plus a steady current_n (N, positive down).
+    A (kg), C (kg/m), N (N) are the nominal values; the plant uses A (1 + a sin(2|z'| t + wobble_phase)) and
+    C (1 + a_c sin(2|z'| t + wobble_phase)) (Eqs. 48-49, one sine; a_c None means a_c = a), N unchanged
+    (Eq. 50), and the disturbance D = disturbance_n sin(omega t + phase) (Eq. 51) plus a steady current_n
+    (N, positive down).
+    Any field may be a numpy array (one element per vehicle) for Monte-Carlo batches.
     """
 
     A: float = 89.0
@@ -31,6 +33,8 @@ class PlantParams:
     omega: float = 2.0
     phase: float = math.pi
     current_n: float = 0.0
+    a_c: float | None = None
+    wobble_phase: float = 0.0
 
     @classmethod
     def nominal(cls, vehicle: VehicleModel, **kw: float) -> PlantParams:
@@ -46,9 +50,10 @@ def disturbance(t: np.ndarray | float, p: PlantParams) -> np.ndarray | float:
 def acceleration(t: np.ndarray | float, v: np.ndarray | float, thrust_n: np.ndarray | float,
                  p: PlantParams) -> np.ndarray | float:
     """z'' (m/s^2) from Eq. 37 with quadratic drag and the Eqs. 48-51 variations."""
-    if p.a:
-        wobble = 1.0 + p.a * np.sin(2.0 * np.abs(v) * t)
-        a_coef, c_coef = p.A * wobble, p.C * wobble
+    a_c = p.a if p.a_c is None else p.a_c
+    if isinstance(p.a, np.ndarray) or isinstance(a_c, np.ndarray) or p.a or a_c:
+        wobble = np.sin(2.0 * np.abs(v) * t + p.wobble_phase)
+        a_coef, c_coef = p.A * (1.0 + p.a * wobble), p.C * (1.0 + a_c * wobble)
     else:
         a_coef, c_coef = p.A, p.C
     return (thrust_n + disturbance(t, p) - c_coef * v * np.abs(v) - p.N) / a_coef

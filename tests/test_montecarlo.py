@@ -1,0 +1,146 @@
+"""The vectorised Monte-Carlo engine against the scalar closed loop, run for run, and its command line."""
+
+import dataclasses
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import uvsitl.montecarlo as mc
+from firmware_sim.planner import plan
+from uvsitl.plant import PlantParams
+from uvsitl.simulate import simulate
+
+DT = 0.002
+TOL_M = 0.02
+
+
+def scalar_outcome(result, thrust):
+    """The engine's per-run figures, computed from one scalar simulate() result."""
+    return {
+        "arrival_time_s": result.arrival_time(TOL_M),
+        "peak_depth_error_m": float(np.max(np.abs(result.z - result.z_d))),
+        "peak_thrust_n": float(np.max(np.abs(result.thrust))),
+        "energy_j": float(result.energy_j[-1]),
+        "saturated": bool(np.any((result.thrust <= thrust.min_n) | (result.thrust >= thrust.max_n))),
+    }
+
+
+def setup(config, target=2.0, max_thrust=None):
+    vehicle, ctrl, power = config.vehicle(), config.controller(), config.power()
+    thrust = config.thrust() if max_thrust is None else dataclasses.replace(config.thrust(), max_n=max_thrust)
+    traj = plan(0.0, 0.0, target, vehicle, thrust, config.planner())
+    return traj, vehicle, ctrl, thrust, power
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_every_run_agrees_with_the_scalar_simulation(config, monkeypatch, workers):
+    # thrust max 52 N: some runs saturate, some do not, so both branches are compared
+    monkeypatch.setattr(mc, "CHUNK_RUNS", 2)  # several chunks, shared by the threads
+    traj, vehicle, ctrl, thrust, power = setup(config, max_thrust=52.0)
+    plants = mc.draw_plants(np.random.default_rng(7), 5, vehicle, 0.75, 5.0)
+    duration = traj.duration + 1.0
+    batch = mc.fly(traj, vehicle, ctrl, thrust, power, plants, DT, duration, TOL_M, workers=workers)
+    saturated = set()
+    for i in range(5):
+        single = mc.plant_of_run(plants, i)
+        assert isinstance(single.a, float) and single.a_c == plants.a_c[i]
+        expected = scalar_outcome(simulate(traj, vehicle, ctrl, thrust, power, single, DT, duration), thrust)
+        for name, value in expected.items():
+            got = getattr(batch, name)[i]
+            if name == "saturated":
+                assert got == value
+                saturated.add(value)
+            else:
+                assert (math.isnan(got) and math.isnan(value)) or math.isclose(got, value, rel_tol=1e-9,
+                                                                               abs_tol=1e-9), (name, i, got, value)
+    assert saturated == {True, False}
+    assert np.any(np.isfinite(batch.arrival_time_s))
+
+
+def test_draws_stay_within_their_bounds(config):
+    plants = mc.draw_plants(np.random.default_rng(3), 2000, config.vehicle(), 0.3, 4.0)
+    assert mc.batch_size(plants) == 2000
+    assert np.all((plants.a >= 0) & (plants.a <= 0.3)) and np.all(np.abs(plants.a_c) <= 0.3)
+    assert np.any(plants.a_c < 0) and np.any(plants.a_c > 0)
+    assert np.all((plants.disturbance_n >= 0) & (plants.disturbance_n <= 4.0))
+    for phase in (plants.phase, plants.wobble_phase):
+        assert np.all((phase >= 0) & (phase < 2 * math.pi)) and np.ptp(phase) > 6.0
+
+
+def test_a_nominal_batch_is_the_nominal_run_everywhere(config):
+    traj, vehicle, ctrl, thrust, power = setup(config)
+    plants = mc.draw_plants(np.random.default_rng(0), 6, vehicle, 0.0, 0.0)
+    duration = traj.duration + 1.0
+    summary = mc.summarise(mc.fly(traj, vehicle, ctrl, thrust, power, plants, DT, duration, TOL_M))
+    nominal = scalar_outcome(simulate(traj, vehicle, ctrl, thrust, power, PlantParams.nominal(vehicle), DT,
+                                      duration), thrust)
+    for name in mc.METRICS:
+        values = list(summary[name].values())
+        assert all(math.isclose(v, nominal[name], rel_tol=1e-9, abs_tol=1e-12) for v in values), name
+    assert summary["within_thrust_bounds"] == 1.0 and summary["not_arrived"] == 0
+
+
+def test_percentiles_are_ordered_and_plausible(config):
+    traj, vehicle, ctrl, thrust, power = setup(config)
+    plants = mc.draw_plants(np.random.default_rng(1), 40, vehicle, 0.75, 5.0)
+    outcomes = mc.fly(traj, vehicle, ctrl, thrust, power, plants, DT, traj.duration + 2.0, TOL_M)
+    summary = mc.summarise(outcomes)
+    for name in mc.METRICS:
+        p = summary[name]
+        assert p["p5"] <= p["p50"] <= p["p95"] <= p["max"], name
+        assert p["p5"] < p["max"], name  # the draws really differ
+    assert 0.0 <= summary["within_thrust_bounds"] <= 1.0
+    assert abs(summary["arrival_time_s"]["p50"] - traj.t_end) < 2.0
+    assert summary["peak_thrust_n"]["p50"] >= thrust.u2_n
+
+
+def test_never_arrived_runs_are_counted_not_percentiled():
+    values = np.array([1.0, math.nan, 3.0])
+    assert mc.percentiles(values) == pytest.approx({"p5": 1.1, "p50": 2.0, "p95": 2.9, "max": 3.0})
+    assert mc.percentiles(np.array([math.nan]))["max"] is None
+
+
+def uvsitl(*args):
+    return subprocess.run([sys.executable, "-m", "uvsitl.cli", "montecarlo", *args], capture_output=True,
+                          text=True, timeout=120)
+
+
+def run_json(*args):
+    out = uvsitl("--target", "2", "--dt", "0.005", "--json", *args)
+    assert out.returncode == 0, out.stderr
+    return json.loads(out.stdout)
+
+
+def test_cli_json_plot_and_seed(tmp_path):
+    png = tmp_path / "hist.png"
+    first = run_json("--runs", "30", "--seed", "5", "--uncertainty", "0.5", "--plot", str(png))
+    for key in ("runs", "seed", "uncertainty", "disturbance_n", "planned_arrival_s", "within_thrust_bounds",
+                "not_arrived", "vehicle_steps_per_s", *mc.METRICS):
+        assert key in first, key
+    for name in mc.METRICS:
+        assert set(first[name]) == {"p5", "p50", "p95", "max"}
+    assert first["runs"] == 30 and first["uncertainty"] == 0.5 and first["disturbance_n"] == 5.0
+    assert png.stat().st_size > 10_000
+    again = run_json("--runs", "30", "--seed", "5", "--uncertainty", "0.5")
+    other = run_json("--runs", "30", "--seed", "6", "--uncertainty", "0.5")
+    assert all(again[name] == first[name] for name in mc.METRICS)
+    assert other["energy_j"] != first["energy_j"]
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--target", "2", "--runs", "0"], "--runs: must be at least 1"),
+    (["--target", "2", "--runs", "-4"], "--runs: must be at least 1"),
+    (["--target", "nan", "--runs", "3"], "--target: must be finite"),
+    (["--target", "2", "--runs", "3", "--uncertainty", "1.5"], "must be in [0, 1)"),
+    (["--target", "500", "--runs", "3"], "outside [0, 100] m"),
+])
+def test_bad_input_is_one_line_and_exit_2(args, message):
+    out = uvsitl(*args)
+    assert out.returncode == 2
+    assert "Traceback" not in out.stderr and out.stdout == ""
+    last = out.stderr.strip().splitlines()[-1]  # argparse prints its usage above; the error is one line
+    assert message in last and last.startswith("uvsitl")

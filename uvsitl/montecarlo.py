@@ -1,0 +1,157 @@
+"""Vectorised Monte-Carlo of closed-loop dives: N random plants flown at once, one array op a step for all.
+
+Every run flies the same plan with the same controller (designed for the nominal vehicle, Eqs. 38-47);
+only the plant differs. A run's draw (Eqs. 48-51 with random amplitudes and phases) is a PlantParams,
+so any single run can be replayed with uvsitl.simulate.simulate and gives the same numbers.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from firmware_sim.energy import PowerModel
+from firmware_sim.model import ControllerConfig, ThrustConfig, VehicleModel
+from firmware_sim.smc import smc_step
+from firmware_sim.trajectory import Trajectory
+from uvsitl.plant import PlantParams, rk4_step
+
+PERCENTILES = (("p5", 5.0), ("p50", 50.0), ("p95", 95.0))
+METRICS = ("arrival_time_s", "peak_depth_error_m", "peak_thrust_n", "energy_j")
+CHUNK_RUNS = 4096  # runs flown together: large enough to hide the interpreter, small enough for the cache
+
+
+def draw_plants(rng: np.random.Generator, runs: int, vehicle: VehicleModel, a_bound: float,
+                d_bound_n: float, omega: float = 2.0) -> PlantParams:
+    """runs random plants as one PlantParams of (runs,) arrays (Eqs. 48-51).
+
+    A's amplitude is drawn in [0, a_bound] and C's separately in [-a_bound, a_bound] (so C may vary
+    with or against A), the phase of their common sine and of the disturbance in [0, 2 pi) rad, the
+    disturbance amplitude in [0, d_bound_n] N; A, C, N are the vehicle's estimates.
+    """
+    return PlantParams(
+        A=vehicle.A, C=vehicle.C, N=vehicle.N,
+        a=rng.uniform(0.0, a_bound, runs),
+        a_c=rng.uniform(-a_bound, a_bound, runs),
+        wobble_phase=rng.uniform(0.0, 2.0 * math.pi, runs),
+        disturbance_n=rng.uniform(0.0, d_bound_n, runs),
+        phase=rng.uniform(0.0, 2.0 * math.pi, runs),
+        omega=omega,
+    )
+
+
+def plant_of_run(plants: PlantParams, i: int) -> PlantParams:
+    """The scalar plant of run i of a batch, to replay it with uvsitl.simulate.simulate."""
+    def pick(value: object) -> object:
+        return float(value[i]) if isinstance(value, np.ndarray) else value
+
+    return PlantParams(**{f.name: pick(getattr(plants, f.name)) for f in fields(PlantParams)})
+
+
+def batch_slice(plants: PlantParams, part: slice) -> PlantParams:
+    """The runs in part of a batch, as a smaller batch."""
+    def cut(value: object) -> object:
+        return value[part] if isinstance(value, np.ndarray) else value
+
+    return PlantParams(**{f.name: cut(getattr(plants, f.name)) for f in fields(PlantParams)})
+
+
+def batch_size(plants: PlantParams) -> int:
+    """Number of runs in a batch (1 for a scalar plant)."""
+    shapes = [np.shape(getattr(plants, f.name)) for f in fields(PlantParams) if getattr(plants, f.name) is not None]
+    return int(np.prod(np.broadcast_shapes(*shapes)))
+
+
+@dataclass(frozen=True)
+class Outcomes:
+    """Per-run results, arrays of shape (runs,), SI units, defined as in uvsitl.simulate.SimResult.summary.
+
+    arrival_time_s: first time after which |z - target| stays within the tolerance (nan: never);
+    peak_depth_error_m: max |z - z_d|; peak_thrust_n: max |U|; energy_j: electrical energy of the run;
+    saturated: True where the commanded thrust ever reached a bound.
+    """
+
+    arrival_time_s: np.ndarray
+    peak_depth_error_m: np.ndarray
+    peak_thrust_n: np.ndarray
+    energy_j: np.ndarray
+    saturated: np.ndarray
+
+
+def fly(traj: Trajectory, vehicle: VehicleModel, ctrl: ControllerConfig, thrust: ThrustConfig,
+        power: PowerModel, plants: PlantParams, dt: float, duration: float, tolerance_m: float,
+        progress: Callable[[float], None] | None = None, workers: int = 1) -> Outcomes:
+    """Fly traj with every plant of the batch for duration s at step dt s, as simulate() does run by run.
+
+    The runs go in chunks of CHUNK_RUNS (their arrays stay in cache), shared by workers threads
+    (numpy releases the GIL inside its array loops); progress gets the fraction done (0..1).
+    """
+    runs = batch_size(plants)
+    steps = int(round(duration / dt)) + 1
+    t = traj.t_start + dt * np.arange(steps)
+    reference = (t, *traj.sample(t))
+    chunks = [slice(start, min(start + CHUNK_RUNS, runs)) for start in range(0, runs, CHUNK_RUNS)]
+    done = [0.0] * len(chunks)
+
+    def flown(i: int) -> Outcomes:
+        def report(fraction: float) -> None:
+            done[i] = fraction
+            if progress is not None:
+                progress(sum(done) / len(chunks))
+
+        return _fly_chunk(traj, reference, vehicle, ctrl, thrust, power, batch_slice(plants, chunks[i]), dt,
+                          tolerance_m, report)
+
+    with ThreadPoolExecutor(max(1, min(workers, len(chunks)))) as pool:
+        results = list(pool.map(flown, range(len(chunks))))
+    return Outcomes(*(np.concatenate([getattr(r, f.name) for r in results]) for f in fields(Outcomes)))
+
+
+def _fly_chunk(traj: Trajectory, reference: tuple[np.ndarray, ...], vehicle: VehicleModel,
+               ctrl: ControllerConfig, thrust: ThrustConfig, power: PowerModel, plants: PlantParams, dt: float,
+               tolerance_m: float, report: Callable[[float], None]) -> Outcomes:
+    """The closed loop of uvsitl.simulate.simulate, one array op a step for all runs of the chunk."""
+    t, z_d, v_d, a_d = reference
+    runs, steps = batch_size(plants), t.size
+    z = np.full(runs, traj.segments[0].z_start)
+    v = np.full(runs, traj.segments[0].v_start)
+    peak_err = np.zeros(runs)
+    peak_u = np.zeros(runs)
+    power_sum = np.zeros(runs)
+    saturated = np.zeros(runs, dtype=bool)
+    last_outside = np.full(runs, -1)
+    report_every = max(1, steps // 100)
+    for k in range(steps):
+        u = smc_step(z, v, z_d[k], v_d[k], a_d[k], vehicle, ctrl, thrust).thrust_n
+        np.maximum(peak_err, np.abs(z - z_d[k]), out=peak_err)
+        np.maximum(peak_u, np.abs(u), out=peak_u)
+        power_sum += power.power_w(u)
+        saturated |= (u <= thrust.min_n) | (u >= thrust.max_n)
+        last_outside[np.abs(z - traj.z_target) > tolerance_m] = k
+        z, v = rk4_step(t[k], z, v, u, dt, plants)
+        if (k + 1) % report_every == 0:
+            report((k + 1) / steps)
+    after = np.minimum(last_outside + 1, steps - 1)
+    arrival = np.where(last_outside + 1 < steps, t[after], math.nan)
+    return Outcomes(arrival, peak_err, peak_u, power_sum * dt, saturated)
+
+
+def percentiles(values: np.ndarray) -> dict[str, float | None]:
+    """p5, p50, p95 and max of the finite values (None when there are none)."""
+    finite = values[np.isfinite(values)]
+    if finite.size == 0:
+        return {name: None for name, _ in PERCENTILES} | {"max": None}
+    out = {name: float(np.percentile(finite, q)) for name, q in PERCENTILES}
+    return out | {"max": float(np.max(finite))}
+
+
+def summarise(outcomes: Outcomes) -> dict:
+    """Percentiles of each metric, the share of runs never saturated and the count that never arrived."""
+    out: dict = {name: percentiles(getattr(outcomes, name)) for name in METRICS}
+    out["within_thrust_bounds"] = float(np.mean(~outcomes.saturated))
+    out["not_arrived"] = int(np.count_nonzero(~np.isfinite(outcomes.arrival_time_s)))
+    return out
