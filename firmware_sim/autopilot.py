@@ -8,7 +8,9 @@ mode_*.cpp, failsafe.cpp, GCS_Common.cpp); REFERENCE.md section 4 has the conven
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
@@ -88,6 +90,26 @@ class FirmwareConfig:
     depth_sensor: DepthSensorConfig = field(default_factory=DepthSensorConfig)
     arrival_tolerance_m: float = 0.1
     surface_depth_m: float = 0.1
+
+
+def firmware_settings(sections: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
+    """FirmwareConfig keyword arguments from the `failsafe`, `streams`, `autopilot` and `sensors` config sections.
+
+    The caller adds vehicle, thrust, controller, planner, power, battery_wh and sysid; the hydrostatics
+    come from the same `sensors` section the simulated sensor uses, so pressure converts back exactly.
+    """
+    f, a, s = sections["failsafe"], sections["autopilot"], sections["sensors"]
+    return {
+        "failsafe": FailsafeConfig(f["gcs_enable"], f["gcs_timeout"], f["gcs_sysid"], f["pilot_input"],
+                                   f["pilot_timeout"], f["leak_enable"], f["batt_low_mah"], f["batt_low_act"],
+                                   f["batt_crt_mah"], f["batt_crt_act"]),
+        "streams": StreamRates(**{g.param: sections["streams"][g.param.lower()] for g in GROUPS}),
+        "depth_sensor": DepthSensorConfig(s["water_density"], s["gravity"], s["atmosphere_pa"],
+                                          a["velocity_filter_alpha"], a["accel_filter_tau"]),
+        "battery_cells": a["battery_cells"],
+        "arrival_tolerance_m": a["arrival_tolerance"],
+        "surface_depth_m": a["surface_depth"],
+    }
 
 
 @dataclass(frozen=True)

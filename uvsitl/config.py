@@ -86,6 +86,24 @@ RULES: dict[tuple[str, str], tuple[Callable[[Any], bool], str]] = {
     ("zenoh", "prefix"): (lambda x: bool(x) and not any(c in x for c in "*$?#"), "a key expression without wildcards"),
     ("zenoh", "rate_hz"): (lambda x: 0 < x <= 1000, "in (0, 1000] Hz"),
     ("zenoh", "connect_timeout_s"): (_positive, "> 0"),
+    ("failsafe", "gcs_enable"): (lambda x: 0 <= x <= 4, "in 0..4"),
+    ("failsafe", "gcs_timeout"): (lambda x: 0.1 <= x <= 120, "in [0.1, 120] s"),
+    ("failsafe", "gcs_sysid"): (lambda x: 1 <= x <= 255, "in 1..255"),
+    ("failsafe", "pilot_input"): (lambda x: 0 <= x <= 2, "in 0..2"),
+    ("failsafe", "pilot_timeout"): (lambda x: 0.1 <= x <= 3, "in [0.1, 3] s"),
+    ("failsafe", "leak_enable"): (lambda x: 0 <= x <= 2, "in 0..2"),
+    ("failsafe", "batt_low_mah"): (_non_negative, ">= 0"),
+    ("failsafe", "batt_low_act"): (lambda x: 0 <= x <= 3, "in 0..3"),
+    ("failsafe", "batt_crt_mah"): (_non_negative, ">= 0"),
+    ("failsafe", "batt_crt_act"): (lambda x: 0 <= x <= 3, "in 0..3"),
+    **{("streams", k): (lambda x: 0 <= x <= 400 and x == int(x), "a whole number of Hz in [0, 400]")
+       for k in ("raw_sens", "ext_stat", "rc_chan", "raw_ctrl", "position", "extra1", "extra2", "extra3",
+                 "params", "adsb")},
+    ("autopilot", "battery_cells"): (lambda x: 1 <= x <= 24, "in 1..24"),
+    ("autopilot", "arrival_tolerance"): (_positive, "> 0"),
+    ("autopilot", "surface_depth"): (lambda x: 0 <= x <= 1, "in [0, 1] m"),
+    ("autopilot", "velocity_filter_alpha"): (lambda x: 0 < x < 1, "in (0, 1)"),
+    ("autopilot", "accel_filter_tau"): (_positive, "> 0"),
 }
 
 # Checks across keys: (keys it concerns, check on the whole config, message)
