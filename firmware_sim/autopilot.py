@@ -462,8 +462,10 @@ class Autopilot:
                 and abs(st.depth_m - st.target_depth_m) <= self.config.arrival_tolerance_m:
             self._arrived = True
             late = t - self._plan.t_end
-            self._announce("arrival", f"Arrived at {st.depth_m:.2f} m ({late:+.1f} s vs plan)", "INFO",
-                           depth_m=st.depth_m, target_depth_m=st.target_depth_m, planned_arrival_s=self._plan.t_end)
+            if self._plan.plan != "hold":
+                self._announce("arrival", f"Arrived at {st.depth_m:.2f} m ({late:+.1f} s vs plan)", "INFO",
+                               depth_m=st.depth_m, target_depth_m=st.target_depth_m,
+                               planned_arrival_s=self._plan.t_end)
         if st.mode == Mode.SURFACE and self._arrived \
                 and st.depth_m < -self.params.values["SURFACE_DEPTH"] / 100.0:
             self._set_mode(Mode.ALT_HOLD, "surface complete")
