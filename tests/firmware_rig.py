@@ -46,6 +46,7 @@ class Rig:
         self.sent: list[tuple[object, int | None]] = []
         self.events: list[dict] = []
         self.trace: list[tuple[float, float, float, float]] = []   # (t, z, v, thrust)
+        self._drain()
 
     # ---- messages ----------------------------------------------------------------------------------------
 
