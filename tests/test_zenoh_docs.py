@@ -8,21 +8,8 @@ import subprocess
 import sys
 import threading
 import time
-from pathlib import Path
 
-from zenoh_support import SYSID, make, snapshot, wait_matched, wait_until
-
-DOC = Path(__file__).resolve().parents[1] / "docs" / "zenoh.md"
-
-
-def documented_fields() -> set[str]:
-    """The first-column names (`name`) of every table row in docs/zenoh.md."""
-    names = set()
-    for line in DOC.read_text(encoding="utf-8").splitlines():
-        m = re.match(r"^\| (`[^|]+`) \|", line)
-        if m:
-            names.update(re.findall(r"`([^`]+)`", m.group(1)))
-    return names
+from zenoh_support import DOC, SYSID, documented_fields, make, snapshot, wait_matched, wait_until
 
 
 def test_every_telemetry_field_is_documented():

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import json
+import re
 import socket
 import threading
 import time
-from collections.abc import Callable, Iterator
 from argparse import Namespace
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from pathlib import Path
 
 import zenoh
 
@@ -108,3 +110,16 @@ def make(*overrides: str, args: Namespace | None = None, instance: int = 0) -> Z
 def wait_matched(zt: ZenohTelemetry, kind: str = "telemetry") -> None:
     """Wait until the subscriber's declaration reached the vehicle, so no sample is published into the void."""
     assert wait_until(lambda: zt._publishers[kind].matching_status.matching)
+
+
+DOC = Path(__file__).resolve().parents[1] / "docs" / "zenoh.md"
+
+
+def documented_fields() -> set[str]:
+    """The first-column names (`name`) of every table row in docs/zenoh.md."""
+    names = set()
+    for line in DOC.read_text(encoding="utf-8").splitlines():
+        m = re.match(r"^\| (`[^|]+`) \|", line)
+        if m:
+            names.update(re.findall(r"`([^`]+)`", m.group(1)))
+    return names
