@@ -20,16 +20,16 @@ from gcs_tools.vehicle import CommandRefused, StatusText, Vehicle, depth_state
 # Vehicle-time rates (Hz) the plots and progress need; a vehicle that refuses one keeps its default.
 STREAM_RATES_HZ = {"GLOBAL_POSITION_INT": 10.0, "POSITION_TARGET_GLOBAL_INT": 10.0, "NAMED_VALUE_FLOAT": 10.0,
                    "BATTERY_STATUS": 2.0}
-# A plan announcement such as "EET plan I: 12.0 m, arrive in 14.3 s"
-_PLANNED = re.compile(r"\bplan\b.*?\b(?:arriv\w*|eta)\b\D*?(\d+(?:\.\d+)?)\s*s\b", re.IGNORECASE)
+# uvsitl's plan announcement, "Plan 12.00 m: arrive in 13.4 s"
+_PLANNED = re.compile(r"\bplan\s+(-?\d+(?:\.\d+)?)\s*m\b.*?\barriv\w*\b\D*?(\d+(?:\.\d+)?)\s*s\b", re.IGNORECASE)
 
 
-def planned_travel_s(texts: Sequence[StatusText]) -> float | None:
-    """The travel time (s) of the latest plan the vehicle announced in texts (None if it announced none)."""
-    for status in reversed(texts):
+def find_plan(texts: Sequence[StatusText], goal_m: float) -> tuple[int, float] | None:
+    """(index in texts, planned travel s) of the first plan announced for goal_m; None if there is none."""
+    for index, status in enumerate(texts):
         match = _PLANNED.search(status.text)
-        if match:
-            return float(match.group(1))
+        if match and abs(float(match.group(1)) - goal_m) < 0.01:
+            return index, float(match.group(2))
     return None
 
 
@@ -59,12 +59,13 @@ def fly_guided_step(vehicle: Vehicle, series: TelemetrySeries, step: MissionStep
     vehicle.goto_depth(step.depth_m)
     series.add("goal_m", start_s, step.depth_m)
     try:
-        arrival = vehicle.wait_arrival(step.depth_m, timeout_s, step.tolerance_m, progress)
+        vehicle.wait_arrival(step.depth_m, timeout_s, step.tolerance_m, progress)
     finally:
         progress.close()
     vehicle.wait_time(step.hold_s, timeout_s)
-    return step_result(series, step.label, step.depth_m, start_s, vehicle.time_s, arrival.time_s,
-                       planned_travel_s(vehicle.texts_since(texts)))
+    plan = find_plan(vehicle.texts_since(texts), step.depth_m)
+    return step_result(series, step.label, step.depth_m, step.tolerance_m, start_s, vehicle.time_s,
+                       plan[1] if plan else None)
 
 
 def fly_guided(vehicle: Vehicle, series: TelemetrySeries, steps: Sequence[MissionStep], timeout_s: float,
@@ -79,7 +80,8 @@ def fly_auto(vehicle: Vehicle, series: TelemetrySeries, steps: Sequence[MissionS
              stream: TextIO = sys.stdout) -> list[StepResult]:
     """Upload the steps as a mission, arm, MISSION_START, and follow MISSION_ITEM_REACHED step by step.
 
-    Item i + 1 is step i (item 0 is home). A step ends hold_s after the vehicle reports it reached.
+    Item i + 1 is step i (item 0 is home). As in ArduPilot, MISSION_ITEM_REACHED comes once a waypoint's
+    hold is over, which ends its step; a surface step (NAV_LAND, no hold of its own) waits hold_s more.
     """
     vehicle.upload_mission(to_mission_items(list(steps)))
     vehicle.arm()
@@ -89,14 +91,10 @@ def fly_auto(vehicle: Vehicle, series: TelemetrySeries, steps: Sequence[MissionS
     for index, step in enumerate(steps, start=1):
         series.add("goal_m", start_s, step.depth_m)
         progress = _progress(step, index, vehicle, stream)
-        arrival_s: list[float] = []
 
-        def reached(msg, seq=index, step=step, progress=progress, arrival_s=arrival_s) -> bool:
+        def reached(msg, seq=index, progress=progress) -> bool:
             if msg.get_type() == "GLOBAL_POSITION_INT":
-                state = depth_state(msg)
-                progress(state)
-                if not arrival_s and abs(state.depth_m - step.depth_m) <= step.tolerance_m:
-                    arrival_s.append(state.time_s)
+                progress(depth_state(msg))
                 return False
             return msg.seq == seq
 
@@ -105,11 +103,11 @@ def fly_auto(vehicle: Vehicle, series: TelemetrySeries, steps: Sequence[MissionS
                              what=f"MISSION_ITEM_REACHED {index} ({step.label})")
         finally:
             progress.close()
-        reached_s = vehicle.time_s
-        vehicle.wait_time(step.hold_s, timeout_s)
+        if step.depth_m == 0.0:
+            vehicle.wait_time(step.hold_s, timeout_s)
         end_s = vehicle.time_s
-        results.append(step_result(series, step.label, step.depth_m, start_s, end_s,
-                                   arrival_s[0] if arrival_s else reached_s,
-                                   planned_travel_s(vehicle.texts_since(texts))))
-        start_s, texts = end_s, len(vehicle.statustexts)
+        plan = find_plan(vehicle.texts_since(texts), step.depth_m)  # the next plan may share this tick
+        results.append(step_result(series, step.label, step.depth_m, step.tolerance_m, start_s, end_s,
+                                   plan[1] if plan else None))
+        start_s, texts = end_s, (texts + plan[0] + 1 if plan else texts)
     return results

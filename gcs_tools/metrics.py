@@ -12,12 +12,14 @@ from gcs_tools.telemetry import TelemetrySeries
 
 @dataclass(frozen=True)
 class StepResult:
-    """One flown step, times in vehicle seconds. travel_s: goal to arrival (None: never arrived);
+    """One flown step, times in vehicle seconds. travel_s: goal to arrival, the time after which the
+    depth stays within tolerance_m of the goal (a settling time; None: not within it at the end);
     planned_s: the vehicle's planned travel time (None: it did not say); overshoot_m: furthest beyond the
     goal in the direction of travel; error_m: |depth - goal| at the end; energy_j: battery energy drawn."""
 
     label: str
     goal_m: float
+    tolerance_m: float
     start_s: float
     end_s: float
     travel_s: float | None
@@ -44,16 +46,26 @@ def overshoot_m(depths: np.ndarray, start_depth_m: float, goal_m: float) -> floa
     return max(0.0, float(np.max(direction * (depths - goal_m))))
 
 
-def step_result(series: TelemetrySeries, label: str, goal_m: float, start_s: float, end_s: float,
-                arrival_s: float | None, planned_s: float | None) -> StepResult:
+def settled_at(times: np.ndarray, depths: np.ndarray, goal_m: float, tolerance_m: float) -> float | None:
+    """The first time after which every depth stays within tolerance_m of goal_m (None if the last does not)."""
+    inside = np.abs(depths - goal_m) <= tolerance_m
+    if len(inside) == 0 or not inside[-1]:
+        return None
+    outside = np.flatnonzero(~inside)
+    return float(times[outside[-1] + 1] if len(outside) else times[0])
+
+
+def step_result(series: TelemetrySeries, label: str, goal_m: float, tolerance_m: float, start_s: float,
+                end_s: float, planned_s: float | None) -> StepResult:
     """Summarise the step flown between start_s and end_s (vehicle time) toward goal_m."""
-    _, depths = series.window("depth_m", start_s, end_s)
+    times, depths = series.window("depth_m", start_s, end_s)
+    arrival_s = settled_at(times, depths, goal_m, tolerance_m)
     start_depth = series.value_at("depth_m", start_s)
     start_depth = float(depths[0]) if start_depth is None and len(depths) else start_depth
     end_depth = series.value_at("depth_m", end_s)
     e0, e1 = series.value_at("energy_j", start_s), series.value_at("energy_j", end_s)
     return StepResult(
-        label=label, goal_m=goal_m, start_s=start_s, end_s=end_s,
+        label=label, goal_m=goal_m, tolerance_m=tolerance_m, start_s=start_s, end_s=end_s,
         travel_s=None if arrival_s is None else arrival_s - start_s,
         planned_s=planned_s,
         overshoot_m=overshoot_m(depths, goal_m if start_depth is None else start_depth, goal_m),

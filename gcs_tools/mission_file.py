@@ -5,7 +5,8 @@
       tolerance: 0.1  # m, how close counts as arrived (default 0.1)
     - surface: true   # back to 0 m (hold and tolerance allowed too)
 
-Steps become MAVLink mission items for AUTO (NAV_WAYPOINT, alt = -depth) or are flown one by one in GUIDED.
+Steps become MAVLink mission items for AUTO (NAV_WAYPOINT, alt = -depth; NAV_LAND to surface) or are
+flown one by one in GUIDED.
 """
 
 from __future__ import annotations
@@ -113,7 +114,14 @@ def load_mission(path: str | Path) -> list[MissionStep]:
     return parse_mission(text, str(path))
 
 
+def to_mission_item(step: MissionStep) -> MissionItem:
+    """The AUTO mission item of a step: NAV_WAYPOINT (param1 hold s, param2 acceptance m, alt -depth m),
+    or NAV_LAND to surface, since ArduSub reads a waypoint at alt 0 as "stay at the current depth"."""
+    if step.depth_m == 0.0:
+        return MissionItem(mavlink2.MAV_CMD_NAV_LAND)
+    return MissionItem(mavlink2.MAV_CMD_NAV_WAYPOINT, param1=step.hold_s, param2=step.tolerance_m, z=-step.depth_m)
+
+
 def to_mission_items(steps: list[MissionStep]) -> list[MissionItem]:
-    """AUTO mission items: one NAV_WAYPOINT per step (param1 hold s, param2 acceptance m, alt -depth m)."""
-    return [MissionItem(mavlink2.MAV_CMD_NAV_WAYPOINT, param1=step.hold_s, param2=step.tolerance_m,
-                        z=0.0 - step.depth_m) for step in steps]
+    """The AUTO mission of the steps, one item each."""
+    return [to_mission_item(step) for step in steps]

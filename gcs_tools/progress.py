@@ -54,7 +54,12 @@ class DepthProgress:
             print(render(self.label, self.start_m, self.goal_m, state), file=self.stream, flush=True)
 
     def close(self) -> None:
-        """Draw the final state and end the line on a TTY."""
-        if self.tty and self._last is not None:
-            self.stream.write("\r" + render(self.label, self.start_m, self.goal_m, self._last) + "\n")
+        """Draw the final state (ending the line on a TTY)."""
+        if self._last is None:
+            return
+        line = render(self.label, self.start_m, self.goal_m, self._last)
+        if self.tty:
+            self.stream.write("\r" + line + "\n")
             self.stream.flush()
+        elif self._decile < 10:
+            print(line, file=self.stream, flush=True)

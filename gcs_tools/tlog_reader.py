@@ -8,7 +8,7 @@ from pathlib import Path
 
 from firmware_sim.errors import UvsitlError
 from gcs_tools.telemetry import TelemetrySeries
-from gcs_tools.vehicle import StatusText, mavlink2, mavutil, mode_name
+from gcs_tools.vehicle import StatusText, is_vehicle_heartbeat, mavlink2, mavutil, mode_name
 
 
 class TlogError(UvsitlError):
@@ -26,10 +26,6 @@ class TlogContents:
     sysid: int | None = None
 
 
-def _is_vehicle_heartbeat(msg) -> bool:
-    return msg.type != mavlink2.MAV_TYPE_GCS and msg.autopilot != mavlink2.MAV_AUTOPILOT_INVALID
-
-
 def read_tlog(path: str | Path) -> TlogContents:
     """Parse every frame of a tlog; the vehicle is the first system that sends a vehicle HEARTBEAT."""
     if not Path(path).is_file():
@@ -44,7 +40,7 @@ def read_tlog(path: str | Path) -> TlogContents:
             kind = msg.get_type()
             if kind == "BAD_DATA":
                 continue
-            if out.sysid is None and kind == "HEARTBEAT" and _is_vehicle_heartbeat(msg):
+            if out.sysid is None and kind == "HEARTBEAT" and is_vehicle_heartbeat(msg):
                 out.sysid = msg.get_srcSystem()
             if out.sysid is None:
                 continue

@@ -1,14 +1,16 @@
 """A ground-station client of an ArduSub(-compatible) vehicle on pymavlink: uvsitl or a real sub.
 
-Messages are read in the caller's thread (every wait has a timeout and notices a lost link); a small
-background thread only sends the GCS heartbeat, which the vehicle needs to arm and to keep its GCS
-failsafe quiet. Depth is positive down here; MAVLink's altitude (-depth) appears only at the boundary.
+A receiver thread keeps the latest telemetry, the STATUSTEXTs and the link clock current and queues
+every message for the waits (each has a timeout and notices a lost link), which run in the caller's
+thread, as do the listeners; a heartbeat thread sends the GCS heartbeat the vehicle needs to arm and to
+keep its GCS failsafe quiet. Depth is positive down here; MAVLink's altitude (-depth) appears only at the boundary.
 """
 
 from __future__ import annotations
 
 import math
 import os
+import queue
 import threading
 import time
 from collections.abc import Callable, Iterable, Sequence
@@ -23,6 +25,7 @@ from firmware_sim.errors import UvsitlError  # noqa: E402
 
 DEFAULT_URL = "udpout:127.0.0.1:14551"
 FORCE_ARM_MAGIC = 21196
+INBOX_SIZE = 100_000  # queued messages kept while nobody waits (tens of seconds of a fast SITL)
 # ArduSub mode numbers (ArduSub/mode.h); pymavlink's mode_mapping_sub stops at MANUAL.
 ARDUSUB_MODES: dict[str, int] = {
     "STABILIZE": 0, "ACRO": 1, "ALT_HOLD": 2, "AUTO": 3, "GUIDED": 4, "CIRCLE": 7, "SURFACE": 9,
@@ -87,10 +90,14 @@ class DepthState:
 
 @dataclass(frozen=True)
 class MissionItem:
-    """One mission item in MISSION_ITEM_INT terms (x, y in degE7; z in m, altitude positive up)."""
+    """One mission item in MISSION_ITEM_INT terms (x, y in degE7; z in m, altitude positive up).
+
+    The frame is GLOBAL_RELATIVE_ALT (3) even in MISSION_ITEM_INT, as QGroundControl and MAVProxy send
+    it: ArduPilot's AP_Mission refuses the *_INT frame numbers in mission items (UNSUPPORTED_FRAME).
+    """
 
     command: int
-    frame: int = mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
+    frame: int = mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT
     param1: float = 0.0
     param2: float = 0.0
     param3: float = 0.0
@@ -111,6 +118,11 @@ HOME_ITEM = MissionItem(mavlink2.MAV_CMD_NAV_WAYPOINT, frame=mavlink2.MAV_FRAME_
 def depth_state(msg) -> DepthState:
     """DepthState of a GLOBAL_POSITION_INT (relative_alt is -depth in mm, vz positive down in cm/s)."""
     return DepthState(msg.time_boot_ms / 1000.0, -msg.relative_alt / 1000.0, msg.vz / 100.0)
+
+
+def is_vehicle_heartbeat(msg) -> bool:
+    """A HEARTBEAT from a vehicle's autopilot (not from another ground station)."""
+    return msg.type != mavlink2.MAV_TYPE_GCS and msg.autopilot != mavlink2.MAV_AUTOPILOT_INVALID
 
 
 def mode_name(custom_mode: int) -> str:
@@ -160,12 +172,15 @@ class Vehicle:
             raise VehicleError(f"cannot open {url}", str(exc)) from None
         self._send_lock = threading.Lock()
         self._closed = threading.Event()
+        self._inbox: queue.Queue = queue.Queue(maxsize=INBOX_SIZE)
         self._last_rx = time.monotonic()
         self._fixed_heartbeat_hz = heartbeat_hz
         self.time_scale = 1.0  # measured vehicle seconds per wall second
         self._clock_ref: tuple[float, float] | None = None  # (wall s, vehicle s) the next estimate starts from
-        self._heartbeat_thread = threading.Thread(target=self._heartbeat_loop, name="gcs-heartbeat", daemon=True)
-        self._heartbeat_thread.start()
+        self._threads = [threading.Thread(target=self._receive_loop, name="gcs-receive", daemon=True),
+                         threading.Thread(target=self._heartbeat_loop, name="gcs-heartbeat", daemon=True)]
+        for thread in self._threads:
+            thread.start()
         try:
             self.wait_heartbeat(heartbeat_timeout_s)
         except BaseException:
@@ -174,11 +189,12 @@ class Vehicle:
 
     # -- lifetime ---------------------------------------------------------------------------------
     def close(self) -> None:
-        """Stop the heartbeat thread and close the socket (idempotent)."""
+        """Stop the threads and close the socket (idempotent)."""
         if self._closed.is_set():
             return
         self._closed.set()
-        self._heartbeat_thread.join(timeout=2.0)
+        for thread in self._threads:
+            thread.join(timeout=2.0)
         self.conn.close()
 
     def __enter__(self) -> "Vehicle":
@@ -189,12 +205,33 @@ class Vehicle:
 
     def _heartbeat_loop(self) -> None:
         while not self._closed.is_set():
+            sent = time.monotonic()
             try:
                 self._send("heartbeat_send", mavlink2.MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0,
                            mavlink2.MAV_STATE_ACTIVE)
             except OSError:
                 pass  # the next beat retries; a dead link shows up as LinkLost in the waits
-            self._closed.wait(1.0 / (self._fixed_heartbeat_hz or self.time_scale))
+            # short naps so a newly measured time scale takes effect at once
+            while not self._closed.is_set():
+                remaining = sent + 1.0 / (self._fixed_heartbeat_hz or self.time_scale) - time.monotonic()
+                if remaining <= 0:
+                    break
+                self._closed.wait(min(remaining, 0.05))
+
+    def _receive_loop(self) -> None:
+        while not self._closed.is_set():
+            try:
+                msg = self.conn.recv_match(blocking=True, timeout=0.1)
+            except OSError:
+                msg = None  # e.g. ICMP port unreachable while the vehicle is not up yet
+            if not self._accept(msg):
+                continue
+            self._record(msg)
+            try:
+                self._inbox.put_nowait(msg)
+            except queue.Full:  # nobody is waiting: drop the oldest
+                self._inbox.get_nowait()
+                self._inbox.put_nowait(msg)
 
     def _send(self, method: str, *args, **kwargs) -> None:
         with self._send_lock:
@@ -202,34 +239,35 @@ class Vehicle:
 
     # -- receiving --------------------------------------------------------------------------------
     def _accept(self, msg) -> bool:
+        """From our vehicle? Before first contact only a vehicle HEARTBEAT, which picks the target."""
         if msg is None or msg.get_type() == "BAD_DATA":
             return False
-        if self.target_system is not None and msg.get_srcSystem() != self.target_system:
-            return False
-        if self.target_system is None and msg.get_type() != "HEARTBEAT":
-            return False
-        return True
+        if self.target_system is None:
+            if msg.get_type() != "HEARTBEAT" or not is_vehicle_heartbeat(msg):
+                return False
+            self.target_system, self.target_component = msg.get_srcSystem(), msg.get_srcComponent()
+        return msg.get_srcSystem() == self.target_system
 
     def _record(self, msg) -> None:
+        """Receiver thread: latest telemetry, vehicle clock, time scale and STATUSTEXTs."""
         self._last_rx = time.monotonic()
         kind = msg.get_type()
-        self.telemetry[kind] = msg
+        if kind != "HEARTBEAT" or msg.get_srcComponent() == self.target_component:
+            self.telemetry[kind] = msg
         boot_ms = getattr(msg, "time_boot_ms", None)
         if boot_ms is not None:
             self.time_s = boot_ms / 1000.0
             self._measure_time_scale(self._last_rx, self.time_s)
         if kind == "STATUSTEXT":
             self._record_statustext(msg)
-        for listener in self.listeners:
-            listener(msg)
 
     def _measure_time_scale(self, wall_s: float, vehicle_s: float) -> None:
-        """Update time_scale from the vehicle clock over the last half second of wall time (clamped 1..1000)."""
+        """Update time_scale from the vehicle clock over the last quarter second of wall time (clamped 1..1000)."""
         if self._clock_ref is None or vehicle_s < self._clock_ref[1]:
             self._clock_ref = (wall_s, vehicle_s)
             return
         wall0, vehicle0 = self._clock_ref
-        if wall_s - wall0 >= 0.5:
+        if wall_s - wall0 >= 0.25:
             self.time_scale = min(max((vehicle_s - vehicle0) / (wall_s - wall0), 1.0), 1000.0)
             self._clock_ref = (wall_s, vehicle_s)
 
@@ -242,24 +280,20 @@ class Vehicle:
             self.statustexts.append(StatusText(self.time_s, msg.severity, text))
 
     def poll(self, timeout_s: float = 0.0):
-        """Read and record one message from the vehicle (None if none came within timeout_s)."""
-        deadline = time.monotonic() + timeout_s
-        while True:
-            remaining = deadline - time.monotonic()
-            msg = self.conn.recv_match(blocking=remaining > 0, timeout=max(remaining, 0.0))
-            if msg is None:
-                return None
-            if self._accept(msg):
-                self._record(msg)
-                return msg
-            if remaining <= 0:
-                return None
+        """The next queued message from the vehicle, after the listeners saw it (None if none within timeout_s)."""
+        try:
+            msg = self._inbox.get(timeout=timeout_s) if timeout_s > 0 else self._inbox.get_nowait()
+        except queue.Empty:
+            return None
+        for listener in self.listeners:
+            listener(msg)
+        return msg
 
     def wait_for(self, types: str | Iterable[str], timeout_s: float, predicate: Callable[[object], bool] | None = None,
                  what: str | None = None):
         """The next message of one of types satisfying predicate; VehicleTimeout or LinkLost otherwise.
 
-        The link counts as lost only after first contact (a wait_heartbeat that found the vehicle).
+        The link counts as lost only after first contact (the first vehicle HEARTBEAT).
         """
         wanted = {types} if isinstance(types, str) else set(types)
         deadline = time.monotonic() + timeout_s
@@ -275,13 +309,7 @@ class Vehicle:
 
     def wait_heartbeat(self, timeout_s: float = 10.0):
         """The vehicle's next HEARTBEAT; the first one also picks the target system and component."""
-        def from_vehicle(msg) -> bool:
-            return msg.type != mavlink2.MAV_TYPE_GCS and msg.autopilot != mavlink2.MAV_AUTOPILOT_INVALID
-
-        msg = self.wait_for("HEARTBEAT", timeout_s, from_vehicle, what=f"a vehicle heartbeat on {self.url}")
-        if self.target_system is None:
-            self.target_system, self.target_component = msg.get_srcSystem(), msg.get_srcComponent()
-        return msg
+        return self.wait_for("HEARTBEAT", timeout_s, is_vehicle_heartbeat, what=f"a vehicle heartbeat on {self.url}")
 
     def texts_since(self, index: int) -> list[StatusText]:
         """STATUSTEXTs received after the first ``index`` ones."""
