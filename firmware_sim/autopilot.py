@@ -237,6 +237,11 @@ class Autopilot:
         """Parameters set by PARAM_SET since the last call, to persist."""
         return self.params.drain_changed()
 
+    @property
+    def active_plan(self) -> Trajectory | None:
+        """The trajectory being tracked (None when no depth goal is flown)."""
+        return self._plan
+
     def mission_items(self) -> list[dict]:
         """The stored mission as plain dicts, to persist and pass back as stored_mission."""
         return self.mission.items()
