@@ -1,0 +1,72 @@
+"""Monte-Carlo speed: vehicle-steps per second of the vectorised engine against a loop of simulate() calls.
+
+Both fly the paper's 12 m dive at the default 1 ms step with random plants of the 75 % case; the
+baseline replays some of the same draws one by one with uvsitl.simulate.simulate, and the first
+runs of both are compared (they must agree to 1e-9).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+
+import numpy as np
+
+from bench.common import Figure, Result
+from firmware_sim.planner import plan
+from uvsitl.config import load_config
+from uvsitl.montecarlo import draw_plants, fly, plant_of_run
+from uvsitl.simulate import simulate
+
+RUNS = 16384
+SECONDS = 1.0  # simulated time of every run: the first second of the dive
+SCALAR_RUNS = 4
+TARGET_RATE = 1e7
+TARGET_SPEEDUP = 100.0
+
+
+def run() -> Result:
+    began = time.perf_counter()
+    config = load_config()
+    vehicle, thrust, ctrl, power = config.vehicle(), config.thrust(), config.controller(), config.power()
+    dt, tol = config["simulate"]["dt"], config["simulate"]["arrival_tolerance"]
+    traj = plan(0.0, 0.0, 12.0, vehicle, thrust, config.planner())
+    plants = draw_plants(np.random.default_rng(0), RUNS, vehicle, 0.75, vehicle.d)
+    steps = int(round(SECONDS / dt)) + 1
+    workers = os.cpu_count() or 1
+
+    fly(traj, vehicle, ctrl, thrust, power, plants, dt, 0.05, tol, workers=workers)  # warm-up
+    wall, cpu = time.perf_counter(), time.process_time()
+    batch = fly(traj, vehicle, ctrl, thrust, power, plants, dt, SECONDS, tol, workers=workers)
+    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    rate = RUNS * steps / wall
+
+    wall_1 = time.perf_counter()
+    fly(traj, vehicle, ctrl, thrust, power, plants, dt, SECONDS, tol, workers=1)
+    rate_1 = RUNS * steps / (time.perf_counter() - wall_1)
+
+    scalar_wall = time.perf_counter()
+    singles = [simulate(traj, vehicle, ctrl, thrust, power, plant_of_run(plants, i), dt, SECONDS)
+               for i in range(SCALAR_RUNS)]
+    scalar_rate = SCALAR_RUNS * steps / (time.perf_counter() - scalar_wall)
+    worst = max(abs(batch.energy_j[i] - s.energy_j[-1]) / s.energy_j[-1] for i, s in enumerate(singles))
+    worst = max(worst, max(abs(batch.peak_depth_error_m[i] - float(np.max(np.abs(s.z - s.z_d))))
+                           for i, s in enumerate(singles)))
+
+    details = {
+        "runs": RUNS, "steps_per_run": steps, "dt_s": dt, "workers": workers, "wall_s": wall, "cpu_s": cpu,
+        "vehicle_steps_per_s": rate, "vehicle_steps_per_s_one_thread": rate_1,
+        "vehicle_steps_per_cpu_s": RUNS * steps / cpu, "thread_scaling": rate / rate_1,
+        "scalar_steps_per_s": scalar_rate, "scalar_runs": SCALAR_RUNS,
+        "largest_disagreement_with_simulate": worst,
+    }
+    notes = [] if worst <= 1e-9 and math.isfinite(worst) else [f"engine and simulate() disagree by {worst:.3g}"]
+    baseline = f"a loop of simulate() calls, {scalar_rate:.3g} steps/s"
+    figures = [
+        Figure(f"vectorised vehicle-steps/s ({workers} threads)", rate, "steps/s", baseline,
+               f">= {TARGET_RATE:.0e}", rate >= TARGET_RATE),
+        Figure("vectorised / loop of simulate()", rate / scalar_rate, "x", baseline, f">= {TARGET_SPEEDUP:g}x",
+               rate / scalar_rate >= TARGET_SPEEDUP),
+    ]
+    return Result("montecarlo_speed", figures, details, notes, time.perf_counter() - began)
