@@ -172,18 +172,33 @@ def _jsonable(x: Any) -> Any:
         return [_jsonable(v) for v in x]
     if isinstance(x, float):
         return x if math.isfinite(x) else None
-    if isinstance(x, (bytes, bytearray)):
-        return bytes(x).decode("utf-8", errors="replace").rstrip("\x00")
     if isinstance(x, (str, int, bool)) or x is None:
         return x
+    return _json_default(x)
+
+
+def _json_default(x: Any) -> Any:
+    """json.dumps fallback for what it cannot encode: numpy values, bytes, anything else as text."""
+    if isinstance(x, (bytes, bytearray)):
+        return bytes(x).decode("utf-8", errors="replace").rstrip("\x00")
     if hasattr(x, "tolist"):
         return _jsonable(x.tolist())
     return str(x)
 
 
 def to_json(obj: Any) -> bytes:
-    """Strict JSON (no NaN) of obj, compact, UTF-8."""
-    return json.dumps(_jsonable(obj), separators=(",", ":"), allow_nan=False).encode()
+    """Strict JSON (no NaN: null) of obj, compact, UTF-8.
+
+    Fast path for the flat dicts published at the telemetry rate: only their top-level floats are checked;
+    a non-finite number deeper down (a plan's design quantities) takes the full walk.
+    """
+    flat = {k: None if v.__class__ is float and not math.isfinite(v) else v for k, v in obj.items()} \
+        if isinstance(obj, dict) else obj
+    try:
+        text = json.dumps(flat, separators=(",", ":"), allow_nan=False, default=_json_default)
+    except ValueError:
+        text = json.dumps(_jsonable(obj), separators=(",", ":"), allow_nan=False)
+    return text.encode()
 
 
 def stamped(body: dict, sysid: int) -> dict:
