@@ -115,8 +115,9 @@ def paced_us(fn, n: int, period_s: float) -> dict[str, float]:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--samples", type=int, default=2000, help="samples per latency figure (default 2000)")
-    p.add_argument("--period-ms", type=float, default=1.0, help="wall time between latency samples (default 1)")
+    p.add_argument("--samples", type=int, default=1000, help="samples per latency figure (default 1000)")
+    p.add_argument("--period-ms", type=float, default=10.0,
+                   help="wall time between samples (default 10: 20 Hz of simulated time at speedup 5)")
     p.add_argument("--json", action="store_true", help="print the figures as one JSON object")
     p.add_argument("--subscriber", metavar="ENDPOINT", help=argparse.SUPPRESS)
     args = p.parse_args(argv)

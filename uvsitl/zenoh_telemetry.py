@@ -15,6 +15,7 @@ import math
 import queue
 import re
 import threading
+import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -26,6 +27,7 @@ PAYLOAD_VERSION = 1
 QUEUE_SIZE = 10_000              # samples waiting for the publisher thread
 CLOSE_TIMEOUT_S = 5.0            # longest close() waits for the queue to drain
 PORT_STEP = 10                   # listen port offset per instance
+DRAIN_PAUSE_S = 0.005            # publisher thread's pause after emptying the queue (see _run_worker)
 
 log = logging.getLogger("uvsitl.zenoh")
 
@@ -348,13 +350,28 @@ class ZenohTelemetry:
             self._queue.put((kind, item))
 
     def _run_worker(self) -> None:
-        """Publisher thread: serialise and put every queued sample, in order, until _STOP."""
-        while (entry := self._queue.get()) is not _STOP:
-            kind, item = entry
-            try:
-                self._put(kind, item)
-            except Exception as exc:  # a failed put must not end the thread and lose the rest
-                log.warning("zenoh: cannot publish %s: %s", kind, exc)
+        """Publisher thread: put every queued sample, in order, until _STOP.
+
+        After draining the queue it pauses DRAIN_PAUSE_S, so at high sample rates (speedup max) it takes
+        the GIL from the loop a few hundred times a second instead of once a sample; a sample arriving
+        after a quiet spell (the normal case at speedup 1) is published at once.
+        """
+        q = self._queue
+        while True:
+            entry = q.get()
+            while entry is not _STOP:
+                kind, item = entry
+                try:
+                    self._put(kind, item)
+                except Exception as exc:  # a failed put must not end the thread and lose the rest
+                    log.warning("zenoh: cannot publish %s: %s", kind, exc)
+                try:
+                    entry = q.get_nowait()
+                except queue.Empty:
+                    break
+            if entry is _STOP:
+                return
+            time.sleep(DRAIN_PAUSE_S)
 
     def _put(self, kind: str, item: Any) -> None:
         if kind == "mavlink":
