@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import logging
 import math
+import threading
 import time
 from argparse import Namespace
 
@@ -13,12 +14,14 @@ import pytest
 import zenoh
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from uvsitl import zenoh_telemetry
 from uvsitl.config import ConfigError, load_config
 from uvsitl.zenoh_telemetry import (
     PAYLOAD_VERSION, SimRate, ZenohTelemetry, offset_endpoint, resolve_settings, to_json,
 )
 from zenoh_support import (
-    SYSID, free_endpoint, make, peer_session, query, snapshot, subscribe, subscribe_liveliness, wait_matched, wait_until,
+    SYSID, WAIT_S, free_endpoint, make, peer_session, query, snapshot, subscribe, subscribe_liveliness, wait_matched,
+    wait_until,
 )
 
 
@@ -193,6 +196,25 @@ def test_close_flushes_every_queued_sample_and_is_idempotent(vehicle, ground):
     assert [p["text"] for p in got.payloads(f"uvsitl/{SYSID}/event")] == [f"n{i}" for i in range(n)]
 
 
+def test_a_full_queue_drops_and_counts_instead_of_blocking_the_loop(monkeypatch, caplog, ground, vehicle):
+    monkeypatch.setattr(zenoh_telemetry, "QUEUE_SIZE", 5)
+    release = threading.Event()
+    real_put = vehicle._put
+    monkeypatch.setattr(vehicle, "_put", lambda kind, item: (release.wait(WAIT_S), real_put(kind, item)))
+    got = subscribe(ground, f"uvsitl/{SYSID}/event")
+    wait_matched(vehicle, "event")
+    n = 20
+    vehicle.publish_events([{"type": "statustext", "time_s": float(i), "text": f"n{i}"} for i in range(n)])
+    assert 0 < vehicle.dropped < n
+    release.set()
+    with caplog.at_level(logging.WARNING, logger="uvsitl.zenoh"):
+        vehicle.close()
+    assert f"{vehicle.dropped} samples dropped" in caplog.text
+    got.wait_for(lambda s: len(s) >= n - vehicle.dropped)
+    texts = [p["text"] for p in got.payloads(f"uvsitl/{SYSID}/event")]
+    assert len(texts) == n - vehicle.dropped and texts == sorted(texts, key=lambda x: int(x[1:]))
+
+
 def test_mavlink_mirror_publishes_each_message_under_its_name_only_when_enabled(ground, vehicle):
     mirror = make("zenoh.mavlink_mirror=true", f"zenoh.connect=[{vehicle.endpoints()[0]}]", "zenoh.prefix=mirror/{sysid}")
     try:
@@ -223,6 +245,17 @@ def test_a_port_in_use_or_an_unreachable_router_is_a_config_error_at_start(vehic
     with pytest.raises(ConfigError, match="cannot open a client session"):
         make("zenoh.mode=client", f"zenoh.connect=[{free_endpoint()}]", "zenoh.connect_timeout_s=0.5")
     assert time.monotonic() - t0 < 30  # no hang: both fail within their timeouts
+
+
+def test_a_peer_whose_connect_endpoint_is_down_starts_with_a_warning(caplog):
+    caplog.set_level(logging.WARNING, logger="uvsitl.zenoh")
+    down = free_endpoint()
+    zt = make(f"zenoh.connect=[{down}]")
+    try:
+        assert f"none of ['{down}'] reachable yet" in caplog.text
+        zt.publish_events([{"type": "statustext", "time_s": 0.0, "text": "nobody listens"}])
+    finally:
+        zt.close()
 
 
 def test_client_warns_when_the_router_goes_and_resumes_when_it_is_back(caplog):

@@ -262,11 +262,24 @@ class ZenohTelemetry:
         except zenoh.ZError as exc:
             raise ConfigError(f"zenoh: cannot open a {settings.mode} session (listen {list(settings.listen)}, "
                               f"connect {list(settings.connect)}): {zenoh_message(exc)}") from None
-        s = self._session
+        try:
+            self._declare(self._session)
+        except zenoh.ZError as exc:
+            self._session.close()  # an open session left behind can hang the process at exit
+            raise ConfigError(f"zenoh: cannot declare under {settings.prefix!r}: {zenoh_message(exc)}") from None
+        info = self._session.info
+        if settings.mode == "peer" and settings.connect and not info.peers_zid() and not info.routers_zid():
+            log.warning("zenoh: none of %s reachable yet; zenoh keeps trying", list(settings.connect))
+        self._worker = threading.Thread(target=self._run_worker, name="zenoh-publisher", daemon=True)
+        self._worker.start()
+
+    def _declare(self, s: zenoh.Session) -> None:
+        """Publishers (JSON; plans and events reliable even under congestion), queryables, the token."""
+        block = zenoh.CongestionControl.BLOCK
         self._publishers = {
             "telemetry": s.declare_publisher(self.keys.telemetry, encoding=_JSON),
-            "plan": s.declare_publisher(self.keys.plan, encoding=_JSON, congestion_control=zenoh.CongestionControl.BLOCK),
-            "event": s.declare_publisher(self.keys.event, encoding=_JSON, congestion_control=zenoh.CongestionControl.BLOCK),
+            "plan": s.declare_publisher(self.keys.plan, encoding=_JSON, congestion_control=block),
+            "event": s.declare_publisher(self.keys.event, encoding=_JSON, congestion_control=block),
         }
         self._mavlink_publishers: dict[str, zenoh.Publisher] = {}
         self._declared = [
@@ -275,10 +288,6 @@ class ZenohTelemetry:
             s.info.declare_transport_events_listener(self._on_transport_event, history=False),
             s.liveliness().declare_token(self.keys.prefix),
         ]
-        if settings.mode == "peer" and settings.connect and not s.info.peers_zid() and not s.info.routers_zid():
-            log.warning("zenoh: none of %s reachable yet; zenoh keeps trying", list(settings.connect))
-        self._worker = threading.Thread(target=self._run_worker, name="zenoh-publisher", daemon=True)
-        self._worker.start()
 
     @classmethod
     def from_config(cls, config: Config, args: argparse.Namespace | None, instance: int,
