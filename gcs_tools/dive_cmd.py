@@ -16,7 +16,6 @@ from gcs_tools.cli_common import add_connection_arguments, connect, number
 from gcs_tools.flight import fly_guided, start_recording
 from gcs_tools.metrics import StepResult
 from gcs_tools.mission_file import DEFAULT_TOLERANCE_M, MissionStep
-from gcs_tools.plots import plot_dive
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -57,6 +56,8 @@ def run(args: argparse.Namespace, config: None) -> int:
         step = MissionStep(depth_m=goal, hold_s=settle, tolerance_m=tolerance)
         (result,) = fly_guided(vehicle, series, [step], timeout, progress_stream)
     if args.plot:
+        from gcs_tools.plots import plot_dive  # matplotlib only when plotting: CLI startup
+
         plot_dive(series, args.plot, f"uvgcs dive {goal:g} m")
     if args.json:
         print(json.dumps({**result.to_dict(), "plot": args.plot}, allow_nan=False))

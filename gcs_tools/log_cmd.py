@@ -11,7 +11,6 @@ import json
 import numpy as np
 
 from firmware_sim.errors import UvsitlError
-from gcs_tools.plots import plot_dive
 from gcs_tools.telemetry import write_csv
 from gcs_tools.tlog_reader import TlogContents, read_tlog
 
@@ -70,6 +69,8 @@ def run(args: argparse.Namespace, config: None) -> int:
         except OSError as exc:
             raise UvsitlError(f"cannot write CSV {args.csv}: {exc.strerror or exc}") from None
     if args.plot:
+        from gcs_tools.plots import plot_dive  # matplotlib only when plotting: CLI startup
+
         plot_dive(log.series, args.plot, f"uvgcs log {args.tlog}")
     if args.json:
         print(json.dumps(info))

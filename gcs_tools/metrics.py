@@ -63,7 +63,10 @@ def step_result(series: TelemetrySeries, label: str, goal_m: float, tolerance_m:
     start_depth = series.value_at("depth_m", start_s)
     start_depth = float(depths[0]) if start_depth is None and len(depths) else start_depth
     end_depth = series.value_at("depth_m", end_s)
-    e0, e1 = series.value_at("energy_j", start_s), series.value_at("energy_j", end_s)
+    _, energies = series.window("energy_j", start_s, end_s)
+    e0 = series.value_at("energy_j", start_s)
+    e0 = float(energies[0]) if e0 is None and len(energies) else e0
+    e1 = series.value_at("energy_j", end_s)
     return StepResult(
         label=label, goal_m=goal_m, tolerance_m=tolerance_m, start_s=start_s, end_s=end_s,
         travel_s=None if arrival_s is None else arrival_s - start_s,

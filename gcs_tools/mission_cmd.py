@@ -16,7 +16,6 @@ from gcs_tools.cli_common import add_connection_arguments, connect, number
 from gcs_tools.flight import fly_auto, fly_guided, start_recording
 from gcs_tools.metrics import StepResult, format_table
 from gcs_tools.mission_file import load_mission
-from gcs_tools.plots import plot_dive
 from gcs_tools.telemetry import TelemetrySeries
 from gcs_tools.vehicle import Vehicle
 
@@ -57,6 +56,8 @@ def run(args: argparse.Namespace, config: None) -> int:
     with connect(args) as vehicle:
         results, series = fly_mission(vehicle, steps, args.mode, timeout, sys.stderr if args.json else sys.stdout)
     if args.plot:
+        from gcs_tools.plots import plot_dive  # matplotlib only when plotting: CLI startup
+
         plot_dive(series, args.plot, f"uvgcs mission {args.file} ({args.mode})")
     report(results, args.mode, args.plot, args.json)
     return 0 if all(r.reached for r in results) else 1

@@ -521,7 +521,7 @@ class Vehicle:
         self._wait_heartbeat_until(lambda m: m.custom_mode == ARDUSUB_MODES["AUTO"], timeout_s, "mode AUTO")
 
     # -- parameters -------------------------------------------------------------------------------
-    def get_param(self, name: str, timeout_s: float = 3.0, retries: int = 2) -> float:
+    def get_param(self, name: str, timeout_s: float = 1.0, retries: int = 2) -> float:
         """The value of one parameter (PARAM_REQUEST_READ by name); ParamError if the vehicle lacks it."""
         for attempt in range(retries):
             self._send("param_request_read_send", self.target_system, self.target_component, name.encode(), -1)

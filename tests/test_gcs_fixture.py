@@ -1,0 +1,67 @@
+"""The pytest plugin used the way a user's project would: tests that only name the fixtures."""
+
+from __future__ import annotations
+
+import pytest
+
+from gcs_tools.mission_file import parse_mission, to_mission_items
+from gcs_tools.vehicle import CommandRefused, MissionItem, VehicleError, mavlink2
+
+
+def test_my_dive(uvsitl_vehicle):
+    uvsitl_vehicle.arm()
+    uvsitl_vehicle.set_mode("GUIDED")
+    uvsitl_vehicle.goto_depth(3.0)
+    seen = []
+    state = uvsitl_vehicle.wait_arrival(3.0, timeout_s=60, progress=seen.append)
+    assert abs(state.depth_m - 3.0) <= 0.1
+    assert seen and seen[0].depth_m < seen[-1].depth_m
+    assert uvsitl_vehicle.mode == "GUIDED" and uvsitl_vehicle.armed
+    assert any(t.text.startswith("Plan 3.00 m") for t in uvsitl_vehicle.statustexts)
+
+
+def test_refusals_carry_the_vehicles_reason(uvsitl_vehicle):
+    with pytest.raises(VehicleError, match="unknown mode 'hover'"):
+        uvsitl_vehicle.set_mode("hover")
+    with pytest.raises(CommandRefused) as refused:
+        uvsitl_vehicle.start_mission()            # disarmed: ArduSub answers FAILED
+    assert refused.value.result in ("FAILED", "DENIED")
+    assert not uvsitl_vehicle.armed
+
+
+def test_mission_upload_download_clear(uvsitl_vehicle):
+    items = to_mission_items(parse_mission("- depth: 4\n  hold: 2\n- depth: 8\n- surface: true\n"))
+    uvsitl_vehicle.upload_mission(items)
+    back = uvsitl_vehicle.download_mission()
+    assert [(i.command, i.z) for i in back] == [(i.command, i.z) for i in items]
+    assert back[0].param1 == 2.0
+    uvsitl_vehicle.clear_mission()
+    assert uvsitl_vehicle.download_mission() == []
+
+
+def test_a_refused_mission_item(uvsitl_vehicle):
+    above_water = MissionItem(mavlink2.MAV_CMD_NAV_WAYPOINT, z=5.0)   # alt > 0: ArduSub says BAD NAV ALT at run time
+    deep = MissionItem(mavlink2.MAV_CMD_NAV_WAYPOINT, z=-5000.0)
+    uvsitl_vehicle.upload_mission([above_water])
+    with pytest.raises(VehicleError, match="mission upload refused"):
+        uvsitl_vehicle.upload_mission([deep])
+
+
+@pytest.mark.uvsitl(speedup=20)
+def test_marker_options_reach_the_process(uvsitl_process, uvsitl_vehicle):
+    assert uvsitl_process.ready["speedup"] == "20"
+    assert uvsitl_vehicle.get_param("SYSID_THISMAV") == 1
+    uvsitl_vehicle.set_message_interval("GLOBAL_POSITION_INT", 25)
+    assert uvsitl_vehicle.wait_for("GLOBAL_POSITION_INT", 5.0) is not None
+
+
+@pytest.mark.parametrize("uvsitl_process", [{"args": ["--sysid", "7"], "speedup": 5}], indirect=True)
+def test_fixture_parameter(uvsitl_process, uvsitl_vehicle):
+    assert uvsitl_process.ready["sysid"] == "7"
+    assert uvsitl_vehicle.target_system == 7
+    assert uvsitl_vehicle.set_param("FS_GCS_TIMEOUT", 8) == 8
+
+
+def test_the_process_is_stopped_afterwards(uvsitl_process):
+    assert uvsitl_process.stop() == 0                  # SIGINT: a clean exit
+    assert uvsitl_process.stop() == 0                  # idempotent
