@@ -11,7 +11,8 @@ import time
 
 from bench.common import Result, machine, print_figures
 
-BENCHMARKS = ("planner_speed", "energy_optimum", "montecarlo_speed", "firmware_tick")
+BENCHMARKS = ("planner_speed", "energy_optimum", "montecarlo_speed", "firmware_tick", "sitl_speed",
+              "realtime_quality", "link_latency")
 
 
 def table(results: list[Result]) -> str:

@@ -1,0 +1,78 @@
+"""Real-time quality: `uvsitl run --speedup 1` for 60 s with a ground station connected and a dive flown.
+
+The SITL's own figures (its closing summary line): autopilot tick lateness p50, p99, max and the
+deadline misses. Drift, measured from outside: the vehicle's SYSTEM_TIME.time_boot_ms against the
+station's monotonic clock over the run (a least-squares slope; 0 ppm is no drift). Baseline, measured in
+the same run: a bare Python loop pacing itself at 400 Hz on absolute deadlines with time.sleep.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from bench.common import Figure, Result
+from bench.sitl_support import Station, parse_summary, sitl
+
+SECONDS = 60.0
+BASELINE_S = 10.0
+AUTOPILOT_HZ = 400.0
+TARGET_P99_MS = 0.5
+TARGET_DRIFT_PPM = 1000.0  # 0.1 %: 60 ms over the minute
+
+
+def bare_loop_lateness_ms(seconds: float, rate_hz: float) -> np.ndarray:
+    """How late (ms) each wake-up of a sleep-paced loop on absolute deadlines is."""
+    period = 1.0 / rate_hz
+    start = time.monotonic()
+    late = []
+    for k in range(1, int(seconds * rate_hz) + 1):
+        deadline = start + k * period
+        pause = deadline - time.monotonic()
+        if pause > 0:
+            time.sleep(pause)
+        late.append(time.monotonic() - deadline)
+    return np.asarray(late) * 1e3
+
+
+def run() -> Result:
+    began = time.perf_counter()
+    base = bare_loop_lateness_ms(BASELINE_S, AUTOPILOT_HZ)
+    baseline = {"p50_ms": float(np.percentile(base, 50)), "p99_ms": float(np.percentile(base, 99)),
+                "max_ms": float(base.max())}
+    proc = sitl("1", SECONDS)
+    with proc:
+        station = Station(proc.mavlink_url)
+        try:
+            station.arm_guided()
+            station.dive_to(5.0)
+            stamps = []
+            deadline = time.monotonic() + SECONDS + 30.0
+            while proc._proc.poll() is None and time.monotonic() < deadline:
+                try:
+                    at, msg = station.wait("SYSTEM_TIME", timeout=1.0)
+                except TimeoutError:
+                    continue
+                stamps.append((at, msg.time_boot_ms / 1e3))
+        finally:
+            station.close()
+    summary = parse_summary(list(proc.output))
+    wall, boot = (np.asarray(x) for x in zip(*stamps, strict=True))
+    slope = float(np.polyfit(wall - wall[0], boot - boot[0], 1)[0])
+    drift_ppm = (slope - 1.0) * 1e6
+    details = {"summary": summary, "drift_ppm": drift_ppm, "system_time_samples": len(stamps),
+               "bare_python_loop_400hz": baseline}
+    ref = (f"bare Python sleep loop at 400 Hz: p50 {baseline['p50_ms']:.3f} ms, p99 {baseline['p99_ms']:.3f} ms, "
+           f"max {baseline['max_ms']:.3f} ms")
+    p99 = summary["lateness_p99_ms"]
+    figures = [
+        Figure("autopilot tick lateness p50", summary["lateness_p50_ms"], "ms", ref, "report", None),
+        Figure("autopilot tick lateness p99", p99, "ms", ref, f"< {TARGET_P99_MS:g} ms", p99 < TARGET_P99_MS),
+        Figure("autopilot tick lateness max", summary["lateness_max_ms"], "ms", ref, "report", None),
+        Figure("p99 lateness / bare loop p99", p99 / baseline["p99_ms"], "x", ref, "report", None),
+        Figure("deadline misses", summary["deadline_misses"], f"of {summary['ticks']}", ref, "report", None),
+        Figure("clock drift (SYSTEM_TIME vs station)", drift_ppm, "ppm", "the station's monotonic clock",
+               f"|drift| < {TARGET_DRIFT_PPM:g} ppm", abs(drift_ppm) < TARGET_DRIFT_PPM),
+    ]
+    return Result("realtime_quality", figures, details, [], time.perf_counter() - began)

@@ -1,0 +1,134 @@
+"""What the SITL benchmarks share: a real `uvsitl run` on loopback, a raw pymavlink ground station that
+timestamps every message as it arrives, and the parsing of the run's closing summary line.
+"""
+
+from __future__ import annotations
+
+import os
+import queue
+import re
+import threading
+import time
+from collections.abc import Callable
+
+os.environ.setdefault("MAVLINK20", "1")
+
+from pymavlink import mavutil  # noqa: E402
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2  # noqa: E402
+
+from gcs_tools.sitl_process import SitlProcess  # noqa: E402
+
+GUIDED = 4
+_SUMMARY = re.compile(r"stopped at t=(?P<t>[\d.]+) s simulated, real-time factor (?P<rtf>[\d.]+)x")
+_TIMING = re.compile(r"tick lateness p50 (?P<p50>[\d.]+) ms, p99 (?P<p99>[\d.]+) ms, max (?P<max>[\d.]+) ms; "
+                     r"deadline misses (?P<misses>\d+) of (?P<ticks>\d+); re-anchored (?P<slips>\d+) times")
+
+
+def sitl(speedup: str, duration_s: float | None = None, profile_to: str | None = None) -> SitlProcess:
+    """A loopback `uvsitl run` (no stream target but the ground stations that talk to it, no Zenoh)."""
+    extra = ["--speedup", speedup] + ([] if duration_s is None else ["--duration", f"{duration_s:g}"])
+    proc = SitlProcess(args=extra, speedup=1.0, ready_timeout_s=60.0)
+    if profile_to is not None:
+        proc.argv[1:1] = ["-m", "cProfile", "-o", profile_to]
+    return proc
+
+
+def parse_summary(lines: list[str]) -> dict:
+    """The figures of the run's "stopped at ..." line: simulated time, real-time factor, tick lateness."""
+    for line in reversed(lines):
+        m = _SUMMARY.search(line)
+        if m:
+            out = {"simulated_s": float(m["t"]), "real_time_factor": float(m["rtf"])}
+            timing = _TIMING.search(line)
+            if timing:
+                out |= {"lateness_p50_ms": float(timing["p50"]), "lateness_p99_ms": float(timing["p99"]),
+                        "lateness_max_ms": float(timing["max"]), "deadline_misses": int(timing["misses"]),
+                        "ticks": int(timing["ticks"]), "re_anchored": int(timing["slips"])}
+            return out
+    raise RuntimeError("the SITL printed no summary line: " + " | ".join(lines[-5:]))
+
+
+class Station:
+    """A ground station (sysid 255) on udpout to the vehicle: heartbeats from one thread, and every
+    message received by another, stamped with time.monotonic() on arrival."""
+
+    def __init__(self, url: str, heartbeat_s: float = 0.1) -> None:
+        self.conn = mavutil.mavlink_connection(url, source_system=255, source_component=190, dialect="ardupilotmega")
+        self.inbox: queue.Queue = queue.Queue()
+        self.counts: dict[str, int] = {}
+        self._lock = threading.Lock()
+        self._closing = threading.Event()
+        self._threads = [threading.Thread(target=self._beat, args=(heartbeat_s,), daemon=True),
+                         threading.Thread(target=self._receive, daemon=True)]
+        for t in self._threads:
+            t.start()
+        self.target = self.wait("HEARTBEAT", timeout=30.0)[1].get_srcSystem()
+
+    def send(self, msg) -> float:
+        """Send msg; returns the monotonic time just before it left."""
+        with self._lock:
+            sent = time.monotonic()
+            self.conn.mav.send(msg)
+        return sent
+
+    def _beat(self, period_s: float) -> None:
+        beat = mavlink2.MAVLink_heartbeat_message(mavlink2.MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0,
+                                                  mavlink2.MAV_STATE_ACTIVE, 3)
+        while True:
+            self.send(beat)
+            if self._closing.wait(period_s):
+                return
+
+    def _receive(self) -> None:
+        while not self._closing.is_set():
+            msg = self.conn.recv_match(blocking=True, timeout=0.1)
+            if msg is None:
+                continue
+            now = time.monotonic()
+            kind = msg.get_type()
+            self.counts[kind] = self.counts.get(kind, 0) + 1
+            self.inbox.put((now, msg))
+
+    def wait(self, kind: str, cond: Callable = lambda m: True, timeout: float = 10.0) -> tuple[float, object]:
+        """(arrival time, message) of the next kind message for which cond holds; TimeoutError otherwise."""
+        deadline = time.monotonic() + timeout
+        while (left := deadline - time.monotonic()) > 0:
+            try:
+                at, msg = self.inbox.get(timeout=left)
+            except queue.Empty:
+                break
+            if msg.get_type() == kind and cond(msg):
+                return at, msg
+        raise TimeoutError(f"no {kind} within {timeout:g} s")
+
+    def drain(self) -> None:
+        """Forget everything received so far."""
+        while True:
+            try:
+                self.inbox.get_nowait()
+            except queue.Empty:
+                return
+
+    def command(self, cmd: int, *params: float, timeout: float = 5.0) -> tuple[float, object]:
+        """Send COMMAND_LONG; (seconds until its COMMAND_ACK arrived, the ack)."""
+        p = [float(x) for x in params] + [0.0] * (7 - len(params))
+        sent = self.send(mavlink2.MAVLink_command_long_message(self.target, 1, cmd, 0, *p))
+        at, ack = self.wait("COMMAND_ACK", lambda m: m.command == cmd, timeout)
+        return at - sent, ack
+
+    def dive_to(self, depth_m: float) -> float:
+        """A GUIDED depth goal as ArduSub takes it (SET_POSITION_TARGET_GLOBAL_INT, alt = -depth); send time."""
+        mask = 0b0000_1111_1111_1011  # everything ignored but the altitude
+        return self.send(mavlink2.MAVLink_set_position_target_global_int_message(
+            0, self.target, 1, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mask, 0, 0, -depth_m, 0, 0, 0, 0, 0, 0, 0, 0))
+
+    def arm_guided(self) -> None:
+        """Armed, in GUIDED: ready for depth goals."""
+        self.command(mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+        self.command(mavlink2.MAV_CMD_DO_SET_MODE, mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, GUIDED)
+
+    def close(self) -> None:
+        self._closing.set()
+        for t in self._threads:
+            t.join(1.0)
+        self.conn.close()
