@@ -14,7 +14,7 @@ from gcs_tools.telemetry import named_value_name
 from gcs_tools.vehicle import Vehicle, depth_state
 
 CLEAR = "\x1b[H\x1b[J"
-# what --once waits for before printing (a real ArduSub sends no NAMED_VALUE_FLOAT: so it is optional)
+# what --once waits for before printing (NAMED_VALUE_FLOAT thrust only up to 1 s more: ArduSub has none)
 ONCE_NEEDS = ("HEARTBEAT", "GLOBAL_POSITION_INT", "SYS_STATUS")
 
 
@@ -67,6 +67,10 @@ def run(args: argparse.Namespace, config: None) -> int:
         if args.once:
             deadline = time.monotonic() + 10.0
             while not all(k in vehicle.telemetry for k in ONCE_NEEDS) and time.monotonic() < deadline:
+                vehicle.poll(0.2)
+            first_s = vehicle.time_s or 0.0  # then one second of vehicle time for the slower streams
+            while "THRUST_N" not in named and (vehicle.time_s or 0.0) - first_s < 1.0 \
+                    and time.monotonic() < deadline:
                 vehicle.poll(0.2)
             print(view(vehicle, named, time.monotonic() - last_rx))
             return 0

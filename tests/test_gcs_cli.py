@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import os
+import signal
 import subprocess
 import sys
 import time
@@ -165,3 +167,39 @@ def test_sitl_tlog_read_back_by_uvgcs_log(tmp_path):
     assert info["csv_rows"] == info["depth_samples"] > 0
     assert csv_path.read_text().splitlines()[0] == "time_s,depth_m,velocity_mps,reference_m,goal_m,thrust_n,energy_j"
     assert plot.read_bytes()[:8] == PNG
+
+
+def test_demo_ctrl_c_leaves_nothing_running(tmp_path):
+    demo = subprocess.Popen([sys.executable, "-m", "gcs_tools.demo", "--plot", str(tmp_path / "demo.png")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        started = demo.stdout.readline()
+        assert started.startswith("uvsitl run started (pid "), started
+        sitl_pid = int(started.split("(pid ")[1].split(",")[0])
+        assert demo.stdout.readline().startswith("step 1 5 m [")   # flying
+        demo.send_signal(signal.SIGINT)
+        _, err = demo.communicate(timeout=30)
+    finally:
+        if demo.poll() is None:
+            demo.kill()
+            demo.wait()
+    assert demo.returncode == 130
+    assert "interrupted; SITL stopped" in err
+    with pytest.raises(ProcessLookupError):
+        os.kill(sitl_pid, 0)
+
+
+def test_monitor_live_until_ctrl_c(sitl):
+    monitor = subprocess.Popen([sys.executable, "-m", "gcs_tools.cli", "monitor", "--interval", "0.2",
+                                "--connect", sitl.mavlink_url], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True)
+    try:
+        views = [monitor.stdout.readline() for _ in range(20)]
+        monitor.send_signal(signal.SIGINT)
+        out, err = monitor.communicate(timeout=30)
+    finally:
+        if monitor.poll() is None:
+            monitor.kill()
+            monitor.wait()
+    assert monitor.returncode == 0, err
+    assert sum(line.startswith("vehicle  sysid 1") for line in views) >= 2   # redrawn, not printed once
