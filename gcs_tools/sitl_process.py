@@ -1,4 +1,4 @@
-"""Start a real `uvsitl run` on a free loopback port (it binds port 0), wait for its ready line, and stop it cleanly.
+"""Start a real `uvsitl run` on a free loopback port (it binds port 0), wait for its ready line, stop it.
 
 Shared by the pytest fixtures and the demo so both drive the same process a user would start.
 """

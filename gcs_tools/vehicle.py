@@ -451,11 +451,6 @@ class Vehicle:
         interval_us = 1e6 / rate_hz if rate_hz > 0 else -1
         self.command_long(mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL, message_id(message), interval_us)
 
-    def request_streams(self, rates_hz: dict[str, float]) -> None:
-        """set_message_interval for each message name -> rate (Hz)."""
-        for name, rate in rates_hz.items():
-            self.set_message_interval(name, rate)
-
     # -- missions ---------------------------------------------------------------------------------
     def _mission_item_send(self, seq: int, item: MissionItem) -> None:
         self._send("mission_item_int_send", self.target_system, self.target_component, seq, item.frame,
