@@ -72,6 +72,8 @@ class SensorReading:
 class FirmwareConfig:
     """Everything the firmware is built from; the parameter table's defaults come from here.
 
+    From a uvsitl Config: FirmwareConfig(vehicle=..., ..., sysid=..., **firmware_settings(config.data)).
+
     battery_wh: capacity (Wh) of a battery of battery_cells Li-ion cells; sysid: MAVLink system id;
     arrival_tolerance_m: how close to the goal after the planned arrival time counts as arrived;
     surface_depth_m: shallower than this is at the surface (ArduSub SURFACE_DEPTH).

@@ -1,0 +1,53 @@
+"""Depth from pressure, and the alpha-beta velocity filter the firmware uses when the sensor is noisy."""
+
+import random
+import statistics
+
+import pytest
+
+from firmware_sim.depth_estimate import DepthEstimator, DepthSensorConfig, depth_from_pressure
+
+CFG = DepthSensorConfig()
+RHO_G = CFG.water_density_kgm3 * CFG.gravity_mps2
+
+
+def pressure(depth_m: float) -> float:
+    return CFG.surface_pressure_pa + RHO_G * depth_m
+
+
+def test_pressure_converts_to_depth_with_the_configured_hydrostatics():
+    assert depth_from_pressure(CFG.surface_pressure_pa, CFG) == 0.0
+    assert depth_from_pressure(pressure(12.0), CFG) == pytest.approx(12.0)
+    salty = DepthSensorConfig(water_density_kgm3=1025.0)
+    assert depth_from_pressure(pressure(10.0), salty) == pytest.approx(10.0 * 1000.0 / 1025.0)
+
+
+def test_the_filter_tracks_a_noisy_descent_and_estimates_its_velocity():
+    rng = random.Random(3)
+    est = DepthEstimator(CFG)
+    rate, speed, noise_pa = 400, 0.5, 100.0          # 100 Pa is about 1 cm of water
+    depth_errors, raw_errors, speeds = [], [], []
+    for k in range(rate * 10):
+        t = k / rate
+        true = 1.0 + speed * t
+        reading = pressure(true) + rng.gauss(0.0, noise_pa)
+        est.update(t, reading, None)
+        if t > 5.0:
+            depth_errors.append(est.depth_m - true)
+            raw_errors.append(depth_from_pressure(reading, CFG) - true)
+            speeds.append(est.velocity_mps)
+    assert abs(statistics.mean(speeds) - speed) < 0.01
+    assert statistics.pstdev(speeds) < 0.05
+    assert abs(statistics.mean(depth_errors)) < 0.005
+    assert statistics.pstdev(depth_errors) < 0.5 * statistics.pstdev(raw_errors)
+
+
+def test_a_perfect_velocity_is_used_as_given_and_stale_readings_hold_the_estimate():
+    est = DepthEstimator(CFG)
+    est.update(0.0, pressure(2.0), 0.3)
+    est.update(0.01, pressure(2.003), 0.3)
+    assert est.depth_m == pytest.approx(2.003) and est.velocity_mps == 0.3
+    est.hold(0.02)
+    assert est.depth_m == pytest.approx(2.003)
+    est.update(0.03, pressure(2.009), 0.3)
+    assert est.depth_m == pytest.approx(2.009)
