@@ -46,10 +46,13 @@ def run() -> Result:
     fly(traj, vehicle, ctrl, thrust, power, plants, dt, SECONDS, tol, workers=1)
     rate_1 = RUNS * steps / (time.perf_counter() - wall_1)
 
-    scalar_wall = time.perf_counter()
+    scalar_wall, scalar_cpu = time.perf_counter(), time.process_time()
     singles = [simulate(traj, vehicle, ctrl, thrust, power, plant_of_run(plants, i), dt, SECONDS)
                for i in range(SCALAR_RUNS)]
-    scalar_rate = SCALAR_RUNS * steps / (time.perf_counter() - scalar_wall)
+    scalar_wall, scalar_cpu = time.perf_counter() - scalar_wall, time.process_time() - scalar_cpu
+    scalar_rate, scalar_cpu_rate = SCALAR_RUNS * steps / scalar_wall, SCALAR_RUNS * steps / scalar_cpu
+    cpu_rate = RUNS * steps / cpu
+    speedup = cpu_rate / scalar_cpu_rate
     worst = max(abs(batch.energy_j[i] - s.energy_j[-1]) / s.energy_j[-1] for i, s in enumerate(singles))
     worst = max(worst, max(abs(batch.peak_depth_error_m[i] - float(np.max(np.abs(s.z - s.z_d))))
                            for i, s in enumerate(singles)))
@@ -57,16 +60,17 @@ def run() -> Result:
     details = {
         "runs": RUNS, "steps_per_run": steps, "dt_s": dt, "workers": workers, "wall_s": wall, "cpu_s": cpu,
         "vehicle_steps_per_s": rate, "vehicle_steps_per_s_one_thread": rate_1,
-        "vehicle_steps_per_cpu_s": RUNS * steps / cpu, "thread_scaling": rate / rate_1,
-        "scalar_steps_per_s": scalar_rate, "scalar_runs": SCALAR_RUNS,
+        "vehicle_steps_per_cpu_s": cpu_rate, "thread_scaling": rate / rate_1,
+        "scalar_steps_per_s": scalar_rate, "scalar_steps_per_cpu_s": scalar_cpu_rate, "scalar_runs": SCALAR_RUNS,
+        "wall_clock_speedup": rate / scalar_rate,
         "largest_disagreement_with_simulate": worst,
     }
     notes = [] if worst <= 1e-9 and math.isfinite(worst) else [f"engine and simulate() disagree by {worst:.3g}"]
-    baseline = f"a loop of simulate() calls, {scalar_rate:.3g} steps/s"
+    baseline = f"a loop of simulate() calls, {scalar_rate:.3g} steps/s ({scalar_cpu_rate:.3g} per CPU-second)"
     figures = [
-        Figure(f"vectorised vehicle-steps/s ({workers} threads)", rate, "steps/s", baseline,
+        Figure(f"vectorised vehicle-steps/s, wall clock, {workers} threads", rate, "steps/s", baseline,
                f">= {TARGET_RATE:.0e}", rate >= TARGET_RATE),
-        Figure("vectorised / loop of simulate()", rate / scalar_rate, "x", baseline, f">= {TARGET_SPEEDUP:g}x",
-               rate / scalar_rate >= TARGET_SPEEDUP),
+        Figure("vectorised / loop of simulate(), per CPU-second", speedup, "x", baseline, f">= {TARGET_SPEEDUP:g}x",
+               speedup >= TARGET_SPEEDUP),
     ]
     return Result("montecarlo_speed", figures, details, notes, time.perf_counter() - began)

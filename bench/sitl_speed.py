@@ -80,5 +80,5 @@ def run() -> Result:
         Figure("SITL / offline closed loop", rtf / baseline_rtf, "x", baseline, "report", None),
     ]
     notes = [] if rtf >= TARGET_RTF else [f"real-time factor {rtf:.0f}x misses {TARGET_RTF:g}x; most time in: "
-                                           + "; ".join(line.split()[-1] for line in top[:5])]
+                                           + "; ".join(line.split(" s  ", 1)[1] for line in top[:5])]
     return Result("sitl_speed", figures, details, notes, time.perf_counter() - began)
