@@ -137,12 +137,12 @@ def test_two_instances_publish_under_their_own_prefixes_and_their_tokens_go_with
             assert {p["sysid"] for p in got.payloads("uvsitl/1/telemetry")} == {1}
             assert {p["sysid"] for p in got.payloads("uvsitl/2/telemetry")} == {2}
             assert {k for k, *_, kind in tokens.samples if kind == zenoh.SampleKind.PUT} == {"uvsitl/1", "uvsitl/2"}
-            os.kill(one.pid, signal.SIGINT)  # a clean stop withdraws the token
+            assert one.stop() == 0  # SIGINT: a clean stop withdraws the token
             tokens.wait_for(lambda s: ("uvsitl/1", zenoh.SampleKind.DELETE) in [(k, kind) for k, *_, kind in s])
             os.kill(two.pid, signal.SIGKILL)  # a dead process loses it with its connection
             tokens.wait_for(lambda s: ("uvsitl/2", zenoh.SampleKind.DELETE) in [(k, kind) for k, *_, kind in s])
     finally:
-        assert one.stop() == 0
+        one.stop()
         two.stop()
 
 
