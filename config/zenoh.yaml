@@ -4,7 +4,7 @@
 
 zenoh:              # the Zenoh telemetry plane (docs/zenoh.md has the keys and payloads)
   mode: peer        # peer | client (client: talk only through the router(s) in connect)
-  listen:           # endpoints this vehicle listens on (peer mode); the port gets +10 * instance
+  listen:           # endpoints this vehicle listens on (peer mode); the port gets +10 * instance; port 0: any free
     - tcp/127.0.0.1:7447
   connect: []       # routers or peers to connect to, e.g. [tcp/192.168.2.1:7447]; taken as given
   multicast: false  # multicast scouting: find peers and routers on the LAN without endpoints

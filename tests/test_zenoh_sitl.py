@@ -25,7 +25,7 @@ DIVE_M = 4.0
 
 def zenoh_sitl_process(*args: str, speedup: float = SPEEDUP, listen: bool = True) -> SitlProcess:
     """A `uvsitl run` with Zenoh on (on a free loopback port unless listen is False or args choose), not started."""
-    proc = SitlProcess(args=[*(["--zenoh-listen", free_endpoint()] if listen else []), *args], speedup=speedup)
+    proc = SitlProcess(args=[*(["--zenoh-listen", "tcp/127.0.0.1:0"] if listen else []), *args], speedup=speedup)
     proc.argv.remove("--no-zenoh")
     return proc
 

@@ -238,6 +238,18 @@ def test_mavlink_mirror_publishes_each_message_under_its_name_only_when_enabled(
         mirror.close()
 
 
+def test_port_zero_listens_on_a_free_port_that_endpoints_names():
+    zt = make("zenoh.listen=[tcp/127.0.0.1:0]")
+    try:
+        (endpoint,) = zt.endpoints()
+        assert endpoint.startswith("tcp/127.0.0.1:") and not endpoint.endswith(":0")
+        zt.publish_telemetry(snapshot(0.0))
+        with peer_session(connect=[endpoint]) as ground:
+            assert query(ground, f"uvsitl/{SYSID}/state")[0]["time_s"] == 0.0
+    finally:
+        zt.close()
+
+
 def test_a_port_in_use_or_an_unreachable_router_is_a_config_error_at_start(vehicle):
     t0 = time.monotonic()
     with pytest.raises(ConfigError, match="cannot open a peer session.*Address already in use"):

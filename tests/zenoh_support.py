@@ -103,7 +103,7 @@ def snapshot(t: float) -> dict:
 
 def make(*overrides: str, args: Namespace | None = None, instance: int = 0) -> ZenohTelemetry:
     """A ZenohTelemetry listening on a free loopback port (unless overrides say otherwise)."""
-    config = load_config(None, [f"zenoh.listen=[{free_endpoint()}]", *overrides])
+    config = load_config(None, ["zenoh.listen=[tcp/127.0.0.1:0]", *overrides])
     return ZenohTelemetry(resolve_settings(config, args, instance, SYSID))
 
 

@@ -26,6 +26,7 @@ from uvsitl.config import Config, ConfigError
 PAYLOAD_VERSION = 1
 QUEUE_SIZE = 10_000              # samples waiting for the publisher thread
 CLOSE_TIMEOUT_S = 5.0            # longest close() waits for the queue to drain
+ADMIN_TIMEOUT_S = 2.0            # longest the start waits for zenoh to name the ports it bound
 PORT_STEP = 10                   # listen port offset per instance
 DRAIN_PAUSE_S = 0.005            # publisher thread's pause after emptying the queue (see _run_worker)
 
@@ -91,6 +92,13 @@ def offset_endpoint(endpoint: str, offset: int) -> str:
     return f"{m['proto']}/{hp['host']}:{port}{m['rest'] or ''}"
 
 
+def any_port(endpoint: str) -> bool:
+    """True for an endpoint with port 0: the OS picks a free port."""
+    m = _ENDPOINT.match(endpoint)
+    hp = _HOST_PORT.match(m["addr"]) if m is not None and m["proto"] in _PORT_PROTOCOLS else None
+    return hp is not None and int(hp["port"]) == 0
+
+
 def expand_prefix(template: str, sysid: int, instance: int) -> str:
     """The key prefix with {sysid} and {instance} filled in, checked to be a wildcard-free key expression."""
     try:
@@ -142,6 +150,8 @@ def zenoh_config(s: ZenohSettings) -> zenoh.Config:
     conf.insert_json5("scouting/multicast/enabled", json.dumps(s.multicast))
     if s.mode == "client":
         conf.insert_json5("connect/timeout_ms", json.dumps(round(s.connect_timeout_s * 1000)))
+    if any(any_port(e) for e in s.listen):
+        conf.insert_json5("adminspace/enabled", "true")  # read-only: it names the ports bound for port 0
     return conf
 
 
@@ -267,6 +277,7 @@ class ZenohTelemetry:
         except zenoh.ZError as exc:
             self._session.close()  # an open session left behind can hang the process at exit
             raise ConfigError(f"zenoh: cannot declare under {settings.prefix!r}: {zenoh_message(exc)}") from None
+        self._endpoints = self._bound_endpoints()
         info = self._session.info
         if settings.mode == "peer" and settings.connect and not info.peers_zid() and not info.routers_zid():
             log.warning("zenoh: none of %s reachable yet; zenoh keeps trying", list(settings.connect))
@@ -298,8 +309,19 @@ class ZenohTelemetry:
         return cls(resolve_settings(config, args, instance, sysid))
 
     def endpoints(self) -> list[str]:
-        """Where a subscriber can reach this vehicle: the listen endpoints, else the router(s)."""
-        return list(self.settings.listen or self.settings.connect)
+        """Where a subscriber can reach this vehicle: the listen endpoints as bound, else the router(s)."""
+        return list(self._endpoints)
+
+    def _bound_endpoints(self) -> list[str]:
+        """The listen endpoints, with the ports zenoh bound for port 0 read from its own admin space."""
+        s = self.settings
+        if not any(any_port(e) for e in s.listen):
+            return list(s.listen or s.connect)
+        for reply in self._session.get(f"@/{self._session.zid()}/peer", timeout=ADMIN_TIMEOUT_S):
+            if reply.ok is not None:
+                return list(json.loads(reply.ok.payload.to_bytes())["locators"])
+        log.warning("zenoh: could not learn the ports bound for %s", list(s.listen))
+        return list(s.listen)
 
     def publish_telemetry(self, snapshot: dict) -> None:
         """Keep snapshot for <prefix>/state and publish it when due at rate_hz of snapshot["time_s"]."""
