@@ -442,7 +442,8 @@ class Autopilot:
         depth_m = float(depth_m)
         self.state.target_depth_m = depth_m
         duration = traj.t_end - t
-        text = f"Hold {depth_m:.2f} m" if traj.plan == "hold" else f"Plan {depth_m:.2f} m: arrive in {duration:.1f} s"
+        text = (f"Hold {depth_m:.2f} m" if traj.plan == "hold"
+                else f"Plan {depth_m:.2f} m: arrive in {duration:.1f} s at t={traj.t_end:.1f}")
         self._announce("plan", text, "INFO",
                        plan=traj.to_dict(), energy_j=plan_energy_j(traj, self.config.power), source=source,
                        target_depth_m=depth_m, arrival_s=traj.t_end)

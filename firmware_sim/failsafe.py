@@ -16,6 +16,7 @@ FS_PILOT_INPUT_DISABLED, FS_PILOT_INPUT_WARN, FS_PILOT_INPUT_DISARM = range(3)
 # BATT_FS_LOW_ACT / BATT_FS_CRT_ACT (Sub's Failsafe_Action): 0 none, 1 warn, 2 disarm, 3 surface
 BATT_ACTION_NONE, BATT_ACTION_WARN, BATT_ACTION_DISARM, BATT_ACTION_SURFACE = range(4)
 GCS_WARN_PERIOD_S = 30.0
+DEPTH_LIMIT_MARGIN_M = 0.5   # m beyond FS_DEPTH_MAX before surfacing, so tracking a goal on the limit never trips it
 
 # Actions the autopilot knows how to apply.
 WARN, DISARM, HOLD, SURFACE, NEUTRAL, MANUAL = "warn", "disarm", "hold", "surface", "neutral", "manual"
@@ -133,7 +134,7 @@ class FailsafeMonitor:
 
     def _check_depth(self, x: FailsafeInputs, p: dict[str, float], trips: list[Trip]) -> None:
         limit = p["FS_DEPTH_MAX"]
-        if x.depth_m <= limit:
+        if x.depth_m <= limit + DEPTH_LIMIT_MARGIN_M:
             self.active.discard("depth")
             return
         if "depth" in self.active or not x.armed:

@@ -3,6 +3,7 @@
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from firmware_sim.failsafe import DEPTH_LIMIT_MARGIN_M
 from firmware_rig import Rig
 
 CRITICAL = mavlink2.MAV_STATE_CRITICAL
@@ -72,7 +73,7 @@ def test_the_depth_limit_surfaces_the_vehicle():
     rig.arm()
     rig.send(mavlink2.MAVLink_manual_control_message(1, 0, 0, 0, 0, 0))      # full down
     assert rig.run_until(lambda r: r.events_of("failsafe"), timeout_s=20.0)
-    assert rig.z > 1.5
+    assert rig.z > 1.5 + DEPTH_LIMIT_MARGIN_M
     assert rig.ap.snapshot()["mode"] == "SURFACE" and rig.ap.snapshot()["failsafe"] == ["depth"]
     assert any("Depth limit" in t for t in rig.texts())
 

@@ -155,6 +155,9 @@ def test_a_depth_limit_parameter_lowers_the_deepest_goal():
     rig.send(mavlink2.MAVLink_param_set_message(1, 1, b"FS_DEPTH_MAX", 10.0, mavlink2.MAV_PARAM_TYPE_REAL32))
     assert rig.ack(REPOSITION, -1, 0, 0, 0, 0, 0, -12.0) == DENIED
     assert rig.ack(REPOSITION, -1, 0, 0, 0, 0, 0, -10.0) == ACCEPTED
+    assert rig.run_until(lambda r: r.events_of("arrival"), timeout_s=25.0)
+    rig.run(1.0)
+    assert rig.events_of("failsafe") == [] and rig.ap.snapshot()["mode"] == "GUIDED"   # on the limit is fine
 
 
 def test_surface_mode_ascends_then_holds_at_the_surface_in_alt_hold():
