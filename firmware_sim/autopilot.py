@@ -33,6 +33,7 @@ from firmware_sim.trajectory import Trajectory
 MAGIC_FORCE_ARM = 2989
 MAGIC_FORCE_ARM_DISARM = 21196
 FAILSAFE_PERIOD_S = 0.1          # ArduSub checks its failsafes in its 10 Hz loop
+SAME_GOAL_M = 1e-3               # a goal this close to the current one is the same goal
 STATUSTEXT_LEN = 50
 FLIGHT_SW_VERSION = (4 << 24) | (5 << 16) | (0 << 8) | mavlink2.FIRMWARE_VERSION_TYPE_OFFICIAL
 CAPABILITIES = (mavlink2.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_INT
@@ -421,6 +422,8 @@ class Autopilot:
     def _request_goal(self, depth_m: float, source: str) -> int:
         """A depth goal from a ground station: plan it, or refuse it (STATUSTEXT) changing nothing."""
         problem = self._goal_problem(depth_m)
+        if problem is None and self._plan is not None and abs(depth_m - self.state.target_depth_m) < SAME_GOAL_M:
+            return mavlink2.MAV_RESULT_ACCEPTED      # a repeated target (streamed by some GCSs) is not a new goal
         if problem is None:
             problem = self._plan_goal(depth_m, self._time_s, source)
         if problem is not None:

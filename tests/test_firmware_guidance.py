@@ -191,10 +191,18 @@ def test_time_optimal_planner_selected_by_parameter_plans_faster():
     rig.goal_global(5.0)
     eet = rig.events_of("plan")[-1]["plan"]
     rig.send(mavlink2.MAVLink_param_set_message(1, 1, b"EET_PLANNER", 1, mavlink2.MAV_PARAM_TYPE_INT32))
-    rig.goal_global(5.0)
+    rig.goal_global(5.1)
     fast = rig.events_of("plan")[-1]["plan"]
     assert fast["planner"] == "time-optimal" and eet["planner"] == "eet"
     assert fast["t_end"] < eet["t_end"]
+
+
+def test_a_repeated_target_is_not_a_new_plan():
+    rig = guided_rig()
+    for _ in range(5):
+        rig.goal_global(4.0)
+        rig.run(0.5)
+    assert len(rig.events_of("plan")) == 1
 
 
 def test_noisy_sensor_uses_the_firmware_filter_and_still_arrives():
