@@ -34,7 +34,7 @@ def sitl():
 def test_dive_json_summary_and_plot(sitl, tmp_path):
     plot = tmp_path / "dive.png"
     proc = uvgcs("dive", 6, "--connect", sitl.mavlink_url, "--settle", 3, "--plot", plot, "--json")
-    assert proc.returncode == 0, proc.stderr
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr
     result = json.loads(proc.stdout)
     assert result["reached"] and result["goal_m"] == 6.0
     assert result["error_m"] <= result["tolerance_m"]
@@ -47,9 +47,9 @@ def test_dive_json_summary_and_plot(sitl, tmp_path):
 
 def test_dive_text_summary(sitl):
     proc = uvgcs("dive", 2.5, "--connect", sitl.mavlink_url, "--settle", 1)
-    assert proc.returncode == 0, proc.stderr
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr
     out = proc.stdout
-    assert "dive to 2.5 m: arrived" in out
+    assert "dive to 2.5 m: arrived" in out, out
     for label in ("planned arrival", "actual arrival", "overshoot", "settled error", "energy used"):
         assert label in out
     assert "step 1 2.5 m [" in out
@@ -104,7 +104,7 @@ def test_params_list_get_set(sitl):
 
 def test_monitor_once(sitl):
     proc = uvgcs("monitor", "--once", "--connect", sitl.mavlink_url)
-    assert proc.returncode == 0, proc.stderr
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr
     assert "vehicle  sysid 1  mode " in proc.stdout
     for label in ("depth ", "velocity", "thrust", "battery", "link     OK"):
         assert label in proc.stdout
@@ -117,7 +117,7 @@ def test_mission_table_and_plot(mode, tmp_path):
     plot = tmp_path / f"{mode}.png"
     with SitlProcess(speedup=10) as sitl:
         proc = uvgcs("mission", mission, "--mode", mode, "--connect", sitl.mavlink_url, "--plot", plot)
-    assert proc.returncode == 0, proc.stderr
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr
     table = [line.split() for line in proc.stdout.splitlines() if line.strip()[:1].isdigit()]
     assert [row[:3] for row in table] == [["1", "3", "m"], ["2", "1.5", "m"], ["3", "surface", "yes"]]
     assert all("yes" in row for row in table)
@@ -126,7 +126,7 @@ def test_mission_table_and_plot(mode, tmp_path):
 
 def test_mission_json_of_the_shipped_demo(sitl):
     proc = uvgcs("mission", MISSIONS / "demo.yaml", "--connect", sitl.mavlink_url, "--json")
-    assert proc.returncode == 0, proc.stderr
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr
     report = json.loads(proc.stdout)
     assert report["mode"] == "auto"
     assert [s["goal_m"] for s in report["steps"]] == [5.0, 12.0, 0.0]
@@ -156,7 +156,7 @@ def test_sitl_tlog_read_back_by_uvgcs_log(tmp_path):
         assert dive.returncode == 0, dive.stderr
         time.sleep(0.2)
     proc = uvgcs("log", tlog, "--csv", csv_path, "--plot", plot, "--json")
-    assert proc.returncode == 0, proc.stderr
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr
     info = json.loads(proc.stdout)
     assert info["sysid"] == 1
     assert info["goals_m"] == [4.0]                        # our DO_REPOSITION, logged by the SITL
