@@ -26,7 +26,7 @@ from firmware_sim.modes import DEPTH_CONTROLLED, SUPPORTED, Mode, mode_from_numb
 from firmware_sim.params import ParamTable, param_specs
 from firmware_sim.planner import plan
 from firmware_sim.smc import smc_step
-from firmware_sim.streams import GROUP_BY_PARAM, GROUP_BY_STREAM_ID, GROUPS, StreamRates, StreamScheduler
+from firmware_sim.streams import GROUP_BY_STREAM_ID, GROUPS, StreamRates, StreamScheduler
 from firmware_sim.telemetry import BUILDERS, VehicleState
 from firmware_sim.trajectory import Trajectory
 

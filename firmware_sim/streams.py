@@ -42,7 +42,6 @@ GROUPS: tuple[StreamGroup, ...] = (
     StreamGroup("PARAMS", None, ()),
     StreamGroup("ADSB", None, ()),
 )
-GROUP_BY_PARAM: dict[str, StreamGroup] = {g.param: g for g in GROUPS}
 GROUP_BY_STREAM_ID: dict[int, StreamGroup] = {g.stream_id: g for g in GROUPS if g.stream_id is not None}
 HEARTBEAT_INTERVAL_S = 1.0
 

@@ -104,10 +104,9 @@ def sys_status(st: VehicleState) -> tuple:
 
 def battery_status(st: VehicleState) -> tuple:
     voltages = (min(int(st.voltage_v * 1000.0), UINT16_MAX - 1),) + (UINT16_MAX,) * 9
-    return (mavlink2.MAVLink_battery_status_message(0, mavlink2.MAV_BATTERY_FUNCTION_ALL, mavlink2.MAV_BATTERY_TYPE_LION,
-                                                    INT16_MAX, voltages, int(st.current_a * 100.0),
-                                                    int(st.consumed_mah), int(st.energy_j / 100.0),
-                                                    int(st.remaining_pct)),)
+    return (mavlink2.MAVLink_battery_status_message(
+        0, mavlink2.MAV_BATTERY_FUNCTION_ALL, mavlink2.MAV_BATTERY_TYPE_LION, INT16_MAX, voltages,
+        int(st.current_a * 100.0), int(st.consumed_mah), int(st.energy_j / 100.0), int(st.remaining_pct)),)
 
 
 def system_time(st: VehicleState) -> tuple:
