@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import socket
 import subprocess
 import sys
 import threading
@@ -27,12 +26,6 @@ import zenoh
 
 from uvsitl.config import load_config
 from uvsitl.zenoh_telemetry import ZenohTelemetry, resolve_settings
-
-
-def free_endpoint() -> str:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return f"tcp/127.0.0.1:{s.getsockname()[1]}"
 
 
 def snapshot(t: float) -> dict:
@@ -113,6 +106,11 @@ def paced_us(fn, n: int, period_s: float) -> dict[str, float]:
     return percentiles_us(times)
 
 
+def pct_line(label: str, fig: dict, note: str = "") -> str:
+    extra = f", {note}" if note else ""
+    return f"  {label:34s} p50 {fig['p50_us']:8.1f} us   p99 {fig['p99_us']:8.1f} us   (n={fig['n']}{extra})"
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--samples", type=int, default=1000, help="samples per latency figure (default 1000)")
@@ -127,7 +125,7 @@ def main(argv: list[str] | None = None) -> int:
 
     rate_hz = 1000.0  # every sample due: one per millisecond of simulated time
     period = 1.0 / rate_hz
-    config = load_config(None, [f"zenoh.listen=[{free_endpoint()}]", f"zenoh.rate_hz={rate_hz}"])
+    config = load_config(None, ["zenoh.listen=[tcp/127.0.0.1:0]", f"zenoh.rate_hz={rate_hz}"])
     vehicle = ZenohTelemetry(resolve_settings(config, None, 0, 1))
     child = subprocess.Popen([sys.executable, __file__, "--subscriber", vehicle.endpoints()[0], "--samples", str(n)],
                              stdout=subprocess.PIPE, text=True)
@@ -182,15 +180,14 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         print(json.dumps(results))
         return 0
-    lt, lr, g = results["latency_publish_telemetry"], results["latency_raw_put_baseline"], results["get_round_trip_state"]
-    print(f"zenoh on loopback, publisher and subscriber in two processes, {n} samples, one every {args.period_ms:g} ms")
-    print(f"  publish_telemetry -> subscriber   p50 {lt['p50_us']:8.1f} us   p99 {lt['p99_us']:8.1f} us   (n={lt['n']})")
-    print(f"  raw Publisher.put -> subscriber   p50 {lr['p50_us']:8.1f} us   p99 {lr['p99_us']:8.1f} us   (n={lr['n']}, baseline)")
-    print(f"  raw get() round trip to /state    p50 {g['p50_us']:8.1f} us   p99 {g['p99_us']:8.1f} us   (n={g['n']}, baseline)")
-    pd, pc = cost["paced_publish_telemetry_due"], cost["paced_json_and_put_on_caller_thread"]
+    print(f"zenoh on loopback, publisher and subscriber in two processes, {n} samples, "
+          f"one every {args.period_ms:g} ms")
+    print(pct_line("publish_telemetry -> subscriber", results["latency_publish_telemetry"]))
+    print(pct_line("raw Publisher.put -> subscriber", results["latency_raw_put_baseline"], "baseline"))
+    print(pct_line("raw get() round trip to /state", results["get_round_trip_state"], "baseline"))
     print(f"caller-thread time of one call, one call every {args.period_ms:g} ms (as the loop calls it)")
-    print(f"  publish_telemetry, due            p50 {pd['p50_us']:8.2f} us   p99 {pd['p99_us']:8.2f} us")
-    print(f"  json.dumps + put on the caller    p50 {pc['p50_us']:8.2f} us   p99 {pc['p99_us']:8.2f} us   (baseline)")
+    print(pct_line("publish_telemetry, due", cost["paced_publish_telemetry_due"]))
+    print(pct_line("json.dumps + put on the caller", cost["paced_json_and_put_on_caller_thread"], "baseline"))
     print(f"caller-thread mean time per call, {n} calls back to back")
     print(f"  publish_telemetry, due            {cost['burst_publish_telemetry_due']:8.2f} us")
     print(f"  publish_telemetry, rate-limited   {cost['burst_publish_telemetry_rate_limited']:8.2f} us")

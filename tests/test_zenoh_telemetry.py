@@ -216,7 +216,8 @@ def test_a_full_queue_drops_and_counts_instead_of_blocking_the_loop(monkeypatch,
 
 
 def test_mavlink_mirror_publishes_each_message_under_its_name_only_when_enabled(ground, vehicle):
-    mirror = make("zenoh.mavlink_mirror=true", f"zenoh.connect=[{vehicle.endpoints()[0]}]", "zenoh.prefix=mirror/{sysid}")
+    mirror = make("zenoh.mavlink_mirror=true", f"zenoh.connect=[{vehicle.endpoints()[0]}]",
+                  "zenoh.prefix=mirror/{sysid}")
     try:
         got = subscribe(ground, "**")  # also telemetry, so the mirror's publishers see the subscriber
         wait_matched(mirror)

@@ -68,35 +68,39 @@ class ZenohSettings:
     sysid: int
 
 
-def check_endpoint(endpoint: str) -> str:
-    """The endpoint unchanged if it reads like a Zenoh locator ``proto/address``; else ConfigError."""
+def _parse_endpoint(endpoint: str) -> tuple[str, str | None, int | None, str]:
+    """(protocol, host, port, rest) of a Zenoh endpoint ``proto/address[?config]``; host and port are None
+    for protocols without them (unixsock-stream, serial, ...); ConfigError if it is malformed."""
     m = _ENDPOINT.match(endpoint)
     if m is None:
         raise ConfigError(f"zenoh endpoint {endpoint!r}: expected PROTOCOL/ADDRESS, e.g. tcp/127.0.0.1:7447")
-    if m["proto"] in _PORT_PROTOCOLS:
-        hp = _HOST_PORT.match(m["addr"])
-        if hp is None or int(hp["port"]) > 65535:
-            raise ConfigError(f"zenoh endpoint {endpoint!r}: expected {m['proto']}/HOST:PORT with PORT in 0..65535")
+    if m["proto"] not in _PORT_PROTOCOLS:
+        return m["proto"], None, None, m["rest"] or ""
+    hp = _HOST_PORT.match(m["addr"])
+    if hp is None or int(hp["port"]) > 65535:
+        raise ConfigError(f"zenoh endpoint {endpoint!r}: expected {m['proto']}/HOST:PORT with PORT in 0..65535")
+    return m["proto"], hp["host"], int(hp["port"]), m["rest"] or ""
+
+
+def check_endpoint(endpoint: str) -> str:
+    """The endpoint unchanged if it reads like a Zenoh locator; else ConfigError."""
+    _parse_endpoint(endpoint)
     return endpoint
 
 
 def offset_endpoint(endpoint: str, offset: int) -> str:
     """The endpoint with its port moved by offset (port 0, meaning any free port, stays 0)."""
-    m = _ENDPOINT.match(check_endpoint(endpoint))
-    hp = _HOST_PORT.match(m["addr"]) if m["proto"] in _PORT_PROTOCOLS else None
-    if hp is None or int(hp["port"]) == 0 or offset == 0:
+    proto, host, port, rest = _parse_endpoint(endpoint)
+    if not port or offset == 0:
         return endpoint
-    port = int(hp["port"]) + offset
-    if port > 65535:
+    if port + offset > 65535:
         raise ConfigError(f"zenoh endpoint {endpoint!r}: port + {offset} for this instance is beyond 65535")
-    return f"{m['proto']}/{hp['host']}:{port}{m['rest'] or ''}"
+    return f"{proto}/{host}:{port + offset}{rest}"
 
 
 def any_port(endpoint: str) -> bool:
     """True for an endpoint with port 0: the OS picks a free port."""
-    m = _ENDPOINT.match(endpoint)
-    hp = _HOST_PORT.match(m["addr"]) if m is not None and m["proto"] in _PORT_PROTOCOLS else None
-    return hp is not None and int(hp["port"]) == 0
+    return _parse_endpoint(endpoint)[2] == 0
 
 
 def expand_prefix(template: str, sysid: int, instance: int) -> str:
@@ -104,13 +108,15 @@ def expand_prefix(template: str, sysid: int, instance: int) -> str:
     try:
         prefix = template.format(sysid=sysid, instance=instance)
     except (KeyError, IndexError, ValueError) as exc:
-        raise ConfigError(f"zenoh prefix {template!r}: only {{sysid}} and {{instance}} can be filled in ({exc})") from None
+        raise ConfigError(f"zenoh prefix {template!r}: only {{sysid}} and {{instance}} can be filled in "
+                          f"({exc})") from None
     if any(c in prefix for c in "*$?#"):
         raise ConfigError(f"zenoh prefix {prefix!r}: wildcards (* $*) and ? # are not allowed")
     try:
         zenoh.KeyExpr(prefix)
     except zenoh.ZError:
-        raise ConfigError(f"zenoh prefix {prefix!r}: not a key expression (no empty chunks or leading or trailing /)") from None
+        raise ConfigError(f"zenoh prefix {prefix!r}: not a key expression "
+                          "(no empty chunks, no leading or trailing /)") from None
     return prefix
 
 
@@ -121,15 +127,16 @@ def resolve_settings(config: Config, args: argparse.Namespace | None, instance: 
     def opt(name: str) -> Any:
         return getattr(args, name, None)
 
-    listen = opt("zenoh_listen")
-    listen = [check_endpoint(e) for e in listen] if listen else [offset_endpoint(e, PORT_STEP * instance) for e in z["listen"]]
+    listen = [check_endpoint(e) for e in opt("zenoh_listen") or ()] \
+        or [offset_endpoint(e, PORT_STEP * instance) for e in z["listen"]]
     connect = [check_endpoint(e) for e in (opt("zenoh_connect") or z["connect"])]
     multicast = z["multicast"] if opt("zenoh_multicast") is None else bool(opt("zenoh_multicast"))
     mode = opt("zenoh_mode") or z["mode"]
     if mode == "client":
         listen = []
         if not connect and not multicast:
-            raise ConfigError("zenoh client mode needs a router: give zenoh.connect (--zenoh-connect) or enable multicast")
+            raise ConfigError("zenoh client mode needs a router: give zenoh.connect (--zenoh-connect) "
+                              "or enable multicast")
     return ZenohSettings(
         mode=mode, listen=tuple(listen), connect=tuple(connect), multicast=multicast,
         prefix=expand_prefix(opt("zenoh_prefix") or z["prefix"], sysid, instance),
@@ -409,7 +416,8 @@ class ZenohTelemetry:
             name = item.get_type()
             pub = self._mavlink_publishers.get(name)
             if pub is None:
-                pub = self._mavlink_publishers[name] = self._session.declare_publisher(self.keys.mavlink(name), encoding=_JSON)
+                pub = self._session.declare_publisher(self.keys.mavlink(name), encoding=_JSON)
+                self._mavlink_publishers[name] = pub
             pub.put(to_json(item.to_dict()))
         else:
             self._publishers[kind].put(to_json(stamped(item, self.settings.sysid)))
