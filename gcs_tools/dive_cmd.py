@@ -2,7 +2,8 @@
 
 Arms, switches to GUIDED, sets the goal, shows a progress bar while it dives, holds --settle seconds of
 vehicle time, then prints the summary. Exit 0 on arrival; a refusal, timeout or lost link is one line
-on stderr and exit 2.
+on stderr and exit 2. The vehicle is left armed and holding the depth: once this command's GCS heartbeats
+stop, its GCS failsafe (FS_GCS_ENABLE, FS_GCS_TIMEOUT) decides what happens next.
 """
 
 from __future__ import annotations

@@ -22,8 +22,10 @@ def plot_dive(series: TelemetrySeries, path: str | Path, title: str = "dive") ->
     depth_ax.plot(series.times("depth_m"), series.values("depth_m"), label="depth")
     if len(series.times("reference_m")):
         depth_ax.plot(series.times("reference_m"), series.values("reference_m"), "--", label="planned reference")
-    if len(series.times("goal_m")):
-        depth_ax.step(series.times("goal_m"), series.values("goal_m"), ":", where="post", label="goal")
+    if len(series.times("goal_m")):  # each goal holds until the next one, the last to the end of the data
+        t_end = max(series.times("goal_m")[-1], *series.times("depth_m")[-1:])
+        depth_ax.step([*series.times("goal_m"), t_end], [*series.values("goal_m"), series.values("goal_m")[-1]],
+                      ":", where="post", label="goal")
     depth_ax.invert_yaxis()
     depth_ax.set_ylabel("depth (m)")
     depth_ax.set_title(title)
