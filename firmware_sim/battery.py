@@ -6,6 +6,8 @@ once over the thrust range and interpolated with plain floats (exact on the T200
 
 from __future__ import annotations
 
+import numpy as np
+
 from firmware_sim.energy import PowerModel
 
 CELL_FULL_V = 4.2    # V, Li-ion cell charged
@@ -19,7 +21,7 @@ class PowerTable:
     def __init__(self, power: PowerModel, min_n: float, max_n: float) -> None:
         self.min_n, self.max_n = min_n, max_n
         self._step = (max_n - min_n) / TABLE_STEPS
-        self._watts = [float(power.power_w(min_n + i * self._step)) for i in range(TABLE_STEPS + 1)]
+        self._watts = [float(w) for w in power.power_w(np.linspace(min_n, max_n, TABLE_STEPS + 1))]
 
     def power_w(self, thrust_n: float) -> float:
         """Power at thrust_n (N), clamped to the table's range."""
