@@ -168,13 +168,15 @@ class Autopilot:
         self._last_tick_s = t
         self._time_s = t
         est = self.estimator
-        if reading.depth_healthy:
-            est.update(t, reading.pressure_pa, reading.velocity_mps)
+        v = reading.velocity_mps
+        healthy = reading.depth_healthy and math.isfinite(reading.pressure_pa) and (v is None or math.isfinite(v))
+        if healthy:
+            est.update(t, reading.pressure_pa, v)
             st.pressure_pa = reading.pressure_pa
         else:
             est.hold(t)
         st.time_s, st.depth_m, st.velocity_mps, st.accel_mps2 = t, est.depth_m, est.velocity_mps, est.accel_mps2
-        st.temperature_c, st.depth_healthy = reading.temperature_c, reading.depth_healthy
+        st.temperature_c, st.depth_healthy = reading.temperature_c, healthy
         if t >= self._next_failsafe_s:
             self._next_failsafe_s = t + FAILSAFE_PERIOD_S
             self._run_failsafes(t)

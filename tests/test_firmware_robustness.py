@@ -6,6 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from firmware_sim.autopilot import SensorReading
 from firmware_rig import Rig
 
 OURS = [mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, mavlink2.MAV_CMD_DO_SET_MODE, mavlink2.MAV_CMD_MISSION_START,
@@ -47,3 +48,15 @@ def test_targets_params_and_sticks_with_any_values_never_raise(alt, type_mask, f
     assert math.isfinite(snap["thrust_n"])
     assert RIG.config.thrust.min_n <= snap["thrust_n"] <= RIG.config.thrust.max_n
     assert math.isnan(snap["target_depth_m"]) or 0.0 <= snap["target_depth_m"] <= 100.0
+
+
+def test_a_non_finite_sensor_reading_counts_as_a_sensor_dropout():
+    rig = Rig()
+    rig.arm()
+    rig.set_mode("ALT_HOLD")
+    rig.run(0.5)
+    for k in range(100):
+        rig.ap.tick(SensorReading(rig.t + k * 0.005, math.nan, 15.0, math.inf))
+    snap = rig.ap.snapshot()
+    assert "sensor" in snap["failsafe"] and snap["mode"] == "MANUAL"
+    assert math.isfinite(snap["depth_m"]) and math.isfinite(snap["thrust_n"])
