@@ -15,6 +15,8 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from firmware_sim.errors import UvsitlError
+
 FORMAT = "uvsitl-params"
 VERSION = 1
 
@@ -89,6 +91,15 @@ def load(path: str | Path) -> LoadResult:
         return LoadResult(Stored(), f"{path}: unusable ({reason}) and cannot be moved aside ({exc.strerror}); "
                                     "using defaults and not saving", may_save=False)
     return LoadResult(Stored(), f"{path}: unusable ({reason}); kept as {aside.name}, using defaults")
+
+
+def check_location(path: str | Path) -> None:
+    """UvsitlError unless path's directory exists and is writable (checked at start, not at the first save)."""
+    directory = Path(path).resolve().parent
+    if not directory.is_dir():
+        raise UvsitlError(f"--params-file {path}: directory {directory} does not exist")
+    if not os.access(directory, os.W_OK):
+        raise UvsitlError(f"--params-file {path}: directory {directory} is not writable")
 
 
 def save(path: str | Path, stored: Stored) -> None:

@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 
 from firmware_sim.errors import UvsitlError
+from uvsitl import params_file
 from uvsitl.config import Config
 from uvsitl.mavlink_udp import Address, parse_endpoint
 from uvsitl.scheduler import US_PER_S
@@ -100,12 +101,26 @@ def resolve_endpoints(listen: str | None, outs: list[str] | None, instance: int)
     return listen_addr, tuple(dict.fromkeys(parse_endpoint(o) for o in outs))
 
 
+class _StderrHandler(logging.StreamHandler):
+    """Log lines to whatever sys.stderr is at the time (run() may be called in-process, e.g. by tests)."""
+
+    @property
+    def stream(self):
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, _value) -> None:
+        pass
+
+
 def _configure_logging() -> None:
-    handler = logging.StreamHandler(sys.stderr)
-    handler.setFormatter(logging.Formatter("uvsitl: %(levelname)s: %(message)s"))
-    root = logging.getLogger()
-    root.addHandler(handler)
-    root.setLevel(logging.INFO)
+    """uvsitl's log lines on stderr as `uvsitl: LEVEL: text`, installed once per process."""
+    root = logging.getLogger("uvsitl")
+    if not any(isinstance(h, _StderrHandler) for h in root.handlers):
+        handler = _StderrHandler()
+        handler.setFormatter(logging.Formatter("uvsitl: %(levelname)s: %(message)s"))
+        root.addHandler(handler)
+        root.setLevel(logging.INFO)
 
 
 def run(args: argparse.Namespace, config: Config) -> int:
@@ -120,11 +135,16 @@ def run(args: argparse.Namespace, config: Config) -> int:
                           params_file=Path(args.params_file) if args.params_file else None,
                           tlog=Path(args.tlog) if args.tlog else None, duration_s=parse_duration(args.duration))
     _configure_logging()
+    if options.params_file is not None:
+        params_file.check_location(options.params_file)
     sitl = Sitl(config, options, _zenoh_factory(config, args, instance))
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, sitl.request_stop)
-    print(sitl.ready_line(), flush=True)
-    code = sitl.run()
+    previous = {sig: signal.signal(sig, sitl.request_stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        print(sitl.ready_line(), flush=True)
+        code = sitl.run()
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     logging.getLogger("uvsitl.sitl").info("%s", _summary(sitl))
     return code
 

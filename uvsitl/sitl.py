@@ -17,6 +17,7 @@ from pathlib import Path
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.autopilot import Autopilot, FirmwareConfig
+from firmware_sim.depth_estimate import DepthSensorConfig
 from uvsitl import params_file
 from uvsitl.config import Config
 from uvsitl.mavlink_udp import Address, MavlinkUdp, format_endpoint, is_loopback
@@ -46,10 +47,17 @@ class SitlOptions:
 
 
 def firmware_config(config: Config, sysid: int) -> FirmwareConfig:
-    """The firmware's configuration (its parameter defaults) from the validated Config."""
+    """The firmware's configuration (its parameter defaults) from the validated Config.
+
+    The firmware converts pressure to depth with the same hydrostatics the sensor model uses.
+    """
+    s = config["sensors"]
     return FirmwareConfig(vehicle=config.vehicle(), thrust=config.thrust(), controller=config.controller(),
                           planner=config.planner(), power=config.power(),
-                          battery_wh=config["energy"]["battery_wh"], sysid=sysid)
+                          battery_wh=config["energy"]["battery_wh"], sysid=sysid,
+                          depth_sensor=DepthSensorConfig(water_density_kgm3=s["water_density"],
+                                                         gravity_mps2=s["gravity"],
+                                                         surface_pressure_pa=s["atmosphere_pa"]))
 
 
 def plant_params(config: Config) -> PlantParams:

@@ -1,0 +1,121 @@
+"""Test helpers: a real `uvsitl run` (gcs_tools.sitl_process) and a bare pymavlink ground station.
+
+The ground station is deliberately raw mavutil, so the tests see exactly what QGroundControl or
+MAVProxy would: a heartbeat thread (MAV_TYPE_GCS, sysid 255) and explicit waits with timeouts.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+import time
+from collections.abc import Callable
+
+os.environ.setdefault("MAVLINK20", "1")
+
+from pymavlink import mavutil  # noqa: E402
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2  # noqa: E402
+
+from gcs_tools.sitl_process import SitlProcess, mavlink_client_url  # noqa: E402
+
+GUIDED, ALT_HOLD, AUTO, SURFACE, MANUAL, STABILIZE = 4, 2, 3, 9, 19, 0
+
+
+def sitl_process(*args: str, speedup: float = 20.0, tlog=None) -> SitlProcess:
+    """A `uvsitl run` on a free loopback port, no stream target, no Zenoh; `with` starts and stops it."""
+    return SitlProcess(args=list(args), speedup=speedup, tlog=tlog)
+
+
+class Gcs:
+    """A ground station on udpout to the vehicle; heartbeats every heartbeat_s (wall) from a thread."""
+
+    def __init__(self, sitl_or_url, sysid: int = 255, heartbeat_s: float = 0.05, heartbeats: bool = True):
+        url = sitl_or_url if isinstance(sitl_or_url, str) else sitl_or_url.mavlink_url
+        self.conn = mavutil.mavlink_connection(url, source_system=sysid, source_component=190, dialect="ardupilotmega")
+        self.lock = threading.Lock()
+        self.heartbeat_s = heartbeat_s
+        self.heartbeats = threading.Event()
+        if heartbeats:
+            self.heartbeats.set()
+        self._closing = threading.Event()
+        self._thread = threading.Thread(target=self._beat, daemon=True)
+        self._thread.start()
+        self.send(self._heartbeat())
+        self.hb = self.wait("HEARTBEAT")
+        self.target = self.hb.get_srcSystem()
+
+    @staticmethod
+    def _heartbeat():
+        return mavlink2.MAVLink_heartbeat_message(mavlink2.MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0,
+                                                  mavlink2.MAV_STATE_ACTIVE, 3)
+
+    def _beat(self) -> None:
+        while not self._closing.wait(self.heartbeat_s):
+            if self.heartbeats.is_set():
+                self.send(self._heartbeat())
+
+    def send(self, msg) -> None:
+        with self.lock:
+            self.conn.mav.send(msg)
+
+    def wait(self, type_: str | list[str], cond: Callable = lambda m: True, timeout: float = 10.0):
+        """The next message of type_ for which cond holds; AssertionError on timeout."""
+        types = [type_] if isinstance(type_, str) else type_
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            msg = self.conn.recv_match(type=types, blocking=True, timeout=min(0.2, deadline - time.monotonic()))
+            if msg is not None and cond(msg):
+                return msg
+        raise AssertionError(f"no {types} within {timeout} s")
+
+    def collect(self, seconds: float, types=None) -> list:
+        """Every message (of types) received during the next `seconds` wall seconds."""
+        out = []
+        deadline = time.monotonic() + seconds
+        while (left := deadline - time.monotonic()) > 0:
+            msg = self.conn.recv_match(type=types, blocking=True, timeout=min(0.1, left))
+            if msg is not None:
+                out.append(msg)
+        return out
+
+    def command(self, cmd: int, *params: float, timeout: float = 5.0):
+        """Send COMMAND_LONG and return its COMMAND_ACK."""
+        p = list(params) + [0.0] * (7 - len(params))
+        self.send(mavlink2.MAVLink_command_long_message(self.target, 1, cmd, 0, *p))
+        return self.wait("COMMAND_ACK", lambda m: m.command == cmd, timeout)
+
+    def arm(self) -> None:
+        ack = self.command(mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+        assert ack.result == mavlink2.MAV_RESULT_ACCEPTED, ack
+        self.wait("HEARTBEAT", lambda m: m.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED)
+
+    def set_mode(self, mode: int) -> None:
+        ack = self.command(mavlink2.MAV_CMD_DO_SET_MODE, mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, mode)
+        assert ack.result == mavlink2.MAV_RESULT_ACCEPTED, ack
+        self.wait("HEARTBEAT", lambda m: m.custom_mode == mode)
+
+    def goto_depth(self, depth_m: float) -> None:
+        """A GUIDED depth goal as ArduSub takes it: SET_POSITION_TARGET_GLOBAL_INT, alt = -depth, only alt used."""
+        mask = 0b0000_1111_1111_1011  # ignore everything but the altitude (z position)
+        self.send(mavlink2.MAVLink_set_position_target_global_int_message(
+            0, self.target, 1, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mask, 0, 0, -depth_m, 0, 0, 0, 0, 0, 0, 0, 0))
+
+    def depth_m(self, timeout: float = 5.0) -> float:
+        return -self.wait("GLOBAL_POSITION_INT", timeout=timeout).relative_alt / 1000.0
+
+    def statustexts(self, seconds: float) -> list[str]:
+        return [m.text for m in self.collect(seconds, ["STATUSTEXT"])]
+
+    def close(self) -> None:
+        self._closing.set()
+        self._thread.join(1.0)
+        self.conn.close()
+
+    def __enter__(self) -> Gcs:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+__all__ = ["Gcs", "SitlProcess", "sitl_process", "mavlink_client_url", "mavlink2"]

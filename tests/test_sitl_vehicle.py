@@ -1,0 +1,275 @@
+"""`uvsitl run` as a ground station sees it: real process, real loopback UDP, raw pymavlink."""
+
+from __future__ import annotations
+
+import math
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+from pymavlink import mavutil
+
+from firmware_sim.planner import plan
+from uvsitl.cli import main
+from tests.sitl_process import ALT_HOLD, GUIDED, SURFACE, Gcs, mavlink2, sitl_process
+
+M = mavlink2
+
+
+@pytest.fixture(scope="module")
+def sitl():
+    """One shared vehicle for the tests that leave it disarmed at the surface."""
+    process = sitl_process(speedup=10).start()
+    yield process
+    assert process.stop() == 0
+
+
+@pytest.fixture
+def gcs(sitl):
+    with Gcs(sitl) as g:
+        yield g
+
+
+def planned_dive_s(config, depth_m: float) -> float:
+    return plan(0.0, 0.0, depth_m, config.vehicle(), config.thrust(), config.planner()).t_end
+
+
+def stream_fast(gcs: Gcs, msg_id: int, hz: float) -> None:
+    ack = gcs.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / hz)
+    assert ack.result == M.MAV_RESULT_ACCEPTED
+
+
+def test_ready_line_names_the_endpoints(sitl):
+    assert sitl.ready["sysid"] == "1"
+    assert sitl.ready["mavlink"].startswith("udp:127.0.0.1:") and not sitl.ready["mavlink"].endswith(":0")
+    assert sitl.ready["out"] == "none" and sitl.ready["zenoh"] == "off" and sitl.ready["speedup"] == "10"
+
+
+def test_heartbeat_is_ardusubs_and_mode_names_show(gcs):
+    hb = gcs.hb
+    assert hb.type == M.MAV_TYPE_SUBMARINE and hb.autopilot == M.MAV_AUTOPILOT_ARDUPILOTMEGA
+    assert hb.base_mode & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+    assert not hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED
+    assert hb.system_status == M.MAV_STATE_STANDBY
+    assert hb.get_srcSystem() == 1 and hb.get_srcComponent() == 1
+    for mode, name in ((ALT_HOLD, "ALT_HOLD"), (GUIDED, "GUIDED")):
+        gcs.set_mode(mode)
+        gcs.wait("HEARTBEAT", lambda m: m.custom_mode == mode)
+        assert gcs.conn.flightmode == name
+
+
+def test_parameter_list_is_complete_and_consistent(gcs):
+    gcs.send(M.MAVLink_param_request_list_message(1, 1))
+    first = gcs.wait("PARAM_VALUE")
+    count = first.param_count
+    seen = {first.param_index: first}
+    deadline = time.monotonic() + 10
+    while len(seen) < count and time.monotonic() < deadline:
+        for msg in gcs.collect(0.2, ["PARAM_VALUE"]):
+            assert msg.param_count == count
+            seen[msg.param_index] = msg
+    assert sorted(seen) == list(range(count))
+    names = {m.param_id for m in seen.values()}
+    assert len(names) == count
+    assert {"SYSID_THISMAV", "FS_GCS_ENABLE", "FS_GCS_TIMEOUT", "SMC_LAMBDA", "EET_U2", "THR_MAX"} <= names
+    assert any(n.startswith("SR0_") for n in names)
+    by_index = {m.param_index: m for m in seen.values()}
+    probe = by_index[count // 2]
+    gcs.send(M.MAVLink_param_request_read_message(1, 1, b"", probe.param_index))
+    assert gcs.wait("PARAM_VALUE", lambda m: m.param_index == probe.param_index).param_id == probe.param_id
+    gcs.send(M.MAVLink_param_request_read_message(1, 1, probe.param_id.encode(), -1))
+    got = gcs.wait("PARAM_VALUE", lambda m: m.param_id == probe.param_id)
+    assert got.param_index == probe.param_index and got.param_value == probe.param_value
+
+
+def test_refusals_change_nothing(gcs):
+    gcs.set_mode(GUIDED)
+    gcs.goto_depth(5.0)  # disarmed
+    assert gcs.statustexts(1.0), "a refused goal while disarmed says why"
+    ack = gcs.command(M.MAV_CMD_DO_REPOSITION, -1, 0, 0, 0, 0, 0, -5.0)
+    assert ack.result == M.MAV_RESULT_DENIED
+    gcs.arm()
+    for params in ((-1, 0, 0, 0, 0, 0, math.nan), (-1, 0, 0, 0, 0, 0, -5000.0)):
+        ack = gcs.command(M.MAV_CMD_DO_REPOSITION, *params)
+        assert ack.result == M.MAV_RESULT_DENIED
+    gcs.goto_depth(math.nan)
+    gcs.goto_depth(5000.0)
+    texts = gcs.statustexts(1.0)
+    assert len(texts) >= 2
+    ack = gcs.command(M.MAV_CMD_NAV_TAKEOFF)
+    assert ack.result == M.MAV_RESULT_UNSUPPORTED
+    assert gcs.depth_m() < 0.05
+    target = gcs.wait("POSITION_TARGET_GLOBAL_INT")
+    assert -target.alt < 0.05
+    ack = gcs.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 0)
+    assert ack.result == M.MAV_RESULT_ACCEPTED
+
+
+def test_two_ground_stations_are_both_answered_and_streamed(sitl):
+    with Gcs(sitl, sysid=255) as a, Gcs(sitl, sysid=254) as b:
+        for g in (a, b):
+            g.wait("GLOBAL_POSITION_INT")
+            g.send(M.MAVLink_command_long_message(1, 1, M.MAV_CMD_REQUEST_MESSAGE, 0,
+                                                  M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0))
+        for g in (a, b):
+            assert g.wait("COMMAND_ACK", lambda m: m.command == M.MAV_CMD_REQUEST_MESSAGE).result == M.MAV_RESULT_ACCEPTED
+            g.wait("AUTOPILOT_VERSION")
+
+
+def test_param_set_is_checked_and_survives_a_restart(tmp_path):
+    path = tmp_path / "vehicle.params"
+    sitl = sitl_process("--params-file", str(path)).start()
+    with Gcs(sitl) as gcs:
+        gcs.send(M.MAVLink_param_set_message(1, 1, b"SMC_LAMBDA", 4.0, M.MAV_PARAM_TYPE_REAL32))
+        assert gcs.wait("PARAM_VALUE", lambda m: m.param_id == "SMC_LAMBDA").param_value == 4.0
+        gcs.send(M.MAVLink_param_set_message(1, 1, b"SMC_LAMBDA", math.nan, M.MAV_PARAM_TYPE_REAL32))
+        assert gcs.wait("PARAM_VALUE", lambda m: m.param_id == "SMC_LAMBDA").param_value == 4.0
+    assert sitl.stop() == 0  # SIGINT: a clean stop that saves the parameters
+    with sitl_process("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
+        gcs.send(M.MAVLink_param_request_read_message(1, 1, b"SMC_LAMBDA", -1))
+        assert gcs.wait("PARAM_VALUE", lambda m: m.param_id == "SMC_LAMBDA").param_value == 4.0
+
+
+def test_a_corrupt_params_file_is_kept_aside(tmp_path):
+    path = tmp_path / "vehicle.params"
+    path.write_text("{ this is not json")
+    with sitl_process("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
+        gcs.send(M.MAVLink_param_request_read_message(1, 1, b"SMC_LAMBDA", -1))
+        gcs.wait("PARAM_VALUE", lambda m: m.param_id == "SMC_LAMBDA")
+        assert any("kept as vehicle.params.bad" in line for line in sitl.output)
+    assert (tmp_path / "vehicle.params.bad").read_text() == "{ this is not json"
+
+
+def dive(gcs: Gcs, depth_m: float):
+    stream_fast(gcs, M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 50)
+    gcs.arm()
+    gcs.set_mode(GUIDED)
+    gcs.goto_depth(depth_m)
+
+
+def test_a_12_m_dive_at_speedup_20_arrives_on_plan_holds_and_takes_a_fraction_of_the_wall_time(config):
+    planned = planned_dive_s(config, 12.0)
+    with sitl_process(speedup=20) as sitl, Gcs(sitl) as gcs:
+        dive(gcs, 12.0)
+        began = time.monotonic()
+        start = arrival = None
+        while arrival is None:
+            m = gcs.wait("GLOBAL_POSITION_INT")
+            depth, t = -m.relative_alt / 1000.0, m.time_boot_ms / 1000.0
+            if depth < 0.001:
+                start = t
+            elif abs(depth - 12.0) < 0.02:
+                arrival = t
+            assert time.monotonic() - began < planned, "no arrival within the planned time in wall seconds"
+        wall = time.monotonic() - began
+        assert start is not None
+        assert planned - 1.0 < arrival - start < planned + 1.0
+        assert wall < planned / 3
+        hold = [-m.relative_alt / 1000.0 for m in gcs.collect(0.5, ["GLOBAL_POSITION_INT"])]
+        assert len(hold) > 50 and max(abs(d - 12.0) for d in hold) < 0.02
+
+
+def test_a_new_goal_mid_dive_replans():
+    with sitl_process(speedup=20) as sitl, Gcs(sitl) as gcs:
+        dive(gcs, 12.0)
+        gcs.wait("GLOBAL_POSITION_INT", lambda m: m.relative_alt < -2500, timeout=30)
+        gcs.goto_depth(8.0)
+        gcs.wait("POSITION_TARGET_GLOBAL_INT", lambda m: abs(m.alt + 8.0) < 0.5, timeout=10)
+        texts = []
+        depths = []
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and not (len(depths) > 50 and all(abs(d - 8.0) < 0.02 for d in depths[-50:])):
+            m = gcs.wait(["GLOBAL_POSITION_INT", "STATUSTEXT"])
+            if m.get_type() == "STATUSTEXT":
+                texts.append(m.text)
+            else:
+                depths.append(-m.relative_alt / 1000.0)
+        assert all(abs(d - 8.0) < 0.02 for d in depths[-50:])
+        assert max(depths) < 8.1
+        assert any("8.0" in t for t in texts), texts
+
+
+def test_gcs_loss_triggers_the_configured_failsafe():
+    with sitl_process(speedup=20) as sitl, Gcs(sitl) as gcs:
+        gcs.send(M.MAVLink_param_set_message(1, 1, b"FS_GCS_ENABLE", 4, M.MAV_PARAM_TYPE_INT32))
+        assert gcs.wait("PARAM_VALUE", lambda m: m.param_id == "FS_GCS_ENABLE").param_value == 4
+        dive(gcs, 3.0)
+        gcs.wait("GLOBAL_POSITION_INT", lambda m: m.relative_alt < -1000, timeout=30)
+        gcs.heartbeats.clear()
+        hb = gcs.wait("HEARTBEAT", lambda m: m.custom_mode == SURFACE, timeout=10)
+        assert hb.system_status == M.MAV_STATE_CRITICAL
+        gcs.wait("GLOBAL_POSITION_INT", lambda m: m.relative_alt > -100, timeout=30)
+
+
+def read_tlog_frames(path):
+    """Every (timestamp, message) of a tlog, checking that the frames tile the file exactly."""
+    data = path.read_bytes()
+    parser = M.MAVLink(None)
+    out, i = [], 0
+    while i < len(data):
+        stamp = int.from_bytes(data[i:i + 8], "big")
+        magic, length = data[i + 8], data[i + 9]
+        size = (10 + length + 2 + (13 if data[i + 10] & 1 else 0)) if magic == 0xFD else 6 + length + 2
+        msg = parser.decode(bytearray(data[i + 8:i + 8 + size]))
+        out.append((stamp, msg))
+        i += 8 + size
+    assert i == len(data)
+    return out
+
+
+def test_sigterm_stops_cleanly_with_a_complete_tlog(tmp_path):
+    path = tmp_path / "run.tlog"
+    sitl = sitl_process(tlog=path).start()
+    with Gcs(sitl) as gcs:
+        gcs.command(M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+        gcs.collect(0.3)
+    sitl._proc.send_signal(signal.SIGTERM)
+    assert sitl._proc.wait(timeout=30) == 0
+    sitl.stop()
+    frames = read_tlog_frames(path)
+    assert {1, 255} <= {msg.get_srcSystem() for _, msg in frames}
+    assert any(msg.get_type() == "COMMAND_ACK" for _, msg in frames)
+    log = mavutil.mavlink_connection(str(path))
+    assert sum(1 for _ in iter(lambda: log.recv_msg(), None)) == len(frames)
+
+
+def test_duration_runs_that_many_simulated_seconds_and_exits_0():
+    out = subprocess.run([sys.executable, "-m", "uvsitl.cli", "run", "--mavlink-listen", "udp:127.0.0.1:0",
+                          "--mavlink-out", "none", "--no-zenoh", "--speedup", "max", "--duration", "5"],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("uvsitl ready:")
+    assert "stopped at t=5.000 s" in out.stderr
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--speedup", "-3"], "--speedup"),
+    (["--speedup", "fast"], "--speedup"),
+    (["--mavlink-listen", "tcp:127.0.0.1:1"], "udp:HOST:PORT"),
+    (["--mavlink-out", "udp:127.0.0.1:99999"], "udp:HOST:PORT"),
+    (["--mavlink-out", "none", "--mavlink-out", "udp:127.0.0.1:5"], "none"),
+    (["--sysid", "300"], "--sysid"),
+    (["--instance", "-1"], "--instance"),
+    (["--instance", "7000"], "--instance"),
+    (["--duration", "nan"], "--duration"),
+    (["--tlog", "/nonexistent/dir/x.tlog"], "tlog"),
+    (["--params-file", "/nonexistent/dir/p.json"], "params"),
+    (["--set", "sitl.physics_hz=0"], "sitl.physics_hz"),
+])
+def test_bad_options_are_one_line_and_exit_2(args, says, capsys):
+    base = ["--mavlink-listen", "udp:127.0.0.1:0", "--no-zenoh"]
+    if "--mavlink-out" not in args:
+        base += ["--mavlink-out", "none"]
+    assert main(["run", *base, *args]) == 2
+    out = capsys.readouterr()
+    lines = out.err.strip().splitlines()
+    assert len(lines) == 1 and says in lines[0], out.err
+    assert "uvsitl ready:" not in out.out
+
+
+def test_a_taken_port_is_exit_2(sitl, capsys):
+    assert main(["run", "--mavlink-listen", sitl.ready["mavlink"], "--mavlink-out", "none", "--no-zenoh"]) == 2
+    assert "cannot listen" in capsys.readouterr().err
