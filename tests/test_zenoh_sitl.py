@@ -10,6 +10,7 @@ import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
 
+import numpy as np
 import pytest
 import zenoh
 
@@ -21,6 +22,7 @@ from zenoh_support import (
 
 SPEEDUP = 20.0
 DIVE_M = 4.0
+RATE_HZ = 10.0  # not the default 20, so the test shows the configured rate is the one used
 
 
 def zenoh_sitl_process(*args: str, speedup: float = SPEEDUP, listen: bool = True) -> SitlProcess:
@@ -62,7 +64,7 @@ def dive(gcs: Gcs, depth_m: float) -> None:
 
 @pytest.fixture(scope="module")
 def sitl():
-    proc = zenoh_sitl_process("--set", "zenoh.mavlink_mirror=true").start()
+    proc = zenoh_sitl_process("--set", "zenoh.mavlink_mirror=true", "--set", f"zenoh.rate_hz={RATE_HZ}").start()
     yield proc
     assert proc.stop() == 0
 
@@ -98,17 +100,19 @@ def test_a_dive_publishes_telemetry_at_the_rate_plan_events_and_matches_mavlink_
     assert any(e["type"] == "mode" and e["mode"] == "GUIDED" for e in events)
 
     telemetry = [p for p in got.payloads(telemetry_key) if p["time_s"] <= arrival["time_s"]]
-    period = 1.0 / config["zenoh"]["rate_hz"]
+    period = 1.0 / RATE_HZ
     times = [p["time_s"] for p in telemetry]
     steps = [round((b - a) / period) for a, b in zip(times, times[1:])]
     assert set(steps) == {1}, "one sample per period of simulated time, none missing, none doubled"
     diving = [p for p in telemetry if p["armed"] and p["mode"] == "GUIDED" and p["time_s"] >= plan["time_s"]]
     assert max(p["depth_m"] for p in diving) == pytest.approx(DIVE_M, abs=0.1)
-    matched = [(p["depth_m"], depths_by_ms[round(p["time_s"] * 1000)]) for p in diving
-               if round(p["time_s"] * 1000) in depths_by_ms]
-    assert len(matched) >= 5, "telemetry and GLOBAL_POSITION_INT share simulated timestamps"
-    for zenoh_depth, mavlink_depth in matched:
-        assert zenoh_depth == pytest.approx(mavlink_depth, abs=0.002)  # GLOBAL_POSITION_INT has mm resolution
+    mav_t = np.array(sorted(depths_by_ms)) / 1000.0
+    mav_z = np.array([depths_by_ms[ms] for ms in sorted(depths_by_ms)])
+    inside = [p for p in diving if mav_t[0] <= p["time_s"] <= mav_t[-1]]
+    assert len(inside) >= 5
+    # GLOBAL_POSITION_INT (50 Hz, mm resolution) interpolated to each telemetry time: the same depth
+    expected = np.interp([p["time_s"] for p in inside], mav_t, mav_z)
+    assert [p["depth_m"] for p in inside] == pytest.approx(expected, abs=0.003)
     assert set(telemetry[-1]) <= documented_fields()
 
 
