@@ -724,8 +724,8 @@ class Autopilot:
         st.mission_seq, st.mission_total, st.mission_state = self.mission.current()
 
     def _handle_guided_item(self, msg) -> list:
-        """MISSION_ITEM(_INT) with current=2: ArduPilot's guided goto, here a depth goal in GUIDED."""
-        if msg.current != 2:
+        """MISSION_ITEM(_INT) with current=2 (guided goto) or 3 (altitude change): a depth goal in GUIDED."""
+        if msg.current not in (2, 3):
             result = mavlink2.MAV_MISSION_UNSUPPORTED
         elif self.state.mode != Mode.GUIDED:
             self._refuse(f"Guided goto ignored in {self.state.mode.name}")

@@ -65,11 +65,14 @@ def test_a_waypoint_above_the_surface_is_refused_at_run_time():
     assert goals == [2.0]
 
 
-def test_guided_goto_by_mission_item_current_2():
+def test_guided_goto_and_altitude_change_by_mission_item_current_2_and_3():
     rig = Rig()
     rig.arm()
     rig.set_mode("GUIDED")
-    goto = mavlink2.MAVLink_mission_item_int_message(1, 1, 0, RELATIVE, WP, 2, 1, 0, 0, 0, 0, 0, 0, -3.0)
-    replies = rig.send(goto)
-    assert replies[0].get_type() == "MISSION_ACK" and replies[0].type == mavlink2.MAV_MISSION_ACCEPTED
-    assert rig.events_of("plan")[-1]["target_depth_m"] == 3.0
+    for current, depth in ((2, 3.0), (3, 4.0)):
+        goto = mavlink2.MAVLink_mission_item_int_message(1, 1, 0, RELATIVE, WP, current, 1, 0, 0, 0, 0, 0, 0,
+                                                         -depth)
+        replies = rig.send(goto)
+        assert replies[0].get_type() == "MISSION_ACK" and replies[0].type == mavlink2.MAV_MISSION_ACCEPTED
+        assert rig.events_of("plan")[-1]["target_depth_m"] == depth
+    assert rig.ap.mission_items() == []
