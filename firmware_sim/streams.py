@@ -3,6 +3,8 @@
 Groups and their default rates follow ArduSub (GCS_MAVLink_Sub / GCS_Common stream tables, REFERENCE.md
 section 4). MAV_CMD_SET_MESSAGE_INTERVAL overrides one message; REQUEST_DATA_STREAM sets a whole group.
 Deadlines are absolute (next += interval), so a stream keeps its rate at any autopilot tick rate.
+One schedule serves every link (ArduPilot keeps one per channel): a rate one ground station sets,
+all of them get.
 """
 
 from __future__ import annotations

@@ -151,7 +151,7 @@ def servo_output_raw(st: VehicleState) -> tuple:
 
 
 def rc_channels(st: VehicleState) -> tuple:
-    chans = [PWM_NEUTRAL] * 8 + [0] * 10
+    chans = [PWM_NEUTRAL] * 8 + [UINT16_MAX] * 10     # unused channels: UINT16_MAX
     chans[2] = PWM_NEUTRAL + int(round((st.pilot_z - 500) * 0.8))   # ArduSub: z 0..1000 -> throttle 1100..1900
     return (mavlink2.MAVLink_rc_channels_message(st.time_boot_ms, 8, *chans, 255),)
 
