@@ -505,12 +505,19 @@ class Autopilot:
             return 0.0
         if st.mode not in DEPTH_CONTROLLED:
             return self._pilot_thrust()
+        if st.mode == Mode.ALT_HOLD and self._pilot_outside_deadzone():
+            self._clear_plan()      # the pilot flies the depth; letting go holds where the vehicle is then
+            return self._pilot_thrust()
         if self._plan is None:
             self._plan_goal(self._hold_depth(), t, "hold")
         z_d, v_d, a_d = self._reference(t)
         out = smc_step(st.depth_m, st.velocity_mps, z_d, v_d, a_d, self.vehicle, self.controller, self.thrust)
         st.z_d_m, st.v_d_mps, st.a_d_mps2, st.s_mps = z_d, v_d, a_d, float(out.s)
         return float(out.thrust_n)
+
+    def _pilot_outside_deadzone(self) -> bool:
+        """The throttle stick is out of THR_DZ (PWM about 1500; MANUAL_CONTROL z 500 maps to 1500, 0.8 PWM/unit)."""
+        return abs(self.state.pilot_z - 500) * 0.8 > self.params.values["THR_DZ"]
 
     def _pilot_thrust(self) -> float:
         """MANUAL_CONTROL z (0..1000, 500 neutral, above climbs as in ArduSub) over the thrust bounds."""

@@ -56,6 +56,7 @@ def param_specs(cfg: FirmwareConfig) -> tuple[ParamSpec, ...]:
         ParamSpec("EET_U2", t.u2_n, -1000.0, 1000.0, False, "N, cruise thrust of a descent"),
         ParamSpec("EET_CONT", int(pl.continuous), 0, 1, True, "1: cruise at xi v_m (no velocity step)"),
         ParamSpec("EET_PLANNER", PLANNERS.index(pl.kind), 0, 1, True, "0 EET, 1 time-optimal"),
+        ParamSpec("THR_DZ", 100, 0, 300, True, "PWM, throttle deadzone around 1500 (ALT_HOLD pilot input)"),
         ParamSpec("THR_MIN", t.min_n, -1000.0, 0.0, False, "N, lower thrust bound (up)"),
         ParamSpec("THR_MAX", t.max_n, 0.0, 1000.0, False, "N, upper thrust bound (down)"),
         ParamSpec("VEH_A", v.A, 0.1, 1e5, False, "kg, mass plus added mass A^"),

@@ -211,3 +211,20 @@ def test_noisy_sensor_uses_the_firmware_filter_and_still_arrives():
     assert rig.run_until(lambda r: r.events_of("arrival"), timeout_s=30.0)
     rig.run(3.0)
     assert abs(rig.z - 3.0) < 0.05
+
+
+def test_in_alt_hold_the_pilot_stick_moves_the_depth_and_letting_go_holds_it():
+    rig = guided_rig()
+    assert rig.set_mode("ALT_HOLD") == ACCEPTED
+    rig.send(mavlink2.MAVLink_manual_control_message(1, 0, 0, 550, 0, 0))      # inside THR_DZ: still holding
+    rig.run(1.0)
+    assert abs(rig.z) < 0.01
+    rig.send(mavlink2.MAVLink_manual_control_message(1, 0, 0, 200, 0, 0))      # push down
+    rig.run(3.0)
+    assert rig.z > 1.0 and rig.thrust == pytest.approx(0.6 * rig.config.thrust.max_n)
+    rig.send(mavlink2.MAVLink_manual_control_message(1, 0, 0, 500, 0, 0))      # let go
+    rig.step()
+    held = rig.events_of("plan")[-1]["target_depth_m"]
+    assert held > 1.0
+    assert rig.run_until(lambda r: r.events_of("arrival"), timeout_s=20.0)
+    assert abs(rig.z - held) < 0.02 and rig.ap.snapshot()["mode"] == "ALT_HOLD"
