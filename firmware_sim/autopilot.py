@@ -314,7 +314,7 @@ class Autopilot:
         return []
 
     def _handle_request_data_stream(self, msg, now_s: float) -> list:
-        rate = float(msg.req_message_rate) if msg.start_stop else 0.0
+        rate = float(min(msg.req_message_rate, self.params.specs["SR0_EXTRA1"].max)) if msg.start_stop else 0.0
         if msg.req_stream_id == mavlink2.MAV_DATA_STREAM_ALL:
             groups = [g for g in GROUPS if g.param != "PARAMS"]
         elif msg.req_stream_id in GROUP_BY_STREAM_ID:

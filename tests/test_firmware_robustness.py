@@ -34,9 +34,13 @@ def test_any_command_gets_exactly_one_ack(command, params, as_int, frame):
 
 @settings(max_examples=200, deadline=None)
 @given(alt=floats, type_mask=st.integers(0, 65535), frame=st.integers(0, 21), z=floats,
-       name=st.text(max_size=16), value=floats, manual_z=st.integers(-1000, 1000))
-def test_targets_params_and_sticks_with_any_values_never_raise(alt, type_mask, frame, z, name, value, manual_z):
+       name=st.text(max_size=16), value=floats, manual_z=st.integers(-1000, 1000),
+       stream=st.tuples(st.integers(0, 255), st.integers(0, 65535), st.integers(0, 255)))
+def test_targets_params_and_sticks_with_any_values_never_raise(alt, type_mask, frame, z, name, value, manual_z,
+                                                               stream):
     RIG.set_mode("GUIDED")
+    RIG.send(mavlink2.MAVLink_request_data_stream_message(1, 1, *stream))
+    assert all(0 <= v <= 400 for k, v in RIG.ap.param_values().items() if k.startswith("SR0_"))
     RIG.goal_global(-alt, type_mask=type_mask, frame=frame)
     RIG.send(mavlink2.MAVLink_set_position_target_local_ned_message(0, 1, 1, frame, type_mask, 0, 0, z,
                                                                     0, 0, 0, 0, 0, 0, 0, 0))
