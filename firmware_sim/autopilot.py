@@ -37,6 +37,7 @@ SAME_GOAL_M = 1e-3               # a goal this close to the current one is the s
 STATUSTEXT_LEN = 50
 FLIGHT_SW_VERSION = (4 << 24) | (5 << 16) | (0 << 8) | mavlink2.FIRMWARE_VERSION_TYPE_OFFICIAL
 CAPABILITIES = (mavlink2.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+                | mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
                 | mavlink2.MAV_PROTOCOL_CAPABILITY_COMMAND_INT | mavlink2.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
                 | mavlink2.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
                 | mavlink2.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
@@ -639,7 +640,7 @@ class Autopilot:
 
     def _cmd_request_capabilities(self, cmd: _Command, extra: list) -> int:
         if cmd.params[0] != 1.0:
-            return mavlink2.MAV_RESULT_ACCEPTED
+            return mavlink2.MAV_RESULT_FAILED        # as GCS_MAVLINK: param1 must be 1
         extra.append(self._autopilot_version())
         return mavlink2.MAV_RESULT_ACCEPTED
 

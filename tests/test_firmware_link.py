@@ -191,6 +191,7 @@ def test_request_message_and_autopilot_capabilities():
         assert caps & bit
     replies = rig.command(mavlink2.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, 1)
     assert [r.get_type() for r in replies] == ["COMMAND_ACK", "AUTOPILOT_VERSION"]
+    assert rig.ack(mavlink2.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, 0) == FAILED
     replies = rig.command(mavlink2.MAV_CMD_REQUEST_MESSAGE, mavlink2.MAVLINK_MSG_ID_BATTERY_STATUS)
     assert [r.get_type() for r in replies] == ["COMMAND_ACK", "BATTERY_STATUS"]
     assert rig.ack(mavlink2.MAV_CMD_REQUEST_MESSAGE, 9999) == DENIED
