@@ -39,7 +39,8 @@ def summary_lines(result: StepResult, settle_s: float) -> list[str]:
     return [
         f"dive to {result.goal_m:g} m: {'arrived' if result.reached else 'NOT arrived'}",
         f"  planned arrival  {fmt(result.planned_s, 's after the goal', 2)}",
-        f"  actual arrival   {fmt(result.travel_s, 's after the goal', 2)} (within {result.tolerance_m:g} m from then on)",
+        f"  actual arrival   {fmt(result.travel_s, 's after the goal', 2)}"
+        f" (within {result.tolerance_m:g} m from then on)",
         f"  overshoot        {fmt(result.overshoot_m, 'm', 3)}",
         f"  settled error    {fmt(result.error_m, 'm', 3)} ({settle_s:g} s after arrival)",
         f"  energy used      {fmt(result.energy_j, 'J', 0)}",

@@ -11,11 +11,13 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Sequence
+from typing import TextIO
 
 from gcs_tools.cli_common import add_connection_arguments, connect, number
 from gcs_tools.flight import fly_auto, fly_guided, start_recording
 from gcs_tools.metrics import StepResult, format_table
-from gcs_tools.mission_file import load_mission
+from gcs_tools.mission_file import MissionStep, load_mission
 from gcs_tools.telemetry import TelemetrySeries
 from gcs_tools.vehicle import Vehicle
 
@@ -32,7 +34,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print the results as JSON (progress goes to stderr)")
 
 
-def fly_mission(vehicle: Vehicle, steps, mode: str, timeout_s: float, stream) -> tuple[list[StepResult], TelemetrySeries]:
+def fly_mission(vehicle: Vehicle, steps: Sequence[MissionStep], mode: str, timeout_s: float,
+                stream: TextIO) -> tuple[list[StepResult], TelemetrySeries]:
     """Fly the steps in mode, then disarm; the results and the recorded telemetry."""
     series = start_recording(vehicle)
     results = FLY[mode](vehicle, series, steps, timeout_s, stream)

@@ -29,7 +29,8 @@ def view(vehicle: Vehicle, named: dict[str, float], link_age_s: float) -> str:
     if "POSITION_TARGET_GLOBAL_INT" in t:
         lines.append(f"reference{-t['POSITION_TARGET_GLOBAL_INT'].alt:8.3f} m")
     if "NAV_CONTROLLER_OUTPUT" in t:
-        lines.append(f"to goal  {t['NAV_CONTROLLER_OUTPUT'].wp_dist:8d} m    tracking error {t['NAV_CONTROLLER_OUTPUT'].alt_error:+.3f} m")
+        nav = t["NAV_CONTROLLER_OUTPUT"]
+        lines.append(f"to goal  {nav.wp_dist:8d} m    tracking error {nav.alt_error:+.3f} m")
     if "THRUST_N" in named:
         lines.append(f"thrust   {named['THRUST_N']:+8.2f} N")
     if "SYS_STATUS" in t:

@@ -302,7 +302,8 @@ class Vehicle:
             if self.target_system is not None and now - self._last_rx > self.link_timeout_s:
                 raise LinkLost(f"link lost: nothing heard from the vehicle for {self.link_timeout_s:g} s")
             if now >= deadline:
-                raise VehicleTimeout(f"timed out after {timeout_s:g} s waiting for {what or ' or '.join(sorted(wanted))}")
+                what = what or " or ".join(sorted(wanted))
+                raise VehicleTimeout(f"timed out after {timeout_s:g} s waiting for {what}")
             msg = self.poll(min(deadline - now, 0.2))
             if msg is not None and msg.get_type() in wanted and (predicate is None or predicate(msg)):
                 return msg
@@ -432,17 +433,15 @@ class Vehicle:
         msg = self.wait_for("GLOBAL_POSITION_INT", timeout_s, arrived, what=f"arrival at {depth_m:g} m")
         return depth_state(msg)
 
-    def wait_time(self, duration_s: float, timeout_s: float, progress: Callable[[DepthState], None] | None = None) -> None:
+    def wait_time(self, duration_s: float, timeout_s: float) -> None:
         """Wait until the vehicle's clock has advanced duration_s (s of simulated time on a SITL)."""
         start = None
 
         def elapsed(msg) -> bool:
             nonlocal start
-            state = depth_state(msg)
-            if progress is not None:
-                progress(state)
-            start = state.time_s if start is None else start
-            return state.time_s - start >= duration_s
+            now = msg.time_boot_ms / 1000.0
+            start = now if start is None else start
+            return now - start >= duration_s
 
         self.wait_for("GLOBAL_POSITION_INT", timeout_s, elapsed, what=f"{duration_s:g} s of vehicle time")
 

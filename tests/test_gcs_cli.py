@@ -73,7 +73,8 @@ def test_dive_timeout(sitl):
 def test_no_vehicle():
     proc = uvgcs("dive", 5, "--connect", "udpout:127.0.0.1:9", "--wait", 1)
     assert proc.returncode == 2
-    assert proc.stderr.strip() == "uvgcs: error: timed out after 1 s waiting for a vehicle heartbeat on udpout:127.0.0.1:9"
+    assert proc.stderr.strip() == ("uvgcs: error: timed out after 1 s waiting for a vehicle heartbeat"
+                                   " on udpout:127.0.0.1:9")
 
 
 @pytest.mark.parametrize("args", [("dive", "deep"), ("dive", "-3"), ("dive", "5", "--timeout", "0"),
