@@ -100,6 +100,8 @@ class MavlinkUdp:
             self.sock.close()
             raise EndpointError(f"cannot listen on {format_endpoint(listen)}: {exc.strerror}") from None
         self.sock.setblocking(False)
+        self._poller = select.poll()
+        self._poller.register(self.sock, select.POLLIN)
         self.address: Address = self.sock.getsockname()
         self.links: dict[int, Link] = {}
         self._by_address: dict[Address, Link] = {}
@@ -137,6 +139,8 @@ class MavlinkUdp:
 
     def poll(self, now_s: float) -> list[Received]:
         """Read the waiting datagrams (at most max_datagrams_per_poll) and decode them; bad frames are counted and dropped."""
+        if not self._poller.poll(0):
+            return []
         out: list[Received] = []
         for _ in range(self.max_datagrams_per_poll):
             try:
@@ -179,6 +183,8 @@ class MavlinkUdp:
     def send(self, msg: mavlink2.MAVLink_message, link: int | None,
              record: Callable[[bytes], None] | None = None) -> None:
         """Send msg to one link, or to every link when link is None; record(frame) sees each frame once."""
+        if not self.links and record is None:
+            return
         frame = self.pack(msg)
         if record is not None:
             record(frame)

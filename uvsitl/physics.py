@@ -3,7 +3,9 @@
 uvsitl.plant works on numpy arrays for offline and Monte-Carlo runs; the fixed-rate loop steps one
 vehicle thousands of times a second, where numpy's per-call overhead dominates, so this module runs
 the same classic RK4 on floats for several steps under one constant thrust (the zero-order hold
-between two autopilot ticks). The sea surface bounds the plant: a floating vehicle stops at z = 0.
+between two autopilot ticks). Without the time-varying terms (a = 0, no oscillating disturbance)
+the force is constant and the steps are inlined. The sea surface bounds the plant: a floating
+vehicle stops at z = 0.
 """
 
 from __future__ import annotations
@@ -16,14 +18,43 @@ from uvsitl.plant import PlantParams
 def integrate(t_s: float, z_m: float, v_mps: float, thrust_n: float, dt_s: float, steps: int,
               p: PlantParams) -> tuple[float, float, float]:
     """Advance (z, v) by `steps` RK4 steps of dt_s under a constant thrust; returns (z, v, z'') at the end."""
+    if p.a or p.disturbance_n:
+        return _integrate_varying(t_s, z_m, v_mps, thrust_n, dt_s, steps, p)
+    f = thrust_n + p.current_n - p.N
+    c = p.C
+    inv_a = 1.0 / p.A
+    h = 0.5 * dt_s
+    sixth = dt_s / 6.0
+    z, v = z_m, v_mps
+    for _ in range(steps):
+        a1 = (f - c * v * abs(v)) * inv_a
+        v2 = v + h * a1
+        a2 = (f - c * v2 * abs(v2)) * inv_a
+        v3 = v + h * a2
+        a3 = (f - c * v3 * abs(v3)) * inv_a
+        v4 = v + dt_s * a3
+        a4 = (f - c * v4 * abs(v4)) * inv_a
+        z += sixth * (v + 2.0 * v2 + 2.0 * v3 + v4)
+        v += sixth * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+        if z < 0.0:
+            z = 0.0
+            if v < 0.0:
+                v = 0.0
+    a_end = (f - c * v * abs(v)) * inv_a
+    return z, v, 0.0 if z <= 0.0 and a_end < 0.0 else a_end
+
+
+def _integrate_varying(t_s: float, z_m: float, v_mps: float, thrust_n: float, dt_s: float, steps: int,
+                       p: PlantParams) -> tuple[float, float, float]:
+    """integrate() with A, C varying as A (1 + a sin(2|z'| t)) and the oscillating disturbance of Eq. 51."""
     A, C, N, a = p.A, p.C, p.N, p.a
     dist, omega, phase, current = p.disturbance_n, p.omega, p.phase, p.current_n
     h = 0.5 * dt_s
     sixth = dt_s / 6.0
 
     def acc(t: float, v: float) -> float:
-        wobble = 1.0 + a * sin(2.0 * abs(v) * t) if a else 1.0
-        d = dist * sin(omega * t + phase) + current if dist else current
+        wobble = 1.0 + a * sin(2.0 * abs(v) * t)
+        d = dist * sin(omega * t + phase) + current
         return (thrust_n + d - C * wobble * v * abs(v) - N) / (A * wobble)
 
     z, v = z_m, v_mps

@@ -214,10 +214,11 @@ class Sitl:
         phys_hz, ap_hz, plant = self.physics_hz, self.autopilot_hz, self.plant
         dt = 1.0 / phys_hz
         pacer = self.pacer = Pacer(opts.speedup, *self._pacer_args)
+        paced = opts.speedup is not None
         end_us = None if opts.duration_s is None else round(opts.duration_s * US_PER_S)
         autopilot, sensor = self.autopilot, self.sensor
         send, serve, wait = self._send, self._serve, self._wait
-        zenoh = self.zenoh
+        zenoh, zenoh_period_s = self.zenoh, self._zenoh_period_s
         next_zenoh_s = 0.0
         next_chores = time.monotonic() + HOUSEKEEPING_S
         done_steps = 0
@@ -227,30 +228,33 @@ class Sitl:
             now_us = tick_time_us(k, ap_hz)
             if end_us is not None and now_us > end_us:
                 break
-            pacer.wait_until(now_us, wait)
+            if paced:
+                pacer.wait_until(now_us, wait)
             steps = steps_until(now_us, phys_hz) - done_steps
             if steps:
                 z, v, _ = integrate(done_steps * dt, z, v, thrust, dt, steps, plant)
                 done_steps += steps
-            self.now_us, self.z_m, self.v_mps = now_us, z, v
-            shortfall = pacer.record(now_us)
-            if shortfall is not None:
-                self._warn_shortfall(shortfall)
+                self.z_m, self.v_mps = z, v
+            self.now_us = now_us
+            if paced:
+                shortfall = pacer.record(now_us)
+                if shortfall is not None:
+                    self._warn_shortfall(shortfall)
             serve()
             now_s = now_us / US_PER_S
             thrust = self.thrust_n = autopilot.tick(sensor.read(now_s, z, v))
-            for msg, link in autopilot.drain_outgoing():
-                send(msg, link)
+            outgoing = autopilot.drain_outgoing()
+            if outgoing:
+                for msg, link in outgoing:
+                    send(msg, link)
+            events = autopilot.drain_events()
             if zenoh is not None:
-                events = autopilot.drain_events()
                 if events:
                     zenoh.publish_events(events)
                 if now_s >= next_zenoh_s:
                     zenoh.publish_telemetry(autopilot.snapshot())
-                    next_zenoh_s = (now_s // self._zenoh_period_s + 1.0) * self._zenoh_period_s
-            else:
-                autopilot.drain_events()
-            if k % 64 == 0 and time.monotonic() >= next_chores:
+                    next_zenoh_s = (now_s // zenoh_period_s + 1.0) * zenoh_period_s
+            if not k & 63 and time.monotonic() >= next_chores:
                 self._housekeeping()
                 next_chores = time.monotonic() + HOUSEKEEPING_S
             k += 1
