@@ -100,6 +100,27 @@ class Gcs:
         self.send(mavlink2.MAVLink_set_position_target_global_int_message(
             0, self.target, 1, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mask, 0, 0, -depth_m, 0, 0, 0, 0, 0, 0, 0, 0))
 
+    def upload_mission(self, depths_m: list[float], hold_s: float = 0.0) -> None:
+        """Home plus one NAV_WAYPOINT per depth by the MISSION_* protocol, framed as QGroundControl and
+        AP_Mission do (GLOBAL_RELATIVE_ALT, alt = -depth, even in MISSION_ITEM_INT)."""
+        frame = mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT
+        items = [(mavlink2.MAV_FRAME_GLOBAL, 0.0, 0.0)] + [(frame, hold_s, -d) for d in depths_m]
+        self.send(mavlink2.MAVLink_mission_count_message(self.target, 1, len(items), 0))
+        while True:
+            msg = self.wait(["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"])
+            if msg.get_type() == "MISSION_ACK":
+                assert msg.type == mavlink2.MAV_MISSION_ACCEPTED, msg
+                return
+            frame_i, hold, alt = items[msg.seq]
+            self.send(mavlink2.MAVLink_mission_item_int_message(
+                self.target, 1, msg.seq, frame_i, mavlink2.MAV_CMD_NAV_WAYPOINT, 0, 1, hold, 0, 0, 0, 0, 0, alt, 0))
+
+    def mission_count(self) -> int:
+        self.send(mavlink2.MAVLink_mission_request_list_message(self.target, 1, 0))
+        count = self.wait("MISSION_COUNT").count
+        self.send(mavlink2.MAVLink_mission_ack_message(self.target, 1, mavlink2.MAV_MISSION_ACCEPTED, 0))
+        return count
+
     def depth_m(self, timeout: float = 5.0) -> float:
         return -self.wait("GLOBAL_POSITION_INT", timeout=timeout).relative_alt / 1000.0
 

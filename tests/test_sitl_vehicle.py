@@ -13,7 +13,7 @@ from pymavlink import mavutil
 
 from firmware_sim.planner import plan
 from uvsitl.cli import main
-from tests.sitl_process import ALT_HOLD, GUIDED, SURFACE, Gcs, mavlink2, sitl_process
+from tests.sitl_process import ALT_HOLD, AUTO, GUIDED, SURFACE, Gcs, mavlink2, sitl_process
 
 M = mavlink2
 
@@ -201,6 +201,33 @@ def test_gcs_loss_triggers_the_configured_failsafe():
         hb = gcs.wait("HEARTBEAT", lambda m: m.custom_mode == SURFACE, timeout=10)
         assert hb.system_status == M.MAV_STATE_CRITICAL
         gcs.wait("GLOBAL_POSITION_INT", lambda m: m.relative_alt > -100, timeout=30)
+
+
+def test_a_mission_of_three_depths_runs_in_auto_and_survives_a_restart(tmp_path):
+    path = tmp_path / "vehicle.params"
+    depths = [3.0, 6.0, 4.0]
+    sitl = sitl_process("--params-file", str(path)).start()
+    with Gcs(sitl) as gcs:
+        gcs.upload_mission(depths, hold_s=1.0)
+    assert sitl.stop() == 0
+    with sitl_process("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
+        assert gcs.mission_count() == len(depths) + 1
+        stream_fast(gcs, M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 20)
+        gcs.arm()
+        ack = gcs.command(M.MAV_CMD_MISSION_START)
+        assert ack.result == M.MAV_RESULT_ACCEPTED
+        gcs.wait("HEARTBEAT", lambda m: m.custom_mode == AUTO)
+        reached, depth = [], 0.0
+        deadline = time.monotonic() + 30
+        while len(reached) < len(depths) and time.monotonic() < deadline:
+            m = gcs.wait(["MISSION_ITEM_REACHED", "GLOBAL_POSITION_INT"])
+            if m.get_type() == "GLOBAL_POSITION_INT":
+                depth = -m.relative_alt / 1000.0
+            elif m.seq not in [s for s, _ in reached]:
+                reached.append((m.seq, depth))
+        assert [s for s, _ in reached] == [1, 2, 3]
+        for (_, at), want in zip(reached, depths):
+            assert abs(at - want) < 0.15
 
 
 def read_tlog_frames(path):
