@@ -56,7 +56,7 @@ def run(args: argparse.Namespace, config: None) -> int:
     with connect(args) as vehicle:
         series = start_recording(vehicle)
         step = MissionStep(depth_m=goal, hold_s=settle, tolerance_m=tolerance)
-        (result,) = fly_guided(vehicle, series, [step], timeout, progress_stream)
+        (result,) = fly_guided(vehicle, series, [step], timeout, progress_stream)  # one step, one result
     if args.plot:
         from gcs_tools.plots import plot_dive  # matplotlib only when plotting: CLI startup
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import re
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from typing import TextIO
 
 from gcs_tools.metrics import StepResult, step_result
@@ -69,16 +69,18 @@ def fly_guided_step(vehicle: Vehicle, series: TelemetrySeries, step: MissionStep
 
 
 def fly_guided(vehicle: Vehicle, series: TelemetrySeries, steps: Sequence[MissionStep], timeout_s: float,
-               stream: TextIO = sys.stdout) -> list[StepResult]:
-    """Arm, GUIDED, and every step in turn."""
+               stream: TextIO = sys.stdout) -> Iterator[StepResult]:
+    """Arm, GUIDED, and every step in turn; yields each step's result as it ends."""
     vehicle.arm()
     vehicle.set_mode("GUIDED")
-    return [fly_guided_step(vehicle, series, step, i, timeout_s, stream) for i, step in enumerate(steps, start=1)]
+    for index, step in enumerate(steps, start=1):
+        yield fly_guided_step(vehicle, series, step, index, timeout_s, stream)
 
 
 def fly_auto(vehicle: Vehicle, series: TelemetrySeries, steps: Sequence[MissionStep], timeout_s: float,
-             stream: TextIO = sys.stdout) -> list[StepResult]:
-    """Upload the steps as a mission, arm, MISSION_START, and follow MISSION_ITEM_REACHED step by step.
+             stream: TextIO = sys.stdout) -> Iterator[StepResult]:
+    """Upload the steps as a mission, arm, MISSION_START, and follow MISSION_ITEM_REACHED step by step;
+    yields each step's result as it ends.
 
     Item i + 1 is step i (item 0 is home). As in ArduPilot, MISSION_ITEM_REACHED comes once a waypoint's
     hold is over, which ends its step; a surface step (NAV_LAND, no hold of its own) waits hold_s more.
@@ -87,7 +89,6 @@ def fly_auto(vehicle: Vehicle, series: TelemetrySeries, steps: Sequence[MissionS
     vehicle.arm()
     start_s, texts = vehicle.time_s, len(vehicle.statustexts)
     vehicle.start_mission()
-    results = []
     for index, step in enumerate(steps, start=1):
         series.add("goal_m", start_s, step.depth_m)
         progress = _progress(step, index, vehicle, stream)
@@ -107,7 +108,6 @@ def fly_auto(vehicle: Vehicle, series: TelemetrySeries, steps: Sequence[MissionS
             vehicle.wait_time(step.hold_s, timeout_s)
         end_s = vehicle.time_s
         plan = find_plan(vehicle.texts_since(texts), step.depth_m)  # the next plan may share this tick
-        results.append(step_result(series, step.label, step.depth_m, step.tolerance_m, start_s, end_s,
-                                   plan[1] if plan else None))
+        yield step_result(series, step.label, step.depth_m, step.tolerance_m, start_s, end_s,
+                          plan[1] if plan else None)
         start_s, texts = end_s, (texts + plan[0] + 1 if plan else texts)
-    return results

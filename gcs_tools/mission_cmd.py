@@ -3,7 +3,8 @@
 --mode auto uploads it as a MAVLink mission (NAV_WAYPOINT items) and runs it with MISSION_START;
 --mode guided sends the depth goals one by one in GUIDED. Either way: a progress bar per step, a
 table (or --json) and, with --plot, a PNG. The vehicle is disarmed at the end. Exit 0 when every step
-arrived, 1 when some did not, 2 on a bad file, a refusal, a timeout or a lost link.
+arrived, 1 when some did not, 2 on a bad file, a refusal, a timeout or a lost link (after the table and
+plot of the steps flown until then).
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import sys
 from collections.abc import Sequence
 from typing import TextIO
 
+from firmware_sim.errors import UvsitlError
 from gcs_tools.cli_common import add_connection_arguments, connect, number
 from gcs_tools.flight import fly_auto, fly_guided, start_recording
 from gcs_tools.metrics import StepResult, format_table
@@ -34,12 +36,24 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print the results as JSON (progress goes to stderr)")
 
 
+class MissionAborted(UvsitlError):
+    """A step failed (refusal, timeout, lost link); carries the steps done and the telemetry so far."""
+
+    def __init__(self, cause: UvsitlError, results: list[StepResult], series: TelemetrySeries):
+        super().__init__(f"step {len(results) + 1}: {cause}")
+        self.results, self.series = results, series
+
+
 def fly_mission(vehicle: Vehicle, steps: Sequence[MissionStep], mode: str, timeout_s: float,
                 stream: TextIO) -> tuple[list[StepResult], TelemetrySeries]:
-    """Fly the steps in mode, then disarm; the results and the recorded telemetry."""
+    """Fly the steps in mode, then disarm; the results and the recorded telemetry (MissionAborted on failure)."""
     series = start_recording(vehicle)
-    results = FLY[mode](vehicle, series, steps, timeout_s, stream)
-    vehicle.disarm()
+    results: list[StepResult] = []
+    try:
+        results.extend(FLY[mode](vehicle, series, steps, timeout_s, stream))
+        vehicle.disarm()
+    except UvsitlError as exc:
+        raise MissionAborted(exc, results, series) from None
     return results, series
 
 
@@ -53,14 +67,26 @@ def report(results: list[StepResult], mode: str, plot: str | None, as_json: bool
         print(f"plot: {plot}")
 
 
+def write_plot(series: TelemetrySeries, args: argparse.Namespace) -> None:
+    from gcs_tools.plots import plot_dive  # matplotlib only when plotting: CLI startup
+
+    plot_dive(series, args.plot, f"uvgcs mission {args.file} ({args.mode})")
+
+
 def run(args: argparse.Namespace, config: None) -> int:
     steps = load_mission(args.file)
     timeout = number(args.timeout, "--timeout", minimum=0.0, strict=True)
     with connect(args) as vehicle:
-        results, series = fly_mission(vehicle, steps, args.mode, timeout, sys.stderr if args.json else sys.stdout)
+        try:
+            results, series = fly_mission(vehicle, steps, args.mode, timeout,
+                                          sys.stderr if args.json else sys.stdout)
+        except MissionAborted as aborted:  # what was flown is still worth a table and a plot
+            if aborted.results:
+                if args.plot:
+                    write_plot(aborted.series, args)
+                report(aborted.results, args.mode, args.plot, args.json)
+            raise
     if args.plot:
-        from gcs_tools.plots import plot_dive  # matplotlib only when plotting: CLI startup
-
-        plot_dive(series, args.plot, f"uvgcs mission {args.file} ({args.mode})")
+        write_plot(series, args)
     report(results, args.mode, args.plot, args.json)
     return 0 if all(r.reached for r in results) else 1

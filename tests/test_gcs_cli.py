@@ -134,6 +134,18 @@ def test_mission_json_of_the_shipped_demo(sitl):
     assert all(s["reached"] and s["planned_s"] is not None for s in report["steps"])
 
 
+def test_a_refused_step_ends_the_mission_after_the_table_of_what_was_flown(sitl, tmp_path):
+    mission = tmp_path / "too_deep.yaml"
+    mission.write_text("- depth: 1\n- depth: 500\n- surface: true\n")
+    plot = tmp_path / "partial.png"
+    proc = uvgcs("mission", mission, "--mode", "guided", "--connect", sitl.mavlink_url, "--plot", plot)
+    assert proc.returncode == 2
+    assert proc.stderr.startswith("uvgcs: error: step 2: DO_REPOSITION refused: DENIED")
+    table = [line.split() for line in proc.stdout.splitlines() if line.strip()[:1].isdigit()]
+    assert [row[:4] for row in table] == [["1", "1", "m", "yes"]]
+    assert plot.read_bytes()[:8] == PNG
+
+
 def test_lost_link_mid_dive():
     with SitlProcess(speedup=2) as sitl:
         dive = subprocess.Popen([sys.executable, "-m", "gcs_tools.cli", "dive", "30", "--connect", sitl.mavlink_url],
