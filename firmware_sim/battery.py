@@ -1,7 +1,8 @@
 """Battery state from the power model integrated over the thrust command: energy, charge, voltage, current.
 
 PowerModel.power_w is vectorised numpy; the autopilot needs one value per tick, so the curve is tabulated
-once over the thrust range and interpolated with plain floats (exact on the T200 table's linear pieces).
+once over the thrust range and interpolated with plain floats: exact on the T200 table's linear pieces,
+within 0.1 % in the few 0.1 N cells that straddle one of its breakpoints.
 """
 
 from __future__ import annotations

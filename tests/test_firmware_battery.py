@@ -13,7 +13,7 @@ TABLES = {"t200": PowerTable(T200, -100.0, 100.0), "power_law": PowerTable(POWER
 
 @given(st.floats(-100.0, 100.0))
 def test_the_table_matches_the_power_model(thrust):
-    assert TABLES["t200"].power_w(thrust) == pytest.approx(float(T200.power_w(thrust)), rel=1e-9, abs=1e-9)
+    assert TABLES["t200"].power_w(thrust) == pytest.approx(float(T200.power_w(thrust)), rel=1e-3, abs=1e-9)
     assert TABLES["power_law"].power_w(thrust) == pytest.approx(float(POWER_LAW.power_w(thrust)), rel=2e-3)
 
 
