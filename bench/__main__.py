@@ -8,11 +8,13 @@ from __future__ import annotations
 import importlib
 import sys
 import time
+from pathlib import Path
 
 from bench.common import Result, machine, print_figures
 
 BENCHMARKS = ("planner_speed", "energy_optimum", "montecarlo_speed", "firmware_tick", "sitl_speed",
               "realtime_quality", "link_latency")
+README_START, README_END = "<!-- last-numbers -->", "<!-- /last-numbers -->"
 
 
 def table(results: list[Result]) -> str:
@@ -26,6 +28,23 @@ def table(results: list[Result]) -> str:
     lines = ["  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip() for row in rows]
     lines.insert(1, "  ".join("-" * w for w in widths))
     return "\n".join(lines)
+
+
+def update_readme(results: list[Result], m: dict, seconds: float) -> None:
+    """Replace the README's last-numbers section with this run's table and machine."""
+    path = Path(__file__).parent / "README.md"
+    text = path.read_text(encoding="utf-8")
+    head, sep, rest = text.partition(README_START)
+    _, sep_end, tail = rest.partition(README_END)
+    if not (sep and sep_end):
+        return
+    block = (f"{README_START}\nRun of {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {seconds:.0f} s, on "
+             f"{m['nproc']} CPUs ({m['cpu']}), Python {m['python']}, numpy {m['numpy']}, scipy {m['scipy']}, "
+             f"load average {m['load_avg_1min']:.2f} at the start:\n\n```\n{table(results)}\n```\n")
+    notes = [f"- {r.name}: {note}" for r in results for note in r.notes]
+    if notes:
+        block += "\nNotes:\n" + "\n".join(notes) + "\n"
+    path.write_text(head + block + README_END + tail, encoding="utf-8")
 
 
 def main(argv: list[str]) -> int:
@@ -49,7 +68,10 @@ def main(argv: list[str]) -> int:
         results.append(result)
     print()
     print(table(results))
-    print(f"\n{len(results)} benchmarks in {time.perf_counter() - began:.0f} s")
+    seconds = time.perf_counter() - began
+    print(f"\n{len(results)} benchmarks in {seconds:.0f} s")
+    if list(names) == list(BENCHMARKS):
+        update_readme(results, m, seconds)
     return 0
 
 
