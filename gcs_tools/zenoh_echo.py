@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import queue
 import sys
 import time
@@ -100,6 +101,10 @@ def _session_config(connect: list[str], listen: list[str]) -> zenoh.Config:
 
 def run(args: argparse.Namespace, config: None) -> int:
     """Subscribe and print until --count samples or --duration seconds (or Ctrl-C)."""
+    if args.count is not None and args.count < 1:
+        raise UvsitlError(f"--count {args.count}: must be at least 1")
+    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
+        raise UvsitlError(f"--duration {args.duration}: must be a finite number of seconds > 0")
     connect = [check_endpoint(e) for e in (args.connect or [DEFAULT_CONNECT])]
     listen = [check_endpoint(e) for e in args.listen]
     for keyexpr in (args.keyexpr, args.vehicles):
@@ -141,7 +146,7 @@ def _echo(inbox: queue.Queue, args: argparse.Namespace) -> int:
                       file=sys.stderr, flush=True)
         elif what == "sample":
             received += 1
-            key, payload = str(sample.key_expr), sample.payload.to_string()
+            key, payload = str(sample.key_expr), sample.payload.to_bytes().decode("utf-8", errors="replace")
             table.add_sample(key, payload)
             if not args.table:
                 print(f"{key} {payload}", flush=True)

@@ -10,7 +10,7 @@ import threading
 import pytest
 
 from gcs_tools.zenoh_echo import VehicleTable
-from zenoh_support import SYSID, make, snapshot
+from zenoh_support import SYSID, free_endpoint, make, peer_session, snapshot
 
 
 def echo(*args: str, timeout: float = 60) -> subprocess.CompletedProcess:
@@ -66,9 +66,11 @@ def test_too_few_samples_before_the_duration_is_exit_code_1(publishing):
 
 
 @pytest.mark.parametrize("args, message", [(["--connect", "localhost"], "zenoh endpoint"),
-                                           (["a//b"], "key expression")])
+                                           (["a//b"], "key expression"),
+                                           (["--count", "0"], "--count"),
+                                           (["--duration", "nan"], "--duration")])
 def test_bad_endpoints_and_key_expressions_are_one_line_errors(args, message):
-    result = echo(*args, "--duration", "1")
+    result = echo("--duration", "1", *args)
     assert result.returncode == 2
     assert message in result.stderr and len(result.stderr.strip().splitlines()) == 1
 
@@ -84,3 +86,23 @@ def test_vehicle_table_marks_live_vehicles_and_keeps_the_last_event():
     assert header.split()[:3] == ["vehicle", "time_s", "depth_m"]
     assert row1.startswith("* uvsitl/1") and "Arming motors" in row1 and f"{snapshot(2.0)['depth_m']:.3f}" in row1
     assert row2.startswith("  uvsitl/2") and f"{snapshot(4.0)['depth_m']:.3f}" in row2
+
+
+def test_binary_payloads_are_printed_not_a_traceback():
+    endpoint = free_endpoint()
+    with peer_session(listen=[endpoint]) as session:
+        stop = threading.Event()
+
+        def loop() -> None:
+            while not stop.wait(0.05):
+                session.put("uvsitl/9/blob", b"\xff\x00binary")
+
+        thread = threading.Thread(target=loop, daemon=True)
+        thread.start()
+        try:
+            result = echo("uvsitl/9/blob", "--connect", endpoint, "--count", "1", "--duration", "30")
+        finally:
+            stop.set()
+            thread.join()
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.startswith("uvsitl/9/blob ") and "binary" in result.stdout
