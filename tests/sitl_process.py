@@ -78,11 +78,17 @@ class Gcs:
                 out.append(msg)
         return out
 
-    def command(self, cmd: int, *params: float, timeout: float = 5.0):
-        """Send COMMAND_LONG and return its COMMAND_ACK."""
+    def command(self, cmd: int, *params: float, timeout: float = 5.0, attempts: int = 1):
+        """Send COMMAND_LONG and return its COMMAND_ACK; attempts > 1 resends (confirmation counting up)
+        as ground stations do when a datagram may be lost, e.g. under a flood."""
         p = list(params) + [0.0] * (7 - len(params))
-        self.send(mavlink2.MAVLink_command_long_message(self.target, 1, cmd, 0, *p))
-        return self.wait("COMMAND_ACK", lambda m: m.command == cmd, timeout)
+        for confirmation in range(attempts):
+            self.send(mavlink2.MAVLink_command_long_message(self.target, 1, cmd, confirmation, *p))
+            try:
+                return self.wait("COMMAND_ACK", lambda m: m.command == cmd, timeout)
+            except AssertionError:
+                if confirmation == attempts - 1:
+                    raise
 
     def arm(self) -> None:
         ack = self.command(mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 1)

@@ -3,9 +3,9 @@
 import logging
 from pathlib import Path
 
-import pytest
 
 from uvsitl import params_file
+from uvsitl.run_cmd import resolve_endpoints
 from uvsitl.sitl import Sitl, SitlOptions, ready_line
 
 
@@ -46,3 +46,19 @@ def test_ready_line_format():
     assert line == ("uvsitl ready: sysid=3 mavlink=udp:127.0.0.1:14571 out=udp:127.0.0.1:14570,udp:127.0.0.1:15000 "
                     "zenoh=tcp/127.0.0.1:7467 speedup=max")
     assert ready_line(1, ("127.0.0.1", 1), (), None, 20.0).endswith("out=none zenoh=off speedup=20")
+
+
+def test_instance_offsets_the_default_ports_only():
+    assert resolve_endpoints(None, None, 2) == (("127.0.0.1", 14571), (("127.0.0.1", 14570),))
+    assert resolve_endpoints("udp:127.0.0.1:5000", ["none"], 2) == (("127.0.0.1", 5000), ())
+    outs = ["udp:127.0.0.1:6000", "udp:127.0.0.1:6001", "udp:127.0.0.1:6000"]
+    assert resolve_endpoints(None, outs, 0)[1] == (("127.0.0.1", 6000), ("127.0.0.1", 6001))
+
+
+def test_the_system_id_is_the_vehicles_everywhere(config):
+    sitl = Sitl(config, SitlOptions(instance=2, sysid=9, speedup=None, listen=("127.0.0.1", 0), outs=(), duration_s=0.0))
+    try:
+        assert sitl.autopilot.param_values()["SYSID_THISMAV"] == 9 and sitl.transport.encoder.srcSystem == 9
+        assert "sysid=9 " in sitl.ready_line()
+    finally:
+        sitl.close()

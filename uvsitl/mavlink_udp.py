@@ -20,6 +20,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 from firmware_sim.errors import UvsitlError
 
 Address = tuple[str, int]
+RECEIVE_BUFFER_BYTES = 4 << 20  # asked of the kernel (capped at net.core.rmem_max) so bursts wait instead of dropping
 
 
 class EndpointError(UvsitlError):
@@ -94,6 +95,7 @@ class MavlinkUdp:
         self.max_peers = max_peers
         self.max_datagrams_per_poll = max_datagrams_per_poll
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER_BYTES)
         try:
             self.sock.bind(listen)
         except OSError as exc:

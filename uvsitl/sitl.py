@@ -103,15 +103,16 @@ class Sitl:
             self._stored, self._may_save = loaded.stored, loaded.may_save
         self.autopilot = Autopilot(firmware_config(config, options.sysid), stored_params=self._stored.params,
                                    stored_mission=self._stored.mission or None)
+        self.sysid: int = self.autopilot.sysid
         if not is_loopback(options.listen[0]):
             log.warning("MAVLink listens on %s: other hosts can command this vehicle",
                         format_endpoint(options.listen))
-        self.transport = MavlinkUdp(options.listen, list(options.outs), options.sysid, max_peers=s["max_peers"])
+        self.transport = MavlinkUdp(options.listen, list(options.outs), self.sysid, max_peers=s["max_peers"])
         self.tlog: TlogWriter | None = None
         self.zenoh = None
         try:
             self.tlog = TlogWriter(options.tlog) if options.tlog is not None else None
-            self.zenoh = zenoh_factory(options.sysid)
+            self.zenoh = zenoh_factory(self.sysid)
         except BaseException:
             self.close()
             raise
@@ -128,7 +129,7 @@ class Sitl:
 
     def ready_line(self) -> str:
         """The ready line for this vehicle's bound endpoints."""
-        return ready_line(self.options.sysid, self.transport.address, self.options.outs,
+        return ready_line(self.sysid, self.transport.address, self.options.outs,
                           self.zenoh.endpoints() if self.zenoh is not None else None, self.options.speedup)
 
     def request_stop(self, *_: object) -> None:
