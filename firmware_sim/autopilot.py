@@ -20,11 +20,11 @@ from firmware_sim.depth_estimate import DepthEstimator, DepthSensorConfig
 from firmware_sim.energy import PowerModel, plan_energy_j
 from firmware_sim.errors import PlanError, UvsitlError
 from firmware_sim.failsafe import FailsafeConfig, FailsafeInputs, FailsafeMonitor, Trip
+from firmware_sim.guidance import Guidance
 from firmware_sim.mission_link import MissionLink
 from firmware_sim.model import ControllerConfig, PlannerConfig, ThrustConfig, VehicleModel
 from firmware_sim.modes import DEPTH_CONTROLLED, SUPPORTED, Mode, mode_from_number
 from firmware_sim.params import ParamTable, param_specs
-from firmware_sim.planner import plan
 from firmware_sim.smc import smc_step
 from firmware_sim.streams import GROUP_BY_STREAM_ID, GROUPS, StreamRates, StreamScheduler
 from firmware_sim.telemetry import BUILDERS, VehicleState
@@ -152,9 +152,7 @@ class Autopilot:
         except UvsitlError as exc:
             self.mission = MissionLink(None, self.planner.max_depth_m, self._event)
             self._announce("statustext", f"Stored mission ignored: {exc}"[:STATUSTEXT_LEN], "WARNING")
-        self._plan: Trajectory | None = None
-        self._seg_index = 0
-        self._arrived = True
+        self.guidance = Guidance()
         self._last_tick_s: float | None = None
         self._announce("statustext", "ArduSub V4.5.0 (uvsitl EET+SMC depth autopilot)", "INFO")
 
@@ -248,7 +246,7 @@ class Autopilot:
     @property
     def active_plan(self) -> Trajectory | None:
         """The trajectory being tracked (None when no depth goal is flown)."""
-        return self._plan
+        return self.guidance.plan
 
     def mission_items(self) -> list[dict]:
         """The stored mission as plain dicts, to persist and pass back as stored_mission."""
@@ -360,7 +358,7 @@ class Autopilot:
         elif st.mode == Mode.AUTO:
             self.mission.enter_auto(t)
             self._guide(t)
-            if self._plan is None:
+            if self.guidance.plan is None:
                 self._plan_goal(self._hold_depth(), t, "hold")
         else:
             self._plan_goal(self._hold_depth(), t, "hold")
@@ -404,8 +402,7 @@ class Autopilot:
 
     def _clear_plan(self) -> None:
         st = self.state
-        self._plan = None
-        self._arrived = True
+        self.guidance.clear()
         st.z_d_m, st.v_d_mps, st.a_d_mps2, st.s_mps, st.target_depth_m = math.nan, 0.0, 0.0, 0.0, math.nan
 
     def _goal_problem(self, depth_m: float) -> str | None:
@@ -425,7 +422,8 @@ class Autopilot:
     def _request_goal(self, depth_m: float, source: str) -> int:
         """A depth goal from a ground station: plan it, or refuse it (STATUSTEXT) changing nothing."""
         problem = self._goal_problem(depth_m)
-        if problem is None and self._plan is not None and abs(depth_m - self.state.target_depth_m) < SAME_GOAL_M:
+        g = self.guidance
+        if problem is None and g.plan is not None and abs(depth_m - g.target_depth_m) < SAME_GOAL_M:
             return mavlink2.MAV_RESULT_ACCEPTED      # a repeated target (streamed by some GCSs) is not a new goal
         if problem is None:
             problem = self._plan_goal(depth_m, self._time_s, source)
@@ -436,17 +434,12 @@ class Autopilot:
 
     def _plan_goal(self, depth_m: float, t: float, source: str) -> str | None:
         """Plan from the reference (while a plan is active) or the estimate to depth_m; None or why not."""
-        if self._plan is not None:
-            z0, v0, _ = self._reference(t)
-        else:
-            z0, v0 = self.estimator.depth_m, self.estimator.velocity_mps
         try:
-            traj = plan(z0, v0, depth_m, self.vehicle, self.thrust, self.planner, t)
+            traj = self.guidance.replan(depth_m, t, self.estimator.depth_m, self.estimator.velocity_mps,
+                                        self.vehicle, self.thrust, self.planner)
         except PlanError as exc:
             return str(exc)
-        self._plan, self._seg_index, self._arrived = traj, 0, False
-        depth_m = float(depth_m)
-        self.state.target_depth_m = depth_m
+        depth_m = self.state.target_depth_m = self.guidance.target_depth_m
         duration = traj.t_end - t
         text = (f"Hold {depth_m:.2f} m" if traj.plan == "hold"
                 else f"Plan {depth_m:.2f} m: arrive in {duration:.1f} s at t={traj.t_end:.1f}")
@@ -455,39 +448,21 @@ class Autopilot:
                        target_depth_m=depth_m, arrival_s=traj.t_end)
         return None
 
-    def _reference(self, t: float) -> tuple[float, float, float]:
-        """(z_d, v_d, a_d) of the active plan at t, walking the segments forward (one scalar sample per tick)."""
-        segs = self._plan.segments
-        i = self._seg_index
-        last = len(segs) - 1
-        while i < last and t >= segs[i + 1].t_start:
-            i += 1
-        self._seg_index = i
-        seg = segs[i]
-        if seg.kind == "hold":
-            return float(seg.z_start), 0.0, 0.0
-        z, v, a = seg.sample(t)
-        return float(z), float(v), float(a)
-
     def _guide(self, t: float) -> None:
         """Arrival, SURFACE completion and the AUTO mission, while armed in a depth-controlled mode."""
-        st = self.state
-        if self._plan is not None and not self._arrived and t >= self._plan.t_end \
-                and abs(st.depth_m - st.target_depth_m) <= self.config.arrival_tolerance_m:
-            self._arrived = True
-            late = t - self._plan.t_end
-            if self._plan.plan != "hold":
-                self._announce("arrival", f"Arrived at {st.depth_m:.2f} m ({late:+.1f} s vs plan)", "INFO",
-                               depth_m=st.depth_m, target_depth_m=st.target_depth_m,
-                               planned_arrival_s=self._plan.t_end)
-        if st.mode == Mode.SURFACE and self._arrived \
+        st, g = self.state, self.guidance
+        if g.check_arrival(t, st.depth_m, self.config.arrival_tolerance_m) and g.plan.plan != "hold":
+            late = t - g.plan.t_end
+            self._announce("arrival", f"Arrived at {st.depth_m:.2f} m ({late:+.1f} s vs plan)", "INFO",
+                           depth_m=st.depth_m, target_depth_m=g.target_depth_m, planned_arrival_s=g.plan.t_end)
+        if st.mode == Mode.SURFACE and g.arrived \
                 and st.depth_m < -self.params.values["SURFACE_DEPTH"] / 100.0:
             self._set_mode(Mode.ALT_HOLD, "surface complete")
         elif st.mode == Mode.AUTO:
             self._run_mission(t)
 
     def _run_mission(self, t: float) -> None:
-        command = self.mission.update(t, self.state.depth_m, self._arrived)
+        command = self.mission.update(t, self.state.depth_m, self.guidance.arrived)
         if command is None:
             return
         if command.kind in ("goto", "hold", "surface"):
@@ -509,9 +484,9 @@ class Autopilot:
         if st.mode == Mode.ALT_HOLD and self._pilot_outside_deadzone():
             self._clear_plan()      # the pilot flies the depth; letting go holds where the vehicle is then
             return self._pilot_thrust()
-        if self._plan is None:
+        if self.guidance.plan is None:
             self._plan_goal(self._hold_depth(), t, "hold")
-        z_d, v_d, a_d = self._reference(t)
+        z_d, v_d, a_d = self.guidance.reference(t)
         out = smc_step(st.depth_m, st.velocity_mps, z_d, v_d, a_d, self.vehicle, self.controller, self.thrust)
         st.z_d_m, st.v_d_mps, st.a_d_mps2, st.s_mps = z_d, v_d, a_d, float(out.s)
         return float(out.thrust_n)

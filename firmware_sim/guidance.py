@@ -1,0 +1,56 @@
+"""Following a planned dive: the active Trajectory, the reference on it each tick, replanning and arrival.
+
+A new goal is planned from the current reference (z_d, v_d) while a plan is active, so replanning
+mid-dive is seamless for the SMC; with no plan it starts from the estimated depth and velocity.
+"""
+
+from __future__ import annotations
+
+import math
+
+from firmware_sim.model import PlannerConfig, ThrustConfig, VehicleModel
+from firmware_sim.planner import plan
+from firmware_sim.trajectory import Trajectory
+
+
+class Guidance:
+    """The active plan (None: no depth goal), the segment it is in, and whether it has arrived."""
+
+    def __init__(self) -> None:
+        self.plan: Trajectory | None = None
+        self.target_depth_m = math.nan
+        self.arrived = True
+        self._seg_index = 0
+
+    def clear(self) -> None:
+        self.plan, self.target_depth_m, self.arrived, self._seg_index = None, math.nan, True, 0
+
+    def replan(self, depth_m: float, t: float, z_est: float, v_est: float, vehicle: VehicleModel,
+               thrust: ThrustConfig, planner: PlannerConfig) -> Trajectory:
+        """Plan to depth_m (m) at t (s) and make it the active plan; raises PlanError and changes nothing."""
+        z0, v0 = (z_est, v_est) if self.plan is None else self.reference(t)[:2]
+        traj = plan(z0, v0, depth_m, vehicle, thrust, planner, t)
+        self.plan, self.target_depth_m, self.arrived, self._seg_index = traj, float(depth_m), False, 0
+        return traj
+
+    def reference(self, t: float) -> tuple[float, float, float]:
+        """(z_d, v_d, a_d) of the active plan at t, walking the segments forward (one scalar sample per tick)."""
+        segs = self.plan.segments
+        i = self._seg_index
+        last = len(segs) - 1
+        while i < last and t >= segs[i + 1].t_start:
+            i += 1
+        self._seg_index = i
+        seg = segs[i]
+        if seg.kind == "hold":
+            return float(seg.z_start), 0.0, 0.0
+        z, v, a = seg.sample(t)
+        return float(z), float(v), float(a)
+
+    def check_arrival(self, t: float, depth_m: float, tolerance_m: float) -> bool:
+        """True once, at the first tick after the planned arrival that finds the vehicle within tolerance."""
+        if self.plan is None or self.arrived or t < self.plan.t_end \
+                or abs(depth_m - self.target_depth_m) > tolerance_m:
+            return False
+        self.arrived = True
+        return True
