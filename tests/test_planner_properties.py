@@ -59,17 +59,23 @@ def test_reference_is_continuous_bounded_and_ends_at_rest(d):
     assert np.all(np.isfinite(z))
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(dives())
-def test_closed_loop_arrives(d):
-    vehicle, thrust, cfg, z0, v0, ze = d
-    cfg = replace(cfg, kind="eet")
-    traj = plan(z0, v0, ze, vehicle, thrust, cfg)
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(dives(), st.floats(0.3, 30.0), st.floats(5.0, 60.0), st.floats(5.0, 100.0))
+def test_closed_loop_arrives(d, distance, drive_n, drag):
+    """Plan and fly with the SMC on a nominal plant: at rest at the goal soon after the planned arrival.
+
+    Dives are kept to 30 m at a cruise speed of at least 0.2 m/s so each example stays short.
+    """
     from firmware_sim.model import ControllerConfig
 
+    vehicle, thrust, cfg, z0, v0, _ = d
+    vehicle = replace(vehicle, C=drag)
+    thrust = replace(thrust, u2_n=vehicle.N + drive_n)
+    ze = min(z0 + distance, 100.0) if z0 < 50.0 else max(z0 - distance, 0.0)
+    traj = plan(z0, v0, ze, vehicle, thrust, replace(cfg, kind="eet"))
     ctrl = ControllerConfig()
     plant = PlantParams.nominal(vehicle)
-    dt = 0.002
+    dt = 0.004
     z, v = z0, v0
     n = int((traj.duration + 5.0) / dt)
     t_grid = traj.t_start + dt * np.arange(n)
