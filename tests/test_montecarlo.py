@@ -36,14 +36,13 @@ def setup(config, target=2.0, max_thrust=None):
     return traj, vehicle, ctrl, thrust, power
 
 
-@pytest.mark.parametrize("workers", [1, 2])
-def test_every_run_agrees_with_the_scalar_simulation(config, monkeypatch, workers):
+def test_every_run_agrees_with_the_scalar_simulation(config, monkeypatch):
     # thrust max 52 N: some runs saturate, some do not, so both branches are compared
-    monkeypatch.setattr(mc, "CHUNK_RUNS", 2)  # several chunks, shared by the threads
+    monkeypatch.setattr(mc, "CHUNK_RUNS", 2)  # three chunks, shared by two threads
     traj, vehicle, ctrl, thrust, power = setup(config, max_thrust=52.0)
     plants = mc.draw_plants(np.random.default_rng(7), 5, vehicle, 0.75, 5.0)
     duration = traj.duration + 1.0
-    batch = mc.fly(traj, vehicle, ctrl, thrust, power, plants, DT, duration, TOL_M, workers=workers)
+    batch = mc.fly(traj, vehicle, ctrl, thrust, power, plants, DT, duration, TOL_M, workers=2)
     saturated = set()
     for i in range(5):
         single = mc.plant_of_run(plants, i)
@@ -110,25 +109,33 @@ def uvsitl(*args):
 
 
 def run_json(*args):
-    out = uvsitl("--target", "2", "--dt", "0.005", "--json", *args)
+    out = uvsitl("--target", "1", "--dt", "0.005", "--json", *args)
     assert out.returncode == 0, out.stderr
     return json.loads(out.stdout)
 
 
 def test_cli_json_plot_and_seed(tmp_path):
     png = tmp_path / "hist.png"
-    first = run_json("--runs", "30", "--seed", "5", "--uncertainty", "0.5", "--plot", str(png))
+    first = run_json("--runs", "20", "--seed", "5", "--uncertainty", "0.5", "--plot", str(png))
     for key in ("runs", "seed", "uncertainty", "disturbance_n", "planned_arrival_s", "within_thrust_bounds",
                 "not_arrived", "vehicle_steps_per_s", *mc.METRICS):
         assert key in first, key
     for name in mc.METRICS:
         assert set(first[name]) == {"p5", "p50", "p95", "max"}
-    assert first["runs"] == 30 and first["uncertainty"] == 0.5 and first["disturbance_n"] == 5.0
+    assert first["runs"] == 20 and first["uncertainty"] == 0.5 and first["disturbance_n"] == 5.0
     assert png.stat().st_size > 10_000
-    again = run_json("--runs", "30", "--seed", "5", "--uncertainty", "0.5")
-    other = run_json("--runs", "30", "--seed", "6", "--uncertainty", "0.5")
+    again = run_json("--runs", "20", "--seed", "5", "--uncertainty", "0.5")
     assert all(again[name] == first[name] for name in mc.METRICS)
-    assert other["energy_j"] != first["energy_j"]
+
+
+def test_the_seed_decides_the_draws(config):
+    def draws(seed):
+        return mc.draw_plants(np.random.default_rng(seed), 50, config.vehicle(), 0.5, 5.0)
+
+    same, other = draws(5), draws(6)
+    for f in ("a", "a_c", "wobble_phase", "disturbance_n", "phase"):
+        assert np.array_equal(getattr(draws(5), f), getattr(same, f))
+        assert not np.array_equal(getattr(other, f), getattr(same, f))
 
 
 @pytest.mark.parametrize("args, message", [

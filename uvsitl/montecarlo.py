@@ -44,20 +44,22 @@ def draw_plants(rng: np.random.Generator, runs: int, vehicle: VehicleModel, a_bo
     )
 
 
+def _map_arrays(plants: PlantParams, fn: Callable[[np.ndarray], object]) -> PlantParams:
+    """plants with fn applied to each array-valued field (scalar fields kept)."""
+    def one(value: object) -> object:
+        return fn(value) if isinstance(value, np.ndarray) else value
+
+    return PlantParams(**{f.name: one(getattr(plants, f.name)) for f in fields(PlantParams)})
+
+
 def plant_of_run(plants: PlantParams, i: int) -> PlantParams:
     """The scalar plant of run i of a batch, to replay it with uvsitl.simulate.simulate."""
-    def pick(value: object) -> object:
-        return float(value[i]) if isinstance(value, np.ndarray) else value
-
-    return PlantParams(**{f.name: pick(getattr(plants, f.name)) for f in fields(PlantParams)})
+    return _map_arrays(plants, lambda a: float(a[i]))
 
 
 def batch_slice(plants: PlantParams, part: slice) -> PlantParams:
     """The runs in part of a batch, as a smaller batch."""
-    def cut(value: object) -> object:
-        return value[part] if isinstance(value, np.ndarray) else value
-
-    return PlantParams(**{f.name: cut(getattr(plants, f.name)) for f in fields(PlantParams)})
+    return _map_arrays(plants, lambda a: a[part])
 
 
 def batch_size(plants: PlantParams) -> int:
