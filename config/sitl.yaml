@@ -10,7 +10,7 @@ sitl:               # `uvsitl run`: the fixed-rate loop and its MAVLink endpoint
   max_lag_s: 0.2    # s (wall), lag after which the loop stops catching up and reports the shortfall
   report_interval_s: 5.0   # s (wall), window over which the achieved speedup is checked and reported
   max_peers: 16     # ground stations answered at once; the longest-silent is forgotten first
-  params_save_interval_s: 1.0  # s (wall), how often changed parameters are written to --params-file
+  params_save_interval_s: 0.5  # s (wall), how often changed parameters and mission are written to --params-file
 
 sensors:            # the external depth sensor the firmware sees (ArduSub's SCALED_PRESSURE2)
   water_density: 1000.0     # kg/m^3, fresh water (ArduSub's BARO_SPEC_GRAV 1.0); sea water ~1025

@@ -33,6 +33,7 @@ class Gcs:
         url = sitl_or_url if isinstance(sitl_or_url, str) else sitl_or_url.mavlink_url
         self.conn = mavutil.mavlink_connection(url, source_system=sysid, source_component=190, dialect="ardupilotmega")
         self.lock = threading.Lock()
+        self.texts: list[str] = []
         self.heartbeat_s = heartbeat_s
         self.heartbeats = threading.Event()
         if heartbeats:
@@ -58,13 +59,20 @@ class Gcs:
         with self.lock:
             self.conn.mav.send(msg)
 
+    def _recv(self, timeout: float):
+        """The next message; every STATUSTEXT is also kept in self.texts, whatever the caller waits for."""
+        msg = self.conn.recv_match(blocking=True, timeout=timeout)
+        if msg is not None and msg.get_type() == "STATUSTEXT":
+            self.texts.append(msg.text)
+        return msg
+
     def wait(self, type_: str | list[str], cond: Callable = lambda m: True, timeout: float = 10.0):
         """The next message of type_ for which cond holds; AssertionError on timeout."""
         types = [type_] if isinstance(type_, str) else type_
         deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            msg = self.conn.recv_match(type=types, blocking=True, timeout=min(0.2, deadline - time.monotonic()))
-            if msg is not None and cond(msg):
+        while (left := deadline - time.monotonic()) > 0:
+            msg = self._recv(min(0.2, left))
+            if msg is not None and msg.get_type() in types and cond(msg):
                 return msg
         raise AssertionError(f"no {types} within {timeout} s")
 
@@ -73,8 +81,8 @@ class Gcs:
         out = []
         deadline = time.monotonic() + seconds
         while (left := deadline - time.monotonic()) > 0:
-            msg = self.conn.recv_match(type=types, blocking=True, timeout=min(0.1, left))
-            if msg is not None:
+            msg = self._recv(min(0.1, left))
+            if msg is not None and (types is None or msg.get_type() in types):
                 out.append(msg)
         return out
 

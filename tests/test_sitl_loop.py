@@ -3,7 +3,6 @@
 import logging
 from pathlib import Path
 
-
 from uvsitl import params_file
 from uvsitl.run_cmd import resolve_endpoints
 from uvsitl.sitl import Sitl, SitlOptions, ready_line

@@ -29,7 +29,7 @@ from uvsitl.tlog import TlogWriter
 
 log = logging.getLogger("uvsitl.sitl")
 
-HOUSEKEEPING_S = 0.25  # wall s between tlog flushes, params saves and similar slow chores
+BAD_FRAMES_REPORT_S = 5.0  # wall s, at most one STATUSTEXT this often about dropped bad frames
 
 
 @dataclass(frozen=True)
@@ -120,6 +120,8 @@ class Sitl:
         if self.zenoh is not None:
             self.zenoh.set_params(self.autopilot.param_values())
         self._saved_mission = self.autopilot.mission_items()
+        self._bad_reported = 0
+        self._next_bad_report = 0.0
         self.stop_requested = False
         self.pacer: Pacer | None = None
         self.z_m = 0.0
@@ -165,9 +167,10 @@ class Sitl:
         self._send(mavlink2.MAVLink_statustext_message(mavlink2.MAV_SEVERITY_WARNING, text.encode()), None)
 
     def _housekeeping(self) -> None:
-        """Slow chores, a few times a wall second: tlog flush, parameters and mission to the params file."""
+        """Slow chores every sitl.params_save_interval_s (wall): tlog flush, bad-frame report, params and mission saved."""
         if self.tlog is not None:
             self.tlog.maybe_flush()
+        self._report_bad_frames()
         changed = self.autopilot.drain_changed_params()
         if changed and self.zenoh is not None:
             self.zenoh.set_params(self.autopilot.param_values())
@@ -180,6 +183,15 @@ class Sitl:
             changed = True
         if changed:
             self.save_params()
+
+    def _report_bad_frames(self) -> None:
+        """Tell the operators (STATUSTEXT) how many undecodable frames were dropped, when the count grows."""
+        bad, now = self.transport.rx_bad, time.monotonic()
+        if bad > self._bad_reported and now >= self._next_bad_report:
+            self._bad_reported, self._next_bad_report = bad, now + BAD_FRAMES_REPORT_S
+            log.warning("%d undecodable MAVLink frames dropped so far", bad)
+            self._send(mavlink2.MAVLink_statustext_message(mavlink2.MAV_SEVERITY_WARNING,
+                                                           f"MAVLink: {bad} bad frames dropped".encode()), None)
 
     def save_params(self) -> None:
         """Write parameters and mission to --params-file now (when one was given and may be written)."""
@@ -221,7 +233,7 @@ class Sitl:
         send, serve, wait = self._send, self._serve, self._wait
         zenoh, zenoh_period_s = self.zenoh, self._zenoh_period_s
         next_zenoh_s = 0.0
-        next_chores = time.monotonic() + HOUSEKEEPING_S
+        next_chores = time.monotonic() + self._save_interval_s
         done_steps = 0
         z, v, thrust = self.z_m, self.v_mps, self.thrust_n
         k = 0
@@ -257,7 +269,7 @@ class Sitl:
                     next_zenoh_s = (now_s // zenoh_period_s + 1.0) * zenoh_period_s
             if not k & 63 and time.monotonic() >= next_chores:
                 self._housekeeping()
-                next_chores = time.monotonic() + HOUSEKEEPING_S
+                next_chores = time.monotonic() + self._save_interval_s
             k += 1
 
     def close(self) -> None:
