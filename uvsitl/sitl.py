@@ -147,14 +147,20 @@ class Sitl:
             self.zenoh.publish_mavlink(msg)
 
     def _serve(self) -> None:
-        """Feed every waiting frame to the firmware and send its replies to the link it came on."""
+        """Feed every waiting frame to the firmware, send its replies to the link it came on and what it
+        queued for everyone (e.g. the PARAM_VALUE after a PARAM_SET) right away, not at the next tick."""
+        received = self.transport.poll(self.now_us / US_PER_S)
+        if not received:
+            return
         now_s = self.now_us / US_PER_S
-        tlog = self.tlog
-        for rx in self.transport.poll(now_s):
+        tlog, autopilot, send = self.tlog, self.autopilot, self._send
+        for rx in received:
             if tlog is not None:
                 tlog.write(rx.raw)
-            for reply in self.autopilot.handle_message(rx.msg, rx.link, now_s):
-                self._send(reply, rx.link)
+            for reply in autopilot.handle_message(rx.msg, rx.link, now_s):
+                send(reply, rx.link)
+        for msg, link in autopilot.drain_outgoing():
+            send(msg, link)
 
     def _wait(self, timeout_s: float) -> None:
         if self.transport.wait(timeout_s):
