@@ -11,7 +11,9 @@ variable P_k >= every line of the curve at |U_k| (smooth constraints for SLSQP).
 Compared, for each depth: the paper's EET (U2 = 46 N) and the time-optimal plan against the bound
 for the paper's EET arrival time; the EET with the energy-optimal U2 (firmware_sim.design) against
 the bound for its own (later) arrival time. Each plan's energy is its designed thrust over its
-segments plus the hotel load until arrival (firmware_sim.energy.plan_energy_j).
+segments plus the hotel load until arrival (firmware_sim.energy.plan_energy_j). Where the EET misses,
+the same optimisation restricted to 4 constant-thrust pieces shows what a richer closed-form planner
+(boost, cruise, taper, coast) would reach, and an EET with U2 tuned for that one dive what tuning alone does.
 """
 
 from __future__ import annotations
@@ -226,6 +228,9 @@ def run() -> Result:
             "bound_at_paper_eet_time": bound_paper.__dict__,
             "bound_at_optimal_u2_time": bound_tuned.__dict__,
         }
+        four = min_energy(depth, tuned.duration, tuned, vehicle, thrust, power, pieces=4)
+        row["best_four_thrust_plan"] = {"energy_j": four.energy_j, "ratio_to_bound": four.energy_j / bound_tuned.energy_j,
+                                        "thrusts_n": four.thrusts_n, "durations_s": four.durations_s}
         if row["eet_optimal_u2"]["ratio_to_bound"] > TARGET_RATIO:
             row["eet_u2_tuned_for_depth"] = _depth_tuned(depth, vehicle, thrust, power, eet_cfg)
         details["depths"][f"{depth:g} m"] = row
@@ -241,7 +246,21 @@ def run() -> Result:
         Figure(f"paper's EET (U2 = {thrust.u2_n:g} N) / minimum energy (worst depth)",
                max(r["eet_paper"]["ratio_to_bound"] for r in rows), "x",
                "minimum energy for the paper's EET arrival time", "report", None),
+        Figure("best plan of 4 constant thrusts / minimum energy (worst depth)",
+               max(r["best_four_thrust_plan"]["ratio_to_bound"] for r in rows), "x",
+               "minimum energy for the optimal-U2 EET's arrival time (12 pieces)", "report", None),
         Figure("time-optimal / minimum energy (worst depth)", max(r["time_optimal"]["ratio_to_bound"] for r in rows),
                "x", "minimum energy for the paper's EET arrival time (time-optimal arrives earlier)", "report", None),
     ]
-    return Result("energy_optimum", figures, details, [], time.perf_counter() - began)
+    notes = []
+    for name, r in details["depths"].items():
+        ratio = r["eet_optimal_u2"]["ratio_to_bound"]
+        if ratio > TARGET_RATIO:
+            four = r["best_four_thrust_plan"]
+            tuned_text = (f"; tuning U2 for this dive alone ({r['eet_u2_tuned_for_depth']['U2_n']:.1f} N) gives "
+                          f"{r['eet_u2_tuned_for_depth']['ratio_to_bound']:.3f}" if "eet_u2_tuned_for_depth" in r else "")
+            notes.append(f"{name}: the optimal-U2 EET is {ratio:.3f}x the minimum: a short dive is mostly its slow "
+                         f"acceleration at U2 towards xi v_m{tuned_text}; the minimum boosts harder first, and a plan of "
+                         f"4 constant thrusts ({', '.join(f'{u:.1f}' for u in four['thrusts_n'])} N) reaches "
+                         f"{four['ratio_to_bound']:.3f}x")
+    return Result("energy_optimum", figures, details, notes, time.perf_counter() - began)
