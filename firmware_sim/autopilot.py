@@ -486,7 +486,7 @@ class Autopilot:
             return self._pilot_thrust()
         if self.guidance.plan is None:
             self._plan_goal(self._hold_depth(), t, "hold")
-        z_d, v_d, a_d = self.guidance.reference(t)
+        z_d, v_d, a_d = self.guidance.tick_reference(t)
         out = smc_step(st.depth_m, st.velocity_mps, z_d, v_d, a_d, self.vehicle, self.controller, self.thrust)
         st.z_d_m, st.v_d_mps, st.a_d_mps2, st.s_mps = z_d, v_d, a_d, float(out.s)
         return float(out.thrust_n)

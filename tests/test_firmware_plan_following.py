@@ -21,6 +21,29 @@ def test_the_per_tick_reference_is_the_trajectory_sampled_at_the_same_times():
     assert np.allclose(walked[:, 2], a, atol=1e-12)
 
 
+@pytest.mark.parametrize("rate_hz", [400, 300, 1000])
+def test_the_sampled_ahead_tick_reference_equals_sampling_each_tick(rate_hz):
+    """Tick times as the SITL makes them (whole microseconds): regular at 400 Hz, uneven at 300 Hz."""
+    g = Guidance()
+    traj = g.replan(12.0, 0.0, 0.0, 0.0, V, T, P)
+    times = [(k * 1_000_000 // rate_hz) / 1e6 for k in range(int((traj.t_end + 1.0) * rate_hz))]
+    ahead = np.array([g.tick_reference(t) for t in times])
+    z, v, a = traj.sample(np.array(times))
+    assert np.allclose(ahead[:, 0], z, atol=1e-9) and np.allclose(ahead[:, 1], v, atol=1e-9)
+    assert np.allclose(ahead[:, 2], a, atol=1e-9)
+
+
+def test_a_replan_between_ticks_takes_the_reference_at_that_time():
+    g = Guidance()
+    g.replan(12.0, 0.0, 0.0, 0.0, V, T, P)
+    for k in range(1200):
+        g.tick_reference(k / 400.0)
+    first = g.plan
+    traj = g.replan(5.0, 1199.5 / 400.0, 0.0, 0.0, V, T, P)
+    assert traj.segments[0].z_start == pytest.approx(float(first.sample(1199.5 / 400.0)[0]), abs=1e-12)
+    assert g.tick_reference(3.0) == pytest.approx(tuple(float(x) for x in traj.sample(3.0)), abs=1e-12)
+
+
 def test_a_replan_starts_from_the_reference_not_the_estimate():
     g = Guidance()
     g.replan(12.0, 0.0, 0.0, 0.0, V, T, P)
