@@ -18,7 +18,6 @@ the same optimisation restricted to 4 constant-thrust pieces shows what a richer
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, replace
 
