@@ -150,9 +150,10 @@ def test_two_instances_publish_under_their_own_prefixes_and_their_tokens_go_with
         two.stop()
 
 
-def test_subscribers_reach_vehicles_through_a_third_session_in_peer_and_client_mode():
+@pytest.mark.parametrize("hub_mode", ["router", "peer"])
+def test_subscribers_reach_vehicles_through_a_third_session_in_peer_and_client_mode(hub_mode):
     hub_ep = free_endpoint()
-    with peer_session(listen=[hub_ep]):
+    with peer_session(listen=[hub_ep], mode=hub_mode):
         peer, client = start_all(
             zenoh_sitl_process("--instance", "0", "--zenoh-mode", "peer", "--zenoh-connect", hub_ep),
             zenoh_sitl_process("--instance", "1", "--zenoh-mode", "client", "--zenoh-connect", hub_ep, listen=False))

@@ -271,14 +271,15 @@ def test_a_peer_whose_connect_endpoint_is_down_starts_with_a_warning(caplog):
         zt.close()
 
 
-def test_client_warns_when_the_router_goes_and_resumes_when_it_is_back(caplog):
+@pytest.mark.parametrize("mode, router_mode", [("client", "peer"), ("peer", "router")])
+def test_losing_the_router_is_a_warning_and_publishing_resumes_when_it_is_back(caplog, mode, router_mode):
     caplog.set_level(logging.WARNING, logger="uvsitl.zenoh")
     router_ep = free_endpoint()
-    with peer_session(listen=[router_ep]):
-        zt = make("zenoh.mode=client", f"zenoh.connect=[{router_ep}]")
+    with peer_session(listen=[router_ep], mode=router_mode):
+        zt = make(f"zenoh.mode={mode}", f"zenoh.connect=[{router_ep}]")
     try:
         assert wait_until(lambda: "lost the router" in caplog.text)
-        with peer_session(listen=[router_ep]) as router:
+        with peer_session(listen=[router_ep], mode=router_mode) as router:
             got = subscribe(router, "uvsitl/**")
             assert wait_until(lambda: "reconnected" in caplog.text, timeout=30)
             t = 0.0

@@ -29,10 +29,10 @@ def free_endpoint() -> str:
 
 
 @contextmanager
-def peer_session(connect: list[str] = (), listen: list[str] = ()) -> Iterator[zenoh.Session]:
-    """A peer session on loopback with multicast scouting off, closed on exit."""
+def peer_session(connect: list[str] = (), listen: list[str] = (), mode: str = "peer") -> Iterator[zenoh.Session]:
+    """A peer (or router) session on loopback with multicast scouting off, closed on exit."""
     conf = zenoh.Config()
-    conf.insert_json5("mode", json.dumps("peer"))
+    conf.insert_json5("mode", json.dumps(mode))
     conf.insert_json5("connect/endpoints", json.dumps(list(connect)))
     conf.insert_json5("listen/endpoints", json.dumps(list(listen)))
     conf.insert_json5("scouting/multicast/enabled", "false")

@@ -438,8 +438,11 @@ class ZenohTelemetry:
         query.reply(self.keys.params, to_json(stamped({"params": params}, self.settings.sysid)), encoding=_JSON)
 
     def _on_transport_event(self, event: zenoh.TransportEvent) -> None:
-        """Warn when the link to the router (client mode) goes and comes back; zenoh reconnects by itself."""
-        if self.settings.mode != "client":
+        """Warn when the link to a router (or, in client mode, to whatever we connect to) goes and comes back.
+
+        Zenoh reconnects by itself; peers coming and going (subscribers) are normal and not reported.
+        """
+        if self.settings.mode != "client" and event.transport.whatami != zenoh.WhatAmI.ROUTER:
             return
         if event.kind == zenoh.SampleKind.DELETE:
             self._lost_link = True
