@@ -6,7 +6,7 @@ import time
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from uvsitl.mavlink_udp import EndpointError, MavlinkUdp, parse_endpoint
+from uvsitl.mavlink_udp import EndpointError, MavlinkUdp, is_loopback, parse_endpoint
 
 
 def gcs(sysid=255):
@@ -42,6 +42,11 @@ def test_endpoints_are_checked():
     for bad in ("tcp:127.0.0.1:1", "udp:localhost:1", "udp:127.0.0.1:99999", "udp:127.0.0.1", "127.0.0.1:5"):
         with pytest.raises(EndpointError):
             parse_endpoint(bad)
+
+
+def test_loopback_is_told_apart_from_addresses_other_hosts_reach():
+    assert is_loopback("127.0.0.1") and is_loopback("127.5.0.1")
+    assert not is_loopback("0.0.0.0") and not is_loopback("192.168.2.2")
 
 
 def test_a_taken_port_is_a_clear_error(transport):

@@ -230,6 +230,12 @@ def test_a_mission_of_three_depths_runs_in_auto_and_survives_a_restart(tmp_path)
             assert abs(at - want) < 0.15
 
 
+def test_a_speedup_it_cannot_hold_is_reported():
+    with sitl_process("--set", "sitl.report_interval_s=0.5", speedup=1e6) as sitl, Gcs(sitl) as gcs:
+        gcs.wait("STATUSTEXT", lambda m: m.text.startswith("SITL slow:") and "of 1e+06x" in m.text, timeout=10)
+    assert any("SITL slow:" in line for line in sitl.output)
+
+
 def read_tlog_frames(path):
     """Every (timestamp, message) of a tlog, checking that the frames tile the file exactly."""
     data = path.read_bytes()
