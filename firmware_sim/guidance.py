@@ -37,6 +37,7 @@ class Guidance:
         self._alone = 0
 
     def clear(self) -> None:
+        """No depth goal any more (disarmed, a manual mode, the pilot flying ALT_HOLD)."""
         self.plan, self.target_depth_m, self.arrived = None, math.nan, True
         self._start_following()
 

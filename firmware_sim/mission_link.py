@@ -34,6 +34,7 @@ class MissionLink:
         return len(self.store.items) >= 2
 
     def set_max_depth(self, depth_m: float) -> None:
+        """FS_DEPTH_MAX changed: items deeper than depth_m (m) are refused at upload and skipped at run time."""
         self.store.max_depth_m = depth_m
 
     def enter_auto(self, now_s: float) -> None:
@@ -41,9 +42,11 @@ class MissionLink:
         self.store.executor.resume(now_s)
 
     def leave_auto(self) -> None:
+        """Pause the mission (leaving AUTO or disarming); enter_auto resumes it."""
         self.store.executor.stop()
 
     def update(self, now_s: float, depth_m: float, arrived: bool) -> MissionCommand | None:
+        """One AUTO tick of the executor: the next goal when there is one, else None."""
         return self.store.executor.update(now_s, depth_m, arrived)
 
     def drain_outgoing(self, now_s: float) -> list[tuple[object, int | None]]:
@@ -63,4 +66,5 @@ class MissionLink:
         return s.current_seq, s.total, s.mission_state
 
     def items(self) -> list[dict]:
+        """The stored mission (item 0 is home) as plain dicts, to persist."""
         return self.store.to_dicts()

@@ -151,6 +151,7 @@ class ParamTable:
         return out
 
     def index_of(self, name: str) -> int | None:
+        """param_index of name, None if there is no such parameter."""
         return self._index.get(name)
 
     def value_message(self, name: str) -> mavlink2.MAVLink_param_value_message:
@@ -161,17 +162,21 @@ class ParamTable:
                                                     self._index[name])
 
     def vehicle(self) -> VehicleModel:
+        """The controller's model estimates and bounds from VEH_*."""
         p = self.values
         return VehicleModel(p["VEH_A"], p["VEH_C"], p["VEH_N"], p["VEH_DA"], p["VEH_DC"], p["VEH_DN"], p["VEH_D"])
 
     def thrust(self) -> ThrustConfig:
+        """Designed thrusts EET_U1/U2 and bounds THR_MIN/MAX."""
         p = self.values
         return ThrustConfig(p["EET_U1"], p["EET_U2"], p["THR_MIN"], p["THR_MAX"])
 
     def controller(self) -> ControllerConfig:
+        """SMC gains from SMC_*."""
         p = self.values
         return ControllerConfig(p["SMC_LAMBDA"], p["SMC_PHI"], p["SMC_ETA"], SWITCHES[int(p["SMC_SWITCH"])])
 
     def planner(self) -> PlannerConfig:
+        """Planner choice and its limits from EET_* and FS_DEPTH_MAX."""
         p = self.values
         return PlannerConfig(PLANNERS[int(p["EET_PLANNER"])], p["EET_XI"], bool(p["EET_CONT"]), p["FS_DEPTH_MAX"])
