@@ -97,11 +97,11 @@ class Segment:
         return self.z_start + self.sign * dist, self.sign * nu, self.sign * accel
 
     def to_dict(self) -> dict:
-        """JSON-ready description (SI units)."""
+        """JSON-ready description (SI units); the endless final hold has t_end_s None."""
         return {
             "kind": self.kind,
             "t_start_s": self.t_start,
-            "t_end_s": self.t_end,
+            "t_end_s": self.t_end if math.isfinite(self.t_end) else None,
             "z_start_m": self.z_start,
             "v_start_mps": self.v_start,
             "z_end_m": self.z_end,
