@@ -7,7 +7,7 @@ sitl:               # `uvsitl run`: the fixed-rate loop and its MAVLink endpoint
   autopilot_hz: 400 # Hz, firmware loop rate (ArduSub's main loop)
   speedup: 1.0      # simulated seconds per wall second (--speedup overrides; --speedup max runs flat out)
   miss_tolerance_s: 0.001  # s (wall), lateness of a tick beyond which it counts as a deadline miss
-  max_lag_s: 0.2    # s (wall), lag after which the loop stops catching up and reports the shortfall
+  max_lag_s: 1.0    # s (wall), lag after which the loop stops catching up (re-anchors) and reports the shortfall
   report_interval_s: 5.0   # s (wall), window over which the achieved speedup is checked and reported
   max_peers: 16     # ground stations answered at once; the longest-silent is forgotten first
   params_save_interval_s: 0.5  # s (wall), how often changed parameters and mission are written to --params-file

@@ -9,7 +9,8 @@ from __future__ import annotations
 import os
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 
 os.environ.setdefault("MAVLINK20", "1")
 
@@ -21,9 +22,18 @@ from gcs_tools.sitl_process import SitlProcess, mavlink_client_url  # noqa: E402
 GUIDED, ALT_HOLD, AUTO, SURFACE, MANUAL, STABILIZE = 4, 2, 3, 9, 19, 0
 
 
-def sitl_process(*args: str, speedup: float = 20.0, tlog=None) -> SitlProcess:
-    """A `uvsitl run` on a free loopback port, no stream target, no Zenoh; `with` starts and stops it."""
-    return SitlProcess(args=list(args), speedup=speedup, tlog=tlog)
+@contextmanager
+def running(*args: str, speedup: float = 20.0, tlog=None) -> Iterator[SitlProcess]:
+    """A started `uvsitl run` on a free loopback port, no stream target, no Zenoh; stopped afterwards
+    (SIGINT, whatever happened), and a clean exit (code 0) asserted when the block itself passed."""
+    process = SitlProcess(args=list(args), speedup=speedup, tlog=tlog).start()
+    try:
+        yield process
+    except BaseException:
+        process.stop()
+        raise
+    code = process.stop()
+    assert code == 0, f"uvsitl run exited with code {code}: {list(process.output)[-5:]}"
 
 
 class Gcs:
@@ -153,4 +163,4 @@ class Gcs:
         self.close()
 
 
-__all__ = ["Gcs", "SitlProcess", "sitl_process", "mavlink_client_url", "mavlink2"]
+__all__ = ["Gcs", "SitlProcess", "running", "mavlink_client_url", "mavlink2"]

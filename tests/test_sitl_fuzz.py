@@ -3,7 +3,7 @@
 import random
 import socket
 
-from tests.sitl_process import Gcs, mavlink2 as M, sitl_process
+from tests.sitl_process import Gcs, mavlink2 as M, running
 
 
 def hostile_datagrams(rng: random.Random, n: int):
@@ -33,7 +33,7 @@ def hostile_datagrams(rng: random.Random, n: int):
 
 
 def test_fuzz_during_a_dive_is_dropped_and_the_vehicle_still_answers():
-    with sitl_process(speedup=10) as sitl, Gcs(sitl) as gcs:
+    with running(speedup=10) as sitl, Gcs(sitl) as gcs:
         gcs.arm()
         gcs.set_mode(4)
         gcs.goto_depth(5.0)
@@ -45,5 +45,4 @@ def test_fuzz_during_a_dive_is_dropped_and_the_vehicle_still_answers():
         assert ack.result == M.MAV_RESULT_ACCEPTED
         gcs.wait("GLOBAL_POSITION_INT", lambda m: abs(m.relative_alt + 5000) < 20, timeout=30)
         assert any("bad frames dropped" in t for t in gcs.texts), gcs.texts
-        assert sitl.stop() == 0
-        assert any("bad frames dropped" in line and "dropped 0" not in line for line in sitl.output)
+    assert any("bad frames dropped" in line and "dropped 0" not in line for line in sitl.output)

@@ -13,7 +13,7 @@ from pymavlink import mavutil
 
 from firmware_sim.planner import plan
 from uvsitl.cli import main
-from tests.sitl_process import ALT_HOLD, AUTO, GUIDED, SURFACE, Gcs, mavlink2, sitl_process
+from tests.sitl_process import ALT_HOLD, AUTO, GUIDED, SURFACE, Gcs, mavlink2, running
 
 M = mavlink2
 
@@ -21,9 +21,8 @@ M = mavlink2
 @pytest.fixture(scope="module")
 def sitl():
     """One shared vehicle for the tests that leave it disarmed at the surface."""
-    process = sitl_process(speedup=10).start()
-    yield process
-    assert process.stop() == 0
+    with running(speedup=10) as process:
+        yield process
 
 
 @pytest.fixture
@@ -120,14 +119,12 @@ def test_two_ground_stations_are_both_answered_and_streamed(sitl):
 
 def test_param_set_is_checked_and_survives_a_restart(tmp_path):
     path = tmp_path / "vehicle.params"
-    sitl = sitl_process("--params-file", str(path)).start()
-    with Gcs(sitl) as gcs:
+    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:  # stopped by SIGINT, which saves
         gcs.send(M.MAVLink_param_set_message(1, 1, b"SMC_LAMBDA", 4.0, M.MAV_PARAM_TYPE_REAL32))
         assert gcs.wait("PARAM_VALUE", lambda m: m.param_id == "SMC_LAMBDA").param_value == 4.0
         gcs.send(M.MAVLink_param_set_message(1, 1, b"SMC_LAMBDA", math.nan, M.MAV_PARAM_TYPE_REAL32))
         assert gcs.wait("PARAM_VALUE", lambda m: m.param_id == "SMC_LAMBDA").param_value == 4.0
-    assert sitl.stop() == 0  # SIGINT: a clean stop that saves the parameters
-    with sitl_process("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
+    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
         gcs.send(M.MAVLink_param_request_read_message(1, 1, b"SMC_LAMBDA", -1))
         assert gcs.wait("PARAM_VALUE", lambda m: m.param_id == "SMC_LAMBDA").param_value == 4.0
 
@@ -135,7 +132,7 @@ def test_param_set_is_checked_and_survives_a_restart(tmp_path):
 def test_a_corrupt_params_file_is_kept_aside(tmp_path):
     path = tmp_path / "vehicle.params"
     path.write_text("{ this is not json")
-    with sitl_process("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
+    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
         gcs.send(M.MAVLink_param_request_read_message(1, 1, b"SMC_LAMBDA", -1))
         gcs.wait("PARAM_VALUE", lambda m: m.param_id == "SMC_LAMBDA")
         assert any("kept as vehicle.params.bad" in line for line in sitl.output)
@@ -151,7 +148,7 @@ def dive(gcs: Gcs, depth_m: float):
 
 def test_a_12_m_dive_at_speedup_20_arrives_on_plan_holds_and_takes_a_fraction_of_the_wall_time(config):
     planned = planned_dive_s(config, 12.0)
-    with sitl_process(speedup=20) as sitl, Gcs(sitl) as gcs:
+    with running(speedup=20) as sitl, Gcs(sitl) as gcs:
         dive(gcs, 12.0)
         began = time.monotonic()
         start = arrival = None
@@ -172,7 +169,7 @@ def test_a_12_m_dive_at_speedup_20_arrives_on_plan_holds_and_takes_a_fraction_of
 
 
 def test_a_new_goal_mid_dive_replans():
-    with sitl_process(speedup=20) as sitl, Gcs(sitl) as gcs:
+    with running(speedup=20) as sitl, Gcs(sitl) as gcs:
         dive(gcs, 12.0)
         gcs.wait("GLOBAL_POSITION_INT", lambda m: m.relative_alt < -2500, timeout=30)
         gcs.goto_depth(8.0)
@@ -192,7 +189,7 @@ def test_a_new_goal_mid_dive_replans():
 
 
 def test_gcs_loss_triggers_the_configured_failsafe():
-    with sitl_process(speedup=20) as sitl, Gcs(sitl) as gcs:
+    with running(speedup=20) as sitl, Gcs(sitl) as gcs:
         gcs.send(M.MAVLink_param_set_message(1, 1, b"FS_GCS_ENABLE", 4, M.MAV_PARAM_TYPE_INT32))
         assert gcs.wait("PARAM_VALUE", lambda m: m.param_id == "FS_GCS_ENABLE").param_value == 4
         dive(gcs, 3.0)
@@ -206,11 +203,9 @@ def test_gcs_loss_triggers_the_configured_failsafe():
 def test_a_mission_of_three_depths_runs_in_auto_and_survives_a_restart(tmp_path):
     path = tmp_path / "vehicle.params"
     depths = [3.0, 6.0, 4.0]
-    sitl = sitl_process("--params-file", str(path)).start()
-    with Gcs(sitl) as gcs:
+    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
         gcs.upload_mission(depths, hold_s=1.0)
-    assert sitl.stop() == 0
-    with sitl_process("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
+    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
         assert gcs.mission_count() == len(depths) + 1
         stream_fast(gcs, M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 20)
         gcs.arm()
@@ -231,7 +226,7 @@ def test_a_mission_of_three_depths_runs_in_auto_and_survives_a_restart(tmp_path)
 
 
 def test_a_speedup_it_cannot_hold_is_reported():
-    with sitl_process("--set", "sitl.report_interval_s=0.5", speedup=1e6) as sitl, Gcs(sitl) as gcs:
+    with running("--set", "sitl.report_interval_s=0.5", speedup=1e6) as sitl, Gcs(sitl) as gcs:
         gcs.wait("STATUSTEXT", lambda m: m.text.startswith("SITL slow:") and "of 1e+06x" in m.text, timeout=10)
     assert any("SITL slow:" in line for line in sitl.output)
 
@@ -254,13 +249,12 @@ def read_tlog_frames(path):
 
 def test_sigterm_stops_cleanly_with_a_complete_tlog(tmp_path):
     path = tmp_path / "run.tlog"
-    sitl = sitl_process(tlog=path).start()
-    with Gcs(sitl) as gcs:
-        gcs.command(M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
-        gcs.collect(0.3)
-    sitl._proc.send_signal(signal.SIGTERM)
-    assert sitl._proc.wait(timeout=30) == 0
-    sitl.stop()
+    with running(tlog=path) as sitl:
+        with Gcs(sitl) as gcs:
+            gcs.command(M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+            gcs.collect(0.3)
+        sitl._proc.send_signal(signal.SIGTERM)
+        assert sitl._proc.wait(timeout=30) == 0
     frames = read_tlog_frames(path)
     assert {1, 255} <= {msg.get_srcSystem() for _, msg in frames}
     assert any(msg.get_type() == "COMMAND_ACK" for _, msg in frames)

@@ -78,7 +78,7 @@ class Pacer:
     this many wall seconds.
     """
 
-    def __init__(self, speedup: float | None, miss_tolerance_s: float = 1e-3, max_lag_s: float = 0.2,
+    def __init__(self, speedup: float | None, miss_tolerance_s: float = 1e-3, max_lag_s: float = 1.0,
                  report_interval_s: float = 5.0, clock: Callable[[], float] = time.monotonic) -> None:
         self.speedup = speedup
         self.miss_tolerance_s = miss_tolerance_s

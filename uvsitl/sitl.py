@@ -8,6 +8,7 @@ answered as they arrive instead of at the next tick.
 
 from __future__ import annotations
 
+import gc
 import logging
 import time
 from collections.abc import Callable
@@ -211,6 +212,8 @@ class Sitl:
 
     def run(self) -> int:
         """The fixed-rate loop until stop, --duration, or a fault; returns the exit code (0, or 1 on a fault)."""
+        gc.collect()
+        gc.freeze()  # the ~30k objects of the setup (pymavlink's dialect above all) leave the collector's scans
         try:
             self._loop()
             return 0
