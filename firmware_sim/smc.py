@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,7 +27,7 @@ def _clip(x: np.ndarray | float, lo: float, hi: float) -> np.ndarray | float:
 def switching(x: np.ndarray | float, kind: str) -> np.ndarray | float:
     """sgn(x) (Eq. 45) or sat(x) (Eq. 47, x already divided by phi)."""
     if kind == "sign":
-        return float((x > 0) - (x < 0)) if isinstance(x, float) else np.sign(x)
+        return math.copysign(1.0, x) if isinstance(x, float) and x != 0.0 else np.sign(x)
     return _clip(x, -1.0, 1.0)
 
 
