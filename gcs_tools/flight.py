@@ -101,7 +101,7 @@ def fly_auto(vehicle: Vehicle, series: TelemetrySeries, steps: Sequence[MissionS
 
         try:
             vehicle.wait_for(("GLOBAL_POSITION_INT", "MISSION_ITEM_REACHED"), timeout_s, reached,
-                             what=f"MISSION_ITEM_REACHED {index} ({step.label})")
+                             what=f"MISSION_ITEM_REACHED {index} ({step.label})", while_armed=True)
         finally:
             progress.close()
         if step.depth_m == 0.0:

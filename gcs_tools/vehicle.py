@@ -25,6 +25,7 @@ from firmware_sim.errors import UvsitlError  # noqa: E402
 
 DEFAULT_URL = "udpout:127.0.0.1:14551"
 FORCE_ARM_MAGIC = 21196
+HEARTBEAT_VEHICLE_HZ = 2.0  # twice ArduPilot's 1 Hz, so a busy host never lets FS_GCS_TIMEOUT lapse
 INBOX_SIZE = 100_000  # queued messages kept while nobody waits (tens of seconds of a fast SITL)
 # ArduSub mode numbers (ArduSub/mode.h); pymavlink's mode_mapping_sub stops at MANUAL.
 ARDUSUB_MODES: dict[str, int] = {
@@ -148,9 +149,9 @@ def message_id(name_or_id: str | int) -> int:
 class Vehicle:
     """A connection to one vehicle; use as a context manager so the heartbeat thread and socket close.
 
-    heartbeat_hz: GCS heartbeat rate in wall-clock Hz; None (default) sends 1 Hz of vehicle time, so a
-    SITL running S times faster than real time still sees 1 Hz (the rate follows the measured ratio of
-    vehicle to wall time, never below 1 Hz). link_timeout_s: wall seconds of silence that mean the link
+    heartbeat_hz: GCS heartbeat rate in wall-clock Hz; None (default) sends 2 Hz of vehicle time, so a
+    SITL running S times faster than real time still sees 2 Hz (the rate follows the measured ratio of
+    vehicle to wall time, never below 2 Hz). link_timeout_s: wall seconds of silence that mean the link
     is lost.
     """
 
@@ -176,6 +177,7 @@ class Vehicle:
         self._last_rx = time.monotonic()
         self._fixed_heartbeat_hz = heartbeat_hz
         self.time_scale = 1.0  # measured vehicle seconds per wall second
+        self._scale_measured = False
         self._clock_ref: tuple[float, float] | None = None  # (wall s, vehicle s) the next estimate starts from
         self._threads = [threading.Thread(target=self._receive_loop, name="gcs-receive", daemon=True),
                          threading.Thread(target=self._heartbeat_loop, name="gcs-heartbeat", daemon=True)]
@@ -183,9 +185,16 @@ class Vehicle:
             thread.start()
         try:
             self.wait_heartbeat(heartbeat_timeout_s)
+            self._wait_time_scale(0.5)
         except BaseException:
             self.close()
             raise
+
+    def _wait_time_scale(self, timeout_s: float) -> None:
+        """Give the receiver a moment to measure the vehicle's clock rate, so heartbeats keep up before arming."""
+        deadline = time.monotonic() + timeout_s
+        while not self._scale_measured and time.monotonic() < deadline:
+            time.sleep(0.01)
 
     # -- lifetime ---------------------------------------------------------------------------------
     def close(self) -> None:
@@ -213,10 +222,16 @@ class Vehicle:
                 pass  # the next beat retries; a dead link shows up as LinkLost in the waits
             # short naps so a newly measured time scale takes effect at once
             while not self._closed.is_set():
-                remaining = sent + 1.0 / (self._fixed_heartbeat_hz or self.time_scale) - time.monotonic()
+                remaining = sent + 1.0 / self._heartbeat_hz() - time.monotonic()
                 if remaining <= 0:
                     break
                 self._closed.wait(min(remaining, 0.05))
+
+    def _heartbeat_hz(self) -> float:
+        """Wall-clock heartbeat rate: fixed, or 2 Hz of vehicle time (20 Hz until the clock rate is known)."""
+        if self._fixed_heartbeat_hz:
+            return self._fixed_heartbeat_hz
+        return HEARTBEAT_VEHICLE_HZ * self.time_scale if self._scale_measured else 20.0
 
     def _receive_loop(self) -> None:
         while not self._closed.is_set():
@@ -260,16 +275,19 @@ class Vehicle:
             self._measure_time_scale(self._last_rx, self.time_s)
         if kind == "STATUSTEXT":
             self._record_statustext(msg)
+        msg.vehicle_time_s = self.time_s  # when it came, on the vehicle's clock (a HEARTBEAT has no time of its own)
 
     def _measure_time_scale(self, wall_s: float, vehicle_s: float) -> None:
-        """Update time_scale from the vehicle clock over the last quarter second of wall time (clamped 1..1000)."""
+        """Update time_scale from the vehicle clock (clamped 1..1000): first over 0.1 s of wall time, so a fast
+        SITL gets fast heartbeats at once, then over 0.5 s windows."""
         if self._clock_ref is None or vehicle_s < self._clock_ref[1]:
             self._clock_ref = (wall_s, vehicle_s)
             return
         wall0, vehicle0 = self._clock_ref
-        if wall_s - wall0 >= 0.25:
+        if wall_s - wall0 >= (0.5 if self._scale_measured else 0.1):
             self.time_scale = min(max((vehicle_s - vehicle0) / (wall_s - wall0), 1.0), 1000.0)
             self._clock_ref = (wall_s, vehicle_s)
+            self._scale_measured = True
 
     def _record_statustext(self, msg) -> None:
         text = msg.text if isinstance(msg.text, str) else msg.text.decode(errors="replace")
@@ -290,12 +308,14 @@ class Vehicle:
         return msg
 
     def wait_for(self, types: str | Iterable[str], timeout_s: float, predicate: Callable[[object], bool] | None = None,
-                 what: str | None = None):
+                 what: str | None = None, while_armed: bool = False):
         """The next message of one of types satisfying predicate; VehicleTimeout or LinkLost otherwise.
 
-        The link counts as lost only after first contact (the first vehicle HEARTBEAT).
+        The link counts as lost only after first contact (the first vehicle HEARTBEAT). while_armed: a
+        heartbeat saying disarmed (a failsafe, a pilot) ends the wait with VehicleError and the vehicle's words.
         """
         wanted = {types} if isinstance(types, str) else set(types)
+        start = len(self.statustexts)
         deadline = time.monotonic() + timeout_s
         while True:
             now = time.monotonic()
@@ -305,8 +325,27 @@ class Vehicle:
                 what = what or " or ".join(sorted(wanted))
                 raise VehicleTimeout(f"timed out after {timeout_s:g} s waiting for {what}")
             msg = self.poll(min(deadline - now, 0.2))
-            if msg is not None and msg.get_type() in wanted and (predicate is None or predicate(msg)):
+            if msg is None:
+                continue
+            if while_armed and msg.get_type() == "HEARTBEAT" and self._disarmed(msg):
+                raise VehicleError(f"vehicle disarmed while waiting for {what or ' or '.join(sorted(wanted))}",
+                                   self._reason_near(msg, start))
+            if msg.get_type() in wanted and (predicate is None or predicate(msg)):
                 return msg
+
+    def _reason_near(self, msg, start: int, window_s: float = 3.0) -> str:
+        """What the vehicle said since statustexts[start] or in the window_s of vehicle time before msg."""
+        received_s = getattr(msg, "vehicle_time_s", None)
+
+        def near(index: int, text: StatusText) -> bool:
+            recent = received_s is not None and text.time_s is not None and text.time_s >= received_s - window_s
+            return index >= start or recent
+
+        return "; ".join(t.text for i, t in enumerate(self.statustexts) if near(i, t))
+
+    def _disarmed(self, heartbeat) -> bool:
+        return (heartbeat.get_srcComponent() == self.target_component
+                and not heartbeat.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED)
 
     def wait_heartbeat(self, timeout_s: float = 10.0):
         """The vehicle's next HEARTBEAT; the first one also picks the target system and component."""
@@ -423,14 +462,17 @@ class Vehicle:
 
     def wait_arrival(self, depth_m: float, timeout_s: float, tolerance_m: float = 0.1,
                      progress: Callable[[DepthState], None] | None = None) -> DepthState:
-        """Wait until the depth is within tolerance_m of depth_m; progress(state) on each depth update."""
+        """Wait until the depth is within tolerance_m of depth_m; progress(state) on each depth update.
+
+        VehicleError if the vehicle disarms meanwhile (e.g. a failsafe), with what it said."""
         def arrived(msg) -> bool:
             state = depth_state(msg)
             if progress is not None:
                 progress(state)
             return abs(state.depth_m - depth_m) <= tolerance_m
 
-        msg = self.wait_for("GLOBAL_POSITION_INT", timeout_s, arrived, what=f"arrival at {depth_m:g} m")
+        msg = self.wait_for("GLOBAL_POSITION_INT", timeout_s, arrived, what=f"arrival at {depth_m:g} m",
+                            while_armed=True)
         return depth_state(msg)
 
     def wait_time(self, duration_s: float, timeout_s: float) -> None:

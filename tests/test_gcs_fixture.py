@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from gcs_tools.mission_file import parse_mission, to_mission_items
-from gcs_tools.vehicle import CommandRefused, MissionItem, VehicleError, mavlink2
+from gcs_tools.vehicle import CommandRefused, MissionItem, Vehicle, VehicleError, mavlink2
 
 
 def test_my_dive(uvsitl_vehicle):
@@ -65,3 +65,15 @@ def test_fixture_parameter(uvsitl_process, uvsitl_vehicle):
 def test_the_process_is_stopped_afterwards(uvsitl_process):
     assert uvsitl_process.stop() == 0                  # SIGINT: a clean exit
     assert uvsitl_process.stop() == 0                  # idempotent
+
+
+def test_a_disarm_mid_dive_ends_the_wait_with_the_vehicles_words(uvsitl_process, uvsitl_vehicle):
+    uvsitl_vehicle.arm()
+    uvsitl_vehicle.set_mode("GUIDED")
+    uvsitl_vehicle.goto_depth(20.0)
+    uvsitl_vehicle.wait_for("GLOBAL_POSITION_INT", 10.0, lambda m: m.relative_alt < -500)   # below 0.5 m
+    with Vehicle(uvsitl_process.mavlink_url, source_system=254) as second_gcs:           # a second ground station
+        second_gcs.disarm(force=True)
+    with pytest.raises(VehicleError, match="vehicle disarmed while waiting for arrival at 20 m") as err:
+        uvsitl_vehicle.wait_arrival(20.0, timeout_s=60)
+    assert "Disarming motors" in err.value.reason
