@@ -18,7 +18,7 @@ from firmware_sim.errors import UvsitlError
 from uvsitl import params_file
 from uvsitl.config import Config
 from uvsitl.mavlink_udp import Address, parse_endpoint
-from uvsitl.scheduler import US_PER_S
+from uvsitl.zenoh_telemetry import ZenohTelemetry, add_zenoh_arguments
 
 LISTEN_PORT = 14551
 OUT_PORT = 14550
@@ -39,10 +39,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--params-file", metavar="FILE", help="keep parameters and the mission here across restarts")
     p.add_argument("--tlog", metavar="FILE", help="write every MAVLink frame, both directions, to this .tlog")
     p.add_argument("--duration", metavar="S", help="stop after S simulated seconds (exit 0)")
-    try:
-        from uvsitl.zenoh_telemetry import add_zenoh_arguments
-    except ImportError:
-        return
     add_zenoh_arguments(p)
 
 
@@ -145,27 +141,10 @@ def run(args: argparse.Namespace, config: Config) -> int:
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
-    logging.getLogger("uvsitl.sitl").info("%s", _summary(sitl))
+    logging.getLogger("uvsitl.sitl").info("%s", sitl.summary())
     return code
 
 
 def _zenoh_factory(config: Config, args: argparse.Namespace, instance: int):
-    try:
-        from uvsitl.zenoh_telemetry import ZenohTelemetry
-    except ImportError:
-        return lambda sysid: None
+    """Opens the Zenoh telemetry plane once the system id is known (None with --no-zenoh)."""
     return lambda sysid: ZenohTelemetry.from_config(config, args, instance, sysid)
-
-
-def _summary(sitl) -> str:
-    """One line on how the run went: simulated time, real-time factor, deadline quality, dropped frames."""
-    pacer = sitl.pacer
-    if pacer is None:
-        return "stopped before the loop started"
-    st = pacer.stats
-    t_s = sitl.now_us / US_PER_S
-    timing = (f"; tick lateness p50 {st.percentile_s(50) * 1e3:.3f} ms, p99 {st.percentile_s(99) * 1e3:.3f} ms, "
-              f"max {st.max_s * 1e3:.3f} ms; deadline misses {st.misses} of {st.count}; re-anchored {pacer.slips} times"
-              if pacer.speedup is not None else "")
-    return (f"stopped at t={t_s:.3f} s simulated, real-time factor {pacer.real_time_factor(sitl.now_us):.1f}x"
-            f"{timing}; bad frames dropped {sitl.transport.rx_bad}")

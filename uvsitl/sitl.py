@@ -281,6 +281,18 @@ class Sitl:
                 next_chores = time.monotonic() + self._save_interval_s
             k += 1
 
+    def summary(self) -> str:
+        """One line on how the run went: simulated time, real-time factor, tick lateness, dropped frames."""
+        pacer = self.pacer
+        if pacer is None:
+            return "stopped before the loop started"
+        st = pacer.stats
+        timing = (f"; tick lateness p50 {st.percentile_s(50) * 1e3:.3f} ms, p99 {st.percentile_s(99) * 1e3:.3f} ms, "
+                  f"max {st.max_s * 1e3:.3f} ms; deadline misses {st.misses} of {st.count}; "
+                  f"re-anchored {pacer.slips} times" if pacer.speedup is not None else "")
+        return (f"stopped at t={self.now_us / US_PER_S:.3f} s simulated, real-time factor "
+                f"{pacer.real_time_factor(self.now_us):.1f}x{timing}; bad frames dropped {self.transport.rx_bad}")
+
     def close(self) -> None:
         """Flush and release everything (idempotent)."""
         if self.tlog is not None:
