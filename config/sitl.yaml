@@ -10,6 +10,7 @@ sitl:               # `uvsitl run`: the fixed-rate loop and its MAVLink endpoint
   max_lag_s: 1.0    # s (wall), lag after which the loop stops catching up (re-anchors) and reports the shortfall
   report_interval_s: 5.0   # s (wall), window over which the achieved speedup is checked and reported
   max_peers: 16     # ground stations answered at once; the longest-silent is forgotten first
+  peer_timeout_s: 30.0  # s (wall), a ground station silent this long stops getting streams (it sends heartbeats)
   params_save_interval_s: 0.5  # s (wall), how often changed parameters and mission are written to --params-file
 
 sensors:            # the external depth sensor the firmware sees (ArduSub's SCALED_PRESSURE2)

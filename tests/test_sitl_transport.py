@@ -26,7 +26,7 @@ def poll_until(transport, count, timeout=2.0):
     deadline = time.monotonic() + timeout
     while len(got) < count and time.monotonic() < deadline:
         transport.wait(0.05)
-        got += transport.poll(time.monotonic())
+        got += transport.poll()
     return got
 
 
@@ -83,7 +83,7 @@ def test_garbage_and_truncated_frames_are_counted_and_do_not_spoil_the_next_fram
     sock.sendto(heartbeat(mav), transport.address)
     got = poll_until(transport, 1)
     time.sleep(0.05)
-    got += transport.poll(0.0)
+    got += transport.poll()
     assert [r.msg.get_type() for r in got] == ["HEARTBEAT"]
     assert transport.rx_bad >= 3
     assert bytes(got[0].raw)[0] == 0xFD
@@ -113,6 +113,21 @@ def test_a_flood_of_peers_is_bounded_and_forgets_the_longest_silent(transport):
     assert kept == {s.getsockname() for s, _ in socks[2:]}
     for sock, _ in socks:
         sock.close()
+
+
+def test_silent_peers_are_forgotten_but_out_targets_are_not():
+    listener, mav = gcs()
+    t = MavlinkUdp(("127.0.0.1", 0), [listener.getsockname()], sysid=1)
+    peer, peer_mav = gcs()
+    try:
+        peer.sendto(heartbeat(peer_mav), t.address)
+        assert poll_until(t, 1) and len(t.links) == 2
+        assert t.forget_silent_peers(60.0) == []
+        time.sleep(0.05)
+        assert t.forget_silent_peers(0.01) == [peer.getsockname()]
+        assert [lk.address for lk in t.links.values()] == [listener.getsockname()]
+    finally:
+        t.close(), listener.close(), peer.close()
 
 
 def test_sequence_numbers_advance_per_frame(transport):

@@ -74,6 +74,7 @@ RULES: dict[tuple[str, str], tuple[Callable[[Any], bool], str]] = {
     ("sitl", "max_lag_s"): (_positive, "> 0"),
     ("sitl", "report_interval_s"): (_positive, "> 0"),
     ("sitl", "max_peers"): (lambda x: x >= 1, ">= 1"),
+    ("sitl", "peer_timeout_s"): (_positive, "> 0"),
     ("sitl", "params_save_interval_s"): (_positive, "> 0"),
     ("sensors", "water_density"): (_positive, "> 0"),
     ("sensors", "gravity"): (_positive, "> 0"),

@@ -12,6 +12,7 @@ from __future__ import annotations
 import ipaddress
 import select
 import socket
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -57,7 +58,7 @@ class Link:
     link_id: int
     address: Address
     parser: mavlink2.MAVLink
-    last_rx_s: float = -1.0
+    last_rx_s: float = -1.0  # time.monotonic() of the last datagram from this address
     rx_frames: int = 0
     rx_bad: int = 0
     tx_frames: int = 0
@@ -124,6 +125,7 @@ class MavlinkUdp:
         return link
 
     def _peer(self, address: Address, now_s: float) -> Link:
+        """The link of a sender's address, made on first contact (forgetting the longest-silent peer if full)."""
         link = self._by_address.get(address)
         if link is None:
             peers = [lk for lk in self.links.values() if lk.link_id >= self._targets]
@@ -139,10 +141,11 @@ class MavlinkUdp:
         readable, _, _ = select.select([self.sock], [], [], timeout_s)
         return bool(readable)
 
-    def poll(self, now_s: float) -> list[Received]:
+    def poll(self) -> list[Received]:
         """Read the waiting datagrams (at most max_datagrams_per_poll) and decode them; bad frames are counted and dropped."""
         if not self._poller.poll(0):
             return []
+        now_s = time.monotonic()
         out: list[Received] = []
         for _ in range(self.max_datagrams_per_poll):
             try:
@@ -174,6 +177,14 @@ class MavlinkUdp:
             link.rx_bad += 1
             self.rx_bad += 1
             _reset_parser(parser)
+
+    def forget_silent_peers(self, silent_s: float) -> list[Address]:
+        """Drop the peers (never the out targets) not heard from for silent_s wall seconds; returns their addresses."""
+        cutoff = time.monotonic() - silent_s
+        gone = [lk for lk in self.links.values() if lk.link_id >= self._targets and lk.last_rx_s < cutoff]
+        for lk in gone:
+            del self.links[lk.link_id], self._by_address[lk.address]
+        return [lk.address for lk in gone]
 
     def pack(self, msg: mavlink2.MAVLink_message) -> bytes:
         """Encode msg with this vehicle's system and component ids and the next sequence number."""

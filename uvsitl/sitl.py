@@ -94,6 +94,7 @@ class Sitl:
         self.plant = plant_params(config)
         self.sensor = DepthSensor(DepthSensorModel.from_section(config["sensors"]))
         self._save_interval_s = s["params_save_interval_s"]
+        self._peer_timeout_s = s["peer_timeout_s"]
         self._pacer_args = (s["miss_tolerance_s"], s["max_lag_s"], s["report_interval_s"])
         self._stored = params_file.Stored()
         self._may_save = True
@@ -150,7 +151,7 @@ class Sitl:
     def _serve(self) -> None:
         """Feed every waiting frame to the firmware, send its replies to the link it came on and what it
         queued for everyone (e.g. the PARAM_VALUE after a PARAM_SET) right away, not at the next tick."""
-        received = self.transport.poll(self.now_us / US_PER_S)
+        received = self.transport.poll()
         if not received:
             return
         now_s = self.now_us / US_PER_S
@@ -174,10 +175,13 @@ class Sitl:
         self._send(mavlink2.MAVLink_statustext_message(mavlink2.MAV_SEVERITY_WARNING, text.encode()), None)
 
     def _housekeeping(self) -> None:
-        """Slow chores every sitl.params_save_interval_s (wall): tlog flush, bad-frame report, params and mission saved."""
+        """Slow chores every sitl.params_save_interval_s (wall): tlog flush, bad-frame report, silent peers
+        forgotten, parameters and mission saved."""
         if self.tlog is not None:
             self.tlog.maybe_flush()
         self._report_bad_frames()
+        for address in self.transport.forget_silent_peers(self._peer_timeout_s):
+            log.info("%s silent for %g s: no longer streamed to", format_endpoint(address), self._peer_timeout_s)
         changed = self.autopilot.drain_changed_params()
         if changed and self.zenoh is not None:
             self.zenoh.set_params(self.autopilot.param_values())
