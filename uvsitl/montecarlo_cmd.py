@@ -113,6 +113,7 @@ class ProgressBar:
         self.stream.flush()
 
     def close(self) -> None:
+        self(1.0)
         self.stream.write("\n")
         self.stream.flush()
 
