@@ -124,6 +124,16 @@ class Gcs:
         self.send(mavlink2.MAVLink_set_position_target_global_int_message(
             0, self.target, 1, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mask, 0, 0, -depth_m, 0, 0, 0, 0, 0, 0, 0, 0))
 
+    def set_param(self, name: str, value: float) -> float:
+        """PARAM_SET and the value the vehicle echoes."""
+        self.send(mavlink2.MAVLink_param_set_message(self.target, 1, name.encode(), value, mavlink2.MAV_PARAM_TYPE_REAL32))
+        return self.wait("PARAM_VALUE", lambda m: m.param_id == name).param_value
+
+    def patient(self) -> None:
+        """A 60 s GCS failsafe timeout: on a busy machine the heartbeat thread may stall longer than
+        5 s / speedup, which would trip the failsafe in tests that are not about it."""
+        assert self.set_param("FS_GCS_TIMEOUT", 60.0) == 60.0
+
     def upload_mission(self, depths_m: list[float], hold_s: float = 0.0) -> None:
         """Home plus one NAV_WAYPOINT per depth by the MISSION_* protocol, framed as QGroundControl and
         AP_Mission do (GLOBAL_RELATIVE_ALT, alt = -depth, even in MISSION_ITEM_INT)."""

@@ -139,7 +139,9 @@ def test_a_corrupt_params_file_is_kept_aside(tmp_path):
     assert (tmp_path / "vehicle.params.bad").read_text() == "{ this is not json"
 
 
-def dive(gcs: Gcs, depth_m: float):
+def dive(gcs: Gcs, depth_m: float, patient: bool = True):
+    if patient:
+        gcs.patient()
     stream_fast(gcs, M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 50)
     gcs.arm()
     gcs.set_mode(GUIDED)
@@ -190,9 +192,8 @@ def test_a_new_goal_mid_dive_replans():
 
 def test_gcs_loss_triggers_the_configured_failsafe():
     with running(speedup=20) as sitl, Gcs(sitl) as gcs:
-        gcs.send(M.MAVLink_param_set_message(1, 1, b"FS_GCS_ENABLE", 4, M.MAV_PARAM_TYPE_INT32))
-        assert gcs.wait("PARAM_VALUE", lambda m: m.param_id == "FS_GCS_ENABLE").param_value == 4
-        dive(gcs, 3.0)
+        assert gcs.set_param("FS_GCS_ENABLE", 4) == 4
+        dive(gcs, 3.0, patient=False)
         gcs.wait("GLOBAL_POSITION_INT", lambda m: m.relative_alt < -1000, timeout=30)
         gcs.heartbeats.clear()
         hb = gcs.wait("HEARTBEAT", lambda m: m.custom_mode == SURFACE, timeout=10)
@@ -208,6 +209,7 @@ def test_a_mission_of_three_depths_runs_in_auto_and_survives_a_restart(tmp_path)
     with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
         assert gcs.mission_count() == len(depths) + 1
         stream_fast(gcs, M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 20)
+        gcs.patient()
         gcs.arm()
         ack = gcs.command(M.MAV_CMD_MISSION_START)
         assert ack.result == M.MAV_RESULT_ACCEPTED
