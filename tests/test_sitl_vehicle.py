@@ -286,6 +286,7 @@ def test_duration_runs_that_many_simulated_seconds_and_exits_0():
     (["--duration", "nan"], "--duration"),
     (["--tlog", "/nonexistent/dir/x.tlog"], "tlog"),
     (["--params-file", "/nonexistent/dir/p.json"], "params"),
+    (["--params-file", "/tmp"], "is a directory"),
     (["--set", "sitl.physics_hz=0"], "sitl.physics_hz"),
 ])
 def test_bad_options_are_one_line_and_exit_2(args, says, capsys):

@@ -94,7 +94,9 @@ def load(path: str | Path) -> LoadResult:
 
 
 def check_location(path: str | Path) -> None:
-    """UvsitlError unless path's directory exists and is writable (checked at start, not at the first save)."""
+    """UvsitlError unless path can be a file in an existing, writable directory (checked at start, not at the first save)."""
+    if Path(path).is_dir():
+        raise UvsitlError(f"--params-file {path}: is a directory")
     directory = Path(path).resolve().parent
     if not directory.is_dir():
         raise UvsitlError(f"--params-file {path}: directory {directory} does not exist")
