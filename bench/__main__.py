@@ -57,10 +57,16 @@ def main(argv: list[str]) -> int:
     print(f"machine: {m['nproc']} CPUs, {m['cpu']}, Python {m['python']}, numpy {m['numpy']}, "
           f"load average {m['load_avg_1min']:.2f}", flush=True)
     began = time.perf_counter()
-    results = []
+    results, failed = [], []
     for name in names:
         print(f"{name} ...", flush=True)
-        result = importlib.import_module(f"bench.{name}").run()
+        try:
+            result = importlib.import_module(f"bench.{name}").run()
+        except Exception as exc:  # one broken benchmark must not hide the others' figures
+            message = str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__
+            print(f"  FAILED: {type(exc).__name__}: {message}", flush=True)
+            failed.append(name)
+            continue
         print_figures(result)
         for note in result.notes:
             print(f"  note: {note}")
@@ -69,10 +75,10 @@ def main(argv: list[str]) -> int:
     print()
     print(table(results))
     seconds = time.perf_counter() - began
-    print(f"\n{len(results)} benchmarks in {seconds:.0f} s")
-    if list(names) == list(BENCHMARKS):
+    print(f"\n{len(results)} benchmarks in {seconds:.0f} s" + (f"; FAILED: {', '.join(failed)}" if failed else ""))
+    if list(names) == list(BENCHMARKS) and not failed:
         update_readme(results, m, seconds)
-    return 0
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":
