@@ -53,15 +53,12 @@ def is_loopback(host: str) -> bool:
 
 @dataclass
 class Link:
-    """One ground station (or stream target): its address, its parser and its counters."""
+    """One ground station (or stream target): its address, its parser, when it was last heard."""
 
     link_id: int
     address: Address
     parser: mavlink2.MAVLink
     last_rx_s: float = -1.0  # time.monotonic() of the last datagram from this address
-    rx_frames: int = 0
-    rx_bad: int = 0
-    tx_frames: int = 0
 
 
 @dataclass
@@ -110,10 +107,10 @@ class MavlinkUdp:
         self._by_address: dict[Address, Link] = {}
         self._targets = len(outs)
         self._next_id = 0
-        self.rx_bytes = 0
-        self.tx_errors = 0
-        self.rx_errors = 0
-        self.rx_bad = 0
+        self.rx_frames = 0  # decoded frames received, all links
+        self.rx_bad = 0     # undecodable frames (and truncated datagram tails) dropped
+        self.tx_frames = 0  # datagrams sent
+        self.os_errors = 0  # sendto / recvfrom failures (e.g. a target host unreachable)
         for out in outs:
             self._add_link(out)
 
@@ -153,9 +150,8 @@ class MavlinkUdp:
             except BlockingIOError:
                 break
             except OSError:
-                self.rx_errors += 1
+                self.os_errors += 1
                 continue
-            self.rx_bytes += len(data)
             link = self._peer(address[:2], now_s)
             self._decode(link, data, out)
         return out
@@ -168,13 +164,11 @@ class MavlinkUdp:
             msgs = [mavlink2.MAVLink_bad_data(data, "undecodable")]
         for msg in msgs:
             if isinstance(msg, mavlink2.MAVLink_bad_data):
-                link.rx_bad += 1
                 self.rx_bad += 1
             else:
-                link.rx_frames += 1
+                self.rx_frames += 1
                 out.append(Received(msg, link.link_id, bytes(msg.get_msgbuf())))
         if parser.buf_len():
-            link.rx_bad += 1
             self.rx_bad += 1
             _reset_parser(parser)
 
@@ -205,9 +199,9 @@ class MavlinkUdp:
         for lk in targets:
             try:
                 self.sock.sendto(frame, lk.address)
-                lk.tx_frames += 1
+                self.tx_frames += 1
             except OSError:
-                self.tx_errors += 1
+                self.os_errors += 1
 
     def close(self) -> None:
         """Release the socket (idempotent)."""

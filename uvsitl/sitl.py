@@ -287,7 +287,7 @@ class Sitl:
 
     def summary(self) -> str:
         """One line on how the run went: simulated time, real-time factor, tick lateness, dropped frames."""
-        pacer = self.pacer
+        pacer, t = self.pacer, self.transport
         if pacer is None:
             return "stopped before the loop started"
         st = pacer.stats
@@ -295,7 +295,8 @@ class Sitl:
                   f"max {st.max_s * 1e3:.3f} ms; deadline misses {st.misses} of {st.count}; "
                   f"re-anchored {pacer.slips} times" if pacer.speedup is not None else "")
         return (f"stopped at t={self.now_us / US_PER_S:.3f} s simulated, real-time factor "
-                f"{pacer.real_time_factor(self.now_us):.1f}x{timing}; bad frames dropped {self.transport.rx_bad}")
+                f"{pacer.real_time_factor(self.now_us):.1f}x{timing}; bad frames dropped {t.rx_bad}; frames received "
+                f"{t.rx_frames}, sent {t.tx_frames}, socket errors {t.os_errors}")
 
     def close(self) -> None:
         """Flush and release everything (idempotent)."""
