@@ -133,9 +133,15 @@ def run(args: argparse.Namespace, config: Config) -> int:
     _configure_logging()
     if options.params_file is not None:
         params_file.check_location(options.params_file)
-    sitl = Sitl(config, options, _zenoh_factory(config, args, instance))
-    previous = {sig: signal.signal(sig, sitl.request_stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    early: list[int] = []  # a signal during start-up (opening Zenoh may take seconds) stops the run at once
+    previous = {sig: signal.signal(sig, lambda signum, frame: early.append(signum))
+                for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
+        sitl = Sitl(config, options, _zenoh_factory(config, args, instance))
+        for sig in previous:
+            signal.signal(sig, sitl.request_stop)
+        if early:
+            sitl.request_stop()
         print(sitl.ready_line(), flush=True)
         code = sitl.run()
     finally:
