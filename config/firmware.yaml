@@ -8,7 +8,7 @@ failsafe:
   gcs_sysid: 255        # SYSID_MYGCS, the ground station whose heartbeat counts
   pilot_input: 1        # FS_PILOT_INPUT on MANUAL_CONTROL loss: 0 off, 1 warn (neutral sticks), 2 disarm
   pilot_timeout: 3.0    # s, FS_PILOT_TIMEOUT
-  leak_enable: 1        # FS_LEAK_ENABLE: 0 off, 1 warn, 2 surface (no leak sensor is simulated)
+  leak_enable: 1        # FS_LEAK_ENABLE: 0 off, 1 warn, 2 surface (the leak detector is simulated by SIM_LEAK)
   batt_low_mah: 0.0     # mAh, BATT_LOW_MAH: remaining charge that is low (0: off)
   batt_low_act: 0       # BATT_FS_LOW_ACT: 0 none, 1 warn, 2 disarm, 3 surface
   batt_crt_mah: 0.0     # mAh, BATT_CRT_MAH: remaining charge that is critical (0: off)

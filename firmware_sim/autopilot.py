@@ -26,6 +26,7 @@ from firmware_sim.model import ControllerConfig, PlannerConfig, ThrustConfig, Ve
 from firmware_sim.modes import DEPTH_CONTROLLED, SUPPORTED, Mode, mode_from_number
 from firmware_sim.params import ParamTable, param_specs
 from firmware_sim.smc import smc_step
+from firmware_sim.smc_watch import SmcWatch
 from firmware_sim.streams import GROUP_BY_STREAM_ID, GROUPS, StreamRates, StreamScheduler
 from firmware_sim.telemetry import BUILDERS, VehicleState
 from firmware_sim.trajectory import Trajectory
@@ -60,7 +61,8 @@ class SensorReading:
 
     time_s: simulated time since boot (s); pressure_pa: absolute pressure of the external depth sensor;
     temperature_c: water temperature; velocity_mps: a perfect vertical velocity (m/s, down) when sensor noise
-    is off, None to make the firmware filter depth; depth_healthy: False when the sensor dropped out.
+    is off, None to make the firmware filter depth; depth_healthy: False when the sensor dropped out;
+    leak: the leak detector reports water (ArduSub's AP_LeakDetector).
     """
 
     time_s: float
@@ -68,6 +70,7 @@ class SensorReading:
     temperature_c: float
     velocity_mps: float | None
     depth_healthy: bool = True
+    leak: bool = False
 
 
 @dataclass(frozen=True)
@@ -153,6 +156,7 @@ class Autopilot:
             self.mission = MissionLink(None, self.planner.max_depth_m, self._event)
             self._announce("statustext", f"Stored mission ignored: {exc}"[:STATUSTEXT_LEN], "WARNING")
         self.guidance = Guidance()
+        self.smc_watch = SmcWatch()
         self._last_tick_s: float | None = None
         self._announce("statustext", "ArduSub V4.5.0 (uvsitl EET+SMC depth autopilot)", "INFO")
 
@@ -175,7 +179,7 @@ class Autopilot:
         else:
             est.hold(t)
         st.time_s, st.depth_m, st.velocity_mps, st.accel_mps2 = t, est.depth_m, est.velocity_mps, est.accel_mps2
-        st.temperature_c, st.depth_healthy = reading.temperature_c, healthy
+        st.temperature_c, st.depth_healthy, st.leak = reading.temperature_c, healthy, reading.leak
         if t >= self._next_failsafe_s:
             self._next_failsafe_s = t + FAILSAFE_PERIOD_S
             self._run_failsafes(t)
@@ -238,6 +242,10 @@ class Autopilot:
     def param_values(self) -> dict[str, float]:
         """Every parameter, by name."""
         return dict(self.params.values)
+
+    def params_version(self) -> int:
+        """A number that changes whenever a parameter value does (so readers re-read param_values() only then)."""
+        return self.params.version
 
     def drain_changed_params(self) -> dict[str, float]:
         """Parameters set by PARAM_SET since the last call, to persist."""
@@ -478,18 +486,24 @@ class Autopilot:
         """Thrust U (N): 0 disarmed, the pilot's throttle in MANUAL/STABILIZE, else the SMC on the plan."""
         st = self.state
         if not st.armed:
+            self.smc_watch.reset()
             return 0.0
         if st.mode not in DEPTH_CONTROLLED:
+            self.smc_watch.reset()
             return self._pilot_thrust()
         if st.mode == Mode.ALT_HOLD and self._pilot_outside_deadzone():
             self._clear_plan()      # the pilot flies the depth; letting go holds where the vehicle is then
+            self.smc_watch.reset()
             return self._pilot_thrust()
         if self.guidance.plan is None:
             self._plan_goal(self._hold_depth(), t, "hold")
         z_d, v_d, a_d = self.guidance.tick_reference(t)
         out = smc_step(st.depth_m, st.velocity_mps, z_d, v_d, a_d, self.vehicle, self.controller, self.thrust)
-        st.z_d_m, st.v_d_mps, st.a_d_mps2, st.s_mps = z_d, v_d, a_d, float(out.s)
-        return float(out.thrust_n)
+        u, s = float(out.thrust_n), float(out.s)
+        st.z_d_m, st.v_d_mps, st.a_d_mps2, st.s_mps = z_d, v_d, a_d, s
+        for text in self.smc_watch.update(t, u, s, self.thrust, self.controller):
+            self._announce("statustext", text, "WARNING", s_mps=s, thrust_n=u)
+        return u
 
     def _pilot_outside_deadzone(self) -> bool:
         """The throttle stick is out of THR_DZ (PWM about 1500; MANUAL_CONTROL z 500 maps to 1500, 0.8 PWM/unit)."""
@@ -507,7 +521,7 @@ class Autopilot:
     def _run_failsafes(self, t: float) -> None:
         st, x = self.state, self._fs_inputs
         capacity = self.params.values["BATT_CAPACITY"]
-        x.now_s, x.armed, x.depth_m, x.depth_healthy = t, st.armed, st.depth_m, st.depth_healthy
+        x.now_s, x.armed, x.depth_m, x.depth_healthy, x.leak = t, st.armed, st.depth_m, st.depth_healthy, st.leak
         x.remaining_mah = capacity - self.battery.consumed_mah
         x.voltage_v, x.consumed_mah = self.battery.voltage_v, self.battery.consumed_mah
         for trip in self.failsafes.check(x, self.params.values):
@@ -516,14 +530,17 @@ class Autopilot:
         st.remaining_pct = self.battery.remaining_pct(capacity)
 
     def _apply_failsafe(self, trip: Trip) -> None:
-        kind = "statustext" if trip.kind == "gcs_warning" else "failsafe"
+        kind = "statustext" if trip.kind.endswith("_warning") else "failsafe"
         self._announce(kind, trip.text, trip.severity, failsafe=trip.kind, action=trip.action)
         if trip.action == fs.DISARM:
             self._disarm(f"{trip.kind} failsafe")
         elif trip.action in (fs.HOLD, fs.SURFACE):
             mode = Mode.ALT_HOLD if trip.action == fs.HOLD else Mode.SURFACE
-            if self._set_mode(mode, f"{trip.kind} failsafe") is not None:
+            problem = self._set_mode(mode, f"{trip.kind} failsafe")
+            if problem is not None and trip.disarm_if_refused:
                 self._disarm(f"{trip.kind} failsafe, {mode.name} failed")
+            elif problem is not None:
+                self._refuse(f"Flight mode change failed: {problem}")
         elif trip.action == fs.NEUTRAL:
             self.state.pilot_z = 500
         elif trip.action == fs.MANUAL and self.state.mode in DEPTH_CONTROLLED:

@@ -1,4 +1,5 @@
-"""Failsafes as ArduSub runs them (ArduSub/failsafe.cpp): GCS heartbeat, pilot input, depth limit, battery, sensor.
+"""Failsafes as ArduSub runs them (ArduSub/failsafe.cpp): GCS heartbeat, pilot input, depth limit, battery, sensor,
+leak.
 
 Pure decisions on simulated time: FailsafeMonitor says what tripped and which action to take; the
 autopilot applies the action (disarm, mode change) and announces it.
@@ -13,9 +14,12 @@ from dataclasses import dataclass
 FS_GCS_DISABLED, FS_GCS_WARN_ONLY, FS_GCS_DISARM, FS_GCS_HOLD, FS_GCS_SURFACE = range(5)
 # FS_PILOT_INPUT: 0 disabled, 1 warn only, 2 disarm
 FS_PILOT_INPUT_DISABLED, FS_PILOT_INPUT_WARN, FS_PILOT_INPUT_DISARM = range(3)
+# FS_LEAK_ENABLE (ArduSub defines.h): 0 disabled, 1 warn only, 2 surface
+FS_LEAK_DISABLED, FS_LEAK_WARN_ONLY, FS_LEAK_SURFACE = range(3)
 # BATT_FS_LOW_ACT / BATT_FS_CRT_ACT (Sub's Failsafe_Action): 0 none, 1 warn, 2 disarm, 3 surface
 BATT_ACTION_NONE, BATT_ACTION_WARN, BATT_ACTION_DISARM, BATT_ACTION_SURFACE = range(4)
 GCS_WARN_PERIOD_S = 30.0
+LEAK_WARN_PERIOD_S = 20.0    # "Leak Detected" repeats this often while the detector reports water
 DEPTH_LIMIT_MARGIN_M = 0.5   # m beyond FS_DEPTH_MAX before surfacing, so tracking a goal on the limit never trips it
 
 # Actions the autopilot knows how to apply.
@@ -31,7 +35,7 @@ class FailsafeConfig:
     gcs_sysid: int = 255                     # SYSID_MYGCS: whose heartbeat counts
     pilot_input: int = FS_PILOT_INPUT_WARN   # FS_PILOT_INPUT
     pilot_timeout_s: float = 3.0             # FS_PILOT_TIMEOUT
-    leak_enable: int = 1                     # FS_LEAK_ENABLE (no leak sensor is simulated)
+    leak_enable: int = FS_LEAK_WARN_ONLY     # FS_LEAK_ENABLE
     batt_low_mah: float = 0.0                # BATT_LOW_MAH (0: off)
     batt_low_act: int = BATT_ACTION_NONE     # BATT_FS_LOW_ACT
     batt_crt_mah: float = 0.0                # BATT_CRT_MAH (0: off)
@@ -40,12 +44,17 @@ class FailsafeConfig:
 
 @dataclass(frozen=True)
 class Trip:
-    """One failsafe firing: its kind, the action to apply and the STATUSTEXT (severity as MAV_SEVERITY name)."""
+    """One failsafe firing: its kind, the action to apply and the STATUSTEXT (severity as MAV_SEVERITY name).
+
+    disarm_if_refused: disarm when the action's mode change is refused (ArduSub's GCS failsafe does; its
+    leak failsafe only asks for SURFACE).
+    """
 
     kind: str
     action: str
     text: str
     severity: str = "CRITICAL"
+    disarm_if_refused: bool = True
 
 
 @dataclass(slots=True)
@@ -56,6 +65,7 @@ class FailsafeInputs:
     armed: bool = False
     depth_m: float = 0.0
     depth_healthy: bool = True
+    leak: bool = False
     remaining_mah: float = math.inf
     voltage_v: float = 0.0
     consumed_mah: float = 0.0
@@ -74,6 +84,7 @@ class FailsafeMonitor:
         self.gcs_last_seen_s: float | None = None
         self.pilot_last_seen_s: float | None = None
         self._gcs_last_warn_s = -math.inf
+        self._leak_last_warn_s = -math.inf
 
     def gcs_heartbeat(self, now_s: float) -> None:
         """A heartbeat from our GCS (SYSID_MYGCS) arrived."""
@@ -89,6 +100,7 @@ class FailsafeMonitor:
         self._check_gcs(x, p, trips)
         self._check_pilot(x, p, trips)
         self._check_sensor(x, trips)
+        self._check_leak(x, p, trips)
         self._check_depth(x, p, trips)
         self._check_battery(x, p, trips)
         return trips
@@ -131,6 +143,23 @@ class FailsafeMonitor:
             return
         self.active.add("sensor")
         trips.append(Trip("sensor", MANUAL, "Depth sensor error!"))
+
+    def _check_leak(self, x: FailsafeInputs, p: dict[str, float], trips: list[Trip]) -> None:
+        """Sub::failsafe_leak_check: latch on water (armed or not), warn every 20 s, surface once if armed and 2."""
+        enable = int(p["FS_LEAK_ENABLE"])
+        if not x.leak or enable == FS_LEAK_DISABLED:
+            self.active.discard("leak")
+            return
+        first = "leak" not in self.active
+        warn_due = x.now_s - self._leak_last_warn_s > LEAK_WARN_PERIOD_S
+        if not (first or warn_due):
+            return
+        if warn_due:
+            self._leak_last_warn_s = x.now_s
+        self.active.add("leak")
+        surface = first and enable == FS_LEAK_SURFACE and x.armed
+        trips.append(Trip("leak" if first else "leak_warning", SURFACE if surface else WARN, "Leak Detected",
+                          disarm_if_refused=False))
 
     def _check_depth(self, x: FailsafeInputs, p: dict[str, float], trips: list[Trip]) -> None:
         limit = p["FS_DEPTH_MAX"]

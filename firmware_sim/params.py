@@ -1,5 +1,8 @@
 """The parameter table: ArduPilot-style names, defaults from FirmwareConfig, limits, and PARAM_* replies.
 
+The SIM_* parameters are the simulator's fault injection, as in ArduPilot SITL builds: they live here so a
+GCS sets them with PARAM_SET and they persist, but the firmware never reads them; uvsitl.faults does.
+
 Integer parameters travel as MAV_PARAM_TYPE_INT32 with the value cast to float, as ArduPilot does
 (MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST); the rest as REAL32.
 """
@@ -71,7 +74,7 @@ def param_specs(cfg: FirmwareConfig) -> tuple[ParamSpec, ...]:
         ParamSpec("FS_GCS_TIMEOUT", fs.gcs_timeout_s, 0.1, 120.0, False, "s, GCS heartbeat timeout"),
         ParamSpec("FS_PILOT_INPUT", fs.pilot_input, 0, 2, True, "pilot input loss: 0 off, 1 warn, 2 disarm"),
         ParamSpec("FS_PILOT_TIMEOUT", fs.pilot_timeout_s, 0.1, 3.0, False, "s, pilot input timeout"),
-        ParamSpec("FS_LEAK_ENABLE", fs.leak_enable, 0, 2, True, "leak: 0 off, 1 warn, 2 surface (no leak sensor)"),
+        ParamSpec("FS_LEAK_ENABLE", fs.leak_enable, 0, 2, True, "leak: 0 off, 1 warn, 2 surface"),
         ParamSpec("FS_DEPTH_MAX", pl.max_depth_m, 0.1, pl.max_depth_m, False,
                   "m, deepest goal accepted; deeper while armed surfaces"),
         ParamSpec("SURFACE_DEPTH", -cfg.surface_depth_m * 100.0, -100.0, 0.0, False, "cm, at the surface above this"),
@@ -81,9 +84,27 @@ def param_specs(cfg: FirmwareConfig) -> tuple[ParamSpec, ...]:
         ParamSpec("BATT_FS_LOW_ACT", fs.batt_low_act, 0, 3, True, "low battery: 0 none, 1 warn, 2 disarm, 3 surface"),
         ParamSpec("BATT_FS_CRT_ACT", fs.batt_crt_act, 0, 3, True, "critical battery: as BATT_FS_LOW_ACT"),
     ]
+    specs += sim_specs(cfg.power.thrusters)
     specs += [ParamSpec("SR0_" + g.param, getattr(cfg.streams, g.param), 0, 400, True, "Hz, stream group rate")
               for g in GROUPS]
     return tuple(sorted(specs, key=lambda s: s.name))
+
+
+def sim_specs(thrusters: int) -> list[ParamSpec]:
+    """The SIM_* fault parameters (ArduPilot SITL.cpp names where one fits; docs/faults.md), all off by default."""
+    return [
+        ParamSpec("SIM_ENGINE_FAIL", 0, 0, (1 << thrusters) - 1, True,
+                  "bitmask of the vertical thrusters SIM_ENGINE_MUL applies to"),
+        ParamSpec("SIM_ENGINE_MUL", 1.0, 0.0, 1.0, False, "thrust factor of the SIM_ENGINE_FAIL thrusters (0 failed)"),
+        ParamSpec("SIM_BARO_RND", 0.0, 0.0, 10.0, False, "m, std dev of white noise on the depth reading"),
+        ParamSpec("SIM_BARO_GLITCH", 0.0, -100.0, 100.0, False, "m, height offset of the reading (+ reads shallower)"),
+        ParamSpec("SIM_BARO_DISABLE", 0, 0, 1, True, "1: depth sensor drops out (unhealthy, stale)"),
+        ParamSpec("SIM_BARO_FREEZE", 0, 0, 1, True, "1: depth reading stuck at its last value, still healthy"),
+        ParamSpec("SIM_CUR_N", 0.0, -1000.0, 1000.0, False, "N, steady vertical current force (+ pushes down)"),
+        ParamSpec("SIM_CUR_GUST_N", 0.0, 0.0, 1000.0, False, "N, amplitude of a sinusoidal gust on SIM_CUR_N"),
+        ParamSpec("SIM_CUR_GUST_T", 10.0, 0.1, 600.0, False, "s, period of the SIM_CUR_GUST_N gust"),
+        ParamSpec("SIM_LEAK", 0, 0, 1, True, "1: the leak detector reports water"),
+    ]
 
 
 # Checks across parameters: (check on all values, message when it fails)
@@ -97,7 +118,10 @@ CROSS_CHECKS: tuple[tuple[Callable[[Mapping[str, float]], bool], str], ...] = (
 
 
 class ParamTable:
-    """Current values by name with their specs; PARAM_VALUE messages; changes to persist."""
+    """Current values by name with their specs; PARAM_VALUE messages; changes to persist.
+
+    version counts every change of a value, so a reader (uvsitl.faults) re-reads the table only when it moved.
+    """
 
     def __init__(self, specs: tuple[ParamSpec, ...]) -> None:
         self.specs = {s.name: s for s in specs}
@@ -105,6 +129,7 @@ class ParamTable:
         self._index = {name: i for i, name in enumerate(self.names)}
         self.values: dict[str, float] = {s.name: float(s.default) for s in specs}
         self._changed: dict[str, float] = {}
+        self.version = 0
 
     def __len__(self) -> int:
         return len(self.names)
@@ -131,6 +156,7 @@ class ParamTable:
     def set(self, name: str, value: float, persist: bool = True) -> None:
         """Store an accepted value; persist marks it for drain_changed."""
         self.values[name] = float(value)
+        self.version += 1
         if persist:
             self._changed[name] = float(value)
 
@@ -141,6 +167,7 @@ class ParamTable:
             issue = self.problem(name, float(value))
             if issue is None:
                 self.values[name] = float(value)
+                self.version += 1
             else:
                 problems.append(issue)
         return problems

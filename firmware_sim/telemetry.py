@@ -39,6 +39,7 @@ class VehicleState:
     pressure_pa: float = 101325.0
     temperature_c: float = 15.0
     depth_healthy: bool = True
+    leak: bool = False
     thrust_n: float = 0.0
     thrust_min_n: float = -100.0
     thrust_max_n: float = 100.0

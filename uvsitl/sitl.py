@@ -21,6 +21,7 @@ from firmware_sim.autopilot import Autopilot, FirmwareConfig
 from firmware_sim.depth_estimate import DepthSensorConfig
 from uvsitl import params_file
 from uvsitl.config import Config
+from uvsitl.faults import FaultInjector
 from uvsitl.mavlink_udp import Address, MavlinkUdp, format_endpoint, is_loopback
 from uvsitl.physics import integrate
 from uvsitl.plant import PlantParams
@@ -106,6 +107,7 @@ class Sitl:
         self.autopilot = Autopilot(firmware_config(config, options.sysid), stored_params=self._stored.params,
                                    stored_mission=self._stored.mission or None)
         self.sysid: int = self.autopilot.sysid
+        self.faults = FaultInjector(self.sensor, self.autopilot, config["energy"]["thrusters"])  # SIM_* faults
         if not is_loopback(options.listen[0]):
             log.warning("MAVLink listens on %s: other hosts can command this vehicle",
                         format_endpoint(options.listen))
@@ -242,7 +244,7 @@ class Sitl:
         pacer = self.pacer = Pacer(opts.speedup, *self._pacer_args)
         paced = opts.speedup is not None
         end_us = None if opts.duration_s is None else round(opts.duration_s * US_PER_S)
-        autopilot, sensor = self.autopilot, self.sensor
+        autopilot, sensor, force = self.autopilot, self.faults, self.faults.force_n
         send, serve, wait = self._send, self._serve, self._wait
         zenoh, zenoh_period_s = self.zenoh, self._zenoh_period_s
         next_zenoh_s = 0.0
@@ -258,7 +260,7 @@ class Sitl:
                 pacer.wait_until(now_us, wait)
             steps = steps_until(now_us, phys_hz) - done_steps
             if steps:
-                z, v, _ = integrate(done_steps * dt, z, v, thrust, dt, steps, plant)
+                z, v, _ = integrate(done_steps * dt, z, v, force(thrust, done_steps * dt), dt, steps, plant)
                 done_steps += steps
                 self.z_m, self.v_mps = z, v
             self.now_us = now_us
