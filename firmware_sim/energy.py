@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 
@@ -19,6 +20,18 @@ T200_CURVES: dict[str, tuple[tuple[float, ...], tuple[float, ...]]] = {
 CURVES = (*T200_CURVES, "power_law")
 
 
+def _interp_extrapolated(x: np.ndarray | float, xs: tuple[float, ...], ys: tuple[float, ...]) -> np.ndarray | float:
+    """Piecewise-linear ys(x) through the table, continued along its last slope beyond the last point."""
+    if isinstance(x, float):
+        i = min(max(bisect.bisect_right(xs, x) - 1, 0), len(xs) - 2)
+        x0, y0, x1, y1 = xs[i], ys[i], xs[i + 1], ys[i + 1]
+    else:
+        xa, ya = np.asarray(xs), np.asarray(ys)
+        i = np.clip(np.searchsorted(xa, x, side="right") - 1, 0, len(xs) - 2)
+        x0, y0, x1, y1 = xa[i], ya[i], xa[i + 1], ya[i + 1]
+    return y0 + (y1 - y0) / (x1 - x0) * (x - x0)
+
+
 @dataclass(frozen=True)
 class PowerModel:
     """Power drawn for a thrust: |U| shared by `thrusters` identical thrusters, plus hotel_w always.
@@ -34,14 +47,15 @@ class PowerModel:
     hotel_w: float = 15.0
 
     def thruster_power_w(self, thrust_n: np.ndarray | float) -> np.ndarray | float:
-        """Electrical power of all thrusters (W) producing a total thrust of thrust_n (N)."""
-        per_kgf = np.abs(thrust_n) / (self.thrusters * GRAVITY)
+        """Electrical power of all thrusters (W) producing a total thrust of thrust_n (N).
+
+        Plain float math for one value (the autopilot's per-tick battery), numpy for arrays.
+        """
+        per_kgf = abs(thrust_n) / (self.thrusters * GRAVITY)
         if self.curve == "power_law":
             per_w = (per_kgf / self.power_law_k) ** (1.0 / self.power_law_exponent)
         else:
-            kgf, watts = T200_CURVES[self.curve]
-            slope = (watts[-1] - watts[-2]) / (kgf[-1] - kgf[-2])
-            per_w = np.where(per_kgf <= kgf[-1], np.interp(per_kgf, kgf, watts), watts[-1] + slope * (per_kgf - kgf[-1]))
+            per_w = _interp_extrapolated(per_kgf, *T200_CURVES[self.curve])
         return self.thrusters * per_w
 
     def power_w(self, thrust_n: np.ndarray | float) -> np.ndarray | float:
