@@ -282,7 +282,7 @@ class Sitl:
                 if now_s >= next_zenoh_s:
                     zenoh.publish_telemetry(autopilot.snapshot())
                     next_zenoh_s = (now_s // zenoh_period_s + 1.0) * zenoh_period_s
-            if not k & 63 and time.monotonic() >= next_chores:
+            if (paced or not k & 63) and time.monotonic() >= next_chores:
                 self._housekeeping()
                 next_chores = time.monotonic() + self._save_interval_s
             k += 1
