@@ -60,6 +60,17 @@ def test_every_run_agrees_with_the_scalar_simulation(config, monkeypatch):
     assert np.any(np.isfinite(batch.arrival_time_s))
 
 
+def test_a_run_ending_before_arrival_agrees_too(config):
+    traj, vehicle, ctrl, thrust, power = setup(config, target=12.0)
+    plants = mc.draw_plants(np.random.default_rng(2), 2, vehicle, 0.5, 5.0)
+    batch = mc.fly(traj, vehicle, ctrl, thrust, power, plants, DT, 1.0, TOL_M)
+    single = simulate(traj, vehicle, ctrl, thrust, power, mc.plant_of_run(plants, 1), DT, 1.0)
+    summary = single.summary(TOL_M)
+    assert math.isnan(batch.arrival_time_s[1]) and math.isnan(summary["arrival_time_s"])
+    assert math.isnan(summary["steady_depth_error_m"])
+    assert math.isclose(batch.energy_j[1], summary["energy_j"], rel_tol=1e-9)
+
+
 def test_draws_stay_within_their_bounds(config):
     plants = mc.draw_plants(np.random.default_rng(3), 2000, config.vehicle(), 0.3, 4.0)
     assert mc.batch_size(plants) == 2000

@@ -50,7 +50,8 @@ class SimResult:
         return float(self.t[last + 1]) if last + 1 < self.t.size else math.nan
 
     def summary(self, tolerance_m: float) -> dict:
-        """The figures the paper reports for a run (SI units)."""
+        """The figures the paper reports for a run (SI units); steady error nan if the run ends before arrival."""
+        settled = np.abs(self.z - self.z_d)[self.t >= self.trajectory.t_end]
         return {
             "planned_arrival_s": self.trajectory.t_end,
             "arrival_time_s": self.arrival_time(tolerance_m),
@@ -60,7 +61,7 @@ class SimResult:
                 "velocity_mps": float(np.max(np.abs(self.v - self.v_d))),
                 "accel_mps2": float(np.max(np.abs(self.a - self.a_d))),
             },
-            "steady_depth_error_m": float(np.max(np.abs(self.z - self.z_d)[self.t >= self.trajectory.t_end])),
+            "steady_depth_error_m": float(np.max(settled)) if settled.size else math.nan,
             "thrust_max_n": float(np.max(self.thrust)),
             "thrust_min_n": float(np.min(self.thrust)),
             "energy_j": float(self.energy_j[-1]),
