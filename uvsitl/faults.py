@@ -114,18 +114,20 @@ class FaultInjector:
         self._rng = random.Random(sensor.model.seed + 1)
         self._pa_per_m = sensor.model.water_density_kgm3 * sensor.model.gravity_mps2
         self._held: SensorReading | None = None
-        self.settings = FaultSettings()
+        self._settings = FaultSettings()
 
-    def _refresh(self) -> FaultSettings:
+    @property
+    def settings(self) -> FaultSettings:
+        """The faults the parameters set now (re-read only when their version moved)."""
         version = self._params.params_version()
         if version != self._version:
             self._version = version
-            self.settings = settings_from_params(self._params.param_values(), self._thrusters)
-        return self.settings
+            self._settings = settings_from_params(self._params.param_values(), self._thrusters)
+        return self._settings
 
     def read(self, time_s: float, depth_m: float, velocity_mps: float) -> SensorReading:
         """The reading at time_s (s) for the true depth (m) and velocity (m/s), with the faults now set."""
-        f = self._refresh()
+        f = self.settings
         true = self._sensor.read(time_s, depth_m, velocity_mps)
         if not f.touches_sensor:
             self._held = true
