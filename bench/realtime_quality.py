@@ -20,6 +20,7 @@ BASELINE_S = 10.0
 AUTOPILOT_HZ = 400.0
 TARGET_P99_MS = 0.5
 TARGET_DRIFT_PPM = 1000.0  # 0.1 %: 60 ms over the minute
+HISTOGRAM_TOP_MS = 100.0  # uvsitl.scheduler keeps lateness in 10 us bins up to 100 ms, then one overflow bin
 
 
 def bare_loop_lateness_ms(seconds: float, rate_hz: float) -> np.ndarray:
@@ -75,4 +76,6 @@ def run() -> Result:
         Figure("clock drift (SYSTEM_TIME vs station)", drift_ppm, "ppm", "the station's monotonic clock",
                f"|drift| < {TARGET_DRIFT_PPM:g} ppm", abs(drift_ppm) < TARGET_DRIFT_PPM),
     ]
-    return Result("realtime_quality", figures, details, [], time.perf_counter() - began)
+    notes = [f"p99 lateness is the SITL histogram's overflow bin: at least {HISTOGRAM_TOP_MS:g} ms"] \
+        if p99 >= HISTOGRAM_TOP_MS else []
+    return Result("realtime_quality", figures, details, notes, time.perf_counter() - began)
