@@ -103,7 +103,8 @@ class ParamSource(Protocol):
 class FaultInjector:
     """The SITL loop's fault layer: a depth sensor with the SIM_* faults and the force the plant receives.
 
-    Re-reads the parameters only when their version changes, so a fault-free tick costs one comparison.
+    Re-reads the parameters only when their version changes, so a fault-free tick costs one comparison
+    (the loop runs this at the autopilot rate, where a microsecond counts).
     """
 
     def __init__(self, sensor: DepthSensor, params: ParamSource, thrusters: int) -> None:
@@ -115,6 +116,7 @@ class FaultInjector:
         self._pa_per_m = sensor.model.water_density_kgm3 * sensor.model.gravity_mps2
         self._held: SensorReading | None = None
         self._settings = FaultSettings()
+        self._touches_sensor = self._moves_plant = False
 
     @property
     def settings(self) -> FaultSettings:
@@ -122,14 +124,15 @@ class FaultInjector:
         version = self._params.params_version()
         if version != self._version:
             self._version = version
-            self._settings = settings_from_params(self._params.param_values(), self._thrusters)
+            f = self._settings = settings_from_params(self._params.param_values(), self._thrusters)
+            self._touches_sensor, self._moves_plant = f.touches_sensor, f.moves_plant
         return self._settings
 
     def read(self, time_s: float, depth_m: float, velocity_mps: float) -> SensorReading:
         """The reading at time_s (s) for the true depth (m) and velocity (m/s), with the faults now set."""
         f = self.settings
         true = self._sensor.read(time_s, depth_m, velocity_mps)
-        if not f.touches_sensor:
+        if not self._touches_sensor:
             self._held = true
             return true
         stuck = f.dropout or f.freeze
@@ -142,4 +145,4 @@ class FaultInjector:
     def force_n(self, thrust_n: float, t_s: float) -> float:
         """The force on the hull (N, + down) for the commanded thrust at t_s (s): thrust faults and current."""
         f = self.settings
-        return external_force_n(t_s, thrust_n, f) if f.moves_plant else thrust_n
+        return external_force_n(t_s, thrust_n, f) if self._moves_plant else thrust_n
