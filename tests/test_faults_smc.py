@@ -1,7 +1,8 @@
 """The SMC beyond its design bounds (Eqs. 44-47), quantified against closed forms, not magic numbers.
 
 At rest (v = v_d = a_d = 0) Eq. 46's gain is K0 = dN + d + eta (A + dA). With the plant equal to the model:
-- a steady force D with |D| <= K0 is held inside the boundary layer: s = phi D / K0, depth error s / lambda;
+- a steady force D with |D| <= K0 is held inside the boundary layer: s = phi D / K0, depth error s / lambda
+  (a slow gust stays within that static bound);
 - a force D > K0 (e.g. a current of 2 d) leaves it (|s| > phi): the vehicle drifts at the v* solving
   lambda (A + dA) v + dC v^2 = D - K0, so the depth error grows without bound (no integral action);
 - a thrust factor f (SIM_ENGINE_*) is a force N (1/f - 1) to hold against: held while it is below K0, i.e.
@@ -48,6 +49,20 @@ def test_a_current_within_the_gain_is_held_in_the_boundary_layer_with_the_predic
     assert s_expected < p["SMC_PHI"]
     assert rig.ap.snapshot()["s_mps"] == pytest.approx(s_expected, rel=0.01)
     assert rig.z - 5.0 == pytest.approx(s_expected / p["SMC_LAMBDA"], rel=0.01)
+    assert beyond_design(rig) == []
+
+
+def test_a_gust_within_the_gain_keeps_the_error_within_its_static_bound():
+    """A slow sinusoidal gust of amplitude d: the error follows it, never beyond phi d / (lambda K0)."""
+    rig = at_depth(5.0)
+    p = rig.ap.param_values()
+    rig.set_param("SIM_CUR_GUST_N", p["VEH_D"])
+    rig.set_param("SIM_CUR_GUST_T", 20.0)
+    rig.run(40.0)
+    bound = p["SMC_PHI"] * p["VEH_D"] / (p["SMC_LAMBDA"] * hold_gain_n(p))
+    error = np.array(rig.trace[-4000:])[:, 1] - 5.0                 # the last 20 s: one gust period
+    assert np.abs(error).max() <= bound
+    assert error.max() > 0.5 * bound and error.min() < -0.5 * bound
     assert beyond_design(rig) == []
 
 
