@@ -9,7 +9,7 @@ from uvsitl.sitl import Sitl, SitlOptions, ready_line
 
 
 def options(tmp_path: Path, **kw) -> SitlOptions:
-    return SitlOptions(instance=0, sysid=1, speedup=None, listen=("127.0.0.1", 0), outs=(),
+    return SitlOptions(sysid=1, speedup=None, listen=("127.0.0.1", 0), outs=(),
                        params_file=tmp_path / "p.json", tlog=tmp_path / "run.tlog", **kw)
 
 
@@ -55,7 +55,7 @@ def test_instance_offsets_the_default_ports_only():
 
 
 def test_the_system_id_is_the_vehicles_everywhere(config):
-    sitl = Sitl(config, SitlOptions(instance=2, sysid=9, speedup=None, listen=("127.0.0.1", 0), outs=(), duration_s=0.0))
+    sitl = Sitl(config, SitlOptions(sysid=9, speedup=None, listen=("127.0.0.1", 0), outs=(), duration_s=0.0))
     try:
         assert sitl.autopilot.param_values()["SYSID_THISMAV"] == 9 and sitl.transport.encoder.srcSystem == 9
         assert "sysid=9 " in sitl.ready_line()

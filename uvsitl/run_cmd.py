@@ -127,7 +127,7 @@ def run(args: argparse.Namespace, config: Config) -> int:
     sysid = _int_in(args.sysid, "--sysid", 1, 255) if args.sysid is not None else min(instance + 1, 255)
     speedup = parse_speedup(args.speedup) if args.speedup is not None else config["sitl"]["speedup"]
     listen, outs = resolve_endpoints(args.mavlink_listen, args.mavlink_out, instance)
-    options = SitlOptions(instance=instance, sysid=sysid, speedup=speedup, listen=listen, outs=outs,
+    options = SitlOptions(sysid=sysid, speedup=speedup, listen=listen, outs=outs,
                           params_file=Path(args.params_file) if args.params_file else None,
                           tlog=Path(args.tlog) if args.tlog else None, duration_s=parse_duration(args.duration))
     _configure_logging()

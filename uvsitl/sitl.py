@@ -38,7 +38,6 @@ BAD_FRAMES_REPORT_S = 5.0  # wall s, at most one STATUSTEXT this often about dro
 class SitlOptions:
     """What `uvsitl run` was asked for, after defaults: speedup None runs as fast as possible."""
 
-    instance: int
     sysid: int
     speedup: float | None
     listen: Address

@@ -23,15 +23,12 @@ class TlogWriter:
             self._file = open(path, "wb")  # noqa: SIM115 - kept open for the whole run, closed by close()
         except OSError as exc:
             raise UvsitlError(f"{path}: cannot write the tlog ({exc.strerror})") from None
-        self.path = Path(path)
-        self.frames = 0
         self._flush_interval_s = flush_interval_s
         self._next_flush = time.monotonic() + flush_interval_s
 
     def write(self, frame: bytes) -> None:
         """Log one raw MAVLink frame stamped with the current wall time."""
         self._file.write(_STAMP.pack(int(time.time() * 1e6)) + frame)
-        self.frames += 1
 
     def maybe_flush(self) -> None:
         """Flush when the flush interval has passed (called from the loop, cheap otherwise)."""
