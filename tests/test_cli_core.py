@@ -64,7 +64,7 @@ def test_compare_and_design(tmp_path):
     (["plan", "--target", "5", "--set", "thrust.U2=5"], "cannot descend"),
     (["plan", "--target", "5", "--set", "vehicle.X=5"], "unknown key 'vehicle.X'"),
     (["simulate", "--target", "5", "--config", "/nonexistent.yaml"], "cannot read config file"),
-    (["simulate", "--target", "5", "--uncertainty", "1.5"], "'uncertainty.a' must be in [0, 1)"),
+    (["simulate", "--target", "5", "--uncertainty", "1.5"], "--uncertainty must be in [0, 1)"),
 ])
 def test_bad_input_is_one_line_exit_2(tmp_path, args, fragment):
     written = tmp_path / "x.csv"

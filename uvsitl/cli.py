@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from collections.abc import Sequence
 
@@ -40,7 +41,8 @@ def build_parser(prog: str = "uvsitl", commands: dict[str, str] = COMMANDS,
 def run_cli(argv: Sequence[str] | None, prog: str, commands: dict[str, str], with_config: bool = True) -> int:
     """Parse argv, load the configuration (with_config) and run the subcommand.
 
-    Project errors (UvsitlError) become one line on stderr and exit code 2; Ctrl-C exits 130.
+    Project errors (UvsitlError) become one line on stderr and exit code 2; Ctrl-C exits 130; a
+    closed stdout (`uvsitl plan --json | head`) ends quietly, as Unix filters do.
     """
     from uvsitl.config import load_config
 
@@ -53,6 +55,9 @@ def run_cli(argv: Sequence[str] | None, prog: str, commands: dict[str, str], wit
         return 2
     except KeyboardInterrupt:
         return 130
+    except BrokenPipeError:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
 
 
 def main(argv: Sequence[str] | None = None) -> int:

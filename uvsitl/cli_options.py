@@ -7,7 +7,7 @@ import json
 import math
 import sys
 
-from uvsitl.config import Config, ConfigError
+from uvsitl.config import RULES, Config, ConfigError
 
 
 def finite_float(text: str) -> float:
@@ -42,13 +42,13 @@ def dive_config(args: argparse.Namespace, config: Config) -> Config:
         overrides.append(f"planner.kind={args.planner}")
     a = getattr(args, "uncertainty", None)
     if a is not None:
+        check, meaning = RULES[("uncertainty", "a")]
+        if not check(a):
+            raise ConfigError(f"--uncertainty must be {meaning}, got {a!r}")
         overrides.append(f"uncertainty.a={a!r}")
         if config["uncertainty"]["disturbance"] == 0.0:
             overrides.append(f"uncertainty.disturbance={config['vehicle']['d']!r}")
-    try:
-        return config.with_overrides(overrides)
-    except ConfigError as exc:
-        raise ConfigError(str(exc).replace("--set ", "--", 1)) from None
+    return config.with_overrides(overrides)
 
 
 def print_json(obj: object) -> None:
