@@ -37,11 +37,16 @@ def running(*args: str, speedup: float = 20.0, tlog=None) -> Iterator[SitlProces
 
 
 class Gcs:
-    """A ground station on udpout to the vehicle; heartbeats every heartbeat_s (wall) from a thread."""
+    """A ground station on udpout to the vehicle (or on a given mavutil connection); heartbeats every
+    heartbeat_s (wall) from a thread."""
 
     def __init__(self, sitl_or_url, sysid: int = 255, heartbeat_s: float = 0.05, heartbeats: bool = True):
-        url = sitl_or_url if isinstance(sitl_or_url, str) else sitl_or_url.mavlink_url
-        self.conn = mavutil.mavlink_connection(url, source_system=sysid, source_component=190, dialect="ardupilotmega")
+        if isinstance(sitl_or_url, mavutil.mavfile):
+            self.conn = sitl_or_url
+        else:
+            url = sitl_or_url if isinstance(sitl_or_url, str) else sitl_or_url.mavlink_url
+            self.conn = mavutil.mavlink_connection(url, source_system=sysid, source_component=190,
+                                                   dialect="ardupilotmega")
         self.lock = threading.Lock()
         self.texts: list[str] = []
         self.heartbeat_s = heartbeat_s

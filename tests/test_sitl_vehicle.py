@@ -13,7 +13,7 @@ from pymavlink import mavutil
 
 from firmware_sim.planner import plan
 from uvsitl.cli import main
-from tests.sitl_process import ALT_HOLD, AUTO, GUIDED, SURFACE, Gcs, mavlink2, running
+from tests.sitl_process import ALT_HOLD, AUTO, GUIDED, SURFACE, Gcs, SitlProcess, mavlink2, running
 
 M = mavlink2
 
@@ -115,6 +115,26 @@ def test_two_ground_stations_are_both_answered_and_streamed(sitl):
         for g in (a, b):
             assert g.wait("COMMAND_ACK", lambda m: m.command == M.MAV_CMD_REQUEST_MESSAGE).result == M.MAV_RESULT_ACCEPTED
             g.wait("AUTOPILOT_VERSION")
+
+
+def test_a_station_listening_on_the_out_target_gets_streams_and_answers_there():
+    """QGroundControl's way: listen on 14550-style port, reply from it; one link, no duplicates."""
+    listener = mavutil.mavlink_connection("udpin:127.0.0.1:0", source_system=255, source_component=190,
+                                          dialect="ardupilotmega")
+    port = listener.port.getsockname()[1]
+    process = SitlProcess(args=[], speedup=10)
+    process.argv[process.argv.index("none")] = f"udp:127.0.0.1:{port}"
+    with process:
+        assert process.ready["out"] == f"udp:127.0.0.1:{port}"
+        hb = listener.recv_match(type="HEARTBEAT", blocking=True, timeout=10)
+        assert hb is not None and hb.get_srcSystem() == 1
+        with Gcs(listener) as gcs:
+            ack = gcs.command(M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+            assert ack.result == M.MAV_RESULT_ACCEPTED
+            frames = gcs.collect(1.0)
+            assert any(m.get_type() == "HEARTBEAT" for m in frames)
+            seqs = [m.get_seq() for m in frames if m.get_srcSystem() == 1]
+            assert seqs and all(a != b for a, b in zip(seqs, seqs[1:]))  # each frame once: target and station are one link
 
 
 def test_param_set_is_checked_and_survives_a_restart(tmp_path):
