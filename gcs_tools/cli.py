@@ -17,7 +17,7 @@ COMMANDS: dict[str, str] = {
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the `uvgcs` console script."""
-    return run_cli(argv, "uvgcs", COMMANDS, with_config=False)
+    return run_cli(argv, "uvgcs", COMMANDS, with_config=False, description=__doc__)
 
 
 if __name__ == "__main__":

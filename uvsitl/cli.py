@@ -1,4 +1,4 @@
-"""`uvsitl` command line: one subcommand per module, common --config/--set, one-line errors (exit 2)."""
+"""uvsitl: software-in-the-loop simulator of an underwater vehicle's depth axis (EET planner, SMC, ArduSub over MAVLink, Zenoh)."""
 
 from __future__ import annotations
 
@@ -21,10 +21,10 @@ COMMANDS: dict[str, str] = {
 }
 
 
-def build_parser(prog: str = "uvsitl", commands: dict[str, str] = COMMANDS,
-                 with_config: bool = True) -> argparse.ArgumentParser:
+def build_parser(prog: str = "uvsitl", commands: dict[str, str] = COMMANDS, with_config: bool = True,
+                 description: str | None = __doc__) -> argparse.ArgumentParser:
     """The argument parser with every subcommand and, with_config, the shared --config/--set."""
-    parser = argparse.ArgumentParser(prog=prog, description=sys.modules[__name__].__doc__)
+    parser = argparse.ArgumentParser(prog=prog, description=description)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, module_name in commands.items():
         module = importlib.import_module(module_name)
@@ -38,7 +38,8 @@ def build_parser(prog: str = "uvsitl", commands: dict[str, str] = COMMANDS,
     return parser
 
 
-def run_cli(argv: Sequence[str] | None, prog: str, commands: dict[str, str], with_config: bool = True) -> int:
+def run_cli(argv: Sequence[str] | None, prog: str, commands: dict[str, str], with_config: bool = True,
+            description: str | None = __doc__) -> int:
     """Parse argv, load the configuration (with_config) and run the subcommand.
 
     Project errors (UvsitlError) become one line on stderr and exit code 2; Ctrl-C exits 130; a
@@ -46,7 +47,7 @@ def run_cli(argv: Sequence[str] | None, prog: str, commands: dict[str, str], wit
     """
     from uvsitl.config import load_config
 
-    args = build_parser(prog, commands, with_config).parse_args(argv)
+    args = build_parser(prog, commands, with_config, description).parse_args(argv)
     try:
         config = load_config(args.config, args.overrides) if with_config else None
         return int(args._module.run(args, config) or 0)
