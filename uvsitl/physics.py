@@ -10,15 +10,13 @@ vehicle stops at z = 0.
 
 from __future__ import annotations
 
-from math import sin
-
-from uvsitl.plant import PlantParams
+from uvsitl.plant import PlantParams, acceleration, rk4_step
 
 
 def integrate(t_s: float, z_m: float, v_mps: float, thrust_n: float, dt_s: float, steps: int,
               p: PlantParams) -> tuple[float, float, float]:
     """Advance (z, v) by `steps` RK4 steps of dt_s under a constant thrust; returns (z, v, z'') at the end."""
-    if p.a or p.disturbance_n:
+    if p.a or p.a_c or p.disturbance_n:
         return _integrate_varying(t_s, z_m, v_mps, thrust_n, dt_s, steps, p)
     f = thrust_n + p.current_n - p.N
     c = p.C
@@ -46,33 +44,15 @@ def integrate(t_s: float, z_m: float, v_mps: float, thrust_n: float, dt_s: float
 
 def _integrate_varying(t_s: float, z_m: float, v_mps: float, thrust_n: float, dt_s: float, steps: int,
                        p: PlantParams) -> tuple[float, float, float]:
-    """integrate() with A, C varying as A (1 + a sin(2|z'| t)) and the oscillating disturbance of Eq. 51."""
-    A, C, N, a = p.A, p.C, p.N, p.a
-    dist, omega, phase, current = p.disturbance_n, p.omega, p.phase, p.current_n
-    h = 0.5 * dt_s
-    sixth = dt_s / 6.0
-
-    def acc(t: float, v: float) -> float:
-        wobble = 1.0 + a * sin(2.0 * abs(v) * t)
-        d = dist * sin(omega * t + phase) + current
-        return (thrust_n + d - C * wobble * v * abs(v) - N) / (A * wobble)
-
+    """integrate() with the time-varying A, C and disturbance of Eqs. 48-51: plant.rk4_step on floats."""
     z, v = z_m, v_mps
     t = t_s
     for _ in range(steps):
-        a1 = acc(t, v)
-        v2 = v + h * a1
-        a2 = acc(t + h, v2)
-        v3 = v + h * a2
-        a3 = acc(t + h, v3)
-        v4 = v + dt_s * a3
-        a4 = acc(t + dt_s, v4)
-        z += sixth * (v + 2.0 * v2 + 2.0 * v3 + v4)
-        v += sixth * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+        z, v = rk4_step(t, z, v, thrust_n, dt_s, p)
         t += dt_s
         if z < 0.0:
             z = 0.0
             if v < 0.0:
                 v = 0.0
-    a_end = acc(t, v)
+    a_end = acceleration(t, v, thrust_n, p)
     return z, v, 0.0 if z <= 0.0 and a_end < 0.0 else a_end

@@ -42,9 +42,14 @@ class PlantParams:
         return cls(A=vehicle.A, C=vehicle.C, N=vehicle.N, **kw)
 
 
+def _sin(x: np.ndarray | float) -> np.ndarray | float:
+    """sin in plain float math for one vehicle (numpy's per-call cost dominates there), numpy for arrays."""
+    return math.sin(x) if isinstance(x, float) else np.sin(x)
+
+
 def disturbance(t: np.ndarray | float, p: PlantParams) -> np.ndarray | float:
     """External force D (N) at time t (s), Eq. 51."""
-    return p.disturbance_n * np.sin(p.omega * t + p.phase) + p.current_n
+    return p.disturbance_n * _sin(p.omega * t + p.phase) + p.current_n
 
 
 def acceleration(t: np.ndarray | float, v: np.ndarray | float, thrust_n: np.ndarray | float,
@@ -52,11 +57,11 @@ def acceleration(t: np.ndarray | float, v: np.ndarray | float, thrust_n: np.ndar
     """z'' (m/s^2) from Eq. 37 with quadratic drag and the Eqs. 48-51 variations."""
     a_c = p.a if p.a_c is None else p.a_c
     if isinstance(p.a, np.ndarray) or isinstance(a_c, np.ndarray) or p.a or a_c:
-        wobble = np.sin(2.0 * np.abs(v) * t + p.wobble_phase)
+        wobble = _sin(2.0 * abs(v) * t + p.wobble_phase)
         a_coef, c_coef = p.A * (1.0 + p.a * wobble), p.C * (1.0 + a_c * wobble)
     else:
         a_coef, c_coef = p.A, p.C
-    return (thrust_n + disturbance(t, p) - c_coef * v * np.abs(v) - p.N) / a_coef
+    return (thrust_n + disturbance(t, p) - c_coef * v * abs(v) - p.N) / a_coef
 
 
 def rk4_step(t: float, z: np.ndarray | float, v: np.ndarray | float, thrust_n: np.ndarray | float,
