@@ -138,17 +138,24 @@ def run(args: argparse.Namespace, config: Config) -> int:
                 for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         sitl = Sitl(config, options, _zenoh_factory(config, args, instance))
-        for sig in previous:
-            signal.signal(sig, sitl.request_stop)
-        if early:
-            sitl.request_stop()
-        print(sitl.ready_line(), flush=True)
-        code = sitl.run()
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+    except BaseException:
+        _restore(previous)
+        raise
+    for sig in previous:  # a second signal during the flush only repeats the request
+        signal.signal(sig, sitl.request_stop)
+    if early:
+        sitl.request_stop()
+    print(sitl.ready_line(), flush=True)
+    code = sitl.run()
+    for sig in previous:  # state is saved: later signals are ignored, even while the interpreter finalizes
+        signal.signal(sig, signal.SIG_IGN)  # (it resets Python-level handlers to the default, fatal, action)
     logging.getLogger("uvsitl.sitl").info("%s", sitl.summary())
     return code
+
+
+def _restore(handlers: dict) -> None:
+    for sig, handler in handlers.items():
+        signal.signal(sig, handler)
 
 
 def _zenoh_factory(config: Config, args: argparse.Namespace, instance: int):

@@ -21,6 +21,7 @@ from firmware_sim.autopilot import Autopilot, FirmwareConfig
 from firmware_sim.depth_estimate import DepthSensorConfig
 from uvsitl import params_file
 from uvsitl.config import Config
+from uvsitl.crash_hook import crash_after_s, wrap_tick
 from uvsitl.faults import FaultInjector
 from uvsitl.mavlink_udp import Address, MavlinkUdp, format_endpoint, is_loopback
 from uvsitl.physics import integrate
@@ -105,6 +106,7 @@ class Sitl:
             self._stored, self._may_save = loaded.stored, loaded.may_save
         self.autopilot = Autopilot(firmware_config(config, options.sysid), stored_params=self._stored.params,
                                    stored_mission=self._stored.mission or None)
+        self.autopilot.tick = wrap_tick(self.autopilot.tick, crash_after_s())  # test-only fault, off unless set
         self.sysid: int = self.autopilot.sysid
         self.faults = FaultInjector(self.sensor, self.autopilot, config["energy"]["thrusters"])  # SIM_* faults
         if not is_loopback(options.listen[0]):

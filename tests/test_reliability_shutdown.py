@@ -1,0 +1,123 @@
+"""Nothing lost: signals at any moment, a loop crash, bad params files and restarts, on the real process."""
+
+import json
+import signal
+import time
+
+import pytest
+from pymavlink import mavutil
+
+from tests.sitl_process import Gcs, SitlProcess, mavlink2 as M, running
+from uvsitl.crash_hook import ENV
+
+
+def tlog_messages(path) -> list:
+    """Every message pymavlink reads back from a tlog (mavutil, as MAVExplorer opens it)."""
+    log = mavutil.mavlink_connection(str(path), dialect="ardupilotmega")
+    return list(iter(log.recv_msg, None))
+
+
+def tlog_is_complete(path) -> bool:
+    """True when the tlog is whole frames only: 8-byte stamp + one MAVLink frame each, up to the last byte."""
+    data, i, n = path.read_bytes(), 0, 0
+    while i < len(data):
+        magic, length = data[i + 8], data[i + 9]
+        i += 8 + (10 + length + 2 + (13 if data[i + 10] & 1 else 0) if magic == 0xFD else 6 + length + 2)
+        n += 1
+    return i == len(data) and n == len(tlog_messages(path)) and n > 0
+
+
+def stored_params(path) -> dict:
+    return json.loads(path.read_text())["params"]
+
+
+@pytest.mark.parametrize("first, second, gap_s", [
+    (signal.SIGTERM, signal.SIGINT, 0.05),
+    (signal.SIGINT, signal.SIGINT, 0.0),
+    (signal.SIGTERM, signal.SIGTERM, 0.02),
+    (signal.SIGINT, None, 0.0),
+])
+def test_signals_at_any_moment_exit_0_with_the_tlog_whole_and_params_saved(tmp_path, first, second, gap_s):
+    tlog, params = tmp_path / "run.tlog", tmp_path / "vehicle.params"
+    sitl = SitlProcess(args=["--params-file", str(params)], speedup=5, tlog=tlog).start()
+    try:
+        with Gcs(sitl) as gcs:
+            assert gcs.set_param("SMC_LAMBDA", 2.5) == 2.5  # sent just before the signal: no save interval waited
+        sitl._proc.send_signal(first)
+        if second is not None:
+            time.sleep(gap_s)
+            sitl._proc.send_signal(second)
+        assert sitl._proc.wait(timeout=10) == 0, list(sitl.output)[-5:]
+    finally:
+        sitl.stop()
+    assert tlog_is_complete(tlog)
+    assert any(m.get_type() == "PARAM_SET" for m in tlog_messages(tlog))
+    assert stored_params(params)["SMC_LAMBDA"] == 2.5
+
+
+def test_a_crash_of_the_loop_is_logged_with_its_cause_and_exits_non_zero(tmp_path, monkeypatch):
+    tlog, params = tmp_path / "run.tlog", tmp_path / "vehicle.params"
+    monkeypatch.setenv(ENV, "3")
+    sitl = SitlProcess(args=["--params-file", str(params)], speedup=5, tlog=tlog).start()
+    try:
+        with Gcs(sitl) as gcs:
+            assert gcs.set_param("SMC_LAMBDA", 2.5) == 2.5
+        code = sitl._proc.wait(timeout=20)
+    finally:
+        sitl.stop()
+    out = "\n".join(sitl.output)
+    assert code == 1, out
+    assert "fixed-rate loop failed" in out and "InjectedCrash" in out and f"{ENV}=3" in out
+    assert tlog_is_complete(tlog)
+    assert stored_params(params)["SMC_LAMBDA"] == 2.5
+
+
+def test_a_foreign_params_file_is_kept_aside_and_defaults_used(tmp_path):
+    path = tmp_path / "vehicle.params"
+    foreign = json.dumps({"format": "uvsitl-params", "version": 99, "params": {"SMC_LAMBDA": 9.0}})
+    path.write_text(foreign)
+    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
+        gcs.send(M.MAVLink_param_request_read_message(gcs.target, 1, b"SMC_LAMBDA", -1))
+        assert gcs.wait("PARAM_VALUE", lambda m: m.param_id == "SMC_LAMBDA").param_value != 9.0
+        assert gcs.set_param("SMC_LAMBDA", 1.0) == 1.0
+        assert any("version 99" in line and "kept as vehicle.params.bad" in line for line in sitl.output)
+    assert (tmp_path / "vehicle.params.bad").read_text() == foreign
+    assert stored_params(path)["SMC_LAMBDA"] == 1.0
+
+
+def param_table(gcs: Gcs) -> dict[str, float]:
+    gcs.send(M.MAVLink_param_request_list_message(gcs.target, 1))
+    first = gcs.wait("PARAM_VALUE")
+    table = {first.param_id: first.param_value}
+    while len(table) < first.param_count:
+        m = gcs.wait("PARAM_VALUE")
+        table[m.param_id] = m.param_value
+    return table
+
+
+def mission_items(gcs: Gcs) -> list[tuple]:
+    gcs.send(M.MAVLink_mission_request_list_message(gcs.target, 1, 0))
+    count = gcs.wait("MISSION_COUNT").count
+    items = []
+    for seq in range(count):
+        gcs.send(M.MAVLink_mission_request_int_message(gcs.target, 1, seq, 0))
+        m = gcs.wait("MISSION_ITEM_INT", lambda m, s=seq: m.seq == s)
+        items.append((m.seq, m.frame, m.command, m.param1, m.x, m.y, m.z))
+    gcs.send(M.MAVLink_mission_ack_message(gcs.target, 1, M.MAV_MISSION_ACCEPTED, 0))
+    return items
+
+
+def test_a_restart_with_the_same_params_file_and_instance_has_the_same_parameters_and_mission(tmp_path):
+    path = tmp_path / "vehicle.params"
+    args = ("--params-file", str(path), "--instance", "3")
+    with running(*args) as sitl, Gcs(sitl) as gcs:
+        assert gcs.target == 4
+        gcs.set_param("SMC_LAMBDA", 3.5)
+        gcs.set_param("FS_GCS_TIMEOUT", 42.0)
+        gcs.upload_mission([2.0, 7.5], hold_s=3.0)
+        before = param_table(gcs), mission_items(gcs)
+    with running(*args) as sitl, Gcs(sitl) as gcs:
+        assert gcs.target == 4
+        after = param_table(gcs), mission_items(gcs)
+    assert after == before
+    assert before[0]["SMC_LAMBDA"] == 3.5 and len(before[1]) == 3
