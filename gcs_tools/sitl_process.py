@@ -79,7 +79,12 @@ class SitlProcess:
         return self._proc.pid if self._proc else None
 
     def start(self) -> "SitlProcess":
-        """Spawn the process and block until its ready line (SitlStartError on exit or timeout)."""
+        """Spawn the process and block until its ready line (SitlStartError on exit or timeout).
+
+        Starting one that is already running does nothing, so `with SitlProcess(...).start()` is safe.
+        """
+        if self._proc is not None and self._proc.poll() is None:
+            return self
         env = dict(os.environ, PYTHONUNBUFFERED="1")
         self._proc = subprocess.Popen(self.argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                                       stderr=subprocess.STDOUT, text=True, env=env, start_new_session=True)

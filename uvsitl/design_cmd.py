@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-from firmware_sim.design import design_report
 from uvsitl.cli_options import finite_float, print_json
 from uvsitl.config import Config
 
@@ -16,6 +15,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace, config: Config) -> int:
+    from firmware_sim.design import design_report  # scipy.optimize: loaded only by the command that needs it
+
     r = design_report(args.start, args.target, config.vehicle(), config.thrust(), config.controller(),
                       config.planner(), config.power())
     if args.json:
