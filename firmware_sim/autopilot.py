@@ -15,7 +15,7 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim import failsafe as fs
-from firmware_sim.battery import Battery, PowerTable
+from firmware_sim.battery import Battery
 from firmware_sim.depth_estimate import DepthEstimator, DepthSensorConfig
 from firmware_sim.energy import PowerModel, plan_energy_j
 from firmware_sim.errors import PlanError, UvsitlError
@@ -142,8 +142,7 @@ class Autopilot:
         for problem in self.params.restore(stored_params or {}):
             self._announce("statustext", f"Param ignored: {problem}", "WARNING")
         self.sysid = config.sysid
-        self.battery = Battery(PowerTable(config.power, self.params.values["THR_MIN"], self.params.values["THR_MAX"]),
-                               config.battery_cells)
+        self.battery = Battery(config.power, config.battery_cells)
         self._rebuild_models()
         self.streams = StreamScheduler({g.param: self.params.values["SR0_" + g.param] for g in GROUPS})
         self.estimator = DepthEstimator(config.depth_sensor)
@@ -281,9 +280,6 @@ class Autopilot:
         p = self.params
         self.vehicle, self.thrust, self.controller, self.planner = p.vehicle(), p.thrust(), p.controller(), p.planner()
         self.state.thrust_min_n, self.state.thrust_max_n = self.thrust.min_n, self.thrust.max_n
-        table = self.battery.table
-        if (table.min_n, table.max_n) != (self.thrust.min_n, self.thrust.max_n):
-            self.battery.table = PowerTable(self.config.power, self.thrust.min_n, self.thrust.max_n)
         self.state.remaining_pct = self.battery.remaining_pct(p.values["BATT_CAPACITY"])
 
     def _param_changed(self, name: str, now_s: float) -> None:
