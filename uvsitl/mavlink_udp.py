@@ -13,12 +13,14 @@ import ipaddress
 import select
 import socket
 import time
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.errors import UvsitlError
+from uvsitl.rx_drops import classify
 
 Address = tuple[str, int]
 RECEIVE_BUFFER_BYTES = 4 << 20  # asked of the kernel (capped at net.core.rmem_max) so bursts wait instead of dropping
@@ -108,7 +110,7 @@ class MavlinkUdp:
         self._targets = len(outs)
         self._next_id = 0
         self.rx_frames = 0  # decoded frames received, all links
-        self.rx_bad = 0     # undecodable frames (and truncated datagram tails) dropped
+        self.dropped: Counter[str] = Counter()  # frames dropped, by uvsitl.rx_drops reason (the SITL adds its own)
         self.tx_frames = 0  # datagrams sent
         self.os_errors = 0  # sendto / recvfrom failures (e.g. a target host unreachable)
         for out in outs:
@@ -164,13 +166,20 @@ class MavlinkUdp:
             msgs = [mavlink2.MAVLink_bad_data(data, "undecodable")]
         for msg in msgs:
             if isinstance(msg, mavlink2.MAVLink_bad_data):
-                self.rx_bad += 1
+                self.dropped[classify(msg)] += 1
+            elif isinstance(msg, mavlink2.MAVLink_unknown):
+                self.dropped["unknown_id"] += 1
             else:
                 self.rx_frames += 1
                 out.append(Received(msg, link.link_id, bytes(msg.get_msgbuf())))
         if parser.buf_len():
-            self.rx_bad += 1
+            self.dropped["truncated"] += 1
             _reset_parser(parser)
+
+    @property
+    def rx_bad(self) -> int:
+        """Frames dropped so far, all reasons."""
+        return sum(self.dropped.values())
 
     def forget_silent_peers(self, silent_s: float) -> list[Address]:
         """Drop the peers (never the out targets) not heard from for silent_s wall seconds; returns their addresses."""

@@ -22,6 +22,7 @@ from firmware_sim.depth_estimate import DepthSensorConfig
 from uvsitl import params_file
 from uvsitl.config import Config
 from uvsitl.crash_hook import crash_after_s, wrap_tick
+from uvsitl import rx_drops
 from uvsitl.faults import FaultInjector
 from uvsitl.mavlink_udp import Address, MavlinkUdp, format_endpoint, is_loopback
 from uvsitl.physics import integrate
@@ -32,7 +33,8 @@ from uvsitl.tlog import TlogWriter
 
 log = logging.getLogger("uvsitl.sitl")
 
-BAD_FRAMES_REPORT_S = 5.0  # wall s, at most one STATUSTEXT this often about dropped bad frames
+BAD_FRAMES_REPORT_S = 10.0  # wall s, at most one STATUSTEXT summary this often about dropped frames
+_NAMED_VALUE_FLOAT = mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT
 
 
 @dataclass(frozen=True)
@@ -158,14 +160,24 @@ class Sitl:
         if not received:
             return
         now_s = self.now_us / US_PER_S
-        tlog, autopilot, send = self.tlog, self.autopilot, self._send
+        tlog, autopilot, send, sysid = self.tlog, self.autopilot, self._send, self.sysid
         for rx in received:
             if tlog is not None:
                 tlog.write(rx.raw)
+            if getattr(rx.msg, "target_system", 0) not in (0, sysid):  # the firmware ignores it; counted here
+                self.transport.dropped["wrong_target"] += 1
             for reply in autopilot.handle_message(rx.msg, rx.link, now_s):
                 send(reply, rx.link)
-        for msg, link in autopilot.drain_outgoing():
+        self._send_outgoing(autopilot.drain_outgoing())
+
+    def _send_outgoing(self, outgoing: list) -> None:
+        """Send what the firmware queued; its NAMED_VALUE_FLOAT stream also carries the SITL's RX_DROP count."""
+        send, streamed = self._send, False
+        for msg, link in outgoing:
             send(msg, link)
+            streamed = streamed or (msg.id == _NAMED_VALUE_FLOAT and link is None)
+        if streamed:
+            send(rx_drops.named_value(self.transport.dropped, self.now_us // 1000), None)
 
     def _wait(self, timeout_s: float) -> None:
         if self.transport.wait(timeout_s):
@@ -199,13 +211,13 @@ class Sitl:
             self.save_params()
 
     def _report_bad_frames(self) -> None:
-        """Tell the operators (STATUSTEXT) how many undecodable frames were dropped, when the count grows."""
+        """Tell the operators (STATUSTEXT summary, log line) what was dropped and why, when the count grows."""
         bad, now = self.transport.rx_bad, time.monotonic()
         if bad > self._bad_reported and now >= self._next_bad_report:
             self._bad_reported, self._next_bad_report = bad, now + BAD_FRAMES_REPORT_S
-            log.warning("%d undecodable MAVLink frames dropped so far", bad)
-            self._send(mavlink2.MAVLink_statustext_message(mavlink2.MAV_SEVERITY_WARNING,
-                                                           f"MAVLink: {bad} bad frames dropped".encode()), None)
+            log.warning("%d received MAVLink frames dropped so far: %s", bad, rx_drops.summary(self.transport.dropped))
+            for text in rx_drops.statustexts(self.transport.dropped):
+                self._send(mavlink2.MAVLink_statustext_message(mavlink2.MAV_SEVERITY_WARNING, text.encode()), None)
 
     def save_params(self) -> None:
         """Write parameters and mission to --params-file now (when one was given and may be written)."""
@@ -246,7 +258,7 @@ class Sitl:
         paced = opts.speedup is not None
         end_us = None if opts.duration_s is None else round(opts.duration_s * US_PER_S)
         autopilot, sensor, force = self.autopilot, self.faults, self.faults.force_n
-        send, serve, wait = self._send, self._serve, self._wait
+        send_outgoing, serve, wait, dropped = self._send_outgoing, self._serve, self._wait, self.transport.dropped
         zenoh, zenoh_period_s = self.zenoh, self._zenoh_period_s
         next_zenoh_s = 0.0
         next_chores = time.monotonic() + self._save_interval_s
@@ -274,9 +286,10 @@ class Sitl:
             thrust = self.thrust_n = autopilot.tick(sensor.read(now_s, z, v))
             outgoing = autopilot.drain_outgoing()
             if outgoing:
-                for msg, link in outgoing:
-                    send(msg, link)
+                send_outgoing(outgoing)
             events = autopilot.drain_events()
+            if events:
+                dropped["refused"] += sum(1 for e in events if e["type"] == "refusal")
             if zenoh is not None:
                 if events:
                     zenoh.publish_events(events)
@@ -298,7 +311,7 @@ class Sitl:
                   f"max {st.max_s * 1e3:.3f} ms; deadline misses {st.misses} of {st.count}; "
                   f"re-anchored {pacer.slips} times" if pacer.speedup is not None else "")
         return (f"stopped at t={self.now_us / US_PER_S:.3f} s simulated, real-time factor "
-                f"{pacer.real_time_factor(self.now_us):.1f}x{timing}; bad frames dropped {t.rx_bad}; frames received "
+                f"{pacer.real_time_factor(self.now_us):.1f}x{timing}; bad frames dropped {t.rx_bad} ({rx_drops.summary(t.dropped)}); frames received "
                 f"{t.rx_frames}, sent {t.tx_frames}, socket errors {t.os_errors}")
 
     def close(self) -> None:

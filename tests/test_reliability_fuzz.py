@@ -1,0 +1,70 @@
+"""Bad input: tens of thousands of hostile datagrams while a dive runs at speedup 5, on the real process.
+
+The vehicle never dies, the dive arrives as planned (as it does without the fuzz), a real ground station
+is still answered, nothing the fuzz sent changes the vehicle's state, and what was dropped is counted by
+reason where a ground station reads it (NAMED_VALUE_FLOAT RX_DROP, STATUSTEXT) and in the exit summary.
+"""
+
+import random
+import re
+
+from firmware_sim.planner import plan
+from tests.reliability_rig import Flood, arrival_s, hostile_datagrams, start_dive, udp_address
+from tests.sitl_process import GUIDED, Gcs, mavlink2 as M, running
+from uvsitl import rx_drops
+
+DEPTH_M = 8.0
+
+
+def param(gcs: Gcs, name: str) -> float:
+    gcs.send(M.MAVLink_param_request_read_message(gcs.target, 1, name.encode(), -1))
+    return gcs.wait("PARAM_VALUE", lambda m: m.param_id == name).param_value
+
+
+def exit_drops(lines) -> dict[str, int]:
+    """The reason=count pairs of the exit summary's 'bad frames dropped N (...)'."""
+    for line in reversed(list(lines)):
+        m = re.search(r"bad frames dropped (\d+) \(([^)]*)\)", line)
+        if m:
+            return {k: int(v) for k, v in re.findall(r"(\w+)=(\d+)", m.group(2))}
+    raise AssertionError("no drop summary in the output")
+
+
+def test_fuzz_during_a_dive_changes_nothing_and_is_counted_by_reason(config):
+    planned_s = plan(0.0, 0.0, DEPTH_M, config.vehicle(), config.thrust(), config.planner()).t_end
+    with running(speedup=5) as sitl, Gcs(sitl) as gcs:
+        lam = param(gcs, "SMC_LAMBDA")
+        flood = Flood(udp_address(sitl.ready["mavlink"]),
+                      hostile_datagrams(random.Random(11), 24_000, gcs.target), rate_hz=8000)
+        t0 = start_dive(gcs, DEPTH_M)
+        flood.start()
+        for _ in range(3):  # a real client is answered while the fuzz runs
+            ack = gcs.command(M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, timeout=2.0, attempts=5)
+            assert ack.result == M.MAV_RESULT_ACCEPTED
+            gcs.wait("AUTOPILOT_VERSION")
+        arrived_s, deepest = arrival_s(gcs, DEPTH_M, timeout_s=60)
+        flood.join(30)
+        assert flood.sent > 20_000
+        assert abs((arrived_s - t0) - planned_s) < 1.0, (arrived_s - t0, planned_s)
+        assert deepest < DEPTH_M + 0.1
+        hb = gcs.wait("HEARTBEAT", lambda m: m.get_srcSystem() == gcs.target)
+        assert hb.custom_mode == GUIDED and hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED
+        assert param(gcs, "SMC_LAMBDA") == lam
+        assert gcs.wait("POSITION_TARGET_GLOBAL_INT").alt == -DEPTH_M
+        drop = gcs.wait("NAMED_VALUE_FLOAT", lambda m: m.name == "RX_DROP" and m.value > 0)
+        summary = gcs.wait("STATUSTEXT", lambda m: m.text.startswith("RX: ") and "bad frames dropped" in m.text,
+                           timeout=15)
+        assert int(summary.text.split()[1]) > 0 and drop.value > 0
+    drops = exit_drops(sitl.output)
+    assert set(drops) >= {"framing", "crc", "truncated", "unknown_id", "wrong_target", "refused"}, drops
+
+
+def test_drop_summaries_fit_a_statustext_and_name_every_reason():
+    counts = rx_drops.Counter({reason: 10 ** (i % 6) for i, reason in enumerate(rx_drops.REASONS)})
+    lines = rx_drops.statustexts(counts)
+    assert lines[0] == f"RX: {sum(counts.values())} bad frames dropped"
+    assert all(len(line) <= rx_drops.STATUSTEXT_LEN for line in lines)
+    pairs = " ".join(line.removeprefix("RX drops:") for line in lines[1:]).split()
+    assert [int(n) for n in pairs[1::2]] == [counts[r] for r in rx_drops.REASONS]
+    assert rx_drops.summary(rx_drops.Counter()) == "none"
+    assert rx_drops.statustexts(rx_drops.Counter()) == ["RX: 0 bad frames dropped"]

@@ -1,0 +1,61 @@
+"""Why received MAVLink frames were dropped: counted by reason, told to ground stations and the operator.
+
+Reasons: framing (no MAVLink start byte, bad header or flags), length (a payload pymavlink cannot unpack;
+rare, since the parser finds a frame's end by its length field: a wrong length shows as crc when too short,
+as truncated when too long), crc, truncated (a datagram ending mid-frame), unknown_id (a message this
+dialect does not define), unsigned and bad_signature (refused by MAVLink 2 signing; a replayed frame has
+a bad signature: its timestamp is old), wrong_target (addressed to another system) and refused (a valid
+frame whose values the firmware refused, e.g. a NaN goal). A ground station reads the total as the
+NAMED_VALUE_FLOAT "RX_DROP" in the streams and the breakdown in a STATUSTEXT summary.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+REASONS = ("framing", "length", "crc", "truncated", "unknown_id", "unsigned", "bad_signature",
+           "wrong_target", "refused")
+_SHORT = {"framing": "pfx", "length": "len", "crc": "crc", "truncated": "trunc", "unknown_id": "id",
+          "unsigned": "unsig", "bad_signature": "badsig", "wrong_target": "tgt", "refused": "ref"}
+STATUSTEXT_LEN = 50
+NAMED_VALUE = b"RX_DROP"
+
+
+def classify(bad: mavlink2.MAVLink_bad_data) -> str:
+    """The reason for one frame pymavlink's robust parser gave back as bad data."""
+    text = bad.reason
+    if "CRC" in text:
+        return "crc"
+    if "signature" in text:
+        data = bad.data
+        signed = len(data) > 2 and data[0] == mavlink2.PROTOCOL_MARKER_V2 and data[2] & mavlink2.MAVLINK_IFLAG_SIGNED
+        return "bad_signature" if signed else "unsigned"
+    if "length" in text or "Bad message of type" in text or "unpack MAVLink payload" in text:
+        return "length"
+    return "framing"
+
+
+def statustexts(counts: Counter) -> list[str]:
+    """The operator's summary as STATUSTEXT lines of at most 50 characters: the total, then the reasons."""
+    total = sum(counts.values())
+    head = f"RX: {total} bad frames dropped"
+    parts = [f"{_SHORT[r]} {counts[r]}" for r in REASONS if counts[r]]
+    lines, line = [head], "RX drops:"
+    for part in parts:
+        if len(line) + 1 + len(part) > STATUSTEXT_LEN:
+            lines.append(line)
+            line = "RX drops:"
+        line += " " + part
+    return lines + [line] if parts else lines
+
+
+def summary(counts: Counter) -> str:
+    """The exit summary's breakdown, e.g. 'crc=12 truncated=3' (or 'none')."""
+    return " ".join(f"{r}={counts[r]}" for r in REASONS if counts[r]) or "none"
+
+
+def named_value(counts: Counter, time_boot_ms: int) -> mavlink2.MAVLink_named_value_float_message:
+    """The NAMED_VALUE_FLOAT "RX_DROP": every frame dropped so far, all reasons."""
+    return mavlink2.MAVLink_named_value_float_message(time_boot_ms, NAMED_VALUE, float(sum(counts.values())))
