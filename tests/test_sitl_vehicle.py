@@ -196,18 +196,13 @@ def test_a_new_goal_mid_dive_replans():
         gcs.wait("GLOBAL_POSITION_INT", lambda m: m.relative_alt < -2500, timeout=30)
         gcs.goto_depth(8.0)
         gcs.wait("POSITION_TARGET_GLOBAL_INT", lambda m: abs(m.alt + 8.0) < 0.5, timeout=10)
-        texts = []
         depths = []
         deadline = time.monotonic() + 30
         while time.monotonic() < deadline and not (len(depths) > 50 and all(abs(d - 8.0) < 0.02 for d in depths[-50:])):
-            m = gcs.wait(["GLOBAL_POSITION_INT", "STATUSTEXT"])
-            if m.get_type() == "STATUSTEXT":
-                texts.append(m.text)
-            else:
-                depths.append(-m.relative_alt / 1000.0)
+            depths.append(-gcs.wait("GLOBAL_POSITION_INT").relative_alt / 1000.0)
         assert all(abs(d - 8.0) < 0.02 for d in depths[-50:])
         assert max(depths) < 8.1
-        assert any("8.0" in t for t in texts), texts
+        assert any("8.0" in t for t in gcs.texts), gcs.texts  # every STATUSTEXT since connecting
 
 
 def test_gcs_loss_triggers_the_configured_failsafe():
