@@ -72,9 +72,11 @@ class Received:
     raw: bytes
 
 
-def _new_parser() -> mavlink2.MAVLink:
+def _new_parser(signing: mavlink2.MAVLinkSigning | None) -> mavlink2.MAVLink:
     parser = mavlink2.MAVLink(None)
     parser.robust_parsing = True
+    if signing is not None:
+        parser.signing = signing
     return parser
 
 
@@ -87,11 +89,15 @@ def _reset_parser(parser: mavlink2.MAVLink) -> None:
 
 class MavlinkUdp:
     """The UDP transport. max_peers bounds the links a flood of source addresses can create
-    (the longest-silent peer is forgotten first); out targets are never forgotten."""
+    (the longest-silent peer is forgotten first); out targets are never forgotten. With a signing state
+    (uvsitl.signing) every frame sent is signed and every parser checks with that one state."""
 
     def __init__(self, listen: Address, outs: list[Address], sysid: int, max_peers: int = 16,
-                 max_datagrams_per_poll: int = 256) -> None:
+                 max_datagrams_per_poll: int = 256, signing: mavlink2.MAVLinkSigning | None = None) -> None:
         self.encoder = mavlink2.MAVLink(None, srcSystem=sysid, srcComponent=mavlink2.MAV_COMP_ID_AUTOPILOT1)
+        self.signing = signing
+        if signing is not None:
+            self.encoder.signing = signing
         self.max_peers = max_peers
         self.max_datagrams_per_poll = max_datagrams_per_poll
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -117,7 +123,7 @@ class MavlinkUdp:
             self._add_link(out)
 
     def _add_link(self, address: Address) -> Link:
-        link = Link(self._next_id, address, _new_parser())
+        link = Link(self._next_id, address, _new_parser(self.signing))
         self._next_id += 1
         self.links[link.link_id] = link
         self._by_address[address] = link

@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 
 from firmware_sim.errors import UvsitlError
-from uvsitl import params_file
+from uvsitl import params_file, signing
 from uvsitl.config import Config
 from uvsitl.mavlink_udp import Address, parse_endpoint
 from uvsitl.zenoh_telemetry import ZenohTelemetry, add_zenoh_arguments
@@ -39,6 +39,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--params-file", metavar="FILE", help="keep parameters and the mission here across restarts")
     p.add_argument("--tlog", metavar="FILE", help="write every MAVLink frame, both directions, to this .tlog")
     p.add_argument("--duration", metavar="S", help="stop after S simulated seconds (exit 0)")
+    p.add_argument("--signing-key-file", metavar="FILE",
+                   help="MAVLink 2 signing key: 32 raw bytes, 64 hex digits or a passphrase (MAVProxy's); "
+                        "default $UVSITL_SIGNING_KEY, else unsigned (docs/security.md)")
     add_zenoh_arguments(p)
 
 
@@ -127,10 +130,14 @@ def run(args: argparse.Namespace, config: Config) -> int:
     sysid = _int_in(args.sysid, "--sysid", 1, 255) if args.sysid is not None else min(instance + 1, 255)
     speedup = parse_speedup(args.speedup) if args.speedup is not None else config["sitl"]["speedup"]
     listen, outs = resolve_endpoints(args.mavlink_listen, args.mavlink_out, instance)
+    key, key_warning = signing.load_key(args.signing_key_file)
     options = SitlOptions(sysid=sysid, speedup=speedup, listen=listen, outs=outs,
                           params_file=Path(args.params_file) if args.params_file else None,
-                          tlog=Path(args.tlog) if args.tlog else None, duration_s=parse_duration(args.duration))
+                          tlog=Path(args.tlog) if args.tlog else None, duration_s=parse_duration(args.duration),
+                          signing_key=key)
     _configure_logging()
+    if key_warning:
+        logging.getLogger("uvsitl.sitl").warning("%s", key_warning)
     if options.params_file is not None:
         params_file.check_location(options.params_file)
     early: list[int] = []  # a signal during start-up (opening Zenoh may take seconds) stops the run at once

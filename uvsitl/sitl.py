@@ -22,9 +22,10 @@ from firmware_sim.depth_estimate import DepthSensorConfig
 from uvsitl import params_file
 from uvsitl.config import Config
 from uvsitl.crash_hook import crash_after_s, wrap_tick
-from uvsitl import rx_drops
+from uvsitl import rx_drops, signing
+from uvsitl.exposure import exposure_warnings
 from uvsitl.faults import FaultInjector
-from uvsitl.mavlink_udp import Address, MavlinkUdp, format_endpoint, is_loopback
+from uvsitl.mavlink_udp import Address, MavlinkUdp, format_endpoint
 from uvsitl.physics import integrate
 from uvsitl.plant import PlantParams
 from uvsitl.scheduler import US_PER_S, Pacer, Shortfall, steps_until, tick_time_us
@@ -48,6 +49,7 @@ class SitlOptions:
     params_file: Path | None = None
     tlog: Path | None = None
     duration_s: float | None = None
+    signing_key: bytes | None = None  # MAVLink 2 signing key (uvsitl.signing); None: unsigned, as ArduPilot's default
 
 
 def firmware_config(config: Config, sysid: int) -> FirmwareConfig:
@@ -111,10 +113,9 @@ class Sitl:
         self.autopilot.tick = wrap_tick(self.autopilot.tick, crash_after_s())  # test-only fault, off unless set
         self.sysid: int = self.autopilot.sysid
         self.faults = FaultInjector(self.sensor, self.autopilot, config["energy"]["thrusters"])  # SIM_* faults
-        if not is_loopback(options.listen[0]):
-            log.warning("MAVLink listens on %s: other hosts can command this vehicle",
-                        format_endpoint(options.listen))
-        self.transport = MavlinkUdp(options.listen, list(options.outs), self.sysid, max_peers=s["max_peers"])
+        self.signing = signing.signing_state(options.signing_key) if options.signing_key is not None else None
+        self.transport = MavlinkUdp(options.listen, list(options.outs), self.sysid, max_peers=s["max_peers"],
+                                    signing=self.signing)
         self.tlog: TlogWriter | None = None
         self.zenoh = None
         try:
@@ -123,6 +124,7 @@ class Sitl:
         except BaseException:
             self.close()
             raise
+        self._warn_exposure()
         self._zenoh_period_s = 1.0 / config["zenoh"]["rate_hz"] if self.zenoh is not None else 0.0
         if self.zenoh is not None:
             self.zenoh.set_params(self.autopilot.param_values())
@@ -135,6 +137,19 @@ class Sitl:
         self.v_mps = 0.0
         self.thrust_n = 0.0
         self.now_us = 0
+
+    def _warn_exposure(self) -> None:
+        """Warn about every listen endpoint other hosts can reach, and about multicast scouting."""
+        zenoh_settings = getattr(self.zenoh, "settings", None)
+        texts = exposure_warnings("MAVLink", [format_endpoint(self.options.listen)], self.signing is not None)
+        if zenoh_settings is not None:
+            texts += exposure_warnings("Zenoh", list(zenoh_settings.listen))
+            if zenoh_settings.multicast:
+                texts.append("Zenoh multicast scouting is on: the vehicle announces itself on the LAN")
+        for text in texts:
+            log.warning("%s", text)
+        if self.signing is not None:
+            log.info("MAVLink 2 signing on: unsigned or badly signed frames are refused (RADIO_STATUS excepted)")
 
     def ready_line(self) -> str:
         """The ready line for this vehicle's bound endpoints."""
@@ -194,6 +209,8 @@ class Sitl:
         forgotten, parameters and mission saved."""
         if self.tlog is not None:
             self.tlog.maybe_flush()
+        if self.signing is not None:
+            signing.keep_up_with_clock(self.signing)
         self._report_bad_frames()
         for address in self.transport.forget_silent_peers(self._peer_timeout_s):
             log.info("%s silent for %g s: no longer streamed to", format_endpoint(address), self._peer_timeout_s)
