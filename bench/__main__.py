@@ -13,7 +13,7 @@ from pathlib import Path
 from bench.common import Result, machine, print_figures
 
 BENCHMARKS = ("planner_speed", "energy_optimum", "montecarlo_speed", "firmware_tick", "sitl_speed",
-              "realtime_quality", "link_latency")
+              "realtime_quality", "link_latency", "load")
 README_START, README_END = "<!-- last-numbers -->", "<!-- /last-numbers -->"
 
 
