@@ -11,6 +11,8 @@ test process falling behind, so that station may miss at most as many answers as
 
 import pytest
 
+from firmware_sim.planner import plan
+from firmware_sim.streams import StreamRates
 from tests.load_rig import REQUESTS, STREAMS, fly_dive
 
 DEPTH_M = 8.0
@@ -50,11 +52,13 @@ def test_every_request_of_every_station_is_answered_exactly_once(dives):
         assert len(t.ack_latency_s) == t.answered["command"]
 
 
-def test_no_stream_starves_under_load(dives):
+def test_no_stream_starves_under_load(dives, config):
     _, loaded = dives
-    assert loaded.nominal_hz["HEARTBEAT"] == pytest.approx(1.0)
+    assert loaded.nominal_hz == pytest.approx({"HEARTBEAT": 1.0, "GLOBAL_POSITION_INT": StreamRates().POSITION},
+                                             rel=1e-3)  # interval_us is whole microseconds
+    dive_s = plan(0.0, 0.0, DEPTH_M, config.vehicle(), config.thrust(), config.planner()).t_end
     for t in loaded.stations:
-        assert t.sim_span_s > 0.5 * DEPTH_M, t.sim_span_s  # the station sent through the dive
+        assert t.sim_span_s > dive_s, t.sim_span_s  # the station sent from before the goal to after the arrival
         for kind in STREAMS:
             delivered = t.delivered(kind, loaded.nominal_hz[kind])
             assert delivered >= MIN_DELIVERED, (t.sysid, kind, t.streams[kind], t.sim_span_s, delivered)
