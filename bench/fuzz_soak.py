@@ -15,9 +15,16 @@ import time
 
 from bench.sitl_support import parse_summary
 from firmware_sim.planner import plan
-from tests.reliability_rig import Flood, arrival_s, hostile_datagrams, start_dive, udp_address
-from tests.sitl_process import Gcs, mavlink2 as M, running
-from tests.test_reliability_fuzz import exit_drops
+from tests.reliability_rig import (
+    Flood,
+    arrival_s,
+    exit_drops,
+    hostile_datagrams,
+    start_dive,
+    udp_address,
+)
+from tests.sitl_process import Gcs, running
+from tests.sitl_process import mavlink2 as M
 from uvsitl.config import load_config
 
 DEPTHS_M = (8.0, 3.0)

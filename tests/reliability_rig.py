@@ -5,11 +5,13 @@ from __future__ import annotations
 
 import math
 import random
+import re
 import socket
 import threading
 import time
 
-from tests.sitl_process import GUIDED, Gcs, mavlink2 as M
+from tests.sitl_process import GUIDED, Gcs
+from tests.sitl_process import mavlink2 as M
 
 NAN, INF = math.nan, math.inf
 _UNKNOWN_MSGID = (0x7F, 0xFF, 0xFE)  # bytes 7-9 of a MAVLink 2 frame: a message id no dialect defines
@@ -136,3 +138,18 @@ def arrival_s(gcs: Gcs, depth_m: float, timeout_s: float, within_m: float = 0.02
         if abs(depth - depth_m) < within_m:
             return m.time_boot_ms / 1000.0, deepest
     raise AssertionError(f"no arrival at {depth_m} m within {timeout_s} s")
+
+
+def read_param(gcs: Gcs, name: str) -> float:
+    """The vehicle's value of parameter name (PARAM_REQUEST_READ)."""
+    gcs.send(M.MAVLink_param_request_read_message(gcs.target, 1, name.encode(), -1))
+    return gcs.wait("PARAM_VALUE", lambda m: m.param_id == name).param_value
+
+
+def exit_drops(lines) -> dict[str, int]:
+    """The reason=count pairs of the exit summary's 'bad frames dropped N (...)'."""
+    for line in reversed(list(lines)):
+        m = re.search(r"bad frames dropped (\d+) \(([^)]*)\)", line)
+        if m:
+            return {k: int(v) for k, v in re.findall(r"(\w+)=(\d+)", m.group(2))}
+    raise AssertionError("no drop summary in the output")

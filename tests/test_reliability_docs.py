@@ -9,7 +9,7 @@ DOC = Path(__file__).resolve().parent.parent / "docs" / "security.md"
 
 
 def test_the_zenoh_tls_and_access_control_example_is_accepted_by_zenoh():
-    blocks = re.findall(r"```json5\n(.*?)```", DOC.read_text(), re.S)
+    blocks = re.findall(r"```json5\n(.*?)```", DOC.read_text(), re.DOTALL)
     assert len(blocks) == 1
     conf = zenoh.Config.from_json5(blocks[0])
     assert '"enable_mtls":true' in conf.get_json("transport/link/tls").replace(" ", "")

@@ -6,34 +6,28 @@ reason where a ground station reads it (NAMED_VALUE_FLOAT RX_DROP, STATUSTEXT) a
 """
 
 import random
-import re
 
 from firmware_sim.planner import plan
-from tests.reliability_rig import Flood, arrival_s, hostile_datagrams, start_dive, udp_address
-from tests.sitl_process import GUIDED, Gcs, mavlink2 as M, running
+from tests.reliability_rig import (
+    Flood,
+    arrival_s,
+    exit_drops,
+    hostile_datagrams,
+    read_param,
+    start_dive,
+    udp_address,
+)
+from tests.sitl_process import GUIDED, Gcs, running
+from tests.sitl_process import mavlink2 as M
 from uvsitl import rx_drops
 
 DEPTH_M = 8.0
 
 
-def param(gcs: Gcs, name: str) -> float:
-    gcs.send(M.MAVLink_param_request_read_message(gcs.target, 1, name.encode(), -1))
-    return gcs.wait("PARAM_VALUE", lambda m: m.param_id == name).param_value
-
-
-def exit_drops(lines) -> dict[str, int]:
-    """The reason=count pairs of the exit summary's 'bad frames dropped N (...)'."""
-    for line in reversed(list(lines)):
-        m = re.search(r"bad frames dropped (\d+) \(([^)]*)\)", line)
-        if m:
-            return {k: int(v) for k, v in re.findall(r"(\w+)=(\d+)", m.group(2))}
-    raise AssertionError("no drop summary in the output")
-
-
 def test_fuzz_during_a_dive_changes_nothing_and_is_counted_by_reason(config):
     planned_s = plan(0.0, 0.0, DEPTH_M, config.vehicle(), config.thrust(), config.planner()).t_end
     with running(speedup=5) as sitl, Gcs(sitl) as gcs:
-        lam = param(gcs, "SMC_LAMBDA")
+        lam = read_param(gcs, "SMC_LAMBDA")
         flood = Flood(udp_address(sitl.ready["mavlink"]),
                       hostile_datagrams(random.Random(11), 24_000, gcs.target), rate_hz=8000)
         t0 = start_dive(gcs, DEPTH_M)
@@ -49,7 +43,7 @@ def test_fuzz_during_a_dive_changes_nothing_and_is_counted_by_reason(config):
         assert deepest < DEPTH_M + 0.1
         hb = gcs.wait("HEARTBEAT", lambda m: m.get_srcSystem() == gcs.target)
         assert hb.custom_mode == GUIDED and hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED
-        assert param(gcs, "SMC_LAMBDA") == lam
+        assert read_param(gcs, "SMC_LAMBDA") == lam
         assert gcs.wait("POSITION_TARGET_GLOBAL_INT").alt == -DEPTH_M
         drop = gcs.wait("NAMED_VALUE_FLOAT", lambda m: m.name == "RX_DROP" and m.value > 0)
         summary = gcs.wait("STATUSTEXT", lambda m: m.text.startswith("RX: ") and "bad frames dropped" in m.text,

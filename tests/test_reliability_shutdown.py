@@ -7,7 +7,9 @@ import time
 import pytest
 from pymavlink import mavutil
 
-from tests.sitl_process import Gcs, SitlProcess, mavlink2 as M, running
+from tests.reliability_rig import read_param
+from tests.sitl_process import Gcs, SitlProcess, running
+from tests.sitl_process import mavlink2 as M
 from uvsitl.crash_hook import ENV
 
 
@@ -77,8 +79,7 @@ def test_a_foreign_params_file_is_kept_aside_and_defaults_used(tmp_path):
     foreign = json.dumps({"format": "uvsitl-params", "version": 99, "params": {"SMC_LAMBDA": 9.0}})
     path.write_text(foreign)
     with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
-        gcs.send(M.MAVLink_param_request_read_message(gcs.target, 1, b"SMC_LAMBDA", -1))
-        assert gcs.wait("PARAM_VALUE", lambda m: m.param_id == "SMC_LAMBDA").param_value != 9.0
+        assert read_param(gcs, "SMC_LAMBDA") != 9.0
         assert gcs.set_param("SMC_LAMBDA", 1.0) == 1.0
         assert any("version 99" in line and "kept as vehicle.params.bad" in line for line in sitl.output)
     assert (tmp_path / "vehicle.params.bad").read_text() == foreign

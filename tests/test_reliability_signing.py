@@ -7,9 +7,9 @@ import socket
 import pytest
 from pymavlink import mavutil
 
-from tests.reliability_rig import udp_address
-from tests.sitl_process import Gcs, mavlink2 as M, running
-from tests.test_reliability_fuzz import exit_drops
+from tests.reliability_rig import exit_drops, read_param, udp_address
+from tests.sitl_process import Gcs, running
+from tests.sitl_process import mavlink2 as M
 from uvsitl import signing
 from uvsitl.exposure import exposure_warnings
 
@@ -35,11 +35,6 @@ def client(sitl, key: bytes | None, link_id: int = 1, check_incoming: bool = Tru
     return Gcs(conn)
 
 
-def read_param(gcs: Gcs, name: str) -> float:
-    gcs.send(M.MAVLink_param_request_read_message(gcs.target, 1, name.encode(), -1))
-    return gcs.wait("PARAM_VALUE", lambda m: m.param_id == name).param_value
-
-
 @pytest.mark.parametrize("data", [KEY, KEY.hex().encode() + b"\n", PASSPHRASE.encode() + b"\n"])
 def test_a_key_file_is_raw_hex_or_a_mavproxy_passphrase(tmp_path, data):
     assert signing.load_key(key_file(tmp_path, data), {}) == (KEY, None)
@@ -60,31 +55,30 @@ def test_the_key_comes_from_the_environment_and_bad_keys_are_one_line(tmp_path):
 
 def test_signed_frames_are_served_unsigned_wrongly_signed_and_replayed_ones_refused(tmp_path):
     path = key_file(tmp_path, PASSPHRASE.encode())
-    with running("--signing-key-file", str(path), speedup=1) as sitl:
-        with client(sitl, KEY, link_id=1) as good, client(sitl, None) as plain, \
-                client(sitl, b"\x01" * 32, 2, False) as wrong:
-            hb = good.wait("HEARTBEAT", lambda m: m.get_srcSystem() == good.target)
-            assert hb.get_signed()  # outgoing frames are signed
-            assert good.set_param("SMC_LAMBDA", 2.0) == 2.0
-            ack = good.command(M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
-            assert ack.result == M.MAV_RESULT_ACCEPTED
+    with running("--signing-key-file", str(path), speedup=1) as sitl, client(sitl, KEY, link_id=1) as good, \
+            client(sitl, None) as plain, client(sitl, b"\x01" * 32, 2, False) as wrong:
+        hb = good.wait("HEARTBEAT", lambda m: m.get_srcSystem() == good.target)
+        assert hb.get_signed()  # outgoing frames are signed
+        assert good.set_param("SMC_LAMBDA", 2.0) == 2.0
+        ack = good.command(M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+        assert ack.result == M.MAV_RESULT_ACCEPTED
 
-            captured = M.MAVLink_param_set_message(good.target, 1, b"SMC_LAMBDA", 5.0, 9).pack(good.conn.mav)
-            good.conn.write(captured)
-            assert good.wait("PARAM_VALUE", lambda m: m.param_id == "SMC_LAMBDA").param_value == 5.0
-            assert good.set_param("SMC_LAMBDA", 3.0) == 3.0
+        captured = M.MAVLink_param_set_message(good.target, 1, b"SMC_LAMBDA", 5.0, 9).pack(good.conn.mav)
+        good.conn.write(captured)
+        assert good.wait("PARAM_VALUE", lambda m: m.param_id == "SMC_LAMBDA").param_value == 5.0
+        assert good.set_param("SMC_LAMBDA", 3.0) == 3.0
 
-            for refused in (plain, wrong):
-                refused.send(M.MAVLink_param_set_message(refused.target, 1, b"SMC_LAMBDA", 7.0, 9))
-                refused.send(M.MAVLink_command_long_message(refused.target, 1, M.MAV_CMD_COMPONENT_ARM_DISARM,
-                                                            0, 1, 0, 0, 0, 0, 0, 0))
-            with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as replay:  # from another address...
-                replay.sendto(captured, udp_address(sitl.ready["mavlink"]))
-            good.conn.write(captured)  # ...and on the original link
-            assert not [m for m in plain.collect(1.0, ["COMMAND_ACK"])]
-            assert read_param(good, "SMC_LAMBDA") == 3.0
-            hb = good.wait("HEARTBEAT", lambda m: m.get_srcSystem() == good.target)
-            assert not hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED
+        for refused in (plain, wrong):
+            refused.send(M.MAVLink_param_set_message(refused.target, 1, b"SMC_LAMBDA", 7.0, 9))
+            refused.send(M.MAVLink_command_long_message(refused.target, 1, M.MAV_CMD_COMPONENT_ARM_DISARM,
+                                                        0, 1, 0, 0, 0, 0, 0, 0))
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as replay:  # from another address...
+            replay.sendto(captured, udp_address(sitl.ready["mavlink"]))
+        good.conn.write(captured)  # ...and on the original link
+        assert not [m for m in plain.collect(1.0, ["COMMAND_ACK"])]
+        assert read_param(good, "SMC_LAMBDA") == 3.0
+        hb = good.wait("HEARTBEAT", lambda m: m.get_srcSystem() == good.target)
+        assert not hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED
     drops = exit_drops(sitl.output)
     assert drops.get("unsigned", 0) > 0 and drops.get("bad_signature", 0) >= 3, drops
 

@@ -19,10 +19,9 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.autopilot import Autopilot, FirmwareConfig
 from firmware_sim.depth_estimate import DepthSensorConfig
-from uvsitl import params_file
+from uvsitl import params_file, rx_drops, signing
 from uvsitl.config import Config
 from uvsitl.crash_hook import crash_after_s, wrap_tick
-from uvsitl import rx_drops, signing
 from uvsitl.exposure import exposure_warnings
 from uvsitl.faults import FaultInjector
 from uvsitl.mavlink_udp import Address, MavlinkUdp, format_endpoint
