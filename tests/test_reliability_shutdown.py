@@ -1,13 +1,20 @@
 """Nothing lost: signals at any moment, a loop crash, bad params files and restarts, on the real process."""
 
 import json
+import random
 import signal
 import time
 
 import pytest
 from pymavlink import mavutil
 
-from tests.reliability_rig import read_param
+from tests.reliability_rig import (
+    Flood,
+    hostile_datagrams,
+    read_param,
+    start_dive,
+    udp_address,
+)
 from tests.sitl_process import Gcs, SitlProcess, running
 from tests.sitl_process import mavlink2 as M
 from uvsitl.crash_hook import ENV
@@ -55,6 +62,24 @@ def test_signals_at_any_moment_exit_0_with_the_tlog_whole_and_params_saved(tmp_p
     assert tlog_is_complete(tlog)
     assert any(m.get_type() == "PARAM_SET" for m in tlog_messages(tlog))
     assert stored_params(params)["SMC_LAMBDA"] == 2.5
+
+
+def test_a_signal_in_the_middle_of_a_fuzzed_dive_leaves_a_whole_tlog(tmp_path):
+    tlog = tmp_path / "run.tlog"
+    sitl = SitlProcess(speedup=5, tlog=tlog).start()
+    try:
+        with Gcs(sitl) as gcs:
+            start_dive(gcs, 8.0)
+            flood = Flood(udp_address(sitl.ready["mavlink"]), hostile_datagrams(random.Random(3), 20_000), 8000)
+            flood.start()
+            gcs.wait("GLOBAL_POSITION_INT", lambda m: m.relative_alt < -1000, timeout=30)
+            sitl._proc.send_signal(signal.SIGTERM)
+            assert sitl._proc.wait(timeout=10) == 0, list(sitl.output)[-5:]
+            flood.stop()
+    finally:
+        sitl.stop()
+    assert tlog_is_complete(tlog)
+    assert any(m.get_type() == "SET_POSITION_TARGET_GLOBAL_INT" for m in tlog_messages(tlog))
 
 
 def test_a_crash_of_the_loop_is_logged_with_its_cause_and_exits_non_zero(tmp_path, monkeypatch):
