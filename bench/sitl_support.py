@@ -13,9 +13,9 @@ from collections.abc import Callable
 
 os.environ.setdefault("MAVLINK20", "1")
 
-from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2  # noqa: E402
 
+from gcs_tools.link import open_link  # noqa: E402
 from gcs_tools.sitl_process import SitlProcess  # noqa: E402
 
 GUIDED = 4
@@ -53,7 +53,7 @@ class Station:
     message received by another, stamped with time.monotonic() on arrival."""
 
     def __init__(self, url: str, heartbeat_s: float = 0.1) -> None:
-        self.conn = mavutil.mavlink_connection(url, source_system=255, source_component=190, dialect="ardupilotmega")
+        self.conn = open_link(url, 255, 190)
         self.inbox: queue.Queue = queue.Queue()
         self.counts: dict[str, int] = {}
         self._lock = threading.Lock()

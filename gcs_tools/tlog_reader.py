@@ -7,8 +7,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from firmware_sim.errors import UvsitlError
+from gcs_tools.link import open_log
 from gcs_tools.telemetry import TelemetrySeries
-from gcs_tools.vehicle import StatusText, is_vehicle_heartbeat, mavlink2, mavutil, mode_name
+from gcs_tools.vehicle import StatusText, is_vehicle_heartbeat, mavlink2, mode_name
 
 
 class TlogError(UvsitlError):
@@ -31,7 +32,7 @@ def read_tlog(path: str | Path) -> TlogContents:
     if not Path(path).is_file():
         raise TlogError(f"{path}: no such tlog file")
     try:
-        log = mavutil.mavlink_connection(str(path), dialect="ardupilotmega", notimestamps=False)
+        log = open_log(str(path))
     except (OSError, ValueError) as exc:
         raise TlogError(f"{path}: cannot open tlog: {exc}") from None
     out = TlogContents()

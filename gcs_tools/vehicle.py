@@ -9,19 +9,16 @@ keep its GCS failsafe quiet. Depth is positive down here; MAVLink's altitude (-d
 from __future__ import annotations
 
 import math
-import os
 import queue
 import threading
 import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
-os.environ.setdefault("MAVLINK20", "1")  # MISSION_ITEM_INT's mission_type and STATUSTEXT chunks need MAVLink 2
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from pymavlink import mavutil  # noqa: E402
-from pymavlink.dialects.v20 import ardupilotmega as mavlink2  # noqa: E402
-
-from firmware_sim.errors import UvsitlError  # noqa: E402
+from firmware_sim.errors import UvsitlError
+from gcs_tools.link import open_link
 
 DEFAULT_URL = "udpout:127.0.0.1:14551"
 FORCE_ARM_MAGIC = 21196
@@ -167,8 +164,7 @@ class Vehicle:
         self.listeners: list[Callable[[object], None]] = []
         self.time_s: float | None = None
         try:
-            self.conn = mavutil.mavlink_connection(url, source_system=source_system,
-                                                   source_component=source_component, dialect="ardupilotmega")
+            self.conn = open_link(url, source_system, source_component)
         except (OSError, ValueError) as exc:
             raise VehicleError(f"cannot open {url}", str(exc)) from None
         self._send_lock = threading.Lock()

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from firmware_sim.planner import plan
+from gcs_tools.link import open_link
 from tests.sitl_process import GUIDED, Gcs, mavutil, running
 from tests.sitl_process import mavlink2 as M
 from uvsitl.config import load_config
@@ -33,9 +34,8 @@ MEASURER_SYSID = 255  # SYSID_MYGCS: its heartbeats hold off the GCS failsafe; t
 def loopback_connection(url: str, sysid: int) -> mavutil.mavfile:
     """A pymavlink udpout connection to the vehicle whose socket is bound to 127.0.0.1 (not 0.0.0.0) and
     has a large receive buffer, made before anything is sent."""
-    conn = mavutil.mavlink_connection(url, source_system=sysid, source_component=190, dialect="ardupilotmega")
+    conn = open_link(url, sysid, 190)
     conn.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER_BYTES)
-    conn.port.bind(("127.0.0.1", 0))
     return conn
 
 

@@ -17,6 +17,7 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2  # noqa: E402
 
+from gcs_tools.link import open_link  # noqa: E402
 from gcs_tools.sitl_process import SitlProcess, mavlink_client_url  # noqa: E402
 
 GUIDED, ALT_HOLD, AUTO, SURFACE, MANUAL, STABILIZE = 4, 2, 3, 9, 19, 0
@@ -45,8 +46,7 @@ class Gcs:
             self.conn = sitl_or_url
         else:
             url = sitl_or_url if isinstance(sitl_or_url, str) else sitl_or_url.mavlink_url
-            self.conn = mavutil.mavlink_connection(url, source_system=sysid, source_component=190,
-                                                   dialect="ardupilotmega")
+            self.conn = open_link(url, sysid, 190)
         self.lock = threading.Lock()
         self.texts: list[str] = []
         self.heartbeat_s = heartbeat_s

@@ -1,0 +1,37 @@
+"""Opening MAVLink connections and logs with pymavlink (MAVLink 2), without listening wider than needed."""
+
+from __future__ import annotations
+
+import ipaddress
+import os
+import socket
+
+os.environ.setdefault("MAVLINK20", "1")  # MISSION_ITEM_INT's mission_type and STATUSTEXT chunks need MAVLink 2
+
+from pymavlink import mavutil  # noqa: E402
+
+
+def _is_loopback(host: str) -> bool:
+    try:
+        return ipaddress.ip_address(socket.gethostbyname(host)).is_loopback
+    except (OSError, ValueError):
+        return False
+
+
+def open_link(url: str, source_system: int, source_component: int) -> mavutil.mavfile:
+    """A pymavlink connection (ardupilotmega dialect) to url.
+
+    A `udpout:` socket is bound by the kernel to 0.0.0.0 on its first send, so it would accept datagrams
+    from any host; towards a loopback vehicle it is bound to 127.0.0.1 first, before anything is sent.
+    """
+    conn = mavutil.mavlink_connection(url, source_system=source_system, source_component=source_component,
+                                      dialect="ardupilotmega")
+    kind, _, rest = url.partition(":")
+    if kind == "udpout" and _is_loopback(rest.rpartition(":")[0]):
+        conn.port.bind(("127.0.0.1", 0))
+    return conn
+
+
+def open_log(path: str) -> mavutil.mavfile:
+    """A tlog (uvsitl run --tlog, MAVProxy, QGroundControl) opened for reading, with its timestamps."""
+    return mavutil.mavlink_connection(path, dialect="ardupilotmega", notimestamps=False)
