@@ -1,5 +1,6 @@
 """Nothing lost: signals at any moment, a loop crash, bad params files and restarts, on the real process."""
 
+import importlib
 import json
 import random
 import signal
@@ -17,6 +18,7 @@ from tests.reliability_rig import (
 )
 from tests.sitl_process import Gcs, SitlProcess, running
 from tests.sitl_process import mavlink2 as M
+from uvsitl.cli import main
 from uvsitl.crash_hook import ENV
 
 
@@ -147,3 +149,14 @@ def test_a_restart_with_the_same_params_file_and_instance_has_the_same_parameter
         after = param_table(gcs), mission_items(gcs)
     assert after == before
     assert before[0]["SMC_LAMBDA"] == 3.5 and len(before[1]) == 3
+
+
+def test_a_ctrl_c_while_the_subcommands_load_ends_quietly(monkeypatch, capsys):
+    """Before the vehicle exists nothing can be lost: a Ctrl-C while the CLI imports its subcommands
+    (~0.5 s, before `uvsitl run` has its handlers) is exit 130 without a traceback."""
+    def interrupted(name):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(importlib, "import_module", interrupted)
+    assert main(["run"]) == 130
+    assert "Traceback" not in capsys.readouterr().err

@@ -45,10 +45,10 @@ def run_cli(argv: Sequence[str] | None, prog: str, commands: dict[str, str], wit
     Project errors (UvsitlError) become one line on stderr and exit code 2; Ctrl-C exits 130; a
     closed stdout (`uvsitl plan --json | head`) ends quietly, as Unix filters do.
     """
-    from uvsitl.config import load_config
+    try:  # a Ctrl-C while the subcommands are imported (~0.5 s) ends quietly too
+        from uvsitl.config import load_config
 
-    args = build_parser(prog, commands, with_config, description).parse_args(argv)
-    try:
+        args = build_parser(prog, commands, with_config, description).parse_args(argv)
         config = load_config(args.config, args.overrides) if with_config else None
         return int(args._module.run(args, config) or 0)
     except UvsitlError as exc:
