@@ -1,8 +1,10 @@
 """MAVLink over UDP: one socket that answers every peer and streams to configured targets.
 
 Each peer address is a link (a small int id the firmware uses to reply to that ground station) with
-its own pymavlink parser, so one station's garbage never corrupts another's frames. Out targets are
-links from the start; a station that listens on a target and talks back from it stays on that link.
+its own pymavlink parser, so one station's garbage never corrupts another's frames; an address becomes
+a link with its first well-formed frame, so garbage from ever-new addresses takes no station's place.
+Out targets are links from the start; a station that listens on a target and talks back from it stays
+on that link.
 One pymavlink encoder (srcSystem = sysid, srcComponent = MAV_COMP_ID_AUTOPILOT1) packs every frame.
 The socket is non-blocking and polled from the fixed-rate loop; nothing here raises on bad input.
 """
@@ -20,7 +22,7 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.errors import UvsitlError
-from uvsitl.rx_drops import classify
+from uvsitl.rx_drops import WELL_FORMED, classify
 
 Address = tuple[str, int]
 RECEIVE_BUFFER_BYTES = 4 << 20  # asked of the kernel (capped at net.core.rmem_max) so bursts wait instead of dropping
@@ -115,6 +117,7 @@ class MavlinkUdp:
         self._by_address: dict[Address, Link] = {}
         self._targets = len(outs)
         self._next_id = 0
+        self._stranger = _new_parser(signing)  # decodes datagrams from addresses that are not links (yet)
         self.rx_frames = 0  # decoded frames received, all links
         self.dropped: Counter[str] = Counter()  # frames dropped, by uvsitl.rx_drops reason (the SITL adds its own)
         self.tx_frames = 0  # datagrams sent
@@ -130,7 +133,7 @@ class MavlinkUdp:
         return link
 
     def _peer(self, address: Address, now_s: float) -> Link:
-        """The link of a sender's address, made on first contact (forgetting the longest-silent peer if full)."""
+        """The link of a sender's address, made on first admitted contact (forgetting the longest-silent peer if full)."""
         link = self._by_address.get(address)
         if link is None:
             peers = [lk for lk in self.links.values() if lk.link_id >= self._targets]
@@ -160,27 +163,47 @@ class MavlinkUdp:
             except OSError:
                 self.os_errors += 1
                 continue
-            link = self._peer(address[:2], now_s)
-            self._decode(link, data, out)
+            link = self._by_address.get(address[:2])
+            if link is None:
+                self._admit(address[:2], data, now_s, out)
+            else:
+                link.last_rx_s = now_s
+                self._decode(link.parser, link.link_id, data, out)
         return out
 
-    def _decode(self, link: Link, data: bytes, out: list[Received]) -> None:
-        parser = link.parser
+    def _admit(self, address: Address, data: bytes, now_s: float, out: list[Received]) -> None:
+        """A new address becomes a link only with a well-formed MAVLink frame, so garbage from ever-new
+        addresses (a fuzzer, spoofed sources) never pushes a ground station out of max_peers."""
+        fresh: list[Received] = []
+        if self._decode(self._stranger, -1, data, fresh):
+            link = self._peer(address, now_s)
+            for rx in fresh:
+                rx.link = link.link_id
+            out.extend(fresh)
+
+    def _decode(self, parser: mavlink2.MAVLink, link_id: int, data: bytes, out: list[Received]) -> bool:
+        """Decode one datagram into out, counting what is dropped; True when it held a well-formed frame
+        (one with a right CRC, even if refused for its signature)."""
+        well_formed = False
         try:
             msgs = parser.parse_buffer(data) or []
         except Exception:  # noqa: BLE001 - pymavlink raises assorted errors on hostile frames
             msgs = [mavlink2.MAVLink_bad_data(data, "undecodable")]
         for msg in msgs:
             if isinstance(msg, mavlink2.MAVLink_bad_data):
-                self.dropped[classify(msg)] += 1
-            elif isinstance(msg, mavlink2.MAVLink_unknown):
+                reason = classify(msg)
+                self.dropped[reason] += 1
+                well_formed = well_formed or reason in WELL_FORMED
+            elif isinstance(msg, mavlink2.MAVLink_unknown):  # pymavlink cannot check its CRC: not evidence
                 self.dropped["unknown_id"] += 1
             else:
                 self.rx_frames += 1
-                out.append(Received(msg, link.link_id, bytes(msg.get_msgbuf())))
+                out.append(Received(msg, link_id, bytes(msg.get_msgbuf())))
+                well_formed = True
         if parser.buf_len():
             self.dropped["truncated"] += 1
             _reset_parser(parser)
+        return well_formed
 
     @property
     def rx_bad(self) -> int:

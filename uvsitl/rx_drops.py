@@ -19,6 +19,7 @@ REASONS = ("framing", "length", "crc", "truncated", "unknown_id", "unsigned", "b
            "wrong_target", "refused")
 _SHORT = {"framing": "pfx", "length": "len", "crc": "crc", "truncated": "trunc", "unknown_id": "id",
           "unsigned": "unsig", "bad_signature": "badsig", "wrong_target": "tgt", "refused": "ref"}
+WELL_FORMED = frozenset({"unsigned", "bad_signature"})  # right framing and CRC: a real MAVLink sender
 STATUSTEXT_LEN = 50
 NAMED_VALUE = b"RX_DROP"
 
