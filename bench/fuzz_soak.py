@@ -19,6 +19,7 @@ from tests.reliability_rig import (
     Flood,
     arrival_s,
     exit_drops,
+    goal,
     hostile_datagrams,
     start_dive,
     udp_address,
@@ -48,8 +49,7 @@ def main() -> None:
         while time.monotonic() - began < a.seconds:
             target = DEPTHS_M[leg % 2]
             if leg:
-                t0 = gcs.wait("GLOBAL_POSITION_INT").time_boot_ms / 1000.0
-                gcs.goto_depth(target)
+                t0 = goal(gcs, target)
             planned = plan(z, 0.0, target, config.vehicle(), config.thrust(), config.planner()).t_end
             arrived, _ = arrival_s(gcs, target, timeout_s=120)
             errors_s.append(arrived - t0 - planned)

@@ -123,7 +123,19 @@ def start_dive(gcs: Gcs, depth_m: float, position_hz: float = 50.0) -> float:
     assert ack.result == M.MAV_RESULT_ACCEPTED
     gcs.arm()
     gcs.set_mode(GUIDED)
-    t0 = gcs.wait("GLOBAL_POSITION_INT").time_boot_ms / 1000.0
+    return goal(gcs, depth_m)
+
+
+def sim_now_s(gcs: Gcs, drain_s: float = 0.1) -> float:
+    """The vehicle's simulated time (s) now: the newest GLOBAL_POSITION_INT after draining what was queued
+    for drain_s (an older, queued one would make the dive look longer than it was)."""
+    queued = gcs.collect(drain_s, ["GLOBAL_POSITION_INT"])
+    return (queued[-1] if queued else gcs.wait("GLOBAL_POSITION_INT")).time_boot_ms / 1000.0
+
+
+def goal(gcs: Gcs, depth_m: float) -> float:
+    """Send a GUIDED depth goal; returns the simulated time (s) just before it."""
+    t0 = sim_now_s(gcs)
     gcs.goto_depth(depth_m)
     return t0
 
