@@ -17,9 +17,8 @@ from bench.sitl_support import parse_summary
 from firmware_sim.planner import plan
 from tests.reliability_rig import (
     Flood,
-    arrival_s,
     exit_drops,
-    goal,
+    fly,
     hostile_datagrams,
     start_dive,
     udp_address,
@@ -43,16 +42,15 @@ def main() -> None:
     errors_s, answered, asked, z = [], 0, 0, 0.0
     with running(speedup=a.speedup) as sitl, Gcs(sitl) as gcs:
         flood = Flood(udp_address(sitl.ready["mavlink"]), datagrams, max(a.rate, 1.0))
-        t0 = start_dive(gcs, DEPTHS_M[0])
+        start_dive(gcs, DEPTHS_M[0])
         flood.start()
         began, leg = time.monotonic(), 0
         while time.monotonic() - began < a.seconds:
             target = DEPTHS_M[leg % 2]
             if leg:
-                t0 = goal(gcs, target)
+                gcs.goto_depth(target)
             planned = plan(z, 0.0, target, config.vehicle(), config.thrust(), config.planner()).t_end
-            arrived, _ = arrival_s(gcs, target, timeout_s=120)
-            errors_s.append(arrived - t0 - planned)
+            errors_s.append(fly(gcs, target, timeout_s=120).duration_s - planned)
             gcs.collect(2.0 / a.speedup)  # settle before the next leg
             z, leg = target, leg + 1
             asked += 1
@@ -68,7 +66,8 @@ def main() -> None:
     print(f"fuzz: {sent} datagrams in {wall:.1f} s wall ({sent / wall:.0f}/s), speedup {a.speedup:g}, seed {a.seed}")
     print(f"dropped by the vehicle: {sum(drops.values())} frames: "
           + " ".join(f"{k}={v}" for k, v in drops.items()))
-    print(f"dives: {len(errors_s)}, arrival minus plan (s): max |e| {max(map(abs, errors_s)):.3f}, "
+    print(f"dives: {len(errors_s)}, duration (moved 5 mm -> within 2 cm, simulated) minus plan (s): "
+          f"max |e| {max(map(abs, errors_s)):.3f}, "
           f"all: {' '.join(f'{e:+.3f}' for e in errors_s)}")
     print(f"commands of the real client answered: {answered} of {asked} (1 s timeout, no resend)")
     print("loop: " + ", ".join(f"{k} {v:g}" for k, v in loop.items()))

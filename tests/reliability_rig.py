@@ -9,6 +9,7 @@ import re
 import socket
 import threading
 import time
+from dataclasses import dataclass
 
 from tests.sitl_process import GUIDED, Gcs
 from tests.sitl_process import mavlink2 as M
@@ -116,39 +117,43 @@ def udp_address(endpoint: str) -> tuple[str, int]:
     return host, int(port)
 
 
-def start_dive(gcs: Gcs, depth_m: float, position_hz: float = 50.0) -> float:
-    """Arm, GUIDED, fast GLOBAL_POSITION_INT, then the depth goal; returns the simulated time (s) just before it."""
+def start_dive(gcs: Gcs, depth_m: float, position_hz: float = 50.0) -> None:
+    """Arm, GUIDED, fast GLOBAL_POSITION_INT, then the depth goal."""
     gcs.patient()
     ack = gcs.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 1e6 / position_hz)
     assert ack.result == M.MAV_RESULT_ACCEPTED
     gcs.arm()
     gcs.set_mode(GUIDED)
-    return goal(gcs, depth_m)
-
-
-def sim_now_s(gcs: Gcs, drain_s: float = 0.1) -> float:
-    """The vehicle's simulated time (s) now: the newest GLOBAL_POSITION_INT after draining what was queued
-    for drain_s (an older, queued one would make the dive look longer than it was)."""
-    queued = gcs.collect(drain_s, ["GLOBAL_POSITION_INT"])
-    return (queued[-1] if queued else gcs.wait("GLOBAL_POSITION_INT")).time_boot_ms / 1000.0
-
-
-def goal(gcs: Gcs, depth_m: float) -> float:
-    """Send a GUIDED depth goal; returns the simulated time (s) just before it."""
-    t0 = sim_now_s(gcs)
     gcs.goto_depth(depth_m)
-    return t0
 
 
-def arrival_s(gcs: Gcs, depth_m: float, timeout_s: float, within_m: float = 0.02) -> tuple[float, float]:
-    """(simulated time of arrival within within_m of depth_m, largest depth seen on the way) from GLOBAL_POSITION_INT."""
-    deadline, deepest = time.monotonic() + timeout_s, 0.0
+@dataclass(frozen=True)
+class Dive:
+    """One dive in the vehicle's simulated time (s), from GLOBAL_POSITION_INT: when the depth first moved 5 mm
+    from where it was, when it came within 2 cm of the goal, and the deepest point on the way (m). Timed by
+    the vehicle's own clock, so neither the goal's nor the reports' queueing on a busy link shows in it."""
+
+    departed_s: float
+    arrived_s: float
+    deepest_m: float
+
+    @property
+    def duration_s(self) -> float:
+        return self.arrived_s - self.departed_s
+
+
+def fly(gcs: Gcs, depth_m: float, timeout_s: float, moved_m: float = 0.005, within_m: float = 0.02) -> Dive:
+    """Follow the dive to depth_m (goal already sent) until it arrives; AssertionError after timeout_s (wall)."""
+    deadline, start, departed, deepest = time.monotonic() + timeout_s, None, None, 0.0
     while time.monotonic() < deadline:
         m = gcs.wait("GLOBAL_POSITION_INT", timeout=timeout_s)
-        depth = -m.relative_alt / 1000.0
+        depth, t = -m.relative_alt / 1000.0, m.time_boot_ms / 1000.0
+        start = depth if start is None else start
         deepest = max(deepest, depth)
-        if abs(depth - depth_m) < within_m:
-            return m.time_boot_ms / 1000.0, deepest
+        if departed is None and abs(depth - start) > moved_m:
+            departed = t
+        if departed is not None and abs(depth - depth_m) < within_m:
+            return Dive(departed, t, deepest)
     raise AssertionError(f"no arrival at {depth_m} m within {timeout_s} s")
 
 

@@ -10,8 +10,8 @@ import random
 from firmware_sim.planner import plan
 from tests.reliability_rig import (
     Flood,
-    arrival_s,
     exit_drops,
+    fly,
     hostile_datagrams,
     read_param,
     start_dive,
@@ -30,17 +30,17 @@ def test_fuzz_during_a_dive_changes_nothing_and_is_counted_by_reason(config):
         lam = read_param(gcs, "SMC_LAMBDA")
         flood = Flood(udp_address(sitl.ready["mavlink"]),
                       hostile_datagrams(random.Random(11), 24_000, gcs.target), rate_hz=8000)
-        t0 = start_dive(gcs, DEPTH_M)
+        start_dive(gcs, DEPTH_M)
         flood.start()
         for _ in range(3):  # a real client is answered while the fuzz runs
             ack = gcs.command(M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, timeout=2.0, attempts=5)
             assert ack.result == M.MAV_RESULT_ACCEPTED
             gcs.wait("AUTOPILOT_VERSION")
-        arrived_s, deepest = arrival_s(gcs, DEPTH_M, timeout_s=60)
+        dive = fly(gcs, DEPTH_M, timeout_s=60)
         flood.join(30)
         assert flood.sent > 20_000
-        assert abs((arrived_s - t0) - planned_s) < 1.0, (arrived_s - t0, planned_s)
-        assert deepest < DEPTH_M + 0.1
+        assert abs(dive.duration_s - planned_s) < 1.0, (dive, planned_s)
+        assert dive.deepest_m < DEPTH_M + 0.1
         hb = gcs.wait("HEARTBEAT", lambda m: m.get_srcSystem() == gcs.target)
         assert hb.custom_mode == GUIDED and hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED
         assert read_param(gcs, "SMC_LAMBDA") == lam
