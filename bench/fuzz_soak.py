@@ -39,7 +39,7 @@ def main() -> None:
     a = ap.parse_args()
     config = load_config()
     datagrams = hostile_datagrams(random.Random(a.seed), int(a.seconds * a.rate))
-    errors_s, answered, asked, z = [], 0, 0, 0.0
+    errors_s, latencies_ms, asked, z = [], [], 0, 0.0
     with running(speedup=a.speedup) as sitl, Gcs(sitl) as gcs:
         flood = Flood(udp_address(sitl.ready["mavlink"]), datagrams, max(a.rate, 1.0))
         start_dive(gcs, DEPTHS_M[0])
@@ -54,9 +54,10 @@ def main() -> None:
             gcs.collect(2.0 / a.speedup)  # settle before the next leg
             z, leg = target, leg + 1
             asked += 1
+            sent_at = time.monotonic()
             try:
                 gcs.command(M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, timeout=1.0)
-                answered += 1
+                latencies_ms.append((time.monotonic() - sent_at) * 1e3)
             except AssertionError:
                 pass
         flood.stop()
@@ -69,7 +70,8 @@ def main() -> None:
     print(f"dives: {len(errors_s)}, duration (moved 5 mm -> within 2 cm, simulated) minus plan (s): "
           f"max |e| {max(map(abs, errors_s)):.3f}, "
           f"all: {' '.join(f'{e:+.3f}' for e in errors_s)}")
-    print(f"commands of the real client answered: {answered} of {asked} (1 s timeout, no resend)")
+    print(f"commands of the real client answered: {len(latencies_ms)} of {asked} (1 s timeout, no resend), "
+          f"COMMAND_ACK after max {max(latencies_ms, default=float('nan')):.1f} ms (wall)")
     print("loop: " + ", ".join(f"{k} {v:g}" for k, v in loop.items()))
 
 
