@@ -1,6 +1,6 @@
 """Zenoh telemetry on loopback: publish-to-receive latency and the cost on the loop thread, with raw baselines.
 
-Run: .venv/bin/python bench/zenoh_latency.py [--samples N] [--json]
+Run: .venv/bin/python -m bench.zenoh_latency [--samples N] [--json]   (or python -m bench zenoh_latency)
 
 - latency: ZenohTelemetry.publish_telemetry() -> subscriber callback (through the bounded queue and the
   publisher thread), against a raw zenoh Publisher.put() -> callback of the same JSON, and a raw get()
@@ -20,12 +20,17 @@ import subprocess
 import sys
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import zenoh
 
+from bench.common import Figure, Result
 from uvsitl.config import load_config
 from uvsitl.zenoh_telemetry import ZenohTelemetry, resolve_settings
+
+
+BENCH_SAMPLES = 500  # per latency figure in `python -m bench` (about 15 s)
 
 
 def snapshot(t: float) -> dict:
@@ -119,16 +124,39 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--json", action="store_true", help="print the figures as one JSON object")
     p.add_argument("--subscriber", metavar="ENDPOINT", help=argparse.SUPPRESS)
     args = p.parse_args(argv)
-    n, period_s = args.samples, args.period_ms / 1e3
     if args.subscriber:
-        return subscriber(args.subscriber, min(n, 500))
+        return subscriber(args.subscriber, min(args.samples, 500))
+    results = measure(args.samples, args.period_ms)
+    if args.json:
+        print(json.dumps(results))
+        return 0
+    n, cost = args.samples, results["caller_cost_us"]
+    print(f"zenoh on loopback, publisher and subscriber in two processes, {n} samples, "
+          f"one every {args.period_ms:g} ms")
+    print(pct_line("publish_telemetry -> subscriber", results["latency_publish_telemetry"]))
+    print(pct_line("raw Publisher.put -> subscriber", results["latency_raw_put_baseline"], "baseline"))
+    print(pct_line("raw get() round trip to /state", results["get_round_trip_state"], "baseline"))
+    print(f"caller-thread time of one call, one call every {args.period_ms:g} ms (as the loop calls it)")
+    print(pct_line("publish_telemetry, due", cost["paced_publish_telemetry_due"]))
+    print(pct_line("json.dumps + put on the caller", cost["paced_json_and_put_on_caller_thread"], "baseline"))
+    print(f"caller-thread mean time per call, {n} calls back to back")
+    print(f"  publish_telemetry, due            {cost['burst_publish_telemetry_due']:8.2f} us")
+    print(f"  publish_telemetry, rate-limited   {cost['burst_publish_telemetry_rate_limited']:8.2f} us")
+    print(f"  json.dumps + put on the caller    {cost['burst_json_and_put_on_caller_thread']:8.2f} us   (baseline)")
+    print(f"  (building the snapshot dict       {cost['burst_building_the_snapshot_dict']:8.2f} us, included above)")
+    print(f"  dropped (queue full): {results['dropped']}")
+    return 0
 
+
+def measure(n: int, period_ms: float) -> dict:
+    """Latencies and caller-thread costs of n samples, one every period_ms (wall), with their baselines."""
+    period_s = period_ms / 1e3
     rate_hz = 1000.0  # every sample due: one per millisecond of simulated time
     period = 1.0 / rate_hz
     config = load_config(None, ["zenoh.listen=[tcp/127.0.0.1:0]", f"zenoh.rate_hz={rate_hz}"])
     vehicle = ZenohTelemetry(resolve_settings(config, None, 0, 1))
-    child = subprocess.Popen([sys.executable, __file__, "--subscriber", vehicle.endpoints()[0], "--samples", str(n)],
-                             stdout=subprocess.PIPE, text=True)
+    child = subprocess.Popen([sys.executable, "-m", "bench.zenoh_latency", "--subscriber", vehicle.endpoints()[0],
+                              "--samples", str(n)], stdout=subprocess.PIPE, text=True, cwd=Path(__file__).parents[1])
     try:
         assert child.stdout.readline().strip() == "ready"
         raw = vehicle._session.declare_publisher("bench/raw", encoding=zenoh.Encoding.APPLICATION_JSON)
@@ -173,28 +201,28 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         child.wait(60)
         vehicle.close()
-    results = {"samples": n, "period_ms": args.period_ms,
-               "latency_publish_telemetry": figures.get("uvsitl/1/telemetry"),
-               "latency_raw_put_baseline": figures.get("bench/raw"),
-               "get_round_trip_state": figures["get"], "caller_cost_us": cost, "dropped": vehicle.dropped}
-    if args.json:
-        print(json.dumps(results))
-        return 0
-    print(f"zenoh on loopback, publisher and subscriber in two processes, {n} samples, "
-          f"one every {args.period_ms:g} ms")
-    print(pct_line("publish_telemetry -> subscriber", results["latency_publish_telemetry"]))
-    print(pct_line("raw Publisher.put -> subscriber", results["latency_raw_put_baseline"], "baseline"))
-    print(pct_line("raw get() round trip to /state", results["get_round_trip_state"], "baseline"))
-    print(f"caller-thread time of one call, one call every {args.period_ms:g} ms (as the loop calls it)")
-    print(pct_line("publish_telemetry, due", cost["paced_publish_telemetry_due"]))
-    print(pct_line("json.dumps + put on the caller", cost["paced_json_and_put_on_caller_thread"], "baseline"))
-    print(f"caller-thread mean time per call, {n} calls back to back")
-    print(f"  publish_telemetry, due            {cost['burst_publish_telemetry_due']:8.2f} us")
-    print(f"  publish_telemetry, rate-limited   {cost['burst_publish_telemetry_rate_limited']:8.2f} us")
-    print(f"  json.dumps + put on the caller    {cost['burst_json_and_put_on_caller_thread']:8.2f} us   (baseline)")
-    print(f"  (building the snapshot dict       {cost['burst_building_the_snapshot_dict']:8.2f} us, included above)")
-    print(f"  dropped (queue full): {results['dropped']}")
-    return 0
+    return {"samples": n, "period_ms": period_ms,
+            "latency_publish_telemetry": figures.get("uvsitl/1/telemetry"),
+            "latency_raw_put_baseline": figures.get("bench/raw"),
+            "get_round_trip_state": figures["get"], "caller_cost_us": cost, "dropped": vehicle.dropped}
+
+
+def run() -> Result:
+    """The figures for `python -m bench`: latency p50/p99 against a raw put, loop-thread cost against json+put."""
+    began = time.perf_counter()
+    r = measure(BENCH_SAMPLES, 10.0)
+    lat, raw = r["latency_publish_telemetry"], r["latency_raw_put_baseline"]
+    cost = r["caller_cost_us"]
+    due, caller = cost["paced_publish_telemetry_due"], cost["paced_json_and_put_on_caller_thread"]
+    figures = [
+        Figure("publish_telemetry -> subscriber p50", lat["p50_us"], "us", f"raw put p50 {raw['p50_us']:.0f} us",
+               "report", None),
+        Figure("publish_telemetry -> subscriber p99", lat["p99_us"], "us", f"raw put p99 {raw['p99_us']:.0f} us",
+               "report", None),
+        Figure("loop-thread cost of publish_telemetry p50", due["p50_us"], "us",
+               f"json.dumps + put on the loop p50 {caller['p50_us']:.0f} us", "< baseline", due["p50_us"] < caller["p50_us"]),
+    ]
+    return Result("zenoh_latency", figures, details=r, elapsed_s=time.perf_counter() - began)
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """The fixed-rate loop of `uvsitl run` with Zenoh off, on, and on with a subscriber: rate and CPU, same run.
 
-Run: .venv/bin/python bench/zenoh_loop_rate.py [--rounds R] [--duration S] [--json]
+Run: .venv/bin/python -m bench.zenoh_loop_rate [--rounds R] [--duration S] [--json]
 
 Each round runs every variant once, interleaved so a busy machine hurts them alike; the figures are the
 medians over rounds. Two workloads:
@@ -22,9 +22,11 @@ import statistics
 import subprocess
 import sys
 import threading
+import time
 
 import zenoh
 
+from bench.common import Figure, Result
 from uvsitl.config import load_config
 
 FACTOR = re.compile(r"real-time factor ([0-9.]+)x")
@@ -91,6 +93,42 @@ def medians(runs: list[dict], startup_cpu_s: float, duration_s: float) -> dict:
     return out
 
 
+VARIANTS = ("off", "on", "on+subscriber", "on+subscriber+mirror")
+
+
+def measure(rounds: int, duration_s: float, realtime_duration_s: float) -> dict:
+    """Medians over interleaved rounds of every variant at --speedup max and at --speedup 1."""
+    ap_hz = load_config()["sitl"]["autopilot_hz"]
+    fast: dict[str, list[dict]] = {v: [] for v in VARIANTS}
+    real: dict[str, list[dict]] = {v: [] for v in VARIANTS}
+    startup: dict[str, list[float]] = {"off": [], "on": []}
+    for _ in range(rounds):
+        for v in startup:
+            startup[v].append(run_sitl(v, "max", 0.0)["cpu_s"])
+        for v in VARIANTS:
+            fast[v].append(run_sitl(v, "max", duration_s))
+            real[v].append(run_sitl(v, "1", realtime_duration_s))
+    start_cpu = {v: statistics.median(startup["off" if v == "off" else "on"]) for v in VARIANTS}
+    return {"rounds": rounds, "load_average": os.getloadavg(), "autopilot_hz": ap_hz,
+            "startup_cpu_s": {v: statistics.median(c) for v, c in startup.items()},
+            "speedup_max": {v: medians(r, start_cpu[v], duration_s) for v, r in fast.items()},
+            "speedup_1": {v: medians(r, start_cpu[v], realtime_duration_s) for v, r in real.items()}}
+
+
+def run() -> Result:
+    """The figures for `python -m bench`: CPU per simulated second with Zenoh on (and a subscriber) against off."""
+    began = time.perf_counter()
+    r = measure(1, 120.0, 4.0)
+    fast = r["speedup_max"]
+    off = fast["off"]["cpu_s_per_sim_s"] * 1e3
+    figures = [Figure(f"loop CPU per simulated s, zenoh {v}", fast[v]["cpu_s_per_sim_s"] * 1e3, "ms",
+                      f"zenoh off {off:.2f} ms", "report", None) for v in VARIANTS[1:]]
+    figures.append(Figure("real-time factor at --speedup max, zenoh on+subscriber / off",
+                          fast["on+subscriber"]["real_time_factor"] / fast["off"]["real_time_factor"], "x",
+                          f"zenoh off {fast['off']['real_time_factor']:.0f}x", "report", None))
+    return Result("zenoh_loop_rate", figures, details=r, elapsed_s=time.perf_counter() - began)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--rounds", type=int, default=3)
@@ -98,22 +136,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--realtime-duration", type=float, default=10.0, help="simulated seconds at speedup 1 (default 10)")
     p.add_argument("--json", action="store_true")
     args = p.parse_args(argv)
-    variants = ("off", "on", "on+subscriber", "on+subscriber+mirror")
-    ap_hz = load_config()["sitl"]["autopilot_hz"]
-    fast: dict[str, list[dict]] = {v: [] for v in variants}
-    real: dict[str, list[dict]] = {v: [] for v in variants}
-    startup: dict[str, list[float]] = {"off": [], "on": []}
-    for _ in range(args.rounds):
-        for v in startup:
-            startup[v].append(run_sitl(v, "max", 0.0)["cpu_s"])
-        for v in variants:
-            fast[v].append(run_sitl(v, "max", args.duration))
-            real[v].append(run_sitl(v, "1", args.realtime_duration))
-    start_cpu = {v: statistics.median(startup["off" if v == "off" else "on"]) for v in variants}
-    results = {"rounds": args.rounds, "load_average": os.getloadavg(), "autopilot_hz": ap_hz,
-               "startup_cpu_s": {v: statistics.median(c) for v, c in startup.items()},
-               "speedup_max": {v: medians(r, start_cpu[v], args.duration) for v, r in fast.items()},
-               "speedup_1": {v: medians(r, start_cpu[v], args.realtime_duration) for v, r in real.items()}}
+    results = measure(args.rounds, args.duration, args.realtime_duration)
+    ap_hz = results["autopilot_hz"]
     if args.json:
         print(json.dumps(results))
         return 0
