@@ -36,6 +36,7 @@ MAGIC_FORCE_ARM_DISARM = 21196
 FAILSAFE_PERIOD_S = 0.1          # ArduSub checks its failsafes in its 10 Hz loop
 SAME_GOAL_M = 1e-3               # a goal this close to the current one is the same goal
 STATUSTEXT_LEN = 50
+REFUSALS_SHOWN_PER_S = 5         # refusal texts per simulated second; a flood of bad requests cannot drown the links
 FLIGHT_SW_VERSION = (4 << 24) | (5 << 16) | (0 << 8) | mavlink2.FIRMWARE_VERSION_TYPE_OFFICIAL
 CAPABILITIES = (mavlink2.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_INT
                 | mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
@@ -137,6 +138,8 @@ class Autopilot:
         self.params = ParamTable(param_specs(config))
         self._outgoing: list[tuple[object, int | None]] = []
         self._events: list[dict] = []
+        self._refusal_second = -1       # the simulated second the refusal count is for
+        self._refusals_this_second = 0
         self.state = VehicleState(thrusters=config.power.thrusters)
         self._time_s = 0.0
         for problem in self.params.restore(stored_params or {}):
@@ -169,6 +172,7 @@ class Autopilot:
             self.battery.drain(st.thrust_n, t - self._last_tick_s, self.params.values["BATT_CAPACITY"])
         self._last_tick_s = t
         self._time_s = t
+        self._roll_refusal_second()
         est = self.estimator
         v = reading.velocity_mps
         healthy = reading.depth_healthy and math.isfinite(reading.pressure_pa) and (v is None or math.isfinite(v))
@@ -272,7 +276,21 @@ class Autopilot:
         self._events.append({"type": kind, "time_s": self._time_s, "text": text, "severity": severity, **fields})
 
     def _refuse(self, text: str, **fields) -> None:
-        self._announce("refusal", text, "WARNING", **fields)
+        """Announce a refusal; past REFUSALS_SHOWN_PER_S in one simulated second they are only counted."""
+        self._roll_refusal_second()
+        self._refusals_this_second += 1
+        if self._refusals_this_second <= REFUSALS_SHOWN_PER_S:
+            self._announce("refusal", text, "WARNING", **fields)
+
+    def _roll_refusal_second(self) -> None:
+        """On a new simulated second, say how many refusals of the last one were not shown."""
+        second = math.floor(self._time_s)
+        if second == self._refusal_second:
+            return
+        hidden = self._refusals_this_second - REFUSALS_SHOWN_PER_S
+        if hidden > 0:
+            self._announce("refusal", f"{hidden} more requests refused in the last second", "WARNING", hidden=hidden)
+        self._refusal_second, self._refusals_this_second = second, 0
 
     # ---- parameters and derived models -------------------------------------------------------------------
 

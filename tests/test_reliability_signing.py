@@ -101,6 +101,7 @@ def test_endpoints_facing_other_hosts_are_warned_about():
 
 def test_the_key_itself_is_never_taken_from_the_command_line(capsys):
     from uvsitl.cli import main
-    assert main(["run", "--no-zenoh", "--signing-key", KEY.hex()]) == 2  # argparse's abbreviation of the FILE option
-    err = capsys.readouterr().err
-    assert "--signing-key-file" in err and "No such file" in err
+    with pytest.raises(SystemExit) as stopped:  # no option takes a key, and none is abbreviated to one
+        main(["run", "--no-zenoh", "--signing-key", KEY.hex()])
+    assert stopped.value.code == 2
+    assert "unrecognized arguments: --signing-key" in capsys.readouterr().err

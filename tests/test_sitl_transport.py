@@ -6,7 +6,8 @@ import time
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from uvsitl.mavlink_udp import EndpointError, MavlinkUdp, is_loopback, parse_endpoint
+from uvsitl.exposure import faces_other_hosts
+from uvsitl.mavlink_udp import EndpointError, MavlinkUdp, parse_endpoint
 
 
 def gcs(sysid=255):
@@ -45,8 +46,8 @@ def test_endpoints_are_checked():
 
 
 def test_loopback_is_told_apart_from_addresses_other_hosts_reach():
-    assert is_loopback("127.0.0.1") and is_loopback("127.5.0.1")
-    assert not is_loopback("0.0.0.0") and not is_loopback("192.168.2.2")
+    assert not faces_other_hosts("127.0.0.1") and not faces_other_hosts("127.5.0.1")
+    assert faces_other_hosts("0.0.0.0") and faces_other_hosts("192.168.2.2")
 
 
 def test_a_taken_port_is_a_clear_error(transport):

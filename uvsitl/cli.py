@@ -24,11 +24,12 @@ COMMANDS: dict[str, str] = {
 def build_parser(prog: str = "uvsitl", commands: dict[str, str] = COMMANDS, with_config: bool = True,
                  description: str | None = __doc__) -> argparse.ArgumentParser:
     """The argument parser with every subcommand and, with_config, the shared --config/--set."""
-    parser = argparse.ArgumentParser(prog=prog, description=description)
+    parser = argparse.ArgumentParser(prog=prog, description=description, allow_abbrev=False)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, module_name in commands.items():
         module = importlib.import_module(module_name)
-        p = sub.add_parser(name, help=module.__doc__.splitlines()[0], description=module.__doc__)
+        p = sub.add_parser(name, help=module.__doc__.splitlines()[0], description=module.__doc__,
+                           allow_abbrev=False)  # `--signing-key HEX` must not pass for --signing-key-file
         if with_config:
             p.add_argument("--config", metavar="FILE", help="YAML file overriding the shipped defaults")
             p.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",

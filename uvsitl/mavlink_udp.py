@@ -50,11 +50,6 @@ def format_endpoint(address: Address) -> str:
     return f"udp:{address[0]}:{address[1]}"
 
 
-def is_loopback(host: str) -> bool:
-    """True when host only reaches this machine."""
-    return ipaddress.IPv4Address(host).is_loopback
-
-
 @dataclass
 class Link:
     """One ground station (or stream target): its address, its parser, when it was last heard."""
