@@ -10,7 +10,6 @@ measuring client that flies one GUIDED dive, and the stations hammering the vehi
 
 from __future__ import annotations
 
-import socket
 import threading
 import time
 from collections import Counter, deque
@@ -19,24 +18,15 @@ from pathlib import Path
 
 from firmware_sim.planner import plan
 from gcs_tools.link import open_link
-from tests.sitl_process import GUIDED, Gcs, mavutil, running
+from tests.sitl_process import GUIDED, Gcs, running
 from tests.sitl_process import mavlink2 as M
 from uvsitl.config import load_config
 
-RECEIVE_BUFFER_BYTES = 4 << 20  # asked of the kernel (capped at net.core.rmem_max), as the vehicle does
 PARAM_NAMES = ("SMC_LAMBDA", "VEH_A", "FS_GCS_ENABLE")  # read, never set, so every PARAM_VALUE is an answer
 REQUESTS = ("param", "command", "timesync")
 STREAMS = ("HEARTBEAT", "GLOBAL_POSITION_INT")  # the streams whose delivered rate is checked
 TRACKING_HZ = 20.0  # NAV_CONTROLLER_OUTPUT rate (simulated Hz) the measuring client asks for
 MEASURER_SYSID = 255  # SYSID_MYGCS: its heartbeats hold off the GCS failsafe; the stations' do not
-
-
-def loopback_connection(url: str, sysid: int) -> mavutil.mavfile:
-    """A pymavlink udpout connection to the vehicle whose socket is bound to 127.0.0.1 (not 0.0.0.0) and
-    has a large receive buffer, made before anything is sent."""
-    conn = open_link(url, sysid, 190)
-    conn.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER_BYTES)
-    return conn
 
 
 def udp_drops(port: int) -> int:
@@ -83,7 +73,7 @@ class LoadStation:
     second, for at most max_s) and a receiver thread that matches the answers."""
 
     def __init__(self, url: str, target: int, sysid: int, rate_hz: float, max_s: float) -> None:
-        self.conn = loopback_connection(url, sysid)
+        self.conn = open_link(url, sysid, 190)
         self.port = self.conn.port.getsockname()[1]
         self.target, self.rate_hz, self.max_s = target, rate_hz, max_s
         self.tally = Tally(sysid)
@@ -215,7 +205,7 @@ def fly_dive(depth_m: float, speedup: float, stations: int = 0, rate_hz: float =
     config = load_config()
     planned_s = plan(0.0, 0.0, depth_m, config.vehicle(), config.thrust(), config.planner()).t_end
     with running(speedup=speedup) as sitl:
-        gcs = Gcs(loopback_connection(sitl.mavlink_url, MEASURER_SYSID))
+        gcs = Gcs(open_link(sitl.mavlink_url, MEASURER_SYSID, 190))
         loads: list[LoadStation] = []
         try:
             gcs.patient()

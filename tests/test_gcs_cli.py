@@ -17,6 +17,9 @@ from gcs_tools.sitl_process import SitlProcess
 
 MISSIONS = Path(__file__).resolve().parent.parent / "config" / "missions"
 PNG = b"\x89PNG\r\n\x1a\n"
+# A 60 s GCS failsafe timeout: at speedup 20 the default 5 s is 0.25 s of wall time, which a busy host
+# can stall a ground-station process for; the failsafe itself is tested in test_sitl_vehicle.py.
+PATIENT = ["--set", "failsafe.gcs_timeout=60"]
 
 
 def uvgcs(*args, timeout=120) -> subprocess.CompletedProcess:
@@ -27,7 +30,7 @@ def uvgcs(*args, timeout=120) -> subprocess.CompletedProcess:
 @pytest.fixture(scope="module")
 def sitl():
     """One SITL for the read-mostly commands of this module (each test leaves it disarmed or holding)."""
-    with SitlProcess(speedup=20) as process:
+    with SitlProcess(args=PATIENT, speedup=20) as process:
         yield process
 
 
@@ -116,7 +119,7 @@ def test_mission_table_and_plot(mode, tmp_path):
     mission = tmp_path / "short.yaml"
     mission.write_text("- depth: 3\n  hold: 2\n- depth: 1.5\n  hold: 1\n  tolerance: 0.05\n- surface: true\n")
     plot = tmp_path / f"{mode}.png"
-    with SitlProcess(speedup=20) as sitl:
+    with SitlProcess(args=PATIENT, speedup=20) as sitl:
         proc = uvgcs("mission", mission, "--mode", mode, "--connect", sitl.mavlink_url, "--plot", plot)
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr
     table = [line.split() for line in proc.stdout.splitlines() if line.strip()[:1].isdigit()]
@@ -164,7 +167,7 @@ def test_lost_link_mid_dive():
 
 def test_sitl_tlog_read_back_by_uvgcs_log(tmp_path):
     tlog, csv_path, plot = tmp_path / "run.tlog", tmp_path / "run.csv", tmp_path / "run.png"
-    with SitlProcess(speedup=20, tlog=tlog) as sitl:
+    with SitlProcess(args=PATIENT, speedup=20, tlog=tlog) as sitl:
         dive = uvgcs("dive", 4, "--connect", sitl.mavlink_url, "--settle", 1)
         assert dive.returncode == 0, dive.stderr
         time.sleep(0.2)
