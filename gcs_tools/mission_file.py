@@ -18,7 +18,8 @@ from pathlib import Path
 import yaml
 
 from firmware_sim.errors import UvsitlError
-from gcs_tools.vehicle import MissionItem, mavlink2
+from firmware_sim.mission import MissionItem
+from gcs_tools.vehicle import MISSION_FRAME, mavlink2
 
 DEFAULT_TOLERANCE_M = 0.1
 STEP_KEYS = ("depth", "surface", "hold", "tolerance")
@@ -118,8 +119,9 @@ def to_mission_item(step: MissionStep) -> MissionItem:
     """The AUTO mission item of a step: NAV_WAYPOINT (param1 hold s, param2 acceptance m, alt -depth m),
     or NAV_LAND to surface, since ArduSub reads a waypoint at alt 0 as "stay at the current depth"."""
     if step.depth_m == 0.0:
-        return MissionItem(mavlink2.MAV_CMD_NAV_LAND)
-    return MissionItem(mavlink2.MAV_CMD_NAV_WAYPOINT, param1=step.hold_s, param2=step.tolerance_m, z=-step.depth_m)
+        return MissionItem(mavlink2.MAV_CMD_NAV_LAND, MISSION_FRAME)
+    return MissionItem(mavlink2.MAV_CMD_NAV_WAYPOINT, MISSION_FRAME, param1=step.hold_s, param2=step.tolerance_m,
+                       z=-step.depth_m)
 
 
 def to_mission_items(steps: list[MissionStep]) -> list[MissionItem]:

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.errors import UvsitlError
+from firmware_sim.mission import MissionItem
 from gcs_tools.link import open_link
 
 DEFAULT_URL = "udpout:127.0.0.1:14551"
@@ -86,30 +87,9 @@ class DepthState:
     velocity_mps: float
 
 
-@dataclass(frozen=True)
-class MissionItem:
-    """One mission item in MISSION_ITEM_INT terms (x, y in degE7; z in m, altitude positive up).
-
-    The frame is GLOBAL_RELATIVE_ALT (3) even in MISSION_ITEM_INT, as QGroundControl and MAVProxy send
-    it: ArduPilot's AP_Mission refuses the *_INT frame numbers in mission items (UNSUPPORTED_FRAME).
-    """
-
-    command: int
-    frame: int = mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT
-    param1: float = 0.0
-    param2: float = 0.0
-    param3: float = 0.0
-    param4: float = 0.0
-    x: int = 0
-    y: int = 0
-    z: float = 0.0
-    autocontinue: int = 1
-
-    @property
-    def command_name(self) -> str:
-        return mavlink2.enums["MAV_CMD"][self.command].name.removeprefix("MAV_CMD_")
-
-
+# Items go in frame GLOBAL_RELATIVE_ALT (3) even in MISSION_ITEM_INT, as QGroundControl and MAVProxy send
+# them: ArduPilot's AP_Mission refuses the *_INT frame numbers in mission items (UNSUPPORTED_FRAME).
+MISSION_FRAME = mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT
 HOME_ITEM = MissionItem(mavlink2.MAV_CMD_NAV_WAYPOINT, frame=mavlink2.MAV_FRAME_GLOBAL)
 
 
@@ -491,7 +471,7 @@ class Vehicle:
     # -- missions ---------------------------------------------------------------------------------
     def _mission_item_send(self, seq: int, item: MissionItem) -> None:
         self._send("mission_item_int_send", self.target_system, self.target_component, seq, item.frame,
-                   item.command, 0, item.autocontinue, item.param1, item.param2, item.param3, item.param4,
+                   item.command, 0, 1, item.param1, item.param2, item.param3, item.param4,
                    item.x, item.y, item.z, mavlink2.MAV_MISSION_TYPE_MISSION)
 
     def _mission_refused(self, what: str, ack, start: int) -> MissionRefused:
@@ -533,7 +513,7 @@ class Vehicle:
                        mavlink2.MAV_MISSION_TYPE_MISSION)
             msg = self.wait_for("MISSION_ITEM_INT", timeout_s, lambda m: m.seq == seq, what=f"mission item {seq}")
             items.append(MissionItem(msg.command, msg.frame, msg.param1, msg.param2, msg.param3, msg.param4,
-                                     msg.x, msg.y, msg.z, msg.autocontinue))
+                                     msg.x, msg.y, msg.z))
         self._send("mission_ack_send", self.target_system, self.target_component, mavlink2.MAV_MISSION_ACCEPTED,
                    mavlink2.MAV_MISSION_TYPE_MISSION)
         return items[1:] if home and items else items

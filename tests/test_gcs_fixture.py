@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import pytest
 
+from firmware_sim.mission import MissionItem
 from gcs_tools.mission_file import parse_mission, to_mission_items
-from gcs_tools.vehicle import CommandRefused, MissionItem, Vehicle, VehicleError, mavlink2
+from gcs_tools.vehicle import MISSION_FRAME, CommandRefused, Vehicle, VehicleError, mavlink2
 
 
 def test_my_dive(uvsitl_vehicle):
@@ -40,8 +41,8 @@ def test_mission_upload_download_clear(uvsitl_vehicle):
 
 
 def test_a_refused_mission_item(uvsitl_vehicle):
-    above_water = MissionItem(mavlink2.MAV_CMD_NAV_WAYPOINT, z=5.0)   # alt > 0: ArduSub says BAD NAV ALT at run time
-    deep = MissionItem(mavlink2.MAV_CMD_NAV_WAYPOINT, z=-5000.0)
+    above_water = MissionItem(mavlink2.MAV_CMD_NAV_WAYPOINT, MISSION_FRAME, z=5.0)   # alt > 0: ArduSub says BAD NAV ALT at run time
+    deep = MissionItem(mavlink2.MAV_CMD_NAV_WAYPOINT, MISSION_FRAME, z=-5000.0)
     uvsitl_vehicle.upload_mission([above_water])
     with pytest.raises(VehicleError, match="mission upload refused"):
         uvsitl_vehicle.upload_mission([deep])
