@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
@@ -56,9 +56,9 @@ _ACC_IGNORE = (mavlink2.POSITION_TARGET_TYPEMASK_AX_IGNORE | mavlink2.POSITION_T
 _CONFIG_PREFIXES = ("SMC_", "EET_", "THR_", "VEH_", "FS_DEPTH_MAX")
 
 
-@dataclass(frozen=True)
-class SensorReading:
-    """What the firmware sees each autopilot tick.
+class SensorReading(NamedTuple):
+    """What the firmware sees each autopilot tick (a NamedTuple: immutable, and built 400 times a simulated
+    second, where a frozen dataclass costs four times as much).
 
     time_s: simulated time since boot (s); pressure_pa: absolute pressure of the external depth sensor;
     temperature_c: water temperature; velocity_mps: a perfect vertical velocity (m/s, down) when sensor noise

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 import random
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Protocol
 
 from firmware_sim.autopilot import SensorReading
@@ -85,10 +85,10 @@ def faulty_reading(true: SensorReading, held: SensorReading, f: FaultSettings, p
     the sensor's own, withholds the perfect velocity.
     """
     if f.dropout or f.freeze:
-        return replace(true, pressure_pa=held.pressure_pa, velocity_mps=None if f.freeze else held.velocity_mps,
+        return true._replace(pressure_pa=held.pressure_pa, velocity_mps=None if f.freeze else held.velocity_mps,
                        depth_healthy=not f.dropout, leak=f.leak)
     velocity = None if f.noise_m else true.velocity_mps
-    return replace(true, pressure_pa=true.pressure_pa + pa_per_m * (f.bias_m + noise_m), velocity_mps=velocity,
+    return true._replace(pressure_pa=true.pressure_pa + pa_per_m * (f.bias_m + noise_m), velocity_mps=velocity,
                    leak=f.leak)
 
 
@@ -129,7 +129,10 @@ class FaultInjector:
         return self._settings
 
     def read(self, time_s: float, depth_m: float, velocity_mps: float) -> SensorReading:
-        """The reading at time_s (s) for the true depth (m) and velocity (m/s), with the faults now set."""
+        """The reading at time_s (s) for the true depth (m) and velocity (m/s), with the faults now set.
+
+        The loop reads once a tick, after serving the link, so this is where a changed SIM_* parameter is picked up.
+        """
         f = self.settings
         true = self._sensor.read(time_s, depth_m, velocity_mps)
         if not self._touches_sensor:
@@ -143,6 +146,6 @@ class FaultInjector:
         return out
 
     def force_n(self, thrust_n: float, t_s: float) -> float:
-        """The force on the hull (N, + down) for the commanded thrust at t_s (s): thrust faults and current."""
-        f = self.settings
-        return external_force_n(t_s, thrust_n, f) if self._moves_plant else thrust_n
+        """The force on the hull (N, + down) for the commanded thrust at t_s (s): thrust faults and current,
+        as set at the last read (the thrust being applied was commanded from that reading)."""
+        return external_force_n(t_s, thrust_n, self._settings) if self._moves_plant else thrust_n
