@@ -20,16 +20,26 @@ T200_CURVES: dict[str, tuple[tuple[float, ...], tuple[float, ...]]] = {
 CURVES = (*T200_CURVES, "power_law")
 
 
-def _interp_extrapolated(x: np.ndarray | float, xs: tuple[float, ...], ys: tuple[float, ...]) -> np.ndarray | float:
-    """Piecewise-linear ys(x) through the table, continued along its last slope beyond the last point."""
+def _linear_pieces(xs: tuple[float, ...], ys: tuple[float, ...]) -> tuple[tuple[float, ...], tuple[float, ...],
+                                                                         tuple[float, ...]]:
+    """The table as interval starts, slopes and intercepts, so a value costs one search and one multiply-add."""
+    slopes = tuple((ys[i + 1] - ys[i]) / (xs[i + 1] - xs[i]) for i in range(len(xs) - 1))
+    return xs[:-1], slopes, tuple(ys[i] - slopes[i] * xs[i] for i in range(len(slopes)))
+
+
+_T200_PIECES = {name: _linear_pieces(*table) for name, table in T200_CURVES.items()}
+_T200_PIECE_ARRAYS = {name: tuple(np.asarray(p) for p in pieces) for name, pieces in _T200_PIECES.items()}
+
+
+def _interp_extrapolated(x: np.ndarray | float, curve: str) -> np.ndarray | float:
+    """Piecewise-linear T200 curve at x >= 0, continued along its last slope beyond the last point."""
     if isinstance(x, float):
-        i = min(max(bisect.bisect_right(xs, x) - 1, 0), len(xs) - 2)
-        x0, y0, x1, y1 = xs[i], ys[i], xs[i + 1], ys[i + 1]
-    else:
-        xa, ya = np.asarray(xs), np.asarray(ys)
-        i = np.clip(np.searchsorted(xa, x, side="right") - 1, 0, len(xs) - 2)
-        x0, y0, x1, y1 = xa[i], ya[i], xa[i + 1], ya[i + 1]
-    return y0 + (y1 - y0) / (x1 - x0) * (x - x0)
+        starts, slopes, intercepts = _T200_PIECES[curve]
+        i = bisect.bisect_right(starts, x) - 1
+        return intercepts[i] + slopes[i] * x
+    starts, slopes, intercepts = _T200_PIECE_ARRAYS[curve]
+    i = np.searchsorted(starts, x, side="right") - 1
+    return intercepts[i] + slopes[i] * x
 
 
 @dataclass(frozen=True)
@@ -55,7 +65,7 @@ class PowerModel:
         if self.curve == "power_law":
             per_w = (per_kgf / self.power_law_k) ** (1.0 / self.power_law_exponent)
         else:
-            per_w = _interp_extrapolated(per_kgf, *T200_CURVES[self.curve])
+            per_w = _interp_extrapolated(per_kgf, self.curve)
         return self.thrusters * per_w
 
     def power_w(self, thrust_n: np.ndarray | float) -> np.ndarray | float:
