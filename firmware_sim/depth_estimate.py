@@ -42,6 +42,8 @@ class DepthEstimator:
         self.velocity_mps = 0.0
         self.accel_mps2 = 0.0
         self._t: float | None = None
+        self._smoothing_dt_s = 0.0
+        self._smoothing = 0.0
 
     def update(self, time_s: float, pressure_pa: float, velocity_mps: float | None) -> None:
         """Fold in one reading taken at time_s (s)."""
@@ -64,8 +66,10 @@ class DepthEstimator:
         else:
             self.depth_m = measured
             self.velocity_mps = float(velocity_mps)
+        if dt != self._smoothing_dt_s:  # ticks come at a steady rate: the factor is computed once per rate
+            self._smoothing_dt_s, self._smoothing = dt, 1.0 - math.exp(-dt / self.cfg.accel_tau_s)
         raw_accel = (self.velocity_mps - v_old) / dt
-        self.accel_mps2 += (raw_accel - self.accel_mps2) * (1.0 - math.exp(-dt / self.cfg.accel_tau_s))
+        self.accel_mps2 += (raw_accel - self.accel_mps2) * self._smoothing
 
     def hold(self, time_s: float) -> None:
         """A stale reading (sensor dropped out): keep the last estimate, restart timing when it returns."""
