@@ -83,6 +83,8 @@ def test_the_injector_rereads_the_table_only_when_its_version_moves():
         assert injector.force_n(10.0, k * 0.01) == 10.0
     assert source.reads == 1
     source.values["SIM_CUR_N"], source.version = 4.0, 1
+    assert injector.force_n(10.0, 1.0) == 10.0  # the force follows the reading its thrust was commanded from
+    injector.read(1.0, 2.0, 0.0)
     assert injector.force_n(10.0, 1.0) == 14.0 and source.reads == 2
 
 

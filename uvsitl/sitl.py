@@ -35,6 +35,7 @@ log = logging.getLogger("uvsitl.sitl")
 
 BAD_FRAMES_REPORT_S = 10.0  # wall s, at most one STATUSTEXT summary this often about dropped frames
 _NAMED_VALUE_FLOAT = mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT
+UNPACED_POLL_TICKS = 4  # unpaced (--speedup max), the link is read every 4th tick (100 Hz simulated, under 0.1 ms wall)
 
 
 @dataclass(frozen=True)
@@ -297,7 +298,8 @@ class Sitl:
                 shortfall = pacer.record(now_us)
                 if shortfall is not None:
                     self._warn_shortfall(shortfall)
-            serve()
+            if paced or not k % UNPACED_POLL_TICKS:
+                serve()
             now_s = now_us / US_PER_S
             thrust = self.thrust_n = autopilot.tick(sensor.read(now_s, z, v))
             outgoing = autopilot.drain_outgoing()
