@@ -149,6 +149,17 @@ def test_param_set_is_checked_and_survives_a_restart(tmp_path):
         assert gcs.wait("PARAM_VALUE", lambda m: m.param_id == "SMC_LAMBDA").param_value == 4.0
 
 
+def test_failsafe_streams_and_autopilot_settings_reach_the_firmware():
+    overrides = {"failsafe.gcs_enable": ("FS_GCS_ENABLE", 3), "failsafe.gcs_timeout": ("FS_GCS_TIMEOUT", 42.0),
+                 "streams.extra1": ("SR0_EXTRA1", 7), "autopilot.surface_depth": ("SURFACE_DEPTH", -30.0)}
+    values = {"autopilot.surface_depth": 0.3}  # m in the config, cm (negative) in the parameter
+    args = [arg for key, (_, value) in overrides.items() for arg in ("--set", f"{key}={values.get(key, value):g}")]
+    with running(*args) as sitl, Gcs(sitl) as gcs:
+        for name, value in overrides.values():
+            gcs.send(M.MAVLink_param_request_read_message(1, 1, name.encode(), -1))
+            assert gcs.wait("PARAM_VALUE", lambda m, n=name: m.param_id == n).param_value == pytest.approx(value)
+
+
 def test_a_corrupt_params_file_is_kept_aside(tmp_path):
     path = tmp_path / "vehicle.params"
     path.write_text("{ this is not json")

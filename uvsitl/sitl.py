@@ -17,8 +17,7 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from firmware_sim.autopilot import Autopilot, FirmwareConfig
-from firmware_sim.depth_estimate import DepthSensorConfig
+from firmware_sim.autopilot import Autopilot, FirmwareConfig, firmware_settings
 from uvsitl import params_file, rx_drops, signing
 from uvsitl.config import Config
 from uvsitl.crash_hook import crash_after_s, wrap_tick
@@ -53,17 +52,12 @@ class SitlOptions:
 
 
 def firmware_config(config: Config, sysid: int) -> FirmwareConfig:
-    """The firmware's configuration (its parameter defaults) from the validated Config.
-
-    The firmware converts pressure to depth with the same hydrostatics the sensor model uses.
-    """
-    s = config["sensors"]
+    """The firmware's configuration (its parameter defaults) from the validated Config: the models plus the
+    failsafe, streams, autopilot and sensors sections (the firmware converts pressure to depth with the
+    hydrostatics the sensor model uses)."""
     return FirmwareConfig(vehicle=config.vehicle(), thrust=config.thrust(), controller=config.controller(),
                           planner=config.planner(), power=config.power(),
-                          battery_wh=config["energy"]["battery_wh"], sysid=sysid,
-                          depth_sensor=DepthSensorConfig(water_density_kgm3=s["water_density"],
-                                                         gravity_mps2=s["gravity"],
-                                                         surface_pressure_pa=s["atmosphere_pa"]))
+                          battery_wh=config["energy"]["battery_wh"], sysid=sysid, **firmware_settings(config.data))
 
 
 def plant_params(config: Config) -> PlantParams:
