@@ -4,6 +4,10 @@ autopilot 400 Hz) with ArduSub's default streams going to a connected ground sta
 Baseline, measured in the same run: the offline closed loop (uvsitl.simulate.simulate: the same plant
 and controller at 1000 Hz, no firmware, no I/O), as a real-time factor. ArduPilot's own test suite runs
 its sub at 100x. A second run under cProfile says where the loop's time goes.
+
+The station's heartbeats come every 0.1 s of wall time, tens of simulated seconds at these speeds, so the
+GCS failsafe is off for the run (FS_GCS_ENABLE 0): the vehicle must stay armed and flying the whole time,
+and the share of armed HEARTBEATs in the JSON shows it did.
 """
 
 from __future__ import annotations
@@ -26,8 +30,9 @@ TARGET_RTF = 500.0
 ARDUPILOT_RTF = 100.0
 
 
-def _fly(simulated_s: float, profile_to: str | None = None) -> tuple[dict, dict[str, int]]:
-    proc = sitl("max", simulated_s, profile_to)
+def _fly(simulated_s: float, profile_to: str | None = None) -> tuple[dict, dict[str, int], float]:
+    """The run's summary, the messages the station received by type, and the share of them armed HEARTBEATs."""
+    proc = sitl("max", simulated_s, profile_to, settings=("failsafe.gcs_enable=0",))
     with proc:
         station = Station(proc.mavlink_url)
         try:
@@ -38,7 +43,8 @@ def _fly(simulated_s: float, profile_to: str | None = None) -> tuple[dict, dict[
                 time.sleep(0.05)
         finally:
             station.close()
-    return parse_summary(list(proc.output)), dict(station.counts)
+    armed = station.armed_heartbeats / max(1, station.counts.get("HEARTBEAT", 0))
+    return parse_summary(list(proc.output)), dict(station.counts), armed
 
 
 def _offline_rtf() -> float:
@@ -63,7 +69,7 @@ def _top(profile: str, count: int = 10) -> list[str]:
 def run() -> Result:
     began = time.perf_counter()
     baseline_rtf = _offline_rtf()
-    summary, counts = _fly(SIMULATED_S)
+    summary, counts, armed = _fly(SIMULATED_S)
     with tempfile.TemporaryDirectory() as tmp:
         profile = str(Path(tmp) / "sitl.prof")
         _fly(PROFILED_S, profile)
@@ -71,7 +77,7 @@ def run() -> Result:
     rtf = summary["real_time_factor"]
     details = {"summary": summary, "messages_received": counts,
                "messages_per_simulated_s": sum(counts.values()) / summary["simulated_s"],
-               "offline_closed_loop_rtf": baseline_rtf, "profile_top_tottime": top}
+               "armed_heartbeat_share": armed, "offline_closed_loop_rtf": baseline_rtf, "profile_top_tottime": top}
     baseline = f"offline simulate() at 1000 Hz: {baseline_rtf:.0f}x; ArduPilot's sub in its test suite: 100x"
     figures = [
         Figure("real-time factor, --speedup max, default streams to a client", rtf, "x", baseline,
@@ -79,6 +85,7 @@ def run() -> Result:
         Figure("SITL / ArduPilot test-suite sub (100x)", rtf / ARDUPILOT_RTF, "x", baseline, "> 1", rtf > ARDUPILOT_RTF),
         Figure("SITL / offline closed loop", rtf / baseline_rtf, "x", baseline, "report", None),
     ]
-    notes = [] if rtf >= TARGET_RTF else [f"real-time factor {rtf:.0f}x misses {TARGET_RTF:g}x; most time in: "
+    notes = [] if armed >= 0.95 else [f"only {armed:.0%} of the HEARTBEATs were armed: the run did not fly throughout"]
+    notes += [] if rtf >= TARGET_RTF else [f"real-time factor {rtf:.0f}x misses {TARGET_RTF:g}x; most time in: "
                                            + "; ".join(line.split(" s  ", 1)[1] for line in top[:5])]
     return Result("sitl_speed", figures, details, notes, time.perf_counter() - began)

@@ -24,9 +24,12 @@ _TIMING = re.compile(r"tick lateness p50 (?P<p50>[\d.]+) ms, p99 (?P<p99>[\d.]+)
                      r"deadline misses (?P<misses>\d+) of (?P<ticks>\d+); re-anchored (?P<slips>\d+) times")
 
 
-def sitl(speedup: str, duration_s: float | None = None, profile_to: str | None = None) -> SitlProcess:
-    """A loopback `uvsitl run` (no stream target but the ground stations that talk to it, no Zenoh)."""
+def sitl(speedup: str, duration_s: float | None = None, profile_to: str | None = None,
+         settings: tuple[str, ...] = ()) -> SitlProcess:
+    """A loopback `uvsitl run` (no stream target but the ground stations that talk to it, no Zenoh);
+    settings are extra `--set section.key=value` overrides."""
     extra = ["--speedup", speedup] + ([] if duration_s is None else ["--duration", f"{duration_s:g}"])
+    extra += [arg for setting in settings for arg in ("--set", setting)]
     proc = SitlProcess(args=extra, speedup=1.0, ready_timeout_s=60.0)
     if profile_to is not None:
         proc.argv[1:1] = ["-m", "cProfile", "-o", profile_to]
@@ -56,6 +59,7 @@ class Station:
         self.conn = open_link(url, 255, 190)
         self.inbox: queue.Queue = queue.Queue()
         self.counts: dict[str, int] = {}
+        self.armed_heartbeats = 0
         self._lock = threading.Lock()
         self._closing = threading.Event()
         self._threads = [threading.Thread(target=self._beat, args=(heartbeat_s,), daemon=True),
@@ -87,6 +91,8 @@ class Station:
             now = time.monotonic()
             kind = msg.get_type()
             self.counts[kind] = self.counts.get(kind, 0) + 1
+            if kind == "HEARTBEAT" and msg.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED:
+                self.armed_heartbeats += 1
             self.inbox.put((now, msg))
 
     def wait(self, kind: str, cond: Callable = lambda m: True, timeout: float = 10.0) -> tuple[float, object]:
