@@ -134,3 +134,28 @@ def test_silent_peers_are_forgotten_but_out_targets_are_not():
 def test_sequence_numbers_advance_per_frame(transport):
     frames = [transport.pack(mavlink2.MAVLink_statustext_message(6, b"x")) for _ in range(3)]
     assert [f[4] for f in frames] == [0, 1, 2]
+
+
+def test_frames_sent_together_share_datagrams_that_pymavlink_reads_back_in_order(transport):
+    from uvsitl.mavlink_udp import MAX_DATAGRAM_BYTES
+
+    (a, mav_a), (b, mav_b) = gcs(255), gcs(254)
+    for sock, mav in ((a, mav_a), (b, mav_b)):
+        sock.sendto(heartbeat(mav), transport.address)
+    assert len(poll_until(transport, 2)) == 2
+    link_a = next(lk.link_id for lk in transport.links.values() if lk.address == a.getsockname())
+    texts = [f"frame {i:02d} of a burst bigger than one datagram".encode() for i in range(60)]
+    recorded = []
+    transport.send_all([(mavlink2.MAVLink_statustext_message(6, t), None) for t in texts]
+                       + [(mavlink2.MAVLink_statustext_message(6, b"only a"), link_a)], recorded.append)
+    assert len(recorded) == len(texts) + 1  # the tlog sees every frame once
+    for sock, expected in ((a, texts + [b"only a"]), (b, texts)):
+        reader = mavlink2.MAVLink(None)
+        datagrams, got = 0, []
+        while len(got) < len(expected):
+            data = sock.recv(65535)
+            datagrams += 1
+            assert len(data) <= MAX_DATAGRAM_BYTES
+            got += [m.text.encode() for m in reader.parse_buffer(data) or []]
+        assert got == expected
+        assert 1 < datagrams < len(expected)  # batched, and split where a datagram would grow too large

@@ -16,7 +16,7 @@ import select
 import socket
 import time
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
@@ -25,6 +25,7 @@ from firmware_sim.errors import UvsitlError
 from uvsitl.rx_drops import WELL_FORMED, classify
 
 Address = tuple[str, int]
+MAX_DATAGRAM_BYTES = 1400  # frames sent together share a datagram up to this size (under a 1500-byte Ethernet MTU)
 RECEIVE_BUFFER_BYTES = 4 << 20  # asked of the kernel (capped at net.core.rmem_max) so bursts wait instead of dropping
 
 
@@ -115,7 +116,7 @@ class MavlinkUdp:
         self._stranger = _new_parser(signing)  # decodes datagrams from addresses that are not links (yet)
         self.rx_frames = 0  # decoded frames received, all links
         self.dropped: Counter[str] = Counter()  # frames dropped, by uvsitl.rx_drops reason (the SITL adds its own)
-        self.tx_frames = 0  # datagrams sent
+        self.tx_frames = 0  # datagrams sent (one or more frames each)
         self.os_errors = 0  # sendto / recvfrom failures (e.g. a target host unreachable)
         for out in outs:
             self._add_link(out)
@@ -223,18 +224,38 @@ class MavlinkUdp:
     def send(self, msg: mavlink2.MAVLink_message, link: int | None,
              record: Callable[[bytes], None] | None = None) -> None:
         """Send msg to one link, or to every link when link is None; record(frame) sees each frame once."""
+        self.send_all([(msg, link)], record)
+
+    def send_all(self, messages: Iterable[tuple[mavlink2.MAVLink_message, int | None]],
+                 record: Callable[[bytes], None] | None = None) -> None:
+        """Send each (message, link or None for every link) in order; one peer's frames share datagrams up to
+        MAX_DATAGRAM_BYTES, as ArduPilot's UDP ports send what a loop queued (every MAVLink parser reads all
+        the frames of a datagram), which saves a system call per frame. record(frame) sees each frame once."""
         if not self.links and record is None:
             return
-        frame = self.pack(msg)
-        if record is not None:
-            record(frame)
-        targets = self.links.values() if link is None else [self.links[link]] if link in self.links else []
-        for lk in targets:
-            try:
-                self.sock.sendto(frame, lk.address)
-                self.tx_frames += 1
-            except OSError:
-                self.os_errors += 1
+        links, pending = self.links, {}
+        for msg, link in messages:
+            frame = self.pack(msg)
+            if record is not None:
+                record(frame)
+            for link_id in (links if link is None else (link,) if link in links else ()):
+                buf = pending.get(link_id)
+                if buf is None:
+                    pending[link_id] = bytearray(frame)
+                elif len(buf) + len(frame) > MAX_DATAGRAM_BYTES:
+                    self._sendto(buf, links[link_id].address)
+                    pending[link_id] = bytearray(frame)
+                else:
+                    buf += frame
+        for link_id, buf in pending.items():
+            self._sendto(buf, links[link_id].address)
+
+    def _sendto(self, datagram: bytes | bytearray, address: Address) -> None:
+        try:
+            self.sock.sendto(datagram, address)
+            self.tx_frames += 1
+        except OSError:
+            self.os_errors += 1
 
     def close(self) -> None:
         """Release the socket (idempotent)."""

@@ -158,9 +158,14 @@ class Sitl:
         return self.tlog.write if self.tlog is not None else None
 
     def _send(self, msg: object, link: int | None) -> None:
-        self.transport.send(msg, link, self._record())
+        self._send_all([(msg, link)])
+
+    def _send_all(self, messages: list) -> None:
+        """Send (message, link) pairs over UDP (a peer's frames batched into datagrams) and mirror them to Zenoh."""
+        self.transport.send_all(messages, self._record())
         if self.zenoh is not None:
-            self.zenoh.publish_mavlink(msg)
+            for msg, _ in messages:
+                self.zenoh.publish_mavlink(msg)
 
     def _serve(self) -> None:
         """Feed every waiting frame to the firmware, send its replies to the link it came on and what it
@@ -169,24 +174,22 @@ class Sitl:
         if not received:
             return
         now_s = self.now_us / US_PER_S
-        tlog, autopilot, send, sysid = self.tlog, self.autopilot, self._send, self.sysid
+        tlog, autopilot, sysid = self.tlog, self.autopilot, self.sysid
+        replies: list = []
         for rx in received:
             if tlog is not None:
                 tlog.write(rx.raw)
             if getattr(rx.msg, "target_system", 0) not in (0, sysid):  # the firmware ignores it; counted here
                 self.transport.dropped["wrong_target"] += 1
-            for reply in autopilot.handle_message(rx.msg, rx.link, now_s):
-                send(reply, rx.link)
-        self._send_outgoing(autopilot.drain_outgoing())
+            replies.extend((reply, rx.link) for reply in autopilot.handle_message(rx.msg, rx.link, now_s))
+        self._send_outgoing(replies + autopilot.drain_outgoing())
 
     def _send_outgoing(self, outgoing: list) -> None:
         """Send what the firmware queued; its NAMED_VALUE_FLOAT stream also carries the SITL's RX_DROP count."""
-        send, streamed = self._send, False
-        for msg, link in outgoing:
-            send(msg, link)
-            streamed = streamed or (msg.id == _NAMED_VALUE_FLOAT and link is None)
-        if streamed:
-            send(rx_drops.named_value(self.transport.dropped, self.now_us // 1000), None)
+        if any(msg.id == _NAMED_VALUE_FLOAT and link is None for msg, link in outgoing):
+            outgoing = [*outgoing, (rx_drops.named_value(self.transport.dropped, self.now_us // 1000), None)]
+        if outgoing:
+            self._send_all(outgoing)
 
     def _wait(self, timeout_s: float) -> None:
         if self.transport.wait(timeout_s):
