@@ -47,9 +47,15 @@ class ControllerConfig:
 
 @dataclass(frozen=True)
 class PlannerConfig:
-    """Planner choice: kind 'eet' or 'time-optimal'; xi of Eq. 26; continuous cruise; max goal depth in m."""
+    """Planner choice: kind 'eet', 'eet-boost' or 'time-optimal'; xi of Eq. 26; continuous cruise; max goal depth in m.
+
+    eet-boost only: a descent first drives at boost_n (N, above U2) until boost_fraction of the way from
+    its start speed to the speed from which coasting would stop at the target (at most xi v_m).
+    """
 
     kind: str = "eet"
     xi: float = 0.996
     continuous: bool = False
     max_depth_m: float = 100.0
+    boost_n: float = 19.61
+    boost_fraction: float = 0.63

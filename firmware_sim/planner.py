@@ -7,6 +7,15 @@ it ascends the mirrored way the paper recommends, thrust U1 (off) floating up on
 then braking with U2 -- the same Eqs. 19-25 with z -> -z and F -> -F. The time-optimal baseline
 (Loc et al. 2014) drives and brakes at the thrust bounds.
 
+The EET with a boost (kind 'eet-boost', beyond the paper) starts a descent's drive with a harder
+boost thrust U3 (PlannerConfig.boost_n), then goes on as the paper's EET from the speed it reached:
+the U2 acceleration towards xi v_m is slow and the hotel load runs all the while, so a short boost
+at the power curve's efficient knot saves energy (bench/energy_optimum.py). The boost ends at a
+fraction of the way from the start speed to the speed from which coasting alone would stop at the
+target (Eqs. 33-36 with U3), at most at xi v_m: one closed-form speed per dive, no search. Every
+segment is still a constant-thrust arc. Ascents are the paper's: they float up on the buoyancy
+with the thrusters off, cheaper than any powered boost.
+
 Beyond the paper, a plan may start at any depth and velocity: moving away from the target it
 first stops; too fast to stop by braking force alone it brakes harder, with the constant thrust
 that stops exactly at the target (or, beyond the thrust bounds, stops past it and comes back).
@@ -24,6 +33,7 @@ from firmware_sim.trajectory import Segment, Trajectory
 _EPS_Z = 1e-9
 _EPS_V = 1e-9
 _MAX_STAGES = 4
+_DRIVES = ("boost", "accelerate")
 
 
 @dataclass(frozen=True)
@@ -86,6 +96,19 @@ def _switch_speed(dz: float, u0: float, drive: float, brake: float, A: float, C:
     return u1, math.log(abs(head)) + math.log(vt2 + w2) - log_l - math.log(tail)
 
 
+def _add_boost(b: _Builder, frame: _Frame, u: float, dist: float, force: float, cap: float, fraction: float,
+               A: float, C: float) -> tuple[float, float]:
+    """Drive at the boost net force from speed u: fraction of the way to the speed from which braking
+    alone covers dist (Eqs. 33-36), at most cap. Returns the speed reached and the distance left (m/s, m)."""
+    u_stop, _ = _switch_speed(dist, u, force, frame.brake, A, C)
+    u_s = min(u + fraction * (u_stop - u), cap)
+    if u_s - u <= _EPS_V:
+        return u, dist
+    d = _drive_distance(u, u_s, force, A, C)
+    b.add("boost", _drive_time(u, u_s, force, A, C), frame, force, d, u_s)
+    return u_s, dist - d
+
+
 class _Builder:
     """Accumulates segments from a running state (t, z, v)."""
 
@@ -138,25 +161,42 @@ def _check_inputs(z0: float, v0: float, z_target: float, t0: float, vehicle: Veh
         raise PlanError("thrust min must be below thrust max")
 
 
+def _boost_force(vehicle: VehicleModel, thrust: ThrustConfig, cfg: PlannerConfig) -> float:
+    """The boost's net force U3 - N of a descent (N), after checking U2 < U3 <= max and the fraction in [0, 1]."""
+    if not thrust.u2_n < cfg.boost_n <= thrust.max_n:
+        raise PlanError(f"boost thrust {cfg.boost_n!r} N must exceed U2 = {thrust.u2_n:g} N and not exceed the "
+                        f"thrust max {thrust.max_n:g} N")
+    if not 0.0 <= cfg.boost_fraction <= 1.0:
+        raise PlanError(f"boost fraction {cfg.boost_fraction!r} must lie within [0, 1]")
+    return cfg.boost_n - vehicle.N
+
+
 def plan(z0: float, v0: float, z_target: float, vehicle: VehicleModel, thrust: ThrustConfig,
          cfg: PlannerConfig, t0: float = 0.0) -> Trajectory:
     """Plan a dive from depth z0 (m) and velocity v0 (m/s) at time t0 (s) to rest at z_target (m).
 
-    cfg.kind selects the EET (thrust U2 down, U1 up) or the time-optimal baseline (the bounds).
+    cfg.kind selects the EET (thrust U2 down, U1 up), the EET with a boost before a descent's U2, or the
+    time-optimal baseline (the bounds).
     """
     _check_inputs(z0, v0, z_target, t0, vehicle, thrust, cfg)
+    boost = None
     if cfg.kind == "eet":
         down, up = _frames(vehicle, thrust, thrust.u2_n, thrust.u1_n)
         cruise = True
+    elif cfg.kind == "eet-boost":
+        down, up = _frames(vehicle, thrust, thrust.u2_n, thrust.u1_n)
+        cruise = True
+        boost = _boost_force(vehicle, thrust, cfg)
     elif cfg.kind == "time-optimal":
         down, up = _frames(vehicle, thrust, thrust.max_n, thrust.min_n)
         cruise = False
     else:
-        raise PlanError(f"unknown planner {cfg.kind!r} (eet | time-optimal)")
+        raise PlanError(f"unknown planner {cfg.kind!r} (eet | eet-boost | time-optimal)")
     A, C = vehicle.A, vehicle.C
     b = _Builder(t0, z0, v0, vehicle)
     stages: list[str] = []
     first_leg: tuple[float, float] | None = None
+    t1: float | None = None
     for _ in range(_MAX_STAGES):
         dz = z_target - b.z
         if abs(dz) <= _EPS_Z and abs(b.v) <= _EPS_V:
@@ -183,13 +223,21 @@ def plan(z0: float, v0: float, z_target: float, vehicle: VehicleModel, thrust: T
         accel_end = cfg.xi * v_m
         cruise_speed = accel_end if cfg.continuous else v_m
         threshold = math.inf
+        boost_dist = 0.0
         if cruise and u < accel_end:
+            if boost is not None and frame is down:
+                u, rest = _add_boost(b, frame, u, dist, boost, accel_end, cfg.boost_fraction, A, C)
+                boost_dist, dist = dist - rest, rest
             accel_dist = _drive_distance(u, accel_end, frame.drive, A, C)
             threshold = accel_dist + _coast_distance(cruise_speed, frame.brake, A, C)
         if first_leg is None:
-            first_leg = (v_m, threshold)
+            first_leg = (v_m, threshold + boost_dist)
         if dist > threshold:
-            b.add("accelerate", _drive_time(u, accel_end, frame.drive, A, C), frame, frame.drive, accel_dist, accel_end)
+            if u < accel_end:
+                b.add("accelerate", _drive_time(u, accel_end, frame.drive, A, C), frame, frame.drive, accel_dist,
+                      accel_end)
+            if t1 is None:
+                t1 = b.t
             cruise_dist = dist - threshold
             cruise_force = C * cruise_speed * cruise_speed
             b.add("cruise", cruise_dist / cruise_speed, frame, cruise_force, cruise_dist, cruise_speed)
@@ -206,12 +254,14 @@ def plan(z0: float, v0: float, z_target: float, vehicle: VehicleModel, thrust: T
                 drive_dist = (A / (2.0 * C)) * (math.log(abs(frame.drive / C - u * u)) - log_gap)
                 b.add("accelerate", _drive_time(u, u1, frame.drive, A, C, log_gap), frame, frame.drive,
                       drive_dist, u1)
+            if t1 is None and b.segments and b.segments[-1].kind in _DRIVES:
+                t1 = b.t
             brake_from = u1
             stages.append("II")
         b.add("decelerate", _brake_time(brake_from, frame.brake, A, C), frame, frame.brake,
               _coast_distance(brake_from, frame.brake, A, C), 0.0, z_target)
     b.segments.append(Segment("hold", b.t, math.inf, z_target, 0.0, z_target, 0.0, vehicle.N, 0.0, +1, A, C))
     v_m, z_e_star = first_leg if first_leg is not None else (0.0, 0.0)
-    t1 = next((s.t_end for s in b.segments if s.kind == "accelerate"), t0)
+    t1 = t0 if t1 is None else t1
     t2 = next((s.t_start for s in b.segments if s.kind in ("decelerate", "brake") and s.t_start >= t1), t1)
     return Trajectory(cfg.kind, "+".join(stages) or "hold", tuple(b.segments), z_target, v_m, z_e_star, t1, t2)
