@@ -10,9 +10,13 @@ controller:         # Table 2: sliding-mode controller, Eqs. 38-47
   switch: sat       # sat | sign, Eq. 47 or Eq. 45
 
 planner:
-  kind: eet         # eet | time-optimal (Loc et al. 2014: full thrust, then full reverse)
+  kind: eet         # eet | eet-boost (a descent boosts first, then the EET) | time-optimal (Loc et al. 2014: full thrust, then full reverse)
   continuous: false # true: cruise at xi * v_m, removing the paper's (1 - xi) v_m velocity step at t1
   max_depth: 100.0  # m, deepest goal accepted
+  boost_thrust: 19.61  # N, eet-boost only: the thrust U3 (> thrust.U2) a descent starts with (2 T200s at 1 kgf)
+  boost_fraction: 0.63 # eet-boost only, in [0, 1]: the boost ends this far from the start speed to the speed from
+                       # which coasting would stop at the target, at most xi * v_m (0: the plain EET). Both from
+                       # `uvsitl design --target 2` at its energy-optimal U2
 
 simulate:
   dt: 0.001         # s, fixed RK4 step of the offline simulation (controller runs every step)

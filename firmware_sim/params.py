@@ -22,7 +22,7 @@ from firmware_sim.streams import GROUPS
 if TYPE_CHECKING:
     from firmware_sim.autopilot import FirmwareConfig
 
-PLANNERS = ("eet", "time-optimal")   # EET_PLANNER 0, 1
+PLANNERS = ("eet", "time-optimal", "eet-boost")   # EET_PLANNER 0, 1, 2
 SWITCHES = ("sat", "sign")           # SMC_SWITCH 0, 1
 NOMINAL_CELL_V = 3.7                 # V, Li-ion cell, for BATT_CAPACITY from the configured Wh
 
@@ -58,7 +58,11 @@ def param_specs(cfg: FirmwareConfig) -> tuple[ParamSpec, ...]:
         ParamSpec("EET_U1", t.u1_n, -1000.0, 1000.0, False, "N, braking thrust of a descent"),
         ParamSpec("EET_U2", t.u2_n, -1000.0, 1000.0, False, "N, cruise thrust of a descent"),
         ParamSpec("EET_CONT", int(pl.continuous), 0, 1, True, "1: cruise at xi v_m (no velocity step)"),
-        ParamSpec("EET_PLANNER", PLANNERS.index(pl.kind), 0, 1, True, "0 EET, 1 time-optimal"),
+        ParamSpec("EET_PLANNER", PLANNERS.index(pl.kind), 0, len(PLANNERS) - 1, True,
+                  "0 EET, 1 time-optimal, 2 EET with a boost"),
+        ParamSpec("EET_U3", pl.boost_n, -1000.0, 1000.0, False, "N, boost thrust of a descent (EET_PLANNER 2)"),
+        ParamSpec("EET_BOOST_FRAC", pl.boost_fraction, 0.0, 1.0, False,
+                  "boost ends this far from start to coast-to-target speed (EET_PLANNER 2)"),
         ParamSpec("THR_DZ", 100, 0, 300, True, "PWM, throttle deadzone around 1500 (ALT_HOLD pilot input)"),
         ParamSpec("THR_MIN", t.min_n, -1000.0, 0.0, False, "N, lower thrust bound (up)"),
         ParamSpec("THR_MAX", t.max_n, 0.0, 1000.0, False, "N, upper thrust bound (down)"),
@@ -114,6 +118,8 @@ CROSS_CHECKS: tuple[tuple[Callable[[Mapping[str, float]], bool], str], ...] = (
     (lambda p: p["THR_MIN"] <= p["EET_U2"] <= p["THR_MAX"], "EET_U2 must lie within THR_MIN..THR_MAX"),
     (lambda p: p["EET_U2"] > p["VEH_N"], "EET_U2 must exceed VEH_N to descend"),
     (lambda p: p["EET_U1"] < p["VEH_N"], "EET_U1 must be below VEH_N to ascend"),
+    (lambda p: PLANNERS[int(p["EET_PLANNER"])] != "eet-boost" or p["EET_U2"] < p["EET_U3"] <= p["THR_MAX"],
+     "EET_U3 must exceed EET_U2 and not exceed THR_MAX for EET_PLANNER 2"),
 )
 
 
@@ -206,4 +212,5 @@ class ParamTable:
     def planner(self) -> PlannerConfig:
         """Planner choice and its limits from EET_* and FS_DEPTH_MAX."""
         p = self.values
-        return PlannerConfig(PLANNERS[int(p["EET_PLANNER"])], p["EET_XI"], bool(p["EET_CONT"]), p["FS_DEPTH_MAX"])
+        return PlannerConfig(PLANNERS[int(p["EET_PLANNER"])], p["EET_XI"], bool(p["EET_CONT"]), p["FS_DEPTH_MAX"],
+                             p["EET_U3"], p["EET_BOOST_FRAC"])

@@ -55,8 +55,10 @@ RULES: dict[tuple[str, str], tuple[Callable[[Any], bool], str]] = {
     ("controller", "eta"): (_positive, "> 0"),
     ("controller", "xi"): (lambda x: 0 < x < 1, "in (0, 1)"),
     ("controller", "switch"): (_one_of("sat", "sign"), "sat or sign"),
-    ("planner", "kind"): (_one_of("eet", "time-optimal"), "eet or time-optimal"),
+    ("planner", "kind"): (_one_of("eet", "eet-boost", "time-optimal"), "eet, eet-boost or time-optimal"),
     ("planner", "max_depth"): (_positive, "> 0"),
+    ("planner", "boost_thrust"): (math.isfinite, "a finite thrust in N"),
+    ("planner", "boost_fraction"): (lambda x: 0 <= x <= 1, "in [0, 1]"),
     ("energy", "curve"): (_one_of(*CURVES), " or ".join(CURVES)),
     ("energy", "thrusters"): (lambda x: x >= 1, ">= 1"),
     ("energy", "power_law_k"): (_positive, "> 0"),
@@ -114,6 +116,9 @@ CROSS_RULES: list[tuple[tuple[str, ...], Callable[[dict], bool], str]] = [
      "thrust.U2 must lie within [thrust.min, thrust.max]"),
     (("thrust.U1",), lambda c: c["thrust"]["min"] <= c["thrust"]["U1"] <= c["thrust"]["max"],
      "thrust.U1 must lie within [thrust.min, thrust.max]"),
+    (("planner.boost_thrust",), lambda c: c["planner"]["kind"] != "eet-boost"
+     or c["thrust"]["U2"] < c["planner"]["boost_thrust"] <= c["thrust"]["max"],
+     "planner.boost_thrust must exceed thrust.U2 and not exceed thrust.max for planner.kind eet-boost"),
 ]
 
 
@@ -212,7 +217,8 @@ class Config:
 
     def planner(self) -> PlannerConfig:
         p = self.data["planner"]
-        return PlannerConfig(p["kind"], self.data["controller"]["xi"], p["continuous"], p["max_depth"])
+        return PlannerConfig(p["kind"], self.data["controller"]["xi"], p["continuous"], p["max_depth"],
+                             p["boost_thrust"], p["boost_fraction"])
 
     def power(self) -> PowerModel:
         e = self.data["energy"]
