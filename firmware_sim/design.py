@@ -1,5 +1,5 @@
-"""Closed-form design tools: the energy-optimal cruise thrust, worst cases over the uncertainty box,
-and the thrust the SMC needs along a plan (Eqs. 44 and 46), so a thruster can be sized.
+"""Closed-form design tools: the energy-optimal cruise thrust and boost, worst cases over the uncertainty
+box, and the thrust the SMC needs along a plan (Eqs. 44 and 46), so a thruster can be sized.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from firmware_sim.energy import PowerModel
+from firmware_sim.energy import PowerModel, plan_energy_j
 from firmware_sim.errors import PlanError
 from firmware_sim.model import ControllerConfig, PlannerConfig, ThrustConfig, VehicleModel
 from firmware_sim.planner import plan
@@ -44,6 +44,44 @@ def optimal_cruise_thrust(vehicle: VehicleModel, thrust: ThrustConfig, power: Po
     return CruiseOptimum(vehicle.N + vehicle.C * v * v, v, float(res.fun))
 
 
+@dataclass(frozen=True)
+class BoostOptimum:
+    """The eet-boost that minimises one dive's energy: boost thrust U3 (N), boost fraction, and the
+    dive's energy with it and with the plain EET (J), both at the same U2."""
+
+    thrust_n: float
+    fraction: float
+    energy_j: float
+    eet_energy_j: float
+
+
+def optimal_boost(z0: float, z_target: float, vehicle: VehicleModel, thrust: ThrustConfig, planner: PlannerConfig,
+                  power: PowerModel) -> BoostOptimum:
+    """The boost thrust in (U2, max] and fraction in [0, 1] of the eet-boost planner that minimise the energy
+    of the dive z0 -> z_target at thrust.u2_n: nested bounded 1-D searches (the best fraction for each thrust)."""
+    boosted = replace(planner, kind="eet-boost")
+
+    def energy(u3: float, fraction: float) -> float:
+        return plan_energy_j(plan(z0, 0.0, z_target, vehicle, thrust,
+                                  replace(boosted, boost_n=u3, boost_fraction=fraction)), power)
+
+    def best_fraction(u3: float) -> tuple[float, float]:
+        res = minimize_scalar(lambda f: energy(u3, f), bounds=(0.0, 1.0), method="bounded", options={"xatol": 1e-4})
+        return float(res.fun), float(res.x)
+
+    eet = plan_energy_j(plan(z0, 0.0, z_target, vehicle, thrust, replace(planner, kind="eet")), power)
+    if not thrust.u2_n < thrust.max_n:
+        return BoostOptimum(thrust.u2_n, 0.0, eet, eet)
+    span = thrust.max_n - thrust.u2_n
+    res = minimize_scalar(lambda u3: best_fraction(u3)[0], bounds=(thrust.u2_n + 1e-6 * span, thrust.max_n),
+                          method="bounded", options={"xatol": 1e-3})
+    u3 = float(res.x)
+    e, fraction = best_fraction(u3)
+    if e >= eet:
+        return BoostOptimum(thrust.u2_n, 0.0, eet, eet)
+    return BoostOptimum(u3, fraction, e, eet)
+
+
 def peak_acceleration(traj: Trajectory) -> float:
     """Largest |z_d''| of a plan (m/s^2); |a| is monotone inside each constant-force segment."""
     moving = [s for s in traj.segments if s.kind != "hold"]
@@ -73,9 +111,11 @@ def uncertainty_corners(vehicle: VehicleModel) -> list[VehicleModel]:
 
 def design_report(z0: float, z_target: float, vehicle: VehicleModel, thrust: ThrustConfig,
                   ctrl: ControllerConfig, planner: PlannerConfig, power: PowerModel) -> dict:
-    """What a designer sizes a vehicle with (SI units): optimal U2, worst cases, SMC thrust envelope."""
+    """What a designer sizes a vehicle with (SI units): optimal U2, the optimal boost for this dive at that
+    U2 (eet-boost), worst cases, SMC thrust envelope."""
     nominal = plan(z0, 0.0, z_target, vehicle, thrust, planner)
     best = optimal_cruise_thrust(vehicle, thrust, power)
+    boost = optimal_boost(z0, z_target, vehicle, replace(thrust, u2_n=best.thrust_n), planner, power)
     worst_time, worst_accel = nominal.duration, peak_acceleration(nominal)
     for corner in uncertainty_corners(vehicle):
         traj = plan(z0, 0.0, z_target, corner, thrust, planner)
@@ -87,6 +127,10 @@ def design_report(z0: float, z_target: float, vehicle: VehicleModel, thrust: Thr
         "optimal_U2_n": best.thrust_n,
         "optimal_cruise_speed_mps": best.speed_mps,
         "optimal_energy_per_m_j": best.energy_per_m_j,
+        "optimal_boost_thrust_n": boost.thrust_n,
+        "optimal_boost_fraction": boost.fraction,
+        "optimal_boost_energy_j": boost.energy_j,
+        "optimal_u2_eet_energy_j": boost.eet_energy_j,
         "configured_U2_n": thrust.u2_n,
         "configured_energy_per_m_j": cruise_energy_per_m(math.sqrt((thrust.u2_n - vehicle.N) / vehicle.C),
                                                          vehicle, power),

@@ -1,4 +1,4 @@
-"""Size a vehicle: energy-optimal cruise thrust, worst-case arrival and acceleration, SMC thrust envelope."""
+"""Size a vehicle: energy-optimal cruise thrust and boost, worst-case arrival and acceleration, SMC thrust envelope."""
 
 from __future__ import annotations
 
@@ -25,6 +25,9 @@ def run(args: argparse.Namespace, config: Config) -> int:
     print(f"energy-optimal cruise: U2 = {r['optimal_U2_n']:.2f} N at {r['optimal_cruise_speed_mps']:.3f} m/s, "
           f"{r['optimal_energy_per_m_j']:.1f} J/m (configured U2 {r['configured_U2_n']:g} N: "
           f"{r['configured_energy_per_m_j']:.1f} J/m)")
+    print(f"energy-optimal boost for this dive at that U2 (planner eet-boost): "
+          f"U3 = {r['optimal_boost_thrust_n']:.2f} N, fraction {r['optimal_boost_fraction']:.3f}: {r['optimal_boost_energy_j']:.1f} J "
+          f"(EET without boost {r['optimal_u2_eet_energy_j']:.1f} J)")
     print(f"arrival: nominal {r['nominal_arrival_s']:.2f} s, worst case over the uncertainty box "
           f"{r['worst_case_arrival_s']:.2f} s")
     print(f"peak acceleration: nominal {r['nominal_peak_accel_mps2']:.3f} m/s^2, worst case "

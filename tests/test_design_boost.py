@@ -1,0 +1,54 @@
+"""The design tool's optimal boost: the best eet-boost for a dive, next to the optimal U2, in `uvsitl design`."""
+
+import json
+import subprocess
+import sys
+from dataclasses import replace
+
+import pytest
+
+from firmware_sim.design import optimal_boost, optimal_cruise_thrust
+from firmware_sim.energy import plan_energy_j
+from firmware_sim.planner import plan
+
+
+@pytest.fixture(scope="module")
+def setup(config):
+    vehicle, power = config.vehicle(), config.power()
+    thrust = replace(config.thrust(), u2_n=optimal_cruise_thrust(vehicle, config.thrust(), power).thrust_n)
+    return vehicle, thrust, power, replace(config.planner(), kind="eet-boost")
+
+
+@pytest.mark.parametrize("depth", [1.0, 2.0, 12.0])
+def test_the_optimal_boost_is_feasible_consistent_and_no_worse_than_the_configured_one(setup, depth):
+    vehicle, thrust, power, cfg = setup
+    best = optimal_boost(0.0, depth, vehicle, thrust, cfg, power)
+    assert thrust.u2_n < best.thrust_n <= thrust.max_n and 0.0 < best.fraction <= 1.0
+    flown = plan(0.0, 0.0, depth, vehicle, thrust, replace(cfg, boost_n=best.thrust_n, boost_fraction=best.fraction))
+    assert plan_energy_j(flown, power) == pytest.approx(best.energy_j, rel=1e-12)
+    assert best.eet_energy_j == pytest.approx(plan_energy_j(plan(0.0, 0.0, depth, vehicle, thrust,
+                                                                 replace(cfg, kind="eet")), power), rel=1e-12)
+    configured = plan_energy_j(plan(0.0, 0.0, depth, vehicle, thrust, cfg), power)
+    assert best.energy_j <= configured * (1.0 + 1e-6) and best.energy_j < best.eet_energy_j
+
+
+def test_without_room_above_u2_there_is_no_boost(setup):
+    vehicle, thrust, power, cfg = setup
+    full = replace(thrust, u2_n=thrust.max_n)
+    best = optimal_boost(0.0, 2.0, vehicle, full, cfg, power)
+    assert best.fraction == 0.0 and best.thrust_n == full.u2_n and best.energy_j == best.eet_energy_j
+
+
+def test_uvsitl_design_reports_the_boost_next_to_the_optimal_u2(setup):
+    vehicle, thrust, power, cfg = setup
+    out = subprocess.run([sys.executable, "-m", "uvsitl.cli", "design", "--target", "2", "--json"],
+                         capture_output=True, text=True, timeout=120, check=True)
+    report = json.loads(out.stdout)
+    assert report["optimal_U2_n"] == pytest.approx(thrust.u2_n)
+    best = optimal_boost(0.0, 2.0, vehicle, thrust, cfg, power)
+    assert report["optimal_boost_thrust_n"] == pytest.approx(best.thrust_n)
+    assert report["optimal_boost_fraction"] == pytest.approx(best.fraction)
+    assert report["optimal_boost_energy_j"] < report["optimal_u2_eet_energy_j"]
+    text = subprocess.run([sys.executable, "-m", "uvsitl.cli", "design", "--target", "2"],
+                          capture_output=True, text=True, timeout=120, check=True).stdout
+    assert "energy-optimal boost" in text and "eet-boost" in text
