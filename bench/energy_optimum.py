@@ -9,22 +9,25 @@ from the EET. The piecewise-linear, convex T200 power curve enters exactly throu
 variable P_k >= every line of the curve at |U_k| (smooth constraints for SLSQP).
 
 Compared, for each depth: the paper's EET (U2 = 46 N) and the time-optimal plan against the bound
-for the paper's EET arrival time; the EET with the energy-optimal U2 (firmware_sim.design) against
-the bound for its own (later) arrival time. Each plan's energy is its designed thrust over its
-segments plus the hotel load until arrival (firmware_sim.energy.plan_energy_j). Where the EET misses,
-the same optimisation restricted to 4 constant-thrust pieces shows what a richer closed-form planner
-(boost, cruise, taper, coast) would reach, and an EET with U2 tuned for that one dive what tuning alone does.
+for the paper's EET arrival time; the EET with the energy-optimal U2 (firmware_sim.design) and the
+eet-boost planner (the configured boost, then the EET at that U2) each against the bound for its own
+(later) arrival time. Each plan's energy is its designed thrust over its segments plus the hotel load
+until arrival (firmware_sim.energy.plan_energy_j). Also, to show what is left: the same optimisation
+restricted to 4 constant-thrust pieces; the boost that is best for each dive (design.optimal_boost)
+against the configured one; the eet-boost with U2 (and its boost) tuned for the dive (depth-aware U2),
+and, where the optimal-U2 EET misses, that EET with U2 tuned for the dive; CPU time per eet-boost plan.
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import minimize, minimize_scalar
 
-from bench.common import Figure, Result
+from bench.common import Figure, Result, seconds_per_call
 from firmware_sim.energy import GRAVITY, T200_CURVES, PowerModel, plan_energy_j
 from firmware_sim.model import PlannerConfig, ThrustConfig, VehicleModel
 from firmware_sim.planner import plan
@@ -33,6 +36,7 @@ from uvsitl.config import load_config
 from uvsitl.plant import PlantParams, rk4_step
 
 DEPTHS_M = (2.0, 5.0, 12.0, 30.0)
+PLAN_TIMING_DEPTHS_M = (2.0, 12.0)  # Plan II and Plan I, as bench/planner_speed
 PIECES = 12
 SUBSTEPS = 40
 TARGET_RATIO = 1.05
@@ -185,38 +189,61 @@ def _share(m: int, durations: list[float]) -> list[int]:
 
 
 def _depth_tuned(depth: float, vehicle: VehicleModel, thrust: ThrustConfig, power: PowerModel,
-                 cfg: PlannerConfig) -> dict:
-    """The EET whose U2 minimises this dive's energy (not the cruise's energy per metre), against its bound."""
+                 trajectory: Callable[[ThrustConfig], Trajectory]) -> dict:
+    """The plan (trajectory(thrust with that U2)) whose U2 minimises this dive's energy (not the cruise's
+    energy per metre), against the bound for its arrival time."""
     def energy(u2: float) -> float:
-        return plan_energy_j(plan(0.0, 0.0, depth, vehicle, replace(thrust, u2_n=u2), cfg), power)
+        return plan_energy_j(trajectory(replace(thrust, u2_n=u2)), power)
 
     best = minimize_scalar(energy, bounds=(vehicle.N + 1e-3 * (thrust.max_n - vehicle.N), thrust.max_n),
                            method="bounded", options={"xatol": 1e-3})
-    traj = plan(0.0, 0.0, depth, vehicle, replace(thrust, u2_n=float(best.x)), cfg)
+    traj = trajectory(replace(thrust, u2_n=float(best.x)))
     bound = min_energy(depth, traj.duration, traj, vehicle, thrust, power)
     return {"U2_n": float(best.x), "arrival_s": traj.duration, "energy_j": float(best.fun),
             "ratio_to_bound": float(best.fun) / bound.energy_j, "bound": bound.__dict__}
 
 
+def _plan_us(depth: float, vehicle: VehicleModel, thrust: ThrustConfig, cfg: PlannerConfig) -> float:
+    """CPU microseconds per plan of the dive 0 -> depth (best of repeats)."""
+    return 1e6 * seconds_per_call(lambda: plan(0.0, 0.0, depth, vehicle, thrust, cfg), min_time_s=0.1, repeat=3)
+
+
 def run() -> Result:
-    from firmware_sim.design import optimal_cruise_thrust  # the lead's design tool: fail loudly if missing
+    from firmware_sim.design import optimal_boost, optimal_cruise_thrust  # the design tool: fail loudly if missing
 
     began = time.perf_counter()
     config = load_config()
     vehicle, thrust, power, planner = config.vehicle(), config.thrust(), config.power(), config.planner()
-    eet_cfg = PlannerConfig("eet", planner.xi, planner.continuous, planner.max_depth_m)
-    fast_cfg = replace(eet_cfg, kind="time-optimal")
+    eet_cfg = replace(planner, kind="eet")
+    fast_cfg = replace(planner, kind="time-optimal")
+    boost_cfg = replace(planner, kind="eet-boost")
     best_u2 = optimal_cruise_thrust(vehicle, thrust, power).thrust_n
     thrust_opt = replace(thrust, u2_n=best_u2)
-    details: dict = {"optimal_U2_n": best_u2, "paper_U2_n": thrust.u2_n, "pieces": PIECES, "depths": {}}
-    worst_opt = 0.0
+    details: dict = {"optimal_U2_n": best_u2, "paper_U2_n": thrust.u2_n, "pieces": PIECES,
+                     "boost_n": boost_cfg.boost_n, "boost_fraction": boost_cfg.boost_fraction,
+                     "plan_cpu_us": {f"{d:g} m": {"eet": _plan_us(d, vehicle, thrust, eet_cfg),
+                                                  "eet_boost": _plan_us(d, vehicle, thrust_opt, boost_cfg)}
+                                     for d in PLAN_TIMING_DEPTHS_M},
+                     "depths": {}}
+
+    def boosted_for_dive(depth: float) -> Callable[[ThrustConfig], Trajectory]:
+        """The eet-boost plan of this dive with the boost that is best for it at the given U2 (design.optimal_boost)."""
+        def trajectory(t: ThrustConfig) -> Trajectory:
+            b = optimal_boost(0.0, depth, vehicle, t, boost_cfg, power)
+            cfg = replace(boost_cfg, boost_n=b.thrust_n, boost_fraction=b.fraction) if b.fraction > 0 else eet_cfg
+            return plan(0.0, 0.0, depth, vehicle, t, cfg)
+        return trajectory
+
     for depth in DEPTHS_M:
         paper = plan(0.0, 0.0, depth, vehicle, thrust, eet_cfg)
         tuned = plan(0.0, 0.0, depth, vehicle, thrust_opt, eet_cfg)
         fast = plan(0.0, 0.0, depth, vehicle, thrust, fast_cfg)
+        boost = plan(0.0, 0.0, depth, vehicle, thrust_opt, boost_cfg)
         bound_paper = min_energy(depth, paper.duration, paper, vehicle, thrust, power)
         bound_tuned = min_energy(depth, tuned.duration, tuned, vehicle, thrust, power)
-        e_paper, e_tuned, e_fast = (plan_energy_j(t, power) for t in (paper, tuned, fast))
+        bound_boost = min_energy(depth, boost.duration, boost, vehicle, thrust, power)
+        e_paper, e_tuned, e_fast, e_boost = (plan_energy_j(t, power) for t in (paper, tuned, fast, boost))
+        dive_boost = optimal_boost(0.0, depth, vehicle, thrust_opt, boost_cfg, power)
         row = {
             "eet_paper": {"arrival_s": paper.duration, "energy_j": e_paper,
                           "ratio_to_bound": e_paper / bound_paper.energy_j},
@@ -224,42 +251,60 @@ def run() -> Result:
                              "ratio_to_bound": e_fast / bound_paper.energy_j},
             "eet_optimal_u2": {"arrival_s": tuned.duration, "energy_j": e_tuned,
                                "ratio_to_bound": e_tuned / bound_tuned.energy_j},
+            "eet_boost": {"arrival_s": boost.duration, "energy_j": e_boost,
+                          "ratio_to_bound": e_boost / bound_boost.energy_j,
+                          "segments": [s.to_dict() for s in boost.segments]},
+            "eet_boost_best_for_dive": {"boost_n": dive_boost.thrust_n, "fraction": dive_boost.fraction,
+                                        "energy_j": dive_boost.energy_j,
+                                        "configured_boost_over_it": e_boost / dive_boost.energy_j},
             "bound_at_paper_eet_time": bound_paper.__dict__,
             "bound_at_optimal_u2_time": bound_tuned.__dict__,
+            "bound_at_eet_boost_time": bound_boost.__dict__,
+            "eet_boost_u2_tuned_for_depth": _depth_tuned(depth, vehicle, thrust, power, boosted_for_dive(depth)),
         }
+        if row["eet_optimal_u2"]["ratio_to_bound"] > TARGET_RATIO:
+            row["eet_u2_tuned_for_depth"] = _depth_tuned(
+                depth, vehicle, thrust, power, lambda t, d=depth: plan(0.0, 0.0, d, vehicle, t, eet_cfg))
         four = min_energy(depth, tuned.duration, tuned, vehicle, thrust, power, pieces=4)
         row["best_four_thrust_plan"] = {"energy_j": four.energy_j, "ratio_to_bound": four.energy_j / bound_tuned.energy_j,
                                         "thrusts_n": four.thrusts_n, "durations_s": four.durations_s}
-        if row["eet_optimal_u2"]["ratio_to_bound"] > TARGET_RATIO:
-            row["eet_u2_tuned_for_depth"] = _depth_tuned(depth, vehicle, thrust, power, eet_cfg)
         details["depths"][f"{depth:g} m"] = row
-        worst_opt = max(worst_opt, row["eet_optimal_u2"]["ratio_to_bound"])
         print(f"    {depth:g} m: EET U2={thrust.u2_n:g} N {row['eet_paper']['ratio_to_bound']:.3f}, "
               f"time-optimal {row['time_optimal']['ratio_to_bound']:.3f}, "
-              f"EET U2={best_u2:.1f} N {row['eet_optimal_u2']['ratio_to_bound']:.3f} x bound", flush=True)
-    rows = details["depths"].values()
+              f"EET U2={best_u2:.1f} N {row['eet_optimal_u2']['ratio_to_bound']:.3f}, "
+              f"EET-boost {row['eet_boost']['ratio_to_bound']:.3f} (with U2 and boost tuned for the dive "
+              f"{row['eet_boost_u2_tuned_for_depth']['ratio_to_bound']:.3f}) x bound", flush=True)
+    rows = details["depths"]
+    worst_opt = max(r["eet_optimal_u2"]["ratio_to_bound"] for r in rows.values())
+    boost_name = f"EET-boost (U3 = {boost_cfg.boost_n:g} N, fraction {boost_cfg.boost_fraction:g}, optimal U2)"
     figures = [
         Figure("EET with optimal U2 / minimum energy (worst depth)", worst_opt, "x",
                "SLSQP multiple-shooting minimum energy for the same arrival time", f"<= {TARGET_RATIO:g}",
                worst_opt <= TARGET_RATIO),
+        *(Figure(f"{boost_name} / minimum energy, {name}", r["eet_boost"]["ratio_to_bound"], "x",
+                 "minimum energy for the EET-boost's arrival time", f"<= {TARGET_RATIO:g}",
+                 r["eet_boost"]["ratio_to_bound"] <= TARGET_RATIO) for name, r in rows.items()),
         Figure(f"paper's EET (U2 = {thrust.u2_n:g} N) / minimum energy (worst depth)",
-               max(r["eet_paper"]["ratio_to_bound"] for r in rows), "x",
+               max(r["eet_paper"]["ratio_to_bound"] for r in rows.values()), "x",
                "minimum energy for the paper's EET arrival time", "report", None),
         Figure("best plan of 4 constant thrusts / minimum energy (worst depth)",
-               max(r["best_four_thrust_plan"]["ratio_to_bound"] for r in rows), "x",
+               max(r["best_four_thrust_plan"]["ratio_to_bound"] for r in rows.values()), "x",
                "minimum energy for the optimal-U2 EET's arrival time (12 pieces)", "report", None),
-        Figure("time-optimal / minimum energy (worst depth)", max(r["time_optimal"]["ratio_to_bound"] for r in rows),
+        Figure("time-optimal / minimum energy (worst depth)",
+               max(r["time_optimal"]["ratio_to_bound"] for r in rows.values()),
                "x", "minimum energy for the paper's EET arrival time (time-optimal arrives earlier)", "report", None),
     ]
     notes = []
-    for name, r in details["depths"].items():
+    for name, r in rows.items():
         ratio = r["eet_optimal_u2"]["ratio_to_bound"]
         if ratio > TARGET_RATIO:
-            four = r["best_four_thrust_plan"]
-            tuned_text = (f"; tuning U2 for this dive alone ({r['eet_u2_tuned_for_depth']['U2_n']:.1f} N) gives "
-                          f"{r['eet_u2_tuned_for_depth']['ratio_to_bound']:.3f}" if "eet_u2_tuned_for_depth" in r else "")
-            notes.append(f"{name}: the optimal-U2 EET is {ratio:.3f}x the minimum: a short dive is mostly its slow "
-                         f"acceleration at U2 towards xi v_m{tuned_text}; the minimum boosts harder first, and a plan of "
-                         f"4 constant thrusts ({', '.join(f'{u:.1f}' for u in four['thrusts_n'])} N) reaches "
-                         f"{four['ratio_to_bound']:.3f}x")
+            four, dive_tuned = r["best_four_thrust_plan"], r["eet_u2_tuned_for_depth"]
+            notes.append(f"{name}: the optimal-U2 EET is {ratio:.3f}x the minimum, the paper's structure: a short dive "
+                         f"is mostly its slow acceleration at U2 towards xi v_m while the hotel load runs; tuning U2 "
+                         f"for this dive alone ({dive_tuned['U2_n']:.1f} N) gives {dive_tuned['ratio_to_bound']:.3f}; "
+                         f"the minimum boosts harder first (4 constant thrusts "
+                         f"{', '.join(f'{u:.1f}' for u in four['thrusts_n'])} N reach {four['ratio_to_bound']:.3f}x), "
+                         f"and so does the eet-boost planner: {r['eet_boost']['ratio_to_bound']:.3f}x")
+        if r["eet_boost"]["ratio_to_bound"] > TARGET_RATIO:
+            notes.append(f"{name}: the EET-boost is {r['eet_boost']['ratio_to_bound']:.3f}x the minimum")
     return Result("energy_optimum", figures, details, notes, time.perf_counter() - began)
