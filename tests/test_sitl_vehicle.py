@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -298,6 +299,30 @@ def test_duration_runs_that_many_simulated_seconds_and_exits_0():
     lines = out.stdout.splitlines()
     assert len(lines) == 1 and lines[0].startswith("uvsitl ready:")
     assert "stopped at t=5.000 s" in out.stderr
+
+
+def test_at_speedup_max_every_streamed_frame_arrives_including_the_last_before_exit():
+    station = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    station.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
+    station.bind(("127.0.0.1", 0))
+    station.settimeout(5.0)
+    seconds = 20
+    out = subprocess.run([sys.executable, "-m", "uvsitl.cli", "run", "--mavlink-listen", "udp:127.0.0.1:0",
+                          "--mavlink-out", f"udp:127.0.0.1:{station.getsockname()[1]}", "--no-zenoh",
+                          "--speedup", "max", "--duration", str(seconds)], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    reader, times_ms = M.MAVLink(None), []
+    station.settimeout(0.5)
+    try:
+        while True:
+            times_ms += [m.time_boot_ms for m in reader.parse_buffer(station.recv(65535)) or []
+                         if m.get_type() == "SYSTEM_TIME"]
+    except TimeoutError:
+        pass
+    station.close()
+    assert times_ms == sorted(times_ms)
+    assert len(times_ms) == 3 * seconds + 1  # SR0_EXTRA3: 3 Hz of simulated time from t = 0, none lost
+    assert times_ms[-1] == seconds * 1000  # the frames queued by the last tick were sent before the exit
 
 
 @pytest.mark.parametrize("args, says", [

@@ -34,7 +34,8 @@ log = logging.getLogger("uvsitl.sitl")
 
 BAD_FRAMES_REPORT_S = 10.0  # wall s, at most one STATUSTEXT summary this often about dropped frames
 _NAMED_VALUE_FLOAT = mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT
-UNPACED_POLL_TICKS = 4  # unpaced (--speedup max), the link is read every 4th tick (100 Hz simulated, under 0.1 ms wall)
+UNPACED_LINK_PERIOD_S = 5e-4  # wall s: unpaced (--speedup max), the link is read and queued frames sent this often
+UNPACED_CLOCK_TICKS = 8       # unpaced, the wall clock is looked at every 8th tick for that
 
 
 @dataclass(frozen=True)
@@ -96,6 +97,7 @@ class Sitl:
         self._peer_timeout_s = s["peer_timeout_s"]
         self._pacer_args = (s["miss_tolerance_s"], s["max_lag_s"], s["report_interval_s"])
         self._stored = params_file.Stored()
+        self._held: list = []  # frames an unpaced loop queued for the next link period
         self._may_save = True
         if options.params_file is not None:
             loaded = params_file.load(options.params_file)
@@ -191,6 +193,13 @@ class Sitl:
         if outgoing:
             self._send_all(outgoing)
 
+    def _flush_held(self) -> None:
+        """Send the frames an unpaced loop queued since the last link period: every tick's frames to a station
+        would each wake it, a system call that costs more than the tick (docs/sitl.md)."""
+        if self._held:
+            self._send_outgoing(list(self._held))
+            self._held.clear()
+
     def _wait(self, timeout_s: float) -> None:
         if self.transport.wait(timeout_s):
             self._serve()
@@ -259,7 +268,9 @@ class Sitl:
             self.close()
 
     def _housekeeping_safely(self) -> None:
+        """On the way out: the frames still queued sent, then the chores (state saved, tlog flushed)."""
         try:
+            self._flush_held()
             self._housekeeping()
         except Exception as exc:  # noqa: BLE001 - best effort on the way out; the cause is logged
             log.error("saving state at exit failed: %s: %s", type(exc).__name__, exc)
@@ -273,6 +284,7 @@ class Sitl:
         end_us = None if opts.duration_s is None else round(opts.duration_s * US_PER_S)
         autopilot, sensor, force = self.autopilot, self.faults, self.faults.force_n
         send_outgoing, serve, wait, dropped = self._send_outgoing, self._serve, self._wait, self.transport.dropped
+        held, flush_held, next_link_s = self._held, self._flush_held, 0.0
         zenoh, zenoh_period_s = self.zenoh, self._zenoh_period_s
         next_zenoh_s = 0.0
         next_chores = time.monotonic() + self._save_interval_s
@@ -295,13 +307,20 @@ class Sitl:
                 shortfall = pacer.record(now_us)
                 if shortfall is not None:
                     self._warn_shortfall(shortfall)
-            if paced or not k % UNPACED_POLL_TICKS:
+            if paced:
                 serve()
+            elif not k % UNPACED_CLOCK_TICKS and time.perf_counter() >= next_link_s:
+                serve()
+                flush_held()
+                next_link_s = time.perf_counter() + UNPACED_LINK_PERIOD_S
             now_s = now_us / US_PER_S
             thrust = self.thrust_n = autopilot.tick(sensor.read(now_s, z, v))
             outgoing = autopilot.drain_outgoing()
             if outgoing:
-                send_outgoing(outgoing)
+                if paced:
+                    send_outgoing(outgoing)
+                else:
+                    held.extend(outgoing)
             events = autopilot.drain_events()
             if events:
                 dropped["refused"] += sum(1 for e in events if e["type"] == "refusal")
