@@ -14,6 +14,7 @@ from firmware_sim.autopilot import FirmwareConfig
 from firmware_sim.design import optimal_cruise_thrust
 from firmware_sim.energy import plan_energy_j
 from firmware_sim.errors import PlanError
+from firmware_sim.model import PlannerConfig, ThrustConfig, VehicleModel
 from firmware_sim.params import ParamTable, param_specs
 from firmware_sim.planner import plan
 from uvsitl.config import ConfigError
@@ -120,15 +121,25 @@ def test_bad_dive_input_is_a_plan_error(setup):
         plan(0.0, 0.0, cfg.max_depth_m + 1.0, vehicle, thrust, cfg)
 
 
-@settings(max_examples=300, deadline=None)
-@given(z0=st.floats(0.0, 100.0), v0=st.floats(-1.0, 1.0), z_target=st.floats(0.0, 100.0),
-       fraction=st.floats(0.0, 1.0), boost_n=st.floats(12.0, 100.0), continuous=st.booleans())
-def test_any_dive_is_continuous_within_bounds_and_ends_at_rest(setup, z0, v0, z_target, fraction, boost_n,
-                                                               continuous):
-    vehicle, thrust, _, cfg = setup
-    cfg = replace(cfg, boost_n=boost_n, boost_fraction=fraction, continuous=continuous)
+@st.composite
+def boosted_dives(draw):
+    """A random feasible vehicle, U2 above its buoyancy, a boost above U2 within the bounds, and a dive."""
+    vehicle = VehicleModel(draw(st.floats(20.0, 300.0)), draw(st.floats(5.0, 200.0)), draw(st.floats(0.5, 30.0)),
+                           0.0, 0.0, 0.0, 0.0)
+    u2 = vehicle.N + draw(st.floats(0.5, 80.0))
+    thrust = ThrustConfig(0.0, u2, -150.0, 150.0)
+    cfg = PlannerConfig("eet-boost", draw(st.floats(0.9, 0.999)), draw(st.booleans()), 100.0,
+                        u2 + draw(st.floats(0.01, 1.0)) * (thrust.max_n - u2), draw(st.floats(0.0, 1.0)))
+    dive = (draw(st.floats(0.0, 100.0)), draw(st.floats(-1.0, 1.0)), draw(st.floats(0.0, 100.0)))
+    return vehicle, thrust, cfg, dive
+
+
+@settings(max_examples=400, deadline=None)
+@given(boosted_dives())
+def test_any_dive_is_continuous_within_bounds_and_ends_at_rest(d):
+    vehicle, thrust, cfg, (z0, v0, z_target) = d
     traj = plan(z0, v0, z_target, vehicle, thrust, cfg)
-    check_shape(traj, z0, v0, z_target, thrust, boost_n)
+    check_shape(traj, z0, v0, z_target, thrust, cfg.boost_n)
     z, _, _ = traj.sample(np.linspace(traj.t_start, traj.t_end, 200))
     assert np.all(np.isfinite(z))
 
