@@ -10,7 +10,8 @@ controller:         # Table 2: sliding-mode controller, Eqs. 38-47
   switch: sat       # sat | sign, Eq. 47 or Eq. 45
 
 planner:
-  kind: eet         # eet | eet-boost (a descent boosts first, then the EET) | time-optimal (Loc et al. 2014: full thrust, then full reverse)
+  kind: eet         # eet | eet-boost (a descent boosts at boost_thrust first, then the EET) |
+                    # time-optimal (Loc et al. 2014: full thrust, then full reverse)
   continuous: false # true: cruise at xi * v_m, removing the paper's (1 - xi) v_m velocity step at t1
   max_depth: 100.0  # m, deepest goal accepted
   boost_thrust: 19.61  # N, eet-boost only: the thrust U3 (> thrust.U2) a descent starts with (2 T200s at 1 kgf)
