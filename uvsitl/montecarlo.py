@@ -14,15 +14,15 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from firmware_sim.energy import PowerModel
+from firmware_sim.energy import GRAVITY, T200_CURVES, PowerModel
 from firmware_sim.model import ControllerConfig, ThrustConfig, VehicleModel
-from firmware_sim.smc import smc_step
+from firmware_sim.smc import SmcBatch
 from firmware_sim.trajectory import Trajectory
-from uvsitl.plant import PlantParams, rk4_step
+from uvsitl.plant import PlantBatch, PlantParams, batch_shape
 
 PERCENTILES = (("p5", 5.0), ("p50", 50.0), ("p95", 95.0))
 METRICS = ("arrival_time_s", "peak_depth_error_m", "peak_thrust_n", "energy_j")
-CHUNK_RUNS = 4096  # runs flown together: large enough to hide the interpreter, small enough for the cache
+CHUNK_RUNS = 8192  # most runs flown together: large enough to hide the interpreter, small enough for the cache
 
 
 def draw_plants(rng: np.random.Generator, runs: int, vehicle: VehicleModel, a_bound: float,
@@ -64,8 +64,7 @@ def batch_slice(plants: PlantParams, part: slice) -> PlantParams:
 
 def batch_size(plants: PlantParams) -> int:
     """Number of runs in a batch (1 for a scalar plant)."""
-    shapes = [np.shape(getattr(plants, f.name)) for f in fields(PlantParams) if getattr(plants, f.name) is not None]
-    return int(np.prod(np.broadcast_shapes(*shapes)))
+    return int(np.prod(batch_shape(plants)))
 
 
 @dataclass(frozen=True)
@@ -89,14 +88,16 @@ def fly(traj: Trajectory, vehicle: VehicleModel, ctrl: ControllerConfig, thrust:
         progress: Callable[[float], None] | None = None, workers: int = 1) -> Outcomes:
     """Fly traj with every plant of the batch for duration s at step dt s, as simulate() does run by run.
 
-    The runs go in chunks of CHUNK_RUNS (their arrays stay in cache), shared by workers threads
-    (numpy releases the GIL inside its array loops); progress gets the fraction done (0..1).
+    The runs go in chunks of at most CHUNK_RUNS (their arrays stay in cache), as many as there are
+    workers threads at least (numpy releases the GIL inside its array loops); progress gets the fraction
+    done (0..1).
     """
     runs = batch_size(plants)
     steps = int(round(duration / dt)) + 1
     t = traj.t_start + dt * np.arange(steps)
     reference = (t, *traj.sample(t))
-    chunks = [slice(start, min(start + CHUNK_RUNS, runs)) for start in range(0, runs, CHUNK_RUNS)]
+    size = min(CHUNK_RUNS, -(-runs // max(1, workers)))
+    chunks = [slice(start, min(start + size, runs)) for start in range(0, runs, size)]
     done = [0.0] * len(chunks)
 
     def flown(i: int) -> Outcomes:
@@ -113,33 +114,86 @@ def fly(traj: Trajectory, vehicle: VehicleModel, ctrl: ControllerConfig, thrust:
     return Outcomes(*(np.concatenate([getattr(r, f.name) for r in results]) for f in fields(Outcomes)))
 
 
+class EnergyMeter:
+    """Running electrical energy of each run of a batch, one thrust array a step.
+
+    A tabulated (T200) curve is piecewise linear in |U|: power_w(U) = base + slope |U| + sum_j
+    kink_j max(|U| - knot_j, 0), with the knots and values taken from power.power_w itself. The meter
+    then sums |U| and max(|U|, knot_j) per run (two batch ops a knot, against power_w's search and
+    gathers) and combines them at the end; knots beyond the thrust bound are never reached. Other
+    curves are summed through power.power_w.
+    """
+
+    def __init__(self, power: PowerModel, bound_n: float, runs: int) -> None:
+        self.power, self.steps = power, 0
+        self.sums = np.zeros(runs)
+        self._abs = np.empty(runs)
+        if power.curve in T200_CURVES:
+            knots = np.asarray(T200_CURVES[power.curve][0]) * (power.thrusters * GRAVITY)
+            watts = np.array([power.power_w(float(k)) for k in knots])
+            slopes = np.diff(watts) / np.diff(knots)
+            inner = knots[1:-1] < bound_n
+            self.base_w, self.slope = watts[0] - slopes[0] * knots[0], slopes[0]
+            self.knots, self.kinks = knots[1:-1][inner, None], np.diff(slopes)[inner]
+            self.knot_sums, self._knot_tmp = np.zeros((self.knots.size, runs)), np.empty((self.knots.size, runs))
+
+    def add(self, thrust_n: np.ndarray) -> None:
+        """Count one step of the thrust (N) of every run."""
+        self.steps += 1
+        if self.power.curve not in T200_CURVES:
+            np.add(self.sums, self.power.power_w(thrust_n), out=self.sums)
+            return
+        abs_u = np.abs(thrust_n, out=self._abs)
+        np.add(self.sums, abs_u, out=self.sums)
+        np.maximum(abs_u, self.knots, out=self._knot_tmp)
+        np.add(self.knot_sums, self._knot_tmp, out=self.knot_sums)
+
+    def energy_j(self, dt: float) -> np.ndarray:
+        """Energy (J) of the steps counted so far, each held dt s."""
+        if self.power.curve not in T200_CURVES:
+            return self.sums * dt
+        above = self.knot_sums - self.steps * self.knots  # sum of max(|U| - knot, 0)
+        return (self.steps * self.base_w + self.slope * self.sums + self.kinks @ above) * dt
+
+
 def _fly_chunk(traj: Trajectory, reference: tuple[np.ndarray, ...], vehicle: VehicleModel,
                ctrl: ControllerConfig, thrust: ThrustConfig, power: PowerModel, plants: PlantParams, dt: float,
                tolerance_m: float, report: Callable[[float], None]) -> Outcomes:
-    """The closed loop of uvsitl.simulate.simulate, one array op a step for all runs of the chunk."""
-    t, z_d, v_d, a_d = reference
-    runs, steps = batch_size(plants), t.size
+    """The closed loop of uvsitl.simulate.simulate, a fixed sequence of array ops a step for all runs of the chunk.
+
+    Peaks are kept as running highs and lows (|x| peaks at max(high, -low)), so a step costs two
+    ops a figure; saturation is read from the thrust's extremes at the end.
+    """
+    runs, steps = batch_size(plants), reference[0].size
+    plant = PlantBatch(plants, (runs,))
+    smc = SmcBatch(vehicle, ctrl, thrust, (runs,))
+    meter = EnergyMeter(power, max(-thrust.min_n, thrust.max_n), runs)
     z = np.full(runs, traj.segments[0].z_start)
     v = np.full(runs, traj.segments[0].v_start)
-    peak_err = np.zeros(runs)
-    peak_u = np.zeros(runs)
-    power_sum = np.zeros(runs)
-    saturated = np.zeros(runs, dtype=bool)
+    err, err_hi, err_lo = np.empty(runs), np.full(runs, -math.inf), np.full(runs, math.inf)
+    u_hi, u_lo = np.full(runs, -math.inf), np.full(runs, math.inf)
+    outside = np.empty(runs, dtype=bool)
     last_outside = np.full(runs, -1)
     report_every = max(1, steps // 100)
-    for k in range(steps):
-        u = smc_step(z, v, z_d[k], v_d[k], a_d[k], vehicle, ctrl, thrust).thrust_n
-        np.maximum(peak_err, np.abs(z - z_d[k]), out=peak_err)
-        np.maximum(peak_u, np.abs(u), out=peak_u)
-        power_sum += power.power_w(u)
-        saturated |= (u <= thrust.min_n) | (u >= thrust.max_n)
-        last_outside[np.abs(z - traj.z_target) > tolerance_m] = k
-        z, v = rk4_step(t[k], z, v, u, dt, plants)
+    for k, (t, z_d, v_d, a_d) in enumerate(zip(*(r.tolist() for r in reference), strict=True)):
+        u = smc.step(z, v, z_d, v_d, a_d).thrust_n
+        np.subtract(z, z_d, out=err)
+        np.maximum(err_hi, err, out=err_hi)
+        np.minimum(err_lo, err, out=err_lo)
+        np.maximum(u_hi, u, out=u_hi)
+        np.minimum(u_lo, u, out=u_lo)
+        meter.add(u)
+        np.subtract(z, traj.z_target, out=err)
+        np.abs(err, out=err)
+        np.greater(err, tolerance_m, out=outside)
+        np.copyto(last_outside, k, where=outside)
+        plant.step(t, z, v, u, dt)
         if (k + 1) % report_every == 0:
             report((k + 1) / steps)
     after = np.minimum(last_outside + 1, steps - 1)
-    arrival = np.where(last_outside + 1 < steps, t[after], math.nan)
-    return Outcomes(arrival, peak_err, peak_u, power_sum * dt, saturated)
+    arrival = np.where(last_outside + 1 < steps, reference[0][after], math.nan)
+    saturated = (u_lo <= thrust.min_n) | (u_hi >= thrust.max_n)
+    return Outcomes(arrival, np.maximum(err_hi, -err_lo), np.maximum(u_hi, -u_lo), meter.energy_j(dt), saturated)
 
 
 def percentiles(values: np.ndarray) -> dict[str, float | None]:

@@ -1,13 +1,15 @@
 """The depth plant: A z'' + C z'|z'| + N = U + D (Eq. 7 / 37) with the uncertainty of Eqs. 48-51.
 
-The plant has its own true parameters; it never sees the controller's estimates. All functions work
-on scalars and on numpy arrays (one element per vehicle), so Monte-Carlo runs share this code.
+The plant has its own true parameters; it never sees the controller's estimates. acceleration and
+rk4_step take plain floats for one vehicle (the SITL loop and simulate(), where numpy's per-call cost
+would dominate) or, when the state or thrust is a numpy array (one element per vehicle), hand the batch
+to PlantBatch: the array path, in place with preallocated buffers, that the Monte-Carlo engine steps.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -47,34 +49,146 @@ def _sin(x: np.ndarray | float) -> np.ndarray | float:
     return math.sin(x) if isinstance(x, float) else np.sin(x)
 
 
+def _cos(x: np.ndarray | float) -> np.ndarray | float:
+    """cos, as _sin."""
+    return math.cos(x) if isinstance(x, float) else np.cos(x)
+
+
 def disturbance(t: np.ndarray | float, p: PlantParams) -> np.ndarray | float:
     """External force D (N) at time t (s), Eq. 51."""
     return p.disturbance_n * _sin(p.omega * t + p.phase) + p.current_n
 
 
-def acceleration(t: np.ndarray | float, v: np.ndarray | float, thrust_n: np.ndarray | float,
-                 p: PlantParams) -> np.ndarray | float:
-    """z'' (m/s^2) from Eq. 37 with quadratic drag and the Eqs. 48-51 variations."""
+def batch_shape(p: PlantParams, *values: np.ndarray | float) -> tuple[int, ...]:
+    """Broadcast shape of a batch: the plant's array-valued fields and values (() when all are scalars)."""
+    fields_ = (getattr(p, f.name) for f in fields(PlantParams))
+    return np.broadcast_shapes(*(np.shape(x) for x in (*fields_, *values) if x is not None))
+
+
+def _acceleration(t: float, v: float, thrust_n: float, p: PlantParams) -> float:
+    """acceleration() in plain float math for one vehicle."""
     a_c = p.a if p.a_c is None else p.a_c
-    if isinstance(p.a, np.ndarray) or isinstance(a_c, np.ndarray) or p.a or a_c:
-        wobble = _sin(2.0 * abs(v) * t + p.wobble_phase)
+    if p.a or a_c:
+        wobble = math.sin(2.0 * abs(v) * t + p.wobble_phase)
         a_coef, c_coef = p.A * (1.0 + p.a * wobble), p.C * (1.0 + a_c * wobble)
     else:
         a_coef, c_coef = p.A, p.C
     return (thrust_n + disturbance(t, p) - c_coef * v * abs(v) - p.N) / a_coef
 
 
-def rk4_step(t: float, z: np.ndarray | float, v: np.ndarray | float, thrust_n: np.ndarray | float,
-             dt: float, p: PlantParams) -> tuple[np.ndarray | float, np.ndarray | float]:
-    """Advance depth z (m) and velocity v (m/s) by dt (s) under a constant thrust (classic RK4)."""
+def acceleration(t: np.ndarray | float, v: np.ndarray | float, thrust_n: np.ndarray | float,
+                 p: PlantParams) -> np.ndarray | float:
+    """z'' (m/s^2) at time t (s) from Eq. 37 with quadratic drag and the Eqs. 48-51 variations."""
+    if isinstance(v, np.ndarray) or isinstance(thrust_n, np.ndarray):
+        return PlantBatch(p, batch_shape(p, t, v, thrust_n)).acceleration(t, v, thrust_n).copy()
+    return _acceleration(t, v, thrust_n, p)
+
+
+def rk4_step(t: np.ndarray | float, z: np.ndarray | float, v: np.ndarray | float, thrust_n: np.ndarray | float,
+             dt: np.ndarray | float, p: PlantParams) -> tuple[np.ndarray | float, np.ndarray | float]:
+    """Advance depth z (m) and velocity v (m/s) from time t (s) by dt (s) under a constant thrust (classic RK4)."""
+    if isinstance(z, np.ndarray) or isinstance(v, np.ndarray) or isinstance(thrust_n, np.ndarray):
+        shape = batch_shape(p, t, z, v, thrust_n, dt)
+        z_next, v_next = np.array(np.broadcast_to(z, shape), float), np.array(np.broadcast_to(v, shape), float)
+        PlantBatch(p, shape).step(t, z_next, v_next, thrust_n, dt)
+        return z_next, v_next
     h = 0.5 * dt
-    a1 = acceleration(t, v, thrust_n, p)
+    a1 = _acceleration(t, v, thrust_n, p)
     v2 = v + h * a1
-    a2 = acceleration(t + h, v2, thrust_n, p)
+    a2 = _acceleration(t + h, v2, thrust_n, p)
     v3 = v + h * a2
-    a3 = acceleration(t + h, v3, thrust_n, p)
+    a3 = _acceleration(t + h, v3, thrust_n, p)
     v4 = v + dt * a3
-    a4 = acceleration(t + dt, v4, thrust_n, p)
+    a4 = _acceleration(t + dt, v4, thrust_n, p)
     z_next = z + dt * (v + 2.0 * v2 + 2.0 * v3 + v4) / 6.0
     v_next = v + dt * (a1 + 2.0 * a2 + 2.0 * a3 + a4) / 6.0
     return z_next, v_next
+
+
+class PlantBatch:
+    """A batch of plants (Eq. 37 with Eqs. 48-51), one element per vehicle, stepped in place.
+
+    Built once per batch: the per-run constants are cached and every intermediate has its own
+    preallocated buffer, so a step is a fixed sequence of batch-sized numpy ops (which release the GIL,
+    so threads flying separate batches scale). The disturbance goes by angle addition,
+    d sin(w t + phase) = (d cos phase) sin(w t) + (d sin phase) cos(w t): its sines are of the shared time only.
+    """
+
+    def __init__(self, p: PlantParams, shape: tuple[int, ...]) -> None:
+        def per_run(x: np.ndarray | float) -> np.ndarray:
+            return np.broadcast_to(np.asarray(x, dtype=float), shape)
+
+        a_c = p.a if p.a_c is None else p.a_c
+        self.omega = p.omega
+        self.A, self.C = per_run(p.A), per_run(p.C)
+        self.A_a, self.C_a = per_run(np.multiply(p.A, p.a)), per_run(np.multiply(p.C, a_c))
+        self.wobble_phase = per_run(p.wobble_phase)
+        self.d_sin = per_run(np.multiply(p.disturbance_n, np.cos(p.phase)))  # multiplies sin(w t)
+        self.d_cos = per_run(np.multiply(p.disturbance_n, np.sin(p.phase)))  # multiplies cos(w t)
+        self.steady_n = per_run(np.subtract(p.current_n, p.N))
+        self.wobbles = bool(np.any(self.A_a) or np.any(self.C_a))
+        self.disturbed = bool(np.any(self.d_sin) or np.any(self.d_cos))
+        (self._abs_v, self._drag, self._wobble, self._coef, self._held, self._force, self._tmp, self._a1, self._a2,
+         self._a3, self._v_a, self._v_b) = (np.empty(shape) for _ in range(12))
+
+    def _forces(self, t: float, held_n: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """U + D(t) + current - N (N) into out, for the thrust plus steady forces held_n."""
+        if not self.disturbed:
+            return held_n
+        wt = self.omega * t
+        np.multiply(self.d_sin, _sin(wt), out=out)
+        np.add(out, held_n, out=out)
+        np.multiply(self.d_cos, _cos(wt), out=self._tmp)
+        return np.add(out, self._tmp, out=out)
+
+    def _accel(self, t: float, v: np.ndarray, force_n: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """z'' (m/s^2) into out: (force - C (1 + a_c w) v|v|) / (A (1 + a w)), w = sin(2|v| t + wobble_phase)."""
+        abs_v = np.abs(v, out=self._abs_v)
+        drag = np.multiply(v, abs_v, out=self._drag)
+        if self.wobbles:
+            w = np.multiply(abs_v, 2.0 * t, out=self._wobble)
+            np.add(w, self.wobble_phase, out=w)
+            np.sin(w, out=w)
+            coef = np.multiply(self.C_a, w, out=self._coef)
+            np.add(coef, self.C, out=coef)
+            np.multiply(drag, coef, out=drag)
+            mass = np.multiply(self.A_a, w, out=w)
+            np.add(mass, self.A, out=mass)
+        else:
+            np.multiply(drag, self.C, out=drag)
+            mass = self.A
+        np.subtract(force_n, drag, out=out)
+        return np.divide(out, mass, out=out)
+
+    def acceleration(self, t: float, v: np.ndarray | float, thrust_n: np.ndarray | float) -> np.ndarray:
+        """z'' (m/s^2) at time t (s), as acceleration(); the result is a buffer the next call overwrites."""
+        held = np.add(thrust_n, self.steady_n, out=self._held)
+        return self._accel(t, np.broadcast_to(v, self._a1.shape), self._forces(t, held, self._force), self._a1)
+
+    def step(self, t: float, z: np.ndarray, v: np.ndarray, thrust_n: np.ndarray | float, dt: float) -> None:
+        """Advance z (m) and v (m/s) in place from time t (s) by one classic RK4 step of dt (s), thrust held."""
+        h = 0.5 * dt
+        held = np.add(thrust_n, self.steady_n, out=self._held)
+        a1 = self._accel(t, v, self._forces(t, held, self._force), self._a1)
+        v2 = np.multiply(a1, h, out=self._v_a)
+        np.add(v2, v, out=v2)
+        force = self._forces(t + h, held, self._force)  # stages 2 and 3 share t + h
+        a2 = self._accel(t + h, v2, force, self._a2)
+        v3 = np.multiply(a2, h, out=self._v_b)
+        np.add(v3, v, out=v3)
+        a3 = self._accel(t + h, v3, force, self._a3)
+        mid_v = np.add(v2, v3, out=self._v_a)
+        mid_a = np.add(a2, a3, out=self._a2)
+        v4 = np.multiply(a3, dt, out=self._v_b)
+        np.add(v4, v, out=v4)
+        a4 = self._accel(t + dt, v4, self._forces(t + dt, held, self._force), self._a3)
+        np.multiply(mid_v, 2.0, out=mid_v)  # z += dt (v + 2 v2 + 2 v3 + v4) / 6
+        np.add(mid_v, v, out=mid_v)
+        np.add(mid_v, v4, out=mid_v)
+        np.multiply(mid_v, dt / 6.0, out=mid_v)
+        np.add(z, mid_v, out=z)
+        np.multiply(mid_a, 2.0, out=mid_a)  # v += dt (a1 + 2 a2 + 2 a3 + a4) / 6
+        np.add(mid_a, a1, out=mid_a)
+        np.add(mid_a, a4, out=mid_a)
+        np.multiply(mid_a, dt / 6.0, out=mid_a)
+        np.add(v, mid_a, out=v)
