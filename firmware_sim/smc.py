@@ -3,16 +3,18 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from firmware_sim.model import ControllerConfig, ThrustConfig, VehicleModel
 
 
-@dataclass(frozen=True)
-class SmcOutput:
-    """Thrust command U (N, clipped to the bounds), sliding variable s (m/s) and gain K (N)."""
+class SmcOutput(NamedTuple):
+    """Thrust command U (N, clipped to the bounds), sliding variable s (m/s) and gain K (N).
+
+    A NamedTuple: built every autopilot tick, where a frozen dataclass's construction costs more than the law.
+    """
 
     thrust_n: np.ndarray | float
     s: np.ndarray | float
