@@ -158,7 +158,7 @@ def test_config_accepts_eet_boost_and_rejects_a_bad_boost(config):
     boosted = config.with_overrides(["planner.kind=eet-boost", "thrust.U2=11.7"]).planner()
     assert boosted.kind == "eet-boost" and boosted.boost_n == config["planner"]["boost_thrust"]
     assert boosted.boost_fraction == config["planner"]["boost_fraction"]
-    for overrides, match in ((["planner.kind=eet-boost"], "boost_thrust must exceed thrust.U2"),
+    for overrides, match in ((["planner.kind=eet-boost"], r"needs thrust.U2 < planner.boost_thrust"),
                              (["planner.kind=eet-boost", "thrust.U2=11.7", "planner.boost_thrust=120"], "thrust.max"),
                              (["planner.boost_fraction=1.5"], r"in \[0, 1\]"),
                              (["planner.boost_thrust=.nan"], "finite")):

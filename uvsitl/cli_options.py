@@ -7,6 +7,7 @@ import json
 import math
 import sys
 
+from firmware_sim.params import PLANNERS
 from uvsitl.config import RULES, Config, ConfigError
 
 
@@ -27,7 +28,7 @@ def add_dive_arguments(p: argparse.ArgumentParser, uncertainty: bool = False) ->
     p.add_argument("--start", type=finite_float, default=0.0, metavar="Z0", help="start depth (m), default 0")
     p.add_argument("--velocity", type=finite_float, default=0.0, metavar="V0",
                    help="start vertical velocity (m/s, positive down), default 0")
-    p.add_argument("--planner", choices=("eet", "time-optimal"), help="override planner.kind")
+    p.add_argument("--planner", choices=PLANNERS, help="override planner.kind")
     if uncertainty:
         p.add_argument("--uncertainty", type=finite_float, metavar="a",
                        help="plant uncertainty amplitude of Eqs. 48-49 (e.g. 0.2, 0.75); also turns on the "

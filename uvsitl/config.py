@@ -116,9 +116,10 @@ CROSS_RULES: list[tuple[tuple[str, ...], Callable[[dict], bool], str]] = [
      "thrust.U2 must lie within [thrust.min, thrust.max]"),
     (("thrust.U1",), lambda c: c["thrust"]["min"] <= c["thrust"]["U1"] <= c["thrust"]["max"],
      "thrust.U1 must lie within [thrust.min, thrust.max]"),
-    (("planner.boost_thrust",), lambda c: c["planner"]["kind"] != "eet-boost"
+    (("planner.kind", "planner.boost_thrust"), lambda c: c["planner"]["kind"] != "eet-boost"
      or c["thrust"]["U2"] < c["planner"]["boost_thrust"] <= c["thrust"]["max"],
-     "planner.boost_thrust must exceed thrust.U2 and not exceed thrust.max for planner.kind eet-boost"),
+     "planner.kind eet-boost needs thrust.U2 < planner.boost_thrust <= thrust.max (pair it with the "
+     "energy-optimal U2 that `uvsitl design` gives, e.g. --set thrust.U2=11.71)"),
 ]
 
 
