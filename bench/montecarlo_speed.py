@@ -2,13 +2,15 @@
 
 Both fly the paper's 12 m dive at the default 1 ms step with random plants of the 75 % case; the
 baseline replays some of the same draws one by one with uvsitl.simulate.simulate, and the first
-runs of both are compared (they must agree to 1e-9).
+runs of both are compared (they must agree to 1e-9). The engine's CPU time includes its worker
+processes'.
 """
 
 from __future__ import annotations
 
 import math
 import os
+import resource
 import time
 
 import numpy as np
@@ -26,6 +28,12 @@ TARGET_RATE = 1e7
 TARGET_SPEEDUP = 100.0
 
 
+def cpu_s() -> float:
+    """CPU seconds of this process and of its finished children (the engine's worker processes)."""
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time() + children.ru_utime + children.ru_stime
+
+
 def run() -> Result:
     began = time.perf_counter()
     config = load_config()
@@ -37,9 +45,9 @@ def run() -> Result:
     workers = os.cpu_count() or 1
 
     fly(traj, vehicle, ctrl, thrust, power, plants, dt, 0.05, tol, workers=workers)  # warm-up
-    wall, cpu = time.perf_counter(), time.process_time()
+    wall, cpu = time.perf_counter(), cpu_s()
     batch = fly(traj, vehicle, ctrl, thrust, power, plants, dt, SECONDS, tol, workers=workers)
-    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    wall, cpu = time.perf_counter() - wall, cpu_s() - cpu
     rate = RUNS * steps / wall
 
     wall_1 = time.perf_counter()
@@ -59,8 +67,8 @@ def run() -> Result:
 
     details = {
         "runs": RUNS, "steps_per_run": steps, "dt_s": dt, "workers": workers, "wall_s": wall, "cpu_s": cpu,
-        "vehicle_steps_per_s": rate, "vehicle_steps_per_s_one_thread": rate_1,
-        "vehicle_steps_per_cpu_s": cpu_rate, "thread_scaling": rate / rate_1,
+        "vehicle_steps_per_s": rate, "vehicle_steps_per_s_one_worker": rate_1,
+        "vehicle_steps_per_cpu_s": cpu_rate, "worker_scaling": rate / rate_1,
         "scalar_steps_per_s": scalar_rate, "scalar_steps_per_cpu_s": scalar_cpu_rate, "scalar_runs": SCALAR_RUNS,
         "wall_clock_speedup": rate / scalar_rate,
         "largest_disagreement_with_simulate": worst,
@@ -68,7 +76,7 @@ def run() -> Result:
     notes = [] if worst <= 1e-9 and math.isfinite(worst) else [f"engine and simulate() disagree by {worst:.3g}"]
     baseline = f"a loop of simulate() calls, {scalar_rate:.3g} steps/s ({scalar_cpu_rate:.3g} per CPU-second)"
     figures = [
-        Figure(f"vectorised vehicle-steps/s, wall clock, {workers} threads", rate, "steps/s", baseline,
+        Figure(f"vectorised vehicle-steps/s, wall clock, {workers} processes", rate, "steps/s", baseline,
                f">= {TARGET_RATE:.0e}", rate >= TARGET_RATE),
         Figure("vectorised / loop of simulate(), per CPU-second", speedup, "x", baseline, f">= {TARGET_SPEEDUP:g}x",
                speedup >= TARGET_SPEEDUP),

@@ -71,7 +71,7 @@ class SmcBatch:
         np.add(s, v, out=s)
         np.subtract(s, v_d, out=s)
         q = np.multiply(v, -lam, out=self._q)
-        np.add(q, np.add(a_d, np.multiply(lam, v_d)), out=q)
+        np.add(q, a_d + lam * v_d, out=q)
         gain = np.abs(q, out=self._gain)  # Eq. 46
         np.multiply(gain, veh.dA, out=gain)
         tmp = np.multiply(v, v, out=self._tmp)
@@ -88,8 +88,10 @@ class SmcBatch:
             np.sign(s, out=tmp)
         else:  # Eq. 47
             np.divide(s, self.ctrl.phi, out=tmp)
-            np.clip(tmp, -1.0, 1.0, out=tmp)
+            np.maximum(tmp, -1.0, out=tmp)  # the ufuncs: np.clip's Python wrapper costs more than its work here
+            np.minimum(tmp, 1.0, out=tmp)
         np.multiply(tmp, gain, out=tmp)
         np.subtract(u, tmp, out=u)
-        np.clip(u, self.thrust.min_n, self.thrust.max_n, out=u)
+        np.maximum(u, self.thrust.min_n, out=u)
+        np.minimum(u, self.thrust.max_n, out=u)
         return SmcOutput(u, s, gain)

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -18,11 +17,12 @@ from firmware_sim.energy import GRAVITY, T200_CURVES, PowerModel
 from firmware_sim.model import ControllerConfig, ThrustConfig, VehicleModel
 from firmware_sim.smc import SmcBatch
 from firmware_sim.trajectory import Trajectory
+from uvsitl.forked import map_forked
 from uvsitl.plant import PlantBatch, PlantParams, batch_shape
 
 PERCENTILES = (("p5", 5.0), ("p50", 50.0), ("p95", 95.0))
 METRICS = ("arrival_time_s", "peak_depth_error_m", "peak_thrust_n", "energy_j")
-CHUNK_RUNS = 8192  # most runs flown together: large enough to hide the interpreter, small enough for the cache
+CHUNK_RUNS = 4096  # most runs flown together: large enough to hide the interpreter, small enough for the cache
 
 
 def draw_plants(rng: np.random.Generator, runs: int, vehicle: VehicleModel, a_bound: float,
@@ -88,29 +88,23 @@ def fly(traj: Trajectory, vehicle: VehicleModel, ctrl: ControllerConfig, thrust:
         progress: Callable[[float], None] | None = None, workers: int = 1) -> Outcomes:
     """Fly traj with every plant of the batch for duration s at step dt s, as simulate() does run by run.
 
-    The runs go in chunks of at most CHUNK_RUNS (their arrays stay in cache), as many as there are
-    workers threads at least (numpy releases the GIL inside its array loops); progress gets the fraction
-    done (0..1).
+    The runs go in equal chunks of at most CHUNK_RUNS (their arrays stay in cache), shared by workers
+    forked processes (uvsitl.forked); progress gets the fraction done (0..1).
     """
     runs = batch_size(plants)
     steps = int(round(duration / dt)) + 1
     t = traj.t_start + dt * np.arange(steps)
     reference = (t, *traj.sample(t))
-    size = min(CHUNK_RUNS, -(-runs // max(1, workers)))
+    workers = max(1, workers)
+    count = workers * -(-runs // (workers * CHUNK_RUNS))  # a multiple of workers, so they share evenly
+    size = -(-runs // count)
     chunks = [slice(start, min(start + size, runs)) for start in range(0, runs, size)]
-    done = [0.0] * len(chunks)
 
-    def flown(i: int) -> Outcomes:
-        def report(fraction: float) -> None:
-            done[i] = fraction
-            if progress is not None:
-                progress(sum(done) / len(chunks))
-
+    def flown(i: int, report: Callable[[float], None]) -> Outcomes:
         return _fly_chunk(traj, reference, vehicle, ctrl, thrust, power, batch_slice(plants, chunks[i]), dt,
                           tolerance_m, report)
 
-    with ThreadPoolExecutor(max(1, min(workers, len(chunks)))) as pool:
-        results = list(pool.map(flown, range(len(chunks))))
+    results = map_forked(flown, len(chunks), workers, progress)
     return Outcomes(*(np.concatenate([getattr(r, f.name) for r in results]) for f in fields(Outcomes)))
 
 
@@ -165,7 +159,7 @@ def _fly_chunk(traj: Trajectory, reference: tuple[np.ndarray, ...], vehicle: Veh
     ops a figure; saturation is read from the thrust's extremes at the end.
     """
     runs, steps = batch_size(plants), reference[0].size
-    plant = PlantBatch(plants, (runs,))
+    plant = PlantBatch(plants, (runs,), dt)
     smc = SmcBatch(vehicle, ctrl, thrust, (runs,))
     meter = EnergyMeter(power, max(-thrust.min_n, thrust.max_n), runs)
     z = np.full(runs, traj.segments[0].z_start)
@@ -187,7 +181,7 @@ def _fly_chunk(traj: Trajectory, reference: tuple[np.ndarray, ...], vehicle: Veh
         np.abs(err, out=err)
         np.greater(err, tolerance_m, out=outside)
         np.copyto(last_outside, k, where=outside)
-        plant.step(t, z, v, u, dt)
+        plant.step(t, z, v, u)
         if (k + 1) % report_every == 0:
             report((k + 1) / steps)
     after = np.minimum(last_outside + 1, steps - 1)

@@ -46,7 +46,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0): same seed, same runs")
     p.add_argument("--dt", type=finite_float, metavar="S", help="fixed step (s), overrides simulate.dt")
     p.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, metavar="W",
-                   help="threads sharing the runs (default: the number of CPUs)")
+                   help="worker processes sharing the runs (default: the number of CPUs)")
     p.add_argument("--plot", metavar="PNG", help="write histograms of the four figures")
     p.add_argument("--json", action="store_true", help="print a JSON object instead of text")
 
