@@ -2,8 +2,8 @@
 
 Both fly the paper's 12 m dive at the default 1 ms step with random plants of the 75 % case; the
 baseline replays some of the same draws one by one with uvsitl.simulate.simulate, and the first
-runs of both are compared (they must agree to 1e-9). The engine's CPU time includes its worker
-processes'.
+runs of both are compared (they must agree to 1e-9). Each side's time is its best of REPEATS; the
+engine's CPU time includes its worker processes'.
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ import math
 import os
 import resource
 import time
+from collections.abc import Callable
 
 import numpy as np
 
@@ -24,6 +25,7 @@ from uvsitl.simulate import simulate
 RUNS = 16384
 SECONDS = 1.0  # simulated time of every run: the first second of the dive
 SCALAR_RUNS = 4
+REPEATS = 3  # both sides: the best wall and the best CPU time of this many
 TARGET_RATE = 1e7
 TARGET_SPEEDUP = 100.0
 
@@ -32,6 +34,17 @@ def cpu_s() -> float:
     """CPU seconds of this process and of its finished children (the engine's worker processes)."""
     children = resource.getrusage(resource.RUSAGE_CHILDREN)
     return time.process_time() + children.ru_utime + children.ru_stime
+
+
+def best_of(fn: Callable[[], object]) -> tuple[object, float, float]:
+    """fn's result, and its best wall and best CPU seconds over REPEATS calls."""
+    walls, cpus = [], []
+    for _ in range(REPEATS):
+        wall, cpu = time.perf_counter(), cpu_s()
+        result = fn()
+        walls.append(time.perf_counter() - wall)
+        cpus.append(cpu_s() - cpu)
+    return result, min(walls), min(cpus)
 
 
 def run() -> Result:
@@ -45,19 +58,15 @@ def run() -> Result:
     workers = os.cpu_count() or 1
 
     fly(traj, vehicle, ctrl, thrust, power, plants, dt, 0.05, tol, workers=workers)  # warm-up
-    wall, cpu = time.perf_counter(), cpu_s()
-    batch = fly(traj, vehicle, ctrl, thrust, power, plants, dt, SECONDS, tol, workers=workers)
-    wall, cpu = time.perf_counter() - wall, cpu_s() - cpu
+    batch, wall, cpu = best_of(lambda: fly(traj, vehicle, ctrl, thrust, power, plants, dt, SECONDS, tol,
+                                           workers=workers))
     rate = RUNS * steps / wall
-
     wall_1 = time.perf_counter()
     fly(traj, vehicle, ctrl, thrust, power, plants, dt, SECONDS, tol, workers=1)
     rate_1 = RUNS * steps / (time.perf_counter() - wall_1)
-
-    scalar_wall, scalar_cpu = time.perf_counter(), time.process_time()
-    singles = [simulate(traj, vehicle, ctrl, thrust, power, plant_of_run(plants, i), dt, SECONDS)
-               for i in range(SCALAR_RUNS)]
-    scalar_wall, scalar_cpu = time.perf_counter() - scalar_wall, time.process_time() - scalar_cpu
+    singles, scalar_wall, scalar_cpu = best_of(lambda: [
+        simulate(traj, vehicle, ctrl, thrust, power, plant_of_run(plants, i), dt, SECONDS)
+        for i in range(SCALAR_RUNS)])
     scalar_rate, scalar_cpu_rate = SCALAR_RUNS * steps / scalar_wall, SCALAR_RUNS * steps / scalar_cpu
     cpu_rate = RUNS * steps / cpu
     speedup = cpu_rate / scalar_cpu_rate

@@ -66,13 +66,16 @@ def test_a_nominal_batch_steps_as_the_nominal_float_path(config):
 
 
 def test_array_steps_and_times_broadcast(config):
-    # bench/energy_optimum steps many pieces at once, each with its own dt
+    # bench/energy_optimum steps many pieces at once, each with its own dt, some of them empty
     plant = PlantParams.nominal(config.vehicle(), a=0.2, disturbance_n=3.0)
-    dt = np.array([1e-3, 2e-3, 5e-3])
-    z_b, v_b = rk4_step(0.5, np.zeros(3), np.full(3, 0.3), np.array([10.0, 0.0, -20.0]), dt, plant)
-    for i, u in enumerate((10.0, 0.0, -20.0)):
+    dt = np.array([1e-3, 2e-3, 5e-3, 0.0])
+    thrust = np.array([10.0, 0.0, -20.0, 30.0])
+    with np.errstate(all="raise"):
+        z_b, v_b = rk4_step(0.5, np.zeros(4), np.full(4, 0.3), thrust, dt, plant)
+    for i, u in enumerate(thrust.tolist()):
         z_1, v_1 = rk4_step(0.5, 0.0, 0.3, u, float(dt[i]), plant)
         assert math.isclose(z_b[i], z_1, rel_tol=1e-12) and math.isclose(v_b[i], v_1, rel_tol=1e-12)
+    assert (z_b[3], v_b[3]) == (0.0, 0.3)
 
 
 @pytest.mark.parametrize("switch", ["sat", "sign"])

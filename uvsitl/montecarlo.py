@@ -113,8 +113,8 @@ class EnergyMeter:
 
     A tabulated (T200) curve is piecewise linear in |U|: power_w(U) = base + slope |U| + sum_j
     kink_j max(|U| - knot_j, 0), with the knots and values taken from power.power_w itself. The meter
-    then sums |U| and max(|U|, knot_j) per run (two batch ops a knot, against power_w's search and
-    gathers) and combines them at the end; knots beyond the thrust bound are never reached. Other
+    then sums |U| and max(|U|, knot_j) per run (one op for all the knots, against power_w's search
+    and gathers) and combines them at the end; knots beyond the thrust bound are never reached. Other
     curves are summed through power.power_w.
     """
 

@@ -62,7 +62,12 @@ def disturbance(t: np.ndarray | float, p: PlantParams) -> np.ndarray | float:
 def batch_shape(p: PlantParams, *values: np.ndarray | float) -> tuple[int, ...]:
     """Broadcast shape of a batch: the plant's array-valued fields and values (() when all are scalars)."""
     fields_ = (getattr(p, f.name) for f in fields(PlantParams))
-    return np.broadcast_shapes(*(np.shape(x) for x in (*fields_, *values) if x is not None))
+    return np.broadcast(*(x for x in (*fields_, *values) if x is not None)).shape
+
+
+def _any(x: np.ndarray | float) -> bool:
+    """True if any element is nonzero (plain truth for a scalar: np.any costs microseconds)."""
+    return bool(np.any(x)) if isinstance(x, np.ndarray) else bool(x)
 
 
 def _acceleration(t: float, v: float, thrust_n: float, p: PlantParams) -> float:
@@ -89,7 +94,8 @@ def rk4_step(t: np.ndarray | float, z: np.ndarray | float, v: np.ndarray | float
     """Advance depth z (m) and velocity v (m/s) from time t (s) by dt (s) under a constant thrust (classic RK4)."""
     if isinstance(z, np.ndarray) or isinstance(v, np.ndarray) or isinstance(thrust_n, np.ndarray):
         shape = batch_shape(p, t, z, v, thrust_n, dt)
-        z_next, v_next = np.array(np.broadcast_to(z, shape), float), np.array(np.broadcast_to(v, shape), float)
+        z_next, v_next = np.empty(shape), np.empty(shape)
+        z_next[...], v_next[...] = z, v
         PlantBatch(p, shape, dt).step(t, z_next, v_next, thrust_n)
         return z_next, v_next
     h = 0.5 * dt
@@ -109,45 +115,38 @@ class PlantBatch:
     """A batch of plants (Eq. 37 with Eqs. 48-51), one element per vehicle, stepped in place at a fixed dt (s).
 
     Built once per batch: the per-run constants are cached and every intermediate has its own
-    preallocated buffer, so a step is a fixed sequence of batch-sized numpy ops (which release the GIL,
-    so threads flying separate batches scale). The disturbance goes by angle addition,
-    d sin(w t + phase) = (d cos phase) sin(w t) + (d sin phase) cos(w t): its sines are of the shared time
-    only. Each RK4 stage gives its slope times the step it is used with (the mass divided by h or dt
-    once, here), and C (1 + a_c w) with A (1 + a w) is one 2-row op.
+    preallocated buffer, so a step is a fixed sequence of batch-sized numpy ops. The disturbance goes
+    by angle addition, d sin(w t + phase) = (d cos phase) sin(w t) + (d sin phase) cos(w t): its sines
+    are of the shared time only. C (1 + a_c w) and A (1 + a w) are one 2-row op.
     """
 
     def __init__(self, p: PlantParams, shape: tuple[int, ...], dt: np.ndarray | float) -> None:
-        def per_run(x: np.ndarray | float) -> np.ndarray:
-            return np.broadcast_to(np.asarray(x, dtype=float), shape)
-
         a_c = p.a if p.a_c is None else p.a_c
         self.shape, self.dt, self.omega = shape, dt, p.omega
-        self.C, self.A, self.C_a, self.A_a = p.C, p.A, np.multiply(p.C, a_c), np.multiply(p.A, p.a)
-        self.wobbles = bool(np.any(self.A_a) or np.any(self.C_a))
-        # same sines, smaller arguments: numpy's sine is faster near 0
-        self.wobble_phase = per_run(np.remainder(np.add(p.wobble_phase, math.pi), 2.0 * math.pi) - math.pi)
-        self.d_sin = per_run(np.multiply(p.disturbance_n, np.cos(p.phase)))  # multiplies sin(w t)
-        self.d_cos = per_run(np.multiply(p.disturbance_n, np.sin(p.phase)))  # multiplies cos(w t)
-        self.steady_n = per_run(np.subtract(p.current_n, p.N))
-        self.disturbed = bool(np.any(self.d_sin) or np.any(self.d_cos))
-        self._half, self._full = self._coefs(0.5 * dt), self._coefs(dt)
-        (self._abs_v, self._drag, self._wobble, self._held, self._force, self._tmp, self._k1, self._k2, self._k3,
-         self._v_a, self._v_b, self._dz) = (np.empty(shape) for _ in range(12))
-        self._coef_mass = np.empty((2, *shape))
-        self._coef_row, self._mass_row = self._coef_mass
+        c_a, a_a = np.multiply(p.C, a_c), np.multiply(p.A, p.a)
+        self.wobbles, self.disturbed = _any(a_a) or _any(c_a), _any(p.disturbance_n)
+        # drag coefficient (kg/m) and mass (kg) as [C, A] + [C a_c, A a] w (Eqs. 48-49)
+        self._base = self._rows(p.C, p.A)
+        self._coef, self._mass = self._base
+        if self.wobbles:
+            self._varying = self._rows(c_a, a_a)
+            self._coef_mass = np.empty((2, *shape))
+            # same sines, smaller arguments: numpy's sine is faster near 0
+            self.wobble_phase = np.remainder(np.add(p.wobble_phase, math.pi), 2.0 * math.pi) - math.pi
+        if self.disturbed:
+            self.d_sin = np.multiply(p.disturbance_n, np.cos(p.phase))  # multiplies sin(w t)
+            self.d_cos = np.multiply(p.disturbance_n, np.sin(p.phase))  # multiplies cos(w t)
+        self.steady_n = np.subtract(p.current_n, p.N)
+        (self._abs_v, self._drag, self._wobble, self._held, self._force, self._tmp, self._a1, self._a2, self._a3,
+         self._a4, self._v2, self._v3, self._v4) = (np.empty(shape) for _ in range(13))
 
-    def _coefs(self, step: np.ndarray | float) -> tuple[np.ndarray, ...]:
-        """Drag coefficient (kg/m) and mass over step (kg/s) as [C, A / step] + [C a_c, A a / step] w (Eqs. 48-49).
-
-        Returns the constant rows, the varying rows, and the constant rows' two views.
-        """
-        def rows(top: np.ndarray | float, bottom: np.ndarray | float) -> np.ndarray:
-            if np.ndim(top) == 0 and np.ndim(bottom) == 0:
-                return np.array([top, bottom], dtype=float).reshape((2,) + (1,) * len(self.shape))
-            return np.stack([np.broadcast_to(np.asarray(x, dtype=float), self.shape) for x in (top, bottom)])
-
-        base = rows(self.C, np.divide(self.A, step))
-        return base, rows(self.C_a, np.divide(self.A_a, step)), base[0], base[1]
+    def _rows(self, top: np.ndarray | float, bottom: np.ndarray | float) -> np.ndarray:
+        """Two per-run values as the rows of one array that broadcasts against (2, *shape)."""
+        if np.ndim(top) == 0 and np.ndim(bottom) == 0:
+            return np.array([top, bottom], dtype=float).reshape((2,) + (1,) * len(self.shape))
+        out = np.empty((2, *self.shape))
+        out[0], out[1] = top, bottom
+        return out
 
     def _forces(self, t: np.ndarray | float, held_n: np.ndarray, out: np.ndarray) -> np.ndarray:
         """U + D(t) + current - N (N) into out, for the thrust plus steady forces held_n."""
@@ -159,20 +158,17 @@ class PlantBatch:
         np.multiply(self.d_cos, _cos(wt), out=self._tmp)
         return np.add(out, self._tmp, out=out)
 
-    def _slope(self, t: np.ndarray | float, v: np.ndarray, force_n: np.ndarray, coefs: tuple[np.ndarray, ...],
-               out: np.ndarray) -> np.ndarray:
-        """z'' times the coefs' step (m/s) into out: (force - C (1 + a_c w) v|v|) / (A (1 + a w)) (Eq. 37),
-        w = sin(2|v| t + wobble_phase)."""
-        base, varying, coef, mass = coefs
+    def _accel(self, t: np.ndarray | float, v: np.ndarray, force_n: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """z'' (m/s^2) into out: (force - C (1 + a_c w) v|v|) / (A (1 + a w)) (Eq. 37), w = sin(2|v| t + wobble_phase)."""
         abs_v = np.abs(v, out=self._abs_v)
         drag = np.multiply(v, abs_v, out=self._drag)
+        coef, mass = self._coef, self._mass
         if self.wobbles:
             w = np.multiply(abs_v, 2.0 * t, out=self._wobble)
             np.add(w, self.wobble_phase, out=w)
             np.sin(w, out=w)
-            np.multiply(varying, w, out=self._coef_mass)
-            np.add(self._coef_mass, base, out=self._coef_mass)
-            coef, mass = self._coef_row, self._mass_row
+            np.multiply(self._varying, w, out=self._coef_mass)
+            coef, mass = np.add(self._coef_mass, self._base, out=self._coef_mass)
         np.multiply(drag, coef, out=drag)
         np.subtract(force_n, drag, out=out)
         return np.divide(out, mass, out=out)
@@ -181,30 +177,33 @@ class PlantBatch:
         """z'' (m/s^2) at time t (s), as acceleration(); the result is a buffer the next call overwrites."""
         held = np.add(thrust_n, self.steady_n, out=self._held)
         force = self._forces(t, held, self._force)
-        return self._slope(t, np.broadcast_to(v, self.shape), force, self._coefs(1.0), self._k1)
+        return self._accel(t, np.broadcast_to(v, self.shape), force, self._a1)
 
     def step(self, t: np.ndarray | float, z: np.ndarray, v: np.ndarray, thrust_n: np.ndarray | float) -> None:
         """Advance z (m) and v (m/s) in place from time t (s) by one classic RK4 step of dt, thrust held."""
         dt = self.dt
         h = 0.5 * dt
         held = np.add(thrust_n, self.steady_n, out=self._held)
-        k1 = self._slope(t, v, self._forces(t, held, self._force), self._half, self._k1)  # h a1
-        v2 = np.add(v, k1, out=self._v_a)
+        a1 = self._accel(t, v, self._forces(t, held, self._force), self._a1)
+        v2 = np.multiply(a1, h, out=self._v2)
+        np.add(v2, v, out=v2)
         force = self._forces(t + h, held, self._force)  # stages 2 and 3 share t + h
-        k2 = self._slope(t + h, v2, force, self._half, self._k2)  # h a2
-        v3 = np.add(v, k2, out=self._v_b)
-        k3 = self._slope(t + h, v3, force, self._full, self._k3)  # dt a3
-        v4 = np.add(v, k3, out=self._v_a)
-        k4 = self._slope(t + dt, v4, self._forces(t + dt, held, self._force), self._half, self._v_b)  # h a4
-        k12 = np.add(k1, k2, out=self._k1)
-        dz = np.add(k12, k12, out=self._dz)  # z += dt (v + 2 v2 + 2 v3 + v4) / 6 = dt (v + (2 k1 + 2 k2 + k3) / 6)
-        np.add(dz, k3, out=dz)
-        np.multiply(dz, 1.0 / 6.0, out=dz)
-        np.add(dz, v, out=dz)
-        np.multiply(dz, dt, out=dz)
-        np.add(z, dz, out=z)
-        dv = np.add(k12, k2, out=k12)  # v += dt (a1 + 2 a2 + 2 a3 + a4) / 6 = (k1 + 2 k2 + k3 + k4) / 3
-        np.add(dv, k3, out=dv)
-        np.add(dv, k4, out=dv)
-        np.multiply(dv, 1.0 / 3.0, out=dv)
-        np.add(v, dv, out=v)
+        a2 = self._accel(t + h, v2, force, self._a2)
+        v3 = np.multiply(a2, h, out=self._v3)
+        np.add(v3, v, out=v3)
+        a3 = self._accel(t + h, v3, force, self._a3)
+        v4 = np.multiply(a3, dt, out=self._v4)
+        np.add(v4, v, out=v4)
+        a4 = self._accel(t + dt, v4, self._forces(t + dt, held, self._force), self._a4)
+        mid = np.add(v2, v3, out=self._v2)  # z += dt (v + 2 v2 + 2 v3 + v4) / 6
+        np.multiply(mid, 2.0, out=mid)
+        np.add(mid, v, out=mid)
+        np.add(mid, v4, out=mid)
+        np.multiply(mid, dt / 6.0, out=mid)
+        np.add(z, mid, out=z)
+        mid = np.add(a2, a3, out=self._a2)  # v += dt (a1 + 2 a2 + 2 a3 + a4) / 6
+        np.multiply(mid, 2.0, out=mid)
+        np.add(mid, a1, out=mid)
+        np.add(mid, a4, out=mid)
+        np.multiply(mid, dt / 6.0, out=mid)
+        np.add(v, mid, out=v)
