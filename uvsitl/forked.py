@@ -3,7 +3,9 @@
 For numpy batch work made of many short array ops: threads would hand the GIL back and forth around
 every op (measured: ~1.4x the CPU of one thread, scaling 1.0-1.3x on two cores), separate processes
 scale with the cores. fork makes the children start with the parent's data, so the work can be a
-closure; only results travel (pickled, through a pipe). Linux only (fork).
+closure; only results travel (pickled, through a pipe). Linux only (fork), and fork copies only the
+calling thread: call it from a command or a benchmark, not beside threads that may hold locks the
+work needs.
 """
 
 from __future__ import annotations
