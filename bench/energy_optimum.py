@@ -28,7 +28,7 @@ import numpy as np
 from scipy.optimize import minimize, minimize_scalar
 
 from bench.common import Figure, Result, seconds_per_call
-from firmware_sim.energy import GRAVITY, T200_CURVES, PowerModel, plan_energy_j
+from firmware_sim.energy import PowerModel, plan_energy_j, power_lines
 from firmware_sim.model import PlannerConfig, ThrustConfig, VehicleModel
 from firmware_sim.planner import plan
 from firmware_sim.trajectory import Trajectory
@@ -57,19 +57,18 @@ class Bound:
     success: bool
 
 
-def power_lines(power: PowerModel) -> tuple[np.ndarray, np.ndarray]:
+def convex_lines(power: PowerModel) -> tuple[np.ndarray, np.ndarray]:
     """Slopes (W/N) and intercepts (W) of the lines whose maximum at |U| is the thrusters' power.
 
     Exact for a convex piecewise-linear table (the T200 curves are convex: slopes rise with thrust).
     """
-    if power.curve not in T200_CURVES:
+    lines = power_lines(power)
+    if lines is None:
         raise ValueError(f"the bound needs a tabulated power curve, not {power.curve!r}")
-    kgf, watts = (np.asarray(x) for x in T200_CURVES[power.curve])
-    slopes = np.diff(watts) / np.diff(kgf)
+    _, slopes, intercepts = lines
     if np.any(np.diff(slopes) < 0):
         raise ValueError(f"power curve {power.curve!r} is not convex; the epigraph would under-estimate it")
-    intercepts = watts[:-1] - slopes * kgf[:-1]
-    return slopes / GRAVITY, power.thrusters * intercepts
+    return slopes, intercepts
 
 
 def _propagate(z: np.ndarray, v: np.ndarray, u: np.ndarray, h: np.ndarray, plant: PlantParams) -> tuple:
@@ -84,7 +83,7 @@ def min_energy(target_m: float, budget_s: float, warm: Trajectory, vehicle: Vehi
     """The minimum-energy descent to rest at target_m within budget_s, warm-started from the plan warm."""
     m = pieces
     plant = PlantParams.nominal(vehicle)
-    slopes, intercepts = power_lines(power)
+    slopes, intercepts = convex_lines(power)
     # scales: every variable and constraint of order one
     zs, vs, us, hs, ps = target_m, 1.0, max(abs(thrust.min_n), abs(thrust.max_n)), budget_s / m, 100.0
     e_ref = plan_energy_j(warm, power)

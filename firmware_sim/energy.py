@@ -42,6 +42,17 @@ def _interp_extrapolated(x: np.ndarray | float, curve: str) -> np.ndarray | floa
     return intercepts[i] + slopes[i] * x
 
 
+def power_lines(power: PowerModel) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """A tabulated curve as straight pieces in the total thrust: (knots_n, slopes_w_per_n, intercepts_w), piece i
+    starting at knots_n[i], so power.power_w(U) = hotel_w + intercepts_w[i] + slopes_w_per_n[i] |U| on it (the last
+    piece extends past the table); None for the power law."""
+    if power.curve not in T200_CURVES:
+        return None
+    starts, slopes, intercepts = _T200_PIECE_ARRAYS[power.curve]  # per thruster, kgf -> W
+    n = power.thrusters
+    return starts * (n * GRAVITY), slopes / GRAVITY, n * intercepts
+
+
 @dataclass(frozen=True)
 class PowerModel:
     """Power drawn for a thrust: |U| shared by `thrusters` identical thrusters, plus hotel_w always.

@@ -13,7 +13,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from firmware_sim.energy import GRAVITY, T200_CURVES, PowerModel
+from firmware_sim.energy import PowerModel, power_lines
 from firmware_sim.model import ControllerConfig, ThrustConfig, VehicleModel
 from firmware_sim.smc import SmcBatch
 from firmware_sim.trajectory import Trajectory
@@ -112,7 +112,7 @@ class EnergyMeter:
     """Running electrical energy of each run of a batch, one thrust array a step.
 
     A tabulated (T200) curve is piecewise linear in |U|: power_w(U) = base + slope |U| + sum_j
-    kink_j max(|U| - knot_j, 0), with the knots and values taken from power.power_w itself. The meter
+    kink_j max(|U| - knot_j, 0), with the pieces of firmware_sim.energy.power_lines. The meter
     then sums |U| and max(|U|, knot_j) per run (one op for all the knots, against power_w's search
     and gathers) and combines them at the end; knots beyond the thrust bound are never reached. Other
     curves are summed through power.power_w.
@@ -122,19 +122,18 @@ class EnergyMeter:
         self.power, self.steps = power, 0
         self.sums = np.zeros(runs)
         self._abs = np.empty(runs)
-        if power.curve in T200_CURVES:
-            knots = np.asarray(T200_CURVES[power.curve][0]) * (power.thrusters * GRAVITY)
-            watts = np.array([power.power_w(float(k)) for k in knots])
-            slopes = np.diff(watts) / np.diff(knots)
-            inner = knots[1:-1] < bound_n
-            self.base_w, self.slope = watts[0] - slopes[0] * knots[0], slopes[0]
-            self.knots, self.kinks = knots[1:-1][inner, None], np.diff(slopes)[inner]
+        self.lines = power_lines(power)
+        if self.lines is not None:
+            knots, slopes, intercepts = self.lines
+            inner = knots[1:] < bound_n
+            self.base_w, self.slope = power.hotel_w + intercepts[0], slopes[0]
+            self.knots, self.kinks = knots[1:][inner, None], np.diff(slopes)[inner]
             self.knot_sums, self._knot_tmp = np.zeros((self.knots.size, runs)), np.empty((self.knots.size, runs))
 
     def add(self, thrust_n: np.ndarray) -> None:
         """Count one step of the thrust (N) of every run."""
         self.steps += 1
-        if self.power.curve not in T200_CURVES:
+        if self.lines is None:
             np.add(self.sums, self.power.power_w(thrust_n), out=self.sums)
             return
         abs_u = np.abs(thrust_n, out=self._abs)
@@ -144,7 +143,7 @@ class EnergyMeter:
 
     def energy_j(self, dt: float) -> np.ndarray:
         """Energy (J) of the steps counted so far, each held dt s."""
-        if self.power.curve not in T200_CURVES:
+        if self.lines is None:
             return self.sums * dt
         above = self.knot_sums - self.steps * self.knots  # sum of max(|U| - knot, 0)
         return (self.steps * self.base_w + self.slope * self.sums + self.kinks @ above) * dt
