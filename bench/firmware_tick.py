@@ -31,7 +31,7 @@ def _command(ap: Autopilot, command: int, *params: float) -> None:
     ap.handle_message(msg, 0, 0.0)
 
 
-def _diving_autopilot() -> tuple[Autopilot, list[SensorReading]]:
+def diving_autopilot() -> tuple[Autopilot, list[SensorReading]]:
     """An armed GUIDED autopilot with a 12 m goal, and the readings of flying its plan perfectly."""
     ap = Autopilot(FirmwareConfig())
     _command(ap, mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 1)
@@ -45,11 +45,11 @@ def _diving_autopilot() -> tuple[Autopilot, list[SensorReading]]:
     return ap, readings
 
 
-def _us_per_tick(readings_slice: slice) -> float:
+def us_per_tick(readings_slice: slice) -> float:
     """Best-of CPU time per tick over a slice of the dive, each repeat on a fresh autopilot."""
     best = float("inf")
     for _ in range(5):
-        ap, readings = _diving_autopilot()
+        ap, readings = diving_autopilot()
         part = readings[readings_slice]
         for r in readings[:readings_slice.start or 0]:
             ap.tick(r)
@@ -64,11 +64,11 @@ def _us_per_tick(readings_slice: slice) -> float:
 
 def run() -> Result:
     began = time.perf_counter()
-    ap, readings = _diving_autopilot()
+    ap, readings = diving_autopilot()
     traj = ap.active_plan
     moving = int(traj.t_end * AUTOPILOT_HZ)
-    dive_us = _us_per_tick(slice(0, moving))
-    hold_us = _us_per_tick(slice(moving, len(readings)))
+    dive_us = us_per_tick(slice(0, moving))
+    hold_us = us_per_tick(slice(moving, len(readings)))
     seg = traj.segments[0]
     cfg = ap.config
     math_us = seconds_per_call(lambda: (seg.sample(3.0), smc_step(2.0, 0.5, 2.0, 0.5, 0.1, cfg.vehicle,
