@@ -2,12 +2,15 @@
 
 The SITL's own figures (its closing summary line): autopilot tick lateness p50, p99, max and the
 deadline misses. Drift, measured from outside: the vehicle's SYSTEM_TIME.time_boot_ms against the
-station's monotonic clock over the run (a least-squares slope; 0 ppm is no drift). Baseline, measured in
-the same run: a bare Python loop pacing itself at 400 Hz on absolute deadlines with time.sleep.
+station's monotonic clock over the run (a least-squares slope; 0 ppm is no drift). Baselines, measured in
+the same run: a bare Python loop pacing itself at 400 Hz on absolute deadlines with time.sleep, and the same
+loop busy-waiting instead of sleeping (no scheduler wake-up involved: what is left is the machine taking the CPU
+away); and the share of CPU time the hypervisor stole during the SITL's run (/proc/stat).
 """
 
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
@@ -17,31 +20,50 @@ from bench.sitl_support import Station, parse_summary, sitl
 
 SECONDS = 60.0
 BASELINE_S = 10.0
+SPIN_BASELINE_S = 3.0
 AUTOPILOT_HZ = 400.0
 TARGET_P99_MS = 0.5
 TARGET_DRIFT_PPM = 1000.0  # 0.1 %: 60 ms over the minute
 HISTOGRAM_TOP_MS = 100.0  # uvsitl.scheduler keeps lateness in 10 us bins up to 100 ms, then one overflow bin
 
 
-def bare_loop_lateness_ms(seconds: float, rate_hz: float) -> np.ndarray:
-    """How late (ms) each wake-up of a sleep-paced loop on absolute deadlines is."""
+def bare_loop_lateness_ms(seconds: float, rate_hz: float, spin: bool = False) -> np.ndarray:
+    """How late (ms) each wake-up of a loop on absolute deadlines is, sleeping (or, spin, busy-waiting) to them."""
     period = 1.0 / rate_hz
     start = time.monotonic()
     late = []
     for k in range(1, int(seconds * rate_hz) + 1):
         deadline = start + k * period
-        pause = deadline - time.monotonic()
-        if pause > 0:
-            time.sleep(pause)
+        if spin:
+            while time.monotonic() < deadline:
+                pass
+        else:
+            pause = deadline - time.monotonic()
+            if pause > 0:
+                time.sleep(pause)
         late.append(time.monotonic() - deadline)
     return np.asarray(late) * 1e3
 
 
+def _cpu_jiffies() -> tuple[int, int] | None:
+    """(steal, total) CPU jiffies of all cores so far, from /proc/stat (None where there is none)."""
+    try:
+        fields = [int(x) for x in open("/proc/stat", encoding="ascii").readline().split()[1:]]
+    except (OSError, ValueError):
+        return None
+    return (fields[7] if len(fields) > 7 else 0), sum(fields[:8])
+
+
+def _percentiles(late_ms: np.ndarray) -> dict[str, float]:
+    return {"p50_ms": float(np.percentile(late_ms, 50)), "p99_ms": float(np.percentile(late_ms, 99)),
+            "max_ms": float(late_ms.max())}
+
+
 def run() -> Result:
     began = time.perf_counter()
-    base = bare_loop_lateness_ms(BASELINE_S, AUTOPILOT_HZ)
-    baseline = {"p50_ms": float(np.percentile(base, 50)), "p99_ms": float(np.percentile(base, 99)),
-                "max_ms": float(base.max())}
+    baseline = _percentiles(bare_loop_lateness_ms(BASELINE_S, AUTOPILOT_HZ))
+    spinning = _percentiles(bare_loop_lateness_ms(SPIN_BASELINE_S, AUTOPILOT_HZ, spin=True))
+    jiffies = _cpu_jiffies()
     proc = sitl("1", SECONDS)
     with proc:
         station = Station(proc.mavlink_url)
@@ -59,13 +81,15 @@ def run() -> Result:
         finally:
             station.close()
     summary = parse_summary(list(proc.output))
+    after = _cpu_jiffies()
+    steal = (after[0] - jiffies[0]) / max(1, after[1] - jiffies[1]) if jiffies and after else None
     wall, boot = (np.asarray(x) for x in zip(*stamps, strict=True))
     slope = float(np.polyfit(wall - wall[0], boot - boot[0], 1)[0])
     drift_ppm = (slope - 1.0) * 1e6
     details = {"summary": summary, "drift_ppm": drift_ppm, "system_time_samples": len(stamps),
-               "bare_python_loop_400hz": baseline}
+               "bare_python_loop_400hz": baseline, "busy_wait_loop_400hz": spinning, "cpu_steal_share": steal}
     ref = (f"bare Python sleep loop at 400 Hz: p50 {baseline['p50_ms']:.3f} ms, p99 {baseline['p99_ms']:.3f} ms, "
-           f"max {baseline['max_ms']:.3f} ms")
+           f"max {baseline['max_ms']:.3f} ms; busy-wait loop p99 {spinning['p99_ms']:.3f} ms")
     p99 = summary["lateness_p99_ms"]
     figures = [
         Figure("autopilot tick lateness p50", summary["lateness_p50_ms"], "ms", ref, "report", None),
@@ -78,4 +102,9 @@ def run() -> Result:
     ]
     notes = [f"p99 lateness is the SITL histogram's overflow bin: at least {HISTOGRAM_TOP_MS:g} ms"] \
         if p99 >= HISTOGRAM_TOP_MS else []
+    if spinning["p99_ms"] >= TARGET_P99_MS:
+        stolen = "" if steal is None else f"; the hypervisor stole {steal:.1%} of the CPU time during the run"
+        notes.append(f"at this load (average {os.getloadavg()[0]:.2f}) the machine cannot hold a {TARGET_P99_MS:g} ms "
+                     f"p99: even a busy-wait loop, which never sleeps, was {spinning['p99_ms']:.1f} ms late at p99"
+                     f"{stolen}")
     return Result("realtime_quality", figures, details, notes, time.perf_counter() - began)
