@@ -3,7 +3,9 @@
 Both fly the paper's 12 m dive at the default 1 ms step with random plants of the 75 % case; the
 baseline replays some of the same draws one by one with uvsitl.simulate.simulate, and the first
 runs of both are compared (they must agree to 1e-9). Each side's time is its best of REPEATS; the
-engine's CPU time includes its worker processes'.
+engine's CPU time includes its worker processes'. The speedup over the loop is given both ways: on the
+wall clock (what a user waits for; the engine uses both cores, the loop one) and per CPU-second (the work
+each does, cores aside).
 """
 
 from __future__ import annotations
@@ -87,6 +89,8 @@ def run() -> Result:
     figures = [
         Figure(f"vectorised vehicle-steps/s, wall clock, {workers} processes", rate, "steps/s", baseline,
                f">= {TARGET_RATE:.0e}", rate >= TARGET_RATE),
+        Figure(f"vectorised ({workers} processes) / loop of simulate(), wall clock", rate / scalar_rate, "x", baseline,
+               f">= {TARGET_SPEEDUP:g}x", rate / scalar_rate >= TARGET_SPEEDUP),
         Figure("vectorised / loop of simulate(), per CPU-second", speedup, "x", baseline, f">= {TARGET_SPEEDUP:g}x",
                speedup >= TARGET_SPEEDUP),
     ]
