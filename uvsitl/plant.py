@@ -111,6 +111,16 @@ def rk4_step(t: np.ndarray | float, z: np.ndarray | float, v: np.ndarray | float
     return z_next, v_next
 
 
+def _add_rk4(x: np.ndarray, k1: np.ndarray, k2: np.ndarray, k3: np.ndarray, k4: np.ndarray, dt: float) -> None:
+    """x += dt (k1 + 2 k2 + 2 k3 + k4) / 6 in place, the classic RK4 update; k2's buffer is used up."""
+    mid = np.add(k2, k3, out=k2)
+    np.multiply(mid, 2.0, out=mid)
+    np.add(mid, k1, out=mid)
+    np.add(mid, k4, out=mid)
+    np.multiply(mid, dt / 6.0, out=mid)
+    np.add(x, mid, out=x)
+
+
 class PlantBatch:
     """A batch of plants (Eq. 37 with Eqs. 48-51), one element per vehicle, stepped in place at a fixed dt (s).
 
@@ -195,15 +205,5 @@ class PlantBatch:
         v4 = np.multiply(a3, dt, out=self._v4)
         np.add(v4, v, out=v4)
         a4 = self._accel(t + dt, v4, self._forces(t + dt, held, self._force), self._a4)
-        mid = np.add(v2, v3, out=self._v2)  # z += dt (v + 2 v2 + 2 v3 + v4) / 6
-        np.multiply(mid, 2.0, out=mid)
-        np.add(mid, v, out=mid)
-        np.add(mid, v4, out=mid)
-        np.multiply(mid, dt / 6.0, out=mid)
-        np.add(z, mid, out=z)
-        mid = np.add(a2, a3, out=self._a2)  # v += dt (a1 + 2 a2 + 2 a3 + a4) / 6
-        np.multiply(mid, 2.0, out=mid)
-        np.add(mid, a1, out=mid)
-        np.add(mid, a4, out=mid)
-        np.multiply(mid, dt / 6.0, out=mid)
-        np.add(v, mid, out=v)
+        _add_rk4(z, v, v2, v3, v4, dt)  # z first: it needs the old v
+        _add_rk4(v, a1, a2, a3, a4, dt)
