@@ -14,6 +14,7 @@ from pymavlink import mavutil
 
 from firmware_sim.planner import plan
 from uvsitl.cli import main
+from uvsitl.config import load_config
 from tests.sitl_process import ALT_HOLD, AUTO, GUIDED, SURFACE, Gcs, SitlProcess, mavlink2, running
 
 M = mavlink2
@@ -301,6 +302,16 @@ def test_duration_runs_that_many_simulated_seconds_and_exits_0():
     assert "stopped at t=5.000 s" in out.stderr
 
 
+def test_at_speedup_max_a_reply_never_overtakes_the_telemetry_before_it():
+    """A TIMESYNC reply carries the simulated time it was handled at: nothing stamped earlier may follow it."""
+    with running("--speedup", "max", "--set", "failsafe.gcs_enable=0") as sitl, Gcs(sitl) as gcs:
+        for i in range(1, 21):
+            gcs.send(M.MAVLink_timesync_message(0, i))
+            handled_ms = gcs.wait("TIMESYNC", lambda m, i=i: m.ts1 == i).tc1 // 1_000_000
+            stamps = [gcs.wait(["ATTITUDE", "SYSTEM_TIME", "GLOBAL_POSITION_INT"]).time_boot_ms for _ in range(30)]
+            assert min(stamps) >= handled_ms
+
+
 def test_at_speedup_max_every_streamed_frame_arrives_including_the_last_before_exit():
     station = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     station.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
@@ -321,7 +332,8 @@ def test_at_speedup_max_every_streamed_frame_arrives_including_the_last_before_e
         pass
     station.close()
     assert times_ms == sorted(times_ms)
-    assert len(times_ms) == 3 * seconds + 1  # SR0_EXTRA3: 3 Hz of simulated time from t = 0, none lost
+    hz = load_config()["streams"]["extra3"]  # SR0_EXTRA3: SYSTEM_TIME's group, in simulated time from t = 0
+    assert len(times_ms) == round(hz * seconds) + 1  # none lost
     assert times_ms[-1] == seconds * 1000  # the frames queued by the last tick were sent before the exit
 
 

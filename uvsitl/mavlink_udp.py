@@ -116,7 +116,8 @@ class MavlinkUdp:
         self._stranger = _new_parser(signing)  # decodes datagrams from addresses that are not links (yet)
         self.rx_frames = 0  # decoded frames received, all links
         self.dropped: Counter[str] = Counter()  # frames dropped, by uvsitl.rx_drops reason (the SITL adds its own)
-        self.tx_frames = 0  # datagrams sent (one or more frames each)
+        self.tx_frames = 0  # frames sent, counted once per link they went to
+        self.tx_datagrams = 0  # datagrams sent (one or more frames each)
         self.os_errors = 0  # sendto / recvfrom failures (e.g. a target host unreachable)
         for out in outs:
             self._add_link(out)
@@ -233,27 +234,30 @@ class MavlinkUdp:
         the frames of a datagram), which saves a system call per frame. record(frame) sees each frame once."""
         if not self.links and record is None:
             return
-        links, pending = self.links, {}
+        links, pending = self.links, {}  # link id -> [datagram so far, frames in it]
         for msg, link in messages:
             frame = self.pack(msg)
             if record is not None:
                 record(frame)
             for link_id in (links if link is None else (link,) if link in links else ()):
-                buf = pending.get(link_id)
-                if buf is None:
-                    pending[link_id] = bytearray(frame)
-                elif len(buf) + len(frame) > MAX_DATAGRAM_BYTES:
-                    self._sendto(buf, links[link_id].address)
-                    pending[link_id] = bytearray(frame)
+                queued = pending.get(link_id)
+                if queued is None:
+                    pending[link_id] = [bytearray(frame), 1]
+                elif len(queued[0]) + len(frame) > MAX_DATAGRAM_BYTES:
+                    self._sendto(queued, links[link_id].address)
+                    pending[link_id] = [bytearray(frame), 1]
                 else:
-                    buf += frame
-        for link_id, buf in pending.items():
-            self._sendto(buf, links[link_id].address)
+                    queued[0] += frame
+                    queued[1] += 1
+        for link_id, queued in pending.items():
+            self._sendto(queued, links[link_id].address)
 
-    def _sendto(self, datagram: bytes | bytearray, address: Address) -> None:
+    def _sendto(self, queued: list, address: Address) -> None:
+        """Send one [datagram, frame count] to address, counting what left (or the failure)."""
         try:
-            self.sock.sendto(datagram, address)
-            self.tx_frames += 1
+            self.sock.sendto(queued[0], address)
+            self.tx_datagrams += 1
+            self.tx_frames += queued[1]
         except OSError:
             self.os_errors += 1
 

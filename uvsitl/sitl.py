@@ -197,8 +197,9 @@ class Sitl:
         """Send the frames an unpaced loop queued since the last link period: every tick's frames to a station
         would each wake it, a system call that costs more than the tick (docs/sitl.md)."""
         if self._held:
-            self._send_outgoing(list(self._held))
-            self._held.clear()
+            batch = list(self._held)
+            self._held.clear()  # cleared first: a send that fails is not retried on the way out
+            self._send_outgoing(batch)
 
     def _wait(self, timeout_s: float) -> None:
         if self.transport.wait(timeout_s):
@@ -268,12 +269,13 @@ class Sitl:
             self.close()
 
     def _housekeeping_safely(self) -> None:
-        """On the way out: the frames still queued sent, then the chores (state saved, tlog flushed)."""
-        try:
-            self._flush_held()
-            self._housekeeping()
-        except Exception as exc:  # noqa: BLE001 - best effort on the way out; the cause is logged
-            log.error("saving state at exit failed: %s: %s", type(exc).__name__, exc)
+        """On the way out: the frames still queued sent, then the chores (state saved, tlog flushed), each
+        attempted whatever the other did."""
+        for what, chore in (("sending the queued frames", self._flush_held), ("saving state", self._housekeeping)):
+            try:
+                chore()
+            except Exception as exc:  # noqa: BLE001 - best effort on the way out; the cause is logged
+                log.error("%s at exit failed: %s: %s", what, type(exc).__name__, exc)
 
     def _loop(self) -> None:
         opts = self.options
@@ -310,8 +312,8 @@ class Sitl:
             if paced:
                 serve()
             elif not k % UNPACED_CLOCK_TICKS and time.perf_counter() >= next_link_s:
+                flush_held()  # the older frames first: a reply must not overtake the state before it
                 serve()
-                flush_held()
                 next_link_s = time.perf_counter() + UNPACED_LINK_PERIOD_S
             now_s = now_us / US_PER_S
             thrust = self.thrust_n = autopilot.tick(sensor.read(now_s, z, v))
@@ -346,7 +348,7 @@ class Sitl:
                   f"re-anchored {pacer.slips} times" if pacer.speedup is not None else "")
         return (f"stopped at t={self.now_us / US_PER_S:.3f} s simulated, real-time factor "
                 f"{pacer.real_time_factor(self.now_us):.1f}x{timing}; bad frames dropped {t.rx_bad} ({rx_drops.summary(t.dropped)}); frames received "
-                f"{t.rx_frames}, sent {t.tx_frames}, socket errors {t.os_errors}")
+                f"{t.rx_frames}, sent {t.tx_frames} in {t.tx_datagrams} datagrams, socket errors {t.os_errors}")
 
     def close(self) -> None:
         """Flush and release everything (idempotent)."""
