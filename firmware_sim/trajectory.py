@@ -64,7 +64,7 @@ def arc(nu0: float, force: float, A: float, C: float, tau: np.ndarray) -> tuple[
 class Segment:
     """One constant-thrust piece of a plan, in SI units and world frame (z down).
 
-    kind: accelerate | cruise | decelerate | brake | hold; force_n is the net force U - N in the frame of
+    kind: boost | accelerate | cruise | decelerate | brake | hold; force_n is the net force U - N in the frame of
     motion (``sign``: +1 moving down, -1 moving up); thrust_n is the designed thrust U.
     """
 

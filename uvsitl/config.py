@@ -20,6 +20,7 @@ import yaml
 from firmware_sim.energy import CURVES, PowerModel
 from firmware_sim.errors import UvsitlError
 from firmware_sim.model import ControllerConfig, PlannerConfig, ThrustConfig, VehicleModel
+from firmware_sim.params import PLANNERS
 
 
 class ConfigError(UvsitlError):
@@ -55,7 +56,7 @@ RULES: dict[tuple[str, str], tuple[Callable[[Any], bool], str]] = {
     ("controller", "eta"): (_positive, "> 0"),
     ("controller", "xi"): (lambda x: 0 < x < 1, "in (0, 1)"),
     ("controller", "switch"): (_one_of("sat", "sign"), "sat or sign"),
-    ("planner", "kind"): (_one_of("eet", "eet-boost", "time-optimal"), "eet, eet-boost or time-optimal"),
+    ("planner", "kind"): (_one_of(*PLANNERS), "one of " + ", ".join(PLANNERS)),
     ("planner", "max_depth"): (_positive, "> 0"),
     ("planner", "boost_thrust"): (math.isfinite, "a finite thrust in N"),
     ("planner", "boost_fraction"): (lambda x: 0 <= x <= 1, "in [0, 1]"),

@@ -15,6 +15,7 @@ from typing import TextIO
 
 import numpy as np
 
+from firmware_sim.params import PLANNERS
 from firmware_sim.planner import plan
 from uvsitl.cli_options import dive_config, finite_float, print_json
 from uvsitl.config import Config
@@ -37,7 +38,7 @@ def positive_int(text: str) -> int:
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--target", type=finite_float, required=True, metavar="Z", help="goal depth (m, positive down)")
     p.add_argument("--start", type=finite_float, default=0.0, metavar="Z0", help="start depth (m), default 0")
-    p.add_argument("--planner", choices=("eet", "time-optimal"), help="override planner.kind")
+    p.add_argument("--planner", choices=PLANNERS, help="override planner.kind")
     p.add_argument("--runs", type=positive_int, required=True, metavar="N", help="number of dives")
     p.add_argument("--uncertainty", type=finite_float, metavar="a",
                    help="bound on the A and C amplitudes of Eqs. 48-49, default uncertainty.a or, when that is 0, "
