@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import numpy as np
@@ -40,7 +39,7 @@ def smc_step(z: np.ndarray | float, v: np.ndarray | float, z_d: np.ndarray | flo
     gain = vehicle.dC * v * v + vehicle.dA * abs(a_d - ctrl.lam * ev) + vehicle.dN + vehicle.d + ctrl.eta * a_max
     u_hat = vehicle.C * v * abs(v) + vehicle.N + vehicle.A * a_d - ctrl.lam * vehicle.A * ev
     if ctrl.switch == "sign":  # Eq. 45
-        sw = math.copysign(1.0, s) if s != 0.0 else 0.0
+        sw = 1.0 if s > 0.0 else -1.0 if s < 0.0 else s  # 0 at 0, and NaN stays NaN (as np.sign)
     else:  # Eq. 47
         sw = s / ctrl.phi
         sw = -1.0 if sw < -1.0 else 1.0 if sw > 1.0 else sw

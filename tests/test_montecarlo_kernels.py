@@ -26,7 +26,7 @@ def random_plants(rng, vehicle, runs=RUNS, a_c=True):
 def close(batch, singles, rel=1e-12, abs_=1e-12):
     assert batch.shape == (len(singles),)
     for got, want in zip(batch.tolist(), singles, strict=True):
-        assert math.isclose(got, want, rel_tol=rel, abs_tol=abs_), (got, want)
+        assert math.isclose(got, want, rel_tol=rel, abs_tol=abs_) or math.isnan(got) and math.isnan(want), (got, want)
 
 
 @pytest.mark.parametrize("a_c", [True, False])
@@ -88,6 +88,7 @@ def test_batch_smc_is_the_float_smc(config, switch):
     v[:8] = 0.4
     z[8:16] += 30.0  # far off: both thrust bounds reached
     z[16:24] -= 30.0
+    z[24] = math.nan  # a NaN state gives a NaN command on both paths, never a finite thrust
     z_d, v_d, a_d = 10.0, 0.4, -0.2
     out = smc_step(z, v, z_d, v_d, a_d, vehicle, ctrl, thrust)
     singles = [smc_step(float(z[i]), float(v[i]), z_d, v_d, a_d, vehicle, ctrl, thrust) for i in range(RUNS)]
