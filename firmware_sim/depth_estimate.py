@@ -66,7 +66,7 @@ class DepthEstimator:
         else:
             self.depth_m = measured
             self.velocity_mps = float(velocity_mps)
-        if dt != self._smoothing_dt_s:  # ticks come at a steady rate: the factor is computed once per rate
+        if abs(dt - self._smoothing_dt_s) > 1e-9:  # a steady rate's dt (us-grid times) differs only in its last bits
             self._smoothing_dt_s, self._smoothing = dt, 1.0 - math.exp(-dt / self.cfg.accel_tau_s)
         raw_accel = (self.velocity_mps - v_old) / dt
         self.accel_mps2 += (raw_accel - self.accel_mps2) * self._smoothing
