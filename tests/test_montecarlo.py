@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import uvsitl.montecarlo as mc
+from firmware_sim.errors import UvsitlError
 from firmware_sim.planner import plan
 from uvsitl.plant import PlantParams
 from uvsitl.simulate import simulate
@@ -38,7 +39,7 @@ def setup(config, target=2.0, max_thrust=None):
 
 def test_every_run_agrees_with_the_scalar_simulation(config, monkeypatch):
     # thrust max 52 N: some runs saturate, some do not, so both branches are compared
-    monkeypatch.setattr(mc, "CHUNK_RUNS", 2)  # three chunks, shared by two threads
+    monkeypatch.setattr(mc, "CHUNK_RUNS", 2)  # three chunks, shared by two worker processes
     traj, vehicle, ctrl, thrust, power = setup(config, max_thrust=52.0)
     plants = mc.draw_plants(np.random.default_rng(7), 5, vehicle, 0.75, 5.0)
     duration = traj.duration + 1.0
@@ -79,6 +80,13 @@ def test_draws_stay_within_their_bounds(config):
     assert np.all((plants.disturbance_n >= 0) & (plants.disturbance_n <= 4.0))
     for phase in (plants.phase, plants.wobble_phase):
         assert np.all((phase >= 0) & (phase < 2 * math.pi)) and np.ptp(phase) > 6.0
+
+
+def test_an_empty_batch_is_a_clear_error(config):
+    traj, vehicle, ctrl, thrust, power = setup(config)
+    empty = mc.draw_plants(np.random.default_rng(3), 0, vehicle, 0.3, 4.0)
+    with pytest.raises(UvsitlError, match="at least one run"):
+        mc.fly(traj, vehicle, ctrl, thrust, power, empty, DT, 1.0, TOL_M)
 
 
 def test_a_nominal_batch_is_the_nominal_run_everywhere(config):

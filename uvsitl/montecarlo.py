@@ -14,6 +14,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from firmware_sim.energy import PowerModel, power_lines
+from firmware_sim.errors import UvsitlError
 from firmware_sim.model import ControllerConfig, ThrustConfig, VehicleModel
 from firmware_sim.smc import SmcBatch
 from firmware_sim.trajectory import Trajectory
@@ -92,6 +93,8 @@ def fly(traj: Trajectory, vehicle: VehicleModel, ctrl: ControllerConfig, thrust:
     forked processes (uvsitl.forked); progress gets the fraction done (0..1).
     """
     runs = batch_size(plants)
+    if runs == 0:
+        raise UvsitlError("a Monte-Carlo batch needs at least one run")
     steps = int(round(duration / dt)) + 1
     t = traj.t_start + dt * np.arange(steps)
     reference = (t, *traj.sample(t))

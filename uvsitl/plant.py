@@ -24,7 +24,8 @@ class PlantParams:
     C (1 + a_c sin(2|z'| t + wobble_phase)) (Eqs. 48-49, one sine; a_c None means a_c = a), N unchanged
     (Eq. 50), and the disturbance D = disturbance_n sin(omega t + phase) (Eq. 51) plus a steady current_n
     (N, positive down).
-    Any field may be a numpy array (one element per vehicle) for Monte-Carlo batches.
+    Any field may be a numpy array (one element per vehicle) for Monte-Carlo batches; the state (z or v) or the
+    thrust passed with such a plant must then be an array too, which is what selects the batch path.
     """
 
     A: float = 89.0
