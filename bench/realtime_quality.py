@@ -48,7 +48,8 @@ def bare_loop_lateness_ms(seconds: float, rate_hz: float, spin: bool = False) ->
 def _cpu_jiffies() -> tuple[int, int] | None:
     """(steal, total) CPU jiffies of all cores so far, from /proc/stat (None where there is none)."""
     try:
-        fields = [int(x) for x in open("/proc/stat", encoding="ascii").readline().split()[1:]]
+        with open("/proc/stat", encoding="ascii") as stat:
+            fields = [int(x) for x in stat.readline().split()[1:]]
     except (OSError, ValueError):
         return None
     return (fields[7] if len(fields) > 7 else 0), sum(fields[:8])

@@ -61,10 +61,12 @@ def _fly(simulated_s: float) -> tuple[dict, dict[str, int], float, float]:
     return parse_summary(list(proc.output)), dict(station.counts), armed, _children_cpu_s() - cpu
 
 
-def _parts_us(messages_per_tick: float, dive_s: float, simulated_s: float) -> dict[str, float]:
-    """CPU microseconds each part of a tick costs, measured in this process on the same work."""
+def _parts_us(messages_per_tick: float, simulated_s: float) -> dict[str, float]:
+    """CPU microseconds each part of a tick costs, measured in this process on the same work (the 12 m dive,
+    then holding, in the run's proportions)."""
     ap, readings = diving_autopilot()
-    moving = int(ap.active_plan.t_end * AUTOPILOT_HZ)
+    dive_s = ap.active_plan.t_end
+    moving = int(dive_s * AUTOPILOT_HZ)
     firmware = (us_per_tick(slice(0, moving)) * dive_s + us_per_tick(slice(moving, len(readings))) *
                 (simulated_s - dive_s)) / simulated_s
     plant = PlantParams.nominal(ap.vehicle)
@@ -102,7 +104,7 @@ def run() -> Result:
     ticks = summary["simulated_s"] * AUTOPILOT_HZ
     tick_us = (cpu_s - startup_cpu_s) / ticks * 1e6
     per_tick = sum(counts.values()) / ticks
-    parts = _parts_us(per_tick, 19.1, summary["simulated_s"])
+    parts = _parts_us(per_tick, summary["simulated_s"])
     parts["loop_link_and_rest"] = tick_us - sum(parts.values())
     budget_us = 1e6 / (AUTOPILOT_HZ * TARGET_RTF)
     details = {"summary": summary, "messages_received": counts, "messages_per_tick": per_tick,

@@ -24,16 +24,12 @@ _TIMING = re.compile(r"tick lateness p50 (?P<p50>[\d.]+) ms, p99 (?P<p99>[\d.]+)
                      r"deadline misses (?P<misses>\d+) of (?P<ticks>\d+); re-anchored (?P<slips>\d+) times")
 
 
-def sitl(speedup: str, duration_s: float | None = None, profile_to: str | None = None,
-         settings: tuple[str, ...] = ()) -> SitlProcess:
+def sitl(speedup: str, duration_s: float | None = None, settings: tuple[str, ...] = ()) -> SitlProcess:
     """A loopback `uvsitl run` (no stream target but the ground stations that talk to it, no Zenoh);
     settings are extra `--set section.key=value` overrides."""
     extra = ["--speedup", speedup] + ([] if duration_s is None else ["--duration", f"{duration_s:g}"])
     extra += [arg for setting in settings for arg in ("--set", setting)]
-    proc = SitlProcess(args=extra, speedup=1.0, ready_timeout_s=60.0)
-    if profile_to is not None:
-        proc.argv[1:1] = ["-m", "cProfile", "-o", profile_to]
-    return proc
+    return SitlProcess(args=extra, speedup=1.0, ready_timeout_s=60.0)
 
 
 def parse_summary(lines: list[str]) -> dict:
