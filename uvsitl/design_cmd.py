@@ -25,9 +25,13 @@ def run(args: argparse.Namespace, config: Config) -> int:
     print(f"energy-optimal cruise: U2 = {r['optimal_U2_n']:.2f} N at {r['optimal_cruise_speed_mps']:.3f} m/s, "
           f"{r['optimal_energy_per_m_j']:.1f} J/m (configured U2 {r['configured_U2_n']:g} N: "
           f"{r['configured_energy_per_m_j']:.1f} J/m)")
-    print(f"energy-optimal boost for this dive at that U2 (planner eet-boost): "
-          f"U3 = {r['optimal_boost_thrust_n']:.2f} N, fraction {r['optimal_boost_fraction']:.3f}: {r['optimal_boost_energy_j']:.1f} J "
-          f"(EET without boost {r['optimal_u2_eet_energy_j']:.1f} J)")
+    if args.target > args.start:
+        print(f"energy-optimal boost for this dive at that U2 (planner eet-boost, with --set thrust.U2="
+              f"{r['optimal_U2_n']:.2f}): U3 = {r['optimal_boost_thrust_n']:.2f} N, fraction "
+              f"{r['optimal_boost_fraction']:.3f}: {r['optimal_boost_energy_j']:.1f} J "
+              f"(EET without boost {r['optimal_u2_eet_energy_j']:.1f} J)")
+    else:
+        print("no boost for an ascent: eet-boost floats up with the thrusters off, as the EET does")
     print(f"arrival: nominal {r['nominal_arrival_s']:.2f} s, worst case over the uncertainty box "
           f"{r['worst_case_arrival_s']:.2f} s")
     print(f"peak acceleration: nominal {r['nominal_peak_accel_mps2']:.3f} m/s^2, worst case "
