@@ -9,7 +9,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from bench.energy_optimum import TARGET_RATIO, min_energy
 from firmware_sim.autopilot import FirmwareConfig
 from firmware_sim.design import optimal_cruise_thrust
 from firmware_sim.energy import plan_energy_j
@@ -18,6 +17,7 @@ from firmware_sim.model import PlannerConfig, ThrustConfig, VehicleModel
 from firmware_sim.params import ParamTable, param_specs
 from firmware_sim.planner import plan
 from uvsitl.config import ConfigError
+from uvsitl.min_energy import min_energy
 
 
 @pytest.fixture(scope="module")
@@ -85,7 +85,7 @@ def test_at_2_m_it_uses_less_energy_than_the_eet_and_is_within_the_target_of_the
     bound = min_energy(2.0, boosted.duration, boosted, vehicle, thrust, power)
     assert bound.max_defect < 1e-6 and bound.arrival_s <= boosted.duration + 1e-9
     assert bound.energy_j <= e_boost * (1.0 + 1e-9)
-    assert e_boost / bound.energy_j <= TARGET_RATIO
+    assert e_boost / bound.energy_j <= 1.05  # issue 6's target for the energy against the bound
     assert e_plain / bound.energy_j > e_boost / bound.energy_j
 
 
