@@ -47,7 +47,7 @@ class Trip:
     """One failsafe firing: its kind, the action to apply and the STATUSTEXT (severity as MAV_SEVERITY name).
 
     disarm_if_refused: disarm when the action's mode change is refused (ArduSub's GCS failsafe does; its
-    leak failsafe only asks for SURFACE).
+    leak and battery failsafes only ask for SURFACE).
     """
 
     kind: str
@@ -181,5 +181,6 @@ class FailsafeMonitor:
                 continue
             self.active.add(kind)
             trips.append(Trip(kind, _BATT_ACTIONS[int(p[act_key])],
-                              f"Battery 1 is {level} {x.voltage_v:.2f}V used {x.consumed_mah:.0f} mAh"))
+                              f"Battery 1 is {level} {x.voltage_v:.2f}V used {x.consumed_mah:.0f} mAh",
+                              disarm_if_refused=False))  # Sub::handle_battery_failsafe only asks for SURFACE
             return

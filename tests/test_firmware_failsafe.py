@@ -91,6 +91,21 @@ def test_low_battery_runs_batt_fs_low_act():
     assert rig.arm() == mavlink2.MAV_RESULT_FAILED
 
 
+def test_a_battery_failsafe_whose_surface_is_refused_keeps_the_vehicle_armed():
+    rig = Rig()
+    param(rig, "BATT_CAPACITY", 20)
+    param(rig, "BATT_CRT_MAH", 19)
+    param(rig, "BATT_FS_CRT_ACT", 3)  # surface
+    rig.arm()
+    rig.depth_healthy = False  # SURFACE needs the depth sensor, as ArduSub's ModeSurface::init
+    assert rig.run_until(lambda r: any(e["failsafe"] == "battery_critical" for e in r.events_of("failsafe")),
+                         timeout_s=60.0)
+    rig.run(0.5)
+    snap = rig.ap.snapshot()
+    assert snap["armed"] and snap["mode"] != "SURFACE" and "battery_critical" in snap["failsafe"]
+    assert any("Flight mode change failed" in t for t in rig.texts())
+
+
 def test_a_depth_sensor_dropout_falls_back_to_manual():
     rig = Rig()
     rig.arm()
