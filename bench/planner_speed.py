@@ -90,7 +90,7 @@ def run() -> Result:
     worst_speedup, worst_us = math.inf, 0.0
     for depth in DEPTHS_M:
         closed = plan(0.0, 0.0, depth, vehicle, thrust, eet)
-        closed_s = seconds_per_call(lambda d=depth: plan(0.0, 0.0, d, vehicle, thrust, eet))
+        closed_s = seconds_per_call(lambda d=depth: plan(0.0, 0.0, d, vehicle, thrust, eet), min_time_s=0.05, repeat=15)
         numeric_s = seconds_per_call(lambda d=depth: numeric_eet(d, vehicle, thrust, eet.xi), min_time_s=0.5, repeat=3)
         t_switch, t_end = numeric_eet(depth, vehicle, thrust, eet.xi)
         details[f"{depth:g} m"] = {
