@@ -299,8 +299,15 @@ def test_a_zenoh_config_file_is_applied_under_the_uvsitl_endpoints(tmp_path, gro
     zt = make(f"zenoh.config_file={path}", f"zenoh.connect=[{vehicle.endpoints()[0]}]", "zenoh.prefix=other/{sysid}")
     try:
         zt.publish_telemetry(snapshot(1.0))
-        replies = list(ground.get(f"other/{SYSID}/state", timeout=10))
-        assert [str(r.replier_id.zid) for r in replies if r.ok is not None] == [zid]
+        repliers: list[str] = []
+
+        def answered() -> bool:  # the client's queryable reaches the ground through the vehicle a moment later
+            replies = ground.get(f"other/{SYSID}/state", timeout=2)
+            repliers[:] = [str(r.replier_id.zid) for r in replies if r.ok is not None]
+            return bool(repliers)
+
+        assert wait_until(answered)
+        assert repliers == [zid]
     finally:
         zt.close()
     path.write_text("{ mode: ")

@@ -92,7 +92,6 @@ def wait_until(predicate: Callable[[], bool], timeout: float = WAIT_S, period: f
     return ok
 
 
-
 def snapshot(t: float) -> dict:
     """A synthetic autopilot snapshot at simulated time t (a steady 0.5 m/s descent)."""
     return {"time_s": t, "depth_m": 0.5 * t, "velocity_mps": 0.5, "accel_mps2": 0.0, "thrust_n": 30.0,
