@@ -38,9 +38,9 @@ def add_dive_arguments(p: argparse.ArgumentParser, uncertainty: bool = False) ->
 
 def dive_config(args: argparse.Namespace, config: Config) -> Config:
     """The configuration with the dive options applied as overrides."""
-    overrides = []
     if args.planner:
-        overrides.append(f"planner.kind={args.planner}")
+        config = config.with_overrides([f"planner.kind={args.planner}"], option=f"--planner {args.planner}")
+    overrides = []
     a = getattr(args, "uncertainty", None)
     if a is not None:
         check, meaning = RULES[("uncertainty", "a")]

@@ -226,11 +226,13 @@ class Config:
         e = self.data["energy"]
         return PowerModel(e["curve"], e["thrusters"], e["power_law_k"], e["power_law_exponent"], e["hotel_w"])
 
-    def with_overrides(self, overrides: Iterable[str]) -> Config:
-        """A copy with ``section.key=value`` overrides applied and validated."""
+    def with_overrides(self, overrides: Iterable[str], option: str | None = None) -> Config:
+        """A copy with ``section.key=value`` overrides applied and validated; errors name ``option`` when given
+        (the command-line option the overrides stand for), else the ``--set`` key."""
         data = copy.deepcopy(self.data)
-        _merge(data, _parse_overrides(overrides), lambda p: "--set " + ".".join(p))
-        return _validated(data, lambda p: "--set " + ".".join(p))
+        where = (lambda p: option) if option else (lambda p: "--set " + ".".join(p))
+        _merge(data, _parse_overrides(overrides), where)
+        return _validated(data, where)
 
 
 def _parse_overrides(overrides: Iterable[str]) -> dict:

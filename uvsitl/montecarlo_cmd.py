@@ -58,7 +58,7 @@ def run(args: argparse.Namespace, config: Config) -> int:
         args.uncertainty = config["uncertainty"]["a"] or max(vehicle.dA / vehicle.A, vehicle.dC / vehicle.C)
     config = dive_config(args, config)
     if args.dt is not None:
-        config = config.with_overrides([f"simulate.dt={args.dt!r}"])
+        config = config.with_overrides([f"simulate.dt={args.dt!r}"], option=f"--dt {args.dt!r}")
     sim, unc = config["simulate"], config["uncertainty"]
     traj = plan(args.start, 0.0, args.target, vehicle, config.thrust(), config.planner())
     duration = traj.duration + sim["settle_time"]

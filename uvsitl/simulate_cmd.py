@@ -20,7 +20,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace, config: Config) -> int:
     config = dive_config(args, config)
     if args.dt is not None:
-        config = config.with_overrides([f"simulate.dt={args.dt!r}"])
+        config = config.with_overrides([f"simulate.dt={args.dt!r}"], option=f"--dt {args.dt!r}")
     result = simulate_dive(config, args.target, args.start, args.velocity, args.duration)
     summary = result.summary(config["simulate"]["arrival_tolerance"])
     summary["plan"] = result.trajectory.plan
