@@ -305,11 +305,19 @@ def test_duration_runs_that_many_simulated_seconds_and_exits_0():
 def test_at_speedup_max_a_reply_never_overtakes_the_telemetry_before_it():
     """A TIMESYNC reply carries the simulated time it was handled at: nothing stamped earlier may follow it."""
     with running("--speedup", "max", "--set", "failsafe.gcs_enable=0") as sitl, Gcs(sitl) as gcs:
-        for i in range(1, 21):
+        checked = 0
+        for i in range(1, 201):
             gcs.send(M.MAVLink_timesync_message(0, i))
-            handled_ms = gcs.wait("TIMESYNC", lambda m, i=i: m.ts1 == i).tc1 // 1_000_000
+            try:
+                handled_ms = gcs.wait("TIMESYNC", lambda m, i=i: m.ts1 == i, timeout=1.0).tc1 // 1_000_000
+            except AssertionError:
+                continue  # a station that falls behind this flood loses datagrams, the reply among them: ask again
             stamps = [gcs.wait(["ATTITUDE", "SYSTEM_TIME", "GLOBAL_POSITION_INT"]).time_boot_ms for _ in range(30)]
             assert min(stamps) >= handled_ms
+            checked += 1
+            if checked == 20:
+                break
+        assert checked == 20
 
 
 def test_at_speedup_max_every_streamed_frame_arrives_including_the_last_before_exit():
