@@ -303,21 +303,36 @@ def test_duration_runs_that_many_simulated_seconds_and_exits_0():
 
 
 def test_at_speedup_max_a_reply_never_overtakes_the_telemetry_before_it():
-    """A TIMESYNC reply carries the simulated time it was handled at: nothing stamped earlier may follow it."""
-    with running("--speedup", "max", "--set", "failsafe.gcs_enable=0") as sitl, Gcs(sitl) as gcs:
-        checked = 0
-        for i in range(1, 201):
-            gcs.send(M.MAVLink_timesync_message(0, i))
-            try:
-                handled_ms = gcs.wait("TIMESYNC", lambda m, i=i: m.ts1 == i, timeout=1.0).tc1 // 1_000_000
-            except AssertionError:
-                continue  # a station that falls behind this flood loses datagrams, the reply among them: ask again
-            stamps = [gcs.wait(["ATTITUDE", "SYSTEM_TIME", "GLOBAL_POSITION_INT"]).time_boot_ms for _ in range(30)]
-            assert min(stamps) >= handled_ms
-            checked += 1
-            if checked == 20:
-                break
-        assert checked == 20
+    """A TIMESYNC reply carries the simulated time it was handled at: nothing stamped earlier may follow it.
+    The station only stores datagrams and decodes them afterwards, so it keeps up with the flood even on a
+    loaded machine (a decoding station falls behind and loses datagrams, which says nothing of order)."""
+    with running("--speedup", "max", "--set", "failsafe.gcs_enable=0") as sitl:
+        host, _, port = sitl.ready["mavlink"].partition(":")[2].rpartition(":")
+        vehicle, packer = (host, int(port)), M.MAVLink(None, srcSystem=255, srcComponent=190)
+        station = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        station.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
+        station.bind(("127.0.0.1", 0))
+        station.settimeout(0.01)
+        datagrams = []
+        with station:
+            for i in range(1, 41):
+                station.sendto(M.MAVLink_timesync_message(0, i).pack(packer), vehicle)
+                deadline = time.monotonic() + 0.05
+                while time.monotonic() < deadline:
+                    try:
+                        datagrams.append(station.recv(65535))
+                    except TimeoutError:
+                        pass
+    reader, stamps_ms, replies = M.MAVLink(None), [], 0
+    for datagram in datagrams:
+        for m in reader.parse_buffer(datagram) or []:
+            if m.get_type() in ("ATTITUDE", "SYSTEM_TIME", "GLOBAL_POSITION_INT"):
+                stamps_ms.append(m.time_boot_ms)
+            elif m.get_type() == "TIMESYNC" and m.tc1 != 0:
+                stamps_ms.append(m.tc1 // 1_000_000)
+                replies += 1
+    assert replies >= 20 and len(stamps_ms) > 1000
+    assert stamps_ms == sorted(stamps_ms)
 
 
 def test_at_speedup_max_every_streamed_frame_arrives_including_the_last_before_exit():
