@@ -47,10 +47,20 @@ def test_compare_and_design(tmp_path):
     png = tmp_path / "cmp.png"
     out = uvsitl("compare", "--target", "5", "--plot", str(png), "--json")
     assert out.returncode == 0, out.stderr
-    rows = json.loads(out.stdout)["planners"]
+    d = json.loads(out.stdout)
+    rows = d["planners"]
+    assert list(rows) == ["eet", "time-optimal"] and d["reference"] == "eet"
+    assert "thrust.U2 < planner.boost_thrust" in d["skipped"]["eet-boost"]  # the paper's U2 leaves no boost room
     assert rows["eet"]["planned_arrival_s"] > rows["time-optimal"]["planned_arrival_s"]
     assert rows["eet"]["energy_to_arrival_j"] < rows["time-optimal"]["energy_to_arrival_j"]
+    assert rows["time-optimal"]["energy_ratio"] == pytest.approx(
+        rows["time-optimal"]["energy_to_arrival_j"] / rows["eet"]["energy_to_arrival_j"])
     assert png.exists()
+    out = uvsitl("compare", "--target", "5", "--plot", str(png), "--set", "thrust.U2=11.71")
+    assert out.returncode == 0, out.stderr
+    table = {line.split()[0]: line.split() for line in out.stdout.splitlines()[1:4]}
+    assert list(table) == ["eet", "time-optimal", "eet-boost"] and out.stderr == ""
+    assert float(table["eet-boost"][-1]) < 1.0 and float(table["eet-boost"][-2]) < 1.0  # less energy, sooner
     out = uvsitl("design", "--target", "12", "--json")
     d = json.loads(out.stdout)
     assert 6.0 < d["optimal_U2_n"] < 100.0
@@ -67,6 +77,7 @@ def test_compare_and_design(tmp_path):
     (["simulate", "--target", "5", "--uncertainty", "1.5"], "--uncertainty must be in [0, 1)"),
     (["simulate", "--target", "5", "--planner", "eet-boost"], "--planner eet-boost: planner.kind eet-boost needs"),
     (["simulate", "--target", "5", "--dt", "-1"], "--dt -1.0: 'simulate.dt' must be"),
+    (["compare", "--target", "5", "--planners", "eet", "eet-boost"], "--planners eet-boost: planner.kind eet-boost"),
 ])
 def test_bad_input_is_one_line_exit_2(tmp_path, args, fragment):
     written = tmp_path / "x.csv"
