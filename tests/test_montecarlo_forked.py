@@ -28,6 +28,12 @@ def test_results_come_back_in_item_order_with_progress(workers):
     assert seen and seen[-1] == 1.0 and seen == sorted(seen)
 
 
+def test_without_fork_the_work_runs_in_this_process(monkeypatch):
+    monkeypatch.setattr("multiprocessing.get_all_start_methods", lambda: ["spawn"])  # as on Windows
+    results = map_forked(square_sum, 4, 2)
+    assert [r[0] for r in results] == list(range(4)) and {r[1] for r in results} == {os.getpid()}
+
+
 def test_a_childs_error_is_raised_in_the_parent():
     def work(i, report):
         if i == 3:

@@ -3,9 +3,9 @@
 For numpy batch work made of many short array ops: threads would hand the GIL back and forth around
 every op (measured: ~1.4x the CPU of one thread, scaling 1.0-1.3x on two cores), separate processes
 scale with the cores. fork makes the children start with the parent's data, so the work can be a
-closure; only results travel (pickled, through a pipe). Linux only (fork), and fork copies only the
-calling thread: call it from a command or a benchmark, not beside threads that may hold locks the
-work needs.
+closure; only results travel (pickled, through a pipe). Where there is no fork (Windows) the work runs
+in this process, one item after the other. fork copies only the calling thread: call it from a command
+or a benchmark, not beside threads that may hold locks the work needs.
 """
 
 from __future__ import annotations
@@ -32,14 +32,15 @@ def map_forked(work: Work, count: int, workers: int, progress: Callable[[float],
     the parent) no child outlives the call, nor, for long, a killed parent. One worker or one item: all
     in this process.
     """
-    ctx = multiprocessing.get_context("fork")
+    forkable = "fork" in multiprocessing.get_all_start_methods()
+    ctx = multiprocessing.get_context("fork" if forkable else None)
     done = ctx.RawArray("d", count)
 
     def forward() -> None:
         if progress is not None:
             progress(sum(done) / count)
 
-    if workers <= 1 or count <= 1:
+    if workers <= 1 or count <= 1 or not forkable:
         def report_for(i: int) -> Callable[[float], None]:
             def report(fraction: float) -> None:
                 done[i] = fraction
