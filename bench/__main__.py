@@ -71,6 +71,8 @@ def main(argv: list[str]) -> int:
         for note in result.notes:
             print(f"  note: {note}")
         print(f"  -> {result.write()} ({result.elapsed_s:.1f} s)", flush=True)
+        if result.plot:
+            print(f"  plot: {result.plot}", flush=True)
         results.append(result)
     print()
     print(table(results))

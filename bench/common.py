@@ -1,4 +1,4 @@
-"""What every benchmark shares: the machine it ran on, best-of timing, and the result record."""
+"""What every benchmark shares: the machine it ran on, best-of timing, the result record and where its plot goes."""
 
 from __future__ import annotations
 
@@ -12,6 +12,9 @@ from pathlib import Path
 
 import numpy as np
 import scipy
+from matplotlib.figure import Figure as MplFigure
+
+from uvsitl.plots import save_png
 
 RESULTS = Path(__file__).parent / "results"
 
@@ -77,12 +80,20 @@ class Result:
     notes: list[str] = field(default_factory=list)
     elapsed_s: float = 0.0
     machine: dict = field(default_factory=machine)
+    plot: str | None = None  # the PNG it drew, relative to the repository (bench/results/<name>.png)
 
     def write(self) -> Path:
         RESULTS.mkdir(parents=True, exist_ok=True)
         path = RESULTS / f"{self.name}.json"
         path.write_text(json.dumps(asdict(self), indent=2, default=float) + "\n", encoding="utf-8")
         return path
+
+
+def save_plot(fig: MplFigure, name: str) -> str:
+    """Write fig as bench/results/<name>.png, next to the JSON; returns that path relative to the repository."""
+    path = RESULTS / f"{name}.png"
+    save_png(fig, path)
+    return str(path.relative_to(RESULTS.parents[1]))
 
 
 def print_figures(result: Result) -> None:

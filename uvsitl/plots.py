@@ -18,6 +18,11 @@ def _save(fig: plt.Figure, path: str | Path) -> None:
     plt.close(fig)
 
 
+def save_png(fig: plt.Figure, path: str | Path) -> None:
+    """Write a figure drawn elsewhere (bench/) as a PNG the way uvsitl's own plots are, and free it."""
+    _save(fig, path)
+
+
 def plot_run(result: SimResult, path: str | Path, title: str = "") -> None:
     """Force, acceleration, velocity and depth, designed against actual, with their errors (PNG)."""
     r = result
