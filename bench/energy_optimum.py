@@ -12,6 +12,7 @@ until arrival (firmware_sim.energy.plan_energy_j). Also, to show what is left: t
 restricted to 4 constant-thrust pieces; the boost that is best for each dive (design.optimal_boost)
 against the configured one; the eet-boost with U2 (and its boost) tuned for the dive (depth-aware U2),
 and, where the optimal-U2 EET misses, that EET with U2 tuned for the dive; CPU time per eet-boost plan.
+The plot (bench/results/energy_optimum.png): the ratios against depth, and the thrust of the hard 2 m dive.
 """
 
 from __future__ import annotations
@@ -20,19 +21,24 @@ import time
 from collections.abc import Callable
 from dataclasses import replace
 
+import numpy as np
+from matplotlib.figure import Figure as MplFigure
+from matplotlib.ticker import FuncFormatter, NullFormatter
 from scipy.optimize import minimize_scalar
 
-from bench.common import Figure, Result, seconds_per_call
+from bench.common import Figure, Result, save_plot, seconds_per_call
 from firmware_sim.energy import PowerModel, plan_energy_j
 from firmware_sim.model import PlannerConfig, ThrustConfig, VehicleModel
 from firmware_sim.planner import plan
 from firmware_sim.trajectory import Trajectory
 from uvsitl.config import load_config
-from uvsitl.min_energy import PIECES, min_energy
+from uvsitl.min_energy import PIECES, Bound, min_energy
 
 DEPTHS_M = (2.0, 5.0, 12.0, 30.0)
 PLAN_TIMING_DEPTHS_M = (2.0, 12.0)  # Plan II and Plan I, as bench/planner_speed
 TARGET_RATIO = 1.05
+HARD_DEPTH_M = 2.0  # the shortest dive: mostly acceleration at U2, where the EET is furthest from the bound
+EXCESS_FLOOR_PCT = 0.01  # the ratio axis is logarithmic in the excess: within 0.01 % (or below) is drawn at 0.01 %
 
 
 def _depth_tuned(depth: float, vehicle: VehicleModel, thrust: ThrustConfig, power: PowerModel,
@@ -48,6 +54,55 @@ def _depth_tuned(depth: float, vehicle: VehicleModel, thrust: ThrustConfig, powe
     bound = min_energy(depth, traj.duration, traj, vehicle, thrust, power)
     return {"U2_n": float(best.x), "arrival_s": traj.duration, "energy_j": float(best.fun),
             "ratio_to_bound": float(best.fun) / bound.energy_j, "bound": bound.__dict__}
+
+
+def _excess_axis(ax) -> None:
+    """A log axis of the excess over the bound (%), labelled as the ratio itself (1.01x, 1.1x, 2x)."""
+    ax.set_yscale("log")
+    ax.yaxis.set_major_formatter(FuncFormatter(lambda pct, _: f"{1.0 + pct / 100.0:g}x"))
+    ax.yaxis.set_minor_formatter(NullFormatter())
+
+
+def _thrust_steps(starts_s: np.ndarray, thrusts_n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The corners of a piecewise-constant thrust (N): piece k runs from starts_s[k] to starts_s[k + 1]."""
+    return np.repeat(starts_s, 2)[1:-1], np.repeat(thrusts_n, 2)
+
+
+def plot_energy(depths_m: tuple[float, ...], ratios: dict[str, list[float]],
+                hard: dict[str, tuple[Trajectory, float, Bound]]) -> MplFigure:
+    """(a) each planner's energy over the bound against depth, with the target; (b) the hard dive's thrust:
+    each plan of hard (labelled as in ratios; its trajectory and energy in J) by its segments, beside the
+    minimum-energy control for its arrival time (the bound's pieces, drawn wider first: bounds may coincide)."""
+    fig = MplFigure(figsize=(12.5, 6.4), layout="constrained")
+    ratio_ax, thrust_ax = fig.subplots(1, 2)
+    colors = {}
+    for label, values in ratios.items():
+        line, = ratio_ax.plot(depths_m, [max((r - 1.0) * 100.0, EXCESS_FLOOR_PCT) for r in values], "o-", label=label)
+        colors[label] = line.get_color()
+    ratio_ax.axhline((TARGET_RATIO - 1.0) * 100.0, color="k", ls="--", lw=1, label=f"target {TARGET_RATIO:g}x")
+    ratio_ax.set_xscale("log")
+    ratio_ax.set_xticks(depths_m, [f"{d:g}" for d in depths_m])
+    ratio_ax.xaxis.set_minor_formatter(NullFormatter())
+    _excess_axis(ratio_ax)
+    ratio_ax.set(xlabel="dive depth (m)", ylabel="energy / minimum energy (log of the excess)",
+                 title="(a) energy against the numerical minimum for the same arrival time")
+    for i, (label, (traj, energy_j, bound)) in enumerate(hard.items()):
+        color = colors[label]
+        moving = [s for s in traj.segments if s.kind != "hold"]
+        starts = np.array([s.t_start for s in moving] + [traj.t_end]) - traj.t_start
+        thrust_ax.plot(*_thrust_steps(starts, np.array([s.thrust_n for s in moving])), color=color,
+                       label=f"{label}: arrives at {traj.duration:.1f} s, {energy_j:.0f} J")
+        bound_starts = np.concatenate(([0.0], np.cumsum(bound.durations_s)))
+        thrust_ax.plot(*_thrust_steps(bound_starts, np.array(bound.thrusts_n)), color=color, ls="--",
+                       lw=1.5 + 2.0 * (len(hard) - 1 - i), alpha=0.6,
+                       label=f"minimum within {bound.budget_s:.1f} s: arrives at {bound.arrival_s:.1f} s, "
+                             f"{bound.energy_j:.0f} J")
+    thrust_ax.set(xlabel="time (s)", ylabel="thrust U (N)",
+                  title=f"(b) thrust of the {HARD_DEPTH_M:g} m dive: plans against the minimum")
+    for ax in (ratio_ax, thrust_ax):
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.12))
+    return fig
 
 
 def _plan_us(depth: float, vehicle: VehicleModel, thrust: ThrustConfig, cfg: PlannerConfig) -> float:
@@ -84,6 +139,7 @@ def run() -> Result:
             return plan(0.0, 0.0, depth, vehicle, t, cfg)
         return trajectory
 
+    hard: dict[str, tuple[Trajectory, float, Bound]] = {}
     for depth in DEPTHS_M:
         paper = plan(0.0, 0.0, depth, vehicle, thrust, eet_cfg)
         tuned = plan(0.0, 0.0, depth, vehicle, thrust_opt, eet_cfg)
@@ -93,6 +149,8 @@ def run() -> Result:
         bound_tuned = min_energy(depth, tuned.duration, tuned, vehicle, thrust, power)
         bound_boost = min_energy(depth, boost.duration, boost, vehicle, thrust, power)
         e_paper, e_tuned, e_fast, e_boost = (plan_energy_j(t, power) for t in (paper, tuned, fast, boost))
+        if depth == HARD_DEPTH_M:
+            hard = {"eet_optimal_u2": (tuned, e_tuned, bound_tuned), "eet_boost": (boost, e_boost, bound_boost)}
         dive_boost = optimal_boost(0.0, depth, vehicle, thrust_opt, boost_cfg, power)
         row = {
             "eet_paper": {"arrival_s": paper.duration, "energy_j": e_paper,
@@ -157,4 +215,12 @@ def run() -> Result:
                          f"and so does the eet-boost planner: {r['eet_boost']['ratio_to_bound']:.3f}x")
         if r["eet_boost"]["ratio_to_bound"] > TARGET_RATIO:
             notes.append(f"{name}: the EET-boost is {r['eet_boost']['ratio_to_bound']:.3f}x the minimum")
-    return Result("energy_optimum", figures, details, notes, time.perf_counter() - began)
+    planners = {"eet_paper": f"paper's EET, U2 = {thrust.u2_n:g} N",
+                "eet_optimal_u2": f"EET, optimal U2 = {best_u2:.1f} N",
+                "eet_boost": f"eet-boost, U3 = {boost_cfg.boost_n:g} N then optimal U2",
+                "time_optimal": "time-optimal (against the paper EET's bound)"}
+    figure = plot_energy(DEPTHS_M, {label: [r[key]["ratio_to_bound"] for r in rows.values()]
+                                    for key, label in planners.items()},
+                         {planners[key]: dive for key, dive in hard.items()})
+    plot = save_plot(figure, "energy_optimum")
+    return Result("energy_optimum", figures, details, notes, time.perf_counter() - began, plot=plot)
