@@ -6,6 +6,9 @@ station's monotonic clock over the run (a least-squares slope; 0 ppm is no drift
 the same run: a bare Python loop pacing itself at 400 Hz on absolute deadlines with time.sleep, and the same
 loop busy-waiting instead of sleeping (no scheduler wake-up involved: what is left is the machine taking the CPU
 away); and the share of CPU time the hypervisor stole during the SITL's run (/proc/stat).
+The plot (bench/results/realtime_quality.png): each baseline's lateness distribution (the samples stay in
+memory, not in the JSON) against the SITL's, of which its summary gives p50, the share over the miss tolerance,
+p99 and max.
 """
 
 from __future__ import annotations
@@ -14,9 +17,11 @@ import os
 import time
 
 import numpy as np
+from matplotlib.figure import Figure as MplFigure
 
-from bench.common import Figure, Result
+from bench.common import Figure, Result, save_plot
 from bench.sitl_support import Station, parse_summary, sitl
+from uvsitl.config import load_config
 
 SECONDS = 60.0
 BASELINE_S = 10.0
@@ -25,6 +30,7 @@ AUTOPILOT_HZ = 400.0
 TARGET_P99_MS = 0.5
 TARGET_DRIFT_PPM = 1000.0  # 0.1 %: 60 ms over the minute
 HISTOGRAM_TOP_MS = 100.0  # uvsitl.scheduler keeps lateness in 10 us bins up to 100 ms, then one overflow bin
+LATE_FLOOR_MS = 1e-3  # on the log axis, wake-ups less than 1 us late (a busy-wait's usual) are drawn at 1 us
 
 
 def bare_loop_lateness_ms(seconds: float, rate_hz: float, spin: bool = False) -> np.ndarray:
@@ -60,10 +66,47 @@ def _percentiles(late_ms: np.ndarray) -> dict[str, float]:
             "max_ms": float(late_ms.max())}
 
 
+def _exceedance(late_ms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The complementary CDF: sorted lateness (ms, floored at LATE_FLOOR_MS) and the share at least that late."""
+    x = np.maximum(np.sort(late_ms), LATE_FLOOR_MS)
+    return x, 1.0 - np.arange(x.size) / x.size
+
+
+def _summary_points(summary: dict, miss_tolerance_ms: float) -> tuple[list[float], list[float]]:
+    """The SITL's complementary CDF as far as its summary line tells: (lateness ms, share at least that late)."""
+    ticks = summary["ticks"]
+    points = sorted([(summary["lateness_p50_ms"], 0.5), (summary["lateness_p99_ms"], 0.01),
+                     (summary["lateness_max_ms"], 1.0 / ticks),
+                     (miss_tolerance_ms, summary["deadline_misses"] / ticks)])
+    kept = [(max(x, LATE_FLOOR_MS), share) for x, share in points if share > 0]
+    return [x for x, _ in kept], [share for _, share in kept]
+
+
+def plot_lateness(baselines: dict[str, np.ndarray], summary: dict, miss_tolerance_ms: float,
+                  title: str) -> MplFigure:
+    """How late the 400 Hz wake-ups were (ms): each baseline's samples as a complementary CDF on log axes,
+    the SITL's summary points, and the p99 target, so the reader sees where the machine's stalls begin."""
+    fig = MplFigure(figsize=(8.5, 5.5), layout="constrained")
+    ax = fig.subplots()
+    for label, late_ms in baselines.items():
+        ax.plot(*_exceedance(late_ms), lw=1.2, label=f"{label} ({late_ms.size} wake-ups)")
+    ax.plot(*_summary_points(summary, miss_tolerance_ms), "ko--", lw=1,
+            label=f"uvsitl run --speedup 1, from its summary: p50, share over {miss_tolerance_ms:g} ms, p99, max "
+                  f"({summary['ticks']} ticks)")
+    ax.axvline(TARGET_P99_MS, color="tab:red", ls="--", lw=1, label=f"p99 target {TARGET_P99_MS:g} ms")
+    ax.axhline(0.01, color="tab:gray", ls=":", lw=1, label="1 % of wake-ups (p99)")
+    ax.set(xscale="log", yscale="log", xlabel=f"lateness (ms; under {LATE_FLOOR_MS * 1e3:g} us drawn at it)",
+           ylabel="share of wake-ups at least this late", title=title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower left")
+    return fig
+
+
 def run() -> Result:
     began = time.perf_counter()
-    baseline = _percentiles(bare_loop_lateness_ms(BASELINE_S, AUTOPILOT_HZ))
-    spinning = _percentiles(bare_loop_lateness_ms(SPIN_BASELINE_S, AUTOPILOT_HZ, spin=True))
+    sleep_ms = bare_loop_lateness_ms(BASELINE_S, AUTOPILOT_HZ)
+    spin_ms = bare_loop_lateness_ms(SPIN_BASELINE_S, AUTOPILOT_HZ, spin=True)
+    baseline, spinning = _percentiles(sleep_ms), _percentiles(spin_ms)
     jiffies = _cpu_jiffies()
     proc = sitl("1", SECONDS)
     with proc:
@@ -108,4 +151,9 @@ def run() -> Result:
         notes.append(f"at this load (average {os.getloadavg()[0]:.2f}) the machine cannot hold a {TARGET_P99_MS:g} ms "
                      f"p99: even a busy-wait loop, which never sleeps, was {spinning['p99_ms']:.1f} ms late at p99"
                      f"{stolen}")
-    return Result("realtime_quality", figures, details, notes, time.perf_counter() - began)
+    steal_text = "" if steal is None else f", hypervisor steal {steal:.1%}"
+    figure = plot_lateness({"bare Python sleep loop": sleep_ms, "busy-wait loop": spin_ms}, summary,
+                           load_config()["sitl"]["miss_tolerance_s"] * 1e3,
+                           f"lateness of each 400 Hz wake-up, load average {os.getloadavg()[0]:.2f}{steal_text}")
+    plot = save_plot(figure, "realtime_quality")
+    return Result("realtime_quality", figures, details, notes, time.perf_counter() - began, plot=plot)
