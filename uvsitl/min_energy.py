@@ -24,7 +24,9 @@ from uvsitl.plant import PlantParams, rk4_step
 
 PIECES = 12
 SUBSTEPS = 40
-MAX_ITER = 150  # SLSQP iterations; the energy settles long before (checked against 400 and 24 pieces)
+# SLSQP iterations: the bench's bounds converge in 30-410 (at 150 the 30 m one for the paper EET was 0.3 % high);
+# the 5 m one at the paper EET's time stalls with defects ~1e-6 m, its energy steady to 0.003 % from 150 on
+MAX_ITER = 500
 
 
 @dataclass(frozen=True)
