@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 import signal
 import socket
@@ -9,6 +10,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 from pymavlink import mavutil
 
@@ -302,6 +304,34 @@ def test_duration_runs_that_many_simulated_seconds_and_exits_0():
     assert "stopped at t=5.000 s" in out.stderr
 
 
+def run_with_summary(tmp_path, speedup: str, station: socket.socket) -> tuple[dict, str]:
+    path = tmp_path / "summary.json"
+    out = subprocess.run([sys.executable, "-m", "uvsitl.cli", "run", "--mavlink-listen", "udp:127.0.0.1:0",
+                          "--mavlink-out", f"udp:127.0.0.1:{station.getsockname()[1]}", "--no-zenoh",
+                          "--speedup", speedup, "--duration", "2", "--summary-json", str(path)],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    return json.loads(path.read_text()), out.stderr
+
+
+def test_summary_json_has_the_summary_lines_figures_and_every_ticks_lateness(tmp_path):
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as station:
+        station.bind(("127.0.0.1", 0))
+        paced, paced_err = run_with_summary(tmp_path, "20", station)
+        flat_out, _ = run_with_summary(tmp_path, "max", station)
+    assert paced["exit_code"] == 0 and paced["simulated_s"] == 2.0 and paced["speedup"] == 20.0
+    late, frames = paced["lateness"], paced["frames"]
+    assert late["ticks"] == 2 * 400 + 1 == sum(n for _, n in late["histogram"])  # ticks at 0, 2.5 ms, ..., 2 s
+    ranked = np.cumsum([n for _, n in late["histogram"]])
+    p50_bin = late["histogram"][int(np.searchsorted(ranked, late["ticks"] / 2))][0]
+    assert late["p50_ms"] == pytest.approx(min(p50_bin + late["bin_ms"], late["max_ms"]))
+    assert late["histogram"][-1][0] <= late["max_ms"]
+    assert (f"p99 {late['p99_ms']:.3f} ms, max {late['max_ms']:.3f} ms; deadline misses "
+            f"{late['deadline_misses']} of {late['ticks']}") in paced_err
+    assert frames["sent"] > 0 and f"sent {frames['sent']} in {frames['datagrams_sent']} datagrams" in paced_err
+    assert flat_out["lateness"] is None and flat_out["speedup"] is None and flat_out["real_time_factor"] > 20
+
+
 def test_at_speedup_max_a_reply_never_overtakes_the_telemetry_before_it():
     """A TIMESYNC reply carries the simulated time it was handled at: nothing stamped earlier may follow it.
     The station only stores datagrams and decodes them afterwards, so it keeps up with the flood even on a
@@ -373,6 +403,7 @@ def test_at_speedup_max_every_streamed_frame_arrives_including_the_last_before_e
     (["--tlog", "/nonexistent/dir/x.tlog"], "tlog"),
     (["--params-file", "/nonexistent/dir/p.json"], "params"),
     (["--params-file", "/tmp"], "is a directory"),
+    (["--summary-json", "/nonexistent/dir/s.json"], "--summary-json /nonexistent/dir/s.json: directory"),
     (["--set", "sitl.physics_hz=0"], "sitl.physics_hz"),
 ])
 def test_bad_options_are_one_line_and_exit_2(args, says, capsys):

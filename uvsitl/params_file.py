@@ -10,12 +10,10 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from firmware_sim.errors import UvsitlError
+from uvsitl.files import write_atomically
 
 FORMAT = "uvsitl-params"
 VERSION = 1
@@ -93,27 +91,6 @@ def load(path: str | Path) -> LoadResult:
     return LoadResult(Stored(), f"{path}: unusable ({reason}); kept as {aside.name}, using defaults")
 
 
-def check_location(path: str | Path) -> None:
-    """UvsitlError unless path can be a file in an existing, writable directory (checked at start, not at the first save)."""
-    if Path(path).is_dir():
-        raise UvsitlError(f"--params-file {path}: is a directory")
-    directory = Path(path).resolve().parent
-    if not directory.is_dir():
-        raise UvsitlError(f"--params-file {path}: directory {directory} does not exist")
-    if not os.access(directory, os.W_OK):
-        raise UvsitlError(f"--params-file {path}: directory {directory} is not writable")
-
-
 def save(path: str | Path, stored: Stored) -> None:
     """Write stored to path atomically; raises OSError when the directory is not writable."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent or ".")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(encode(stored))
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_atomically(path, encode(stored))

@@ -8,6 +8,7 @@ streams to udp:127.0.0.1:14550 + 10*instance (QGroundControl and MAVProxy listen
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 import math
 import signal
@@ -15,7 +16,7 @@ import sys
 from pathlib import Path
 
 from firmware_sim.errors import UvsitlError
-from uvsitl import params_file, signing
+from uvsitl import files, signing
 from uvsitl.config import Config
 from uvsitl.mavlink_udp import Address, parse_endpoint
 from uvsitl.zenoh_telemetry import ZenohTelemetry, add_zenoh_arguments
@@ -39,6 +40,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--params-file", metavar="FILE", help="keep parameters and the mission here across restarts")
     p.add_argument("--tlog", metavar="FILE", help="write every MAVLink frame, both directions, to this .tlog")
     p.add_argument("--duration", metavar="S", help="stop after S simulated seconds (exit 0)")
+    p.add_argument("--summary-json", metavar="FILE",
+                   help="at exit, write how the run went as JSON: real-time factor, tick lateness with its "
+                        "histogram, frames in and out (docs/sitl.md)")
     p.add_argument("--signing-key-file", metavar="FILE",
                    help="MAVLink 2 signing key: 32 raw bytes, 64 hex digits or a passphrase (MAVProxy's); "
                         "default $UVSITL_SIGNING_KEY, else unsigned (docs/security.md)")
@@ -124,7 +128,7 @@ def _configure_logging() -> None:
 
 def run(args: argparse.Namespace, config: Config) -> int:
     """Build the vehicle, print the ready line, run until stopped; 0 on a clean stop, 1 on a loop fault."""
-    from uvsitl.sitl import Sitl, SitlOptions
+    from uvsitl.sitl import Sitl, SitlOptions, summary_line
 
     instance = _int_in(args.instance, "--instance", 0, MAX_INSTANCE)
     sysid = _int_in(args.sysid, "--sysid", 1, 255) if args.sysid is not None else min(instance + 1, 255)
@@ -138,8 +142,9 @@ def run(args: argparse.Namespace, config: Config) -> int:
     _configure_logging()
     if key_warning:
         logging.getLogger("uvsitl.sitl").warning("%s", key_warning)
-    if options.params_file is not None:
-        params_file.check_location(options.params_file)
+    for option, path in (("--params-file", options.params_file), ("--summary-json", args.summary_json)):
+        if path is not None:
+            files.check_writable(path, option)
     early: list[int] = []  # a signal during start-up (opening Zenoh may take seconds) stops the run at once
     previous = {sig: signal.signal(sig, lambda signum, frame: early.append(signum))
                 for sig in (signal.SIGINT, signal.SIGTERM)}
@@ -156,7 +161,15 @@ def run(args: argparse.Namespace, config: Config) -> int:
     code = sitl.run()
     for sig in previous:  # state is saved: later signals are ignored, even while the interpreter finalizes
         signal.signal(sig, signal.SIG_IGN)  # (it resets Python-level handlers to the default, fatal, action)
-    logging.getLogger("uvsitl.sitl").info("%s", sitl.summary())
+    figures = sitl.figures()
+    logging.getLogger("uvsitl.sitl").info("%s", summary_line(figures))
+    if args.summary_json is not None:
+        try:
+            files.write_atomically(args.summary_json, json.dumps({**figures, "exit_code": code}, indent=2))
+        except OSError as exc:
+            logging.getLogger("uvsitl.sitl").error("--summary-json %s: not written: %s", args.summary_json,
+                                                   exc.strerror or exc)
+            return 1
     return code
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import gc
 import logging
 import time
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,6 +33,7 @@ from uvsitl.tlog import TlogWriter
 
 log = logging.getLogger("uvsitl.sitl")
 
+SUMMARY_VERSION = 1  # of the --summary-json document
 BAD_FRAMES_REPORT_S = 10.0  # wall s, at most one STATUSTEXT summary this often about dropped frames
 _NAMED_VALUE_FLOAT = mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT
 UNPACED_LINK_PERIOD_S = 5e-4  # wall s: unpaced (--speedup max), the link is read and queued frames sent this often
@@ -337,18 +339,27 @@ class Sitl:
                 next_chores = time.monotonic() + self._save_interval_s
             k += 1
 
-    def summary(self) -> str:
-        """One line on how the run went: simulated time, real-time factor, tick lateness, dropped frames."""
+    def figures(self) -> dict:
+        """How the run went, as `--summary-json` writes it: simulated time (s), real-time factor, tick lateness
+        (ms, with the histogram of every tick: [lower edge ms, count] of each non-empty 0.01 ms bin, the last
+        bin holding all from 100 ms) when paced, and the frames in and out."""
         pacer, t = self.pacer, self.transport
+        frames = {"received": t.rx_frames, "sent": t.tx_frames, "datagrams_sent": t.tx_datagrams,
+                  "bad_dropped": t.rx_bad, "dropped_by_reason": {r: n for r, n in t.dropped.items() if n},
+                  "socket_errors": t.os_errors}
         if pacer is None:
-            return "stopped before the loop started"
-        st = pacer.stats
-        timing = (f"; tick lateness p50 {st.percentile_s(50) * 1e3:.3f} ms, p99 {st.percentile_s(99) * 1e3:.3f} ms, "
-                  f"max {st.max_s * 1e3:.3f} ms; deadline misses {st.misses} of {st.count}; "
-                  f"re-anchored {pacer.slips} times" if pacer.speedup is not None else "")
-        return (f"stopped at t={self.now_us / US_PER_S:.3f} s simulated, real-time factor "
-                f"{pacer.real_time_factor(self.now_us):.1f}x{timing}; bad frames dropped {t.rx_bad} ({rx_drops.summary(t.dropped)}); frames received "
-                f"{t.rx_frames}, sent {t.tx_frames} in {t.tx_datagrams} datagrams, socket errors {t.os_errors}")
+            return {"version": SUMMARY_VERSION, "started": False, "frames": frames}
+        st, lateness = pacer.stats, None
+        if pacer.speedup is not None:
+            bin_ms = st.bin_s * 1e3
+            lateness = {"p50_ms": round(st.percentile_s(50) * 1e3, 6),
+                        "p99_ms": round(st.percentile_s(99) * 1e3, 6),
+                        "max_ms": st.max_s * 1e3, "ticks": st.count, "deadline_misses": st.misses,
+                        "re_anchored": pacer.slips, "bin_ms": bin_ms,
+                        "histogram": [[round(i * bin_ms, 6), n] for i, n in enumerate(st.bins) if n]}
+        return {"version": SUMMARY_VERSION, "started": True, "simulated_s": self.now_us / US_PER_S,
+                "speedup": pacer.speedup, "real_time_factor": pacer.real_time_factor(self.now_us),
+                "lateness": lateness, "frames": frames}
 
     def close(self) -> None:
         """Flush and release everything (idempotent)."""
@@ -357,3 +368,17 @@ class Sitl:
         if self.zenoh is not None:
             self.zenoh.close()
         self.transport.close()
+
+
+def summary_line(figures: dict) -> str:
+    """The run's figures (Sitl.figures) as the one line logged at exit."""
+    if not figures["started"]:
+        return "stopped before the loop started"
+    late, frames = figures["lateness"], figures["frames"]
+    timing = (f"; tick lateness p50 {late['p50_ms']:.3f} ms, p99 {late['p99_ms']:.3f} ms, "
+              f"max {late['max_ms']:.3f} ms; deadline misses {late['deadline_misses']} of {late['ticks']}; "
+              f"re-anchored {late['re_anchored']} times" if late else "")
+    return (f"stopped at t={figures['simulated_s']:.3f} s simulated, real-time factor "
+            f"{figures['real_time_factor']:.1f}x{timing}; bad frames dropped {frames['bad_dropped']} "
+            f"({rx_drops.summary(Counter(frames['dropped_by_reason']))}); frames received {frames['received']}, "
+            f"sent {frames['sent']} in {frames['datagrams_sent']} datagrams, socket errors {frames['socket_errors']}")
