@@ -5,11 +5,14 @@ Shared by the pytest fixtures and the demo so both drive the same process a user
 
 from __future__ import annotations
 
+import json
 import os
 import queue
+import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
 from collections import deque
 from collections.abc import Sequence
@@ -54,7 +57,8 @@ class SitlProcess:
     """A running `uvsitl run` child process; a context manager that always stops it.
 
     ``args`` are extra `uvsitl run` options (e.g. ["--set", "vehicle.N=4"]); the output of the child is
-    kept (last lines) for error messages. The child runs in its own session so a Ctrl-C in the terminal
+    kept (last lines) for error messages, and once it has stopped, ``figures`` holds its --summary-json
+    document (docs/sitl.md; None if it was killed before writing it). The child runs in its own session so a Ctrl-C in the terminal
     reaches only us, and we stop it in order (SIGINT, then SIGTERM, then SIGKILL).
     """
 
@@ -65,6 +69,8 @@ class SitlProcess:
         self.speedup = speedup
         self.ready: dict[str, str] = {}
         self.output: deque[str] = deque(maxlen=200)
+        self.figures: dict | None = None
+        self._summary_dir: str | None = None
         self._lines: queue.Queue[str | None] = queue.Queue()
         self._proc: subprocess.Popen | None = None
         self._reader: threading.Thread | None = None
@@ -86,8 +92,14 @@ class SitlProcess:
         if self._proc is not None and self._proc.poll() is None:
             return self
         env = dict(os.environ, PYTHONUNBUFFERED="1")
-        self._proc = subprocess.Popen(self.argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                                      stderr=subprocess.STDOUT, text=True, env=env, start_new_session=True)
+        self._summary_dir = tempfile.mkdtemp(prefix="uvsitl-summary-")
+        argv = [*self.argv, "--summary-json", os.path.join(self._summary_dir, "summary.json")]
+        try:
+            self._proc = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                                          stderr=subprocess.STDOUT, text=True, env=env, start_new_session=True)
+        except OSError:
+            shutil.rmtree(self._summary_dir, ignore_errors=True)
+            raise
         self._reader = threading.Thread(target=self._read_output, name="uvsitl-output", daemon=True)
         self._reader.start()
         try:
@@ -139,6 +151,13 @@ class SitlProcess:
             self._reader.join(timeout=2.0)
         if proc.stdout is not None and not (self._reader and self._reader.is_alive()):
             proc.stdout.close()
+        if self._summary_dir is not None:
+            try:
+                self.figures = json.loads(Path(self._summary_dir, "summary.json").read_text(encoding="utf-8"))
+            except (OSError, ValueError):
+                self.figures = None
+            shutil.rmtree(self._summary_dir, ignore_errors=True)
+            self._summary_dir = None
         return code
 
     def __enter__(self) -> "SitlProcess":

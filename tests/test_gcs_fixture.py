@@ -63,9 +63,15 @@ def test_fixture_parameter(uvsitl_process, uvsitl_vehicle):
     assert uvsitl_vehicle.set_param("FS_GCS_TIMEOUT", 8) == 8
 
 
-def test_the_process_is_stopped_afterwards(uvsitl_process):
+def test_the_process_is_stopped_afterwards_and_leaves_its_figures(uvsitl_process, uvsitl_vehicle):
+    uvsitl_vehicle.arm()
+    assert uvsitl_process.figures is None              # written at exit
     assert uvsitl_process.stop() == 0                  # SIGINT: a clean exit
     assert uvsitl_process.stop() == 0                  # idempotent
+    figures = uvsitl_process.figures
+    assert figures["exit_code"] == 0 and figures["simulated_s"] > 0 and figures["speedup"] == 10.0
+    assert figures["frames"]["received"] > 0 and figures["frames"]["bad_dropped"] == 0
+    assert figures["lateness"]["ticks"] == sum(n for _, n in figures["lateness"]["histogram"])
 
 
 def test_a_disarm_mid_dive_ends_the_wait_with_the_vehicles_words(uvsitl_process, uvsitl_vehicle):
