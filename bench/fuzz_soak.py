@@ -13,7 +13,7 @@ import argparse
 import random
 import time
 
-from bench.sitl_support import parse_summary
+from bench.sitl_support import summary_of
 from firmware_sim.planner import plan
 from tests.reliability_rig import (
     Flood,
@@ -63,7 +63,7 @@ def main() -> None:
         flood.stop()
         wall = time.monotonic() - began
         sent = flood.sent
-    drops, loop = exit_drops(sitl.output), parse_summary(list(sitl.output))
+    drops, loop = exit_drops(sitl.output), summary_of(sitl.figures)
     print(f"fuzz: {sent} datagrams in {wall:.1f} s wall ({sent / wall:.0f}/s), speedup {a.speedup:g}, seed {a.seed}")
     print(f"dropped by the vehicle: {sum(drops.values())} frames: "
           + " ".join(f"{k}={v}" for k, v in drops.items()))

@@ -16,7 +16,7 @@ from __future__ import annotations
 import time
 
 from bench.common import Figure, Result, print_figures
-from bench.sitl_support import parse_summary
+from bench.sitl_support import summary_of
 from tests.load_rig import REQUESTS, STREAMS, DiveRun, fly_dive, percentile
 
 DEPTH_M = 12.0
@@ -49,7 +49,7 @@ def _describe(run: DiveRun) -> dict:
                       "sim_span_s": t.sim_span_s, "streams": {k: t.streams[k] for k in STREAMS},
                       "delivered": {k: t.delivered(k, run.nominal_hz[k]) for k in STREAMS},
                       "kernel_drops": t.kernel_drops} for t in run.stations],
-        "sitl_summary": parse_summary(run.output), "sitl_summary_line": _summary_line(run),
+        "sitl_summary": summary_of(run.figures), "sitl_summary_line": _summary_line(run),
     }
 
 

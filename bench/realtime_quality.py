@@ -1,14 +1,13 @@
 """Real-time quality: `uvsitl run --speedup 1` for 60 s with a ground station connected and a dive flown.
 
-The SITL's own figures (its closing summary line): autopilot tick lateness p50, p99, max and the
+The SITL's own figures (its --summary-json at exit): autopilot tick lateness p50, p99, max and the
 deadline misses. Drift, measured from outside: the vehicle's SYSTEM_TIME.time_boot_ms against the
 station's monotonic clock over the run (a least-squares slope; 0 ppm is no drift). Baselines, measured in
 the same run: a bare Python loop pacing itself at 400 Hz on absolute deadlines with time.sleep, and the same
 loop busy-waiting instead of sleeping (no scheduler wake-up involved: what is left is the machine taking the CPU
 away); and the share of CPU time the hypervisor stole during the SITL's run (/proc/stat).
 The plot (bench/results/realtime_quality.png): each baseline's lateness distribution (the samples stay in
-memory, not in the JSON) against the SITL's, of which its summary gives p50, the share over the miss tolerance,
-p99 and max.
+memory, not in the JSON) against the SITL's, from the histogram of every tick its summary holds.
 """
 
 from __future__ import annotations
@@ -20,8 +19,7 @@ import numpy as np
 from matplotlib.figure import Figure as MplFigure
 
 from bench.common import Figure, Result, save_plot
-from bench.sitl_support import Station, parse_summary, sitl
-from uvsitl.config import load_config
+from bench.sitl_support import Station, sitl, summary_of
 
 SECONDS = 60.0
 BASELINE_S = 10.0
@@ -72,27 +70,23 @@ def _exceedance(late_ms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return x, 1.0 - np.arange(x.size) / x.size
 
 
-def _summary_points(summary: dict, miss_tolerance_ms: float) -> tuple[list[float], list[float]]:
-    """The SITL's complementary CDF as far as its summary line tells: (lateness ms, share at least that late)."""
-    ticks = summary["ticks"]
-    points = sorted([(summary["lateness_p50_ms"], 0.5), (summary["lateness_p99_ms"], 0.01),
-                     (summary["lateness_max_ms"], 1.0 / ticks),
-                     (miss_tolerance_ms, summary["deadline_misses"] / ticks)])
-    kept = [(max(x, LATE_FLOOR_MS), share) for x, share in points if share > 0]
-    return [x for x, _ in kept], [share for _, share in kept]
+def _histogram_exceedance(histogram: list[list[float]]) -> tuple[np.ndarray, np.ndarray]:
+    """The complementary CDF of a lateness histogram ([lower edge ms, count] of each non-empty bin): each
+    edge (floored at LATE_FLOOR_MS) and the share of ticks at least that late."""
+    edges, counts = (np.asarray(x, dtype=float) for x in zip(*histogram, strict=True))
+    return np.maximum(edges, LATE_FLOOR_MS), np.cumsum(counts[::-1])[::-1] / counts.sum()
 
 
-def plot_lateness(baselines: dict[str, np.ndarray], summary: dict, miss_tolerance_ms: float,
-                  title: str) -> MplFigure:
-    """How late the 400 Hz wake-ups were (ms): each baseline's samples as a complementary CDF on log axes,
-    the SITL's summary points, and the p99 target, so the reader sees where the machine's stalls begin."""
+def plot_lateness(baselines: dict[str, np.ndarray], histogram: list[list[float]], title: str) -> MplFigure:
+    """How late the 400 Hz wake-ups were (ms): each baseline's samples and the SITL's tick histogram as
+    complementary CDFs on log axes, and the p99 target, so the reader sees where the machine's stalls begin."""
     fig = MplFigure(figsize=(8.5, 5.5), layout="constrained")
     ax = fig.subplots()
     for label, late_ms in baselines.items():
         ax.plot(*_exceedance(late_ms), lw=1.2, label=f"{label} ({late_ms.size} wake-ups)")
-    ax.plot(*_summary_points(summary, miss_tolerance_ms), "ko--", lw=1,
-            label=f"uvsitl run --speedup 1, from its summary: p50, share over {miss_tolerance_ms:g} ms, p99, max "
-                  f"({summary['ticks']} ticks)")
+    ticks = int(sum(n for _, n in histogram))
+    ax.step(*_histogram_exceedance(histogram), where="post", color="k", lw=1.2,
+            label=f"uvsitl run --speedup 1, autopilot ticks ({ticks}; 10 us bins)")
     ax.axvline(TARGET_P99_MS, color="tab:red", ls="--", lw=1, label=f"p99 target {TARGET_P99_MS:g} ms")
     ax.axhline(0.01, color="tab:gray", ls=":", lw=1, label="1 % of wake-ups (p99)")
     ax.set(xscale="log", yscale="log", xlabel=f"lateness (ms; under {LATE_FLOOR_MS * 1e3:g} us drawn at it)",
@@ -124,7 +118,7 @@ def run() -> Result:
                 stamps.append((at, msg.time_boot_ms / 1e3))
         finally:
             station.close()
-    summary = parse_summary(list(proc.output))
+    summary = summary_of(proc.figures)
     after = _cpu_jiffies()
     steal = (after[0] - jiffies[0]) / max(1, after[1] - jiffies[1]) if jiffies and after else None
     wall, boot = (np.asarray(x) for x in zip(*stamps, strict=True))
@@ -152,8 +146,8 @@ def run() -> Result:
                      f"p99: even a busy-wait loop, which never sleeps, was {spinning['p99_ms']:.1f} ms late at p99"
                      f"{stolen}")
     steal_text = "" if steal is None else f", hypervisor steal {steal:.1%}"
-    figure = plot_lateness({"bare Python sleep loop": sleep_ms, "busy-wait loop": spin_ms}, summary,
-                           load_config()["sitl"]["miss_tolerance_s"] * 1e3,
+    figure = plot_lateness({"bare Python sleep loop": sleep_ms, "busy-wait loop": spin_ms},
+                           proc.figures["lateness"]["histogram"],
                            f"lateness of each 400 Hz wake-up, load average {os.getloadavg()[0]:.2f}{steal_text}")
     plot = save_plot(figure, "realtime_quality")
     return Result("realtime_quality", figures, details, notes, time.perf_counter() - began, plot=plot)

@@ -20,7 +20,7 @@ import time
 
 from bench.common import Figure, Result, seconds_per_call
 from bench.firmware_tick import AUTOPILOT_HZ, diving_autopilot, us_per_tick
-from bench.sitl_support import Station, parse_summary, sitl
+from bench.sitl_support import Station, sitl, summary_of
 from firmware_sim.planner import plan
 from firmware_sim.telemetry import BUILDERS
 from uvsitl.config import load_config
@@ -58,7 +58,7 @@ def _fly(simulated_s: float) -> tuple[dict, dict[str, int], float, float]:
         finally:
             station.close()
     armed = station.armed_heartbeats / max(1, station.counts.get("HEARTBEAT", 0))
-    return parse_summary(list(proc.output)), dict(station.counts), armed, _children_cpu_s() - cpu
+    return summary_of(proc.figures), dict(station.counts), armed, _children_cpu_s() - cpu
 
 
 def _parts_us(messages_per_tick: float, simulated_s: float) -> dict[str, float]:

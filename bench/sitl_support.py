@@ -1,12 +1,11 @@
 """What the SITL benchmarks share: a real `uvsitl run` on loopback, a raw pymavlink ground station that
-timestamps every message as it arrives, and the parsing of the run's closing summary line.
+timestamps every message as it arrives, and the figures of the run's closing summary.
 """
 
 from __future__ import annotations
 
 import os
 import queue
-import re
 import threading
 import time
 from collections.abc import Callable
@@ -19,9 +18,6 @@ from gcs_tools.link import open_link  # noqa: E402
 from gcs_tools.sitl_process import SitlProcess  # noqa: E402
 
 GUIDED = 4
-_SUMMARY = re.compile(r"stopped at t=(?P<t>[\d.]+) s simulated, real-time factor (?P<rtf>[\d.]+)x")
-_TIMING = re.compile(r"tick lateness p50 (?P<p50>[\d.]+) ms, p99 (?P<p99>[\d.]+) ms, max (?P<max>[\d.]+) ms; "
-                     r"deadline misses (?P<misses>\d+) of (?P<ticks>\d+); re-anchored (?P<slips>\d+) times")
 
 
 def sitl(speedup: str, duration_s: float | None = None, settings: tuple[str, ...] = ()) -> SitlProcess:
@@ -32,19 +28,17 @@ def sitl(speedup: str, duration_s: float | None = None, settings: tuple[str, ...
     return SitlProcess(args=extra, speedup=1.0, ready_timeout_s=60.0)
 
 
-def parse_summary(lines: list[str]) -> dict:
-    """The figures of the run's "stopped at ..." line: simulated time, real-time factor, tick lateness."""
-    for line in reversed(lines):
-        m = _SUMMARY.search(line)
-        if m:
-            out = {"simulated_s": float(m["t"]), "real_time_factor": float(m["rtf"])}
-            timing = _TIMING.search(line)
-            if timing:
-                out |= {"lateness_p50_ms": float(timing["p50"]), "lateness_p99_ms": float(timing["p99"]),
-                        "lateness_max_ms": float(timing["max"]), "deadline_misses": int(timing["misses"]),
-                        "ticks": int(timing["ticks"]), "re_anchored": int(timing["slips"])}
-            return out
-    raise RuntimeError("the SITL printed no summary line: " + " | ".join(lines[-5:]))
+def summary_of(figures: dict | None) -> dict:
+    """The flat figures the benchmarks report from a run's --summary-json document (SitlProcess.figures):
+    simulated time, real-time factor and, when paced, tick lateness."""
+    if figures is None or not figures.get("started"):
+        raise RuntimeError(f"the SITL left no summary of a run: {figures}")
+    out = {"simulated_s": figures["simulated_s"], "real_time_factor": figures["real_time_factor"]}
+    late = figures["lateness"]
+    if late:
+        out |= {"lateness_p50_ms": late["p50_ms"], "lateness_p99_ms": late["p99_ms"], "lateness_max_ms": late["max_ms"],
+                "deadline_misses": late["deadline_misses"], "ticks": late["ticks"], "re_anchored": late["re_anchored"]}
+    return out
 
 
 class Station:

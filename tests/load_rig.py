@@ -169,7 +169,8 @@ class LoadStation:
 @dataclass
 class DiveRun:
     """One dive under (or without) load: tracking error, arrival, the vehicle's nominal stream rates, what
-    each station tallied, the datagrams the kernel dropped at the vehicle's socket, and the SITL's output."""
+    each station tallied, the datagrams the kernel dropped at the vehicle's socket, and the SITL's output and
+    exit figures (SitlProcess.figures)."""
 
     tracking_error_m: float  # max |NAV_CONTROLLER_OUTPUT.alt_error| = max |depth - reference| during the dive
     final_depth_m: float
@@ -177,6 +178,7 @@ class DiveRun:
     stations: list[Tally]
     vehicle_drops: int
     output: list[str]
+    figures: dict | None
 
 
 def stop_stations(loads: list[LoadStation], gcs: Gcs, grace_s: float = 1.0) -> list[Tally]:
@@ -233,4 +235,4 @@ def fly_dive(depth_m: float, speedup: float, stations: int = 0, rate_hz: float =
             tallies = stop_stations(loads, gcs)
             gcs.close()
         vehicle_drops = udp_drops(int(sitl.ready["mavlink"].rsplit(":", 1)[1]))
-    return DiveRun(worst, depth, nominal, tallies, vehicle_drops, list(sitl.output))
+    return DiveRun(worst, depth, nominal, tallies, vehicle_drops, list(sitl.output), sitl.figures)
