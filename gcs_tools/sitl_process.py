@@ -53,13 +53,24 @@ def sitl_command(port: int, speedup: float, args: Sequence[str] = (), tlog: str 
     return cmd + list(args)
 
 
+def summary_json_arg(argv: Sequence[str]) -> str | None:
+    """The FILE of a `--summary-json FILE` (or `--summary-json=FILE`) among argv, if given."""
+    for i, arg in enumerate(argv):
+        if arg == "--summary-json" and i + 1 < len(argv):
+            return argv[i + 1]
+        if arg.startswith("--summary-json="):
+            return arg.partition("=")[2]
+    return None
+
+
 class SitlProcess:
     """A running `uvsitl run` child process; a context manager that always stops it.
 
     ``args`` are extra `uvsitl run` options (e.g. ["--set", "vehicle.N=4"]); the output of the child is
-    kept (last lines) for error messages, and once it has stopped, ``figures`` holds its --summary-json
-    document (docs/sitl.md; None if it was killed before writing it). The child runs in its own session so a Ctrl-C in the terminal
-    reaches only us, and we stop it in order (SIGINT, then SIGTERM, then SIGKILL).
+    kept (last lines) for error messages. ``figures`` is None until stop(), then the run's --summary-json
+    document (docs/sitl.md; a temporary file unless args name one; None if the child was killed before
+    writing it). The child runs in its own session so a Ctrl-C in the terminal reaches only us, and we
+    stop it in order (SIGINT, then SIGTERM, then SIGKILL). A stopped process can be started again.
     """
 
     def __init__(self, args: Sequence[str] = (), speedup: float = 10.0, tlog: str | Path | None = None,
@@ -70,7 +81,8 @@ class SitlProcess:
         self.ready: dict[str, str] = {}
         self.output: deque[str] = deque(maxlen=200)
         self.figures: dict | None = None
-        self._summary_dir: str | None = None
+        self._summary_path: Path | None = None
+        self._summary_dir: str | None = None  # the temporary directory of _summary_path, when it is ours
         self._lines: queue.Queue[str | None] = queue.Queue()
         self._proc: subprocess.Popen | None = None
         self._reader: threading.Thread | None = None
@@ -87,18 +99,28 @@ class SitlProcess:
     def start(self) -> "SitlProcess":
         """Spawn the process and block until its ready line (SitlStartError on exit or timeout).
 
-        Starting one that is already running does nothing, so `with SitlProcess(...).start()` is safe.
+        Starting one that is already running does nothing, so `with SitlProcess(...).start()` is safe; one
+        that has exited is collected first (its figures), then started afresh.
         """
-        if self._proc is not None and self._proc.poll() is None:
-            return self
+        if self._proc is not None:
+            if self._proc.poll() is None:
+                return self
+            self.stop()
+        self._lines, self.ready, self.figures = queue.Queue(), {}, None
+        self.output.clear()
+        own = summary_json_arg(self.argv)
+        if own is None:
+            self._summary_dir = tempfile.mkdtemp(prefix="uvsitl-summary-")
+            self._summary_path = Path(self._summary_dir, "summary.json")
+            argv = [*self.argv, "--summary-json", str(self._summary_path)]
+        else:
+            self._summary_path, argv = Path(own), self.argv
         env = dict(os.environ, PYTHONUNBUFFERED="1")
-        self._summary_dir = tempfile.mkdtemp(prefix="uvsitl-summary-")
-        argv = [*self.argv, "--summary-json", os.path.join(self._summary_dir, "summary.json")]
         try:
             self._proc = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                                           stderr=subprocess.STDOUT, text=True, env=env, start_new_session=True)
         except OSError:
-            shutil.rmtree(self._summary_dir, ignore_errors=True)
+            self._collect_figures(read=False)
             raise
         self._reader = threading.Thread(target=self._read_output, name="uvsitl-output", daemon=True)
         self._reader.start()
@@ -134,7 +156,7 @@ class SitlProcess:
         return (": " + " | ".join(list(self.output)[-5:])) if self.output else ""
 
     def stop(self, timeout_s: float = 5.0) -> int | None:
-        """Stop the child (SIGINT so it flushes its tlog, then harder); returns its exit code."""
+        """Stop the child (SIGINT so it flushes its tlog, then harder) and read its figures; its exit code."""
         proc = self._proc
         if proc is None:
             return None
@@ -151,14 +173,21 @@ class SitlProcess:
             self._reader.join(timeout=2.0)
         if proc.stdout is not None and not (self._reader and self._reader.is_alive()):
             proc.stdout.close()
-        if self._summary_dir is not None:
-            try:
-                self.figures = json.loads(Path(self._summary_dir, "summary.json").read_text(encoding="utf-8"))
-            except (OSError, ValueError):
-                self.figures = None
-            shutil.rmtree(self._summary_dir, ignore_errors=True)
-            self._summary_dir = None
+        self._collect_figures()
         return code
+
+    def _collect_figures(self, read: bool = True) -> None:
+        """Read the stopped run's --summary-json into figures (once, if read) and remove our temporary
+        directory."""
+        if self._summary_path is None:
+            return
+        try:
+            self.figures = json.loads(self._summary_path.read_text(encoding="utf-8")) if read else None
+        except (OSError, ValueError):
+            self.figures = None
+        if self._summary_dir is not None:
+            shutil.rmtree(self._summary_dir, ignore_errors=True)
+        self._summary_path = self._summary_dir = None
 
     def __enter__(self) -> "SitlProcess":
         return self.start()
