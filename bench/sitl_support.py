@@ -31,8 +31,8 @@ def sitl(speedup: str, duration_s: float | None = None, settings: tuple[str, ...
 def summary_of(figures: dict | None) -> dict:
     """The flat figures the benchmarks report from a run's --summary-json document (SitlProcess.figures):
     simulated time, real-time factor and, when paced, tick lateness."""
-    if figures is None or not figures.get("started"):
-        raise RuntimeError(f"the SITL left no summary of a run: {figures}")
+    if figures is None:
+        raise RuntimeError("the SITL left no summary of its run (killed before its exit?)")
     out = {"simulated_s": figures["simulated_s"], "real_time_factor": figures["real_time_factor"]}
     late = figures["lateness"]
     if late:

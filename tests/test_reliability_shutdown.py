@@ -3,7 +3,9 @@
 import importlib
 import json
 import random
+import shutil
 import signal
+import socket
 import time
 
 import pytest
@@ -97,8 +99,30 @@ def test_a_crash_of_the_loop_is_logged_with_its_cause_and_exits_non_zero(tmp_pat
     out = "\n".join(sitl.output)
     assert code == 1, out
     assert "fixed-rate loop failed" in out and "InjectedCrash" in out and f"{ENV}=3" in out
+    assert sitl.figures["exit_code"] == 1 and sitl.figures["simulated_s"] == pytest.approx(3.0, abs=0.01)
     assert tlog_is_complete(tlog)
     assert stored_params(params)["SMC_LAMBDA"] == 2.5
+
+
+def test_a_summary_json_that_cannot_be_written_at_the_end_is_an_error_and_exit_1(tmp_path):
+    folder = tmp_path / "gone"
+    folder.mkdir()
+    sitl = SitlProcess(args=["--summary-json", str(folder / "run.json")], speedup=5).start()
+    shutil.rmtree(folder)
+    assert sitl.stop() == 1
+    assert any("--summary-json" in line and "not written" in line for line in sitl.output), list(sitl.output)
+    assert sitl.figures is None
+
+
+def test_an_old_summary_json_is_removed_at_start_so_it_cannot_pass_for_a_failed_run(tmp_path, capsys):
+    old = tmp_path / "run.json"
+    old.write_text('{"exit_code": 0}')
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as taken:
+        taken.bind(("127.0.0.1", 0))
+        assert main(["run", "--mavlink-listen", f"udp:127.0.0.1:{taken.getsockname()[1]}", "--mavlink-out", "none",
+                     "--no-zenoh", "--summary-json", str(old)]) == 2
+    assert "cannot listen" in capsys.readouterr().err
+    assert not old.exists()
 
 
 def test_a_foreign_params_file_is_kept_aside_and_defaults_used(tmp_path):
@@ -160,3 +184,20 @@ def test_a_ctrl_c_while_the_subcommands_load_ends_quietly(monkeypatch, capsys):
     monkeypatch.setattr(importlib, "import_module", interrupted)
     assert main(["run"]) == 130
     assert "Traceback" not in capsys.readouterr().err
+
+
+def test_a_sitl_process_starts_again_after_a_stop_or_an_exit_of_its_own(tmp_path):
+    process = SitlProcess(args=["--duration", "1"], speedup=50)
+    process.start()
+    assert process._proc.wait(timeout=30) == 0  # --duration: it ended by itself
+    first_dir = process._summary_path.parent
+    process.start()  # collects the ended run (its temporary directory goes), then a fresh one
+    assert process.ready and process.figures is None and not first_dir.exists()
+    assert process._proc.wait(timeout=30) == 0
+    assert process.stop() == 0 and process.figures["simulated_s"] == 1.0
+    own = tmp_path / "own.json"
+    process = SitlProcess(args=["--summary-json", str(own)], speedup=5)
+    for _ in range(2):
+        with process:
+            pass
+        assert process.figures == json.loads(own.read_text())  # the caller's file, not a temporary one

@@ -24,7 +24,7 @@ def write_atomically(path: str | Path, text: str) -> None:
     """Replace path with text (a temporary file in the same directory, synced, then renamed), so a crash
     mid-write leaves the previous file; raises OSError when the directory is not writable."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent or ".")
+    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write(text)

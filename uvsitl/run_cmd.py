@@ -145,6 +145,12 @@ def run(args: argparse.Namespace, config: Config) -> int:
     for option, path in (("--params-file", options.params_file), ("--summary-json", args.summary_json)):
         if path is not None:
             files.check_writable(path, option)
+    if args.summary_json is not None:  # an earlier run's summary must not pass for this one's if it fails
+        try:
+            Path(args.summary_json).unlink(missing_ok=True)
+        except OSError as exc:
+            raise UvsitlError(f"--summary-json {args.summary_json}: cannot remove the old file "
+                              f"({exc.strerror})") from None
     early: list[int] = []  # a signal during start-up (opening Zenoh may take seconds) stops the run at once
     previous = {sig: signal.signal(sig, lambda signum, frame: early.append(signum))
                 for sig in (signal.SIGINT, signal.SIGTERM)}
@@ -165,7 +171,7 @@ def run(args: argparse.Namespace, config: Config) -> int:
     logging.getLogger("uvsitl.sitl").info("%s", summary_line(figures))
     if args.summary_json is not None:
         try:
-            files.write_atomically(args.summary_json, json.dumps({**figures, "exit_code": code}, indent=2))
+            files.write_atomically(args.summary_json, json.dumps({**figures, "exit_code": code}) + "\n")
         except OSError as exc:
             logging.getLogger("uvsitl.sitl").error("--summary-json %s: not written: %s", args.summary_json,
                                                    exc.strerror or exc)

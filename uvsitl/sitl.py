@@ -27,7 +27,7 @@ from uvsitl.faults import FaultInjector
 from uvsitl.mavlink_udp import Address, MavlinkUdp, format_endpoint
 from uvsitl.physics import integrate
 from uvsitl.plant import PlantParams
-from uvsitl.scheduler import US_PER_S, Pacer, Shortfall, steps_until, tick_time_us
+from uvsitl.scheduler import US_PER_S, LatenessStats, Pacer, Shortfall, steps_until, tick_time_us
 from uvsitl.sensors import DepthSensor, DepthSensorModel
 from uvsitl.tlog import TlogWriter
 
@@ -347,19 +347,17 @@ class Sitl:
         frames = {"received": t.rx_frames, "sent": t.tx_frames, "datagrams_sent": t.tx_datagrams,
                   "bad_dropped": t.rx_bad, "dropped_by_reason": {r: n for r, n in t.dropped.items() if n},
                   "socket_errors": t.os_errors}
-        if pacer is None:
-            return {"version": SUMMARY_VERSION, "started": False, "frames": frames}
-        st, lateness = pacer.stats, None
-        if pacer.speedup is not None:
+        speedup, lateness = self.options.speedup, None
+        if speedup is not None:
+            st, slips = (pacer.stats, pacer.slips) if pacer is not None else (LatenessStats(), 0)
             bin_ms = st.bin_s * 1e3
             lateness = {"p50_ms": round(st.percentile_s(50) * 1e3, 6),
-                        "p99_ms": round(st.percentile_s(99) * 1e3, 6),
-                        "max_ms": st.max_s * 1e3, "ticks": st.count, "deadline_misses": st.misses,
-                        "re_anchored": pacer.slips, "bin_ms": bin_ms,
+                        "p99_ms": round(st.percentile_s(99) * 1e3, 6), "max_ms": round(st.max_s * 1e3, 6),
+                        "ticks": st.count, "deadline_misses": st.misses, "re_anchored": slips, "bin_ms": bin_ms,
                         "histogram": [[round(i * bin_ms, 6), n] for i, n in enumerate(st.bins) if n]}
-        return {"version": SUMMARY_VERSION, "started": True, "simulated_s": self.now_us / US_PER_S,
-                "speedup": pacer.speedup, "real_time_factor": pacer.real_time_factor(self.now_us),
-                "lateness": lateness, "frames": frames}
+        rtf = pacer.real_time_factor(self.now_us) if pacer is not None else 0.0
+        return {"version": SUMMARY_VERSION, "simulated_s": self.now_us / US_PER_S, "speedup": speedup,
+                "real_time_factor": rtf, "lateness": lateness, "frames": frames}
 
     def close(self) -> None:
         """Flush and release everything (idempotent)."""
@@ -372,8 +370,6 @@ class Sitl:
 
 def summary_line(figures: dict) -> str:
     """The run's figures (Sitl.figures) as the one line logged at exit."""
-    if not figures["started"]:
-        return "stopped before the loop started"
     late, frames = figures["lateness"], figures["frames"]
     timing = (f"; tick lateness p50 {late['p50_ms']:.3f} ms, p99 {late['p99_ms']:.3f} ms, "
               f"max {late['max_ms']:.3f} ms; deadline misses {late['deadline_misses']} of {late['ticks']}; "
