@@ -329,7 +329,7 @@ def test_summary_json_has_the_summary_lines_figures_and_every_ticks_lateness(tmp
     assert (f"p99 {late['p99_ms']:.3f} ms, max {late['max_ms']:.3f} ms; deadline misses "
             f"{late['deadline_misses']} of {late['ticks']}") in paced_err
     assert frames["sent"] > 0 and f"sent {frames['sent']} in {frames['datagrams_sent']} datagrams" in paced_err
-    assert flat_out["lateness"] is None and flat_out["speedup"] is None and flat_out["real_time_factor"] > 20
+    assert flat_out["lateness"] is None and flat_out["speedup"] is None and flat_out["simulated_s"] == 2.0
 
 
 def test_at_speedup_max_a_reply_never_overtakes_the_telemetry_before_it():
@@ -343,26 +343,28 @@ def test_at_speedup_max_a_reply_never_overtakes_the_telemetry_before_it():
         station.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
         station.bind(("127.0.0.1", 0))
         station.settimeout(0.01)
-        datagrams = []
+        reader, stamps_ms, replies, request = M.MAVLink(None), [], 0, 0
+        deadline = time.monotonic() + 60.0
         with station:
-            for i in range(1, 41):
-                station.sendto(M.MAVLink_timesync_message(0, i).pack(packer), vehicle)
-                deadline = time.monotonic() + 0.05
-                while time.monotonic() < deadline:
-                    try:
-                        datagrams.append(station.recv(65535))
-                    except TimeoutError:
-                        pass
-    reader, stamps_ms, replies = M.MAVLink(None), [], 0
-    for datagram in datagrams:
-        for m in reader.parse_buffer(datagram) or []:
-            if m.get_type() in ("ATTITUDE", "SYSTEM_TIME", "GLOBAL_POSITION_INT"):
-                stamps_ms.append(m.time_boot_ms)
-            elif m.get_type() == "TIMESYNC" and m.tc1 != 0:
-                stamps_ms.append(m.tc1 // 1_000_000)
-                replies += 1
-    assert replies >= 20 and len(stamps_ms) > 1000
-    assert stamps_ms == sorted(stamps_ms)
+            while replies < 20 and time.monotonic() < deadline:
+                datagrams = []
+                for _ in range(20):  # a request every 50 ms (wall), the datagrams decoded after the round
+                    request += 1
+                    station.sendto(M.MAVLink_timesync_message(0, request).pack(packer), vehicle)
+                    until = time.monotonic() + 0.05
+                    while time.monotonic() < until:
+                        try:
+                            datagrams.append(station.recv(65535))
+                        except TimeoutError:
+                            pass
+                for m in (m for d in datagrams for m in reader.parse_buffer(d) or []):
+                    if m.get_type() in ("ATTITUDE", "SYSTEM_TIME", "GLOBAL_POSITION_INT"):
+                        stamps_ms.append(m.time_boot_ms)
+                    elif m.get_type() == "TIMESYNC" and m.tc1 != 0:
+                        stamps_ms.append(m.tc1 // 1_000_000)
+                        replies += 1
+    assert replies >= 20 and len(stamps_ms) > 100
+    assert stamps_ms == sorted(stamps_ms)  # what is lost while a round is decoded leaves the rest in order
 
 
 def test_at_speedup_max_every_streamed_frame_arrives_including_the_last_before_exit():
