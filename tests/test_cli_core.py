@@ -76,8 +76,9 @@ def test_compare_and_design(tmp_path):
     (["simulate", "--target", "5", "--config", "/nonexistent.yaml"], "cannot read config file"),
     (["simulate", "--target", "5", "--uncertainty", "1.5"], "--uncertainty must be in [0, 1)"),
     (["simulate", "--target", "5", "--planner", "eet-boost"], "--planner eet-boost: planner.kind eet-boost needs"),
-    (["simulate", "--target", "5", "--dt", "-1"], "--dt -1.0: 'simulate.dt' must be"),
+    (["simulate", "--target", "5", "--dt", "-1"], "--dt -1: 'simulate.dt' must be"),
     (["compare", "--target", "5", "--planners", "eet", "eet-boost"], "--planners eet-boost: planner.kind eet-boost"),
+    (["compare", "--target", "0"], "no dive to compare"),
 ])
 def test_bad_input_is_one_line_exit_2(tmp_path, args, fragment):
     written = tmp_path / "x.csv"

@@ -36,10 +36,19 @@ def add_dive_arguments(p: argparse.ArgumentParser, uncertainty: bool = False) ->
     p.add_argument("--json", action="store_true", help="print a JSON object instead of text")
 
 
+def add_step_argument(p: argparse.ArgumentParser) -> None:
+    """--dt, the closed-loop simulations' fixed step (dive_config applies it)."""
+    p.add_argument("--dt", type=finite_float, metavar="S", help="fixed step (s), overrides simulate.dt")
+
+
 def dive_config(args: argparse.Namespace, config: Config) -> Config:
-    """The configuration with the dive options applied as overrides."""
+    """The configuration with the dive options (--planner, --dt, --uncertainty) applied as overrides; errors
+    name the option."""
     if args.planner:
         config = config.with_overrides([f"planner.kind={args.planner}"], option=f"--planner {args.planner}")
+    dt = getattr(args, "dt", None)
+    if dt is not None:
+        config = config.with_overrides([f"simulate.dt={dt!r}"], option=f"--dt {dt:g}")
     overrides = []
     a = getattr(args, "uncertainty", None)
     if a is not None:

@@ -1,4 +1,5 @@
-"""Compare the planners on one dive: arrival time, energy and thrust range of each, against the EET, and a plot."""
+"""Compare the planners on one dive: arrival time, energy and thrust range of each, time and energy against the
+first planner, and a plot."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import sys
 from firmware_sim.params import PLANNERS
 from firmware_sim.planner import plan
 from uvsitl.cli_options import finite_float, print_json
+from firmware_sim.errors import UvsitlError
 from uvsitl.config import Config, ConfigError
 from uvsitl.simulate import SimResult, simulate_dive
 
@@ -32,11 +34,13 @@ def planner_configs(config: Config, kinds: list[str] | None) -> tuple[dict[str, 
         except ConfigError as exc:
             if kinds:
                 raise
-            skipped[kind] = str(exc).partition(": ")[2]
+            skipped[kind] = exc.reason
     return configs, skipped
 
 
 def run(args: argparse.Namespace, config: Config) -> int:
+    if args.target == args.start:
+        raise UvsitlError(f"compare: --target {args.target:g} is the start depth: there is no dive to compare")
     configs, skipped = planner_configs(config, args.planners)
     longest = max(plan(args.start, 0.0, args.target, c.vehicle(), c.thrust(), c.planner()).duration
                   for c in configs.values()) + config["simulate"]["settle_time"]
@@ -49,7 +53,8 @@ def run(args: argparse.Namespace, config: Config) -> int:
         rows[kind] = {"planned_arrival_s": arrival, "arrival_time_s": r.arrival_time(tol),
                       "energy_to_arrival_j": float(r.energy_j[r.t <= arrival][-1]),
                       "thrust_max_n": float(r.thrust.max()), "thrust_min_n": float(r.thrust.min())}
-    reference = rows[next(iter(rows))]
+    reference_kind = next(iter(rows))
+    reference = rows[reference_kind]
     for row in rows.values():
         row["time_ratio"] = row["planned_arrival_s"] / reference["planned_arrival_s"]
         row["energy_ratio"] = row["energy_to_arrival_j"] / reference["energy_to_arrival_j"]
@@ -57,7 +62,7 @@ def run(args: argparse.Namespace, config: Config) -> int:
 
     plot_compare(results, args.plot)
     if args.json:
-        print_json({"target_m": args.target, "reference": next(iter(rows)), "planners": rows, "skipped": skipped,
+        print_json({"target_m": args.target, "reference": reference_kind, "planners": rows, "skipped": skipped,
                     "plot": args.plot})
         return 0
     print(f"{'planner':<14}{'arrival s':>10}{'energy J':>10}{'thrust N':>18}{'time x':>8}{'energy x':>10}")
@@ -65,7 +70,7 @@ def run(args: argparse.Namespace, config: Config) -> int:
         print(f"{kind:<14}{row['planned_arrival_s']:>10.2f}{row['energy_to_arrival_j']:>10.0f}"
               f"{row['thrust_min_n']:>9.1f}..{row['thrust_max_n']:<7.1f}{row['time_ratio']:>8.2f}"
               f"{row['energy_ratio']:>10.2f}")
-    print(f"ratios against {next(iter(rows))}; plot: {args.plot}")
+    print(f"ratios against {reference_kind}; plot: {args.plot}")
     for kind, why in skipped.items():
         print(f"uvsitl: {kind} left out: {why}", file=sys.stderr)
     return 0

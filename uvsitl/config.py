@@ -24,7 +24,12 @@ from firmware_sim.params import PLANNERS
 
 
 class ConfigError(UvsitlError):
-    """A configuration file or override that is missing, malformed, unknown or non-physical."""
+    """A configuration file or override that is missing, malformed, unknown or non-physical; reason is the
+    message without the place it names (the file and line, or the option)."""
+
+    def __init__(self, message: str, reason: str | None = None) -> None:
+        super().__init__(message)
+        self.reason = message if reason is None else reason
 
 
 def _positive(x: Any) -> bool:
@@ -254,10 +259,11 @@ def _validated(data: dict, where: Callable[[tuple[str, ...]], str]) -> Config:
     for (section, key), (check, meaning) in RULES.items():
         value = data[section][key]
         if not check(value):
-            raise ConfigError(f"{where((section, key))}: '{section}.{key}' must be {meaning}, got {value!r}")
+            reason = f"'{section}.{key}' must be {meaning}, got {value!r}"
+            raise ConfigError(f"{where((section, key))}: {reason}", reason)
     for keys, check, message in CROSS_RULES:
         if not check(data):
-            raise ConfigError(f"{where(tuple(keys[0].split('.')))}: {message}")
+            raise ConfigError(f"{where(tuple(keys[0].split('.')))}: {message}", message)
     return Config(data)
 
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from firmware_sim.params import PLANNERS
 from firmware_sim.planner import plan
-from uvsitl.cli_options import dive_config, finite_float, print_json
+from uvsitl.cli_options import add_step_argument, dive_config, finite_float, print_json
 from uvsitl.config import Config
 from uvsitl.montecarlo import METRICS, Outcomes, draw_plants, fly, summarise
 
@@ -44,8 +44,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="bound on the A and C amplitudes of Eqs. 48-49, default uncertainty.a or, when that is 0, "
                         "the controller's design bound max(dA/A, dC/C) (0.2 in Table 1); the disturbance amplitude "
                         "bound is uncertainty.disturbance or, when that is 0, vehicle.d")
+    add_step_argument(p)
     p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (default 0): same seed, same runs")
-    p.add_argument("--dt", type=finite_float, metavar="S", help="fixed step (s), overrides simulate.dt")
     p.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, metavar="W",
                    help="worker processes sharing the runs (default: the number of CPUs)")
     p.add_argument("--plot", metavar="PNG", help="write histograms of the four figures")
@@ -57,8 +57,6 @@ def run(args: argparse.Namespace, config: Config) -> int:
     if args.uncertainty is None:
         args.uncertainty = config["uncertainty"]["a"] or max(vehicle.dA / vehicle.A, vehicle.dC / vehicle.C)
     config = dive_config(args, config)
-    if args.dt is not None:
-        config = config.with_overrides([f"simulate.dt={args.dt!r}"], option=f"--dt {args.dt!r}")
     sim, unc = config["simulate"], config["uncertainty"]
     traj = plan(args.start, 0.0, args.target, vehicle, config.thrust(), config.planner())
     duration = traj.duration + sim["settle_time"]

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import argparse
 
-from uvsitl.cli_options import add_dive_arguments, dive_config, finite_float, print_json
+from uvsitl.cli_options import add_dive_arguments, add_step_argument, dive_config, finite_float, print_json
 from uvsitl.config import Config
 from uvsitl.simulate import simulate_dive
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_dive_arguments(p, uncertainty=True)
-    p.add_argument("--dt", type=finite_float, metavar="S", help="fixed step (s), overrides simulate.dt")
+    add_step_argument(p)
     p.add_argument("--duration", type=finite_float, metavar="S", help="simulated time (s), default arrival + settle")
     p.add_argument("--out", metavar="CSV", help="write the time series (t, z, v, a, z_d, v_d, a_d, U, s, energy_j)")
     p.add_argument("--plot", metavar="PNG", help="write the Fig. 4-7 style plot")
@@ -19,8 +19,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace, config: Config) -> int:
     config = dive_config(args, config)
-    if args.dt is not None:
-        config = config.with_overrides([f"simulate.dt={args.dt!r}"], option=f"--dt {args.dt!r}")
     result = simulate_dive(config, args.target, args.start, args.velocity, args.duration)
     summary = result.summary(config["simulate"]["arrival_tolerance"])
     summary["plan"] = result.trajectory.plan
