@@ -14,7 +14,6 @@ import numpy as np
 import scipy
 from matplotlib.figure import Figure as MplFigure
 
-from uvsitl.plots import save_png
 
 RESULTS = Path(__file__).parent / "results"
 
@@ -91,6 +90,8 @@ class Result:
 
 def save_plot(fig: MplFigure, name: str) -> str:
     """Write fig as bench/results/<name>.png, next to the JSON; returns that path relative to the repository."""
+    from uvsitl.plots import save_png  # pyplot: loaded only by the benchmarks that draw
+
     path = RESULTS / f"{name}.png"
     save_png(fig, path)
     return str(path.relative_to(RESULTS.parents[1]))

@@ -23,7 +23,7 @@ from dataclasses import replace
 
 import numpy as np
 from matplotlib.figure import Figure as MplFigure
-from matplotlib.ticker import FuncFormatter, NullFormatter
+from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter
 from scipy.optimize import minimize_scalar
 
 from bench.common import Figure, Result, save_plot, seconds_per_call
@@ -38,6 +38,7 @@ DEPTHS_M = (2.0, 5.0, 12.0, 30.0)
 PLAN_TIMING_DEPTHS_M = (2.0, 12.0)  # Plan II and Plan I, as bench/planner_speed
 TARGET_RATIO = 1.05
 HARD_DEPTH_M = 2.0  # the shortest dive: mostly acceleration at U2, where the EET is furthest from the bound
+EXCESS_TICKS_PCT = (0.01, 0.1, 1.0, 10.0, 100.0, 200.0, 400.0)  # 1.0001x ... 2x, 3x, 5x
 EXCESS_FLOOR_PCT = 0.01  # the ratio axis is logarithmic in the excess: within 0.01 % (or below) is drawn at 0.01 %
 
 
@@ -57,8 +58,9 @@ def _depth_tuned(depth: float, vehicle: VehicleModel, thrust: ThrustConfig, powe
 
 
 def _excess_axis(ax) -> None:
-    """A log axis of the excess over the bound (%), labelled as the ratio itself (1.01x, 1.1x, 2x)."""
+    """A log axis of the excess over the bound (%), labelled as the ratio itself (1.001x ... 2x, 3x, 5x)."""
     ax.set_yscale("log")
+    ax.yaxis.set_major_locator(FixedLocator(EXCESS_TICKS_PCT))
     ax.yaxis.set_major_formatter(FuncFormatter(lambda pct, _: f"{1.0 + pct / 100.0:g}x"))
     ax.yaxis.set_minor_formatter(NullFormatter())
 

@@ -29,8 +29,8 @@ def map_forked(work: Work, count: int, workers: int, progress: Callable[[float],
 
     report(fraction) tells how far item i is (0..1); progress gets the mean over all items. A child's
     exception is raised here; whatever happens (Ctrl-C included: children ignore SIGINT and leave it to
-    the parent) no child outlives the call, nor, for long, a killed parent. One worker or one item: all
-    in this process.
+    the parent) no child outlives the call, nor, for long, a killed parent. One worker, one item or no fork:
+    all in this process.
     """
     forkable = "fork" in multiprocessing.get_all_start_methods()
     ctx = multiprocessing.get_context("fork" if forkable else None)

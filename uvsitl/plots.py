@@ -12,15 +12,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 from uvsitl.simulate import SimResult  # noqa: E402
 
 
-def _save(fig: plt.Figure, path: str | Path) -> None:
+def save_png(fig: plt.Figure, path: str | Path) -> None:
+    """Write fig as a PNG (its directory made if missing) and free it: every plot of uvsitl and bench/."""
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     plt.close(fig)
-
-
-def save_png(fig: plt.Figure, path: str | Path) -> None:
-    """Write a figure drawn elsewhere (bench/) as a PNG the way uvsitl's own plots are, and free it."""
-    _save(fig, path)
 
 
 def plot_run(result: SimResult, path: str | Path, title: str = "") -> None:
@@ -50,7 +46,7 @@ def plot_run(result: SimResult, path: str | Path, title: str = "") -> None:
         ax.set_xlabel("time (s)")
     fig.suptitle(title or f"dive to {r.trajectory.z_target:g} m, plan {r.trajectory.plan}")
     fig.tight_layout()
-    _save(fig, path)
+    save_png(fig, path)
 
 
 def plot_compare(results: dict[str, SimResult], path: str | Path) -> None:
@@ -69,4 +65,4 @@ def plot_compare(results: dict[str, SimResult], path: str | Path) -> None:
     for ax in axes[1]:
         ax.set_xlabel("time (s)")
     fig.tight_layout()
-    _save(fig, path)
+    save_png(fig, path)
