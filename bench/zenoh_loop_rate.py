@@ -118,7 +118,7 @@ def measure(rounds: int, duration_s: float, realtime_duration_s: float) -> dict:
 def run() -> Result:
     """The figures for `python -m bench`: CPU per simulated second with Zenoh on (and a subscriber) against off."""
     began = time.perf_counter()
-    r = measure(1, 120.0, 4.0)
+    r = measure(3, 60.0, 2.0)  # medians of 3 rounds: one stall of the shared machine no longer sets a figure
     fast = r["speedup_max"]
     off = fast["off"]["cpu_s_per_sim_s"] * 1e3
     figures = [Figure(f"loop CPU per simulated s, zenoh {v}", fast[v]["cpu_s_per_sim_s"] * 1e3, "ms",
