@@ -12,6 +12,7 @@ NAMED_VALUE_FLOAT "RX_DROP" in the streams and the breakdown in a STATUSTEXT sum
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Mapping
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
@@ -52,9 +53,10 @@ def statustexts(counts: Counter) -> list[str]:
     return lines + [line] if parts else lines
 
 
-def summary(counts: Counter) -> str:
-    """The exit summary's breakdown, e.g. 'crc=12 truncated=3' (or 'none')."""
-    return " ".join(f"{r}={counts[r]}" for r in REASONS if counts[r]) or "none"
+def summary(counts: Mapping[str, int]) -> str:
+    """The exit summary's breakdown, e.g. 'crc=12 truncated=3' (or 'none'), from counts by reason (a Counter
+    or the summary document's dict of the non-zero ones)."""
+    return " ".join(f"{r}={counts[r]}" for r in REASONS if counts.get(r)) or "none"
 
 
 def named_value(counts: Counter, time_boot_ms: int) -> mavlink2.MAVLink_named_value_float_message:

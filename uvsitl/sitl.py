@@ -11,7 +11,6 @@ from __future__ import annotations
 import gc
 import logging
 import time
-from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -376,5 +375,5 @@ def summary_line(figures: dict) -> str:
               f"re-anchored {late['re_anchored']} times" if late else "")
     return (f"stopped at t={figures['simulated_s']:.3f} s simulated, real-time factor "
             f"{figures['real_time_factor']:.1f}x{timing}; bad frames dropped {frames['bad_dropped']} "
-            f"({rx_drops.summary(Counter(frames['dropped_by_reason']))}); frames received {frames['received']}, "
+            f"({rx_drops.summary(frames['dropped_by_reason'])}); frames received {frames['received']}, "
             f"sent {frames['sent']} in {frames['datagrams_sent']} datagrams, socket errors {frames['socket_errors']}")
