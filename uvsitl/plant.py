@@ -3,10 +3,11 @@
 The plant has its own true parameters; it never sees the controller's estimates. Its numerics are
 compiled kernels (firmware_sim.jit) on plain floats, which read a plant as its ``row`` (PLANT_FIELDS, then
 any wave components, uvsitl.waves.WAVE_FIELDS each), so one implementation serves the SITL loop, simulate()
-and the Monte-Carlo engine. The sea surface bounds the plant above, a floating vehicle stops at z = 0, and the
-seafloor at bottom_m below, where it rests. The thrusters are ideal (the commanded thrust, clipped to the
-limits) unless the row's propulsion (uvsitl.propulsion) has thrusters; then integrate carries their state
-and the battery's in a small array (PLANT_STATE_FIELDS) from step to step.
+and the Monte-Carlo engine; their sines are uvsitl.sine's, so a loop over vehicles vectorises. The sea surface
+bounds the plant above, a floating vehicle stops at z = 0, and the seafloor at bottom_m below, where it rests.
+The thrusters are ideal (the commanded thrust, clipped to the limits) unless the row's propulsion
+(uvsitl.propulsion) has thrusters; then integrate carries their state and the battery's in a small array
+(PLANT_STATE_FIELDS) from step to step.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import numpy as np
 from firmware_sim.jit import kernel
 from firmware_sim.model import VehicleModel
 from uvsitl.propulsion import PROPULSION_FIELDS, THRUST_EACH, THRUSTERS, Propulsion, propulsion_step, start_state
+from uvsitl.sine import sine
 from uvsitl.waves import WAVE_FIELDS, heave_water
 
 BASE_FIELDS = ("A", "C", "N", "a", "disturbance_n", "omega", "phase", "current_n", "a_c", "wobble_phase",
@@ -99,10 +101,11 @@ def held_force(t: float, thrust_n: float, p: np.ndarray) -> float:
     U is thrust_n clipped to the thrusters' limits; D is Eq. 51, its sine skipped when its amplitude is zero
     (the same result, bit for bit).
     """
-    u = p[THRUST_MIN] if thrust_n < p[THRUST_MIN] else p[THRUST_MAX] if thrust_n > p[THRUST_MAX] else thrust_n
+    low, high, amplitude, omega, phase = p[THRUST_MIN], p[THRUST_MAX], p[DIST], p[OMEGA], p[PHASE]
+    u = low if thrust_n < low else high if thrust_n > high else thrust_n
     force = u + p[CURRENT] - p[N]
-    if p[DIST] != 0.0:
-        force += p[DIST] * math.sin(p[OMEGA] * t + p[PHASE])
+    if amplitude != 0.0:
+        force += amplitude * sine(omega * t + phase)
     return force
 
 
@@ -112,10 +115,10 @@ def accel_under(t: float, v: float, force_n: float, p: np.ndarray) -> float:
 
     The wobble's sine is skipped when both amplitudes are zero (the same result, bit for bit).
     """
-    mass, drag = p[A], p[C]
-    if p[AMP] != 0.0 or p[AMP_C] != 0.0:
-        wobble = math.sin(2.0 * abs(v) * t + p[WOBBLE_PHASE])
-        mass, drag = mass * (1.0 + p[AMP] * wobble), drag * (1.0 + p[AMP_C] * wobble)
+    mass, drag, amp, amp_c, phase = p[A], p[C], p[AMP], p[AMP_C], p[WOBBLE_PHASE]
+    if amp != 0.0 or amp_c != 0.0:
+        wobble = sine(2.0 * abs(v) * t + phase)
+        mass, drag = mass * (1.0 + amp * wobble), drag * (1.0 + amp_c * wobble)
     return (force_n - drag * v * abs(v)) / mass
 
 
@@ -167,19 +170,21 @@ def rk4_step(t: float, z: float, v: float, thrust_n: float, dt: float, p: np.nda
 def surface_step(t: float, z: float, v: float, thrust_n: float, dt: float, p: np.ndarray) -> tuple[float, float]:
     """rk4_step, then the sea surface and the seafloor: a vehicle above z = 0 is put back there, no longer
     rising; one below bottom_m is put back on the floor, no longer sinking (contact, no penetration)."""
+    bottom = p[BOTTOM]
     z, v = rk4_step(t, z, v, thrust_n, dt, p)
     if z < 0.0:
         return 0.0, max(v, 0.0)
-    if z > p[BOTTOM]:
-        return p[BOTTOM], min(v, 0.0)
+    if z > bottom:
+        return bottom, min(v, 0.0)
     return z, v
 
 
 @kernel
 def surface_acceleration(t: float, z: float, v: float, thrust_n: float, p: np.ndarray) -> float:
     """acceleration, but 0 for a vehicle at the surface pushed up or on the floor pushed down."""
+    bottom = p[BOTTOM]
     a = acceleration(t, z, v, thrust_n, p)
-    return 0.0 if z <= 0.0 and a < 0.0 or z >= p[BOTTOM] and a > 0.0 else a
+    return 0.0 if z <= 0.0 and a < 0.0 or z >= bottom and a > 0.0 else a
 
 
 @kernel
