@@ -62,6 +62,19 @@ def power_lines(power: PowerModel, reverse: bool = False) -> tuple[np.ndarray, n
 
 
 PowerTable = tuple[float, float, float, np.ndarray, np.ndarray]
+PIECES = 7  # straight pieces a power table holds (the T200 tables have 7; fewer are padded with pieces never on)
+
+
+def padded(lines: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
+    """power_lines' pieces as the (3, PIECES) rows electrical_power_w reads; a padding piece's knot is NaN, so
+    no thrust is on it."""
+    out = np.zeros((3, PIECES))
+    out[0] = math.nan
+    count = len(lines[0])
+    if count > PIECES:
+        raise ValueError(f"a power table of {count} pieces: at most {PIECES}")
+    out[:, :count] = lines
+    return out
 
 
 @kernel
@@ -69,18 +82,27 @@ def electrical_power_w(thrust_n: float, table: PowerTable) -> float:
     """Total electrical power (W) for a total thrust of thrust_n (N), from PowerModel.table.
 
     table = (hotel_w, law_scale_w, law_exponent, forward, reverse): forward and reverse are the straight
-    pieces of power_lines as rows (knots_n, slopes_w_per_n, intercepts_w) for thrust >= 0 and < 0; with no
-    pieces the power law scale |U|^exponent.
+    pieces of power_lines (padded) for thrust >= 0 and < 0; with no pieces (zero columns) the power law
+    scale |U|^exponent. |U| is on the last piece whose knot is <= |U| (the knots ascend), else the first. Each
+    piece's slope and intercept are added times 1.0 for that piece and 0.0 for the others, so every value is read
+    and none is chosen by address: a loop of vehicles around it vectorises (uvsitl.simulate.fly_lanes).
     """
     hotel_w, scale_w, exponent, forward, reverse = table
-    lines = forward if thrust_n >= 0.0 else reverse
     u = abs(thrust_n)
-    if lines.shape[1] == 0:
+    if forward.shape[1] == 0:
         return hotel_w + scale_w * u ** exponent
-    i = 0
-    while i + 1 < lines.shape[1] and lines[0, i + 1] <= u:
-        i += 1
-    return hotel_w + lines[2, i] + lines[1, i] * u
+    ahead = thrust_n >= 0.0
+    slope = intercept = 0.0
+    reached_forward = reached_reverse = True  # a first piece is on when no later knot is reached
+    for i in range(PIECES):
+        beyond_forward = forward[0, i + 1] <= u if i + 1 < PIECES else False
+        beyond_reverse = reverse[0, i + 1] <= u if i + 1 < PIECES else False
+        on_forward = 1.0 if ahead and reached_forward and not beyond_forward else 0.0
+        on_reverse = 1.0 if not ahead and reached_reverse and not beyond_reverse else 0.0
+        slope += on_forward * forward[1, i] + on_reverse * reverse[1, i]
+        intercept += on_forward * forward[2, i] + on_reverse * reverse[2, i]
+        reached_forward, reached_reverse = beyond_forward, beyond_reverse
+    return hotel_w + intercept + slope * u
 
 
 @kernel
@@ -111,8 +133,8 @@ class PowerModel:
         n, law = self.thrusters, 1.0 / self.power_law_exponent
         scale_w = n * (1.0 / (n * GRAVITY * self.power_law_k)) ** law  # P = n (|U| / (n g k))^(1/exponent)
         object.__setattr__(self, "table", (float(self.hotel_w), scale_w, law,
-                                           none if forward is None else np.array(forward),
-                                           none if reverse is None else np.array(reverse)))
+                                           none if forward is None else padded(forward),
+                                           none if reverse is None else padded(reverse)))
 
     def power_w(self, thrust_n: np.ndarray | float) -> np.ndarray | float:
         """Total electrical power (W): thrusters plus hotel load, for a thrust (N) or an array of them."""

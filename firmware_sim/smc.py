@@ -44,11 +44,10 @@ def smc_design(vehicle: VehicleModel, ctrl: ControllerConfig, thrust: ThrustConf
 def smc_integrate(integral: float, e: float, dt: float, design: np.ndarray) -> float:
     """int(e) (m s) after dt (s) more of the depth error e = z - z_d (m), clamped to |lambda^2 int(e)| <= phi
     (the anti-windup of the module docstring); 0 without the design's integral flag."""
-    if design[INTEGRAL] != 1.0:
-        return 0.0
     bound = design[PHI] / (design[LAM] * design[LAM])
     out = integral + e * dt
-    return -bound if out < -bound else bound if out > bound else out
+    out = -bound if out < -bound else bound if out > bound else out
+    return out if design[INTEGRAL] == 1.0 else 0.0
 
 
 @kernel
@@ -60,28 +59,30 @@ def smc_law(z: float, v: float, z_d: float, v_d: float, a_d: float, integral: fl
     s = e' + lambda e (Eq. 38); U = C^ v|v| + N^ + A^ a_r - K sw(s / phi) (Eq. 44) with the reference
     acceleration a_r = a_d - lambda (v - v_d), K = dC v^2 + dA |a_r| + dN + d + eta A_max (Eq. 46), clipped
     to [min, max]. Integral surface: s = e' + 2 lambda e + lambda^2 int(e), a_r = a_d - 2 lambda e' - lambda^2 e
-    (s' = z'' - a_r, so the same Eqs. 44-46 hold on it).
+    (s' = z'' - a_r, so the same Eqs. 44-46 hold on it). The design is read before any choice, so a loop over
+    vehicles runs the choices as selects (uvsitl.simulate.fly_lanes).
     """
-    lam = design[LAM]
+    lam, mass, drag, buoyancy, phi = design[LAM], design[A], design[C], design[N], design[PHI]
+    low, high, integral_on, sign_switch = design[MIN_N], design[MAX_N], design[INTEGRAL], design[SIGN_SWITCH]
     ev = v - v_d
-    a_max = design[A] + design[DA]
-    if design[INTEGRAL] == 1.0:
+    a_max = mass + design[DA]
+    if integral_on == 1.0:
         e = z - z_d
         s = ev + 2.0 * lam * e + lam * lam * integral
         a_r = a_d - 2.0 * lam * ev - lam * lam * e
-        u_hat = design[C] * v * abs(v) + design[N] + design[A] * a_r
+        u_hat = drag * v * abs(v) + buoyancy + mass * a_r
     else:  # the paper's expressions, term by term
         s = ev + lam * (z - z_d)
         a_r = a_d - lam * ev
-        u_hat = design[C] * v * abs(v) + design[N] + design[A] * a_d - lam * design[A] * ev
+        u_hat = drag * v * abs(v) + buoyancy + mass * a_d - lam * mass * ev
     gain = design[DC] * v * v + design[DA] * abs(a_r) + design[DN] + design[D] + design[ETA] * a_max
-    if design[SIGN_SWITCH] == 1.0:  # Eq. 45
+    if sign_switch == 1.0:  # Eq. 45
         sw = 1.0 if s > 0.0 else -1.0 if s < 0.0 else s  # 0 at 0, and NaN stays NaN (as np.sign)
     else:  # Eq. 47
-        sw = s / design[PHI]
+        sw = s / phi
         sw = -1.0 if sw < -1.0 else 1.0 if sw > 1.0 else sw
     u = u_hat - gain * sw
-    u = design[MIN_N] if u < design[MIN_N] else design[MAX_N] if u > design[MAX_N] else u  # NaN stays NaN
+    u = low if u < low else high if u > high else u  # NaN stays NaN
     return u, s, gain
 
 

@@ -42,7 +42,7 @@ TABLE_LOW_V, TABLE_HIGH_V = 12.0, 16.0       # the voltages of the measured T200
 # the most one T200 gives (kgf) at 12 V and 16 V, forward (down here) and reverse (up): the tables' last points
 MOST_FORWARD_KGF = (T200_CURVES["t200_12v"][0][-1], T200_CURVES["t200_16v"][0][-1])
 MOST_REVERSE_KGF = (T200_REVERSE_CURVES["t200_12v"][0][-1], T200_REVERSE_CURVES["t200_16v"][0][-1])
-# one T200's power (W) for its thrust (N) at 12 V and 16 V: firmware_sim.energy's straight pieces, (3, pieces) each
+# one T200's power (W) for its thrust (N) at 12 V and 16 V: firmware_sim.energy's straight pieces, (3, PIECES) each
 _LOW, _HIGH = (PowerModel(curve=name, thrusters=1, hotel_w=0.0).table for name in ("t200_12v", "t200_16v"))
 LOW_FORWARD, LOW_REVERSE, HIGH_FORWARD, HIGH_REVERSE = _LOW[3], _LOW[4], _HIGH[3], _HIGH[4]
 # open-circuit voltage of one Li-ion cell (V) against its state of charge (0..1): a typical NMC curve
@@ -110,8 +110,14 @@ def t200_power_w(thrust_n: float, voltage_v: float) -> float:
 
 @kernel
 def open_circuit_v(charge: float, cells: float) -> float:
-    """Open-circuit voltage (V) of cells Li-ion cells in series at the state of charge charge (0..1)."""
-    return cells * np.interp(charge, OCV_CHARGE, OCV_CELL_V)
+    """Open-circuit voltage (V) of cells Li-ion cells in series at the state of charge charge (0..1): linear
+    between the table's points and its end values beyond them, as np.interp, which allocates for a scalar."""
+    c = min(max(charge, OCV_CHARGE[0]), OCV_CHARGE[-1])
+    j = 0
+    while j + 2 < OCV_CHARGE.size and OCV_CHARGE[j + 1] <= c:
+        j += 1
+    slope = (OCV_CELL_V[j + 1] - OCV_CELL_V[j]) / (OCV_CHARGE[j + 1] - OCV_CHARGE[j])
+    return cells * (OCV_CELL_V[j] + slope * (c - OCV_CHARGE[j]))
 
 
 @kernel
