@@ -5,7 +5,8 @@ runs, so commands that never fly a vehicle (`uvsitl plan`, `--help`) do not pay 
 first call a kernel's callees are compiled first and put in place of their wrappers in its module,
 so compiled code calls compiled code. numba compiles from wheels (no C compiler on the user's
 machine); with NUMBA_DISABLE_JIT=1 the same source runs as plain Python, the reference the tests
-compare the compiled path with.
+compare the compiled path with. Kernels compile with numpy's error model (a float divided by zero gives
+inf or NaN, as numpy does, rather than raising): a loop that could raise cannot be vectorised.
 
 Compiled code is cached on disk. numba's cache notices a change to a kernel's own file but not to a
 callee's in another file, so each kernel caches in a directory named for a hash of the source files
@@ -19,12 +20,14 @@ import functools
 import hashlib
 import os
 import sys
+import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 ANNOUNCE = "compiling the numerical core (first run only)..."
+VECTOR_WIDTH = 4  # doubles in an AVX2 register: the width a kernel's vector_width usually asks for
 _announced = False
 
 
@@ -45,8 +48,8 @@ def cache_root() -> Path:
 class Kernel:
     """A function compiled by numba on its first call; later calls go straight to the compiled code."""
 
-    def __init__(self, fn: Callable, parallel: bool) -> None:
-        self.py_func, self.parallel = fn, parallel
+    def __init__(self, fn: Callable, parallel: bool, counted: bool, vector_width: int) -> None:
+        self.py_func, self.parallel, self.counted, self.vector_width = fn, parallel, counted, vector_width
         self._dispatcher: Any = None
         self._ready: Callable = self._first_call
         self._cache_dir = Path()
@@ -77,7 +80,11 @@ class Kernel:
             digest = hashlib.sha256(b"".join(Path(f).read_bytes() for f in sorted(files))).hexdigest()
             self._cache_dir = cache_root() / digest[:16]
             numba.config.CACHE_DIR = str(self._cache_dir)  # read when the dispatcher sets up its cache
-            self._dispatcher = numba.njit(cache=True, parallel=self.parallel, inline="always")(self.py_func)
+            options = {} if self.counted else {"_nrt": False}  # numba's own switch for its runtime's counts
+            self._dispatcher = numba.njit(cache=True, parallel=self.parallel, inline="always" if self.counted else
+                                          "never", error_model="numpy", **options)(self.py_func)
+            if self.vector_width and hasattr(self._dispatcher, "compile"):  # not under NUMBA_DISABLE_JIT
+                self._dispatcher.compile = _forcing_width(self._dispatcher.compile, self.vector_width)
         return self._dispatcher
 
     def __call__(self, *args: Any) -> Any:
@@ -117,6 +124,38 @@ class Kernel:
         return fn
 
 
+def _forcing_width(compile_: Callable, width: int) -> Callable:
+    """compile_ (a numba dispatcher's compile) with LLVM's loop vectoriser forced to width while it runs.
+
+    The cost model turns down the Monte-Carlo's loop over vehicles (uvsitl.simulate.fly_lanes), which runs 3.2x
+    faster vectorised. A forced width also lets LLVM reorder a loop's floating-point sums, so it is set for a
+    kernel whose vectorisable loops sum nothing, and only while that kernel compiles (numba compiles it apart from
+    its callers, even when called from compiled code). LLVM remarks on stderr about each loop a forced width
+    cannot vectorise; those lines are dropped, the rest kept.
+    """
+
+    def compile_forced(signature: tuple) -> Any:
+        import llvmlite.binding as llvm
+
+        sys.stderr.flush()
+        saved = os.dup(2)
+        with tempfile.TemporaryFile() as caught:
+            os.dup2(caught.fileno(), 2)
+            llvm.set_option("", f"-force-vector-width={width}")
+            try:
+                return compile_(signature)
+            finally:
+                llvm.set_option("", "-force-vector-width=0")  # 0: the cost model's choice, LLVM's default
+                os.dup2(saved, 2)
+                os.close(saved)
+                caught.seek(0)
+                kept = [line for line in caught.read().decode(errors="replace").splitlines(keepends=True)
+                        if not line.startswith("remark: ")]
+                sys.stderr.write("".join(kept))
+
+    return compile_forced
+
+
 def set_threads(count: int | None) -> None:
     """Run parallel kernels on count of numba's threads (None: all of them, one per CPU)."""
     import numba
@@ -125,8 +164,16 @@ def set_threads(count: int | None) -> None:
     numba.set_num_threads(most if count is None else max(1, min(count, most)))
 
 
-def kernel(fn: Callable | None = None, *, parallel: bool = False) -> Any:
-    """Decorator: fn becomes a Kernel, compiled by numba (parallel: its prange loops on every core)."""
+def kernel(fn: Callable | None = None, *, parallel: bool = False, counted: bool = True, vector_width: int = 0) -> Any:
+    """Decorator: fn becomes a Kernel, compiled by numba (parallel: its prange loops on every core).
+
+    A kernel is inlined into its callers. counted=False compiles it as a function of its own without numba's
+    reference counts: every array handed down the kernels it calls costs an atomic count and a call otherwise,
+    which in a loop over vehicles is most of the time and keeps the loop from vectorising. Such a kernel may
+    not allocate (numba refuses to compile one that does); its callers allocate for it. vector_width: LLVM's
+    loop vectoriser forced to that width while the kernel compiles (0: its cost model decides; see
+    _forcing_width), for a kernel compiled apart (counted=False) whose loops sum nothing.
+    """
     if fn is None:
-        return lambda f: Kernel(f, parallel)
-    return Kernel(fn, parallel)
+        return lambda f: Kernel(f, parallel, counted, vector_width)
+    return Kernel(fn, parallel, counted, vector_width)

@@ -22,13 +22,13 @@ from firmware_sim.model import ControllerConfig, ThrustConfig, VehicleModel
 from firmware_sim.smc import smc_design
 from firmware_sim.trajectory import V_START, Z_START, Trajectory, sample_grid
 from uvsitl.plant import AMP, AMP_C, DIST, OMEGA, PHASE, WOBBLE_PHASE, PlantParams
-from uvsitl.simulate import OUTCOMES, fly_group
+from uvsitl.simulate import LANES, OUTCOMES, fly_group
 
 PERCENTILES = (("p5", 5.0), ("p50", 50.0), ("p95", 95.0))
 METRICS = ("arrival_time_s", "peak_depth_error_m", "peak_thrust_n", "energy_j", "overshoot_m", "hold_error_m")
 SUMMARY_METRICS = (*METRICS, "hold_rms_m")  # every per-run figure summarise gives percentiles of
 CHUNK_RUNS = 1024  # runs per compiled call: the progress is reported between chunks
-GROUP_RUNS = 8  # runs one thread steps together: their independent arithmetic overlaps in the processor
+GROUP_RUNS = LANES  # runs one thread steps together, in the vector unit (uvsitl.simulate.fly_lanes)
 DRAW_BLOCK = 1024  # runs drawn from one generator seeded with (seed, block): a run's draw is the same in any batch
 
 

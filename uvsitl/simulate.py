@@ -17,7 +17,7 @@ import numpy as np
 
 from firmware_sim.energy import PowerModel, PowerTable, electrical_power_w
 from firmware_sim.errors import PlanError
-from firmware_sim.jit import kernel
+from firmware_sim.jit import VECTOR_WIDTH, kernel
 from firmware_sim.model import ControllerConfig, ThrustConfig, VehicleModel
 from firmware_sim.planner import plan
 from firmware_sim.smc import MAX_N, MIN_N, smc_design, smc_integrate, smc_law
@@ -90,38 +90,80 @@ STATE_FIELDS = ("z", "v", "energy_j", "peak_error_m", "peak_thrust_n", "saturate
 (Z, V, ENERGY, PEAK_ERROR, PEAK_THRUST, SATURATED, LAST_OUTSIDE, OVERSHOOT, HOLD_ERROR, INTEGRAL, HOLD_SQUARE,
  HOLD_STEPS) = range(len(STATE_FIELDS) - len(PLANT_STATE_FIELDS))
 THRUSTER_STATE = HOLD_STEPS + 1  # where the thrusters' and battery's state (PLANT_STATE_FIELDS) starts
+LANES = 16  # vehicles fly_lanes steps together: four AVX2 vectors of four (fewer than 16, LLVM vectorises no loop
+# that needs run-time alias checks)
 
 
 @kernel
-def fly_step(k: int, t: float, ref: np.ndarray, dt: float, state: np.ndarray, design: np.ndarray, plant: np.ndarray,
-             power: PowerTable, z_target: float, tolerance_m: float, log: np.ndarray) -> None:
-    """Step k (at t = t_start + k dt, s) of one vehicle whose state row (STATE_FIELDS) is updated in place.
+def at(field: int, i: int) -> int:
+    """Where field (of STATE_FIELDS) of vehicle i is in fly_lanes' state array: field by field, LANES vehicles each.
+    LANES is a constant, so the compiler sees that two fields never overlap and vectorises the loop over vehicles;
+    unsigned, so numba adds no check for a negative index, which would hide the bounds from the compiler."""
+    return np.uintp(field * LANES + i)
+
+
+@kernel
+def fly_step(k: int, t: float, holding: float, ref: np.ndarray, dt: float, direction: float, states: np.ndarray,
+             i: int, design: np.ndarray, plant: np.ndarray, power: PowerTable, z_target: float, tolerance_m: float,
+             thrusters: bool, log: np.ndarray) -> None:
+    """Step k (at t = t_start + k dt, s) of vehicle i, whose state is at(field, i) of states, updated in place.
 
     The SMC thrust (Eqs. 38-47, design from firmware_sim.smc.smc_design, its integral surface's int(e) grown
     by this step's error as the firmware's ticks grow it) for the reference row ref[k]
-    (z_d, v_d, a_d) is held over an RK4 step of the plant row (Eqs. 37, 48-51), through the row's T200s when it
-    has them (their state in the state row from THRUSTER_STATE); the energy (the firmware's power model of the
+    (z_d, v_d, a_d) is held over an RK4 step of the plant row (Eqs. 37, 48-51), through its T200s when
+    thrusters is set (their state from THRUSTER_STATE on); the energy (the firmware's power model of the
     command), the peaks of |z - z_d| and |U|, whether U reached a bound and the last step with
-    |z - z_target| > tolerance_m are kept. log, if it has rows, gets row k (CSV_COLUMNS; energy through this step).
+    |z - z_target| > tolerance_m are kept, and before the step how far z is past z_target in the dive's direction
+    (+1 down, -1 up) and, holding (1.0 from the planned arrival on, else 0.0), |z - z_d| and its square. log, if
+    it has rows, gets row k (CSV_COLUMNS; energy through this step). Every choice per vehicle is a select, not a
+    jump, so a loop over vehicles vectorises.
     """
-    z, v = state[Z], state[V]
+    z, v = states[at(Z, i)], states[at(V, i)]
     z_d, v_d, a_d = ref[k, 0], ref[k, 1], ref[k, 2]
-    state[INTEGRAL] = smc_integrate(state[INTEGRAL], z - z_d, dt if k > 0 else 0.0, design)  # as the firmware's
-    u, s, _ = smc_law(z, v, z_d, v_d, a_d, state[INTEGRAL], design)
-    state[ENERGY] += electrical_power_w(u, power) * dt
-    state[PEAK_ERROR] = max(state[PEAK_ERROR], abs(z - z_d))
-    state[PEAK_THRUST] = max(state[PEAK_THRUST], abs(u))
-    if u <= design[MIN_N] or u >= design[MAX_N]:
-        state[SATURATED] = 1.0
-    if abs(z - z_target) > tolerance_m:
-        state[LAST_OUTSIDE] = k
+    states[at(OVERSHOOT, i)] = max(states[at(OVERSHOOT, i)], direction * (z - z_target))
+    held = states[at(HOLD_ERROR, i)]
+    states[at(HOLD_ERROR, i)] = max(held, abs(z - z_d)) if holding else held
+    states[at(HOLD_SQUARE, i)] += holding * (z - z_d) * (z - z_d)
+    states[at(HOLD_STEPS, i)] += holding
+    integral = smc_integrate(states[at(INTEGRAL, i)], z - z_d, dt if k > 0 else 0.0, design)  # as the firmware's
+    states[at(INTEGRAL, i)] = integral
+    u, s, _ = smc_law(z, v, z_d, v_d, a_d, integral, design)
+    states[at(ENERGY, i)] += electrical_power_w(u, power) * dt
+    states[at(PEAK_ERROR, i)] = max(states[at(PEAK_ERROR, i)], abs(z - z_d))
+    states[at(PEAK_THRUST, i)] = max(states[at(PEAK_THRUST, i)], abs(u))
+    saturated, outside = states[at(SATURATED, i)], states[at(LAST_OUTSIDE, i)]
+    states[at(SATURATED, i)] = 1.0 if u <= design[MIN_N] or u >= design[MAX_N] else saturated
+    states[at(LAST_OUTSIDE, i)] = k if abs(z - z_target) > tolerance_m else outside
     given = u
-    if plant[PROPULSION + THRUSTERS] > 0.0:
-        given = propulsion_step(u, dt, state[THRUSTER_STATE:], plant[PROPULSION:WAVES])
+    if thrusters:
+        given = propulsion_step(u, dt, states[at(THRUSTER_STATE, i)::LANES], plant[PROPULSION:WAVES])
     if log.shape[0]:
         log[k, 0], log[k, 1], log[k, 2], log[k, 4], log[k, 5], log[k, 6] = t, z, v, z_d, v_d, a_d
-        log[k, 3], log[k, 7], log[k, 8], log[k, 9] = surface_acceleration(t, z, v, given, plant), u, s, state[ENERGY]
-    state[Z], state[V] = surface_step(t, z, v, given, dt, plant)
+        log[k, 3], log[k, 7], log[k, 8] = surface_acceleration(t, z, v, given, plant), u, s
+        log[k, 9] = states[at(ENERGY, i)]
+    states[at(Z, i)], states[at(V, i)] = surface_step(t, z, v, given, dt, plant)
+
+
+@kernel(counted=False, vector_width=VECTOR_WIDTH)
+def fly_lanes(ref: np.ndarray, t_start: float, dt: float, direction: float, design: np.ndarray, columns: np.ndarray,
+              power: PowerTable, z_target: float, tolerance_m: float, t_hold_s: float, thrusters: bool, runs: int,
+              states: np.ndarray, log: np.ndarray) -> None:
+    """fly_group's steps for up to LANES vehicles: vehicle i's plant is columns[:, i], its state at(field, i) of
+    states; through every row of ref, the hold figures kept from t_hold_s (s) on, direction +1 for a dive down and
+    -1 up. With no waves, T200s, log or power law, all LANES lanes are stepped (those past runs copy a real one) in a loop
+    the compiler vectorises; otherwise the first runs, one by one."""
+    plain = columns.shape[0] == WAVES and not thrusters and log.shape[0] == 0 and power[3].shape[1] > 0
+    for k in range(ref.shape[0]):
+        t = t_start + dt * k
+        holding = 1.0 if t >= t_hold_s else 0.0
+        if plain:
+            for i in range(LANES):
+                fly_step(k, t, holding, ref, dt, direction, states, i, design, columns[:, np.uintp(i)], power, z_target,
+                         tolerance_m, False, log)
+        else:
+            for i in range(runs):
+                fly_step(k, t, holding, ref, dt, direction, states, i, design, columns[:, np.uintp(i)], power, z_target,
+                         tolerance_m, thrusters, log)
 
 
 @kernel
@@ -130,40 +172,40 @@ def fly_group(ref: np.ndarray, t_start: float, dt: float, z0: float, v0: float, 
               out: np.ndarray, log: np.ndarray) -> None:
     """Fly each plant row of plants from (z0 m, v0 m/s) along ref, one row (z_d, v_d, a_d) per step of dt (s).
 
-    The vehicles advance step by step together, so the processor overlaps their independent arithmetic.
+    LANES vehicles at a time advance step by step together, their states and plants a column each (structure
+    of arrays), so the processor's vector unit runs four at once. The rows share their propulsion (as
+    uvsitl.montecarlo.draw_plants makes them): the first row's says whether they have T200s.
     out[i] gets plant i's OUTCOMES: the first time after which |z - z_target| stays within tolerance_m
     (nan: never), max |z - z_d| (m), max |U| (N), the electrical energy (J), 1.0 if U ever reached a bound,
     how far z went past z_target in the direction of the dive (m, >= 0), max |z - z_d| over the steps
     at t >= t_hold_s (m, the planned arrival: SimResult.summary's steady error; nan when no step is there) and
     over the same steps the RMS sqrt(mean (z - z_d)^2) (m, nan likewise).
     """
-    steps, runs = ref.shape[0], plants.shape[0]
+    steps, thrusters = ref.shape[0], plants[0, PROPULSION + THRUSTERS] > 0.0
     direction = 1.0 if z_target >= z0 else -1.0
-    states = np.zeros((runs, len(STATE_FIELDS)))
-    for i in range(runs):
-        states[i, Z], states[i, V], states[i, LAST_OUTSIDE], states[i, HOLD_ERROR] = z0, v0, -1.0, -1.0
-        charge = plants[i, PROPULSION + START_CHARGE]
-        states[i, THRUSTER_STATE + CHARGE] = charge
-        states[i, THRUSTER_STATE + VOLTAGE] = open_circuit_v(charge, plants[i, PROPULSION + CELLS])
-    for k in range(steps):
-        t = t_start + dt * k
-        holding = t >= t_hold_s
+    for lo in range(0, plants.shape[0], LANES):
+        runs = min(LANES, plants.shape[0] - lo)
+        columns = np.empty((plants.shape[1], LANES))
+        states = np.zeros(len(STATE_FIELDS) * LANES)
+        for i in range(LANES):
+            row = plants[lo + min(i, runs - 1)]
+            columns[:, i] = row
+            states[at(Z, i)], states[at(V, i)], states[at(LAST_OUTSIDE, i)] = z0, v0, -1.0
+            states[at(HOLD_ERROR, i)] = -1.0
+            states[at(THRUSTER_STATE + CHARGE, i)] = row[PROPULSION + START_CHARGE]
+            states[at(THRUSTER_STATE + VOLTAGE, i)] = open_circuit_v(row[PROPULSION + START_CHARGE],
+                                                                    row[PROPULSION + CELLS])
+        fly_lanes(ref, t_start, dt, direction, design, columns, power, z_target, tolerance_m, t_hold_s, thrusters,
+                  runs, states, log)
         for i in range(runs):
-            z = states[i, Z]
-            states[i, OVERSHOOT] = max(states[i, OVERSHOOT], direction * (z - z_target))
-            if holding:
-                states[i, HOLD_ERROR] = max(states[i, HOLD_ERROR], abs(z - ref[k, 0]))
-                states[i, HOLD_SQUARE] += (z - ref[k, 0]) ** 2
-                states[i, HOLD_STEPS] += 1.0
-            fly_step(k, t, ref, dt, states[i], design, plants[i], power, z_target, tolerance_m, log)
-    for i in range(runs):
-        after = states[i, LAST_OUTSIDE] + 1.0
-        out[i, 0] = t_start + dt * after if after < steps else math.nan
-        out[i, 1], out[i, 2] = states[i, PEAK_ERROR], states[i, PEAK_THRUST]
-        out[i, 3], out[i, 4], out[i, 5] = states[i, ENERGY], states[i, SATURATED], states[i, OVERSHOOT]
-        out[i, 6] = states[i, HOLD_ERROR] if states[i, HOLD_ERROR] >= 0.0 else math.nan
-        held = states[i, HOLD_STEPS]
-        out[i, 7] = math.sqrt(states[i, HOLD_SQUARE] / held) if held > 0.0 else math.nan
+            o = out[lo + i]
+            after = states[at(LAST_OUTSIDE, i)] + 1.0
+            o[0] = t_start + dt * after if after < steps else math.nan
+            o[1], o[2], o[3] = states[at(PEAK_ERROR, i)], states[at(PEAK_THRUST, i)], states[at(ENERGY, i)]
+            o[4], o[5] = states[at(SATURATED, i)], states[at(OVERSHOOT, i)]
+            o[6] = states[at(HOLD_ERROR, i)] if states[at(HOLD_ERROR, i)] >= 0.0 else math.nan
+            held = states[at(HOLD_STEPS, i)]
+            o[7] = math.sqrt(states[at(HOLD_SQUARE, i)] / held) if held > 0.0 else math.nan
 
 
 @kernel
