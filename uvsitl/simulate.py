@@ -150,20 +150,20 @@ def fly_lanes(ref: np.ndarray, t_start: float, dt: float, direction: float, desi
               states: np.ndarray, log: np.ndarray) -> None:
     """fly_group's steps for up to LANES vehicles: vehicle i's plant is columns[:, i], its state at(field, i) of
     states; through every row of ref, the hold figures kept from t_hold_s (s) on, direction +1 for a dive down and
-    -1 up. With no waves, T200s, log or power law, all LANES lanes are stepped (those past runs copy a real one) in a loop
-    the compiler vectorises; otherwise the first runs, one by one."""
+    -1 up. With no waves, T200s, log or power law, all LANES lanes are stepped (those past runs copy a real one)
+    in a loop the compiler vectorises; otherwise the first runs, one by one."""
     plain = columns.shape[0] == WAVES and not thrusters and log.shape[0] == 0 and power[3].shape[1] > 0
     for k in range(ref.shape[0]):
         t = t_start + dt * k
         holding = 1.0 if t >= t_hold_s else 0.0
-        if plain:
+        if plain:  # a loop of constant length with no T200s to step: LLVM vectorises this copy, not one loop for both
             for i in range(LANES):
-                fly_step(k, t, holding, ref, dt, direction, states, i, design, columns[:, np.uintp(i)], power, z_target,
-                         tolerance_m, False, log)
+                fly_step(k, t, holding, ref, dt, direction, states, i, design, columns[:, np.uintp(i)], power,
+                         z_target, tolerance_m, False, log)
         else:
             for i in range(runs):
-                fly_step(k, t, holding, ref, dt, direction, states, i, design, columns[:, np.uintp(i)], power, z_target,
-                         tolerance_m, thrusters, log)
+                fly_step(k, t, holding, ref, dt, direction, states, i, design, columns[:, np.uintp(i)], power,
+                         z_target, tolerance_m, thrusters, log)
 
 
 @kernel
