@@ -11,7 +11,9 @@ inf or NaN, as numpy does, rather than raising): a loop that could raise cannot 
 Compiled code is cached on disk. numba's cache notices a change to a kernel's own file but not to a
 callee's in another file, so each kernel caches in a directory named for a hash of the source files
 of it and its callees, under NUMBA_CACHE_DIR or the user's cache directory (writable even when the
-package is installed read-only). The first compile of a process is announced once on stderr.
+package is installed read-only). The first compile of a process is announced once on stderr, a line as it
+begins and one with its time when done; inside an announcing() block that time covers every compile up to the
+block's end.
 """
 
 from __future__ import annotations
@@ -22,13 +24,17 @@ import os
 import sys
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-ANNOUNCE = "compiling the numerical core (first run only)..."
+ANNOUNCE = "compiling the numerical core (first run only)..."  # a line of its own: a launcher reading lines sees it
+COMPILED = "compiled the numerical core in {:.1f} s"
 VECTOR_WIDTH = 4  # doubles in an AVX2 register: the width a kernel's vector_width usually asks for
 _announced = False
+_batch_began_s: float | None = None  # inside announcing(), once a compile was announced: when it began (perf_counter s)
+_batching = False
 
 
 class _Prange:
@@ -101,7 +107,7 @@ class Kernel:
 
     def _prepare(self, args: tuple) -> Callable:
         """The dispatcher, compiled (or loaded from the cache) for args; a real compile is announced once."""
-        global _announced
+        global _announced, _batch_began_s
         fn = self.dispatcher()
         if not hasattr(fn, "compile"):  # NUMBA_DISABLE_JIT: the plain Python function
             return fn
@@ -114,14 +120,31 @@ class Kernel:
         else:
             _announced = True
             began = time.perf_counter()
-            print(ANNOUNCE, end="", file=sys.stderr, flush=True)
+            print(ANNOUNCE, file=sys.stderr, flush=True)
             fn.compile(signature)
-            print(f" {time.perf_counter() - began:.1f} s", file=sys.stderr, flush=True)
+            if _batching:
+                _batch_began_s = began
+            else:
+                print(COMPILED.format(time.perf_counter() - began), file=sys.stderr, flush=True)
         try:
             marker.touch()
         except OSError:  # an unwritable cache: numba compiles every run and warns about it itself
             pass
         return fn
+
+
+@contextmanager
+def announcing() -> Iterator[None]:
+    """A block that loads several kernels in a row (the SITL's warm-up): a first compile announced inside it is
+    reported with the time of every compile up to the block's end, the wait the user actually sees."""
+    global _batching, _batch_began_s
+    _batching, _batch_began_s = True, None
+    try:
+        yield
+    finally:
+        if _batch_began_s is not None:
+            print(COMPILED.format(time.perf_counter() - _batch_began_s), file=sys.stderr, flush=True)
+        _batching, _batch_began_s = False, None
 
 
 def _forcing_width(compile_: Callable, width: int) -> Callable:

@@ -14,6 +14,7 @@ import subprocess
 import sys
 import tempfile
 import threading
+import time
 from collections import deque
 from collections.abc import Sequence
 from pathlib import Path
@@ -21,6 +22,8 @@ from pathlib import Path
 from gcs_tools.errors import GcsError
 
 READY_PREFIX = "uvsitl ready:"
+COMPILING_PREFIX = "compiling the numerical core"  # a first run's line before it compiles (docs/sitl.md)
+FIRST_COMPILE_TIMEOUT_S = 600.0  # wall s the ready line may take once that line is out: tens of s on 2 cores
 
 
 class SitlStartError(GcsError):
@@ -159,17 +162,22 @@ class SitlProcess:
         self._lines.put(None)
 
     def _wait_ready(self) -> str:
+        """The ready line, waited for ready_timeout_s (wall s), or FIRST_COMPILE_TIMEOUT_S from the line that says
+        a first run is compiling the numerical core (a fresh machine's start, not a hang)."""
+        wait_s, began_s = self.ready_timeout_s, time.monotonic()
         while True:
             try:
-                line = self._lines.get(timeout=self.ready_timeout_s)
+                line = self._lines.get(timeout=max(0.0, began_s + wait_s - time.monotonic()))
             except queue.Empty:
-                raise SitlStartError(f"uvsitl run printed no ready line within {self.ready_timeout_s:g} s"
+                raise SitlStartError(f"uvsitl run printed no ready line within {wait_s:g} s"
                                      f"{self._tail()}") from None
             if line is None:
                 raise SitlStartError(f"uvsitl run exited with code {self._proc.wait()} before it was ready"
                                      f"{self._tail()}")
             if line.startswith(READY_PREFIX):
                 return line
+            if line.startswith(COMPILING_PREFIX):
+                wait_s, began_s = max(self.ready_timeout_s, FIRST_COMPILE_TIMEOUT_S), time.monotonic()
 
     def _tail(self) -> str:
         return (": " + " | ".join(list(self.output)[-5:])) if self.output else ""

@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 import subprocess
 import sys
 
@@ -92,7 +93,9 @@ def test_the_first_compile_is_announced_then_cached(tmp_path):
             "main(['simulate', '--target', '1', '--duration', '0.5', '--dt', '0.01', '--json'])")
     first = run_python(code, NUMBA_CACHE_DIR=str(tmp_path))
     second = run_python(code, NUMBA_CACHE_DIR=str(tmp_path))
-    assert "compiling the numerical core (first run only)..." in first.stderr
+    announced = first.stderr.splitlines()
+    assert "compiling the numerical core (first run only)..." in announced
+    assert any(re.fullmatch(r"compiled the numerical core in \d+\.\d s", line) for line in announced), announced
     assert "compiling" not in second.stderr
     assert json.loads(first.stdout) == json.loads(second.stdout)
     assert any(tmp_path.rglob("*.nbi"))  # numba's cache index, under the given directory

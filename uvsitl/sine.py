@@ -6,7 +6,9 @@ r = x - n pi with n = round(x / pi) and pi split in three parts (the first two o
 for |n| < 2^27), then sums sin's Taylor series on |r| <= pi / 2 to the term r^21 (the next is below 1.3e-18)
 by Estrin's scheme, whose shorter dependency chain overlaps better than Horner's. For |x| < 4e8 rad it is
 within 4e-16 of math.sin (tests/test_sine.py), every operation a multiply, add or compare: an AVX2 core
-takes four lanes at once.
+takes four lanes at once. It is compiled as a function of its own (counted=False; it takes no arrays): numba
+would otherwise copy it into each of its thirty-odd call sites before LLVM sees any, which took the SITL's
+first compile from 26 s to 42 s; LLVM still inlines it, and the Monte-Carlo's loop still vectorises.
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ ROUND = 1.5 * 2.0 ** 52  # (y + ROUND) - ROUND rounds y to the nearest integer f
 S1, S2, S3, S4, S5, S6, S7, S8, S9, S10, S11 = ((-1) ** k / math.factorial(2 * k + 1) for k in range(1, 12))
 
 
-@kernel
+@kernel(counted=False)
 def sine(x: float) -> float:
     """sin(x) for x in rad (NaN and +-inf give NaN), to 4e-16 for |x| < 4e8."""
     n = (x * INV_PI + ROUND) - ROUND

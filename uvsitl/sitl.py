@@ -26,6 +26,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 from firmware_sim.autopilot import Autopilot, FirmwareConfig, firmware_settings
 from firmware_sim.fast_tick import STATE_FIELDS
 from firmware_sim.gcs_mavlink import MAGIC_FORCE_ARM
+from firmware_sim.jit import announcing
 from firmware_sim.modes import Mode
 from firmware_sim.scheduler import FAST_LOOP_HZ
 from uvsitl import fast_loop, params_file, rx_drops, signing
@@ -170,7 +171,8 @@ class Sitl:
         crash_s = crash_after_s()
         self._quiet_spans = crash_s is None  # the injected fault is in tick(), which compiled spans skip
         firmware = firmware_config(config, options.sysid)
-        warm_up(firmware, self.sensor.model, self.plant, spans=options.speedup is None and self._quiet_spans)
+        with announcing():  # a first run's compile is reported once, for all the loop's kernels
+            warm_up(firmware, self.sensor.model, self.plant, spans=options.speedup is None and self._quiet_spans)
         self.autopilot = Autopilot(firmware, stored_params=self._stored.params,
                                    stored_mission=self._stored.mission or None)
         for problem in self.autopilot.restore_problems:
