@@ -25,6 +25,11 @@ def demo_steps(path: str | None):
     return parse_mission(shipped.read_text(encoding="utf-8"), "missions/demo.yaml")
 
 
+def progress(line: str) -> None:
+    """A line of the SITL's start a person waits through (its first run's compile), on stderr."""
+    print(line, file=sys.stderr, flush=True)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m gcs_tools.demo", description=__doc__)
     p.add_argument("--mission", metavar="FILE", help="mission file (default: the shipped missions/demo.yaml)")
@@ -34,7 +39,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = p.parse_args(argv)
     try:
         steps = demo_steps(args.mission)
-        with SitlProcess(speedup=args.speedup) as sitl:
+        with SitlProcess(speedup=args.speedup, on_compile=progress) as sitl:  # a fresh machine's compile, said
             print(f"uvsitl run started (pid {sitl.pid}, {sitl.ready['mavlink']}, speedup {args.speedup:g})", flush=True)
             with Vehicle(sitl.mavlink_url) as vehicle:
                 results, series = fly_mission(vehicle, steps, args.mode, 120.0, sys.stdout)

@@ -16,13 +16,14 @@ import tempfile
 import threading
 import time
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from gcs_tools.errors import GcsError
 
 READY_PREFIX = "uvsitl ready:"
 COMPILING_PREFIX = "compiling the numerical core"  # a first run's line before it compiles (docs/sitl.md)
+COMPILED_PREFIX = "compiled the numerical core"  # ... and after, with the time it took
 FIRST_COMPILE_TIMEOUT_S = 600.0  # wall s the ready line may take once that line is out: tens of s on 2 cores
 
 
@@ -79,9 +80,11 @@ class SitlProcess:
     """
 
     def __init__(self, args: Sequence[str] = (), speedup: float = 10.0, tlog: str | Path | None = None,
-                 ready_timeout_s: float = 30.0, port: int = 0, zenoh: bool = False):
+                 ready_timeout_s: float = 30.0, port: int = 0, zenoh: bool = False,
+                 on_compile: Callable[[str], None] | None = None):
         self.argv = sitl_command(port, speedup, args, tlog, zenoh)
         self.ready_timeout_s = ready_timeout_s
+        self.on_compile = on_compile  # given each first-run compile line of the child: progress for a person waiting
         self.speedup = speedup
         self.ready: dict[str, str] = {}
         self.ready_line = ""  # the ready line as printed
@@ -178,6 +181,8 @@ class SitlProcess:
                 return line
             if line.startswith(COMPILING_PREFIX):
                 wait_s, began_s = max(self.ready_timeout_s, FIRST_COMPILE_TIMEOUT_S), time.monotonic()
+            if self.on_compile is not None and line.startswith((COMPILING_PREFIX, COMPILED_PREFIX)):
+                self.on_compile(line)
 
     def _tail(self) -> str:
         return (": " + " | ".join(list(self.output)[-5:])) if self.output else ""

@@ -8,8 +8,14 @@ import time
 
 import pytest
 
-from firmware_sim.jit import ANNOUNCE
-from gcs_tools.sitl_process import COMPILING_PREFIX, READY_PREFIX, SitlProcess, SitlStartError
+from firmware_sim.jit import ANNOUNCE, COMPILED
+from gcs_tools.sitl_process import (
+    COMPILED_PREFIX,
+    COMPILING_PREFIX,
+    READY_PREFIX,
+    SitlProcess,
+    SitlStartError,
+)
 
 READY = f"{READY_PREFIX} sysid=1 mavlink=udp:127.0.0.1:1 out=none zenoh=off speedup=1"
 
@@ -21,21 +27,25 @@ def child(*lines_and_pauses: str | float) -> list[str]:
     return [sys.executable, "-c", f"import time\n{steps}time.sleep(60)\n"]
 
 
-def started(argv: list[str], ready_timeout_s: float) -> SitlProcess:
-    process = SitlProcess(ready_timeout_s=ready_timeout_s)
+def started(argv: list[str], ready_timeout_s: float, on_compile=None) -> SitlProcess:
+    process = SitlProcess(ready_timeout_s=ready_timeout_s, on_compile=on_compile)
     process.argv = argv
     return process.start()
 
 
-def test_the_launcher_knows_the_cores_announcement():
+def test_the_launcher_knows_the_cores_announcements():
     assert ANNOUNCE.startswith(COMPILING_PREFIX)
+    assert COMPILED.format(26.1).startswith(COMPILED_PREFIX)
 
 
-def test_a_first_compile_longer_than_the_ready_timeout_is_waited_out():
-    process = started(child(ANNOUNCE, 2.5, READY), ready_timeout_s=1.0)
+def test_a_first_compile_longer_than_the_ready_timeout_is_waited_out_and_said():
+    said: list[str] = []
+    done = COMPILED.format(2.5)
+    process = started(child("a warning", ANNOUNCE, 2.5, done, READY), ready_timeout_s=1.0, on_compile=said.append)
     try:
         assert process.ready_line == READY
         assert process.ready["mavlink"] == "udp:127.0.0.1:1"
+        assert said == [ANNOUNCE, done]
     finally:
         process.stop()
 
