@@ -5,6 +5,7 @@ import os
 import re
 import subprocess
 import sys
+import time
 
 import numpy as np
 
@@ -88,14 +89,19 @@ print("ok")
     assert run_python(code).stdout.strip() == "ok"
 
 
-def test_the_first_compile_is_announced_then_cached(tmp_path):
-    code = ("from uvsitl.cli import main; "
-            "main(['simulate', '--target', '1', '--duration', '0.5', '--dt', '0.01', '--json'])")
-    first = run_python(code, NUMBA_CACHE_DIR=str(tmp_path))
-    second = run_python(code, NUMBA_CACHE_DIR=str(tmp_path))
-    announced = first.stderr.splitlines()
-    assert "compiling the numerical core (first run only)..." in announced
-    assert any(re.fullmatch(r"compiled the numerical core in \d+\.\d s", line) for line in announced), announced
-    assert "compiling" not in second.stderr
-    assert json.loads(first.stdout) == json.loads(second.stdout)
+def test_the_first_compile_is_announced_once_for_the_whole_warm_up_then_cached(tmp_path):
+    """A paced SITL on an empty cache compiles its loop's kernels in its warm-up: one line as it begins, one with
+    the time when all are done; run again it loads them from the cache and says nothing."""
+    code = ("import sys; from uvsitl.cli import main; sys.exit(main(['run', '--mavlink-listen', 'udp:127.0.0.1:0', "
+            "'--mavlink-out', 'none', '--no-zenoh', '--speedup', '20', '--duration', '0.5']))")
+    began_s = time.monotonic()
+    first = run_python(code, NUMBA_CACHE_DIR=str(tmp_path)).stderr.splitlines()
+    first_s = time.monotonic() - began_s
+    second = run_python(code, NUMBA_CACHE_DIR=str(tmp_path)).stderr
+    second_s = time.monotonic() - began_s - first_s
+    assert first.count("compiling the numerical core (first run only)...") == 1, first
+    said_s = [float(m[1]) for line in first if (m := re.fullmatch(r"compiled the numerical core in (\d+\.\d) s", line))]
+    assert len(said_s) == 1, first
+    assert said_s[0] > 0.5 * (first_s - second_s), (said_s, first_s, second_s)  # all of it, not one kernel
+    assert "compil" not in second, second
     assert any(tmp_path.rglob("*.nbi"))  # numba's cache index, under the given directory
