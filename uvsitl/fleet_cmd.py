@@ -119,7 +119,9 @@ def run(args: argparse.Namespace, config: Config) -> int:
                 for sig in (signal.SIGINT, signal.SIGTERM)}
     router = open_router(router_endpoint) if not args.zenoh_connect else None
     vehicles = {sysid: SitlProcess([*vehicle_args(sysid, router_endpoint, args), "--speedup", args.speedup],
-                                   ready_timeout_s=READY_TIMEOUT_S, zenoh=True) for sysid in range(1, count + 1)}
+                                   ready_timeout_s=READY_TIMEOUT_S, zenoh=True,
+                                   on_compile=_say_compiling if sysid == 1 else None)  # once for the fleet
+                for sysid in range(1, count + 1)}
     try:
         flying = _start(vehicles)
         if flying:
@@ -133,6 +135,11 @@ def run(args: argparse.Namespace, config: Config) -> int:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     return 0 if flying and len(flying) == count and all(code == 0 for code in codes) else 1
+
+
+def _say_compiling(line: str) -> None:
+    """A first run's compile line of vehicle 1 (the others compile the same kernels alongside), on stderr."""
+    print(f"uvsitl fleet: {line}", file=sys.stderr, flush=True)
 
 
 def _start(vehicles: dict[int, SitlProcess]) -> dict[int, SitlProcess]:
