@@ -90,6 +90,7 @@ def firmware_config(config: Config, sysid: int) -> FirmwareConfig:
                           battery_wh=config["energy"]["battery_wh"], sysid=sysid, **firmware_settings(config.data))
 
 
+@announcing()  # a first run's compile is reported once, with the time of all the loop's kernels
 def warm_up(firmware: FirmwareConfig, sensor_model: DepthSensorModel, plant: PlantParams,
             spans: bool = False) -> Autopilot:
     """Load every numerical kernel the loop calls before the loop runs: a throwaway autopilot is armed,
@@ -171,8 +172,7 @@ class Sitl:
         crash_s = crash_after_s()
         self._quiet_spans = crash_s is None  # the injected fault is in tick(), which compiled spans skip
         firmware = firmware_config(config, options.sysid)
-        with announcing():  # a first run's compile is reported once, for all the loop's kernels
-            warm_up(firmware, self.sensor.model, self.plant, spans=options.speedup is None and self._quiet_spans)
+        warm_up(firmware, self.sensor.model, self.plant, spans=options.speedup is None and self._quiet_spans)
         self.autopilot = Autopilot(firmware, stored_params=self._stored.params,
                                    stored_mission=self._stored.mission or None)
         for problem in self.autopilot.restore_problems:
