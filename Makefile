@@ -26,7 +26,7 @@ $(STAMP_TEST): pyproject.toml | $(BIN)/python
 	touch $@ $(STAMP_RUN)
 
 run: $(STAMP_RUN)
-	$(BIN)/python -m gcs_tools.demo
+	$(BIN)/python -m gcs_tools.simulator.demo
 
 test: $(STAMP_TEST)
 	$(BIN)/python -m pytest

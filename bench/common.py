@@ -90,7 +90,7 @@ class Result:
 
 def save_plot(fig: MplFigure, name: str) -> str:
     """Write fig as bench/results/<name>.png, next to the JSON; returns that path relative to the repository."""
-    from uvsitl.plots import save_png  # pyplot: loaded only by the benchmarks that draw
+    from uvsitl.offline.plots import save_png  # pyplot: loaded only by the benchmarks that draw
 
     path = RESULTS / f"{name}.png"
     save_png(fig, path)

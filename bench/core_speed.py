@@ -1,6 +1,6 @@
 """The compiled numerical core (issue 12) against the commit before it and against its own plain-Python source.
 
-simulate: one 12 m dive flown for 40 simulated s at 1 kHz (uvsitl.simulate.simulate_dive), CPU time of
+simulate: one 12 m dive flown for 40 simulated s at 1 kHz (uvsitl.offline.simulate.simulate_dive), CPU time of
 the call, best of REPEATS, in this checkout, in it with NUMBA_DISABLE_JIT=1 (the same source as plain
 Python) and in a worktree of BASELINE (bench.baseline). Target: >= 20x faster than BASELINE.
 montecarlo: `uvsitl montecarlo --target 12 --runs RUNS --json`, vehicle-steps per wall second as the
@@ -25,7 +25,7 @@ PLAIN_RUNS = 2
 SIMULATE = """
 import json, time
 from uvsitl.config import load_config
-from uvsitl.simulate import simulate_dive
+from uvsitl.offline.simulate import simulate_dive
 config = load_config()
 simulate_dive(config, 12.0, duration_s=1.0)
 times = []

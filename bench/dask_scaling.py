@@ -1,5 +1,5 @@
 """Dask campaigns on this machine: 1 against 2 worker processes, and the scheduler's overhead per task, each
-against the local engine (uvsitl.montecarlo.fly in this process) flying the same runs in the same run.
+against the local engine (uvsitl.offline.montecarlo.fly in this process) flying the same runs in the same run.
 
 The campaign is RUNS random plants of the 50 % case on the 2 m dive at the default 1 ms step, in chunks of
 CHUNK runs (one task each). Configurations: the local engine on every core; a LocalCluster of 1 worker
@@ -18,9 +18,9 @@ import time
 import numpy as np
 
 from bench.common import Figure, Result
-from uvsitl.campaign import Campaign, Chunk, chunks, local_engine, run_chunks
+from uvsitl.offline.campaign import Campaign, Chunk, chunks, local_engine, run_chunks
 from uvsitl.config import load_config
-from uvsitl.dask_engine import dask_client, dask_engine
+from uvsitl.offline.dask_engine import dask_client, dask_engine
 
 RUNS, CHUNK = 4096, 1024
 TINY_TASKS = 200

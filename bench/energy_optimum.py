@@ -1,14 +1,14 @@
 """Energy against the true optimum: a numerical minimum-energy control of the same dive is the bound.
 
-The bound is uvsitl.min_energy: the minimum-energy descent of the same plant, thrust bounds, power curve
+The bound is uvsitl.offline.min_energy: the minimum-energy descent of the same plant, thrust bounds, power curve
 and hotel load within the same time budget, by direct multiple shooting with SLSQP, warm-started from
 the plan it is compared with.
 
 Compared, for each depth: the paper's EET (U2 = 46 N) and the time-optimal plan against the bound
-for the paper's EET arrival time; the EET with the energy-optimal U2 (firmware_sim.design) and the
+for the paper's EET arrival time; the EET with the energy-optimal U2 (firmware_sim.control.design) and the
 eet-boost planner (the configured boost, then the EET at that U2) each against the bound for its own
 (later) arrival time. Each plan's energy is its designed thrust over its segments plus the hotel load
-until arrival (firmware_sim.energy.plan_energy_j). Also, to show what is left: the same optimisation
+until arrival (firmware_sim.control.energy.plan_energy_j). Also, to show what is left: the same optimisation
 restricted to 4 constant-thrust pieces; the boost that is best for each dive (design.optimal_boost)
 against the configured one; the eet-boost with U2 (and its boost) tuned for the dive (depth-aware U2),
 and, where the optimal-U2 EET misses, that EET with U2 tuned for the dive; CPU time per eet-boost plan.
@@ -27,12 +27,12 @@ from matplotlib.ticker import FixedLocator, FuncFormatter, NullFormatter
 from scipy.optimize import minimize_scalar
 
 from bench.common import Figure, Result, save_plot, seconds_per_call
-from firmware_sim.energy import PowerModel, plan_energy_j
+from firmware_sim.control.energy import PowerModel, plan_energy_j
 from firmware_sim.model import PlannerConfig, ThrustConfig, VehicleModel
-from firmware_sim.planner import plan
-from firmware_sim.trajectory import Trajectory
+from firmware_sim.control.planner import plan
+from firmware_sim.control.trajectory import Trajectory
 from uvsitl.config import load_config
-from uvsitl.min_energy import PIECES, Bound, min_energy
+from uvsitl.offline.min_energy import PIECES, Bound, min_energy
 
 DEPTHS_M = (2.0, 5.0, 12.0, 30.0)
 PLAN_TIMING_DEPTHS_M = (2.0, 12.0)  # Plan II and Plan I, as bench/planner_speed
@@ -113,7 +113,7 @@ def _plan_us(depth: float, vehicle: VehicleModel, thrust: ThrustConfig, cfg: Pla
 
 
 def run() -> Result:
-    from firmware_sim.design import (  # the design tool: fail loudly if missing
+    from firmware_sim.control.design import (  # the design tool: fail loudly if missing
         optimal_boost,
         optimal_cruise_thrust,
     )

@@ -14,7 +14,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from bench.common import Figure, Result, print_figures, seconds_per_call
 from firmware_sim.autopilot import Autopilot, FirmwareConfig, SensorReading
-from firmware_sim.smc import smc_step
+from firmware_sim.control.smc import smc_step
 
 AUTOPILOT_HZ = 400
 DIVE_M = 12.0

@@ -20,7 +20,7 @@ from websockets.sync.client import connect
 
 from bench.common import Figure, Result
 from bench.sitl_support import summary_of
-from gcs_tools.sitl_process import SitlProcess
+from gcs_tools.simulator.launcher import SitlProcess
 
 VARIANTS = {"off": [], "foxglove+client": ["--foxglove", "0"], "mcap": ["--mcap", "{tmp}"]}
 

@@ -14,7 +14,7 @@ import random
 import time
 
 from bench.sitl_support import summary_of
-from firmware_sim.planner import plan
+from firmware_sim.control.planner import plan
 from tests.reliability_rig import (
     Flood,
     exit_drops,

@@ -1,7 +1,7 @@
 """Monte-Carlo speed: vehicle-steps per second of the compiled engine against a loop of simulate() calls.
 
 Both fly the paper's 12 m dive at the default 1 ms step with random plants of the 75 % case; the
-baseline replays some of the same draws one by one with uvsitl.simulate.simulate, and the first
+baseline replays some of the same draws one by one with uvsitl.offline.simulate.simulate, and the first
 runs of both are compared (they must agree to 1e-9). Each side's time is its best of REPEATS; the
 engine's CPU time includes all its threads'. The speedup over the loop is given both ways: on the
 wall clock (what a user waits for; the engine uses both cores, the loop one) and per CPU-second (the work
@@ -19,10 +19,10 @@ from collections.abc import Callable
 import numpy as np
 
 from bench.common import Figure, Result
-from firmware_sim.planner import plan
+from firmware_sim.control.planner import plan
 from uvsitl.config import load_config
-from uvsitl.montecarlo import draw_plants, fly, plant_of_run
-from uvsitl.simulate import simulate
+from uvsitl.offline.montecarlo import draw_plants, fly, plant_of_run
+from uvsitl.offline.simulate import simulate
 
 RUNS = 16384
 SECONDS = 1.0  # simulated time of every run: the first second of the dive

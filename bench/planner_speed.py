@@ -18,7 +18,7 @@ from scipy.optimize import brentq
 
 from bench.common import Figure, Result, seconds_per_call
 from firmware_sim.model import PlannerConfig, ThrustConfig, VehicleModel
-from firmware_sim.planner import plan
+from firmware_sim.control.planner import plan
 from uvsitl.config import load_config
 
 DEPTHS_M = (2.0, 12.0)  # Plan II and Plan I of the paper

@@ -1,7 +1,7 @@
 """The robustness table (issue 13 part 6): a Monte Carlo of every vehicle preset in every environment preset,
 the SMC's integral off and on.
 
-Each cell is a campaign (uvsitl.campaign) of RUNS runs: the preset pair's configured plant (the environment's
+Each cell is a campaign (uvsitl.offline.campaign) of RUNS runs: the preset pair's configured plant (the environment's
 current, seafloor and waves, a sea of its own each run; the thrusters as `thrusters.ideal` says, the T200s by
 default) with the Eqs. 48-51 draws on top within the bounds `uvsitl montecarlo` uses, flying a dive of
 min(DEPTH_M, bottom - 1 m) from the surface; the controller sees the true state (no sensor model). The presets
@@ -19,9 +19,9 @@ import time
 import numpy as np
 
 from bench.common import Figure, Result, replace_readme_section, save_plot
-from uvsitl.campaign import Campaign, chunks, fly_chunk, uncertainty_bound
+from uvsitl.offline.campaign import Campaign, chunks, fly_chunk, uncertainty_bound
 from uvsitl.config import load_config, presets
-from uvsitl.montecarlo import Outcomes, summarise
+from uvsitl.offline.montecarlo import Outcomes, summarise
 
 RUNS = 128
 DEPTH_M = 12.0  # m, the dive, or 1 m above a shallower floor

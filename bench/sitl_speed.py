@@ -37,11 +37,11 @@ from bench.baseline import REPO, checkout, python_of, run_python
 from bench.common import Figure, Result, print_figures, seconds_per_call
 from bench.firmware_tick import AUTOPILOT_HZ, diving_autopilot, us_per_tick
 from bench.sitl_support import Station, sitl, summary_of
-from firmware_sim.telemetry import BUILDERS
-from uvsitl.faults import FaultInjector
-from uvsitl.mavlink_udp import MavlinkUdp
-from uvsitl.plant import PlantParams, integrate
-from uvsitl.sensors import DepthSensor, DepthSensorModel
+from firmware_sim.gcs.telemetry import BUILDERS
+from uvsitl.world.faults import FaultInjector
+from uvsitl.links.mavlink_udp import MavlinkUdp
+from uvsitl.world.plant import PlantParams, integrate
+from uvsitl.world.sensors import DepthSensor, DepthSensorModel
 
 BASELINE = "c382572"
 ROUNDS = 2
@@ -52,7 +52,7 @@ IDLE_TARGET_RTF, IDLE_TARGET_RATIO, STREAMS_TARGET_RATIO = 1000.0, 10.0, 3.0
 ARM_AND_DIVE = """
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 from uvsitl.config import load_config
-from uvsitl.sitl import Sitl, SitlOptions
+from uvsitl.sitl.vehicle import Sitl, SitlOptions
 sitl = Sitl(load_config(), SitlOptions(1, None, ("127.0.0.1", 0), (), duration_s={duration}))
 gcs, decoder = mavlink2.MAVLink(None, 255, 190), mavlink2.MAVLink(None, 1, 1)
 for msg in (mavlink2.MAVLink_command_long_message(1, 1, mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0),
@@ -72,7 +72,7 @@ print(json.dumps({{"rtf": sitl.figures()["real_time_factor"], "cpu_s": cpu_s, "s
 """
 PROFILE = ARM_AND_DIVE + """
 import json, time
-from uvsitl import fast_loop
+from uvsitl.sitl import fast_loop
 spent = {{"compiled_spans": 0.0, "span_setup_and_take_back": 0.0, "python_ticks": 0.0}}
 calls = {{"spans": 0, "python_ticks": 0}}
 def timed(fn, part, count=None):

@@ -14,8 +14,8 @@ os.environ.setdefault("MAVLINK20", "1")
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2  # noqa: E402
 
-from gcs_tools.link import open_link  # noqa: E402
-from gcs_tools.sitl_process import SitlProcess  # noqa: E402
+from gcs_tools.client.link import open_link  # noqa: E402
+from gcs_tools.simulator.launcher import SitlProcess  # noqa: E402
 
 GUIDED = 4
 

@@ -27,7 +27,7 @@ import zenoh
 
 from bench.common import Figure, Result
 from uvsitl.config import load_config
-from uvsitl.zenoh_telemetry import ZenohTelemetry, resolve_settings
+from uvsitl.links.zenoh_telemetry import ZenohTelemetry, resolve_settings
 
 
 BENCH_SAMPLES = 500  # per latency figure in `python -m bench` (about 15 s)

@@ -4,7 +4,7 @@ of a fleet of 8 at --speedup 1 against one vehicle alone, all in the same run.
 Run: .venv/bin/python -m bench.zenoh_mavlink [--acks N] [--duration S] [--count N] [--rounds R]
 
 Latency: one `uvsitl run --zenoh-mavlink --speedup 1` (Zenoh listening on a free loopback port); two ground
-stations on it, one over UDP and one over Zenoh (gcs_tools.zenoh_link, a client session straight to the
+stations on it, one over UDP and one over Zenoh (gcs_tools.client.zenoh_link, a client session straight to the
 vehicle), take turns sending a harmless COMMAND_LONG (SET_MESSAGE_INTERVAL) and timing its COMMAND_ACK.
 Fleet: `uvsitl fleet --count 1`, then `--count 8`, each at --speedup 1 for --duration simulated seconds
 through the fleet's own router, with --summary-dir; every vehicle's deadline misses (ticks later than
@@ -31,9 +31,9 @@ import numpy as np
 
 from bench.common import Figure, Result, print_figures
 from bench.sitl_support import Station, mavlink2
-from gcs_tools.sitl_process import SitlProcess
-from gcs_tools.zenoh_keys import MavlinkKeys
-from gcs_tools.zenoh_link import open_session
+from gcs_tools.simulator.launcher import SitlProcess
+from gcs_tools.client.zenoh_keys import MavlinkKeys
+from gcs_tools.client.zenoh_link import open_session
 
 ACKS = 200
 FLEET = 8

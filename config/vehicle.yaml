@@ -34,7 +34,7 @@ uncertainty:        # plant-only variations, Eqs. 48-51; the controller never se
   disturbance_omega: 2.0   # rad/s
   disturbance_phase: 3.141592653589793  # rad
 
-thrusters:          # the SITL's vertical T200s as the plant's truth (uvsitl.propulsion); simulate and Monte Carlo stay ideal
+thrusters:          # the SITL's vertical T200s as the plant's truth (uvsitl.world.propulsion); simulate and Monte Carlo stay ideal
   ideal: false      # true: the commanded thrust exactly, clipped to what the thrusters give (no ESC, no spin-up)
   dead_band_us: 25.0  # us, ESC dead band either side of 1500 us (Blue Robotics Basic ESC: +-25 us)
   spin_up_s: 0.1    # s, first-order time constant of a thruster reaching a new thrust (0: at once)

@@ -3,9 +3,9 @@
 Pure logic: time comes in with every call (simulated seconds), messages come in as pymavlink objects and
 go out as pymavlink objects for the transport to pack. Behaviour follows ArduSub (GCS_MAVLink_Sub.cpp,
 mode_*.cpp, failsafe.cpp, GCS_Common.cpp); docs/sitl.md, Looking like ArduSub, has the conventions. tick()
-runs the fast loop of firmware_sim.scheduler's table, whose slower tasks (failsafes, pre-arm checks) run at
-their rates; the GCS message handlers are firmware_sim.gcs_mavlink's, each mode's behaviour
-firmware_sim.flight_modes'.
+runs the fast loop of firmware_sim.vehicle.scheduler's table, whose slower tasks (failsafes, pre-arm checks) run at
+their rates; the GCS message handlers are firmware_sim.gcs.handlers's, each mode's behaviour
+firmware_sim.flight.flight_modes'.
 """
 
 from __future__ import annotations
@@ -18,29 +18,29 @@ from typing import Any, NamedTuple
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from firmware_sim import failsafe as fs
-from firmware_sim.battery import Battery
-from firmware_sim.depth_estimate import ALPHA_BETA, DepthEstimator, DepthSensorConfig
-from firmware_sim.energy import PowerModel, PowerTable, plan_energy_j
+from firmware_sim.vehicle import failsafe as fs
+from firmware_sim.estimation.battery import Battery
+from firmware_sim.estimation.depth_estimate import ALPHA_BETA, DepthEstimator, DepthSensorConfig
+from firmware_sim.control.energy import PowerModel, PowerTable, plan_energy_j
 from firmware_sim.errors import PlanError, UvsitlError
-from firmware_sim.failsafe import FailsafeConfig, FailsafeInputs, FailsafeMonitor, Trip
-from firmware_sim.gcs_mavlink import GcsMavlink
-from firmware_sim.ftp import FtpServer
-from firmware_sim.guidance import Guidance
-from firmware_sim.mission_link import MissionLink
+from firmware_sim.vehicle.failsafe import FailsafeConfig, FailsafeInputs, FailsafeMonitor, Trip
+from firmware_sim.gcs.handlers import GcsMavlink
+from firmware_sim.gcs.ftp import FtpServer
+from firmware_sim.control.guidance import Guidance
+from firmware_sim.gcs.mission_link import MissionLink
 from firmware_sim.model import ControllerConfig, PlannerConfig, ThrustConfig, VehicleModel
-from firmware_sim.flight_modes import DEPTH_CONTROLLED, FLIGHT_MODES, SUPPORTED, RangeHold
-from firmware_sim.modes import Mode
-from firmware_sim.params import (ARMING_CHECK_ALL, ARMING_CHECK_BARO, ARMING_CHECK_BATTERY, FRESH_WATER_KGM3,
+from firmware_sim.flight.flight_modes import DEPTH_CONTROLLED, FLIGHT_MODES, SUPPORTED, RangeHold
+from firmware_sim.vehicle.modes import Mode
+from firmware_sim.vehicle.params import (ARMING_CHECK_ALL, ARMING_CHECK_BARO, ARMING_CHECK_BATTERY, FRESH_WATER_KGM3,
                                   ParamTable, param_specs)
-from firmware_sim.rangefinder import RNGFND_TYPE_MAVLINK, RangeFilter, RangefinderConfig, filter_range, in_range
-from firmware_sim.scheduler import FAST_LOOP, SLOW_TASKS, Scheduler
-from firmware_sim.smc import smc_design, smc_integrate, smc_law
-from firmware_sim.smc_watch import SmcWatch
-from firmware_sim.streams import GROUPS, StreamRates, StreamScheduler
-from firmware_sim.sys_files import tasks_txt
-from firmware_sim.telemetry import BUILDERS, VehicleState
-from firmware_sim.trajectory import ROW_FIELDS, Trajectory
+from firmware_sim.estimation.rangefinder import RNGFND_TYPE_MAVLINK, RangeFilter, RangefinderConfig, filter_range, in_range
+from firmware_sim.vehicle.scheduler import FAST_LOOP, SLOW_TASKS, Scheduler
+from firmware_sim.control.smc import smc_design, smc_integrate, smc_law
+from firmware_sim.control.smc_watch import SmcWatch
+from firmware_sim.gcs.streams import GROUPS, StreamRates, StreamScheduler
+from firmware_sim.gcs.sys_files import tasks_txt
+from firmware_sim.gcs.telemetry import BUILDERS, VehicleState
+from firmware_sim.control.trajectory import ROW_FIELDS, Trajectory
 
 SAME_GOAL_M = 1e-3               # a goal this close to the current one is the same goal
 PILOT_REACH = 0.9                # share of the thrust-bound terminal speed a pilot's rate may ask
@@ -86,7 +86,7 @@ class FirmwareConfig:
     arrival_tolerance_m: how close to the goal after the planned arrival time counts as arrived;
     surface_depth_m: shallower than this is at the surface (ArduSub SURFACE_DEPTH);
     motor_dead_band_us: the ESCs' dead band (us either side of 1500) the motor output steps over
-    (firmware_sim.thrusters.motor_pwm_us).
+    (firmware_sim.control.thrusters.motor_pwm_us).
     """
 
     vehicle: VehicleModel = field(default_factory=VehicleModel)
@@ -474,7 +474,7 @@ class Autopilot(GcsMavlink):
         return None
 
     def _enter_mode(self, t: float) -> None:
-        """Initialise the mode (firmware_sim.flight_modes), the integral surface afresh; disarmed nothing is flown."""
+        """Initialise the mode (firmware_sim.flight.flight_modes), the integral surface afresh; disarmed nothing is flown."""
         self.smc_integral = (0.0, math.nan)
         if self.state.armed:
             FLIGHT_MODES[self.state.mode].enter(self, t)

@@ -150,7 +150,7 @@ def announcing() -> Iterator[None]:
 def _forcing_width(compile_: Callable, width: int) -> Callable:
     """compile_ (a numba dispatcher's compile) with LLVM's loop vectoriser forced to width while it runs.
 
-    The cost model turns down the Monte-Carlo's loop over vehicles (uvsitl.simulate.fly_lanes), which runs 3.2x
+    The cost model turns down the Monte-Carlo's loop over vehicles (uvsitl.offline.simulate.fly_lanes), which runs 3.2x
     faster vectorised. A forced width also lets LLVM reorder a loop's floating-point sums, so it is set for a
     kernel whose vectorisable loops sum nothing, and only while that kernel compiles (numba compiles it apart from
     its callers, even when called from compiled code). LLVM remarks on stderr about each loop a forced width

@@ -40,7 +40,7 @@ class ThrustConfig:
 @dataclass(frozen=True)
 class ControllerConfig:
     """Sliding-mode gains (Eqs. 38-47, Table 2): lam 1/s, phi m/s, eta m/s^2, switch 'sat' or 'sign'; integral:
-    the integral sliding surface (firmware_sim.smc; off: the paper's Eq. 38)."""
+    the integral sliding surface (firmware_sim.control.smc; off: the paper's Eq. 38)."""
 
     lam: float = 5.0
     phi: float = 0.1

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gcs_tools.metrics import overshoot_m, settled_at
+from gcs_tools.client.metrics import overshoot_m, settled_at
 from tests.sitl_process import GUIDED, Gcs
 
 PLAN_TEXT = re.compile(r"Plan (?P<goal>[\d.]+) m: arrive in (?P<travel>[\d.]+) s at t=(?P<arrival>[\d.]+)")

@@ -1,7 +1,7 @@
 """The firmware rig with the SITL's fault layer: the plant receives FaultInjector.force_n, the firmware its readings.
 
-Same composition as uvsitl.sitl's loop (uvsitl.plant.integrate under a zero-order-hold force, one
-DepthSensor wrapped by uvsitl.faults.FaultInjector), without sockets or clocks; SIM_* faults are set by
+Same composition as uvsitl.sitl.vehicle's loop (uvsitl.world.plant.integrate under a zero-order-hold force, one
+DepthSensor wrapped by uvsitl.world.faults.FaultInjector), without sockets or clocks; SIM_* faults are set by
 PARAM_SET from the rig's pymavlink GCS, as a ground station would.
 """
 
@@ -10,13 +10,13 @@ from __future__ import annotations
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_rig import Rig
-from uvsitl.faults import FaultInjector
-from uvsitl.plant import integrate
-from uvsitl.sensors import DepthSensor, DepthSensorModel
+from uvsitl.world.faults import FaultInjector
+from uvsitl.world.plant import integrate
+from uvsitl.world.sensors import DepthSensor, DepthSensorModel
 
 
 class FaultRig(Rig):
-    """Rig whose step goes through uvsitl.faults (physics_steps RK4 steps per autopilot tick)."""
+    """Rig whose step goes through uvsitl.world.faults (physics_steps RK4 steps per autopilot tick)."""
 
     def __init__(self, **kw) -> None:
         super().__init__(**kw)

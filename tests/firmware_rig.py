@@ -13,7 +13,7 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.autopilot import Autopilot, FirmwareConfig, SensorReading
-from uvsitl.plant import PlantParams, integrate
+from uvsitl.world.plant import PlantParams, integrate
 
 GCS_SYSID = 255
 GCS_COMPID = mavlink2.MAV_COMP_ID_MISSIONPLANNER

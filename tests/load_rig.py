@@ -16,8 +16,8 @@ from collections import Counter, deque
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from firmware_sim.planner import plan
-from gcs_tools.link import open_link
+from firmware_sim.control.planner import plan
+from gcs_tools.client.link import open_link
 from tests.sitl_process import GUIDED, Gcs, running
 from tests.sitl_process import mavlink2 as M
 from uvsitl.config import load_config

@@ -1,4 +1,4 @@
-"""Test helpers: a real `uvsitl run` (gcs_tools.sitl_process) and a bare pymavlink ground station.
+"""Test helpers: a real `uvsitl run` (gcs_tools.simulator.launcher) and a bare pymavlink ground station.
 
 The ground station is deliberately raw mavutil, so the tests see exactly what QGroundControl or
 MAVProxy would: a heartbeat thread (MAV_TYPE_GCS, sysid 255) and explicit waits with timeouts.
@@ -17,8 +17,8 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2  # noqa: E402
 
-from gcs_tools.link import open_link  # noqa: E402
-from gcs_tools.sitl_process import SitlProcess, mavlink_client_url  # noqa: E402
+from gcs_tools.client.link import open_link  # noqa: E402
+from gcs_tools.simulator.launcher import SitlProcess, mavlink_client_url  # noqa: E402
 
 GUIDED, ALT_HOLD, AUTO, SURFACE, MANUAL, STABILIZE = 4, 2, 3, 9, 19, 0
 

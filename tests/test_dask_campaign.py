@@ -13,12 +13,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import uvsitl.montecarlo as mc
-from firmware_sim.thrusters import thrust_limits_n
-from uvsitl.campaign import Campaign, chunks, fly_chunk, local_engine, run_chunks
-from uvsitl.chunk_store import ChunkStore
-from uvsitl.dask_engine import dask_client, dask_engine
-from uvsitl.simulate import OUTCOMES
+import uvsitl.offline.montecarlo as mc
+from firmware_sim.control.thrusters import thrust_limits_n
+from uvsitl.offline.campaign import Campaign, chunks, fly_chunk, local_engine, run_chunks
+from uvsitl.offline.chunk_store import ChunkStore
+from uvsitl.offline.dask_engine import dask_client, dask_engine
+from uvsitl.offline.simulate import OUTCOMES
 
 DIVE = ["--target", "1", "--dt", "0.005", "--seed", "11", "--uncertainty", "0.5"]
 RUNS, CHUNK = 240, 30  # 8 chunks
@@ -26,7 +26,7 @@ RUNS, CHUNK = 240, 30  # 8 chunks
 
 def local_outcomes(config, runs=RUNS, seed=11, a=0.5):
     """The campaign of DIVE and the local engine's outcomes of it, as `uvsitl montecarlo` without --scheduler
-    flies them: every run drawn at once, then flown in one call of uvsitl.montecarlo.fly."""
+    flies them: every run drawn at once, then flown in one call of uvsitl.offline.montecarlo.fly."""
     config = config.with_overrides(["simulate.dt=0.005", f"uncertainty.a={a}",
                                     f"uncertainty.disturbance={config['vehicle']['d']}"])
     campaign = Campaign(config, 1.0, 0.0, seed)

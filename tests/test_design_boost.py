@@ -7,9 +7,9 @@ from dataclasses import replace
 
 import pytest
 
-from firmware_sim.design import optimal_boost, optimal_cruise_thrust
-from firmware_sim.energy import plan_energy_j
-from firmware_sim.planner import plan
+from firmware_sim.control.design import optimal_boost, optimal_cruise_thrust
+from firmware_sim.control.energy import plan_energy_j
+from firmware_sim.control.planner import plan
 
 
 @pytest.fixture(scope="module")

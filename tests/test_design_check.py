@@ -9,10 +9,10 @@ import sys
 import numpy as np
 import pytest
 
-from firmware_sim.design import PlantMismatch, bound_checks, sag_thrust_factor
-from firmware_sim.energy import GRAVITY
+from firmware_sim.control.design import PlantMismatch, bound_checks, sag_thrust_factor
+from firmware_sim.control.energy import GRAVITY
 from firmware_sim.model import VehicleModel
-from uvsitl.waves import significant_heave_force_n, wave_components
+from uvsitl.world.waves import significant_heave_force_n, wave_components
 
 
 def design(*args):

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from firmware_sim.energy import GRAVITY, T200_CURVES, T200_REVERSE_CURVES, PowerModel, max_thrust_kgf, power_lines
+from firmware_sim.control.energy import GRAVITY, T200_CURVES, T200_REVERSE_CURVES, PowerModel, max_thrust_kgf, power_lines
 
 THRUSTS = st.floats(min_value=-300.0, max_value=300.0, allow_nan=False)
 

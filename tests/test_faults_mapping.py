@@ -1,4 +1,4 @@
-"""uvsitl.faults: the pure mapping from SIM_* values to plant and sensor faults, and its cheap re-reading."""
+"""uvsitl.world.faults: the pure mapping from SIM_* values to plant and sensor faults, and its cheap re-reading."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import math
 import pytest
 
 from firmware_sim.autopilot import Autopilot, FirmwareConfig, SensorReading
-from uvsitl.faults import FaultInjector, FaultSettings, external_force_n, faulty_reading, settings_from_params
-from uvsitl.sensors import DepthSensor, DepthSensorModel
+from uvsitl.world.faults import FaultInjector, FaultSettings, external_force_n, faulty_reading, settings_from_params
+from uvsitl.world.sensors import DepthSensor, DepthSensorModel
 
 PA_PER_M = 1000.0 * 9.80665
 VEHICLE_N = FirmwareConfig().vehicle.N  # N, the configured net buoyancy: SIM_BUOYANCY's default

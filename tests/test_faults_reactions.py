@@ -8,7 +8,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from fault_rig import FaultRig
 from firmware_rig import Rig
-from firmware_sim.failsafe import LEAK_WARN_PERIOD_S
+from firmware_sim.vehicle.failsafe import LEAK_WARN_PERIOD_S
 
 SIM_NAMES = ("SIM_ENGINE_FAIL", "SIM_ENGINE_MUL", "SIM_BARO_RND", "SIM_BARO_GLITCH", "SIM_BARO_DISABLE",
              "SIM_BARO_FREEZE", "SIM_CUR_N", "SIM_CUR_GUST_N", "SIM_CUR_GUST_T", "SIM_LEAK")

@@ -5,7 +5,7 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.autopilot import FirmwareConfig
-from firmware_sim.energy import PowerModel
+from firmware_sim.control.energy import PowerModel
 from firmware_rig import Rig
 from sitl_process import Gcs, running
 

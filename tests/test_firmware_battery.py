@@ -2,8 +2,8 @@
 
 import pytest
 
-from firmware_sim.battery import CELL_EMPTY_V, CELL_FULL_V, Battery
-from firmware_sim.energy import PowerModel
+from firmware_sim.estimation.battery import CELL_EMPTY_V, CELL_FULL_V, Battery
+from firmware_sim.control.energy import PowerModel
 
 T200 = PowerModel()
 

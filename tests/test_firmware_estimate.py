@@ -6,7 +6,7 @@ import statistics
 
 import pytest
 
-from firmware_sim.depth_estimate import INERTIAL, DepthEstimator, DepthSensorConfig, depth_from_pressure
+from firmware_sim.estimation.depth_estimate import INERTIAL, DepthEstimator, DepthSensorConfig, depth_from_pressure
 
 CFG = DepthSensorConfig()
 RHO_G = CFG.water_density_kgm3 * CFG.gravity_mps2

@@ -3,7 +3,7 @@
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from firmware_sim.failsafe import DEPTH_LIMIT_MARGIN_M
+from firmware_sim.vehicle.failsafe import DEPTH_LIMIT_MARGIN_M
 from firmware_rig import Rig
 
 CRITICAL = mavlink2.MAV_STATE_CRITICAL

@@ -1,7 +1,7 @@
 """One class per flight mode, as ArduSub keeps one mode_*.cpp per mode; which of them control the depth."""
 
-from firmware_sim.flight_modes import DEPTH_CONTROLLED, FLIGHT_MODES, SUPPORTED
-from firmware_sim.modes import Mode
+from firmware_sim.flight.flight_modes import DEPTH_CONTROLLED, FLIGHT_MODES, SUPPORTED
+from firmware_sim.vehicle.modes import Mode
 
 
 def test_each_flown_mode_is_its_own_class_naming_the_ardusub_source_it_follows():

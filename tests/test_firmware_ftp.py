@@ -1,4 +1,4 @@
-"""firmware_sim.ftp alone: param.pck against pymavlink's own decoder, every NAK, sessions, sequence numbers, bursts."""
+"""firmware_sim.gcs.ftp alone: param.pck against pymavlink's own decoder, every NAK, sessions, sequence numbers, bursts."""
 
 from __future__ import annotations
 
@@ -11,9 +11,9 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 from pymavlink.mavftp import MAVFTP
 
 from firmware_sim.autopilot import Autopilot, FirmwareConfig
-from firmware_sim.ftp import (BURST_FRAMES, DATA_LEN, MAX_SESSIONS, PAYLOAD_LEN, SESSION_TIMEOUT_S, Err, Frame,
+from firmware_sim.gcs.ftp import (BURST_FRAMES, DATA_LEN, MAX_SESSIONS, PAYLOAD_LEN, SESSION_TIMEOUT_S, Err, Frame,
                               FtpServer, Op, PackedParam, pack_params, table_params)
-from firmware_sim.params import ParamTable, param_specs
+from firmware_sim.vehicle.params import ParamTable, param_specs
 from tests.firmware_rig import GCS_COMPID, GCS_SYSID, Rig
 
 GCS = (GCS_SYSID, GCS_COMPID, 0)

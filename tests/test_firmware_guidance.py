@@ -7,7 +7,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.autopilot import FirmwareConfig
 from firmware_sim.model import PlannerConfig
-from firmware_sim.planner import plan
+from firmware_sim.control.planner import plan
 from firmware_rig import Rig
 
 ACCEPTED, DENIED = mavlink2.MAV_RESULT_ACCEPTED, mavlink2.MAV_RESULT_DENIED

@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.errors import UvsitlError
-from firmware_sim.mission import MissionCommand, MissionItem, MissionStore
+from firmware_sim.gcs.mission import MissionCommand, MissionItem, MissionStore
 
 GCS = mavlink2.MAVLink(None, srcSystem=255, srcComponent=190)
 OTHER_GCS = mavlink2.MAVLink(None, srcSystem=254, srcComponent=190)

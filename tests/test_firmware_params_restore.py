@@ -8,7 +8,7 @@ import pytest
 
 from firmware_sim.autopilot import FirmwareConfig
 from firmware_sim.model import ThrustConfig
-from firmware_sim.params import CROSS_CHECKS, ParamTable, param_specs
+from firmware_sim.vehicle.params import CROSS_CHECKS, ParamTable, param_specs
 from sitl_process import Gcs, running
 
 # Bounds inside the thrusters' limits with room on both sides, so every pair of a cross-check can be moved.

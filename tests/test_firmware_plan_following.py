@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from firmware_sim.guidance import Guidance
+from firmware_sim.control.guidance import Guidance
 from firmware_sim.model import PlannerConfig, ThrustConfig, VehicleModel
 
 V, T, P = VehicleModel(), ThrustConfig(), PlannerConfig()
@@ -24,7 +24,7 @@ def test_the_per_tick_reference_is_the_trajectory_sampled_at_the_same_times():
 @pytest.mark.parametrize("rate_hz", [400, 300, 1000])
 def test_the_tick_reference_is_the_trajectory_sampled_at_each_tick(rate_hz):
     """Tick times as the SITL makes them (whole microseconds): regular at 400 Hz, uneven at 300 Hz; exactly
-    the compiled sample a span of the SITL takes (uvsitl.fast_loop)."""
+    the compiled sample a span of the SITL takes (uvsitl.sitl.fast_loop)."""
     g = Guidance()
     traj = g.replan(12.0, 0.0, 0.0, 0.0, V, T, P)
     times = [(k * 1_000_000 // rate_hz) / 1e6 for k in range(int((traj.t_end + 1.0) * rate_hz))]

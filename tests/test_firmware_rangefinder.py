@@ -8,8 +8,8 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as M
 
 from firmware_sim.autopilot import Autopilot, FirmwareConfig
-from firmware_sim.rangefinder import RangefinderConfig, filter_fresh, filter_range
-from firmware_sim.telemetry import VehicleState, distance_sensor, rangefinder, sensor_status
+from firmware_sim.estimation.rangefinder import RangefinderConfig, filter_fresh, filter_range
+from firmware_sim.gcs.telemetry import VehicleState, distance_sensor, rangefinder, sensor_status
 
 
 def _state(range_m: float | None) -> VehicleState:

@@ -3,7 +3,7 @@
 import pytest
 
 from firmware_sim.autopilot import Autopilot, FirmwareConfig
-from firmware_sim.scheduler import FAST_LOOP, FAST_LOOP_HZ, SLOW_TASKS, Scheduler, Task
+from firmware_sim.vehicle.scheduler import FAST_LOOP, FAST_LOOP_HZ, SLOW_TASKS, Scheduler, Task
 
 
 def test_every_task_of_the_table_is_an_autopilot_method_and_says_what_it_mirrors():

@@ -1,6 +1,6 @@
 """ArduSub's surface and bottom detector as SURFTRAK reads it (surface_bottom_detector.cpp)."""
 
-from firmware_sim.surface_bottom import Contact, detect
+from firmware_sim.estimation.surface_bottom import Contact, detect
 
 MAX_N = 20.0
 SURFACE_M = 0.1

@@ -14,7 +14,7 @@ from mcap.reader import make_reader
 
 from foxglove_support import depth_errors_m, dive, foxglove_client, tlog_frames
 from gcs_tools.cli import main as uvgcs
-from gcs_tools.foxglove_topics import EVENTS, MAVLINK, PLAN, STATE, TOPICS
+from gcs_tools.logs.foxglove_topics import EVENTS, MAVLINK, PLAN, STATE, TOPICS
 from sitl_process import Gcs, running
 from zenoh_support import wait_until
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from gcs_tools.foxglove_topics import SCHEMAS, STATE
+from gcs_tools.logs.foxglove_topics import SCHEMAS, STATE
 from uvsitl.cli import main as uvsitl
 
 
@@ -44,7 +44,7 @@ def write_states(path, states: list[dict]) -> None:
 
 
 def test_the_layout_preview_draws_the_layouts_series_from_an_mcap(tmp_path):
-    from gcs_tools.layout_preview import main, preview_png, series_values
+    from gcs_tools.logs.layout_preview import main, preview_png, series_values
     fields = {name: 0.0 for name in SCHEMAS[STATE]["properties"]}
     states = [{**fields, "time_s": t, "depth_m": t / 2, "phi_mps": 0.1, "mode": "GUIDED", "armed": True,
                "thrust_min_n": None} for t in (0.0, 1.0, 2.0)]

@@ -13,8 +13,8 @@ from mcap.reader import make_reader
 from pymavlink import mavutil
 
 from foxglove_support import depth_errors_m, dive, foxglove_client, tlog_frames
-from gcs_tools.foxglove_topics import EVENTS, MAVLINK, PLAN, SCHEMAS, STATE, TOPICS
-from gcs_tools.sitl_process import SitlProcess
+from gcs_tools.logs.foxglove_topics import EVENTS, MAVLINK, PLAN, SCHEMAS, STATE, TOPICS
+from gcs_tools.simulator.launcher import SitlProcess
 from sitl_process import Gcs, running
 from zenoh_support import wait_until
 

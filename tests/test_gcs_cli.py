@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from gcs_tools.cli import main
-from gcs_tools.sitl_process import SitlProcess
+from gcs_tools.simulator.launcher import SitlProcess
 
 MISSIONS = Path(__file__).resolve().parent.parent / "config" / "missions"
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -186,7 +186,7 @@ def test_sitl_tlog_read_back_by_uvgcs_log(tmp_path):
 
 
 def test_demo_ctrl_c_leaves_nothing_running(tmp_path):
-    demo = subprocess.Popen([sys.executable, "-m", "gcs_tools.demo", "--plot", str(tmp_path / "demo.png")],
+    demo = subprocess.Popen([sys.executable, "-m", "gcs_tools.simulator.demo", "--plot", str(tmp_path / "demo.png")],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         started = demo.stdout.readline()

@@ -10,7 +10,7 @@ import pkgutil
 import textwrap
 
 import gcs_tools
-from gcs_tools import mission_file
+from gcs_tools.client import mission_file
 
 MODULES = sorted(f"gcs_tools.{m.name}" for m in pkgutil.iter_modules(gcs_tools.__path__))
 

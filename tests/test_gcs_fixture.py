@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from gcs_tools.mission_file import parse_mission, to_mission_items
-from gcs_tools.mission_item import MISSION_FRAME, MissionItem
-from gcs_tools.vehicle import CommandRefused, Vehicle, VehicleError, mavlink2
+from gcs_tools.client.mission_file import parse_mission, to_mission_items
+from gcs_tools.client.mission_item import MISSION_FRAME, MissionItem
+from gcs_tools.client.vehicle import CommandRefused, Vehicle, VehicleError, mavlink2
 
 
 def test_my_dive(uvsitl_vehicle):

@@ -8,11 +8,11 @@ import math
 import numpy as np
 import pytest
 
-from gcs_tools.flight import find_plan
-from gcs_tools.metrics import format_table, overshoot_m, settled_at, step_result
-from gcs_tools.progress import DepthProgress, fraction
-from gcs_tools.telemetry import TelemetrySeries
-from gcs_tools.vehicle import DepthState, StatusText
+from gcs_tools.client.flight import find_plan
+from gcs_tools.client.metrics import format_table, overshoot_m, settled_at, step_result
+from gcs_tools.client.progress import DepthProgress, fraction
+from gcs_tools.client.telemetry import TelemetrySeries
+from gcs_tools.client.vehicle import DepthState, StatusText
 
 
 def series_of(times, depths, energies=None):

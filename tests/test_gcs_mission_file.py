@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from gcs_tools.mission_file import MissionFileError, MissionStep, load_mission, parse_mission, to_mission_items
-from gcs_tools.vehicle import mavlink2
+from gcs_tools.client.mission_file import MissionFileError, MissionStep, load_mission, parse_mission, to_mission_items
+from gcs_tools.client.vehicle import mavlink2
 
 MISSIONS = Path(__file__).resolve().parent.parent / "config" / "missions"
 

@@ -14,12 +14,12 @@ from pathlib import Path
 import pytest
 
 import gcs_tools
-from firmware_sim import mission as firmware_mission
-from gcs_tools.mission_file import load_mission, to_mission_items
-from gcs_tools.mission_item import HOME_ITEM, MissionItem
+from firmware_sim.gcs import mission as firmware_mission
+from gcs_tools.client.mission_file import load_mission, to_mission_items
+from gcs_tools.client.mission_item import HOME_ITEM, MissionItem
 
 MISSIONS = sorted((Path(__file__).resolve().parent.parent / "config" / "missions").glob("*.yaml"))
-MODULES = sorted(f"gcs_tools.{m.name}" for m in pkgutil.iter_modules(gcs_tools.__path__))
+MODULES = sorted(m.name for m in pkgutil.walk_packages(gcs_tools.__path__, "gcs_tools.") if not m.name.endswith("__main__"))
 SIMULATOR = ("uvsitl", "firmware_sim")
 
 # Runs in a fresh interpreter: import the modules named in argv[1], run uvgcs with the rest of argv if any,
@@ -48,8 +48,9 @@ def probe(modules: list[str], *uvgcs_args: str) -> tuple[dict, subprocess.Comple
 
 
 def test_the_client_modules_are_all_probed():
-    for name in ("vehicle", "mission_file", "mission_cmd", "params_cmd", "monitor_cmd", "log_cmd", "zenoh_echo",
-                 "cli", "zenoh_keys", "pytest_plugin", "sitl_process", "demo"):
+    for name in ("client.vehicle", "client.mission_file", "cli.mission", "cli.params", "cli.monitor", "cli.log",
+                 "cli.zenoh_echo", "cli", "client.zenoh_keys", "simulator.pytest_plugin", "simulator.launcher",
+                 "simulator.demo"):
         assert f"gcs_tools.{name}" in MODULES
 
 
@@ -81,7 +82,7 @@ def test_the_pytest_plugin_in_an_unrelated_project_loads_no_simulator(tmp_path):
         import sys
 
         def test_nothing_of_the_simulator():
-            assert "gcs_tools.pytest_plugin" in sys.modules  # the entry point did load the plugin
+            assert "gcs_tools.simulator.pytest_plugin" in sys.modules  # the entry point did load the plugin
             assert [m for m in sys.modules if m.partition(".")[0] in {SIMULATOR!r}] == []
         """))
     proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--rootdir",

@@ -11,9 +11,9 @@ import sys
 
 import pytest
 
-from gcs_tools.plots import plot_dive
-from gcs_tools.tlog_reader import TlogError, read_tlog
-from gcs_tools.vehicle import mavlink2
+from gcs_tools.logs.plots import plot_dive
+from gcs_tools.logs.tlog_reader import TlogError, read_tlog
+from gcs_tools.client.vehicle import mavlink2
 
 VEHICLE, GCS = 1, 255
 

@@ -8,7 +8,7 @@ import statistics
 import numpy as np
 import pytest
 
-from firmware_sim.inertial_nav import MAX_FUSE_GAP_S, inertial_gains, inertial_update
+from firmware_sim.estimation.inertial_nav import MAX_FUSE_GAP_S, inertial_gains, inertial_update
 
 TC = 1.0
 W = 1.0 / TC

@@ -12,9 +12,9 @@ import time
 import pytest
 from pymavlink.mavftp import MAVFTP, FtpError
 
-from firmware_sim.params import ParamTable, param_specs
+from firmware_sim.vehicle.params import ParamTable, param_specs
 from tests.sitl_process import Gcs, running
-from uvsitl.sitl import firmware_config
+from uvsitl.sitl.vehicle import firmware_config
 
 MAVPROXY_TIMEOUT_S = 25.0
 

@@ -9,11 +9,11 @@ import sys
 import numpy as np
 import pytest
 
-import uvsitl.montecarlo as mc
+import uvsitl.offline.montecarlo as mc
 from firmware_sim.errors import UvsitlError
-from firmware_sim.planner import plan
-from uvsitl.plant import AMP, AMP_C, DIST, PHASE, PLANT_FIELDS, WOBBLE_PHASE, PlantParams
-from uvsitl.simulate import simulate
+from firmware_sim.control.planner import plan
+from uvsitl.world.plant import AMP, AMP_C, DIST, PHASE, PLANT_FIELDS, WOBBLE_PHASE, PlantParams
+from uvsitl.offline.simulate import simulate
 
 DT = 0.002
 TOL_M = 0.02

@@ -9,12 +9,12 @@ import sys
 import numpy as np
 import pytest
 
-from firmware_sim.smc import smc_design
-from uvsitl.campaign import Campaign, Chunk, chunks, fly_chunk
+from firmware_sim.control.smc import smc_design
+from uvsitl.offline.campaign import Campaign, Chunk, chunks, fly_chunk
 from uvsitl.config import load_config
-from uvsitl.montecarlo import Outcomes, summarise
-from uvsitl.plant import WAVES, PlantParams
-from uvsitl.simulate import OUTCOMES, fly_group
+from uvsitl.offline.montecarlo import Outcomes, summarise
+from uvsitl.world.plant import WAVES, PlantParams
+from uvsitl.offline.simulate import OUTCOMES, fly_group
 
 DT = 0.002
 WAVY = ["environment.wave_height_m=1.5", "environment.wave_period_s=6.0", "simulate.dt=0.002"]

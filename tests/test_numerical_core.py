@@ -12,10 +12,10 @@ import numpy as np
 SCRIPT = """
 import json, sys
 import numpy as np
-from firmware_sim.planner import plan
+from firmware_sim.control.planner import plan
 from uvsitl.config import load_config
-from uvsitl.montecarlo import draw_plants, fly, plant_of_run
-from uvsitl.simulate import simulate
+from uvsitl.offline.montecarlo import draw_plants, fly, plant_of_run
+from uvsitl.offline.simulate import simulate
 config = load_config()
 vehicle, ctrl, thrust, power = config.vehicle(), config.controller(), config.thrust(), config.power()
 traj = plan(0.0, 0.0, 2.0, vehicle, thrust, config.planner())
@@ -49,7 +49,7 @@ SITL_SCRIPT = """
 import json, sys
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 from uvsitl.config import load_config
-from uvsitl.sitl import Sitl, SitlOptions
+from uvsitl.sitl.vehicle import Sitl, SitlOptions
 sitl = Sitl(load_config(), SitlOptions(1, None, ("127.0.0.1", 0), (), duration_s=30.0))  # the shipped defaults
 gcs, decoder = mavlink2.MAVLink(None, 255, 190), mavlink2.MAVLink(None, 1, 1)
 mask = 0b0000_1111_1111_1011

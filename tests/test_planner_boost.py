@@ -10,14 +10,14 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from firmware_sim.autopilot import FirmwareConfig
-from firmware_sim.design import optimal_cruise_thrust
-from firmware_sim.energy import plan_energy_j
+from firmware_sim.control.design import optimal_cruise_thrust
+from firmware_sim.control.energy import plan_energy_j
 from firmware_sim.errors import PlanError
 from firmware_sim.model import PlannerConfig, ThrustConfig, VehicleModel
-from firmware_sim.params import ParamTable, param_specs
-from firmware_sim.planner import plan
+from firmware_sim.vehicle.params import ParamTable, param_specs
+from firmware_sim.control.planner import plan
 from uvsitl.config import ConfigError
-from uvsitl.min_energy import min_energy
+from uvsitl.offline.min_energy import min_energy
 
 
 @pytest.fixture(scope="module")

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from firmware_sim.planner import plan
+from firmware_sim.control.planner import plan
 
 CASES = [
     (0.0, 0.0, 12.0),  # Plan I descent

@@ -6,7 +6,7 @@ from dataclasses import replace
 import pytest
 
 from firmware_sim.errors import PlanError
-from firmware_sim.planner import plan
+from firmware_sim.control.planner import plan
 
 
 @pytest.mark.parametrize("z0,v0,ze,fragment", [

@@ -4,8 +4,8 @@ import math
 
 import pytest
 
-from firmware_sim.energy import plan_energy_j
-from firmware_sim.planner import plan
+from firmware_sim.control.energy import plan_energy_j
+from firmware_sim.control.planner import plan
 
 
 def rel(a: float, b: float) -> float:

@@ -8,9 +8,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from firmware_sim.model import PlannerConfig, ThrustConfig, VehicleModel
-from firmware_sim.planner import plan
-from firmware_sim.smc import smc_step
-from uvsitl.plant import PlantParams, rk4_step
+from firmware_sim.control.planner import plan
+from firmware_sim.control.smc import smc_step
+from uvsitl.world.plant import PlantParams, rk4_step
 
 vehicles = st.builds(
     VehicleModel,

@@ -6,11 +6,11 @@ import math
 import numpy as np
 import pytest
 
-from firmware_sim.energy import GRAVITY
+from firmware_sim.control.energy import GRAVITY
 from uvsitl.config import ConfigError, load_config
-from uvsitl.plant import PLANT_FIELDS, PlantParams, acceleration, integrate
-from uvsitl.simulate import plant_from_config
-from uvsitl.waves import heave_water, jonswap_m2s, significant_height_m, wave_components
+from uvsitl.world.plant import PLANT_FIELDS, PlantParams, acceleration, integrate
+from uvsitl.offline.simulate import plant_from_config
+from uvsitl.world.waves import heave_water, jonswap_m2s, significant_height_m, wave_components
 
 DT = 1e-3
 

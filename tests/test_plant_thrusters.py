@@ -7,15 +7,15 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from firmware_sim.energy import GRAVITY, T200_CURVES, T200_REVERSE_CURVES
-from firmware_sim.planner import plan
-from firmware_sim.thrusters import motor_pwm_us
+from firmware_sim.control.energy import GRAVITY, T200_CURVES, T200_REVERSE_CURVES
+from firmware_sim.control.planner import plan
+from firmware_sim.control.thrusters import motor_pwm_us
 from sitl_process import GUIDED, Gcs, running
 from uvsitl.config import load_config
-from uvsitl.plant import PlantParams, integrate
-from uvsitl.propulsion import (CHARGE, CURRENT_A, THRUST_EACH, VOLTAGE, Propulsion, battery_current_a,
+from uvsitl.world.plant import PlantParams, integrate
+from uvsitl.world.propulsion import (CHARGE, CURRENT_A, THRUST_EACH, VOLTAGE, Propulsion, battery_current_a,
                                open_circuit_v, propulsion_step, pwm_of_share, start_state, t200_power_w, t200_thrust_n)
-from uvsitl.simulate import plant_from_config
+from uvsitl.offline.simulate import plant_from_config
 
 DT = 1e-3
 VOLTS = {"t200_12v": 12.0, "t200_16v": 16.0}

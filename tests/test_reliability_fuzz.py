@@ -7,7 +7,7 @@ reason where a ground station reads it (NAMED_VALUE_FLOAT RX_DROP, STATUSTEXT) a
 
 import random
 
-from firmware_sim.planner import plan
+from firmware_sim.control.planner import plan
 from tests.reliability_rig import (
     Flood,
     exit_drops,
@@ -19,7 +19,7 @@ from tests.reliability_rig import (
 )
 from tests.sitl_process import GUIDED, Gcs, running
 from tests.sitl_process import mavlink2 as M
-from uvsitl import rx_drops
+from uvsitl.links import rx_drops
 
 DEPTH_M = 8.0
 

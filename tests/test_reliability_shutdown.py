@@ -21,7 +21,7 @@ from tests.reliability_rig import (
 from tests.sitl_process import Gcs, SitlProcess, running, waypoints
 from tests.sitl_process import mavlink2 as M
 from uvsitl.cli import main
-from uvsitl.crash_hook import ENV
+from uvsitl.sitl.crash_hook import ENV
 
 
 def tlog_messages(path) -> list:

@@ -10,8 +10,8 @@ from pymavlink import mavutil
 from tests.reliability_rig import exit_drops, read_param, udp_address
 from tests.sitl_process import STABILIZE, Gcs, running
 from tests.sitl_process import mavlink2 as M
-from uvsitl import signing
-from uvsitl.exposure import exposure_warnings
+from uvsitl.links import signing
+from uvsitl.links.exposure import exposure_warnings
 
 PASSPHRASE = "correct horse battery staple"
 KEY = hashlib.sha256(PASSPHRASE.encode()).digest()

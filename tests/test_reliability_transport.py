@@ -7,8 +7,8 @@ import time
 
 from tests.reliability_rig import hostile_datagrams
 from tests.sitl_process import mavlink2 as M
-from uvsitl import signing
-from uvsitl.mavlink_udp import MavlinkUdp
+from uvsitl.links import signing
+from uvsitl.links.mavlink_udp import MavlinkUdp
 
 
 def station():

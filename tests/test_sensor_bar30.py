@@ -6,7 +6,7 @@ import statistics
 
 import pytest
 
-from uvsitl.sensors import (BLOCK_TICKS, SLOT_US, DepthSensor, DepthSensorModel, bar30_pressure, pressure_pa,
+from uvsitl.world.sensors import (BLOCK_TICKS, SLOT_US, DepthSensor, DepthSensorModel, bar30_pressure, pressure_pa,
                             pressure_slot)
 
 REALISTIC = DepthSensorModel(ideal=False, seed=7)
@@ -46,7 +46,7 @@ def test_ardupilots_driver_samples_pressure_80_times_a_second_and_the_reading_ho
 
 
 def test_the_pressure_noise_is_the_osr_8192_rms_scaled_to_osr_1024_with_the_quantisation_on_top():
-    """The default is the data sheet's 0.2 mbar at OSR 8192 times sqrt(8192 / 1024) (an estimate, uvsitl.sensors);
+    """The default is the data sheet's 0.2 mbar at OSR 8192 times sqrt(8192 / 1024) (an estimate, uvsitl.world.sensors);
     quantising to q adds a uniform error of variance q^2/12 to the noise's."""
     assert DepthSensorModel().pressure_noise_pa == pytest.approx(20.0 * math.sqrt(8192 / 1024), abs=0.5)
     true = pressure_pa(5.0, REALISTIC)

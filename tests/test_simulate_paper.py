@@ -2,7 +2,7 @@
 
 import pytest
 
-from uvsitl.simulate import simulate_dive
+from uvsitl.offline.simulate import simulate_dive
 
 # The paper's figures, and half a unit of their last printed digit as the rounding allowance.
 NOMINAL_PLAN_I = {"accel_mps2": (24.3e-3, 0.05e-3), "velocity_mps": (3.5e-3, 0.05e-3), "depth_m": (0.58e-3, 0.005e-3)}

@@ -1,4 +1,4 @@
-"""uvsitl.sine against math.sin: the plant's sine, compiled and as plain Python."""
+"""uvsitl.world.sine against math.sin: the plant's sine, compiled and as plain Python."""
 
 import math
 
@@ -8,7 +8,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from firmware_sim.jit import kernel
-from uvsitl.sine import sine
+from uvsitl.world.sine import sine
 
 
 @kernel

@@ -1,4 +1,4 @@
-"""The SITL's compiled spans (uvsitl.fast_loop) against its tick-by-tick loop: the same run bit for bit.
+"""The SITL's compiled spans (uvsitl.sitl.fast_loop) against its tick-by-tick loop: the same run bit for bit.
 
 Each scenario runs the real Sitl loop in-process twice, with spans and without (every tick through
 Autopilot.tick), with the same commands delivered at the same simulated ticks, and compares everything
@@ -10,11 +10,11 @@ and with the ideal sensor.
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from firmware_sim.fast_tick import SETTING_FIELDS, STATE_FIELDS
-from firmware_sim.smc import LAM, PHI, smc_design, smc_law
-from uvsitl import params_file
+from firmware_sim.flight.fast_tick import SETTING_FIELDS, STATE_FIELDS
+from firmware_sim.control.smc import LAM, PHI, smc_design, smc_law
+from uvsitl.sitl import params_file
 from uvsitl.config import load_config
-from uvsitl.sitl import Sitl, SitlOptions
+from uvsitl.sitl.vehicle import Sitl, SitlOptions
 
 VEHICLE_N = load_config().vehicle().N  # N, SIM_BUOYANCY's default: the net buoyancy (4 N less: heavier)
 GUIDED, AUTO = 4, 3
@@ -187,7 +187,7 @@ def test_the_scenarios_flew_what_they_say(config, tmp_path):
 
 def steady_integral(config, force_n: float) -> float:
     """int(e) (m s) that holds a steady extra force_n (N, + down) at rest on the depth (e = e' = 0): the integral
-    surface's s = lambda^2 int(e) must make the boundary layer's -K s / phi cancel it (firmware_sim.smc)."""
+    surface's s = lambda^2 int(e) must make the boundary layer's -K s / phi cancel it (firmware_sim.control.smc)."""
     design = smc_design(config.vehicle(), config.controller(), config.thrust())
     _, _, gain = smc_law(6.0, 0.0, 6.0, 0.0, 0.0, 0.0, design)
     return force_n * design[PHI] / (gain * design[LAM] ** 2)

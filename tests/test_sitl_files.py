@@ -6,8 +6,8 @@ import pytest
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from uvsitl import params_file
-from uvsitl.tlog import TlogWriter
+from uvsitl.sitl import params_file
+from uvsitl.sitl.tlog import TlogWriter
 
 
 def test_every_frame_of_a_tlog_reads_back(tmp_path):

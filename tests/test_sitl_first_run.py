@@ -1,5 +1,5 @@
 """A first run on a fresh machine compiles the numerical core for tens of seconds before the ready line: the
-launcher (gcs_tools.sitl_process) waits that out once the child says so, and still gives up on a silent one."""
+launcher (gcs_tools.simulator.launcher) waits that out once the child says so, and still gives up on a silent one."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import time
 import pytest
 
 from firmware_sim.jit import ANNOUNCE, COMPILED
-from gcs_tools.sitl_process import (
+from gcs_tools.simulator.launcher import (
     COMPILED_PREFIX,
     COMPILING_PREFIX,
     READY_PREFIX,

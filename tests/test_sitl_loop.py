@@ -3,9 +3,9 @@
 import logging
 from pathlib import Path
 
-from uvsitl import params_file
-from uvsitl.run_cmd import resolve_endpoints
-from uvsitl.sitl import Sitl, SitlOptions, ready_line
+from uvsitl.sitl import params_file
+from uvsitl.cli.run import resolve_endpoints
+from uvsitl.sitl.vehicle import Sitl, SitlOptions, ready_line
 
 
 def options(tmp_path: Path, **kw) -> SitlOptions:

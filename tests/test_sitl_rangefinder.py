@@ -11,7 +11,7 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as M
 
 from tests.sitl_process import GUIDED, Gcs, running
-from uvsitl.rangefinder import Rangefinder, RangefinderModel
+from uvsitl.world.rangefinder import Rangefinder, RangefinderModel
 
 BOTTOM_M = 20.0
 # the SURFTRAK dives fly ideal thrusters: with the T200s on, no "Arrived at" came within 60 s (open: docs/sitl.md,

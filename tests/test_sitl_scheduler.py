@@ -1,12 +1,12 @@
-"""The fixed-rate timeline, the wall-clock pacer, and the loop's float plant against uvsitl.plant."""
+"""The fixed-rate timeline, the wall-clock pacer, and the loop's float plant against uvsitl.world.plant."""
 
 import math
 
 import numpy as np
 import pytest
 
-from uvsitl.plant import PlantParams, integrate, rk4_step
-from uvsitl.scheduler import LatenessStats, Pacer, steps_until, tick_time_us
+from uvsitl.world.plant import PlantParams, integrate, rk4_step
+from uvsitl.sitl.scheduler import LatenessStats, Pacer, steps_until, tick_time_us
 
 
 def test_rates_that_do_not_divide_share_one_timeline_without_drift():

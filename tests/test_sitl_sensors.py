@@ -11,7 +11,7 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from tests.sitl_process import running
-from uvsitl.sensors import DepthSensor, DepthSensorModel, pressure_pa
+from uvsitl.world.sensors import DepthSensor, DepthSensorModel, pressure_pa
 
 
 def command(cmd: int, *params: float):

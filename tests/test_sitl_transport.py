@@ -6,8 +6,8 @@ import time
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from uvsitl.exposure import faces_other_hosts
-from uvsitl.mavlink_udp import EndpointError, MavlinkUdp, parse_endpoint
+from uvsitl.links.exposure import faces_other_hosts
+from uvsitl.links.mavlink_udp import EndpointError, MavlinkUdp, parse_endpoint
 
 
 def gcs(sysid=255):
@@ -137,7 +137,7 @@ def test_sequence_numbers_advance_per_frame(transport):
 
 
 def test_frames_sent_together_share_datagrams_that_pymavlink_reads_back_in_order(transport):
-    from uvsitl.mavlink_udp import MAX_DATAGRAM_BYTES
+    from uvsitl.links.mavlink_udp import MAX_DATAGRAM_BYTES
 
     (a, mav_a), (b, mav_b) = gcs(255), gcs(254)
     for sock, mav in ((a, mav_a), (b, mav_b)):
@@ -163,7 +163,7 @@ def test_frames_sent_together_share_datagrams_that_pymavlink_reads_back_in_order
 
 @pytest.mark.skipif(not hasattr(socket, "MSG_ERRQUEUE"), reason="the kernel's refusals are read on Linux only")
 def test_a_station_that_is_not_there_is_sent_nothing_but_a_probe_until_it_listens(monkeypatch):
-    import uvsitl.mavlink_udp as udp
+    import uvsitl.links.mavlink_udp as udp
     monkeypatch.setattr(udp, "ABSENT_PROBE_S", 0.3)
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as reserve:
         reserve.bind(("127.0.0.1", 0))

@@ -3,7 +3,7 @@ ignores it; a frame that fails its CRC is still counted (RX_DROP) and announced 
 
 from __future__ import annotations
 
-from firmware_sim.ftp import Frame, Op
+from firmware_sim.gcs.ftp import Frame, Op
 from tests.sitl_process import Gcs, mavlink2, running
 
 M = mavlink2

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from pymavlink import mavutil
 
-from firmware_sim.planner import plan
+from firmware_sim.control.planner import plan
 from uvsitl.cli import main
 from uvsitl.config import load_config
 from tests.sitl_process import ALT_HOLD, AUTO, GUIDED, SURFACE, Gcs, SitlProcess, mavlink2, running, waypoints

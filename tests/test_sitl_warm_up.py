@@ -7,17 +7,17 @@ import pytest
 
 CHECK = """
 from uvsitl.config import load_config
-from uvsitl.sensors import DepthSensorModel
-from uvsitl.simulate import plant_from_config
-from uvsitl.sitl import firmware_config, warm_up
-import firmware_sim.smc, firmware_sim.trajectory, firmware_sim.battery, uvsitl.plant, uvsitl.fast_loop
+from uvsitl.world.sensors import DepthSensorModel
+from uvsitl.offline.simulate import plant_from_config
+from uvsitl.sitl.vehicle import firmware_config, warm_up
+import firmware_sim.control.smc, firmware_sim.control.trajectory, firmware_sim.estimation.battery, uvsitl.world.plant, uvsitl.sitl.fast_loop
 
 config = load_config()
 ap = warm_up(firmware_config(config, 1), DepthSensorModel.from_section(config["sensors"], 400),
              plant_from_config(config), spans=SPANS)
 assert ap.active_plan is not None and ap.snapshot()["armed"] and ap.snapshot()["mode"] == "GUIDED"
-loaded = [name for name, fn in (("integrate", uvsitl.plant.integrate), ("smc_law", firmware_sim.smc.smc_law),
-                                ("drain", firmware_sim.battery.drain), ("fly_quiet", uvsitl.fast_loop.fly_quiet))
+loaded = [name for name, fn in (("integrate", uvsitl.world.plant.integrate), ("smc_law", firmware_sim.control.smc.smc_law),
+                                ("drain", firmware_sim.estimation.battery.drain), ("fly_quiet", uvsitl.sitl.fast_loop.fly_quiet))
           if fn.loaded]
 print(",".join(loaded))
 """
@@ -25,7 +25,7 @@ print(",".join(loaded))
 
 @pytest.mark.parametrize("spans", [False, True])
 def test_warm_up_flies_a_planned_dive_and_leaves_the_loops_kernels_loaded(spans):
-    """Unpaced (spans) the compiled span of uvsitl.fast_loop too; paced it is never loaded (nor paid for)."""
+    """Unpaced (spans) the compiled span of uvsitl.sitl.fast_loop too; paced it is never loaded (nor paid for)."""
     out = subprocess.run([sys.executable, "-c", CHECK.replace("SPANS", str(spans))], capture_output=True, text=True,
                          timeout=300)
     assert out.returncode == 0, out.stderr

@@ -7,12 +7,12 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from fault_rig import FaultRig
-from firmware_sim.energy import PowerModel
+from firmware_sim.control.energy import PowerModel
 from firmware_sim.model import ControllerConfig, PlannerConfig, ThrustConfig, VehicleModel
-from firmware_sim.planner import plan
-from firmware_sim.smc import smc_design, smc_integrate, smc_law
-from uvsitl.plant import PlantParams, rk4_step
-from uvsitl.simulate import simulate
+from firmware_sim.control.planner import plan
+from firmware_sim.control.smc import smc_design, smc_integrate, smc_law
+from uvsitl.world.plant import PlantParams, rk4_step
+from uvsitl.offline.simulate import simulate
 
 VEHICLE, THRUST = VehicleModel(), ThrustConfig()
 LAM, PHI = 5.0, 0.1

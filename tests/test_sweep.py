@@ -8,7 +8,7 @@ import sys
 import pytest
 
 from uvsitl.cli import main
-from uvsitl.sweep import COLUMNS, parse_grid, pareto_front
+from uvsitl.offline.sweep import COLUMNS, parse_grid, pareto_front
 
 DIVE = ["--target", "1", "--dt", "0.005", "--runs", "40", "--seed", "4", "--uncertainty", "0.5"]
 GRID = {"controller.lambda": ("2", "8"), "thrust.U2": ("30", "46")}

@@ -6,13 +6,13 @@ import math
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from firmware_sim.energy import GRAVITY, T200_CURVES, T200_REVERSE_CURVES, PowerModel
-from firmware_sim.thrusters import thrust_limits_n
+from firmware_sim.control.energy import GRAVITY, T200_CURVES, T200_REVERSE_CURVES, PowerModel
+from firmware_sim.control.thrusters import thrust_limits_n
 from firmware_rig import Rig
 from sitl_process import Gcs, running
 from uvsitl.config import ConfigError, load_config
-from uvsitl.plant import PlantParams, acceleration, integrate, rk4_step, with_current
-from uvsitl.simulate import plant_from_config
+from uvsitl.world.plant import PlantParams, acceleration, integrate, rk4_step, with_current
+from uvsitl.offline.simulate import plant_from_config
 
 PAPER_PEAK_N = 74.55        # docs/paper.md, Figures reproduced: Plan I with 75 % uncertainty
 

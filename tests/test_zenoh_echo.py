@@ -9,7 +9,7 @@ import threading
 
 import pytest
 
-from gcs_tools.zenoh_echo import VehicleTable
+from gcs_tools.cli.zenoh_echo import VehicleTable
 from zenoh_support import SYSID, free_endpoint, make, peer_session, snapshot
 
 

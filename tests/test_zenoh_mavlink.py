@@ -12,14 +12,14 @@ import pytest
 import zenoh
 from pymavlink.dialects.v20 import ardupilotmega as M
 
-from gcs_tools import mavlink_json
+from gcs_tools.client import mavlink_json
 from gcs_tools.cli import main as uvgcs_main
-from gcs_tools.sitl_process import SitlProcess
-from gcs_tools.vehicle import Vehicle
-from gcs_tools.zenoh_keys import MavlinkKeys
-from gcs_tools.zenoh_link import open_zenoh_link
+from gcs_tools.simulator.launcher import SitlProcess
+from gcs_tools.client.vehicle import Vehicle
+from gcs_tools.client.zenoh_keys import MavlinkKeys
+from gcs_tools.client.zenoh_link import open_zenoh_link
 from uvsitl.cli import main as uvsitl_main
-from uvsitl.exposure import exposure_warnings
+from uvsitl.links.exposure import exposure_warnings
 from zenoh_support import WAIT_S, free_endpoint, peer_session, subscribe, wait_until
 
 NAMESPACE = "fleet/v1"

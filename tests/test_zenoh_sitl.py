@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import zenoh
 
-from gcs_tools.sitl_process import SitlProcess
+from gcs_tools.simulator.launcher import SitlProcess
 from sitl_process import GUIDED, Gcs, mavlink2
 from zenoh_support import (
     WAIT_S, Collector, documented_fields, free_endpoint, peer_session, query, subscribe, subscribe_liveliness,

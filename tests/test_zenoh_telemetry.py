@@ -14,9 +14,9 @@ import pytest
 import zenoh
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from uvsitl import handoff
+from uvsitl.links import handoff
 from uvsitl.config import ConfigError, load_config
-from uvsitl.zenoh_telemetry import (
+from uvsitl.links.zenoh_telemetry import (
     PAYLOAD_VERSION, SimRate, ZenohTelemetry, offset_endpoint, resolve_settings, to_json,
 )
 from zenoh_support import (

@@ -15,7 +15,7 @@ from pathlib import Path
 import zenoh
 
 from uvsitl.config import load_config
-from uvsitl.zenoh_telemetry import ZenohTelemetry, resolve_settings
+from uvsitl.links.zenoh_telemetry import ZenohTelemetry, resolve_settings
 
 SYSID = 7
 WAIT_S = 10.0  # generous: behaviour, not timing, is what the tests check

@@ -18,11 +18,11 @@ from typing import Any
 
 import yaml
 
-from firmware_sim.energy import CURVES, PowerModel
+from firmware_sim.control.energy import CURVES, PowerModel
 from firmware_sim.errors import UvsitlError
 from firmware_sim.model import ControllerConfig, PlannerConfig, ThrustConfig, VehicleModel
-from firmware_sim.params import PLANNERS
-from firmware_sim.thrusters import thrust_limits_n
+from firmware_sim.vehicle.params import PLANNERS
+from firmware_sim.control.thrusters import thrust_limits_n
 
 
 class ConfigError(UvsitlError):

@@ -17,7 +17,7 @@
 # d = 22 N: the thrust the four T200s lose at the empty battery (4 x 3.3 V = 13.2 V: 21 % of their 16 V
 #   thrust) at the peak SMC thrust, 0.21 x 104.8 = 21.7 N, which `uvsitl design` checks d against (the
 #   fold's 2.1 N comes below 0.25 m/s, far from that peak); Table 1's 5 N would leave it uncovered.
-# Thrusts: 4 T200 at 16 V give -159.65 .. 205.94 N (firmware_sim.thrusters), so min/max -159.6/205.9 N.
+# Thrusts: 4 T200 at 16 V give -159.65 .. 205.94 N (firmware_sim.control.thrusters), so min/max -159.6/205.9 N.
 #   U2 = N + C v_c^2 = 63.0 N cruises at v_c; U1 = -10 N brakes at every corner of the uncertainty box
 #   (it must be below N - dN = -4.28 N). Checked with:
 #   uvsitl design --target 10 --vehicle bluerov2-heavy

@@ -1,0 +1,1 @@
+"""Flying the vehicle: the flight modes and the compiled fast-loop tick."""

@@ -1,0 +1,75 @@
+"""Read a MAVLink telemetry log (.tlog: `uvsitl run --tlog`, MAVProxy, QGroundControl; or the /mavlink channel
+of an MCAP file) into depth-axis series."""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from gcs_tools.errors import GcsError
+from gcs_tools.client.link import open_log
+from gcs_tools.logs.mcap_log import is_mcap, mavlink_messages
+from gcs_tools.client.telemetry import TelemetrySeries
+from gcs_tools.client.vehicle import StatusText, is_vehicle_heartbeat, mavlink2, mode_name
+
+
+class TlogError(GcsError):
+    """A tlog that is missing, unreadable or holds no MAVLink from a vehicle."""
+
+
+@dataclass
+class TlogContents:
+    """What a tlog says about the depth axis: series, STATUSTEXTs, mode changes and message counts."""
+
+    series: TelemetrySeries = field(default_factory=TelemetrySeries)
+    statustexts: list[StatusText] = field(default_factory=list)
+    modes: list[tuple[float | None, str, bool]] = field(default_factory=list)  # (time s, mode, armed) changes
+    counts: Counter = field(default_factory=Counter)
+    sysid: int | None = None
+
+
+def log_messages(path: str | Path) -> Iterator:
+    """Every message of a tlog or of an MCAP file's /mavlink channel, each with its ._timestamp (s, wall clock)."""
+    if not Path(path).is_file():
+        raise TlogError(f"{path}: no such tlog file")
+    if is_mcap(path):
+        yield from mavlink_messages(path)
+        return
+    try:
+        log = open_log(str(path))
+    except (OSError, ValueError) as exc:
+        raise TlogError(f"{path}: cannot open tlog: {exc}") from None
+    try:
+        while (msg := log.recv_match()) is not None:
+            yield msg
+    finally:
+        log.close()
+
+
+def read_tlog(path: str | Path) -> TlogContents:
+    """Parse every frame of a tlog (or MCAP); the vehicle is the first system that sends a vehicle HEARTBEAT."""
+    out = TlogContents()
+    for msg in log_messages(path):
+        kind = msg.get_type()
+        if kind == "BAD_DATA":
+            continue
+        if out.sysid is None and kind == "HEARTBEAT" and is_vehicle_heartbeat(msg):
+            out.sysid = msg.get_srcSystem()
+        if out.sysid is None:
+            continue
+        if msg.get_srcSystem() != out.sysid:
+            out.series.feed_goal(msg)
+            continue
+        out.counts[kind] += 1
+        out.series.feed(msg)
+        if kind == "STATUSTEXT":
+            out.statustexts.append(StatusText(out.series.time_s, msg.severity, msg.text))
+        elif kind == "HEARTBEAT" and msg.get_srcComponent() == mavlink2.MAV_COMP_ID_AUTOPILOT1:
+            state = (mode_name(msg.custom_mode), bool(msg.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED))
+            if not out.modes or out.modes[-1][1:] != state:
+                out.modes.append((out.series.time_s, *state))
+    if out.sysid is None:
+        raise TlogError(f"{path}: no vehicle HEARTBEAT in the log (not a MAVLink tlog?)")
+    return out

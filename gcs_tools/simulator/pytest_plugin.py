@@ -1,0 +1,70 @@
+"""pytest plugin (entry point `uvsitl`): fixtures that fly your tests against a real `uvsitl run`.
+
+    def test_dive(uvsitl_vehicle):
+        uvsitl_vehicle.arm()
+        uvsitl_vehicle.set_mode("GUIDED")
+        uvsitl_vehicle.goto_depth(5.0)
+        assert abs(uvsitl_vehicle.wait_arrival(5.0, timeout_s=60).depth_m - 5.0) <= 0.1
+
+Options, by marker or by indirect parametrization with the same keywords:
+    @pytest.mark.uvsitl("--set", "vehicle.N=4", speedup=20, tlog="dive.tlog")
+    @pytest.mark.parametrize("uvsitl_process", [{"speedup": 5}], indirect=True)
+Positional marker arguments are extra `uvsitl run` options; the defaults are
+--mavlink-out none --no-zenoh --speedup 10 on a free loopback port. The simulator runs as a child process
+the fixtures start, so loading the plugin (pytest does in every project of this environment) loads none of it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from typing import TYPE_CHECKING, Any
+
+import pytest
+
+from gcs_tools.simulator.launcher import SitlProcess
+
+if TYPE_CHECKING:
+    from gcs_tools.client.vehicle import Vehicle
+
+_OPTION_KEYS = ("args", "speedup", "tlog", "ready_timeout_s")
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line(
+        "markers", "uvsitl(*run_args, speedup=10, tlog=None, ready_timeout_s=30): options of the `uvsitl run` "
+                   "started by the uvsitl_process and uvsitl_vehicle fixtures")
+
+
+def sitl_options(request: pytest.FixtureRequest) -> dict[str, Any]:
+    """SitlProcess keywords from the test's uvsitl marker and the fixture's parameter (the parameter wins)."""
+    options: dict[str, Any] = {}
+    marker = request.node.get_closest_marker("uvsitl")
+    if marker is not None:
+        options.update(marker.kwargs)
+        if marker.args:
+            options["args"] = [str(a) for a in marker.args] + list(options.get("args", []))
+    param = getattr(request, "param", None)
+    if param is not None:
+        if not isinstance(param, dict):
+            raise pytest.UsageError(f"uvsitl_process parameter must be a dict of {', '.join(_OPTION_KEYS)}")
+        options.update(param)
+    unknown = sorted(set(options) - set(_OPTION_KEYS))
+    if unknown:
+        raise pytest.UsageError(f"unknown uvsitl option(s) {', '.join(unknown)}; known: {', '.join(_OPTION_KEYS)}")
+    return options
+
+
+@pytest.fixture
+def uvsitl_process(request: pytest.FixtureRequest) -> Iterator[SitlProcess]:
+    """A real `uvsitl run` on a free loopback port, ready (its ready line seen); stopped afterwards."""
+    with SitlProcess(**sitl_options(request)) as process:
+        yield process
+
+
+@pytest.fixture
+def uvsitl_vehicle(uvsitl_process: SitlProcess) -> Iterator["Vehicle"]:
+    """A Vehicle connected to uvsitl_process (heartbeat seen, GCS heartbeats running); closed afterwards."""
+    from gcs_tools.client.vehicle import Vehicle
+
+    with Vehicle(uvsitl_process.mavlink_url) as vehicle:
+        yield vehicle

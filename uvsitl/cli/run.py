@@ -1,0 +1,208 @@
+"""Run the simulated vehicle: an ArduSub-compatible MAVLink vehicle over UDP (and Zenoh telemetry, Foxglove).
+
+Listens on udp:127.0.0.1:14551 + 10*instance and answers every ground station that sends to it, and
+streams to udp:127.0.0.1:14550 + 10*instance (QGroundControl and MAVProxy listen there). Prints one
+"uvsitl ready: ..." line once it is served; SIGINT or SIGTERM stop it cleanly (exit 0).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import math
+import signal
+import sys
+from pathlib import Path
+
+from firmware_sim.errors import UvsitlError
+from uvsitl.sitl import files
+from uvsitl.links import signing
+from gcs_tools.logs.foxglove_topics import AddressError, parse_address
+from uvsitl.config import Config
+from uvsitl.links.mavlink_udp import Address, parse_endpoint
+from uvsitl.links.zenoh_telemetry import ZenohTelemetry, add_zenoh_arguments
+
+LISTEN_PORT = 14551
+OUT_PORT = 14550
+PORT_STEP = 10
+MAX_INSTANCE = 5000
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of `uvsitl run` (values are checked in run(), so every mistake is one line)."""
+    p.add_argument("--instance", default="0", metavar="I",
+                   help="instance number: ports + 10*I, system id I+1 (default 0)")
+    p.add_argument("--sysid", metavar="N", help="MAVLink system id 1-255 (default: instance + 1)")
+    p.add_argument("--speedup", metavar="S", help="simulated seconds per wall second, or 'max' (default: sitl.speedup)")
+    p.add_argument("--mavlink-listen", metavar="udp:HOST:PORT",
+                   help="where ground stations send to (default udp:127.0.0.1:14551 + 10*I; port 0: any free port)")
+    p.add_argument("--mavlink-out", action="append", metavar="udp:HOST:PORT",
+                   help="stream target, repeatable, or 'none' (default udp:127.0.0.1:14550 + 10*I)")
+    p.add_argument("--params-file", metavar="FILE", help="keep parameters and the mission here across restarts")
+    p.add_argument("--tlog", metavar="FILE", help="write every MAVLink frame, both directions, to this .tlog")
+    p.add_argument("--foxglove", metavar="[HOST:]PORT",
+                   help="serve the dive to Foxglove (WebSocket; host default 127.0.0.1, port 0: any free port; "
+                        "docs/foxglove.md)")
+    p.add_argument("--mcap", metavar="FILE", help="record the Foxglove topics and every MAVLink frame to this MCAP file")
+    p.add_argument("--duration", metavar="S", help="stop after S simulated seconds (exit 0)")
+    p.add_argument("--summary-json", metavar="FILE",
+                   help="at exit, write how the run went as JSON: real-time factor, tick lateness with its "
+                        "histogram, frames in and out (docs/sitl.md)")
+    p.add_argument("--signing-key-file", metavar="FILE",
+                   help="MAVLink 2 signing key: 32 raw bytes, 64 hex digits or a passphrase (MAVProxy's); "
+                        "default $UVSITL_SIGNING_KEY, else unsigned (docs/security.md)")
+    add_zenoh_arguments(p)
+
+
+def _int_in(text: str, name: str, low: int, high: int) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise UvsitlError(f"{name} {text!r}: expected an integer") from None
+    if not low <= value <= high:
+        raise UvsitlError(f"{name} {value}: must be in {low}..{high}")
+    return value
+
+
+def parse_speedup(text: str) -> float | None:
+    """'max' -> None (as fast as possible), else a finite positive float."""
+    if text.strip().lower() == "max":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise UvsitlError(f"--speedup {text!r}: expected a positive number or 'max'") from None
+    if not (math.isfinite(value) and value > 0):
+        raise UvsitlError(f"--speedup {text!r}: must be a finite number > 0, or 'max'")
+    return value
+
+
+def parse_duration(text: str | None) -> float | None:
+    """Simulated seconds to run (None: until stopped)."""
+    if text is None:
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise UvsitlError(f"--duration {text!r}: expected seconds") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise UvsitlError(f"--duration {text!r}: must be a finite number of seconds >= 0")
+    return value
+
+
+def _offset_port(port: int, instance: int) -> int:
+    value = port + PORT_STEP * instance
+    if value > 65535:
+        raise UvsitlError(f"--instance {instance}: port {port} + {PORT_STEP}*{instance} is beyond 65535")
+    return value
+
+
+def resolve_endpoints(listen: str | None, outs: list[str] | None, instance: int) -> tuple[Address, tuple[Address, ...]]:
+    """The listen address and the stream targets after defaults (instance offsets apply to defaults only)."""
+    listen_addr = parse_endpoint(listen) if listen else ("127.0.0.1", _offset_port(LISTEN_PORT, instance))
+    if not outs:
+        return listen_addr, (("127.0.0.1", _offset_port(OUT_PORT, instance)),)
+    if "none" in outs:
+        if len(outs) > 1:
+            raise UvsitlError("--mavlink-out none cannot be combined with other --mavlink-out targets")
+        return listen_addr, ()
+    return listen_addr, tuple(dict.fromkeys(parse_endpoint(o) for o in outs))
+
+
+class _StderrHandler(logging.StreamHandler):
+    """Log lines to whatever sys.stderr is at the time (run() may be called in-process, e.g. by tests)."""
+
+    @property
+    def stream(self):
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, _value) -> None:
+        pass
+
+
+def _configure_logging() -> None:
+    """uvsitl's log lines on stderr as `uvsitl: LEVEL: text`, installed once per process."""
+    root = logging.getLogger("uvsitl")
+    if not any(isinstance(h, _StderrHandler) for h in root.handlers):
+        handler = _StderrHandler()
+        handler.setFormatter(logging.Formatter("uvsitl: %(levelname)s: %(message)s"))
+        root.addHandler(handler)
+        root.setLevel(logging.INFO)
+
+
+def run(args: argparse.Namespace, config: Config) -> int:
+    """Build the vehicle, print the ready line, run until stopped; 0 on a clean stop, 1 on a loop fault."""
+    from uvsitl.sitl.vehicle import Sitl, SitlOptions, summary_line
+
+    if args.no_zenoh and args.zenoh_mavlink:
+        raise UvsitlError("--zenoh-mavlink needs the Zenoh session that --no-zenoh turns off")
+    instance = _int_in(args.instance, "--instance", 0, MAX_INSTANCE)
+    sysid = _int_in(args.sysid, "--sysid", 1, 255) if args.sysid is not None else min(instance + 1, 255)
+    speedup = parse_speedup(args.speedup) if args.speedup is not None else config["sitl"]["speedup"]
+    listen, outs = resolve_endpoints(args.mavlink_listen, args.mavlink_out, instance)
+    key, key_warning = signing.load_key(args.signing_key_file)
+    options = SitlOptions(sysid=sysid, speedup=speedup, listen=listen, outs=outs,
+                          params_file=Path(args.params_file) if args.params_file else None,
+                          tlog=Path(args.tlog) if args.tlog else None, duration_s=parse_duration(args.duration),
+                          signing_key=key, foxglove=_foxglove_address(args.foxglove),
+                          mcap=Path(args.mcap) if args.mcap else None)
+    _configure_logging()
+    if key_warning:
+        logging.getLogger("uvsitl.sitl").warning("%s", key_warning)
+    for option, path in (("--params-file", options.params_file), ("--summary-json", args.summary_json)):
+        if path is not None:
+            files.check_writable(path, option)
+    if args.summary_json is not None:  # an earlier run's summary must not pass for this one's if it fails
+        try:
+            Path(args.summary_json).unlink(missing_ok=True)
+        except OSError as exc:
+            raise UvsitlError(f"--summary-json {args.summary_json}: cannot remove the old file "
+                              f"({exc.strerror})") from None
+    early: list[int] = []  # a signal during start-up (opening Zenoh may take seconds) stops the run at once
+    previous = {sig: signal.signal(sig, lambda signum, frame: early.append(signum))
+                for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        sitl = Sitl(config, options, _zenoh_factory(config, args, instance))
+    except BaseException:
+        _restore(previous)
+        raise
+    for sig in previous:  # a second signal during the flush only repeats the request
+        signal.signal(sig, sitl.request_stop)
+    if early:
+        sitl.request_stop()
+    print(sitl.ready_line(), flush=True)
+    code = sitl.run()
+    for sig in previous:  # state is saved: later signals are ignored, even while the interpreter finalizes
+        signal.signal(sig, signal.SIG_IGN)  # (it resets Python-level handlers to the default, fatal, action)
+    figures = sitl.figures()
+    logging.getLogger("uvsitl.sitl").info("%s", summary_line(figures))
+    if args.summary_json is not None:
+        try:
+            files.write_atomically(args.summary_json, json.dumps({**figures, "exit_code": code}) + "\n")
+        except OSError as exc:
+            logging.getLogger("uvsitl.sitl").error("--summary-json %s: not written: %s", args.summary_json,
+                                                   exc.strerror or exc)
+            return 1
+    return code
+
+
+def _foxglove_address(text: str | None) -> tuple[str, int] | None:
+    """--foxglove [HOST:]PORT as (host, port), loopback when no host is given."""
+    if text is None:
+        return None
+    try:
+        return parse_address(text)
+    except AddressError as exc:
+        raise UvsitlError(str(exc)) from None
+
+
+def _restore(handlers: dict) -> None:
+    for sig, handler in handlers.items():
+        signal.signal(sig, handler)
+
+
+def _zenoh_factory(config: Config, args: argparse.Namespace, instance: int):
+    """Opens the Zenoh telemetry plane once the system id is known (None with --no-zenoh)."""
+    return lambda sysid: ZenohTelemetry.from_config(config, args, instance, sysid)

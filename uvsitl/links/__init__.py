@@ -1,0 +1,1 @@
+"""The vehicle's links: MAVLink over UDP with signing, Zenoh telemetry and MAVLink, Foxglove."""

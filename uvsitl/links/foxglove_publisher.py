@@ -1,0 +1,84 @@
+"""The SITL's Foxglove view and MCAP log: the autopilot's snapshots, events and plans on the topics of
+gcs_tools.logs.foxglove_topics, and (MCAP only) every MAVLink frame, sent or received.
+
+The fixed-rate loop only hands samples to a publisher thread (uvsitl.links.handoff), which encodes them and
+logs them to the server and the file (gcs_tools.logs.foxglove_sinks); a slow client or disk never slows the
+loop. /vehicle/state goes out at foxglove.rate_hz of simulated time; log times are the wall clock when
+the loop handed the sample over, as the tlog stamps frames. docs/foxglove.md has the topics.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from pathlib import Path
+
+from gcs_tools.logs import foxglove_topics as topics
+from gcs_tools.logs.foxglove_sinks import FoxgloveSinks, SinkError
+from uvsitl.config import ConfigError
+from uvsitl.links.handoff import Handoff
+from uvsitl.links.zenoh_telemetry import SimRate, to_json
+
+log = logging.getLogger("uvsitl.foxglove")
+
+# snapshot keys /vehicle/state carries unchanged
+_STATE_KEYS = ("time_s", "depth_m", "z_d_m", "velocity_mps", "v_d_mps", "a_d_mps2", "thrust_n", "s_mps",
+               "energy_j", "battery_remaining_pct", "battery_voltage_v", "mode", "armed")
+
+
+def state_message(snapshot: dict, bound_fields: dict[str, float | None]) -> dict:
+    """/vehicle/state from an autopilot snapshot and the bound fields (gcs_tools.logs.foxglove_topics.bounds)."""
+    return {**{k: snapshot[k] for k in _STATE_KEYS}, **bound_fields}
+
+
+class FoxglovePublisher:
+    """The topics on a Foxglove server at `server` (host, port) and/or in the MCAP file `mcap`."""
+
+    def __init__(self, server: tuple[str, int] | None, mcap: Path | None, rate_hz: float) -> None:
+        """Bind the server and create the file: ConfigError (one line) if either fails."""
+        try:
+            self._sinks = FoxgloveSinks(server, mcap, name="uvsitl")
+        except SinkError as exc:
+            raise ConfigError(str(exc)) from None
+        self._server = server
+        self._rate = SimRate(rate_hz)
+        self._bounds = topics.bounds({})
+        self._handoff = Handoff("foxglove publisher", self._deliver, log)
+
+    def endpoint(self) -> str | None:
+        """The server's ws:// URL as bound (None without a server), for the ready line."""
+        if self._server is None:
+            return None
+        host = self._server[0]
+        return f"ws://{f'[{host}]' if ':' in host else host}:{self._sinks.port}"
+
+    def set_params(self, params: dict[str, float]) -> None:
+        """Take the thrust bounds and the boundary layer the state carries from the parameter values."""
+        self._bounds = topics.bounds(params)
+
+    def publish_telemetry(self, snapshot: dict) -> None:
+        """Queue /vehicle/state when due at rate_hz of snapshot["time_s"]."""
+        if self._rate.due(snapshot["time_s"]):
+            self._handoff.put(topics.STATE, (time.time_ns(), state_message(snapshot, self._bounds)))
+
+    def publish_events(self, events: list[dict]) -> None:
+        """Queue each event: "plan" events on /vehicle/plan, the others on /vehicle/events."""
+        now_ns = time.time_ns()
+        for event in events:
+            self._handoff.put(topics.PLAN if event.get("type") == "plan" else topics.EVENTS, (now_ns, event))
+
+    def record_frame(self, frame: bytes) -> None:
+        """Queue one raw MAVLink frame for the MCAP's /mavlink channel, stamped now."""
+        self._handoff.put(topics.MAVLINK, (time.time_ns(), frame))
+
+    def _deliver(self, topic: str, item: tuple[int, object]) -> None:
+        log_time_ns, payload = item
+        if topic == topics.MAVLINK:
+            self._sinks.log_frame(payload, log_time_ns)
+        else:
+            self._sinks.log(topic, to_json(payload), log_time_ns)
+
+    def close(self) -> None:
+        """Log everything queued, then stop the server and finish the MCAP file; safe to call twice."""
+        self._handoff.close()
+        self._sinks.close()

@@ -1,0 +1,1 @@
+"""Offline tools: closed-loop simulation, Monte Carlo campaigns (local and Dask), design sweeps, plots."""

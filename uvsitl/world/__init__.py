@@ -1,0 +1,1 @@
+"""The simulated world: the depth plant, thrusters and battery, waves, the sensors, the sonar, injected faults, ground truth."""

@@ -1,0 +1,161 @@
+"""The vertical thrusters and their battery as the plant's truth (issue 13): ArduSub's mixing, the T200's dead
+band, spin-up and voltage-dependent thrust, and a Li-ion pack that sags under the current.
+
+The firmware commands a total force with its nominal model; the plant shares it equally over the vertical
+thrusters and turns each share into a PWM width the way the firmware's motor output does
+(firmware_sim.control.thrusters.motor_pwm_us, the mapping SERVO_OUTPUT_RAW reports: ArduSub's AP_Motors6DOF, 1500 us
+neutral, +-400 us linear in the throttle, stepped over the ESC's dead band by autopilot.motor_dead_band_us), the
+throttle being the share over the firmware's own thrust bound in its direction. Each T200 then gives:
+
+* nothing within the ESC's dead band, +-25 us centred on 1500 us (the Blue Robotics Basic ESC's technical
+  details, https://bluerobotics.com/store/thrusters/speed-controllers/besc30-r3/; a config key);
+* beyond it, thrust growing linearly with the width up to the most the T200 gives at the battery's present
+  voltage at 1100 / 1900 us: the last points of the measured forward and reverse tables (firmware_sim.control.energy,
+  Blue Robotics' T200 Public Performance Data, September 2019) at 12 V and 16 V, interpolated linearly in the
+  voltage (extrapolated outside 12-16 V: a full 4S pack is 16.8 V). Interpolated, not scaled: the usual
+  scaling, thrust ~ (V/16)^2 at a fixed throttle, gives 2.95 kgf at 12 V where the table measured 3.71;
+* a first-order spin-up towards that thrust with time constant spin_up_s (no published identification of the
+  T200 was found; 0.1 s is an assumed figure of the order of a small BLDC propeller's, a config key);
+* the electrical power of the thrust it gives from the measured power tables, interpolated in voltage the same
+  way, plus the hotel load, drawn from the battery.
+
+The battery: open-circuit voltage from the state of charge (a typical NMC Li-ion cell curve, 3.0 V empty to
+4.2 V full, per cell; e.g. G. L. Plett, Battery Management Systems, Vol. I, Artech House 2015, ch. 2) times
+the cells in series, less I R through the internal resistance (Blue Robotics' 4S 18 Ah pack publishes none;
+0.04 ohm is typical for 4S6P of 18650 cells of ~35 mOhm each plus wiring). The load is a constant power P,
+so I solves P = (Voc - I R) I. The thrust the next step gives is read at the voltage the last step left.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import astuple, dataclass
+
+import numpy as np
+
+from firmware_sim.control.energy import GRAVITY, T200_CURVES, T200_REVERSE_CURVES, PowerModel, electrical_power_w
+from firmware_sim.jit import kernel
+from firmware_sim.control.thrusters import PWM_NEUTRAL_US, PWM_SPAN_US, motor_pwm_us
+
+_motor_pwm_us = kernel(motor_pwm_us)  # the firmware's motor output, compiled for the plant's mixer
+TABLE_LOW_V, TABLE_HIGH_V = 12.0, 16.0       # the voltages of the measured T200 tables
+# the most one T200 gives (kgf) at 12 V and 16 V, forward (down here) and reverse (up): the tables' last points
+MOST_FORWARD_KGF = (T200_CURVES["t200_12v"][0][-1], T200_CURVES["t200_16v"][0][-1])
+MOST_REVERSE_KGF = (T200_REVERSE_CURVES["t200_12v"][0][-1], T200_REVERSE_CURVES["t200_16v"][0][-1])
+# one T200's power (W) for its thrust (N) at 12 V and 16 V: firmware_sim.control.energy's straight pieces, (3, PIECES) each
+_LOW, _HIGH = (PowerModel(curve=name, thrusters=1, hotel_w=0.0).table for name in ("t200_12v", "t200_16v"))
+LOW_FORWARD, LOW_REVERSE, HIGH_FORWARD, HIGH_REVERSE = _LOW[3], _LOW[4], _HIGH[3], _HIGH[4]
+# open-circuit voltage of one Li-ion cell (V) against its state of charge (0..1): a typical NMC curve
+OCV_CHARGE = np.array([0.0, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0])
+OCV_CELL_V = np.array([3.00, 3.30, 3.45, 3.55, 3.61, 3.66, 3.72, 3.80, 3.88, 3.97, 4.07, 4.20])
+
+PROPULSION_FIELDS = ("thrusters", "share_max_n", "share_min_n", "dead_band_us", "spin_up_s", "cells",
+                     "capacity_ah", "resistance_ohm", "hotel_w", "charge", "motor_dead_band_us")
+(THRUSTERS, SHARE_MAX, SHARE_MIN, DEAD_BAND, SPIN_UP, CELLS, CAPACITY, RESISTANCE, HOTEL,
+ START_CHARGE, MOTOR_DEAD_BAND) = range(len(PROPULSION_FIELDS))
+PLANT_STATE_FIELDS = ("thrust_each_n", "charge", "voltage_v", "current_a")  # what the kernels carry step to step
+THRUST_EACH, CHARGE, VOLTAGE, CURRENT_A = range(len(PLANT_STATE_FIELDS))
+
+
+@dataclass(frozen=True)
+class Propulsion:
+    """The thrusters and battery of a plant; thrusters 0 is the ideal plant (the commanded thrust, exactly).
+
+    share_max_n / share_min_n (N): the firmware's thrust bound per thruster, the share that is full throttle;
+    dead_band_us (us) around 1500 us; spin_up_s (s), 0: none; cells in series; capacity_ah (Ah);
+    resistance_ohm (ohm); hotel_w (W) drawn besides the thrusters; charge: the state of charge at the start (0..1);
+    motor_dead_band_us (us): the dead band the firmware's motor output steps over (firmware_sim.control.thrusters).
+    """
+
+    thrusters: int = 0
+    share_max_n: float = math.inf
+    share_min_n: float = -math.inf
+    dead_band_us: float = 25.0
+    spin_up_s: float = 0.1
+    cells: int = 4
+    capacity_ah: float = 18.0
+    resistance_ohm: float = 0.04
+    hotel_w: float = 15.0
+    charge: float = 1.0
+    motor_dead_band_us: float = 0.0
+
+    def values(self) -> tuple[float, ...]:
+        """The fields in PROPULSION_FIELDS order, as floats (a slice of the plant row)."""
+        return tuple(float(x) for x in astuple(self))
+
+
+@kernel
+def t200_thrust_n(pwm_us: float, voltage_v: float, dead_band_us: float) -> float:
+    """Steady thrust of one T200 (N, + forward) at the width pwm_us (us) and supply voltage_v (V): 0 within the
+    dead band, then linear in the width up to the 1100 / 1900 us thrust at that voltage (tables interpolated)."""
+    off = pwm_us - PWM_NEUTRAL_US
+    beyond = abs(off) - dead_band_us
+    if beyond <= 0.0:
+        return 0.0
+    throttle = min(beyond / (PWM_SPAN_US - dead_band_us), 1.0)
+    w = (voltage_v - TABLE_LOW_V) / (TABLE_HIGH_V - TABLE_LOW_V)
+    low, high = MOST_FORWARD_KGF if off > 0.0 else MOST_REVERSE_KGF
+    most_n = max(low + w * (high - low), 0.0) * GRAVITY
+    return throttle * most_n if off > 0.0 else -throttle * most_n
+
+
+@kernel
+def t200_power_w(thrust_n: float, voltage_v: float) -> float:
+    """Electrical power (W) of one T200 giving thrust_n (N) at voltage_v (V): the 12 V and 16 V tables,
+    interpolated linearly in the voltage."""
+    low = electrical_power_w(thrust_n, (0.0, 0.0, 1.0, LOW_FORWARD, LOW_REVERSE))
+    high = electrical_power_w(thrust_n, (0.0, 0.0, 1.0, HIGH_FORWARD, HIGH_REVERSE))
+    return low + (voltage_v - TABLE_LOW_V) / (TABLE_HIGH_V - TABLE_LOW_V) * (high - low)
+
+
+@kernel
+def open_circuit_v(charge: float, cells: float) -> float:
+    """Open-circuit voltage (V) of cells Li-ion cells in series at the state of charge charge (0..1): linear
+    between the table's points and its end values beyond them, as np.interp, which allocates for a scalar."""
+    c = min(max(charge, OCV_CHARGE[0]), OCV_CHARGE[-1])
+    j = 0
+    while j + 2 < OCV_CHARGE.size and OCV_CHARGE[j + 1] <= c:
+        j += 1
+    slope = (OCV_CELL_V[j + 1] - OCV_CELL_V[j]) / (OCV_CHARGE[j + 1] - OCV_CHARGE[j])
+    return cells * (OCV_CELL_V[j] + slope * (c - OCV_CHARGE[j]))
+
+
+@kernel
+def battery_current_a(power_w: float, open_v: float, resistance_ohm: float) -> float:
+    """Current (A) a constant-power load power_w (W) draws from open_v (V) behind resistance_ohm (ohm): the
+    smaller root of R I^2 - Voc I + P = 0; past the most the pack can give (Voc^2 / 4R), the current of that."""
+    if resistance_ohm <= 0.0:
+        return power_w / open_v
+    disc = open_v * open_v - 4.0 * resistance_ohm * power_w
+    return (open_v - math.sqrt(max(disc, 0.0))) / (2.0 * resistance_ohm)
+
+
+@kernel
+def pwm_of_share(share_n: float, q: np.ndarray) -> float:
+    """The firmware's motor output for one thruster's share share_n (N) of the commanded force: the share over
+    the firmware's bound in its direction (q a PROPULSION_FIELDS row) as a throttle, through motor_pwm_us."""
+    throttle = share_n / q[SHARE_MAX] if share_n >= 0.0 else share_n / -q[SHARE_MIN]
+    return _motor_pwm_us(throttle, q[MOTOR_DEAD_BAND])
+
+
+@kernel
+def propulsion_step(command_n: float, dt: float, x: np.ndarray, q: np.ndarray) -> float:
+    """The total thrust (N) the thrusters (q, PROPULSION_FIELDS) give over a step of dt (s) under the
+    commanded total force command_n (N); the state x (PLANT_STATE_FIELDS) is advanced over the step: the
+    spin-up towards the thrust at the present voltage, then the battery under the power that thrust draws."""
+    n = q[THRUSTERS]
+    target = t200_thrust_n(pwm_of_share(command_n / n, q), x[VOLTAGE], q[DEAD_BAND])
+    keep = math.exp(-dt / q[SPIN_UP]) if q[SPIN_UP] > 0.0 else 0.0
+    x[THRUST_EACH] = target + (x[THRUST_EACH] - target) * keep
+    power = n * t200_power_w(x[THRUST_EACH], x[VOLTAGE]) + q[HOTEL]
+    open_v = open_circuit_v(x[CHARGE], q[CELLS])
+    current = battery_current_a(power, open_v, q[RESISTANCE])
+    x[CURRENT_A], x[VOLTAGE] = current, open_v - current * q[RESISTANCE]
+    x[CHARGE] = max(x[CHARGE] - current * dt / (3600.0 * q[CAPACITY]), 0.0)
+    return n * x[THRUST_EACH]
+
+
+def start_state(propulsion: Propulsion) -> np.ndarray:
+    """The plant state (PLANT_STATE_FIELDS) at rest: thrusters stopped, the battery at its starting charge."""
+    open_v = open_circuit_v.py_func(propulsion.charge, propulsion.cells)
+    return np.array([0.0, propulsion.charge, open_v, 0.0])
