@@ -13,7 +13,9 @@ import time
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from bench.common import Figure, Result, print_figures, seconds_per_call
-from firmware_sim.autopilot import Autopilot, FirmwareConfig, SensorReading
+from firmware_sim.autopilot import Autopilot
+from firmware_sim.vehicle.config import FirmwareConfig
+from firmware_sim.vehicle.readings import SensorReading
 from firmware_sim.control.smc import smc_step
 
 AUTOPILOT_HZ = 400

@@ -12,7 +12,9 @@ import random
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from firmware_sim.autopilot import Autopilot, FirmwareConfig, SensorReading
+from firmware_sim.autopilot import Autopilot
+from firmware_sim.vehicle.config import FirmwareConfig
+from firmware_sim.vehicle.readings import SensorReading
 from uvsitl.world.plant import PlantParams, integrate
 
 GCS_SYSID = 255

@@ -6,7 +6,9 @@ import math
 
 import pytest
 
-from firmware_sim.autopilot import Autopilot, FirmwareConfig, SensorReading
+from firmware_sim.autopilot import Autopilot
+from firmware_sim.vehicle.config import FirmwareConfig
+from firmware_sim.vehicle.readings import SensorReading
 from uvsitl.world.faults import FaultInjector, FaultSettings, external_force_n, faulty_reading, settings_from_params
 from uvsitl.world.sensors import DepthSensor, DepthSensorModel
 

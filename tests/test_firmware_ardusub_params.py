@@ -4,7 +4,7 @@ BARO_SPEC_GRAV with ArduSub's defaults and types, doing what they say; ACRO acce
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from firmware_sim.autopilot import FirmwareConfig
+from firmware_sim.vehicle.config import FirmwareConfig
 from firmware_sim.control.energy import PowerModel
 from firmware_rig import Rig
 from sitl_process import Gcs, running

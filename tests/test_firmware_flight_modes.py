@@ -1,6 +1,7 @@
 """One class per flight mode, as ArduSub keeps one mode_*.cpp per mode; which of them control the depth."""
 
-from firmware_sim.flight.flight_modes import DEPTH_CONTROLLED, FLIGHT_MODES, SUPPORTED
+from firmware_sim.vehicle.modes import DEPTH_CONTROLLED
+from firmware_sim.flight.registry import MODE_CLASSES, SUPPORTED, flight_modes
 from firmware_sim.vehicle.modes import Mode
 
 
@@ -8,7 +9,10 @@ def test_each_flown_mode_is_its_own_class_naming_the_ardusub_source_it_follows()
     assert SUPPORTED == {Mode.MANUAL, Mode.STABILIZE, Mode.ACRO, Mode.ALT_HOLD, Mode.GUIDED, Mode.AUTO, Mode.SURFACE,
                          Mode.SURFTRAK}
     assert DEPTH_CONTROLLED == {Mode.ALT_HOLD, Mode.GUIDED, Mode.AUTO, Mode.SURFACE, Mode.SURFTRAK}
-    assert len({type(f) for f in FLIGHT_MODES.values()}) == len(FLIGHT_MODES)
-    for mode, flight_mode in FLIGHT_MODES.items():
+    modes = flight_modes()
+    assert len({type(f) for f in modes.values()}) == len(modes) == len(MODE_CLASSES)
+    assert all(f.mode == mode and f.controls_depth == (mode in DEPTH_CONTROLLED) for mode, f in modes.items())
+    assert not set(map(id, modes.values())) & set(map(id, flight_modes().values()))  # each vehicle its own objects
+    for mode, flight_mode in modes.items():
         source = f"mode_{mode.name.lower().replace('_', '')}.cpp"
         assert type(flight_mode).__doc__.startswith(source), (mode, type(flight_mode).__doc__)

@@ -10,7 +10,8 @@ from hypothesis import strategies as st
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 from pymavlink.mavftp import MAVFTP
 
-from firmware_sim.autopilot import Autopilot, FirmwareConfig
+from firmware_sim.autopilot import Autopilot
+from firmware_sim.vehicle.config import FirmwareConfig
 from firmware_sim.gcs.ftp import (BURST_FRAMES, DATA_LEN, MAX_SESSIONS, PAYLOAD_LEN, SESSION_TIMEOUT_S, Err, Frame,
                               FtpServer, Op, PackedParam, pack_params, table_params)
 from firmware_sim.vehicle.params import ParamTable, param_specs
@@ -199,7 +200,7 @@ def test_a_file_ending_on_a_frame_boundary_ends_the_burst_with_eof():
 
 def test_tasks_txt_lists_the_streams_and_their_rates():
     ap = Autopilot(FirmwareConfig())
-    text = fetch(Client(ap.ftp), "@SYS/tasks.txt").decode()
+    text = fetch(Client(ap.gcs.ftp), "@SYS/tasks.txt").decode()
     assert text.startswith("TasksV1") and "failsafe_checks" in text and "10 Hz" in text and "one_hz_loop" in text
     assert "stream HEARTBEAT" in text and "stream GLOBAL_POSITION_INT" in text and "3 Hz" in text
 

@@ -5,7 +5,7 @@ import math
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from firmware_sim.autopilot import FirmwareConfig
+from firmware_sim.vehicle.config import FirmwareConfig
 from firmware_sim.model import PlannerConfig
 from firmware_sim.control.planner import plan
 from firmware_rig import Rig

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from firmware_sim.autopilot import FirmwareConfig
+from firmware_sim.vehicle.config import FirmwareConfig
 from firmware_sim.model import ThrustConfig
 from firmware_sim.vehicle.params import CROSS_CHECKS, ParamTable, param_specs
 from sitl_process import Gcs, running

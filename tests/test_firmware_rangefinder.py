@@ -7,9 +7,11 @@ import math
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as M
 
-from firmware_sim.autopilot import Autopilot, FirmwareConfig
+from firmware_sim.autopilot import Autopilot
+from firmware_sim.vehicle.config import FirmwareConfig
 from firmware_sim.estimation.rangefinder import RangefinderConfig, filter_fresh, filter_range
-from firmware_sim.gcs.telemetry import VehicleState, distance_sensor, rangefinder, sensor_status
+from firmware_sim.vehicle.state import VehicleState
+from firmware_sim.gcs.telemetry import distance_sensor, rangefinder, sensor_status
 
 
 def _state(range_m: float | None) -> VehicleState:

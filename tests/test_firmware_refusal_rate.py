@@ -1,6 +1,6 @@
 """A flood of bad requests is refused in full but shown at REFUSALS_SHOWN_PER_S texts a second, then counted."""
 
-from firmware_sim.autopilot import REFUSALS_SHOWN_PER_S
+from firmware_sim.vehicle.outbox import REFUSALS_SHOWN_PER_S
 from tests.firmware_rig import Rig
 
 

@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from firmware_sim.autopilot import SensorReading
+from firmware_sim.vehicle.readings import SensorReading
 from firmware_rig import Rig
 
 OURS = [mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, mavlink2.MAV_CMD_DO_SET_MODE, mavlink2.MAV_CMD_MISSION_START,

@@ -2,7 +2,8 @@
 
 import pytest
 
-from firmware_sim.autopilot import Autopilot, FirmwareConfig
+from firmware_sim.autopilot import Autopilot
+from firmware_sim.vehicle.config import FirmwareConfig
 from firmware_sim.vehicle.scheduler import FAST_LOOP, FAST_LOOP_HZ, SLOW_TASKS, Scheduler, Task
 
 

@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from firmware_sim.autopilot import FirmwareConfig
+from firmware_sim.vehicle.config import FirmwareConfig
 from firmware_sim.control.design import optimal_cruise_thrust
 from firmware_sim.control.energy import plan_energy_j
 from firmware_sim.errors import PlanError

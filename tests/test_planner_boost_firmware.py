@@ -3,7 +3,7 @@
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from firmware_sim.autopilot import FirmwareConfig
+from firmware_sim.vehicle.config import FirmwareConfig
 from firmware_sim.control.design import optimal_cruise_thrust
 from firmware_sim.vehicle.params import PLANNERS
 from firmware_rig import Rig

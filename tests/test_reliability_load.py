@@ -12,7 +12,7 @@ test process falling behind, so that station may miss at most as many answers as
 import pytest
 
 from firmware_sim.control.planner import plan
-from firmware_sim.gcs.streams import StreamRates
+from firmware_sim.vehicle.stream_groups import StreamRates
 from tests.load_rig import REQUESTS, STREAMS, fly_dive
 
 DEPTH_M = 8.0

@@ -1,4 +1,5 @@
-"""Following a planned dive: the active Trajectory, the reference on it each tick, replanning and arrival.
+"""Following a planned dive: the active Trajectory, the reference on it each tick, replanning and arrival, and
+the reference a pilot's climb rate moves instead (firmware_sim.flight.pilot), as AC_PosControl's target does.
 
 A new goal is planned from the current reference (z_d, v_d) while a plan is active, so replanning
 mid-dive is seamless for the SMC; with no plan it starts from the estimated depth and velocity.
@@ -17,16 +18,17 @@ from firmware_sim.control.trajectory import Trajectory, reference
 
 
 class Guidance:
-    """The active plan (None: no depth goal) and whether it has arrived."""
+    """The active plan (None: no depth goal), whether it has arrived, and the pilot's reference."""
 
     def __init__(self) -> None:
         self.plan: Trajectory | None = None
         self.target_depth_m = math.nan
         self.arrived = True
+        self.pilot: list[float] | None = None  # [t s, z_d m, v_d m/s] of a pilot's climb rate, None: not flown
 
     def clear(self) -> None:
         """No depth goal any more (disarmed, a manual mode, the pilot flying ALT_HOLD)."""
-        self.plan, self.target_depth_m, self.arrived = None, math.nan, True
+        self.plan, self.target_depth_m, self.arrived, self.pilot = None, math.nan, True, None
 
     def replan(self, depth_m: float, t: float, z_est: float, v_est: float, vehicle: VehicleModel,
                thrust: ThrustConfig, planner: PlannerConfig, keep_arrival: bool = False) -> Trajectory:
@@ -34,7 +36,7 @@ class Guidance:
         keep_arrival: a goal moved, not a new one (SURFTRAK's seafloor), so an arrival already made stands."""
         z0, v0 = (z_est, v_est) if self.plan is None else self.tick_reference(t)[:2]
         traj = plan(z0, v0, depth_m, vehicle, thrust, planner, t)
-        self.plan, self.target_depth_m = traj, float(depth_m)
+        self.plan, self.target_depth_m, self.pilot = traj, float(depth_m), None
         self.arrived = keep_arrival and self.arrived
         return traj
 

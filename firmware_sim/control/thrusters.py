@@ -13,6 +13,7 @@ from firmware_sim.control.energy import GRAVITY, PowerModel, max_thrust_kgf
 
 
 PWM_NEUTRAL_US, PWM_SPAN_US = 1500.0, 400.0  # ArduSub's motor output: 1100..1900 us
+FIRST_VERTICAL_SERVO = 5   # BlueROV2: motors 5 and 6 (and 7, 8 on the heavy frame) push vertically
 
 
 def motor_pwm_us(throttle: float, dead_band_us: float) -> float:

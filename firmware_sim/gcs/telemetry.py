@@ -9,21 +9,19 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from firmware_sim.flight.flight_modes import DEPTH_CONTROLLED
-from firmware_sim.vehicle.modes import Mode, base_mode
+from firmware_sim.vehicle.modes import DEPTH_CONTROLLED, base_mode
+from firmware_sim.vehicle.state import VehicleState
 from firmware_sim.estimation.rangefinder import ROTATION_PITCH_270
-from firmware_sim.control.thrusters import motor_pwm_us
+from firmware_sim.control.thrusters import FIRST_VERTICAL_SERVO, motor_pwm_us
 
 UINT16_MAX = 65535
 SIGNAL_UNKNOWN = 0   # DISTANCE_SENSOR signal_quality of a backend without one, as the MAVLink backend's here
 RF_TARGET_NONE_M = -0.01   # RFTarget without a SURFTRAK target: ArduSub's INVALID_TARGET, -1 cm
 INT16_MAX = 32767
 PWM_NEUTRAL = 1500
-FIRST_VERTICAL_SERVO = 5   # BlueROV2: motors 5 and 6 (and 7, 8 on the heavy frame) push vertically
 # SYS_STATUS bits as ArduPilot sets them (GCS::update_sensor_status_flags, GCS_Sub::update_vehicle_sensor_status_flags):
 # always present, enabled and healthy (the IMU, AHRS, motor outputs and attitude loops this vehicle simulates)...
 _ALWAYS_OK = (mavlink2.MAV_SYS_STATUS_AHRS | mavlink2.MAV_SYS_STATUS_SENSOR_3D_GYRO
@@ -41,63 +39,6 @@ TARGET_TYPE_MASK = (mavlink2.POSITION_TARGET_TYPEMASK_X_IGNORE | mavlink2.POSITI
                     | mavlink2.POSITION_TARGET_TYPEMASK_VX_IGNORE | mavlink2.POSITION_TARGET_TYPEMASK_VY_IGNORE
                     | mavlink2.POSITION_TARGET_TYPEMASK_AX_IGNORE | mavlink2.POSITION_TARGET_TYPEMASK_AY_IGNORE
                     | mavlink2.POSITION_TARGET_TYPEMASK_YAW_IGNORE | mavlink2.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE)
-
-
-@dataclass(slots=True)
-class VehicleState:
-    """Latest state the streams report, updated in place every autopilot tick (SI units)."""
-
-    time_s: float = 0.0
-    depth_m: float = 0.0
-    velocity_mps: float = 0.0
-    accel_mps2: float = 0.0
-    pressure_pa: float = 101325.0
-    temperature_c: float = 15.0
-    depth_healthy: bool = True
-    leak: bool = False
-    thrust_n: float = 0.0
-    thrust_min_n: float = -100.0
-    thrust_max_n: float = 100.0
-    thrusters: int = 2
-    motor_dead_band_us: float = 0.0
-    s_mps: float = 0.0
-    z_d_m: float = math.nan
-    v_d_mps: float = 0.0
-    a_d_mps2: float = 0.0
-    target_depth_m: float = math.nan
-    mode: Mode = Mode.MANUAL
-    armed: bool = False
-    critical: bool = False
-    battery_failsafe: bool = False
-    prearm_ok: bool = True    # the pre-arm checks pass (ArduPilot's AP_Notify::flags.pre_arm_check)
-    prearm_enabled: bool = True
-    energy_j: float = 0.0
-    consumed_mah: float = 0.0
-    current_a: float = 0.0
-    voltage_v: float = 0.0
-    remaining_pct: float = 100.0
-    pilot_z: int = 500
-    lat_e7: int = 0       # the vehicle's horizontal position (degE7): fixed, the depth axis is all it flies
-    lon_e7: int = 0
-    mission_seq: int = 0
-    mission_total: int = 0
-    mission_state: int = mavlink2.MISSION_STATE_NO_MISSION
-    rangefinder: bool = False  # a downward rangefinder is configured (RNGFND1_TYPE not 0)
-    range_m: float | None = None   # its latest reading (m; math.inf: no echo), None: none yet
-    range_min_m: float = 0.5   # RNGFND1_MIN_CM, RNGFND1_MAX_CM in m
-    range_max_m: float = 30.0
-    range_target_m: float | None = None   # SURFTRAK's distance to hold above the seafloor (m), None: none
-
-    @property
-    def time_boot_ms(self) -> int:
-        return int(self.time_s * 1000.0)
-
-    @property
-    def system_status(self) -> int:
-        """STANDBY disarmed, ACTIVE armed, CRITICAL in any failsafe (GCS_MAVLINK_Sub::vehicle_system_status)."""
-        if self.critical:
-            return mavlink2.MAV_STATE_CRITICAL
-        return mavlink2.MAV_STATE_ACTIVE if self.armed else mavlink2.MAV_STATE_STANDBY
 
 
 def thrust_fraction(st: VehicleState) -> float:

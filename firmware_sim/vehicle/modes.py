@@ -24,6 +24,8 @@ class Mode(IntEnum):
     SURFTRAK = 21
 
 
+# The modes that hold or fly to a depth (ArduSub: those that need the depth sensor, requires_altitude()).
+DEPTH_CONTROLLED: frozenset[Mode] = frozenset({Mode.ALT_HOLD, Mode.GUIDED, Mode.AUTO, Mode.SURFACE, Mode.SURFTRAK})
 _GUIDED_FLAG_MODES = frozenset({Mode.AUTO, Mode.GUIDED, Mode.CIRCLE, Mode.POSHOLD})
 _BASE = (mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mavlink2.MAV_MODE_FLAG_STABILIZE_ENABLED
          | mavlink2.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED)

@@ -12,18 +12,16 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from firmware_sim.vehicle.config import FirmwareConfig
 from firmware_sim.model import ControllerConfig, PlannerConfig, ThrustConfig, VehicleModel
 from firmware_sim.estimation.rangefinder import RNGFND_TYPE_MAVLINK, RNGFND_TYPE_NONE, ROTATION_PITCH_270
-from firmware_sim.gcs.streams import GROUPS
-from firmware_sim.gcs.telemetry import FIRST_VERTICAL_SERVO
+from firmware_sim.vehicle.stream_groups import GROUPS
+from firmware_sim.control.thrusters import FIRST_VERTICAL_SERVO
 from firmware_sim.control.thrusters import thrust_limits_n
 
-if TYPE_CHECKING:
-    from firmware_sim.autopilot import FirmwareConfig
 
 PLANNERS = ("eet", "time-optimal", "eet-boost")   # EET_PLANNER 0, 1, 2
 SWITCHES = ("sat", "sign")           # SMC_SWITCH 0, 1

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from firmware_sim.autopilot import QuietWindow
+from firmware_sim.flight.spans import QuietWindow
 from firmware_sim.control.energy import PowerTable
 from firmware_sim.flight.fast_tick import STATE_FIELDS, THRUST, fast_tick
 from firmware_sim.jit import kernel

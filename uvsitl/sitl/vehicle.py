@@ -23,7 +23,8 @@ from pathlib import Path
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from firmware_sim.autopilot import Autopilot, FirmwareConfig, firmware_settings
+from firmware_sim.autopilot import Autopilot
+from firmware_sim.vehicle.config import FirmwareConfig, firmware_settings
 from firmware_sim.flight.fast_tick import STATE_FIELDS
 from firmware_sim.gcs.handlers import MAGIC_FORCE_ARM
 from firmware_sim.jit import announcing

@@ -28,7 +28,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Protocol
 
-from firmware_sim.autopilot import SensorReading
+from firmware_sim.vehicle.readings import SensorReading
 from uvsitl.world.sensors import DepthSensor
 
 

@@ -13,7 +13,7 @@ import math
 import random
 from dataclasses import dataclass
 
-from firmware_sim.autopilot import SensorReading
+from firmware_sim.vehicle.readings import SensorReading
 
 
 @dataclass(frozen=True)

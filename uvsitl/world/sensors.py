@@ -39,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from firmware_sim.autopilot import SensorReading
+from firmware_sim.vehicle.readings import SensorReading
 from uvsitl.sitl.scheduler import US_PER_S
 
 BLOCK_TICKS = 4096          # ticks of noise drawn at once (about 10 s at 400 Hz)

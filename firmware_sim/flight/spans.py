@@ -1,0 +1,174 @@
+"""The autopilot's side of compiled spans: which coming ticks are nothing but fast_tick's arithmetic (a quiet
+window, handed out as float rows), and taking the state back once a shell has flown some of them compiled.
+
+A shell (uvsitl.sitl.fast_loop) asks quiet_window, runs fast_tick on each tick with the plant between, and gives
+the rows back to absorb_span, which leaves the firmware as tick() would have after those ticks: the scheduled
+tasks due among them run there on the checkpoints their ticks left, and should one act (a failsafe), that tick
+is finished as tick() finishes it and the ticks after it are void.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from typing import NamedTuple, Protocol
+
+import numpy as np
+
+from firmware_sim.control.energy import PowerTable
+from firmware_sim.control.guidance import Guidance
+from firmware_sim.control.smc_watch import SmcWatch
+from firmware_sim.control.trajectory import ROW_FIELDS
+from firmware_sim.estimation.battery import Battery
+from firmware_sim.estimation.depth_estimate import ALPHA_BETA, DepthEstimator
+from firmware_sim.flight.flight_modes import FlightMode
+from firmware_sim.gcs.mission_link import MissionLink
+from firmware_sim.gcs.streams import StreamScheduler
+from firmware_sim.model import ControllerConfig
+from firmware_sim.vehicle.config import FirmwareConfig
+from firmware_sim.vehicle.outbox import Outbox
+from firmware_sim.vehicle.params import ParamTable
+from firmware_sim.vehicle.readings import SensorReading
+from firmware_sim.vehicle.scheduler import Scheduler
+from firmware_sim.vehicle.state import VehicleState
+
+_NO_PLAN = np.zeros((1, len(ROW_FIELDS)))  # the table a disarmed quiet window hands fast_tick (never read)
+
+
+class QuietWindow(NamedTuple):
+    """Ticks that are nothing but fast_tick's arithmetic: those before until_s (s), on state and settings
+    (fast_tick's STATE_FIELDS and SETTING_FIELDS rows), the plan's table, the SMC design and the power table;
+    the scheduled tasks are next due at tasks_due (s, task_periods apart: Scheduler.deadlines)."""
+
+    until_s: float
+    state: np.ndarray
+    settings: np.ndarray
+    table: np.ndarray
+    design: np.ndarray
+    power: PowerTable
+    tasks_due: np.ndarray
+    task_periods: np.ndarray
+
+
+class SpanHost(Protocol):
+    """The autopilot as its spans see it: the parts fast_tick computes and the tick it would run instead."""
+
+    config: FirmwareConfig
+    state: VehicleState
+    params: ParamTable
+    guidance: Guidance
+    estimator: DepthEstimator
+    battery: Battery
+    mission: MissionLink
+    outbox: Outbox
+    scheduler: Scheduler
+    smc_watch: SmcWatch
+    streams: StreamScheduler
+    controller: ControllerConfig
+    design: np.ndarray
+    streaming: bool
+    last_tick_s: float | None
+    thrust_cmd_n: float
+    smc_integral: tuple[float, float]
+
+    def flight_mode(self) -> FlightMode:
+        """The mode in force."""
+
+    def after_scheduled(self) -> Sequence[Callable[[SensorReading], None]]:
+        """The fast-loop tasks that follow the scheduled ones in a tick."""
+
+
+class Spans:
+    """quiet_window and absorb_span for one autopilot, with the settings row cached while what makes it stands."""
+
+    def __init__(self, host: SpanHost) -> None:
+        self.host = host
+        # the settings row, with what it was made of (remade when that changes)
+        self._settings: tuple[tuple, np.ndarray | None] = ((), None)
+
+    def quiet_window(self, next_tick_s: float) -> QuietWindow | None:
+        """The ticks from next_tick_s (s) on that fast_tick may run instead of tick(), for readings as the last's
+        (healthy, no leak, a perfect velocity or an accelerometer); None when the tick at next_tick_s needs tick().
+
+        Such ticks come before the next stream deadline (streaming; else absorb_span catches the deadlines
+        up) or refusal-count roll, with no mission upload running, disarmed or tracking a plan with nothing
+        else to do (the mode's quiet: GUIDED, ALT_HOLD with the stick neutral, AUTO or SURFACE before the
+        arrival). fast_tick refuses the ticks it cannot do alone; the scheduled tasks due among them
+        absorb_span runs afterwards.
+        """
+        ap = self.host
+        st, g, est = ap.state, ap.guidance, ap.estimator
+        until = min(ap.streams.next_due_s if ap.streaming else math.inf, ap.outbox.next_summary_s())
+        filter_state = est.filter_state
+        if (until <= next_tick_s or ap.last_tick_s is None or filter_state[3] is None or not ap.mission.quiet
+                or est.source == ALPHA_BETA):
+            return None
+        tracking = st.armed
+        if tracking and (g.plan is None or not ap.flight_mode().quiet(ap)):
+            return None
+        bat = ap.battery
+        state = np.array((ap.last_tick_s, st.thrust_n, *filter_state[:6], bat.energy_j, bat.consumed_mah,
+                          bat.current_a, bat.voltage_v, st.z_d_m, st.v_d_mps, st.a_d_mps2, st.s_mps, st.pressure_pa,
+                          *filter_state[6:], *ap.smc_integral))
+        key = (ap.params.version, g.plan, g.arrived, tracking, est.source)
+        if self._settings[0] != key:
+            ctrl = ap.controller
+            settings = np.array((*est.filter_settings(), ap.params.values["BATT_CAPACITY"], bat.cells,
+                                 float(tracking), g.plan.t_end if tracking and not g.arrived else math.inf,
+                                 g.target_depth_m, ap.config.arrival_tolerance_m,
+                                 ctrl.phi if ctrl.switch == "sat" else math.inf))
+            self._settings = key, settings
+        tasks_due, task_periods = ap.scheduler.deadlines()
+        return QuietWindow(until, state, self._settings[1], g.plan.table if tracking else _NO_PLAN, ap.design,
+                           bat.power.table, np.array(tasks_due), np.array(task_periods))
+
+    def absorb_span(self, window: QuietWindow, first_tick_s: Callable[[float], float],
+                    checkpoints: np.ndarray) -> int | None:
+        """Take back the state of a quiet_window after fast_tick ran at least one of its ticks: what tick()
+        would have left after the last of them. first_tick_s(t) is the time (s) of the shell's first tick at or
+        after t: not streaming, the stream deadlines the ticks passed advance as at those ticks.
+
+        checkpoints (fast_tick's rows, in order) are the ticks at which the scheduled tasks were due: they
+        run here, on each row. Should they act at one (a failsafe: anything announced, the mode, arming, plan
+        or stick changed), that tick is finished as tick() would have and its index returned: the ticks
+        after it are void. None: the whole span stands."""
+        ap = self.host
+        st, g, out = ap.state, ap.guidance, ap.outbox
+        for j, row in enumerate(checkpoints):
+            t = self._take_state(row, first_tick_s, through_t=False)
+            before = (len(out.events), len(out.messages), st.armed, st.mode, g.plan, st.pilot_z, g.pilot)
+            ap.scheduler.run_due(t)
+            if (len(out.events), len(out.messages), st.armed, st.mode, g.plan, st.pilot_z, g.pilot) != before:
+                reading = SensorReading(t, st.pressure_pa, st.temperature_c, st.velocity_mps)
+                for task in ap.after_scheduled():
+                    task(reading)
+                return j
+        self._take_state(window.state, first_tick_s, through_t=True)
+        return None
+
+    def _take_state(self, row: np.ndarray, first_tick_s: Callable[[float], float], through_t: bool) -> float:
+        """The firmware's state from a fast_tick row, at the row's tick time (returned, s); not streaming, the
+        stream deadlines of the ticks before it (through_t: and of it) advanced as those ticks would have."""
+        (t, thrust, depth, velocity, accel, est_t, smoothing_dt, smoothing, energy, consumed, current, voltage, z_d,
+         v_d, a_d, s, pressure, correction, sample_t, integral, integral_t) = row.tolist()
+        ap = self.host
+        st, bat = ap.state, ap.battery
+        ap.outbox.now_s = ap.last_tick_s = t
+        ap.outbox.roll_second()
+        ap.estimator.filter_state = depth, velocity, accel, est_t, smoothing_dt, smoothing, correction, sample_t
+        st.time_s, st.depth_m, st.velocity_mps, st.accel_mps2, st.pressure_pa = t, depth, velocity, accel, pressure
+        st.depth_healthy, st.leak = True, False
+        bat.energy_j, bat.consumed_mah, bat.current_a, bat.voltage_v = energy, consumed, current, voltage
+        st.energy_j, st.consumed_mah, st.current_a, st.voltage_v = energy, consumed, current, voltage
+        st.thrust_n = ap.thrust_cmd_n = thrust
+        if st.armed:
+            st.z_d_m, st.v_d_mps, st.a_d_mps2, st.s_mps = z_d, v_d, a_d, s
+            ap.smc_integral = integral, integral_t
+        ap.smc_watch.reset()
+        streams = ap.streams
+        while not ap.streaming and streams.next_due_s <= t:
+            tick_s = first_tick_s(streams.next_due_s)
+            if tick_s == t and not through_t:
+                break
+            streams.due(tick_s)
+        return t

@@ -1,0 +1,68 @@
+"""What the firmware is built from: the models, thrust bounds, failsafes, streams, sensors and rangefinder
+the parameter table takes its defaults from, and how a configuration's sections map to them."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from firmware_sim.control.energy import PowerModel
+from firmware_sim.estimation.depth_estimate import DepthSensorConfig
+from firmware_sim.estimation.rangefinder import RangefinderConfig
+from firmware_sim.model import ControllerConfig, PlannerConfig, ThrustConfig, VehicleModel
+from firmware_sim.vehicle.failsafe import FailsafeConfig
+from firmware_sim.vehicle.stream_groups import GROUPS, StreamRates
+
+
+@dataclass(frozen=True)
+class FirmwareConfig:
+    """Everything the firmware is built from; the parameter table's defaults come from here.
+
+    From a uvsitl Config: FirmwareConfig(vehicle=..., ..., sysid=..., **firmware_settings(config.data)).
+
+    battery_wh: capacity (Wh) of a battery of battery_cells Li-ion cells; sysid: MAVLink system id;
+    arrival_tolerance_m: how close to the goal after the planned arrival time counts as arrived;
+    surface_depth_m: shallower than this is at the surface (ArduSub SURFACE_DEPTH);
+    motor_dead_band_us: the ESCs' dead band (us either side of 1500) the motor output steps over
+    (firmware_sim.control.thrusters.motor_pwm_us).
+    """
+
+    vehicle: VehicleModel = field(default_factory=VehicleModel)
+    thrust: ThrustConfig = field(default_factory=ThrustConfig)
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    power: PowerModel = field(default_factory=PowerModel)
+    battery_wh: float = 200.0
+    sysid: int = 1
+    battery_cells: int = 4
+    failsafe: FailsafeConfig = field(default_factory=FailsafeConfig)
+    streams: StreamRates = field(default_factory=StreamRates)
+    depth_sensor: DepthSensorConfig = field(default_factory=DepthSensorConfig)
+    arrival_tolerance_m: float = 0.1
+    surface_depth_m: float = 0.1
+    motor_dead_band_us: float = 0.0
+    rangefinder: RangefinderConfig = field(default_factory=RangefinderConfig)
+
+
+def firmware_settings(sections: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
+    """FirmwareConfig keyword arguments from the `failsafe`, `streams`, `autopilot`, `sensors` and `rangefinder`
+    config sections.
+
+    The caller adds vehicle, thrust, controller, planner, power, battery_wh and sysid; the hydrostatics
+    come from the same `sensors` section the simulated sensor uses, so pressure converts back exactly.
+    """
+    f, a, s, r = sections["failsafe"], sections["autopilot"], sections["sensors"], sections["rangefinder"]
+    return {
+        "failsafe": FailsafeConfig(f["gcs_enable"], f["gcs_timeout"], f["gcs_sysid"], f["pilot_input"],
+                                   f["pilot_timeout"], f["leak_enable"], f["batt_low_mah"], f["batt_low_act"],
+                                   f["batt_crt_mah"], f["batt_crt_act"]),
+        "streams": StreamRates(**{g.param: sections["streams"][g.param.lower()] for g in GROUPS}),
+        "depth_sensor": DepthSensorConfig(s["water_density"], s["gravity"], s["atmosphere_pa"],
+                                          a["velocity_filter_alpha"], a["accel_filter_tau"], a["inertial_nav_tc"]),
+        "battery_cells": a["battery_cells"],
+        "arrival_tolerance_m": a["arrival_tolerance"],
+        "surface_depth_m": a["surface_depth"],
+        "motor_dead_band_us": a["motor_dead_band_us"],
+        "rangefinder": RangefinderConfig(r["fitted"], r["min_range"], r["max_range"]),
+    }

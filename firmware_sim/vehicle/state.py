@@ -1,0 +1,68 @@
+"""The vehicle's state as the autopilot keeps it and its telemetry reports it: one object, updated in place every
+tick (SI units), that the GCS side reads."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from firmware_sim.vehicle.modes import Mode
+
+
+@dataclass(slots=True)
+class VehicleState:
+    """Latest state the streams report, updated in place every autopilot tick (SI units)."""
+
+    time_s: float = 0.0
+    depth_m: float = 0.0
+    velocity_mps: float = 0.0
+    accel_mps2: float = 0.0
+    pressure_pa: float = 101325.0
+    temperature_c: float = 15.0
+    depth_healthy: bool = True
+    leak: bool = False
+    thrust_n: float = 0.0
+    thrust_min_n: float = -100.0
+    thrust_max_n: float = 100.0
+    thrusters: int = 2
+    motor_dead_band_us: float = 0.0
+    s_mps: float = 0.0
+    z_d_m: float = math.nan
+    v_d_mps: float = 0.0
+    a_d_mps2: float = 0.0
+    target_depth_m: float = math.nan
+    mode: Mode = Mode.MANUAL
+    armed: bool = False
+    critical: bool = False
+    battery_failsafe: bool = False
+    prearm_ok: bool = True    # the pre-arm checks pass (ArduPilot's AP_Notify::flags.pre_arm_check)
+    prearm_enabled: bool = True
+    energy_j: float = 0.0
+    consumed_mah: float = 0.0
+    current_a: float = 0.0
+    voltage_v: float = 0.0
+    remaining_pct: float = 100.0
+    pilot_z: int = 500
+    lat_e7: int = 0       # the vehicle's horizontal position (degE7): fixed, the depth axis is all it flies
+    lon_e7: int = 0
+    mission_seq: int = 0
+    mission_total: int = 0
+    mission_state: int = mavlink2.MISSION_STATE_NO_MISSION
+    rangefinder: bool = False  # a downward rangefinder is configured (RNGFND1_TYPE not 0)
+    range_m: float | None = None   # its latest reading (m; math.inf: no echo), None: none yet
+    range_min_m: float = 0.5   # RNGFND1_MIN_CM, RNGFND1_MAX_CM in m
+    range_max_m: float = 30.0
+    range_target_m: float | None = None   # SURFTRAK's distance to hold above the seafloor (m), None: none
+
+    @property
+    def time_boot_ms(self) -> int:
+        return int(self.time_s * 1000.0)
+
+    @property
+    def system_status(self) -> int:
+        """STANDBY disarmed, ACTIVE armed, CRITICAL in any failsafe (GCS_MAVLINK_Sub::vehicle_system_status)."""
+        if self.critical:
+            return mavlink2.MAV_STATE_CRITICAL
+        return mavlink2.MAV_STATE_ACTIVE if self.armed else mavlink2.MAV_STATE_STANDBY
