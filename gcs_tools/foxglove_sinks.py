@@ -3,6 +3,11 @@
 One foxglove Context holds the topics of gcs_tools.foxglove_topics; every message logged goes to each sink
 attached to it. The server gets the JSON topics only; the MCAP file also the raw MAVLink frames. Used by
 `uvgcs monitor`/`uvgcs log` and, behind its publisher thread, by `uvsitl run`.
+
+The MCAP file is written so that a killed process leaves a readable one: each chunk is built in memory and
+written whole (the writer's default streams a chunk into the file and patches its length when it closes,
+so a kill leaves a chunk whose length reads 2**64 - 1 and hides every record after the header), chunks
+close at MCAP_CHUNK_BYTES and flush() closes one sooner.
 """
 
 from __future__ import annotations
@@ -11,11 +16,14 @@ import logging
 from pathlib import Path
 
 import foxglove
+from foxglove.mcap import MCAPWriteOptions
 
 from gcs_tools.errors import GcsError
 from gcs_tools.foxglove_topics import MAVLINK, MAVLINK_ENCODING, MAVLINK_METADATA, SCHEMAS, TOPICS
 
 log = logging.getLogger("gcs_tools.foxglove")
+
+MCAP_CHUNK_BYTES = 64 * 1024  # uncompressed bytes at which a chunk is closed, if flush() did not close it sooner
 
 
 class SinkError(GcsError):
@@ -58,6 +66,12 @@ class FoxgloveSinks:
         if self._frames is not None:
             self._frames.log(frame, log_time_ns)
 
+    def flush(self) -> None:
+        """Close the MCAP's current chunk and hand it to the OS, so a killed process still leaves it in the file
+        (nothing without an MCAP file)."""
+        if self._writer is not None:
+            self._writer.flush()
+
     def close(self) -> None:
         """Stop the server and finish the MCAP file (its summary and footer written); idempotent."""
         server, writer, self._server, self._writer = self._server, self._writer, None, None
@@ -69,7 +83,8 @@ class FoxgloveSinks:
 
 def _open_mcap(path: str | Path, context: foxglove.Context):
     try:
-        return foxglove.open_mcap(path, allow_overwrite=True, context=context)
+        return foxglove.open_mcap(path, allow_overwrite=True, context=context,
+                                  writer_options=MCAPWriteOptions(disable_seeking=True, chunk_size=MCAP_CHUNK_BYTES))
     except OSError as exc:
         raise SinkError(f"{path}: cannot write the MCAP file ({exc.strerror or exc})") from None
 

@@ -5,6 +5,10 @@ The fixed-rate loop only hands samples to a publisher thread (uvsitl.handoff), w
 logs them to the server and the file (gcs_tools.foxglove_sinks); a slow client or disk never slows the
 loop. /vehicle/state goes out at foxglove.rate_hz of simulated time; log times are the wall clock when
 the loop handed the sample over, as the tlog stamps frames. docs/foxglove.md has the topics.
+
+The MCAP file is flushed every FLUSH_PERIOD_S of simulated time: the loop queues a flush behind the samples
+of that period, the thread closes the file's chunk when it gets there, so a SIGKILL loses only the samples
+of the last period (and those still queued), whatever the speedup.
 """
 
 from __future__ import annotations
@@ -20,6 +24,9 @@ from uvsitl.handoff import Handoff
 from uvsitl.zenoh_telemetry import SimRate, to_json
 
 log = logging.getLogger("uvsitl.foxglove")
+
+FLUSH_PERIOD_S = 0.25  # s of simulated time between MCAP flushes (at most one a /vehicle/state sample)
+_FLUSH = "flush"  # the hand-off's kind for a flush of the MCAP file
 
 # snapshot keys /vehicle/state carries unchanged
 _STATE_KEYS = ("time_s", "depth_m", "z_d_m", "velocity_mps", "v_d_mps", "a_d_mps2", "thrust_n", "s_mps",
@@ -42,6 +49,7 @@ class FoxglovePublisher:
             raise ConfigError(str(exc)) from None
         self._server = server
         self._rate = SimRate(rate_hz)
+        self._flush_rate = SimRate(1.0 / FLUSH_PERIOD_S) if mcap is not None else None
         self._bounds = topics.bounds({})
         self._handoff = Handoff("foxglove publisher", self._deliver, log)
 
@@ -57,9 +65,12 @@ class FoxglovePublisher:
         self._bounds = topics.bounds(params)
 
     def publish_telemetry(self, snapshot: dict) -> None:
-        """Queue /vehicle/state when due at rate_hz of snapshot["time_s"]."""
+        """Queue /vehicle/state when due at rate_hz of snapshot["time_s"], then a flush of the MCAP file when one
+        is due (every FLUSH_PERIOD_S of it)."""
         if self._rate.due(snapshot["time_s"]):
             self._handoff.put(topics.STATE, (time.time_ns(), state_message(snapshot, self._bounds)))
+        if self._flush_rate is not None and self._flush_rate.due(snapshot["time_s"]):
+            self._handoff.put(_FLUSH, None)
 
     def publish_events(self, events: list[dict]) -> None:
         """Queue each event: "plan" events on /vehicle/plan, the others on /vehicle/events."""
@@ -71,7 +82,10 @@ class FoxglovePublisher:
         """Queue one raw MAVLink frame for the MCAP's /mavlink channel, stamped now."""
         self._handoff.put(topics.MAVLINK, (time.time_ns(), frame))
 
-    def _deliver(self, topic: str, item: tuple[int, object]) -> None:
+    def _deliver(self, topic: str, item: tuple[int, object] | None) -> None:
+        if topic == _FLUSH:
+            self._sinks.flush()
+            return
         log_time_ns, payload = item
         if topic == topics.MAVLINK:
             self._sinks.log_frame(payload, log_time_ns)
