@@ -1,19 +1,21 @@
 """Summarise a MAVLink tlog (`uvsitl run --tlog`, MAVProxy, QGroundControl) or an MCAP file (`uvsitl run --mcap`);
 optionally plot it, write a CSV, or convert it to MCAP for Foxglove (docs/foxglove.md).
 
-The summary: vehicle, time span, depth range, energy, mode changes and every STATUSTEXT.
+The summary: vehicle, time span, depth range, energy, mode changes and every STATUSTEXT; for an MCAP file
+without a summary (a recording killed mid-run), how much of it could be read.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 
 import numpy as np
 
 from gcs_tools.errors import GcsError
 from gcs_tools.telemetry import write_csv
-from gcs_tools.mcap_log import write_mcap
+from gcs_tools.mcap_log import Recovery, write_mcap
 from gcs_tools.tlog_reader import TlogContents, log_messages, read_tlog
 
 
@@ -42,6 +44,7 @@ def summary(log: TlogContents) -> dict:
         "goals_m": [float(g) for g in series.values("goal_m")],
         "modes": [{"time_s": time_s, "mode": mode, "armed": armed} for time_s, mode, armed in log.modes],
         "statustexts": [{"time_s": s.time_s, "severity": s.severity_name, "text": s.text} for s in log.statustexts],
+        "recovery": dataclasses.asdict(log.recovery) if log.recovery is not None else None,
     }
 
 
@@ -60,6 +63,8 @@ def format_summary(info: dict) -> str:
         lines.append(f"mode     t={m['time_s'] or 0:8.2f} s  {m['mode']}{' armed' if m['armed'] else ''}")
     for s in info["statustexts"]:
         lines.append(f"message  t={s['time_s'] or 0:8.2f} s  [{s['severity']}] {s['text']}")
+    if info["recovery"] is not None:
+        lines.append(f"file     {Recovery(**info['recovery'])}")
     return "\n".join(lines)
 
 

@@ -4,13 +4,13 @@ of an MCAP file) into depth-axis series."""
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from gcs_tools.errors import GcsError
 from gcs_tools.link import open_log
-from gcs_tools.mcap_log import is_mcap, mavlink_messages
+from gcs_tools.mcap_log import McapFrames, Recovery, is_mcap
 from gcs_tools.telemetry import TelemetrySeries
 from gcs_tools.vehicle import StatusText, is_vehicle_heartbeat, mavlink2, mode_name
 
@@ -28,15 +28,18 @@ class TlogContents:
     modes: list[tuple[float | None, str, bool]] = field(default_factory=list)  # (time s, mode, armed) changes
     counts: Counter = field(default_factory=Counter)
     sysid: int | None = None
+    recovery: Recovery | None = None  # an MCAP file without a summary: how much of it was read
 
 
-def log_messages(path: str | Path) -> Iterator:
-    """Every message of a tlog or of an MCAP file's /mavlink channel, each with its ._timestamp (s, wall clock)."""
+def log_messages(path: str | Path) -> Iterable:
+    """Every message of a tlog or of an MCAP file's /mavlink channel (McapFrames), each with its ._timestamp (s,
+    wall clock)."""
     if not Path(path).is_file():
         raise TlogError(f"{path}: no such tlog file")
-    if is_mcap(path):
-        yield from mavlink_messages(path)
-        return
+    return McapFrames(path) if is_mcap(path) else _tlog_messages(path)
+
+
+def _tlog_messages(path: str | Path) -> Iterator:
     try:
         log = open_log(str(path))
     except (OSError, ValueError) as exc:
@@ -51,7 +54,8 @@ def log_messages(path: str | Path) -> Iterator:
 def read_tlog(path: str | Path) -> TlogContents:
     """Parse every frame of a tlog (or MCAP); the vehicle is the first system that sends a vehicle HEARTBEAT."""
     out = TlogContents()
-    for msg in log_messages(path):
+    messages = log_messages(path)
+    for msg in messages:
         kind = msg.get_type()
         if kind == "BAD_DATA":
             continue
@@ -70,6 +74,9 @@ def read_tlog(path: str | Path) -> TlogContents:
             state = (mode_name(msg.custom_mode), bool(msg.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED))
             if not out.modes or out.modes[-1][1:] != state:
                 out.modes.append((out.series.time_s, *state))
+    if isinstance(messages, McapFrames):
+        out.recovery = messages.recovery
     if out.sysid is None:
-        raise TlogError(f"{path}: no vehicle HEARTBEAT in the log (not a MAVLink tlog?)")
+        raise TlogError(f"{path}: no vehicle HEARTBEAT in the log (not a MAVLink tlog?)"
+                        + (f"; {out.recovery}" if out.recovery is not None else ""))
     return out
