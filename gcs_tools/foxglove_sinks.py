@@ -8,6 +8,10 @@ The MCAP file is written so that a killed process leaves a readable one: each ch
 written whole (the writer's default streams a chunk into the file and patches its length when it closes,
 so a kill leaves a chunk whose length reads 2**64 - 1 and hides every record after the header), chunks
 close at MCAP_CHUNK_BYTES and flush() closes one sooner.
+
+The SDK's own log lines (its Rust log records, which reach Python's logging under "foxglove.*") go to stderr
+as `NAME: LEVEL: foxglove: text`, at most SDK_LOG_BURST every SDK_LOG_INTERVAL_S: each client that goes away
+with messages queued would otherwise print one error a message.
 """
 
 from __future__ import annotations
@@ -20,8 +24,10 @@ from foxglove.mcap import MCAPWriteOptions
 
 from gcs_tools.errors import GcsError
 from gcs_tools.foxglove_topics import MAVLINK, MAVLINK_ENCODING, MAVLINK_METADATA, SCHEMAS, TOPICS
+from gcs_tools.log_lines import RateLimit, StderrHandler
 
-log = logging.getLogger("gcs_tools.foxglove")
+SDK_LOGGER = "foxglove"
+SDK_LOG_BURST, SDK_LOG_INTERVAL_S = 5, 10.0  # the SDK's log lines let through per interval (wall s)
 
 MCAP_CHUNK_BYTES = 64 * 1024  # uncompressed bytes at which a chunk is closed, if flush() did not close it sooner
 
@@ -41,12 +47,14 @@ class FoxgloveSinks:
         self._frames = None
         self._writer = None
         self._server = None
+        self._sdk_log: StderrHandler | None = None
         try:
             if mcap is not None:
                 self._writer = _open_mcap(mcap, self._context)
                 self._frames = self._context._create_channel(  # schema-less: the SDK's Channel needs a schema
                     MAVLINK, message_encoding=MAVLINK_ENCODING, schema=None, metadata=MAVLINK_METADATA)
             if server is not None:
+                self._sdk_log = sdk_log_handler(name)
                 self._server = _start_server(server, name, self._context)
         except BaseException:
             self.close()
@@ -73,12 +81,35 @@ class FoxgloveSinks:
             self._writer.flush()
 
     def close(self) -> None:
-        """Stop the server and finish the MCAP file (its summary and footer written); idempotent."""
+        """Stop the server and finish the MCAP file (its summary and footer written); idempotent. The server's
+        log lines suppressed since the last one let through are told in one line."""
         server, writer, self._server, self._writer = self._server, self._writer, None, None
         if server is not None:
             server.stop()
+            tell_suppressed(self._sdk_log)
         if writer is not None:
             writer.close()
+
+
+def sdk_log_handler(name: str) -> StderrHandler:
+    """The handler of the SDK's log lines, rate-limited (one RateLimit filter), added to its logger once per process
+    (a second server's name is the first's)."""
+    logger = logging.getLogger(SDK_LOGGER)
+    handler = next((h for h in logger.handlers if isinstance(h, StderrHandler)), None)
+    if handler is None:
+        handler = StderrHandler()
+        handler.setFormatter(logging.Formatter(f"{name}: %(levelname)s: foxglove: %(message)s"))
+        handler.addFilter(RateLimit(SDK_LOG_BURST, SDK_LOG_INTERVAL_S))
+        logger.addHandler(handler)
+    return handler
+
+
+def tell_suppressed(handler: StderrHandler) -> None:
+    """One line through handler of the SDK's lines its RateLimit dropped and has not told yet (none: nothing)."""
+    limit = next(f for f in handler.filters if isinstance(f, RateLimit))
+    if suppressed := limit.take_suppressed():
+        handler.emit(logging.getLogger(SDK_LOGGER).makeRecord(SDK_LOGGER, logging.WARNING, __file__, 0,
+                                                               limit.describe(suppressed), (), None))
 
 
 def _open_mcap(path: str | Path, context: foxglove.Context):

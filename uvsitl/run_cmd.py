@@ -12,12 +12,12 @@ import json
 import logging
 import math
 import signal
-import sys
 from pathlib import Path
 
 from firmware_sim.errors import UvsitlError
 from uvsitl import files, signing
 from gcs_tools.foxglove_topics import AddressError, parse_address
+from gcs_tools.log_lines import StderrHandler
 from uvsitl.config import Config
 from uvsitl.mavlink_udp import Address, parse_endpoint
 from uvsitl.zenoh_telemetry import ZenohTelemetry, add_zenoh_arguments
@@ -109,23 +109,11 @@ def resolve_endpoints(listen: str | None, outs: list[str] | None, instance: int)
     return listen_addr, tuple(dict.fromkeys(parse_endpoint(o) for o in outs))
 
 
-class _StderrHandler(logging.StreamHandler):
-    """Log lines to whatever sys.stderr is at the time (run() may be called in-process, e.g. by tests)."""
-
-    @property
-    def stream(self):
-        return sys.stderr
-
-    @stream.setter
-    def stream(self, _value) -> None:
-        pass
-
-
 def _configure_logging() -> None:
     """uvsitl's log lines on stderr as `uvsitl: LEVEL: text`, installed once per process."""
     root = logging.getLogger("uvsitl")
-    if not any(isinstance(h, _StderrHandler) for h in root.handlers):
-        handler = _StderrHandler()
+    if not any(isinstance(h, StderrHandler) for h in root.handlers):
+        handler = StderrHandler()
         handler.setFormatter(logging.Formatter("uvsitl: %(levelname)s: %(message)s"))
         root.addHandler(handler)
         root.setLevel(logging.INFO)
