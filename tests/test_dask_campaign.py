@@ -44,7 +44,7 @@ def assert_same_outcomes(a, b):
 
 
 def stored_outcomes(out: Path, campaign_chunks) -> mc.Outcomes:
-    store = ChunkStore(out)
+    store = ChunkStore(out, pytest.fail)  # every kept file is used
     return mc.Outcomes.from_array(np.concatenate([store.load(c) for c in campaign_chunks]))
 
 
@@ -106,7 +106,7 @@ def test_a_worker_killed_mid_campaign_loses_nothing(config, tmp_path):
                 time.sleep(0.01)
             held = list(watcher.processing()[victim_address])
             victim.send_signal(signal.SIGKILL)
-            finished_at_kill = len(list((tmp_path / "chunks").glob("*.npy")))
+            finished_at_kill = len(list((tmp_path / "chunks").glob("*.npz")))
             stdout, stderr = campaign_cli.communicate(timeout=90)
         assert held, "the killed worker held no task"
         assert finished_at_kill < RUNS // CHUNK
@@ -134,7 +134,8 @@ class CountingEngine:
 
 def test_out_resumes_flying_nothing_and_a_changed_config_reuses_nothing(config, tmp_path):
     campaign, expected = local_outcomes(config, runs=60)
-    store = ChunkStore(tmp_path)
+    reports = []
+    store = ChunkStore(tmp_path, reports.append).open()
     first = CountingEngine()
     run_chunks(chunks(campaign, 60, 20)[:2], first, store)  # a campaign stopped after two chunks
     again = CountingEngine()
@@ -146,8 +147,8 @@ def test_out_resumes_flying_nothing_and_a_changed_config_reuses_nothing(config, 
     assert run_chunks(chunks(changed, 60, 20), other, store).kept_runs == 0 and other.runs == 60
     damaged = store.path(chunks(campaign, 60, 20)[0])
     damaged.write_bytes(b"not a chunk")
-    assert store.load(chunks(campaign, 60, 20)[0]) is None
-    assert len(list(store.dir.glob("*.npy"))) == 6 and not list(store.dir.glob(".*"))
+    assert not reports and store.load(chunks(campaign, 60, 20)[0]) is None and len(reports) == 1
+    assert len(list(store.dir.glob("*.npz"))) == 6 and not list(store.dir.glob(".*"))
 
 
 def test_a_chunk_is_a_pure_function_of_its_range(config):

@@ -104,9 +104,16 @@ def engine_for(args: argparse.Namespace) -> Iterator[Engine]:
 
 
 def fly_campaign(args: argparse.Namespace, todo: list[Chunk]) -> Flown:
-    """Fly the chunks on the engine of --scheduler, keeping them in --out, behind a progress bar on a terminal."""
+    """Fly the chunks on the engine of --scheduler, keeping them in --out (each kept file not used, and each chunk
+    not kept, told on stderr), behind a progress bar on a terminal."""
+    store = ChunkStore(args.out, report).open() if args.out else None
     with engine_for(args) as engine, progress_bar() as bar:
-        return run_chunks(todo, engine, ChunkStore(args.out) if args.out else None, bar)
+        return run_chunks(todo, engine, store, bar)
+
+
+def report(line: str) -> None:
+    """One line on stderr, as `uvsitl: line`."""
+    print(f"uvsitl: {line}", file=sys.stderr, flush=True)
 
 
 def run(args: argparse.Namespace, config: Config) -> int:
