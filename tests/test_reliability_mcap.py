@@ -58,7 +58,7 @@ def test_a_sigkilled_run_reads_to_within_a_second_of_the_simulated_time_it_reach
     finally:
         sitl.stop()
     reached_s = last_vehicle_time_s(received)
-    assert reached_s > 10.0
+    assert reached_s > 2.0  # several flush periods in
     frames = McapFrames(path)
     recovered = list(frames)
     assert frames.recovery is not None and frames.recovery.messages > 0  # no summary: read without one
