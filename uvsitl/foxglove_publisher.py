@@ -25,7 +25,7 @@ from uvsitl.zenoh_telemetry import SimRate, to_json
 
 log = logging.getLogger("uvsitl.foxglove")
 
-FLUSH_PERIOD_S = 0.25  # s of simulated time between MCAP flushes (at most one a /vehicle/state sample)
+FLUSH_PERIOD_S = 0.25  # s of simulated time between MCAP flushes, decided at each /vehicle/state sample (rate_hz)
 _FLUSH = "flush"  # the hand-off's kind for a flush of the MCAP file
 
 # snapshot keys /vehicle/state carries unchanged
