@@ -15,6 +15,7 @@ import inspect
 import json
 import math
 import os
+import reprlib
 from functools import cache
 from typing import Any
 
@@ -112,15 +113,19 @@ def _enum_value(enum_name: str, value: Any, where: str) -> int:
 
 
 def _number(value: Any, integer: bool, where: str) -> int | float:
+    """A field's number: an int for an integer field, a float (NaN for null) for a float one."""
     if isinstance(value, bool) or not isinstance(value, (int, float)) and not (value is None and not integer):
-        raise MavlinkJsonError(f"{where}: expected a number, got {value!r}")
+        raise MavlinkJsonError(f"{where}: expected a number, got {reprlib.repr(value)}")
     if value is None:
         return math.nan
     if integer:
         if isinstance(value, float) and not value.is_integer():
             raise MavlinkJsonError(f"{where}: expected an integer, got {value!r}")
         return int(value)
-    return float(value)
+    try:
+        return float(value)
+    except OverflowError:  # JSON integers have any number of digits; a double ends near 1.8e308
+        raise MavlinkJsonError(f"{where}: {reprlib.repr(value)} is beyond a float's range") from None
 
 
 def _field_value(cls: type, name: str, value: Any) -> Any:
@@ -132,7 +137,11 @@ def _field_value(cls: type, name: str, value: Any) -> Any:
             value = "".join(value)
         if not isinstance(value, str):
             raise MavlinkJsonError(f"{where}: expected text or a list of characters")
-        return value.encode("utf-8")[:length].rstrip(b"\x00") if length else value.encode("utf-8")[:1] or b"\x00"
+        try:
+            data = value.encode("utf-8")
+        except UnicodeEncodeError:  # a lone surrogate ("\ud800"), which JSON's \u escapes can spell
+            raise MavlinkJsonError(f"{where}: text with a lone surrogate is not UTF-8") from None
+        return data[:length].rstrip(b"\x00") if length else data[:1] or b"\x00"
     integer = kind in _INT_TYPES
     enum_name = cls.fieldenums_by_name.get(name)
     if length:
