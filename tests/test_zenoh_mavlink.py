@@ -106,7 +106,7 @@ def test_a_ground_station_flies_over_the_raw_link(sitl):
 def test_hostile_payloads_on_both_inputs_are_counted_and_change_nothing(tmp_path):
     good = mavlink_json.encode(M.MAVLink_command_long_message(1, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1,
                                                               21196, 0, 0, 0, 0, 0), 255, 190, 0)
-    hostile_json = [b"", b"{", b"[" * 100_000, b"\xff\xfe\x00", json.dumps({"header": {}, "message": {}}).encode(),
+    hostile_json = [b"", b"{", b"[" * 50_000, b"\xff\xfe\x00", json.dumps({"header": {}, "message": {}}).encode(),
                     good.replace(b'"target_system":1', b'"target_system":300'),
                     good.replace(b'{"type":"MAV_CMD_COMPONENT_ARM_DISARM"}', b'{"type":"MAV_CMD_NOPE"}'),
                     good.replace(b'"param1":1.0', b'"param1":"arm"')]

@@ -6,8 +6,9 @@ as truncated when too long), crc, truncated (a datagram ending mid-frame), unkno
 dialect does not define: its CRC cannot be checked, and ArduPilot's parser fails such a frame as a bad
 CRC), unsigned and bad_signature (refused by MAVLink 2 signing; a replayed frame has a bad signature: its
 timestamp is old), wrong_target (addressed to another system) and refused (a valid frame whose values the
-firmware refused, e.g. a NaN goal) and json (a sample on Zenoh's mavlink/in that is not a MAVLink message in
-the mavlink2rest form, or whose values do not fit the message's fields). A ground station reads the total as the NAMED_VALUE_FLOAT "RX_DROP"
+firmware refused, e.g. a NaN goal), json (a sample on Zenoh's mavlink/in that is not a MAVLink message in
+the mavlink2rest form, or whose values do not fit the message's fields) and oversize (a Zenoh sample larger
+than any UDP datagram, dropped unread). A ground station reads the total as the NAMED_VALUE_FLOAT "RX_DROP"
 in the streams and the breakdown in a STATUSTEXT summary.
 
 Unsupported is not bad: a well-formed frame of a defined message the vehicle does not handle (a GIMBAL_*
@@ -22,9 +23,10 @@ from collections.abc import Mapping
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 REASONS = ("framing", "length", "crc", "truncated", "unknown_id", "unsigned", "bad_signature",
-           "wrong_target", "refused", "json")
+           "wrong_target", "refused", "json", "oversize")
 _SHORT = {"framing": "pfx", "length": "len", "crc": "crc", "truncated": "trunc", "unknown_id": "id",
-          "unsigned": "unsig", "bad_signature": "badsig", "wrong_target": "tgt", "refused": "ref", "json": "json"}
+          "unsigned": "unsig", "bad_signature": "badsig", "wrong_target": "tgt", "refused": "ref", "json": "json",
+          "oversize": "big"}
 WELL_FORMED = frozenset({"unsigned", "bad_signature"})  # right framing and CRC: a real MAVLink sender
 STATUSTEXT_LEN = 50
 NAMED_VALUE = b"RX_DROP"

@@ -5,13 +5,15 @@ Every frame the vehicle sends goes to ``mavlink_raw/out`` (the bytes) and, as ma
 to ``mavlink/{sysid}/{compid}/{MSG_NAME}/{field}``, all under an optional namespace (gcs_tools.zenoh_keys.MavlinkKeys). Frames published on ``mavlink_raw/in`` and JSON
 messages on ``mavlink/in`` are the link's input: each sample is decoded as a UDP datagram is, by this
 link's own parser checking signatures with the vehicle's one signing state, its drops counted in the
-transport's counters by reason (a JSON sample that is not a MAVLink message: ``json``). A JSON message is
-packed by pymavlink with its header and fed to the same parser, so it is an unsigned frame: a vehicle with
-a signing key refuses it (mavlink-server does not sign either).
+transport's counters by reason (a JSON sample that is not a MAVLink message: ``json``; a sample larger
+than any datagram: ``oversize``). A JSON message is packed by pymavlink with its header and fed to the same
+parser, so it is an unsigned frame: a vehicle with a signing key refuses it (mavlink-server does not sign
+either).
 
-Threads: Zenoh's callbacks only queue the sample's bytes (bounded; an overflow is counted) and wake the
-fixed-rate loop through a socket pair; the loop decodes them in poll() and hands what it sends to a
-publisher thread (uvsitl.handoff), so neither the firmware nor the loop ever waits on Zenoh.
+Threads: Zenoh's callbacks only queue the sample's bytes (bounded; an overflow is counted; an oversize
+sample is counted and not kept) and wake the fixed-rate loop through a socket pair; the loop decodes them
+in poll(), at most MAX_BYTES_PER_POLL of them a tick, and hands what it sends to a publisher thread
+(uvsitl.handoff), so neither the firmware nor the loop ever waits on Zenoh.
 
 Nobody listening costs nothing: Zenoh's matching listeners say whether any subscriber wants the raw frames,
 mavlink/out, a message's own key or a field's, and frames are packed only for someone, JSON built only for
@@ -39,6 +41,12 @@ from uvsitl.mavlink_udp import Received, decode_datagram, new_parser, pack_next
 LINK_ID = -2                     # the firmware's link id of Zenoh (UDP's count up from 0; -1 is its strangers)
 INBOX_SIZE = 4096                # received samples waiting for the loop
 MAX_SAMPLES_PER_POLL = 256       # as MavlinkUdp's datagrams per poll: a flood cannot stall a tick
+# A sample stands for one UDP datagram (docs/zenoh.md): a MAVLink batch never exceeds the largest IPv4 UDP
+# payload (65535 - 8 UDP - 20 IP header bytes), and the senders we know publish one frame (at most 280
+# bytes) a sample; a mavlink2rest document of the largest message is a few kB. A larger sample is not a
+# MAVLink sender's: dropped as oversize before it is read (pymavlink takes ~1 s a MiB of garbage).
+MAX_SAMPLE_BYTES = 65_507
+MAX_BYTES_PER_POLL = MAX_SAMPLE_BYTES  # decoded per poll (one largest sample, or many small): bounds a tick
 HEARD_S = 5.0                    # wall s a sample on an input keeps every output published
 
 log = logging.getLogger("uvsitl.zenoh")
@@ -60,7 +68,11 @@ class ZenohMavlink:
         self.rx_frames = 0           # decoded frames received
         self.tx_frames = 0           # frames handed to the publisher
         self.rx_overflow = 0         # samples dropped because the loop had INBOX_SIZE waiting
+        self.rx_oversize = 0         # samples over MAX_SAMPLE_BYTES, counted by the callback ...
+        self._oversize_counted = 0   # ... and moved into dropped by the loop (the counter is the loop's alone)
+        self._decoder_faults = 0      # samples a decoder raised on unexpectedly (dropped as json)
         self._inbox: queue.SimpleQueue = queue.SimpleQueue()
+        self._carried: tuple[str, bytes] | None = None  # a sample over the last poll's byte budget, first next
         self._wake_rx, self._wake_tx = socket.socketpair()
         self._wake_rx.setblocking(False)
         self._wake_tx.setblocking(False)
@@ -93,8 +105,12 @@ class ZenohMavlink:
         self._queue("json", sample)
 
     def _queue(self, kind: str, sample: zenoh.Sample) -> None:
-        """Zenoh callback: keep the bytes for the loop and wake it; never raises, never blocks."""
+        """Zenoh callback: keep the bytes for the loop and wake it; never raises, never blocks. An oversize
+        sample is only counted: its bytes are not even copied."""
         try:
+            if len(sample.payload) > MAX_SAMPLE_BYTES:
+                self.rx_oversize += 1
+                return
             if self._inbox.qsize() >= INBOX_SIZE:
                 self.rx_overflow += 1
                 return
@@ -107,28 +123,51 @@ class ZenohMavlink:
             log.debug("zenoh mavlink: sample not queued: %s", exc)
 
     def poll(self) -> list[Received]:
-        """The frames received since the last call (at most MAX_SAMPLES_PER_POLL samples), decoded and
-        counted as a UDP link's are; bad ones are dropped by reason."""
+        """The frames received since the last call (at most MAX_SAMPLES_PER_POLL samples, MAX_BYTES_PER_POLL
+        bytes: a sample past the budget waits for the next call), decoded and counted as a UDP link's are;
+        bad ones are dropped by reason."""
         try:
             self._wake_rx.recv(65536)
         except BlockingIOError:
             pass
+        oversize = self.rx_oversize
+        if oversize != self._oversize_counted:
+            self.dropped["oversize"] += oversize - self._oversize_counted
+            self._oversize_counted = oversize
         out: list[Received] = []
+        budget = MAX_BYTES_PER_POLL
         for _ in range(MAX_SAMPLES_PER_POLL):
-            try:
-                kind, data = self._inbox.get_nowait()
-            except queue.Empty:
-                break
-            if kind == "json":
+            item, self._carried = self._carried, None
+            if item is None:
                 try:
-                    data = mavlink_json.frame(data)
-                except mavlink_json.MavlinkJsonError:
-                    self.dropped["json"] += 1
-                    continue
-            before = len(out)
-            decode_datagram(self.parser, LINK_ID, data, out, self.dropped)
-            self.rx_frames += len(out) - before
+                    item = self._inbox.get_nowait()
+                except queue.Empty:
+                    break
+            if len(item[1]) > budget and budget < MAX_BYTES_PER_POLL:
+                self._carried = item
+                break
+            budget -= len(item[1])
+            self._decode(*item, out)
         return out
+
+    def _decode(self, kind: str, data: bytes, out: list[Received]) -> None:
+        """One sample into out: a raw one as a datagram, a JSON one packed by pymavlink first. The decoders
+        raise nothing but MavlinkJsonError on bad input; anything else is a decoder fault, which costs this
+        sample (counted as json, the first one logged), never the loop."""
+        if kind == "json":
+            try:
+                data = mavlink_json.frame(data)
+            except Exception as exc:  # noqa: BLE001 - see the docstring
+                self.dropped["json"] += 1
+                if not isinstance(exc, mavlink_json.MavlinkJsonError):
+                    self._decoder_faults += 1
+                    if self._decoder_faults == 1:
+                        log.warning("zenoh mavlink: a JSON sample made the decoder fail (%s: %s); dropped, "
+                                    "as are any more", type(exc).__name__, exc)
+                return
+        before = len(out)
+        decode_datagram(self.parser, LINK_ID, data, out, self.dropped)
+        self.rx_frames += len(out) - before
 
     def send_all(self, messages: Iterable[tuple[mavlink2.MAVLink_message, int | None]]) -> None:
         """Pack (in the loop: the signing state is the loop's) and queue for publication each message meant
