@@ -14,13 +14,14 @@ flown one by one in GUIDED.
 
 from __future__ import annotations
 
-import math
+import reprlib
 from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from gcs_tools import yaml_loader
 from gcs_tools.errors import GcsError
 from gcs_tools.mission_item import MISSION_FRAME, MissionItem
 
@@ -54,26 +55,26 @@ def _error(path: str, node: yaml.Node, message: str) -> MissionFileError:
 
 
 def _number(path: str, where: str, node: yaml.Node, value: object, minimum: float, strict: bool, unit: str) -> float:
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-    ok = ok and (value > minimum if strict else value >= minimum)
-    if not ok:
+    number = yaml_loader.finite(value)
+    if number is None or not (number > minimum if strict else number >= minimum):
         bound = f"{'>' if strict else '>='} {minimum:g} {unit}"
-        raise _error(path, node, f"{where}: must be a number {bound}, not {value!r}")
-    return float(value)
+        raise _error(path, node, f"{where}: must be a number {bound}, not {reprlib.repr(value)}")
+    return number
 
 
-def _step(path: str, index: int, node: yaml.Node, constructor: yaml.SafeLoader) -> MissionStep:
+def _step(path: str, index: int, node: yaml.Node) -> MissionStep:
     where = f"step {index}"
     if not isinstance(node, yaml.MappingNode):
         raise _error(path, node, f"{where}: must be a mapping such as 'depth: 5.0' or 'surface: true'")
     values: dict[str, tuple[yaml.Node, object]] = {}
     for key_node, value_node in node.value:
-        key = constructor.construct_object(key_node, deep=True)
-        if key not in STEP_KEYS:
-            raise _error(path, key_node, f"{where}: unknown key {key!r} (known: {', '.join(STEP_KEYS)})")
+        key = yaml_loader.construct(key_node)
+        if not isinstance(key, str) or key not in STEP_KEYS:
+            raise _error(path, key_node,
+                         f"{where}: unknown key {reprlib.repr(key)} (known: {', '.join(STEP_KEYS)})")
         if key in values:
             raise _error(path, key_node, f"{where}: key {key!r} given twice")
-        values[key] = (value_node, constructor.construct_object(value_node, deep=True))
+        values[key] = (value_node, yaml_loader.construct(value_node))
     if ("depth" in values) == ("surface" in values):
         raise _error(path, node, f"{where}: needs exactly one of 'depth' or 'surface'")
 
@@ -86,32 +87,37 @@ def _step(path: str, index: int, node: yaml.Node, constructor: yaml.SafeLoader) 
     if "surface" in values:
         value_node, value = values["surface"]
         if value is not True:
-            raise _error(path, value_node, f"{where}, key 'surface': must be true, not {value!r}")
+            raise _error(path, value_node, f"{where}, key 'surface': must be true, not {reprlib.repr(value)}")
     release_node, release = values.get("release", (node, False))
     if not isinstance(release, bool):
-        raise _error(path, release_node, f"{where}, key 'release': must be true or false, not {release!r}")
+        raise _error(path, release_node,
+                     f"{where}, key 'release': must be true or false, not {reprlib.repr(release)}")
     return MissionStep(depth_m=number("depth", 0.0, False, "m"), hold_s=number("hold", 0.0, False, "s"),
                        tolerance_m=number("tolerance", DEFAULT_TOLERANCE_M, True, "m"),
                        surface="surface" in values, line=node.start_mark.line + 1, release=release)
 
 
 def parse_mission(text: str, path: str = "<mission>") -> list[MissionStep]:
-    """The steps of a mission given as YAML text; MissionFileError naming path, line and key."""
+    """The steps of a mission given as YAML text; MissionFileError naming path, line and key. Anchors and
+    aliases are refused (gcs_tools.yaml_loader): a mission has no use for them."""
     try:
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        root = yaml_loader.compose(text)
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        line = f":{mark.line + 1}" if mark is not None else ""
-        raise MissionFileError(f"{path}{line}: not valid YAML: {getattr(exc, 'problem', None) or exc}") from None
+        raise MissionFileError(f"{path}{_line(exc)}: not valid YAML: {getattr(exc, 'problem', None) or exc}") from None
     if root is None:
         raise MissionFileError(f"{path}: empty mission; expected a list of steps")
     if not isinstance(root, yaml.SequenceNode) or not root.value:
         raise _error(path, root, "a mission is a non-empty list of steps ('- depth: 5.0', '- surface: true')")
-    constructor = yaml.SafeLoader("")
     try:
-        return [_step(path, i, node, constructor) for i, node in enumerate(root.value, start=1)]
-    except yaml.constructor.ConstructorError as exc:
-        raise MissionFileError(f"{path}:{exc.problem_mark.line + 1}: {exc.problem}") from None
+        return [_step(path, i, node) for i, node in enumerate(root.value, start=1)]
+    except yaml.YAMLError as exc:  # a value PyYAML cannot build: an unknown tag, an integer too long
+        raise MissionFileError(f"{path}{_line(exc)}: {getattr(exc, 'problem', None) or exc}") from None
+
+
+def _line(exc: yaml.YAMLError) -> str:
+    """":LINE" of a PyYAML error that knows where it happened, else ""."""
+    mark = getattr(exc, "problem_mark", None)
+    return f":{mark.line + 1}" if mark is not None else ""
 
 
 def load_mission(path: str | Path) -> list[MissionStep]:

@@ -3,13 +3,15 @@ overrides, validated in one place.
 
 The shipped ``config/*.yaml`` files are the schema: a key they lack is unknown, and each value must
 have the type of its default (an int is accepted for a float). ``RULES`` adds the physical limits.
-Every error is a ``ConfigError`` naming the file, line and key.
+Every error is a ``ConfigError`` naming the file, line and key. YAML anchors and aliases are refused
+(gcs_tools.yaml_loader): a configuration has no use for them.
 """
 
 from __future__ import annotations
 
 import copy
 import math
+import reprlib
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from importlib import resources
@@ -23,6 +25,7 @@ from firmware_sim.errors import UvsitlError
 from firmware_sim.model import ControllerConfig, PlannerConfig, ThrustConfig, VehicleModel
 from firmware_sim.params import PLANNERS
 from firmware_sim.thrusters import thrust_limits_n
+from gcs_tools import yaml_loader
 
 
 class ConfigError(UvsitlError):
@@ -180,8 +183,8 @@ def _defaults() -> dict:
 def _load_with_lines(text: str, source: str) -> tuple[dict, dict[tuple[str, ...], int]]:
     """Parse YAML text into a dict and a map from key path to its line number (1-based)."""
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
-        data = yaml.safe_load(text)
+        node = yaml_loader.compose(text)
+        data = None if node is None else yaml_loader.construct(node)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"{source}:{mark.line + 1}" if mark is not None else source
@@ -229,11 +232,15 @@ def _merge(base: dict, overlay: dict, where: Callable[[tuple[str, ...]], str]) -
             default = base[section][key]
             if not _type_ok(value, default):
                 raise ConfigError(
-                    f"{where(path)}: '{section}.{key}' must be {type(default).__name__}, got {value!r}"
+                    f"{where(path)}: '{section}.{key}' must be {type(default).__name__}, got {reprlib.repr(value)}"
                 )
-            if isinstance(value, float) and not math.isfinite(value) and not (math.isinf(value) and path in UNBOUNDED):
-                raise ConfigError(f"{where(path)}: '{section}.{key}' must be finite, got {value!r}")
-            base[section][key] = float(value) if isinstance(default, float) else value
+            if isinstance(default, float):
+                number = yaml_loader.finite(value)  # None for NaN, inf and integers beyond a float's range
+                unbounded = path in UNBOUNDED and isinstance(value, float) and math.isinf(value)
+                if number is None and not unbounded:
+                    raise ConfigError(f"{where(path)}: '{section}.{key}' must be finite, got {reprlib.repr(value)}")
+                value = value if unbounded else number
+            base[section][key] = value
 
 
 @dataclass(frozen=True)
@@ -282,7 +289,7 @@ def _parse_overrides(overrides: Iterable[str]) -> dict:
         if not sep or not dot or not section or not key:
             raise ConfigError(f"--set {item}: expected section.key=value")
         try:
-            value = yaml.safe_load(raw) if raw.strip() else raw
+            value = yaml_loader.load(raw) if raw.strip() else raw
         except yaml.YAMLError:
             value = raw
         out.setdefault(section, {})[key] = value
@@ -293,7 +300,7 @@ def _validated(data: dict, where: Callable[[tuple[str, ...]], str]) -> Config:
     for (section, key), (check, meaning) in RULES.items():
         value = data[section][key]
         if not check(value):
-            reason = f"'{section}.{key}' must be {meaning}, got {value!r}"
+            reason = f"'{section}.{key}' must be {meaning}, got {reprlib.repr(value)}"
             raise ConfigError(f"{where((section, key))}: {reason}", reason)
     for keys, check, message in CROSS_RULES:
         if not check(data):
