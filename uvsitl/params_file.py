@@ -3,13 +3,17 @@
 The file is JSON written atomically (a temporary file in the same directory, then rename), so a
 crash mid-write leaves the previous file. A file that is not ours or not readable is never
 overwritten: it is moved aside to FILE.bad (FILE.bad.1, ... if taken) with a clear message, and the
-defaults are used.
+defaults are used. A read-only file (no write permission bit, or not writable by this user) is left
+alone: its values are used, if it has good ones, and nothing is saved to it.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import os
+import reprlib
+import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -17,6 +21,10 @@ from uvsitl.files import write_atomically
 
 FORMAT = "uvsitl-params"
 VERSION = 1
+# The largest file this uvsitl writes: its ~100 parameters and a full mission (700 items, ~300 bytes each in
+# encode()'s layout) come to ~250 kB. A larger file is not one of ours: set aside unread, so a corrupt or
+# hostile one costs no parse time or memory.
+MAX_FILE_BYTES = 1 << 20
 
 
 @dataclass(frozen=True)
@@ -39,19 +47,33 @@ class LoadResult:
 
 def decode(text: str) -> Stored:
     """Parse a params file's text; raises ValueError saying what is wrong."""
-    data = json.loads(text)
+    try:
+        data = json.loads(text)
+    except RecursionError:  # nesting deeper than json parses
+        raise ValueError("nested too deeply") from None
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise ValueError(f"not a uvsitl parameters file (no \"format\": \"{FORMAT}\")")
     if data.get("version") != VERSION:
-        raise ValueError(f"version {data.get('version')!r}, this uvsitl reads version {VERSION}")
+        raise ValueError(f"version {reprlib.repr(data.get('version'))}, this uvsitl reads version {VERSION}")
     params, mission = data.get("params"), data.get("mission", [])
-    if not isinstance(params, dict) or not all(
-            isinstance(k, str) and isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-            for k, v in params.items()):
+    if not isinstance(params, dict):
         raise ValueError("\"params\" must map names to finite numbers")
+    values = {name: _finite(name, value) for name, value in params.items()}
     if not isinstance(mission, list) or not all(isinstance(item, dict) for item in mission):
         raise ValueError("\"mission\" must be a list of items")
-    return Stored({k: float(v) for k, v in params.items()}, mission)
+    return Stored(values, mission)
+
+
+def _finite(name: str, value: object) -> float:
+    """A stored value as a float; ValueError unless it is a finite JSON number (a JSON integer may have any
+    number of digits: one beyond a float's range is refused too)."""
+    try:
+        number = float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else math.nan
+    except OverflowError:
+        number = math.nan
+    if not math.isfinite(number):
+        raise ValueError(f"\"params\" must map names to finite numbers, not {name}: {reprlib.repr(value)}")
+    return number
 
 
 def encode(stored: Stored) -> str:
@@ -68,20 +90,45 @@ def _aside(path: Path) -> Path:
     return candidate
 
 
-def load(path: str | Path) -> LoadResult:
-    """Read path; a missing file is an empty store, a bad one is moved aside with a message."""
-    path = Path(path)
+def _read_only(path: Path) -> bool:
+    """path exists and may not be written: no write permission bit at all (as chmod a-w leaves it, which
+    root's access() ignores), or not writable by this user."""
     try:
-        text = path.read_text(encoding="utf-8")
+        mode = path.stat().st_mode
+    except OSError:
+        return False
+    return stat.S_ISREG(mode) and (not mode & 0o222 or not os.access(path, os.W_OK))
+
+
+def _read(path: Path) -> str:
+    """The file's text; ValueError saying why when it is larger than MAX_FILE_BYTES or not UTF-8."""
+    with path.open("rb") as f:
+        raw = f.read(MAX_FILE_BYTES + 1)
+    if len(raw) > MAX_FILE_BYTES:
+        raise ValueError(f"larger than {MAX_FILE_BYTES} bytes, more than uvsitl writes")
+    return raw.decode("utf-8")
+
+
+def load(path: str | Path) -> LoadResult:
+    """Read path; a missing file is an empty store, a bad one is moved aside with a message, a read-only one
+    is used and never saved to (a message says so)."""
+    path = Path(path)
+    locked = _read_only(path)
+    try:
+        stored = decode(_read(path))
     except FileNotFoundError:
         return LoadResult(Stored())
-    except (OSError, UnicodeDecodeError) as exc:
-        reason = getattr(exc, "strerror", None) or str(exc)
+    except OSError as exc:
+        reason = exc.strerror or str(exc)
+    except ValueError as exc:  # UnicodeDecodeError and json's errors among them
+        reason = str(exc)
     else:
-        try:
-            return LoadResult(decode(text))
-        except ValueError as exc:
-            reason = str(exc)
+        if locked:
+            return LoadResult(stored, f"{path}: read-only; using its values, saving no changes", may_save=False)
+        return LoadResult(stored)
+    if locked:
+        return LoadResult(Stored(), f"{path}: unusable ({reason}) and read-only, so left alone; "
+                                    "using defaults and not saving", may_save=False)
     aside = _aside(path)
     try:
         path.rename(aside)
