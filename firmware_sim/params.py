@@ -35,6 +35,7 @@ BATT_MONITOR_ANALOG = 4              # AP_BattMonitor type: analog voltage and c
 LEAK_PIN_DEFAULT = 27                # ArduSub's LEAK1_PIN on the Navigator board BlueOS runs on
 MOTOR1_FUNCTION = 33                 # SRV_Channel::k_motor1
 LAST_GCS_SERVO = 14                  # QGroundControl's Sub lights page reads SERVO5..14_FUNCTION
+UNKNOWN_NAMES_SHOWN = 3              # a restore's unknown names are one problem naming this many of them
 
 
 @dataclass(frozen=True)
@@ -266,9 +267,16 @@ class ParamTable:
         whole set at once, so values that depend on each other (EET_U2 11.71 with EET_PLANNER 2) restore
         together. Where the set fails a cross-check as a whole, the stored names that check reads fall back to
         their defaults, the rest is kept, and the line names them first (they survive a STATUSTEXT's 50 chars).
+        Unknown names, however many (a newer firmware's, a corrupt file's), are one problem: their count and
+        the first UNKNOWN_NAMES_SHOWN.
         """
         problems, accepted = [], {}
+        unknown = [name for name in stored if name not in self.specs]
+        if unknown:
+            problems.append(_unknown_problem(unknown))
         for name, value in stored.items():
+            if name not in self.specs:
+                continue
             issue = self._own_problem(name, float(value))
             if issue is None:
                 accepted[name] = float(value)
@@ -325,3 +333,12 @@ class ParamTable:
         p = self.values
         return PlannerConfig(PLANNERS[int(p["EET_PLANNER"])], p["EET_XI"], bool(p["EET_CONT"]), p["FS_DEPTH_MAX"],
                              p["EET_U3"], p["EET_BOOST_FRAC"])
+
+
+def _unknown_problem(names: list[str]) -> str:
+    """One line for stored names the table does not have: "Unknown parameter X", or "N unknown parameters:
+    A, B, C, ..." (the count first, so it survives a STATUSTEXT's 50 characters)."""
+    if len(names) == 1:
+        return f"Unknown parameter {names[0]}"
+    shown = ", ".join(names[:UNKNOWN_NAMES_SHOWN]) + (", ..." if len(names) > UNKNOWN_NAMES_SHOWN else "")
+    return f"{len(names)} unknown parameters: {shown}"
