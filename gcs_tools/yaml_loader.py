@@ -44,15 +44,25 @@ NoAliasLoader.add_constructor("tag:yaml.org,2002:int", NoAliasLoader.construct_y
 
 
 def compose(text: str) -> yaml.Node | None:
-    """The node tree of a one-document text (None when empty); yaml.YAMLError when it is not valid YAML, has
-    an anchor or alias, or nests too deeply."""
-    loader = NoAliasLoader(text)
+    """The node tree of a one-document text (None when empty); yaml.YAMLError, with a one-line problem, when
+    it is not valid YAML, has an anchor or alias, or nests too deeply."""
+    try:
+        loader = NoAliasLoader(text)  # its reader refuses control characters here, as a ReaderError
+    except yaml.reader.ReaderError as exc:  # the one error with no problem line: made one, with its line
+        raise yaml.MarkedYAMLError(problem=f"character #x{exc.character:04x} is not allowed in YAML",
+                                   problem_mark=_mark(text, exc.position)) from None
     try:
         return loader.get_single_node()
     except RecursionError:
         raise yaml.MarkedYAMLError(problem=_TOO_DEEP) from None
     finally:
         loader.dispose()
+
+
+def _mark(text: str, index: int) -> yaml.Mark:
+    """The place of text[index], as PyYAML's errors carry it."""
+    line_start = text.rfind("\n", 0, index) + 1
+    return yaml.Mark("<unicode string>", index, text.count("\n", 0, index), index - line_start, None, None)
 
 
 def construct(node: yaml.Node) -> Any:

@@ -35,6 +35,8 @@ def test_defaults_are_the_paper_tables(config):
     ("sensors:\n  accel_noise_density: -0.001\n", "'sensors.accel_noise_density' must be >= 0"),
     ("autopilot:\n  inertial_nav_tc: 0\n", "'autopilot.inertial_nav_tc' must be in [0.05, 100] s"),
     ("rangefinder:\n  min_range: 40\n", "rangefinder.min_range must be below rangefinder.max_range"),
+    ("vehicle:\n  A: 1" + "0" * 399 + "\n", "c.yaml:2: 'vehicle.A' must be finite, got 10000"),
+    ("vehicle: &v\n  A: 80\nenvironment: *v\n", "c.yaml:1: not valid YAML (anchors and aliases"),
 ])
 def test_bad_files(tmp_path, text, fragment):
     with pytest.raises(ConfigError) as err:
@@ -55,6 +57,8 @@ def test_overrides(config):
         config.with_overrides(["vehicleA=1"])
     with pytest.raises(ConfigError, match="unknown key 'vehicle.B'"):
         config.with_overrides(["vehicle.B=1"])
+    with pytest.raises(ConfigError, match="'vehicle.A' must be finite, got 10000"):
+        config.with_overrides(["vehicle.A=1" + "0" * 399])
 
 
 def test_file_then_overrides(tmp_path):

@@ -37,6 +37,10 @@ def test_steps_with_defaults_and_surface():
     ("[]\n", 1, "non-empty list of steps"),
     ("- 5\n", 1, "step 1: must be a mapping"),
     ("- depth: [1, 2\n", 2, "not valid YAML"),
+    ("- depth: 1" + "0" * 399 + "\n", 1, "key 'depth': must be a number >= 0 m, not 10000"),
+    ("- depth: 5\n  hold: &h 1\n- depth: 6\n  hold: *h\n", 2, "not valid YAML: anchors and aliases"),
+    ("- depth: " + "1" * 5000 + "\n", 1, "an integer of more than 4300 digits"),
+    ("- depth: 5\n  hold: \x07\n", 2, "not valid YAML: character #x0007 is not allowed"),
 ])
 def test_errors_name_file_line_and_key(text, line, fragment):
     with pytest.raises(MissionFileError) as err:
