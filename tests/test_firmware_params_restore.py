@@ -71,6 +71,15 @@ def test_a_set_invalid_as_a_whole_falls_back_by_name_and_keeps_the_rest():
     assert any(p.startswith("VEH_A:") for p in problems)
 
 
+def test_unknown_names_are_one_problem_however_many_and_the_known_ones_are_restored():
+    t = table()
+    unknown = {f"NOPE_{i}": 1.0 for i in range(10_000)}
+    problems = t.restore({**unknown, "SMC_LAMBDA": 4.0, "VEH_A": -5.0})
+    assert problems[0] == f"{len(unknown)} unknown parameters: NOPE_0, NOPE_1, NOPE_2, ..." and len(problems) == 2
+    assert problems[1].startswith("VEH_A:") and t.values["SMC_LAMBDA"] == 4.0
+    assert table().restore({"NOPE": 1.0}) == ["Unknown parameter NOPE"]
+
+
 def test_the_readme_boost_recipe_survives_a_restart_of_the_real_sitl(tmp_path):
     path = tmp_path / "sub.json"
     with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:

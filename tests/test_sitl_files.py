@@ -1,12 +1,16 @@
 """The tlog reads back with pymavlink; the params file is atomic and never lets a bad file through."""
 
 import json
+from dataclasses import asdict
 
 import pytest
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from firmware_sim.mission import MissionItem, MissionStore
+from firmware_sim.params import ParamTable, param_specs
 from uvsitl import params_file
+from uvsitl.sitl import firmware_config
 from uvsitl.tlog import TlogWriter
 
 
@@ -64,3 +68,23 @@ def test_a_second_bad_file_does_not_overwrite_the_first(tmp_path):
         params_file.load(path)
     assert (tmp_path / "vehicle.params.bad").read_text() == "garbage 0"
     assert (tmp_path / "vehicle.params.bad.1").read_text() == "garbage 1"
+
+
+def test_the_largest_file_uvsitl_writes_is_well_within_the_size_a_file_may_have(config):
+    names = ParamTable(param_specs(firmware_config(config, 1))).names
+    longest = -1.2345678901234567e-300  # a float's longest repr
+    item = asdict(MissionItem(65535, 255, longest, longest, longest, longest, -2**31, -2**31, longest))
+    stored = params_file.Stored(dict.fromkeys(names, longest), [item] * (MissionStore(100.0).max_items + 1))
+    assert 4 * len(params_file.encode(stored)) < params_file.MAX_FILE_BYTES
+
+
+def test_a_read_only_file_is_used_or_left_where_it_is_and_never_saved(tmp_path):
+    good, bad = tmp_path / "good.params", tmp_path / "bad.params"
+    params_file.save(good, params_file.Stored({"SMC_LAMBDA": 4.0}))
+    bad.write_text("{not json")
+    for path in (good, bad):
+        path.chmod(0o444)
+    used, kept = params_file.load(good), params_file.load(bad)
+    assert used.stored.params == {"SMC_LAMBDA": 4.0} and not used.may_save and "read-only" in used.message
+    assert kept.stored == params_file.Stored() and not kept.may_save and "left alone" in kept.message
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.params", "good.params"]

@@ -21,8 +21,8 @@ from uvsitl.files import write_atomically
 
 FORMAT = "uvsitl-params"
 VERSION = 1
-# The largest file this uvsitl writes: its ~100 parameters and a full mission (700 items, ~300 bytes each in
-# encode()'s layout) come to ~250 kB. A larger file is not one of ours: set aside unread, so a corrupt or
+# The largest file this uvsitl writes: its ~100 parameters and a full mission (700 items, ~280 bytes each in
+# encode()'s layout) come to ~200 kB. A larger file is not one of ours: set aside unread, so a corrupt or
 # hostile one costs no parse time or memory.
 MAX_FILE_BYTES = 1 << 20
 
