@@ -10,6 +10,7 @@ Integer parameters travel as MAV_PARAM_TYPE_INT32 with the value cast to float, 
 from __future__ import annotations
 
 import math
+import reprlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -36,6 +37,7 @@ LEAK_PIN_DEFAULT = 27                # ArduSub's LEAK1_PIN on the Navigator boar
 MOTOR1_FUNCTION = 33                 # SRV_Channel::k_motor1
 LAST_GCS_SERVO = 14                  # QGroundControl's Sub lights page reads SERVO5..14_FUNCTION
 UNKNOWN_NAMES_SHOWN = 3              # a restore's unknown names are one problem naming this many of them
+PARAM_ID_LEN = 16                    # characters of a MAVLink param_id
 
 
 @dataclass(frozen=True)
@@ -337,8 +339,10 @@ class ParamTable:
 
 def _unknown_problem(names: list[str]) -> str:
     """One line for stored names the table does not have: "Unknown parameter X", or "N unknown parameters:
-    A, B, C, ..." (the count first, so it survives a STATUSTEXT's 50 characters)."""
+    A, B, C, ..." (the count first, so it survives a STATUSTEXT's 50 characters). A name that could not be
+    a MAVLink param_id (unprintable, longer than 16 characters) is shown quoted and cut short."""
+    shown = [name if name.isprintable() and len(name) <= PARAM_ID_LEN else reprlib.repr(name)
+             for name in names[:UNKNOWN_NAMES_SHOWN]]
     if len(names) == 1:
-        return f"Unknown parameter {names[0]}"
-    shown = ", ".join(names[:UNKNOWN_NAMES_SHOWN]) + (", ..." if len(names) > UNKNOWN_NAMES_SHOWN else "")
-    return f"{len(names)} unknown parameters: {shown}"
+        return f"Unknown parameter {shown[0]}"
+    return f"{len(names)} unknown parameters: {', '.join(shown)}{', ...' if len(names) > len(shown) else ''}"

@@ -200,6 +200,7 @@ PARAM_SPECS = param_specs(firmware_config(load_config(), 1))
 @example(params_document(SMC_LAMBDA=5.0).replace(b"5.0", LONGER_THAN_PYTHON.encode()))
 @example(params_document(SMC_LAMBDA=5.0).replace(b"5.0", b"1e309"))
 @example(params_document(**{f"NOPE_{i}": 1.0 for i in range(50)}))
+@example(params_document(**{"A\nB": 1.0, "C" * 400: HUGE}))
 @example(params_document(SMC_LAMBDA=5.0) + b" " * params_file.MAX_FILE_BYTES)
 @example(b"[" * 100_000)
 @example(b"\xff\xfe")
@@ -224,8 +225,8 @@ def test_the_params_file_loader_uses_or_sets_aside_any_file_in_one_line(content)
 
 @st.composite
 def mission_texts(draw) -> str:
-    """A mission as YAML: steps of known keys (and a misspelt one) with any values, dumped by PyYAML."""
-    keys = st.sampled_from([*STEP_KEYS, "depht"])
+    """A mission as YAML: steps of known keys and any others with any values, dumped by PyYAML."""
+    keys = st.sampled_from(STEP_KEYS) | text
     steps = draw(st.lists(st.dictionaries(keys, st.floats() | st.integers(-HUGE, HUGE) | json_values,
                                           max_size=4), max_size=4))
     return yaml.safe_dump(steps, allow_unicode=draw(st.booleans()))
@@ -255,11 +256,11 @@ SETTABLE = [f"{section}.{key}" for section in sorted(DEFAULTS) for key in sorted
 
 @st.composite
 def config_texts(draw) -> str:
-    """A configuration file: keys of a real section (and a stranger) with any values, dumped by PyYAML."""
-    section = draw(st.sampled_from(sorted(DEFAULTS)))
-    keys = st.sampled_from([*sorted(DEFAULTS[section]), "nope"])
+    """A configuration file: a real section's keys, or any others, with any values, dumped by PyYAML."""
+    section = draw(st.sampled_from(sorted(DEFAULTS)) | text)
+    keys = st.sampled_from(sorted(DEFAULTS.get(section, ["A"]))) | text
     values = draw(st.dictionaries(keys, st.floats() | st.integers(-HUGE, HUGE) | json_values, max_size=3))
-    return yaml.safe_dump({section: values})
+    return yaml.safe_dump({section: values}, allow_unicode=draw(st.booleans()))
 
 
 @settings(FUZZ, max_examples=50)  # each load_config parses the shipped files again: ~0.1 s
@@ -270,6 +271,8 @@ def config_texts(draw) -> str:
 @example(f"vehicle: {billion_laughs()}\n", "vehicle.A", billion_laughs())
 @example("vehicle: &v {A: 90}\nenvironment: *v\n", "controller.lambda", "&x 5")
 @example("[" * 5_000, "vehicle.A", "[" * 5_000)
+@example("vehicle:\n  \"A\\nB\": 1\n", "vehicle.A", "1")
+@example("\"x\\ny\":\n  A: 1\n", "vehicle.A", "1")
 def test_the_config_loader_raises_nothing_but_a_one_line_error(source, override, raw):
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "c.yaml"

@@ -220,14 +220,15 @@ def _merge(base: dict, overlay: dict, where: Callable[[tuple[str, ...]], str]) -
     """Merge overlay into base in place, checking section and key names and value types."""
     for section, values in overlay.items():
         if section not in base:
-            raise ConfigError(f"{where((section,))}: unknown section '{section}' (known: {', '.join(base)})")
+            raise ConfigError(f"{where((section,))}: unknown section {reprlib.repr(section)} "
+                              f"(known: {', '.join(base)})")
         if not isinstance(values, dict):
             raise ConfigError(f"{where((section,))}: section '{section}' must be a mapping")
         for key, value in values.items():
             path = (section, str(key))
             if key not in base[section]:
                 raise ConfigError(
-                    f"{where(path)}: unknown key '{section}.{key}' (known: {', '.join(base[section])})"
+                    f"{where(path)}: unknown key {reprlib.repr(f'{section}.{key}')} (known: {', '.join(base[section])})"
                 )
             default = base[section][key]
             if not _type_ok(value, default):

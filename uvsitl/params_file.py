@@ -72,7 +72,8 @@ def _finite(name: str, value: object) -> float:
     except OverflowError:
         number = math.nan
     if not math.isfinite(number):
-        raise ValueError(f"\"params\" must map names to finite numbers, not {name}: {reprlib.repr(value)}")
+        raise ValueError(f"\"params\" must map names to finite numbers, not {reprlib.repr(name)}: "
+                         f"{reprlib.repr(value)}")
     return number
 
 
