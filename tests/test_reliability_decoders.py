@@ -173,6 +173,23 @@ def test_the_zenoh_link_takes_any_sample_and_counts_what_it_drops(zenoh_link, ki
         assert len(got) > 1 or sum(added.values()) > 0 or not payload  # decoded, or counted by reason
 
 
+def test_a_poll_decodes_at_most_one_largest_sample_so_allowed_size_garbage_cannot_stall_a_tick(zenoh_link):
+    link, publishers = zenoh_link
+    largest = RAW_GARBAGE * (MAX_SAMPLE_BYTES // 2)
+    for _ in range(4):
+        publishers["raw"].put(largest)
+    time.sleep(0.5)  # let them all wait in the inbox, as behind a slow tick
+    one_sample = Counter()
+    decode_datagram(new_parser(None), -2, largest, [], one_sample)
+    per_poll, deadline = [], time.monotonic() + WAIT_S
+    while sum(per_poll) < 4 * one_sample.total():
+        assert time.monotonic() < deadline, per_poll
+        before = link.dropped.total()
+        link.poll()
+        per_poll.append(link.dropped.total() - before)
+    assert max(per_poll) == one_sample.total() and len([n for n in per_poll if n]) == 4, per_poll
+
+
 @st.composite
 def params_documents(draw) -> bytes:
     """A params file in the format uvsitl writes, with values, mission items or top-level fields of any JSON."""
