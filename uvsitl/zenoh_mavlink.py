@@ -46,7 +46,9 @@ MAX_SAMPLES_PER_POLL = 256       # as MavlinkUdp's datagrams per poll: a flood c
 # bytes) a sample; a mavlink2rest document of the largest message is a few kB. A larger sample is not a
 # MAVLink sender's: dropped as oversize before it is read (pymavlink takes ~1 s a MiB of garbage).
 MAX_SAMPLE_BYTES = 65_507
-MAX_BYTES_PER_POLL = MAX_SAMPLE_BYTES  # decoded per poll (one largest sample, or many small): bounds a tick
+# Sample bytes decoded per poll: one largest sample (~70 ms of CPU for garbage), or many small ones; the rest
+# waits a tick, so queued garbage leaves every tick time for the UDP link and the firmware.
+MAX_BYTES_PER_POLL = MAX_SAMPLE_BYTES
 HEARD_S = 5.0                    # wall s a sample on an input keeps every output published
 
 log = logging.getLogger("uvsitl.zenoh")
@@ -68,8 +70,8 @@ class ZenohMavlink:
         self.rx_frames = 0           # decoded frames received
         self.tx_frames = 0           # frames handed to the publisher
         self.rx_overflow = 0         # samples dropped because the loop had INBOX_SIZE waiting
-        self.rx_oversize = 0         # samples over MAX_SAMPLE_BYTES, counted by the callback ...
-        self._oversize_counted = 0   # ... and moved into dropped by the loop (the counter is the loop's alone)
+        self._oversize = 0           # samples over MAX_SAMPLE_BYTES, counted by the callback ...
+        self._oversize_counted = 0   # ... and moved into dropped by the loop (the Counter is the loop's alone)
         self._decoder_faults = 0      # samples a decoder raised on unexpectedly (dropped as json)
         self._inbox: queue.SimpleQueue = queue.SimpleQueue()
         self._carried: tuple[str, bytes] | None = None  # a sample over the last poll's byte budget, first next
@@ -109,7 +111,7 @@ class ZenohMavlink:
         sample is only counted: its bytes are not even copied."""
         try:
             if len(sample.payload) > MAX_SAMPLE_BYTES:
-                self.rx_oversize += 1
+                self._oversize += 1
                 return
             if self._inbox.qsize() >= INBOX_SIZE:
                 self.rx_overflow += 1
@@ -130,7 +132,7 @@ class ZenohMavlink:
             self._wake_rx.recv(65536)
         except BlockingIOError:
             pass
-        oversize = self.rx_oversize
+        oversize = self._oversize
         if oversize != self._oversize_counted:
             self.dropped["oversize"] += oversize - self._oversize_counted
             self._oversize_counted = oversize
