@@ -83,8 +83,8 @@ def load(text: str) -> Any:
 
 
 def finite(value: Any) -> float | None:
-    """A YAML number (an int of any number of digits, or a float) as a finite float; None for anything else,
-    an integer beyond a float's range among them."""
+    """A number of a parsed document, YAML's or JSON's (an int of any number of digits, or a float), as a
+    finite float; None for anything else, an integer beyond a float's range among them."""
     if not isinstance(value, (int, float)) or isinstance(value, bool):
         return None
     try:

@@ -10,13 +10,13 @@ alone: its values are used, if it has good ones, and nothing is saved to it.
 from __future__ import annotations
 
 import json
-import math
 import os
 import reprlib
 import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from gcs_tools.yaml_loader import finite
 from uvsitl.files import write_atomically
 
 FORMAT = "uvsitl-params"
@@ -67,11 +67,8 @@ def decode(text: str) -> Stored:
 def _finite(name: str, value: object) -> float:
     """A stored value as a float; ValueError unless it is a finite JSON number (a JSON integer may have any
     number of digits: one beyond a float's range is refused too)."""
-    try:
-        number = float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else math.nan
-    except OverflowError:
-        number = math.nan
-    if not math.isfinite(number):
+    number = finite(value)
+    if number is None:
         raise ValueError(f"\"params\" must map names to finite numbers, not {reprlib.repr(name)}: "
                          f"{reprlib.repr(value)}")
     return number
