@@ -16,11 +16,17 @@ import zenoh
 from gcs_tools import mavlink_json
 from gcs_tools.sitl_process import SitlProcess
 from gcs_tools.zenoh_keys import MavlinkKeys
-from hostile_inputs import HUGE, LONE_SURROGATE, PARAM_REQUEST, RAW_GARBAGE, REQUEST_VERSION, billion_laughs, \
-    json_sample
+from hostile_inputs import (
+    HUGE,
+    LONE_SURROGATE,
+    PARAM_REQUEST,
+    RAW_GARBAGE,
+    REQUEST_VERSION,
+    billion_laughs,
+    json_sample,
+)
 from tests.reliability_rig import read_param
 from tests.sitl_process import Gcs, running
-from tests.sitl_process import mavlink2 as M
 from zenoh_support import WAIT_S, free_endpoint, peer_session, subscribe, wait_until
 
 KEYS = MavlinkKeys()
