@@ -7,9 +7,9 @@ import sys
 from pathlib import Path
 
 import pytest
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from gcs_tools.client.mission_file import MissionFileError, MissionStep, load_mission, parse_mission, to_mission_items
-from gcs_tools.client.vehicle import mavlink2
 
 MISSIONS = Path(__file__).resolve().parent.parent / "config" / "missions"
 

@@ -10,10 +10,10 @@ import subprocess
 import sys
 
 import pytest
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from gcs_tools.logs.plots import plot_dive
 from gcs_tools.logs.tlog_reader import TlogError, read_tlog
-from gcs_tools.client.vehicle import mavlink2
 
 VEHICLE, GCS = 1, 255
 

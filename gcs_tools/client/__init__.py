@@ -1,1 +1,2 @@
-"""The ground station's vehicle client and its links (UDP, Zenoh), missions and dive metrics."""
+"""The ground station's vehicle client (vehicle, over the MAVLink protocols of protocol/) and its links (UDP,
+Zenoh), missions and dive metrics."""

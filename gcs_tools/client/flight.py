@@ -15,7 +15,10 @@ from gcs_tools.client.metrics import StepResult, step_result
 from gcs_tools.client.mission_file import MissionStep, to_mission_items
 from gcs_tools.client.progress import DepthProgress
 from gcs_tools.client.telemetry import TelemetrySeries
-from gcs_tools.client.vehicle import CommandRefused, StatusText, Vehicle, depth_state
+from gcs_tools.client.protocol.ardusub import depth_state
+from gcs_tools.client.protocol.errors import CommandRefused
+from gcs_tools.client.protocol.statustext import StatusText
+from gcs_tools.client.vehicle import Vehicle
 
 # Vehicle-time rates (Hz) the plots and progress need; a vehicle that refuses one keeps its default.
 STREAM_RATES_HZ = {"GLOBAL_POSITION_INT": 10.0, "POSITION_TARGET_GLOBAL_INT": 10.0, "NAMED_VALUE_FLOAT": 10.0,

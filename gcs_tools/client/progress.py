@@ -6,7 +6,7 @@ import sys
 import time
 from typing import TextIO
 
-from gcs_tools.client.vehicle import DepthState
+from gcs_tools.client.protocol.ardusub import DepthState
 
 
 def fraction(start_m: float, goal_m: float, depth_m: float) -> float:

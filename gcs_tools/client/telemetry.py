@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from gcs_tools.client.vehicle import mavlink2
 
 CHANNELS = ("depth_m", "velocity_mps", "reference_m", "goal_m", "thrust_n", "energy_j")
 # NAMED_VALUE_FLOAT name (at most 10 characters) -> channel

@@ -13,10 +13,13 @@ from __future__ import annotations
 import json
 import math
 
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
 from gcs_tools.logs import foxglove_topics as topics
 from gcs_tools.logs.foxglove_sinks import FoxgloveSinks
 from gcs_tools.client.telemetry import named_value_name
-from gcs_tools.client.vehicle import StatusText, mavlink2, mode_name
+from gcs_tools.client.protocol.ardusub import is_armed, mode_name
+from gcs_tools.client.protocol.statustext import StatusText
 
 NAMED_STATE = {"SMC_S": "s_mps", "THRUST_N": "thrust_n", "ENERGY_J": "energy_j"}
 
@@ -65,7 +68,7 @@ class MavlinkTopics:
         return []
 
     def _heartbeat(self, msg) -> list[tuple[str, dict]]:
-        mode, armed = mode_name(msg.custom_mode), bool(msg.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED)
+        mode, armed = mode_name(msg.custom_mode), is_armed(msg)
         previous, self._mode = self._mode, (mode, armed)
         self._state.update(mode=mode, armed=armed)
         out = []

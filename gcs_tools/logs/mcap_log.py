@@ -11,12 +11,12 @@ from pathlib import Path
 
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from gcs_tools.errors import GcsError
 from gcs_tools.logs.foxglove_mavlink import MavlinkTopics, forward
 from gcs_tools.logs.foxglove_sinks import FoxgloveSinks
 from gcs_tools.logs.foxglove_topics import MAVLINK
-from gcs_tools.client.vehicle import mavlink2
 
 MAGIC = b"\x89MCAP"
 

@@ -8,11 +8,14 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
 from gcs_tools.errors import GcsError
 from gcs_tools.client.link import open_log
 from gcs_tools.logs.mcap_log import is_mcap, mavlink_messages
 from gcs_tools.client.telemetry import TelemetrySeries
-from gcs_tools.client.vehicle import StatusText, is_vehicle_heartbeat, mavlink2, mode_name
+from gcs_tools.client.protocol.ardusub import is_armed, is_vehicle_heartbeat, mode_name
+from gcs_tools.client.protocol.statustext import StatusText
 
 
 class TlogError(GcsError):
@@ -67,7 +70,7 @@ def read_tlog(path: str | Path) -> TlogContents:
         if kind == "STATUSTEXT":
             out.statustexts.append(StatusText(out.series.time_s, msg.severity, msg.text))
         elif kind == "HEARTBEAT" and msg.get_srcComponent() == mavlink2.MAV_COMP_ID_AUTOPILOT1:
-            state = (mode_name(msg.custom_mode), bool(msg.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED))
+            state = (mode_name(msg.custom_mode), is_armed(msg))
             if not out.modes or out.modes[-1][1:] != state:
                 out.modes.append((out.series.time_s, *state))
     if out.sysid is None:

@@ -1,0 +1,62 @@
+"""What ArduSub's MAVLink means to a ground station: its mode numbers, a vehicle's heartbeat, the depth in
+GLOBAL_POSITION_INT (positive down here; MAVLink's altitude is -depth), message ids and enum names."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from gcs_tools.client.protocol.errors import VehicleError
+
+# ArduSub mode numbers (ArduSub/mode.h); pymavlink's mode_mapping_sub stops at MANUAL.
+ARDUSUB_MODES: dict[str, int] = {
+    "STABILIZE": 0, "ACRO": 1, "ALT_HOLD": 2, "AUTO": 3, "GUIDED": 4, "CIRCLE": 7, "SURFACE": 9,
+    "POSHOLD": 16, "MANUAL": 19, "MOTOR_DETECT": 20, "SURFTRAK": 21,
+}
+MODE_NAMES: dict[int, str] = {number: name for name, number in ARDUSUB_MODES.items()}
+
+
+@dataclass(frozen=True)
+class DepthState:
+    """Depth (m, positive down) and vertical velocity (m/s, positive down) at vehicle time (s since boot)."""
+
+    time_s: float
+    depth_m: float
+    velocity_mps: float
+
+
+def depth_state(msg) -> DepthState:
+    """DepthState of a GLOBAL_POSITION_INT (relative_alt is -depth in mm, vz positive down in cm/s)."""
+    return DepthState(msg.time_boot_ms / 1000.0, -msg.relative_alt / 1000.0, msg.vz / 100.0)
+
+
+def is_vehicle_heartbeat(msg) -> bool:
+    """A HEARTBEAT from a vehicle's autopilot (not from another ground station)."""
+    return msg.type != mavlink2.MAV_TYPE_GCS and msg.autopilot != mavlink2.MAV_AUTOPILOT_INVALID
+
+
+def is_armed(heartbeat) -> bool:
+    """Whether a HEARTBEAT says the motors are armed."""
+    return bool(heartbeat.base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED)
+
+
+def mode_name(custom_mode: int) -> str:
+    """ArduSub's name of a mode number (the number itself when unknown)."""
+    return MODE_NAMES.get(custom_mode, str(custom_mode))
+
+
+def enum_name(enum: str, value: int, prefix: str) -> str:
+    """The name of a MAVLink enum value without its prefix (the number itself when unknown)."""
+    entry = mavlink2.enums[enum].get(value)
+    return entry.name.removeprefix(prefix) if entry else str(value)
+
+
+def message_id(name_or_id: str | int) -> int:
+    """The MAVLink message id of a name such as "GLOBAL_POSITION_INT" (ints pass through)."""
+    if isinstance(name_or_id, int):
+        return name_or_id
+    msg_id = getattr(mavlink2, f"MAVLINK_MSG_ID_{name_or_id.upper()}", None)
+    if msg_id is None:
+        raise VehicleError(f"unknown MAVLink message {name_or_id!r}")
+    return msg_id
