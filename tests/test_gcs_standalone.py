@@ -3,6 +3,7 @@ simulated vehicle (the mission item, the mission file's meaning) has not drifted
 
 from __future__ import annotations
 
+import ast
 import dataclasses
 import json
 import pkgutil
@@ -18,9 +19,13 @@ from firmware_sim.gcs import mission as firmware_mission
 from gcs_tools.client.mission_file import load_mission, to_mission_items
 from gcs_tools.client.mission_item import HOME_ITEM, MissionItem
 
+PACKAGE = Path(gcs_tools.__file__).parent
 MISSIONS = sorted((Path(__file__).resolve().parent.parent / "config" / "missions").glob("*.yaml"))
 MODULES = sorted(m.name for m in pkgutil.walk_packages(gcs_tools.__path__, "gcs_tools.") if not m.name.endswith("__main__"))
 SIMULATOR = ("uvsitl", "firmware_sim")
+# package of gcs_tools -> what its modules may import of gcs_tools (errors: the error base, a top-level module)
+MAY_IMPORT = {"client": {"client", "errors"}, "logs": {"logs", "client", "errors"},
+              "cli": {"cli", "client", "logs", "errors"}, "simulator": {"simulator", "client", "logs", "errors"}}
 
 # Runs in a fresh interpreter: import the modules named in argv[1], run uvgcs with the rest of argv if any,
 # then report on stderr's last line the exit code and which simulator modules got loaded.
@@ -59,6 +64,24 @@ def test_importing_a_gcs_module_loads_no_simulator(module):
     report, proc = probe([module])
     assert proc.returncode == 0, proc.stderr
     assert report["simulator"] == []
+
+
+def gcs_imports(path: Path) -> set[str]:
+    """The gcs_tools packages and top-level modules a module imports anywhere in it (TYPE_CHECKING blocks and
+    functions too); "gcs_tools" for the package itself, whose public names could be anything."""
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
+            [node.module or ""] if isinstance(node, ast.ImportFrom) and node.level == 0 else []
+        found |= {(n.split(".") + ["gcs_tools"])[1] for n in names if n.partition(".")[0] == "gcs_tools"}
+    return found
+
+
+@pytest.mark.parametrize("path", sorted(p for p in PACKAGE.rglob("*.py") if p.parent != PACKAGE),
+                         ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_the_packages_import_one_way(path):
+    package = path.relative_to(PACKAGE).parts[0]
+    assert gcs_imports(path) <= MAY_IMPORT[package]
 
 
 @pytest.mark.parametrize("args, usage, fragment", [

@@ -12,18 +12,12 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Sequence
-from typing import TextIO
 
 from gcs_tools.cli.common import add_connection_arguments, connect, number
-from gcs_tools.errors import GcsError
-from gcs_tools.client.flight import fly_auto, fly_guided, start_recording
+from gcs_tools.client.flight import FLY, MissionAborted, fly_mission
 from gcs_tools.client.metrics import StepResult, format_table
-from gcs_tools.client.mission_file import MissionStep, load_mission
+from gcs_tools.client.mission_file import load_mission
 from gcs_tools.client.telemetry import TelemetrySeries
-from gcs_tools.client.vehicle import Vehicle
-
-FLY = {"auto": fly_auto, "guided": fly_guided}
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -34,27 +28,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--timeout", default="120", metavar="S", help="wall seconds allowed per step (default 120)")
     p.add_argument("--plot", metavar="FILE", help="write a depth/velocity/thrust plot (PNG)")
     p.add_argument("--json", action="store_true", help="print the results as JSON (progress goes to stderr)")
-
-
-class MissionAborted(GcsError):
-    """A step failed (refusal, timeout, lost link); carries the steps done and the telemetry so far."""
-
-    def __init__(self, cause: GcsError, results: list[StepResult], series: TelemetrySeries):
-        super().__init__(f"step {len(results) + 1}: {cause}")
-        self.results, self.series = results, series
-
-
-def fly_mission(vehicle: Vehicle, steps: Sequence[MissionStep], mode: str, timeout_s: float,
-                stream: TextIO) -> tuple[list[StepResult], TelemetrySeries]:
-    """Fly the steps in mode, then disarm; the results and the recorded telemetry (MissionAborted on failure)."""
-    series = start_recording(vehicle)
-    results: list[StepResult] = []
-    try:
-        results.extend(FLY[mode](vehicle, series, steps, timeout_s, stream))
-        vehicle.disarm()
-    except GcsError as exc:
-        raise MissionAborted(exc, results, series) from None
-    return results, series
 
 
 def report(results: list[StepResult], mode: str, plot: str | None, as_json: bool) -> None:

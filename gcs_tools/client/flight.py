@@ -1,7 +1,7 @@
 """Flying dive steps with a Vehicle: one at a time in GUIDED, or as an uploaded mission in AUTO.
 
 Both record the depth-axis telemetry and return one StepResult per step (vehicle time throughout, so
-the figures are the same at any SITL speedup).
+the figures are the same at any SITL speedup); fly_mission flies a mission either way and disarms.
 """
 
 from __future__ import annotations
@@ -14,11 +14,12 @@ from typing import TextIO
 from gcs_tools.client.metrics import StepResult, step_result
 from gcs_tools.client.mission_file import MissionStep, to_mission_items
 from gcs_tools.client.progress import DepthProgress
-from gcs_tools.client.telemetry import TelemetrySeries
 from gcs_tools.client.protocol.ardusub import depth_state
 from gcs_tools.client.protocol.errors import CommandRefused
 from gcs_tools.client.protocol.statustext import StatusText
+from gcs_tools.client.telemetry import TelemetrySeries
 from gcs_tools.client.vehicle import Vehicle
+from gcs_tools.errors import GcsError
 
 # Vehicle-time rates (Hz) the plots and progress need; a vehicle that refuses one keeps its default.
 STREAM_RATES_HZ = {"GLOBAL_POSITION_INT": 10.0, "POSITION_TARGET_GLOBAL_INT": 10.0, "NAMED_VALUE_FLOAT": 10.0,
@@ -117,3 +118,27 @@ def fly_auto(vehicle: Vehicle, series: TelemetrySeries, steps: Sequence[MissionS
         yield step_result(series, step.label, step.depth_m, step.tolerance_m, start_s, end_s,
                           plan[1] if plan else None)
         start_s, texts = end_s, (texts + plan[0] + 1 if plan else texts)
+
+
+FLY = {"auto": fly_auto, "guided": fly_guided}  # a mission's flying mode -> how its steps are flown
+
+
+class MissionAborted(GcsError):
+    """A step failed (refusal, timeout, lost link); carries the steps done and the telemetry so far."""
+
+    def __init__(self, cause: GcsError, results: list[StepResult], series: TelemetrySeries):
+        super().__init__(f"step {len(results) + 1}: {cause}")
+        self.results, self.series = results, series
+
+
+def fly_mission(vehicle: Vehicle, steps: Sequence[MissionStep], mode: str, timeout_s: float,
+                stream: TextIO) -> tuple[list[StepResult], TelemetrySeries]:
+    """Fly the steps in mode, then disarm; the results and the recorded telemetry (MissionAborted on failure)."""
+    series = start_recording(vehicle)
+    results: list[StepResult] = []
+    try:
+        results.extend(FLY[mode](vehicle, series, steps, timeout_s, stream))
+        vehicle.disarm()
+    except GcsError as exc:
+        raise MissionAborted(exc, results, series) from None
+    return results, series

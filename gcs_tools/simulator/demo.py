@@ -7,14 +7,14 @@ import argparse
 import sys
 from collections.abc import Sequence
 from importlib import resources
-from pathlib import Path
 
-from gcs_tools.errors import GcsError
-from gcs_tools.cli.mission import fly_mission, report
+from gcs_tools.client.flight import fly_mission
+from gcs_tools.client.metrics import format_table
 from gcs_tools.client.mission_file import load_mission, parse_mission
+from gcs_tools.client.vehicle import Vehicle
+from gcs_tools.errors import GcsError
 from gcs_tools.logs.plots import plot_dive
 from gcs_tools.simulator.launcher import SitlProcess
-from gcs_tools.client.vehicle import Vehicle
 
 
 def demo_steps(path: str | None):
@@ -44,7 +44,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             with Vehicle(sitl.mavlink_url) as vehicle:
                 results, series = fly_mission(vehicle, steps, args.mode, 120.0, sys.stdout)
         plot = plot_dive(series, args.plot, f"uvsitl demo ({args.mode}, speedup {args.speedup:g})")
-        report(results, args.mode, str(Path(plot)), False)
+        print(format_table(results))
+        print(f"plot: {plot}")
         return 0 if all(r.reached for r in results) else 1
     except GcsError as exc:
         print(f"demo: error: {exc}", file=sys.stderr)
