@@ -5,10 +5,9 @@ from __future__ import annotations
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from gcs_tools import CommandRefused, Vehicle, VehicleError
 from gcs_tools.client.mission_file import parse_mission, to_mission_items
 from gcs_tools.client.mission_item import MISSION_FRAME, MissionItem
-from gcs_tools.client.protocol.errors import CommandRefused, VehicleError
-from gcs_tools.client.vehicle import Vehicle
 
 
 def test_my_dive(uvsitl_vehicle):

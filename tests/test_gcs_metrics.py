@@ -8,11 +8,10 @@ import math
 import numpy as np
 import pytest
 
+from gcs_tools import DepthState, StatusText
 from gcs_tools.client.flight import find_plan
 from gcs_tools.client.metrics import format_table, overshoot_m, settled_at, step_result
 from gcs_tools.client.progress import DepthProgress, fraction
-from gcs_tools.client.protocol.ardusub import DepthState
-from gcs_tools.client.protocol.statustext import StatusText
 from gcs_tools.client.telemetry import TelemetrySeries
 
 

@@ -23,6 +23,7 @@ PACKAGE = Path(gcs_tools.__file__).parent
 MISSIONS = sorted((Path(__file__).resolve().parent.parent / "config" / "missions").glob("*.yaml"))
 MODULES = sorted(m.name for m in pkgutil.walk_packages(gcs_tools.__path__, "gcs_tools.") if not m.name.endswith("__main__"))
 SIMULATOR = ("uvsitl", "firmware_sim")
+DEPENDENCIES = ("pymavlink", "zenoh", "foxglove", "mcap", "numpy", "matplotlib", "yaml")
 # package of gcs_tools -> what its modules may import of gcs_tools (errors: the error base, a top-level module)
 MAY_IMPORT = {"client": {"client", "errors"}, "logs": {"logs", "client", "errors"},
               "cli": {"cli", "client", "logs", "errors"}, "simulator": {"simulator", "client", "logs", "errors"}}
@@ -64,6 +65,52 @@ def test_importing_a_gcs_module_loads_no_simulator(module):
     report, proc = probe([module])
     assert proc.returncode == 0, proc.stderr
     assert report["simulator"] == []
+
+
+def fresh(code: str) -> object:
+    """What code, run in a fresh interpreter, prints as JSON on the last line of its stdout."""
+    proc = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    return json.loads(proc.stdout.splitlines()[-1])
+
+
+def test_import_gcs_tools_alone_loads_no_dependency_and_no_simulator():
+    loaded = fresh("""
+        import json, sys
+        import gcs_tools
+        print(json.dumps(sorted({m.partition(".")[0] for m in sys.modules})))
+        """)
+    assert "gcs_tools" in loaded
+    assert [m for m in loaded if m in DEPENDENCIES + SIMULATOR] == []
+
+
+def test_the_public_names_load_on_first_use_without_the_simulator():
+    report = fresh("""
+        import json, sys
+        import gcs_tools
+        before = [name for name in gcs_tools.__all__ if name in vars(gcs_tools)]
+        homes = {name: getattr(getattr(gcs_tools, name), "__module__", None) for name in gcs_tools.__all__}
+        from gcs_tools import Vehicle, SitlProcess, load_mission
+        print(json.dumps({"before": before, "homes": homes, "dir": dir(gcs_tools),
+                          "simulator": sorted(m for m in sys.modules if m.partition(".")[0] in %r)}))
+        """ % (SIMULATOR,))
+    assert report["before"] == [] and report["simulator"] == []
+    assert set(gcs_tools.__all__) <= set(report["dir"])
+    assert {"Vehicle", "VehicleError", "CommandRefused", "LinkLost", "load_mission", "SitlProcess"} \
+        <= set(report["homes"])
+    for name, home in report["homes"].items():  # each a name of gcs_tools' own modules (constants have no __module__)
+        assert home is None or home.startswith("gcs_tools."), (name, home)
+
+
+def test_a_public_name_is_the_object_of_its_module_and_others_are_not_there():
+    from gcs_tools.client.vehicle import Vehicle
+    from gcs_tools.simulator.launcher import SitlProcess
+
+    assert gcs_tools.Vehicle is Vehicle and gcs_tools.SitlProcess is SitlProcess
+    assert issubclass(gcs_tools.CommandRefused, gcs_tools.VehicleError) and issubclass(gcs_tools.VehicleError,
+                                                                                        gcs_tools.GcsError)
+    with pytest.raises(AttributeError, match="has no attribute 'Vehical'"):
+        gcs_tools.Vehical
 
 
 def gcs_imports(path: Path) -> set[str]:
