@@ -15,8 +15,7 @@ from gcs_tools.cli.common import add_connection_arguments, connect, number
 from gcs_tools.logs.foxglove_mavlink import MavlinkTopics, forward
 from gcs_tools.logs.foxglove_sinks import FoxgloveSinks
 from gcs_tools.logs.foxglove_topics import parse_address
-from gcs_tools.client.telemetry import named_value_name
-from gcs_tools.client.protocol.ardusub import depth_state
+from gcs_tools.client.protocol.ardusub import depth_state, named_value_name
 from gcs_tools.client.vehicle import Vehicle
 
 CLEAR = "\x1b[H\x1b[J"

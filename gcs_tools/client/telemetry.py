@@ -14,18 +14,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from gcs_tools.client.protocol.ardusub import depth_goal, depth_state, energy_consumed_j, named_value_name
 
 CHANNELS = ("depth_m", "velocity_mps", "reference_m", "goal_m", "thrust_n", "energy_j")
 # NAMED_VALUE_FLOAT name (at most 10 characters) -> channel
 NAMED_FLOATS: dict[str, str] = {"THRUST_N": "thrust_n", "ENERGY_J": "energy_j"}
-
-
-def named_value_name(msg) -> str:
-    """The name of a NAMED_VALUE_FLOAT without its NUL padding."""
-    name = msg.name if isinstance(msg.name, str) else msg.name.decode(errors="replace")
-    return name.rstrip("\x00")
 
 
 @dataclass
@@ -57,26 +51,23 @@ class TelemetrySeries:
             return
         kind = msg.get_type()
         if kind == "GLOBAL_POSITION_INT":
-            self.add("depth_m", self.time_s, -msg.relative_alt / 1000.0)
-            self.add("velocity_mps", self.time_s, msg.vz / 100.0)
+            state = depth_state(msg)
+            self.add("depth_m", self.time_s, state.depth_m)
+            self.add("velocity_mps", self.time_s, state.velocity_mps)
         elif kind == "POSITION_TARGET_GLOBAL_INT":
             self.add("reference_m", self.time_s, -msg.alt)
         elif kind == "NAMED_VALUE_FLOAT" and named_value_name(msg) in NAMED_FLOATS:
             channel = NAMED_FLOATS[named_value_name(msg)]
             self._named_energy |= channel == "energy_j"
             self.add(channel, self.time_s, msg.value)
-        elif kind == "BATTERY_STATUS" and not self._named_energy and msg.energy_consumed >= 0:
-            self.add("energy_j", self.time_s, msg.energy_consumed * 100.0)
+        elif kind == "BATTERY_STATUS" and not self._named_energy and (energy := energy_consumed_j(msg)) is not None:
+            self.add("energy_j", self.time_s, energy)
 
     def feed_goal(self, msg) -> None:
         """Take a depth goal from a message a ground station sent (DO_REPOSITION, SET_POSITION_TARGET_GLOBAL_INT)."""
-        if self.time_s is None:
-            return
-        kind = msg.get_type()
-        if kind == "COMMAND_INT" and msg.command == mavlink2.MAV_CMD_DO_REPOSITION:
-            self.add("goal_m", self.time_s, -msg.z)
-        elif kind == "SET_POSITION_TARGET_GLOBAL_INT" and not msg.type_mask & 0b100:
-            self.add("goal_m", self.time_s, -msg.alt)
+        goal_m = depth_goal(msg)
+        if self.time_s is not None and goal_m is not None:
+            self.add("goal_m", self.time_s, goal_m)
 
     def value_at(self, channel: str, time_s: float) -> float | None:
         """The last sample of channel at or before time_s (None if there is none yet)."""

@@ -15,8 +15,8 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from gcs_tools.client.mission_item import MissionItem
 from gcs_tools.client.protocol import commands, missions, params
-from gcs_tools.client.protocol.ardusub import (ARDUSUB_MODES, DepthState, depth_state, is_armed, message_id,
-                                               mode_name)
+from gcs_tools.client.protocol.ardusub import (ARDUSUB_MODES, DepthState, depth_state, energy_consumed_j, is_armed,
+                                               message_id, mode_name)
 from gcs_tools.client.protocol.connection import Connection
 from gcs_tools.client.protocol.errors import VehicleError
 from gcs_tools.client.protocol.statustext import StatusText
@@ -115,9 +115,7 @@ class Vehicle:
     def energy_consumed_j(self) -> float | None:
         """Energy drawn from the battery since boot (J, BATTERY_STATUS.energy_consumed in hJ); None if unknown."""
         msg = self.telemetry.get("BATTERY_STATUS")
-        if msg is None or msg.energy_consumed < 0:
-            return None
-        return msg.energy_consumed * 100.0
+        return energy_consumed_j(msg) if msg is not None else None
 
     # -- commands ---------------------------------------------------------------------------------
     def command_long(self, command: int, *params: float, timeout_s: float = 3.0, retries: int = 2) -> None:

@@ -17,8 +17,8 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from gcs_tools.logs import foxglove_topics as topics
 from gcs_tools.logs.foxglove_sinks import FoxgloveSinks
-from gcs_tools.client.telemetry import named_value_name
-from gcs_tools.client.protocol.ardusub import is_armed, mode_name
+from gcs_tools.client.protocol.ardusub import (depth_goal, depth_state, energy_consumed_j, is_armed, mode_name,
+                                               named_value_name)
 from gcs_tools.client.protocol.statustext import StatusText
 
 NAMED_STATE = {"SMC_S": "s_mps", "THRUST_N": "thrust_n", "ENERGY_J": "energy_j"}
@@ -44,8 +44,9 @@ class MavlinkTopics:
             self.time_s = boot_ms / 1000.0
         kind, st = msg.get_type(), self._state
         if kind == "GLOBAL_POSITION_INT" and self.time_s is not None:
-            return [(topics.STATE, {"time_s": self.time_s, "depth_m": -msg.relative_alt / 1000.0,
-                                    "velocity_mps": msg.vz / 100.0, **st, **topics.bounds(self._params)})]
+            state = depth_state(msg)
+            return [(topics.STATE, {"time_s": self.time_s, "depth_m": state.depth_m,
+                                    "velocity_mps": state.velocity_mps, **st, **topics.bounds(self._params)})]
         if kind == "POSITION_TARGET_GLOBAL_INT":
             st.update(z_d_m=topics.finite_or_none(-msg.alt), v_d_mps=topics.finite_or_none(msg.vz),
                       a_d_mps2=topics.finite_or_none(msg.afz))
@@ -53,8 +54,8 @@ class MavlinkTopics:
             field = NAMED_STATE[named_value_name(msg)]
             self._named_energy |= field == "energy_j"
             st[field] = topics.finite_or_none(msg.value)
-        elif kind == "BATTERY_STATUS" and not self._named_energy and msg.energy_consumed >= 0:
-            st["energy_j"] = msg.energy_consumed * 100.0  # hJ
+        elif kind == "BATTERY_STATUS" and not self._named_energy and (energy := energy_consumed_j(msg)) is not None:
+            st["energy_j"] = energy
         elif kind == "SYS_STATUS":
             st.update(battery_remaining_pct=msg.battery_remaining if msg.battery_remaining >= 0 else None,
                       battery_voltage_v=msg.voltage_battery / 1000.0 if msg.voltage_battery != 0xFFFF else None)
@@ -84,15 +85,10 @@ class MavlinkTopics:
 
     def feed_goal(self, msg) -> list[tuple[str, dict]]:
         """A depth goal a ground station sent (SET_POSITION_TARGET_GLOBAL_INT, DO_REPOSITION) as /vehicle/plan."""
-        kind = msg.get_type()
-        if kind == "SET_POSITION_TARGET_GLOBAL_INT" and not msg.type_mask & 0b100:
-            depth_m, source = -msg.alt, "position_target_global_int"
-        elif kind == "COMMAND_INT" and msg.command == mavlink2.MAV_CMD_DO_REPOSITION:
-            depth_m, source = -msg.z, "reposition"
-        else:
+        depth_m = depth_goal(msg)
+        if depth_m is None or self.time_s is None or not math.isfinite(depth_m):
             return []
-        if self.time_s is None or not math.isfinite(depth_m):
-            return []
+        source = "reposition" if msg.get_type() == "COMMAND_INT" else "position_target_global_int"
         return [(topics.PLAN, {"type": "plan", "time_s": self.time_s, "target_depth_m": depth_m, "arrival_s": None,
                                "energy_j": None, "source": source, "text": f"Goal {depth_m:.2f} m", "plan": None})]
 

@@ -1,5 +1,6 @@
 """What ArduSub's MAVLink means to a ground station: its mode numbers, a vehicle's heartbeat, the depth in
-GLOBAL_POSITION_INT (positive down here; MAVLink's altitude is -depth), message ids and enum names."""
+GLOBAL_POSITION_INT and in a ground station's goals (positive down here; MAVLink's altitude is -depth), the
+battery's energy, NAMED_VALUE_FLOAT names, message ids and enum names."""
 
 from __future__ import annotations
 
@@ -31,6 +32,24 @@ def depth_state(msg) -> DepthState:
     return DepthState(msg.time_boot_ms / 1000.0, -msg.relative_alt / 1000.0, msg.vz / 100.0)
 
 
+def depth_goal(msg) -> float | None:
+    """The depth goal (m, positive down) a ground station's message sets: a COMMAND_INT DO_REPOSITION (z is
+    -depth) or a SET_POSITION_TARGET_GLOBAL_INT that does not ignore its altitude (alt is -depth); else None."""
+    kind = msg.get_type()
+    if kind == "COMMAND_INT" and msg.command == mavlink2.MAV_CMD_DO_REPOSITION:
+        return -msg.z
+    if kind == "SET_POSITION_TARGET_GLOBAL_INT" and not msg.type_mask & mavlink2.POSITION_TARGET_TYPEMASK_Z_IGNORE:
+        return -msg.alt
+    return None
+
+
+def energy_consumed_j(battery_status) -> float | None:
+    """Energy drawn from the battery since boot (J) of a BATTERY_STATUS (energy_consumed in hJ, -1: unknown)."""
+    if battery_status.energy_consumed < 0:
+        return None
+    return battery_status.energy_consumed * 100.0
+
+
 def is_vehicle_heartbeat(msg) -> bool:
     """A HEARTBEAT from a vehicle's autopilot (not from another ground station)."""
     return msg.type != mavlink2.MAV_TYPE_GCS and msg.autopilot != mavlink2.MAV_AUTOPILOT_INVALID
@@ -44,6 +63,12 @@ def is_armed(heartbeat) -> bool:
 def mode_name(custom_mode: int) -> str:
     """ArduSub's name of a mode number (the number itself when unknown)."""
     return MODE_NAMES.get(custom_mode, str(custom_mode))
+
+
+def named_value_name(msg) -> str:
+    """The name of a NAMED_VALUE_FLOAT without its NUL padding."""
+    name = msg.name if isinstance(msg.name, str) else msg.name.decode(errors="replace")
+    return name.rstrip("\x00")
 
 
 def enum_name(enum: str, value: int, prefix: str) -> str:
