@@ -17,9 +17,9 @@ import sys
 
 import zenoh
 
-from gcs_tools.errors import GcsError
 from gcs_tools.client.zenoh_keys import MavlinkKeys
 from gcs_tools.client.zenoh_link import SCHEME, open_session, parse_url
+from gcs_tools.errors import GcsError
 
 POLL_S = 0.2           # the UDP wait between looks at the stop flag (wall s)
 MAX_DATAGRAM = 65535

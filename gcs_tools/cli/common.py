@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 import math
 
-from gcs_tools.errors import GcsError
 from gcs_tools.client.vehicle import DEFAULT_URL, Vehicle
+from gcs_tools.errors import GcsError
 
 
 def add_connection_arguments(p: argparse.ArgumentParser) -> None:

@@ -11,8 +11,8 @@ import json
 
 import numpy as np
 
-from gcs_tools.errors import GcsError
 from gcs_tools.client.telemetry import write_csv
+from gcs_tools.errors import GcsError
 from gcs_tools.logs.mcap_log import write_mcap
 from gcs_tools.logs.tlog_reader import TlogContents, log_messages, read_tlog
 

@@ -12,11 +12,11 @@ import time
 from contextlib import ExitStack
 
 from gcs_tools.cli.common import add_connection_arguments, connect, number
+from gcs_tools.client.protocol.ardusub import depth_state, named_value_name
+from gcs_tools.client.vehicle import Vehicle
 from gcs_tools.logs.foxglove_mavlink import MavlinkTopics, forward
 from gcs_tools.logs.foxglove_sinks import FoxgloveSinks
 from gcs_tools.logs.foxglove_topics import parse_address
-from gcs_tools.client.protocol.ardusub import depth_state, named_value_name
-from gcs_tools.client.vehicle import Vehicle
 
 CLEAR = "\x1b[H\x1b[J"
 # what --once waits for before printing (NAMED_VALUE_FLOAT thrust only up to 1 s more: ArduSub has none)

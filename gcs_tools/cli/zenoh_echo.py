@@ -16,8 +16,8 @@ from dataclasses import dataclass, field
 
 import zenoh
 
-from gcs_tools.errors import GcsError
 from gcs_tools.client.zenoh_keys import ALL_VEHICLES, Keys, MavlinkKeys, check_endpoint, zenoh_message
+from gcs_tools.errors import GcsError
 
 DEFAULT_CONNECT = "tcp/127.0.0.1:7447"
 TABLE_REFRESH_S = 0.5

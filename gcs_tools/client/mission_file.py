@@ -21,8 +21,8 @@ from pathlib import Path
 import yaml
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from gcs_tools.errors import GcsError
 from gcs_tools.client.mission_item import MISSION_FRAME, MissionItem
+from gcs_tools.errors import GcsError
 
 DEFAULT_TOLERANCE_M = 0.1
 STEP_KEYS = ("depth", "surface", "hold", "tolerance", "release")

@@ -20,13 +20,13 @@ from dataclasses import dataclass
 import zenoh
 from pymavlink import mavutil
 
-from gcs_tools.errors import GcsError
 from gcs_tools.client.zenoh_keys import MavlinkKeys, check_endpoint, zenoh_message
+from gcs_tools.errors import GcsError
 
 SCHEME = "zenoh:"
 CONNECT_TIMEOUT_S = 5.0     # longest the open waits for the router (or vehicle) to answer
 MATCH_TIMEOUT_S = 2.0       # longest it then waits for a vehicle's subscriber, so the first frame is not lost
-INBOX_SIZE = 100_000        # frames kept while nobody reads (as Vehicle's inbox)
+INBOX_SIZE = 100_000        # frames kept while nobody reads (as the Connection's inbox)
 
 
 class ZenohLinkError(GcsError, ValueError):

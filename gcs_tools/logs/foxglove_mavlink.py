@@ -15,11 +15,11 @@ import math
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from gcs_tools.logs import foxglove_topics as topics
-from gcs_tools.logs.foxglove_sinks import FoxgloveSinks
 from gcs_tools.client.protocol.ardusub import (depth_goal, depth_state, energy_consumed_j, is_armed, mode_name,
                                                named_value_name)
 from gcs_tools.client.protocol.statustext import StatusText
+from gcs_tools.logs import foxglove_topics as topics
+from gcs_tools.logs.foxglove_sinks import FoxgloveSinks
 
 NAMED_STATE = {"SMC_S": "s_mps", "THRUST_N": "thrust_n", "ENERGY_J": "energy_j"}
 

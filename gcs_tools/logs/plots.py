@@ -7,8 +7,8 @@ from pathlib import Path
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from gcs_tools.errors import GcsError
 from gcs_tools.client.telemetry import TelemetrySeries
+from gcs_tools.errors import GcsError
 
 
 def plot_dive(series: TelemetrySeries, path: str | Path, title: str = "dive") -> Path:

@@ -10,12 +10,12 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from gcs_tools.errors import GcsError
 from gcs_tools.client.link import open_log
-from gcs_tools.logs.mcap_log import is_mcap, mavlink_messages
-from gcs_tools.client.telemetry import TelemetrySeries
 from gcs_tools.client.protocol.ardusub import is_armed, is_vehicle_heartbeat, mode_name
 from gcs_tools.client.protocol.statustext import StatusText
+from gcs_tools.client.telemetry import TelemetrySeries
+from gcs_tools.errors import GcsError
+from gcs_tools.logs.mcap_log import is_mcap, mavlink_messages
 
 
 class TlogError(GcsError):
