@@ -80,7 +80,8 @@ class Kernel:
             g = self.py_func.__globals__
             files = self.source_files() | {__file__}  # this file too: it holds the compile options
             for name in self._globals_named(Kernel):
-                g[name] = g[name].dispatcher()
+                if isinstance(g[name], Kernel):  # not yet linked by another callee that calls it too
+                    g[name] = g[name].dispatcher()
             for name in self._globals_named(_Prange):
                 g[name] = numba.prange
             digest = hashlib.sha256(b"".join(Path(f).read_bytes() for f in sorted(files))).hexdigest()
