@@ -20,7 +20,6 @@ import sys
 import tempfile
 import threading
 import time
-from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -98,16 +97,24 @@ def flag_names(enum: str, value: int, prefix: str) -> list[str]:
 
 
 def result_name(ack) -> str | None:
+    """A COMMAND_ACK's result by name (None: no ack came)."""
     return None if ack is None else enum_name("MAV_RESULT", ack.result, "MAV_RESULT_")
 
 
 def mission_result_name(value: int | None) -> str | None:
+    """A MISSION_ACK type by name."""
     return enum_name("MAV_MISSION_RESULT", value, "MAV_MISSION_")
 
 
 def mode_name(number: int) -> str:
+    """ArduSub's name of a custom_mode (pymavlink names 0-19; "-" for a number that is no mode)."""
     return mavutil.mode_mapping_bynumber(mav.MAV_TYPE_SUBMARINE).get(number) or \
         {20: "MOTOR_DETECT", 21: "SURFTRAK"}.get(number, "-")
+
+
+# STATUSTEXTs of a vehicle's sensors and estimator starting (ArduSub's EKF3, AHRS, GPS, barometers): when they come
+# depends on the simulator's start-up, not on the dialogue, so they are compared as one set, not per step
+STARTUP_TEXT = re.compile(r"^(EKF\d |AHRS: |GPS \d: |Barometer \d |ArduPilot Ready|RCInput: )")
 
 
 def normalized_text(text: str) -> str:
@@ -262,12 +269,14 @@ def mavlink_link(url: str) -> mavutil.mavfile:
 
 
 def free_udp_port() -> int:
+    """A loopback UDP port nobody holds now."""
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
 
 
 def home_arg(home: Sequence[float]) -> str:
+    """--home's LAT,LON,ALT,YAW text, as ArduPilot's SITL takes it."""
     return ",".join(f"{v:g}" for v in home)
 
 
@@ -341,6 +350,7 @@ class Record:
 
 
 def heartbeat_row(hb) -> dict[str, Any]:
+    """What a ground station reads from a HEARTBEAT, flags and states by name."""
     return {"type": hb.type, "autopilot": hb.autopilot,
             "base_mode": flag_names("MAV_MODE_FLAG", hb.base_mode, "MAV_MODE_FLAG_"),
             "system_status": enum_name("MAV_STATE", hb.system_status, "MAV_STATE_"),
@@ -348,10 +358,12 @@ def heartbeat_row(hb) -> dict[str, Any]:
 
 
 def ekf_row(report) -> Any:
+    """EKF_STATUS_REPORT's flags by name (None: no report)."""
     return None if report is None else flag_names("EKF_STATUS_FLAGS", report.flags, "EKF_")
 
 
 def ekf_detail(report) -> dict[str, Any] | None:
+    """EKF_STATUS_REPORT's flags and variances, for the record."""
     if report is None:
         return None
     return {"flags": report.flags, "names": ekf_row(report),
@@ -371,6 +383,7 @@ def half_metres(metres: float) -> float:
 
 
 def step_connect(st: Station, rec: Record) -> None:
+    """The vehicle's first heartbeat."""
     hb = st.next("HEARTBEAT", lambda m: m.type != mav.MAV_TYPE_GCS, within_s=60.0, since=0)
     if hb is None:
         raise RuntimeError("no HEARTBEAT from the vehicle")
@@ -443,11 +456,13 @@ def param_reply(st: Station, name: str, send) -> dict[str, Any] | None:
 
 
 def param_read(st: Station, name: str):
+    """PARAM_REQUEST_READ by name and its reply."""
     return param_reply(st, name, lambda: st.send(mav.MAVLink_param_request_read_message(st.target, 1, name.encode(),
                                                                                         -1)))
 
 
 def param_set(st: Station, name: str, value: float):
+    """PARAM_SET and the PARAM_VALUE echoed."""
     return param_reply(st, name, lambda: st.send(mav.MAVLink_param_set_message(st.target, 1, name.encode(), value,
                                                                                mav.MAV_PARAM_TYPE_REAL32)))
 
@@ -480,6 +495,7 @@ def step_parameters(st: Station, rec: Record) -> None:
 
 
 def step_wait_fix(st: Station, rec: Record) -> None:
+    """Up to FIX_WAIT_S for the EKF's horizontal position (ArduSub's GPS), from boot."""
     st.phase = "waiting for a position fix"
     report = st.next("EKF_STATUS_REPORT", lambda m: m.flags & mav.EKF_POS_HORIZ_ABS, within_s=FIX_WAIT_S, since=0)
     rec.rows[f"EKF horizontal position within {FIX_WAIT_S:g} s"] = report is not None
@@ -499,6 +515,7 @@ def stream_rates(st: Station, window_s: float) -> dict[str, float]:
 
 
 def step_streams(st: Station, rec: Record) -> None:
+    """The heartbeat once settled, and what streams unasked: rates, internal sensors, NAMED_VALUE_FLOATs."""
     st.phase = "default streams"
     hb = st.next("HEARTBEAT", within_s=2.0)
     rec.rows["heartbeat (disarmed)"] = None if hb is None else heartbeat_row(hb)
@@ -526,6 +543,7 @@ def step_streams(st: Station, rec: Record) -> None:
 
 
 def step_position(st: Station, rec: Record) -> None:
+    """Where the vehicle says it is: EKF flags, home, origin, GLOBAL_POSITION_INT, GPS_RAW_INT."""
     st.phase = "position"
     report = st.next("EKF_STATUS_REPORT", within_s=3.0)
     rec.rows["EKF_STATUS_REPORT flags (with a position fix)"] = ekf_row(report)
@@ -553,6 +571,7 @@ def message_name(msg_id: int) -> str:
 
 
 def step_request_message(st: Station, rec: Record) -> None:
+    """MAV_CMD_REQUEST_MESSAGE for each of REQUESTED_IDS: the ack and whether the message came."""
     st.phase = "REQUEST_MESSAGE"
     for msg_id in REQUESTED_IDS:
         name = message_name(msg_id)
@@ -575,6 +594,7 @@ def step_request_message(st: Station, rec: Record) -> None:
 
 
 def get_interval(st: Station, msg_id: int) -> dict[str, Any]:
+    """MAV_CMD_GET_MESSAGE_INTERVAL's ack and the MESSAGE_INTERVAL it brings (us; -1 not streamed)."""
     cursor = st.mark()
     ack = st.command_long(mav.MAV_CMD_GET_MESSAGE_INTERVAL, msg_id)
     reply = st.next("MESSAGE_INTERVAL", lambda m: m.message_id == msg_id, within_s=1.0, since=cursor)
@@ -582,11 +602,13 @@ def get_interval(st: Station, msg_id: int) -> dict[str, Any]:
 
 
 def measured_rate(st: Station, name: str, window_s: float = 3.0) -> float:
+    """name's rate (per simulated s) over window_s once a change had half a second to take effect."""
     st.pause(0.5)  # the new rate in force
     return stream_rates(st, window_s).get(name, 0.0)
 
 
 def step_intervals(st: Station, rec: Record) -> None:
+    """GET/SET_MESSAGE_INTERVAL on ATTITUDE (2 Hz, off, default) and an unknown id; REQUEST_DATA_STREAM."""
     st.phase = "message intervals"
     attitude = mav.MAVLINK_MSG_ID_ATTITUDE
     rec.rows["GET_MESSAGE_INTERVAL ATTITUDE (default)"] = get_interval(st, attitude)
@@ -604,9 +626,9 @@ def step_intervals(st: Station, rec: Record) -> None:
     st.send(mav.MAVLink_request_data_stream_message(st.target, 1, mav.MAV_DATA_STREAM_EXTRA1, round(default), 1))
 
 
-def mission_items(frame: int, lat: float, lon: float) -> list[tuple[int, float, float, float]]:
-    """Three NAV_WAYPOINTs in frame as MAVSDK's Mission plugin sends them to ArduPilot (the first one standing for
-    home, all in the same frame): (command, lat deg, lon deg, alt m), 2 and 4 m deep, a metre apart."""
+def mission_items(lat: float, lon: float) -> list[tuple[int, float, float, float]]:
+    """Three NAV_WAYPOINTs as MAVSDK's Mission plugin sends them to ArduPilot (the first one standing for home):
+    (command, lat deg, lon deg, alt m), at the surface, 2 and 4 m deep, a metre apart."""
     return [(mav.MAV_CMD_NAV_WAYPOINT, lat, lon, 0.0), (mav.MAV_CMD_NAV_WAYPOINT, lat + 1e-5, lon, -2.0),
             (mav.MAV_CMD_NAV_WAYPOINT, lat + 2e-5, lon, -4.0)]
 
@@ -653,10 +675,11 @@ def mission_download(st: Station) -> list[Any] | None:
 
 
 def step_missions(st: Station, rec: Record, lat: float, lon: float) -> None:
+    """Upload and download in each of MISSION_FRAMES (every item in that frame), then MISSION_CLEAR_ALL."""
     for frame in MISSION_FRAMES:
         label = enum_name("MAV_FRAME", frame, "MAV_FRAME_")
         st.phase = f"mission in frame {frame} {label}"
-        rec.rows[f"mission upload, frame {frame} {label}"] = mission_upload(st, frame, mission_items(frame, lat, lon))
+        rec.rows[f"mission upload, frame {frame} {label}"] = mission_upload(st, frame, mission_items(lat, lon))
         rec.rows[f"mission download after frame {frame} {label}"] = mission_download(st)
     st.phase = "MISSION_CLEAR_ALL"
     cursor = st.mark()
@@ -667,6 +690,7 @@ def step_missions(st: Station, rec: Record, lat: float, lon: float) -> None:
 
 
 def step_commands(st: Station, rec: Record, lat: float, lon: float) -> None:
+    """An unknown command both ways, RTL, and DO_REPOSITION (MAVSDK's goto_location) while disarmed."""
     st.phase = "commands"
     rec.rows["unknown command (COMMAND_LONG 31999)"] = result_name(st.command_long(31999))
     rec.rows["unknown command (COMMAND_INT 31999)"] = result_name(
@@ -683,6 +707,7 @@ def step_commands(st: Station, rec: Record, lat: float, lon: float) -> None:
 
 
 def step_modes(st: Station, rec: Record) -> None:
+    """Every mode number by DO_SET_MODE and by SET_MODE, back to MANUAL after each: acks and heartbeats."""
     st.phase = "modes"
     for mode in MODES:
         ack = st.command_long(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, mode)
@@ -700,6 +725,7 @@ def step_modes(st: Station, rec: Record) -> None:
 
 
 def depth_m(st: Station) -> float | None:
+    """The depth (m) of the next GLOBAL_POSITION_INT (-relative_alt)."""
     gpi = st.next("GLOBAL_POSITION_INT", within_s=2.0)
     return None if gpi is None else -gpi.relative_alt / 1000.0
 
@@ -717,10 +743,12 @@ def dive(st: Station, mask: int, lat_e7: int, lon_e7: int, seconds: float) -> di
 
 
 def at_goal(depths: dict[str, Any]) -> bool:
+    """Whether a dive ended within 1 m of DIVE_GOAL_M."""
     return depths["end_m"] is not None and abs(depths["end_m"] - DIVE_GOAL_M) <= 1.0
 
 
 def step_armed(st: Station, rec: Record) -> None:
+    """Arm in MANUAL with the joystick streaming, GUIDED dives with three kinds of target, disarm."""
     st.phase = "arming"
     st.joystick.set()
     st.command_long(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MANUAL)
@@ -763,7 +791,8 @@ def step_summary(st: Station, rec: Record) -> None:
     texts = []
     for r in st.since(0, "STATUSTEXT"):
         severity = enum_name("MAV_SEVERITY", r.msg.severity, "MAV_SEVERITY_")
-        by_phase.setdefault(r.phase, set()).add(f"{severity}: {normalized_text(r.msg.text)}")
+        phase = "sensor start-up (any step)" if STARTUP_TEXT.match(r.msg.text) else r.phase
+        by_phase.setdefault(phase, set()).add(f"{severity}: {normalized_text(r.msg.text)}")
         texts.append({"vehicle_s": r.clock_ms / 1000.0, "phase": r.phase, "severity": severity, "text": r.msg.text})
     for phase, seen in by_phase.items():
         rec.rows[f"STATUSTEXT during {phase}"] = sorted(seen)
@@ -818,6 +847,7 @@ def rates_agree(a: Any, b: Any) -> bool:
 
 
 def same(name: str, a: Any, b: Any) -> bool:
+    """Whether row name agrees: rates within rates_agree, everything else exactly."""
     if name.startswith("rate ") or name.endswith("ATTITUDE rate"):
         return rates_agree(a, b)
     if name.startswith("SET_MESSAGE_INTERVAL ATTITUDE") and isinstance(a, dict) and isinstance(b, dict):

@@ -61,6 +61,7 @@ def ardusub_binary() -> Path:
 
 
 def dialogue_with(link):
+    """The dialogue's record on the connection link (a vehicle context manager) yields."""
     with link as conn:
         return run_dialogue(conn, SPEEDUP, HOME)
 
