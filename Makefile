@@ -10,6 +10,9 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP_RUN := $(VENV)/.installed-run
 STAMP_TEST := $(VENV)/.installed-test
+# The real ArduSub SITL, for the tests that fly it beside uvsitl (they skip, saying why, without it).
+ARDUSUB_BIN ?= $(abspath $(wildcard ../shared/ardupilot/ardusub))
+export ARDUSUB_BIN
 
 .PHONY: run test bench clean
 
