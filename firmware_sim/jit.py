@@ -9,8 +9,9 @@ compare the compiled path with. Kernels compile with numpy's error model (a floa
 inf or NaN, as numpy does, rather than raising): a loop that could raise cannot be vectorised.
 
 Compiled code is cached on disk. numba's cache notices a change to a kernel's own file but not to a
-callee's in another file, so each kernel caches in a directory named for a hash of the source files
-of it and its callees, under NUMBA_CACHE_DIR or the user's cache directory (writable even when the
+callee's in another file, nor to a row's layout (firmware_sim.layout) whose indices it compiles in, so each
+kernel caches in a directory named for a hash of the source files of it, its callees and the rows they read,
+under NUMBA_CACHE_DIR or the user's cache directory (writable even when the
 package is installed read-only). The first compile of a process is announced once on stderr, a line as it
 begins and one with its time when done; inside an announcing() block that time covers every compile up to the
 block's end.
@@ -28,6 +29,8 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
+
+from firmware_sim.layout import Layout
 
 ANNOUNCE = "compiling the numerical core (first run only)..."  # a line of its own: a launcher reading lines sees it
 COMPILED = "compiled the numerical core in {:.1f} s"
@@ -66,10 +69,13 @@ class Kernel:
         return [name for name in self.py_func.__code__.co_names if isinstance(g.get(name), kind)]
 
     def source_files(self) -> set[str]:
-        """The source files of this kernel and of every kernel it calls, directly or not."""
+        """The source files of this kernel, of every kernel it calls (directly or not) and of the rows they read."""
         files = {self.py_func.__code__.co_filename}
+        g = self.py_func.__globals__
         for name in self._globals_named(Kernel):
-            files |= self.py_func.__globals__[name].source_files()
+            files |= g[name].source_files()
+        for name in self._globals_named(Layout):
+            files |= g[name].source_files()
         return files
 
     def dispatcher(self) -> Any:
