@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from firmware_sim.control import ardusub_psc as psc
 from firmware_sim.model import ThrustConfig, VehicleModel
 from uvsitl.world.plant import PlantParams, integrate
-from uvsitl.world.propulsion import Propulsion, pwm_of_share
+from uvsitl.world.propulsion import PROPULSION, Propulsion, pwm_of_share
 
 DT = 0.0025  # s, SCHED_LOOP_RATE 400
 THRUST = ThrustConfig()
@@ -156,7 +156,7 @@ def test_throttle_gives_arduSubs_pwm_through_uvsitls_propulsion(b):
     assert psc.vertical_pwm_us(b) == 1500.0 - 400.0 * b
     count = 2
     share = psc.thrust_command_n(b, THRUST.max_n, THRUST.min_n) / count
-    row = np.array(Propulsion(count, THRUST.max_n / count, THRUST.min_n / count, motor_dead_band_us=0.0).values())
+    row = PROPULSION.pack(Propulsion(count, THRUST.max_n / count, THRUST.min_n / count, motor_dead_band_us=0.0))
     assert pwm_of_share.py_func(share, row) == pytest.approx(psc.vertical_pwm_us(b), abs=1e-9)
 
 

@@ -18,7 +18,7 @@ from firmware_sim.control.thrusters import thrust_limits_n
 from uvsitl.offline.campaign import Campaign, chunks, fly_chunk, local_engine, run_chunks
 from uvsitl.offline.chunk_store import ChunkStore
 from uvsitl.offline.dask_engine import dask_client, dask_engine
-from uvsitl.offline.simulate import OUTCOMES
+from uvsitl.offline.simulate import OUTCOME
 
 DIVE = ["--target", "1", "--dt", "0.005", "--seed", "11", "--uncertainty", "0.5"]
 RUNS, CHUNK = 240, 30  # 8 chunks
@@ -154,9 +154,9 @@ def test_out_resumes_flying_nothing_and_a_changed_config_reuses_nothing(config, 
 def test_a_chunk_is_a_pure_function_of_its_range(config):
     campaign, expected = local_outcomes(config, runs=40)
     rows = fly_chunk(chunks(campaign, 40, 25)[1])
-    assert rows.shape == (15, len(OUTCOMES))
+    assert rows.shape == (15, OUTCOME.size)
     assert_same_outcomes(mc.Outcomes.from_array(rows), mc.Outcomes.from_array(
-        np.column_stack([getattr(expected, n)[25:].astype(float) for n in OUTCOMES])))
+        np.column_stack([getattr(expected, n)[25:].astype(float) for n in OUTCOME.names])))
 
 
 def test_the_cli_with_a_local_cluster_reports_the_local_engines_figures():

@@ -12,7 +12,7 @@ import pytest
 import uvsitl.offline.montecarlo as mc
 from firmware_sim.errors import UvsitlError
 from firmware_sim.control.planner import plan
-from uvsitl.world.plant import AMP, AMP_C, DIST, PHASE, PLANT_FIELDS, WOBBLE_PHASE, PlantParams
+from uvsitl.world.plant import PLANT, PlantParams
 from uvsitl.offline.simulate import simulate
 
 DT = 0.002
@@ -76,8 +76,8 @@ def test_a_run_ending_before_arrival_agrees_too(config):
 
 def test_draws_stay_within_their_bounds(config):
     plants = mc.draw_plants(3, 2000, config.vehicle(), 0.3, 4.0)
-    assert plants.shape == (2000, len(PLANT_FIELDS))
-    a, a_c, disturbance = plants[:, AMP], plants[:, AMP_C], plants[:, DIST]
+    assert plants.shape == (2000, PLANT.size)
+    a, a_c, disturbance = plants[:, PLANT.a], plants[:, PLANT.a_c], plants[:, PLANT.disturbance_n]
     assert np.all((a >= 0) & (a <= 0.3)) and np.all(np.abs(a_c) <= 0.3)
     assert np.any(a_c < 0) and np.any(a_c > 0)
     assert np.all((disturbance >= 0) & (disturbance <= 4.0))
@@ -155,7 +155,7 @@ def test_the_seed_decides_the_draws(config):
         return mc.draw_plants(seed, 3000, config.vehicle(), 0.5, 5.0)
 
     same, other = draws(5), draws(6)
-    for column in (AMP, AMP_C, WOBBLE_PHASE, DIST, PHASE):
+    for column in (PLANT.a, PLANT.a_c, PLANT.wobble_phase, PLANT.disturbance_n, PLANT.phase):
         assert np.array_equal(draws(5)[:, column], same[:, column])
         assert not np.array_equal(other[:, column], same[:, column])
 

@@ -14,7 +14,7 @@ from uvsitl.offline.campaign import Campaign, Chunk, chunks, fly_chunk
 from uvsitl.config import load_config
 from uvsitl.offline.montecarlo import Outcomes, summarise
 from uvsitl.world.plant import WAVES, PlantParams
-from uvsitl.offline.simulate import OUTCOMES, fly_group
+from uvsitl.offline.simulate import OUTCOME, fly_group
 
 DT = 0.002
 WAVY = ["environment.wave_height_m=1.5", "environment.wave_period_s=6.0", "simulate.dt=0.002"]
@@ -25,10 +25,10 @@ def pinned_hold(config, ref_depths, t_hold_s):
     up) while the reference holds at ref_depths, one a step: the error is exactly 5 - z_d every step."""
     plant = PlantParams.nominal(config.vehicle(), current_n=50.0, thrust_min_n=0.0, bottom_m=5.0)
     ref = np.column_stack((ref_depths, np.zeros_like(ref_depths), np.zeros_like(ref_depths)))
-    out = np.empty((1, len(OUTCOMES)))
+    out = np.empty((1, OUTCOME.size))
     fly_group(ref, 0.0, DT, 5.0, 0.0, smc_design(config.vehicle(), config.controller(), config.thrust()),
               plant.row.reshape((1, -1)), config.power().table, 5.0, 0.02, t_hold_s, out, np.empty((0, 10)))
-    return dict(zip(OUTCOMES, out[0], strict=True))
+    return dict(zip(OUTCOME.names, out[0], strict=True))
 
 
 def test_hold_rms_of_a_constant_offset_is_the_offset(config):

@@ -8,7 +8,7 @@ import pytest
 
 from firmware_sim.control.energy import GRAVITY
 from uvsitl.config import ConfigError, load_config
-from uvsitl.world.plant import PLANT_FIELDS, PlantParams, acceleration, integrate
+from uvsitl.world.plant import PLANT, PlantParams, acceleration, integrate
 from uvsitl.offline.simulate import plant_from_config
 from uvsitl.world.waves import heave_water, jonswap_m2s, significant_height_m, wave_components
 
@@ -46,7 +46,7 @@ def test_one_components_heave_force_decays_as_exp_minus_k_z():
     wavy = PlantParams(waves=np.array([[amplitude, omega, k, phase]]))
     t_crest = (2.0 * math.pi - phase) / omega  # cos = 1, sin = 0: the water at rest, at its largest acceleration
     for z in (0.0, 1.0, 3.0, 10.0):
-        w, a = heave_water(t_crest, z, wavy.row, len(PLANT_FIELDS))
+        w, a = heave_water(t_crest, z, wavy.row, PLANT.size)
         assert w == pytest.approx(0.0, abs=1e-12) and a == pytest.approx(amplitude * omega ** 2 * math.exp(-k * z))
         extra_n = (acceleration(t_crest, z, 0.0, 0.0, wavy.row) - acceleration(t_crest, z, 0.0, 0.0, calm.row)) * calm.A
         assert extra_n == pytest.approx(calm.A * amplitude * omega ** 2 * math.exp(-k * z))  # Morison's inertia
@@ -94,7 +94,7 @@ def test_the_environments_current_is_the_plants_steady_force(config):
 
 
 def test_the_default_environment_is_calm_and_leaves_the_row_as_it_was(config):
-    assert plant_from_config(config).row.size == len(PLANT_FIELDS)  # no waves: the kernels' calm path
+    assert plant_from_config(config).row.size == PLANT.size  # no waves: the kernels' calm path
     wavy = plant_from_config(load_config(overrides=["environment.wave_height_m=1.5", "environment.wave_gamma=3.3"]))
     assert significant_height_m(wavy.waves) == pytest.approx(1.5, rel=0.02)
     assert PlantParams.from_row(wavy.row).row.tobytes() == wavy.row.tobytes()

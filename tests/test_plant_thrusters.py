@@ -13,7 +13,7 @@ from firmware_sim.control.thrusters import motor_pwm_us
 from sitl_process import GUIDED, Gcs, running
 from uvsitl.config import load_config
 from uvsitl.world.plant import PlantParams, integrate
-from uvsitl.world.propulsion import (CHARGE, CURRENT_A, THRUST_EACH, VOLTAGE, Propulsion, battery_current_a,
+from uvsitl.world.propulsion import (PLANT_STATE, PROPULSION, Propulsion, battery_current_a,
                                open_circuit_v, propulsion_step, pwm_of_share, start_state, t200_power_w, t200_thrust_n)
 from uvsitl.offline.simulate import plant_from_config
 
@@ -28,7 +28,7 @@ def thrusters(**kw) -> Propulsion:
 
 def fly(propulsion: Propulsion, command_n: float, steps: int) -> tuple[float, np.ndarray]:
     """The total thrust after steps steps of DT under a constant command, and the state then."""
-    x, q = start_state(propulsion), np.array(propulsion.values())
+    x, q = start_state(propulsion), PROPULSION.pack(propulsion)
     thrust = 0.0
     for _ in range(steps):
         thrust = propulsion_step(command_n, DT, x, q)
@@ -60,7 +60,7 @@ def test_the_esc_dead_band_gives_nothing_within_25_us_of_neutral():
         assert t200_thrust_n(pwm, 16.0, 25.0) == 0.0
     assert t200_thrust_n(1526.0, 16.0, 25.0) > 0.0 > t200_thrust_n(1474.0, 16.0, 25.0)
     # ArduSub's linear mixing: 6.25 N of the 100 N range over two thrusters is the dead band's 25 us
-    q = np.array(thrusters().values())
+    q = PROPULSION.pack(thrusters())
     assert pwm_of_share(3.0, q) < 1525.0 < pwm_of_share(3.2, q)
     assert fly(thrusters(), 6.0, 2000)[0] == 0.0 < fly(thrusters(), 6.5, 2000)[0]
 
@@ -74,7 +74,8 @@ def test_the_motor_output_steps_over_the_dead_band_so_a_small_command_is_not_los
     plain, _ = fly(thrusters(spin_up_s=0.0), hold_n, 1)
     stepped, _ = fly(thrusters(spin_up_s=0.0, motor_dead_band_us=25.0), hold_n, 1)
     assert plain == 0.0
-    full_n = 2 * t200_thrust_n(1900.0, start_state(thrusters())[VOLTAGE], 25.0)  # full throttle at the step's voltage
+    voltage_v = start_state(thrusters())[PLANT_STATE.voltage_v]
+    full_n = 2 * t200_thrust_n(1900.0, voltage_v, 25.0)  # full throttle at the step's voltage
     assert stepped == pytest.approx(hold_n / 100.0 * full_n, rel=1e-9)  # proportional to the command, from zero
 
 
@@ -109,23 +110,24 @@ def test_a_constant_power_load_draws_the_current_of_v_equal_voc_less_i_r():
 def test_under_a_steady_thrust_the_pack_sags_by_i_r_and_the_thrust_with_it():
     r = 0.04
     thrust, x = fly(thrusters(resistance_ohm=r), 100.0, 3000)
-    assert x[VOLTAGE] == pytest.approx(open_circuit_v(x[CHARGE], 4.0) - x[CURRENT_A] * r)
-    power = 2 * t200_power_w(x[THRUST_EACH], x[VOLTAGE]) + 15.0
-    assert x[VOLTAGE] * x[CURRENT_A] == pytest.approx(power, rel=1e-3)  # the step's power, at last step's voltage
-    assert x[CURRENT_A] > 40.0 and x[VOLTAGE] < 16.8 - 1.5
+    state = PLANT_STATE.unpack(x)
+    assert state.voltage_v == pytest.approx(open_circuit_v(state.charge, 4.0) - state.current_a * r)
+    power = 2 * t200_power_w(state.thrust_each_n, state.voltage_v) + 15.0
+    assert state.voltage_v * state.current_a == pytest.approx(power, rel=1e-3)  # the step's power, at last step's voltage
+    assert state.current_a > 40.0 and state.voltage_v < 16.8 - 1.5
     stiff, _ = fly(thrusters(resistance_ohm=0.0), 100.0, 3000)
     assert thrust < 0.95 * stiff
-    assert x[CHARGE] < 1.0
+    assert x[PLANT_STATE.charge] < 1.0
 
 
 def test_the_battery_drains_by_the_charge_drawn():
     p = thrusters(capacity_ah=0.5)
-    x, q = start_state(p), np.array(p.values())
+    x, q = start_state(p), PROPULSION.pack(p)
     drawn_c = 0.0
     for _ in range(5000):
         propulsion_step(46.0, DT, x, q)
-        drawn_c += x[CURRENT_A] * DT
-    assert (1.0 - x[CHARGE]) * 0.5 * 3600.0 == pytest.approx(drawn_c, rel=1e-9) and drawn_c > 50.0
+        drawn_c += x[PLANT_STATE.current_a] * DT
+    assert (1.0 - x[PLANT_STATE.charge]) * 0.5 * 3600.0 == pytest.approx(drawn_c, rel=1e-9) and drawn_c > 50.0
 
 
 def test_the_config_gives_the_sitl_thrusters_and_simulate_the_ideal_plant(config):
@@ -140,7 +142,7 @@ def test_integrate_with_thrusters_carries_their_state_and_the_ideal_plant_ignore
     real, ideal = plant_from_config(config, ideal_thrusters=False), plant_from_config(config)
     x = real.start_state()
     z, v, _ = integrate(0.0, 1.0, 0.0, 60.0, DT, 500, real.row, x)
-    assert x[THRUST_EACH] > 0.0 and x[CHARGE] < 1.0 and v > 0.0
+    assert x[PLANT_STATE.thrust_each_n] > 0.0 and x[PLANT_STATE.charge] < 1.0 and v > 0.0
     before = x.copy()
     ideal_run = integrate(0.0, 1.0, 0.0, 60.0, DT, 500, ideal.row, x)
     assert np.array_equal(x, before) and ideal_run[1] > v  # at once the full 60 N: faster than spinning up

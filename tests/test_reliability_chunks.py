@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 import uvsitl.offline.montecarlo as mc
 from uvsitl.offline.campaign import Campaign, chunks, local_engine, run_chunks
 from uvsitl.offline.chunk_store import ChunkStore, read_chunk
-from uvsitl.offline.simulate import OUTCOMES
+from uvsitl.offline.simulate import OUTCOME
 
 RUNS, CHUNK = 60, 20
 DIVE = ["--target", "1", "--dt", "0.005", "--seed", "11", "--uncertainty", "0.5"]
@@ -63,7 +63,7 @@ def another_campaigns_file(config, path, chunk):
 
 def bare_npy(path, chunk):
     with open(path, "wb") as f:
-        np.save(f, np.zeros((chunk.runs, len(OUTCOMES))))
+        np.save(f, np.zeros((chunk.runs, OUTCOME.size)))
 
 
 def flipped_byte(path, chunk):

@@ -10,8 +10,8 @@ and with the ideal sensor.
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from firmware_sim.flight.fast_tick import SETTING_FIELDS, STATE_FIELDS
-from firmware_sim.control.smc import LAM, PHI, smc_design, smc_law
+from firmware_sim.flight.fast_tick import SETTINGS, SPAN
+from firmware_sim.control.smc import DESIGN, smc_design, smc_law
 from uvsitl.sitl import params_file
 from uvsitl.config import load_config
 from uvsitl.sitl.vehicle import Sitl, SitlOptions
@@ -190,12 +190,12 @@ def steady_integral(config, force_n: float) -> float:
     surface's s = lambda^2 int(e) must make the boundary layer's -K s / phi cancel it (firmware_sim.control.smc)."""
     design = smc_design(config.vehicle(), config.controller(), config.thrust())
     _, _, gain = smc_law(6.0, 0.0, 6.0, 0.0, 0.0, 0.0, design)
-    return force_n * design[PHI] / (gain * design[LAM] ** 2)
+    return force_n * design[DESIGN.phi] / (gain * design[DESIGN.lam] ** 2)
 
 
 def test_the_window_rows_match_the_kernels_fields(config, tmp_path):
     sitl = Sitl(config, SitlOptions(sysid=1, speedup=None, listen=("127.0.0.1", 0), outs=(), duration_s=0.1))
     assert sitl.run() == 0
     window = sitl.autopilot.quiet_window(sitl.now_us / 1e6 + 0.0025)
-    assert window is not None and window.state.shape == (len(STATE_FIELDS),)
-    assert window.settings.shape == (len(SETTING_FIELDS),)
+    assert window is not None and window.state.shape == (SPAN.size,)
+    assert window.settings.shape == (SETTINGS.size,)

@@ -7,11 +7,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
-from firmware_sim.jit import kernel
 from firmware_sim.control.trajectory import Trajectory
+from firmware_sim.jit import kernel
+from firmware_sim.layout import layout
 
 GRAVITY = 9.80665  # m/s^2, standard gravity, for kgf
 
@@ -50,30 +52,46 @@ def max_thrust_kgf(curve: str, reverse: bool) -> float:
     return (T200_REVERSE_CURVES if reverse else T200_CURVES)[curve][0][-1]
 
 
-def power_lines(power: PowerModel, reverse: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """A tabulated curve as straight pieces in the total thrust: (knots_n, slopes_w_per_n, intercepts_w), piece i
-    starting at knots_n[i], so power.power_w(U) = hotel_w + intercepts_w[i] + slopes_w_per_n[i] |U| on it (the last
-    piece extends past the table); forward thrust (U >= 0) or, reverse, U < 0; None for the power law."""
+class PowerPiece(NamedTuple):
+    """A straight piece of a tabulated power curve in the total thrust: from |U| = knot_n (N) on, the thrusters'
+    power is intercept_w + slope_w_per_n |U| (W). A power table's forward and reverse arrays hold a piece a column,
+    these fields their rows (PIECE); power_lines gives each field as an array over the pieces."""
+
+    knot_n: float
+    slope_w_per_n: float
+    intercept_w: float
+
+
+PIECE = layout(PowerPiece)
+
+
+def power_lines(power: PowerModel, reverse: bool = False) -> PowerPiece | None:
+    """A tabulated curve as straight pieces in the total thrust (each field an array, piece i at [i]), so
+    power.power_w(U) = hotel_w + intercept_w[i] + slope_w_per_n[i] |U| on piece i (the last piece extends past the
+    table); forward thrust (U >= 0) or, reverse, U < 0; None for the power law."""
     if power.curve not in T200_CURVES:
         return None
     starts, slopes, intercepts = _T200_PIECES[power.curve, reverse]  # per thruster, kgf -> W
     n = power.thrusters
-    return starts * (n * GRAVITY), slopes / GRAVITY, n * intercepts
+    return PowerPiece(knot_n=starts * (n * GRAVITY), slope_w_per_n=slopes / GRAVITY, intercept_w=n * intercepts)
 
 
+# (hotel_w, law_scale_w, law_exponent, forward, reverse), as PowerModel.table and electrical_power_w have it: a
+# plain tuple, which numba's dispatch types at a fraction of a NamedTuple's cost, and the battery's drain is
+# called with it every tick
 PowerTable = tuple[float, float, float, np.ndarray, np.ndarray]
 PIECES = 7  # straight pieces a power table holds (the T200 tables have 7; fewer are padded with pieces never on)
 
 
-def padded(lines: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
-    """power_lines' pieces as the (3, PIECES) rows electrical_power_w reads; a padding piece's knot is NaN, so
-    no thrust is on it."""
-    out = np.zeros((3, PIECES))
-    out[0] = math.nan
-    count = len(lines[0])
+def padded(lines: PowerPiece) -> np.ndarray:
+    """power_lines' pieces as the (PIECE.size, PIECES) array electrical_power_w reads; a padding piece's knot is
+    NaN, so no thrust is on it."""
+    out = np.zeros((PIECE.size, PIECES))
+    out[PIECE.knot_n] = math.nan
+    count = len(lines.knot_n)
     if count > PIECES:
         raise ValueError(f"a power table of {count} pieces: at most {PIECES}")
-    out[:, :count] = lines
+    out[:, :count] = lines  # a field a row: PIECE is laid out in PowerPiece's order
     return out
 
 
@@ -82,7 +100,7 @@ def electrical_power_w(thrust_n: float, table: PowerTable) -> float:
     """Total electrical power (W) for a total thrust of thrust_n (N), from PowerModel.table.
 
     table = (hotel_w, law_scale_w, law_exponent, forward, reverse): forward and reverse are the straight
-    pieces of power_lines (padded) for thrust >= 0 and < 0; with no pieces (zero columns) the power law
+    pieces of power_lines (padded, PIECE's rows) for thrust >= 0 and < 0; with no pieces (zero columns) the power law
     scale |U|^exponent. |U| is on the last piece whose knot is <= |U| (the knots ascend), else the first. Each
     piece's slope and intercept are added times 1.0 for that piece and 0.0 for the others, so every value is read
     and none is chosen by address: a loop of vehicles around it vectorises (uvsitl.offline.simulate.fly_lanes).
@@ -95,14 +113,21 @@ def electrical_power_w(thrust_n: float, table: PowerTable) -> float:
     slope = intercept = 0.0
     reached_forward = reached_reverse = True  # a first piece is on when no later knot is reached
     for i in range(PIECES):
-        beyond_forward = forward[0, i + 1] <= u if i + 1 < PIECES else False
-        beyond_reverse = reverse[0, i + 1] <= u if i + 1 < PIECES else False
+        beyond_forward = forward[PIECE.knot_n, i + 1] <= u if i + 1 < PIECES else False
+        beyond_reverse = reverse[PIECE.knot_n, i + 1] <= u if i + 1 < PIECES else False
         on_forward = 1.0 if ahead and reached_forward and not beyond_forward else 0.0
         on_reverse = 1.0 if not ahead and reached_reverse and not beyond_reverse else 0.0
-        slope += on_forward * forward[1, i] + on_reverse * reverse[1, i]
-        intercept += on_forward * forward[2, i] + on_reverse * reverse[2, i]
+        slope += on_forward * forward[PIECE.slope_w_per_n, i] + on_reverse * reverse[PIECE.slope_w_per_n, i]
+        intercept += on_forward * forward[PIECE.intercept_w, i] + on_reverse * reverse[PIECE.intercept_w, i]
         reached_forward, reached_reverse = beyond_forward, beyond_reverse
     return hotel_w + intercept + slope * u
+
+
+@kernel
+def tabulated(table: PowerTable) -> bool:
+    """True when a PowerModel.table's power comes from straight pieces (a T200 curve), False for the power law."""
+    _, _, _, forward, _ = table
+    return forward.shape[1] > 0
 
 
 @kernel
@@ -129,7 +154,7 @@ class PowerModel:
 
     def __post_init__(self) -> None:
         forward, reverse = (power_lines(self, direction) for direction in (False, True))
-        none = np.empty((3, 0))
+        none = np.empty((PIECE.size, 0))
         n, law = self.thrusters, 1.0 / self.power_law_exponent
         scale_w = n * (1.0 / (n * GRAVITY * self.power_law_k)) ** law  # P = n (|U| / (n g k))^(1/exponent)
         object.__setattr__(self, "table", (float(self.hotel_w), scale_w, law,

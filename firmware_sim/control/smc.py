@@ -14,11 +14,31 @@ from typing import NamedTuple
 import numpy as np
 
 from firmware_sim.jit import kernel
+from firmware_sim.layout import layout
 from firmware_sim.model import ControllerConfig, ThrustConfig, VehicleModel
 
-DESIGN_FIELDS = ("A", "C", "N", "dA", "dC", "dN", "d", "lam", "phi", "eta", "sign_switch", "min_n", "max_n",
-                 "integral")
-A, C, N, DA, DC, DN, D, LAM, PHI, ETA, SIGN_SWITCH, MIN_N, MAX_N, INTEGRAL = range(len(DESIGN_FIELDS))
+
+class SmcDesign(NamedTuple):
+    """The controller as smc_law reads it (the row DESIGN): the nominal model and its bounds (VehicleModel), the
+    surface and its boundary layer (ControllerConfig), the thrust bounds (ThrustConfig)."""
+
+    A: float             # kg
+    C: float             # kg/m
+    N: float             # N
+    dA: float
+    dC: float
+    dN: float
+    d: float             # N, the disturbance's bound
+    lam: float           # 1/s
+    phi: float           # m/s
+    eta: float           # m/s^2
+    sign_switch: bool    # Eq. 45's sign, else Eq. 47's saturation
+    min_n: float         # N
+    max_n: float
+    integral: bool       # the integral surface
+
+
+DESIGN = layout(SmcDesign)
 
 
 class SmcOutput(NamedTuple):
@@ -33,21 +53,21 @@ class SmcOutput(NamedTuple):
 
 
 def smc_design(vehicle: VehicleModel, ctrl: ControllerConfig, thrust: ThrustConfig) -> np.ndarray:
-    """The controller as the float row smc_law reads (DESIGN_FIELDS; sign_switch 1.0 for Eq. 45's sign,
-    integral 1.0 for the integral surface)."""
-    return np.array([vehicle.A, vehicle.C, vehicle.N, vehicle.dA, vehicle.dC, vehicle.dN, vehicle.d, ctrl.lam,
-                     ctrl.phi, ctrl.eta, 1.0 if ctrl.switch == "sign" else 0.0, thrust.min_n, thrust.max_n,
-                     1.0 if ctrl.integral else 0.0])
+    """The controller as the float row smc_law reads (DESIGN; a flag 1.0 when set)."""
+    return DESIGN.pack(SmcDesign(A=vehicle.A, C=vehicle.C, N=vehicle.N, dA=vehicle.dA, dC=vehicle.dC, dN=vehicle.dN,
+                                 d=vehicle.d, lam=ctrl.lam, phi=ctrl.phi, eta=ctrl.eta,
+                                 sign_switch=ctrl.switch == "sign", min_n=thrust.min_n, max_n=thrust.max_n,
+                                 integral=ctrl.integral))
 
 
 @kernel
 def smc_integrate(integral: float, e: float, dt: float, design: np.ndarray) -> float:
     """int(e) (m s) after dt (s) more of the depth error e = z - z_d (m), clamped to |lambda^2 int(e)| <= phi
     (the anti-windup of the module docstring); 0 without the design's integral flag."""
-    bound = design[PHI] / (design[LAM] * design[LAM])
+    bound = design[DESIGN.phi] / (design[DESIGN.lam] * design[DESIGN.lam])
     out = integral + e * dt
     out = -bound if out < -bound else bound if out > bound else out
-    return out if design[INTEGRAL] == 1.0 else 0.0
+    return out if design[DESIGN.integral] == 1.0 else 0.0
 
 
 @kernel
@@ -62,10 +82,12 @@ def smc_law(z: float, v: float, z_d: float, v_d: float, a_d: float, integral: fl
     (s' = z'' - a_r, so the same Eqs. 44-46 hold on it). The design is read before any choice, so a loop over
     vehicles runs the choices as selects (uvsitl.offline.simulate.fly_lanes).
     """
-    lam, mass, drag, buoyancy, phi = design[LAM], design[A], design[C], design[N], design[PHI]
-    low, high, integral_on, sign_switch = design[MIN_N], design[MAX_N], design[INTEGRAL], design[SIGN_SWITCH]
+    lam, phi = design[DESIGN.lam], design[DESIGN.phi]
+    mass, drag, buoyancy = design[DESIGN.A], design[DESIGN.C], design[DESIGN.N]
+    low, high = design[DESIGN.min_n], design[DESIGN.max_n]
+    integral_on, sign_switch = design[DESIGN.integral], design[DESIGN.sign_switch]
     ev = v - v_d
-    a_max = mass + design[DA]
+    a_max = mass + design[DESIGN.dA]
     if integral_on == 1.0:
         e = z - z_d
         s = ev + 2.0 * lam * e + lam * lam * integral
@@ -75,7 +97,8 @@ def smc_law(z: float, v: float, z_d: float, v_d: float, a_d: float, integral: fl
         s = ev + lam * (z - z_d)
         a_r = a_d - lam * ev
         u_hat = drag * v * abs(v) + buoyancy + mass * a_d - lam * mass * ev
-    gain = design[DC] * v * v + design[DA] * abs(a_r) + design[DN] + design[D] + design[ETA] * a_max
+    gain = (design[DESIGN.dC] * v * v + design[DESIGN.dA] * abs(a_r) + design[DESIGN.dN] + design[DESIGN.d]
+            + design[DESIGN.eta] * a_max)
     if sign_switch == 1.0:  # Eq. 45
         sw = 1.0 if s > 0.0 else -1.0 if s < 0.0 else s  # 0 at 0, and NaN stays NaN (as np.sign)
     else:  # Eq. 47

@@ -3,7 +3,7 @@
 Each segment solves A a + C v|v| = F for a constant net force F = U - N, written in the frame of
 its direction of motion (speed nu >= 0, ``sign`` +1 down, -1 up) so one set of formulas serves
 descents and ascents. The states are evaluated on floats by compiled kernels (firmware_sim.jit)
-that read a trajectory as its ``table``: one float row per segment, columns ROW_FIELDS.
+that read a trajectory as its ``table``: one float row per segment (SegmentRow, laid out as SEGMENT).
 """
 
 from __future__ import annotations
@@ -11,15 +11,43 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from firmware_sim.jit import kernel
+from firmware_sim.layout import layout
 
 HOLD, CRUISE, ARC = 0.0, 1.0, 2.0  # row kinds: every kind but hold and cruise is an arc
 KIND_CODES = {"hold": HOLD, "cruise": CRUISE}
-ROW_FIELDS = ("kind", "t_start", "z_start", "v_start", "force_n", "sign", "A", "C")
-KIND, T_START, Z_START, V_START, FORCE, SIGN, MASS, DRAG = range(len(ROW_FIELDS))
+
+
+class SegmentRow(NamedTuple):
+    """A segment as the kernels read it (a row of Trajectory.table, SEGMENT): Segment's fields of these names,
+    its kind as HOLD, CRUISE or ARC."""
+
+    kind: float
+    t_start: float
+    z_start: float
+    v_start: float
+    force_n: float
+    sign: float
+    A: float
+    C: float
+
+
+class Reference(NamedTuple):
+    """The reference at a time: depth z_d (m), velocity v_d (m/s), acceleration a_d (m/s^2): a row of sample_grid's
+    array (REFERENCE)."""
+
+    z_d: float
+    v_d: float
+    a_d: float
+
+
+SEGMENT = layout(SegmentRow)
+REFERENCE = layout(Reference)
+REFERENCE_SIZE = REFERENCE.size  # for the kernels, which read a layout's members only
 
 
 @kernel
@@ -62,38 +90,39 @@ def arc(nu0: float, force: float, A: float, C: float, tau: float) -> tuple[float
 @kernel
 def segment_state(row: np.ndarray, t: float) -> tuple[float, float, float]:
     """Depth (m), velocity (m/s) and acceleration (m/s^2) at time t (s) on the segment of a table row."""
-    tau = max(t - row[T_START], 0.0)
-    if row[KIND] == HOLD:
-        return row[Z_START], 0.0, 0.0
-    if row[KIND] == CRUISE:
-        return row[Z_START] + row[V_START] * tau, row[V_START], 0.0
-    sign = row[SIGN]
-    dist, nu, accel = arc(sign * row[V_START], row[FORCE], row[MASS], row[DRAG], tau)
-    return row[Z_START] + sign * dist, sign * nu, sign * accel
+    tau = max(t - row[SEGMENT.t_start], 0.0)
+    if row[SEGMENT.kind] == HOLD:
+        return row[SEGMENT.z_start], 0.0, 0.0
+    if row[SEGMENT.kind] == CRUISE:
+        return row[SEGMENT.z_start] + row[SEGMENT.v_start] * tau, row[SEGMENT.v_start], 0.0
+    sign = row[SEGMENT.sign]
+    dist, nu, accel = arc(sign * row[SEGMENT.v_start], row[SEGMENT.force_n], row[SEGMENT.A], row[SEGMENT.C], tau)
+    return row[SEGMENT.z_start] + sign * dist, sign * nu, sign * accel
 
 
 @kernel
 def reference(table: np.ndarray, t: float) -> tuple[float, float, float]:
     """(z_d, v_d, a_d) at time t (s) on the segment active then (times before the start: the first)."""
     i = 0
-    while i + 1 < table.shape[0] and table[i + 1, T_START] <= t:
+    while i + 1 < table.shape[0] and table[i + 1, SEGMENT.t_start] <= t:
         i += 1
     return segment_state(table[i], t)
 
 
 @kernel
 def sample_into(table: np.ndarray, times: np.ndarray, out: np.ndarray) -> None:
-    """out[:, 0..2] = (z_d, v_d, a_d) at each of times (s), for a trajectory's table."""
+    """out[k] = the Reference (REFERENCE) at each of times[k] (s), for a trajectory's table."""
     for k in range(times.size):
-        out[k, 0], out[k, 1], out[k, 2] = reference(table, times[k])
+        out[k, REFERENCE.z_d], out[k, REFERENCE.v_d], out[k, REFERENCE.a_d] = reference(table, times[k])
 
 
 @kernel
 def sample_grid(table: np.ndarray, t_start: float, dt: float, steps: int) -> np.ndarray:
-    """(steps, 3) array of (z_d, v_d, a_d) at t = t_start + k dt, k = 0 .. steps - 1 (the fixed-step loops' reference)."""
-    out = np.empty((steps, 3))
+    """(steps, REFERENCE.size) array of the Reference at t = t_start + k dt, k = 0 .. steps - 1 (the fixed-step loops'
+    reference)."""
+    out = np.empty((steps, REFERENCE_SIZE))
     for k in range(steps):
-        out[k, 0], out[k, 1], out[k, 2] = reference(table, t_start + dt * k)
+        out[k, REFERENCE.z_d], out[k, REFERENCE.v_d], out[k, REFERENCE.a_d] = reference(table, t_start + dt * k)
     return out
 
 
@@ -102,9 +131,9 @@ def _sample(table: np.ndarray, t: np.ndarray | float) -> tuple[np.ndarray, np.nd
     if np.ndim(t) == 0:
         return reference(table, float(t))
     times = np.ascontiguousarray(t, dtype=float)
-    out = np.empty((times.size, 3))
+    out = np.empty((times.size, REFERENCE.size))
     sample_into(table, times.ravel(), out)
-    return tuple(out[:, j].reshape(times.shape) for j in range(3))
+    return tuple(out[:, j].reshape(times.shape) for j in REFERENCE)
 
 
 @dataclass(frozen=True)
@@ -129,9 +158,8 @@ class Segment:
     C: float
     @functools.cached_property
     def row(self) -> np.ndarray:
-        """The segment as the kernels read it (ROW_FIELDS), made on first use: planning pays nothing for it."""
-        return np.array((KIND_CODES.get(self.kind, ARC), self.t_start, self.z_start, self.v_start, self.force_n,
-                         self.sign, self.A, self.C), dtype=float)
+        """The segment as the kernels read it (SEGMENT), made on first use: planning pays nothing for it."""
+        return SEGMENT.pack(self, kind=KIND_CODES.get(self.kind, ARC))
 
     @property
     def duration(self) -> float:
@@ -197,7 +225,8 @@ class Trajectory:
 
     def segment_index(self, t: np.ndarray) -> np.ndarray:
         """Index of the segment active at each time t (times before the start map to the first)."""
-        return np.clip(np.searchsorted(self.table[:, T_START], np.asarray(t, dtype=float), side="right") - 1, 0, None)
+        starts = self.table[:, SEGMENT.t_start]
+        return np.clip(np.searchsorted(starts, np.asarray(t, dtype=float), side="right") - 1, 0, None)
 
     def sample(self, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Reference depth z_d (m), velocity v_d (m/s) and acceleration a_d (m/s^2) at times t."""

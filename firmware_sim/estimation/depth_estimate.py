@@ -6,10 +6,42 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
-from firmware_sim.estimation.inertial_nav import inertial_gains, inertial_update
+from firmware_sim.estimation.inertial_nav import InertialGains, inertial_gains, inertial_update
+from firmware_sim.layout import layout
 
 PERFECT, INERTIAL, ALPHA_BETA = "perfect", "inertial", "alpha_beta"  # what the last reading was estimated with
+
+
+class FilterState(NamedTuple):
+    """The filters' state between readings (DepthEstimator.filter_state), for a shell that runs them compiled."""
+
+    depth_m: float
+    velocity_mps: float
+    accel_mps2: float
+    time_s: float | None      # the last reading's (None before the first)
+    smoothing_dt_s: float     # the dt the acceleration's smoothing is for
+    smoothing: float
+    correction_mps2: float    # the accelerometer's bias correction
+    sample_time_s: float      # the last fused pressure sample's
+
+
+class FilterSettings(NamedTuple):
+    """The constants of follow_reading, inertial_update and pressure_depth_m (DepthEstimator.filter_settings)."""
+
+    surface_pa: float
+    density_kgm3: float
+    gravity_mps2: float
+    alpha: float              # the alpha-beta filter's gains
+    beta: float
+    accel_tau_s: float        # the acceleration's time constant (s)
+    inertial: bool            # the estimate is inertial
+    gains: InertialGains
+
+
+FILTER = layout(FilterState)
+FILTER_SETTINGS = layout(FilterSettings)
 
 
 @dataclass(frozen=True)
@@ -115,26 +147,24 @@ class DepthEstimator:
                                            velocity_mps is not None, self._alpha, self._beta, cfg.accel_tau_s)
         self._sample_s = sample_s
 
-    def filter_settings(self) -> tuple[float, ...]:
-        """The constants of follow_reading, inertial_update and pressure_depth_m: surface pressure (Pa), density
-        (kg/m^3), gravity (m/s^2), the filter's alpha and beta, the acceleration's time constant (s), 1.0 when the
-        estimate is inertial (else 0.0) and the inertial gains k1, k2, k3."""
+    def filter_settings(self) -> FilterSettings:
+        """The constants the filters run with (pressure Pa, density kg/m^3, gravity m/s^2, time constant s)."""
         cfg = self.cfg
-        return (cfg.surface_pressure_pa, cfg.water_density_kgm3, cfg.gravity_mps2, self._alpha, self._beta,
-                cfg.accel_tau_s, float(self.source == INERTIAL), *self._gains)
+        return FilterSettings(surface_pa=cfg.surface_pressure_pa, density_kgm3=cfg.water_density_kgm3,
+                              gravity_mps2=cfg.gravity_mps2, alpha=self._alpha, beta=self._beta,
+                              accel_tau_s=cfg.accel_tau_s, inertial=self.source == INERTIAL, gains=self._gains)
 
     @property
-    def filter_state(self) -> tuple[float, float, float, float | None, float, float, float, float]:
-        """The filters' state: depth, velocity, acceleration, the last reading's time (None before the first),
-        the dt the smoothing is for and that smoothing, the accelerometer's bias correction and the last fused
-        pressure sample's time (for a shell that runs them compiled)."""
-        return (self.depth_m, self.velocity_mps, self.accel_mps2, self._t, self._smoothing_dt_s, self._smoothing,
-                self._correction_mps2, self._sample_s)
+    def filter_state(self) -> FilterState:
+        """The filters' state (for a shell that runs them compiled)."""
+        return FilterState(self.depth_m, self.velocity_mps, self.accel_mps2, self._t, self._smoothing_dt_s,
+                           self._smoothing, self._correction_mps2, self._sample_s)
 
     @filter_state.setter
-    def filter_state(self, state: tuple[float, float, float, float | None, float, float, float, float]) -> None:
-        (self.depth_m, self.velocity_mps, self.accel_mps2, self._t, self._smoothing_dt_s, self._smoothing,
-         self._correction_mps2, self._sample_s) = state
+    def filter_state(self, state: FilterState) -> None:
+        self.depth_m, self.velocity_mps, self.accel_mps2 = state.depth_m, state.velocity_mps, state.accel_mps2
+        self._t, self._smoothing_dt_s, self._smoothing = state.time_s, state.smoothing_dt_s, state.smoothing
+        self._correction_mps2, self._sample_s = state.correction_mps2, state.sample_time_s
 
     def hold(self, time_s: float, accel_mps2: float | None = None) -> None:
         """A reading at time_s (s) without a usable pressure sample (the sensor dropped out).

@@ -18,6 +18,8 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
+from firmware_sim.layout import layout
+
 MAX_FUSE_GAP_S = 0.1  # s: a sample after a longer gap (the sensor back from a dropout) corrects as one after this
 
 
@@ -28,6 +30,9 @@ class InertialGains(NamedTuple):
     k1: float
     k2: float
     k3: float
+
+
+GAINS = layout(InertialGains)
 
 
 def inertial_gains(tc_s: float) -> InertialGains:

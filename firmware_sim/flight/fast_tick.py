@@ -1,9 +1,10 @@
 """A fast-loop tick that is nothing but arithmetic, compiled: what Autopilot.tick computes when no Python task,
 message, mode change or SMC warning is due, on the autopilot's numbers as a float row.
 
-Autopilot.quiet_window says when the next ticks are such ticks and hands out their row (STATE_FIELDS) and
-settings (SETTING_FIELDS); a shell runs fast_tick on each (uvsitl.sitl.fast_loop, with the plant between) and
-gives the row back to Autopilot.absorb_span. fast_tick calls the kernels the per-tick path calls (the
+Autopilot.quiet_window says when the next ticks are such ticks and hands out their state row (SpanState, laid out
+as SPAN) and settings (SpanSettings, SETTINGS) with the plan's, the SMC's and the power model's rows (a
+firmware_sim.flight.spans.QuietWindow); a shell runs fast_tick on each (uvsitl.sitl.fast_loop, with the plant
+between) and gives the row back to Autopilot.absorb_span. fast_tick calls the kernels the per-tick path calls (the
 estimator's follow_reading or, for readings with an accelerometer, inertial_update, the battery's drain, the
 plan's reference, the SMC's smc_law) in its order, so the two give the same numbers bit for bit. It refuses
 a tick, leaving the row as it was, whenever the per-tick path would do more than that arithmetic: an
@@ -18,27 +19,57 @@ finishes that tick in Python and voids the ticks after it.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
-from firmware_sim.estimation.battery import drain
-from firmware_sim.estimation.depth_estimate import follow_reading, pressure_depth_m
 from firmware_sim.control.energy import PowerTable
-from firmware_sim.estimation.inertial_nav import inertial_update
-from firmware_sim.jit import kernel
-from firmware_sim.control.smc import MAX_N, MIN_N, smc_integrate, smc_law
+from firmware_sim.control.smc import DESIGN, smc_integrate, smc_law
 from firmware_sim.control.trajectory import reference
+from firmware_sim.estimation.battery import drain
+from firmware_sim.estimation.depth_estimate import (FILTER, FILTER_SETTINGS, FilterSettings, FilterState,
+                                                    follow_reading, pressure_depth_m)
+from firmware_sim.estimation.inertial_nav import GAINS, inertial_update
+from firmware_sim.jit import kernel
+from firmware_sim.layout import layout
 
-STATE_FIELDS = ("time_s", "thrust_n", "depth_m", "velocity_mps", "accel_mps2", "estimate_time_s", "smoothing_dt_s",
-                "smoothing", "energy_j", "consumed_mah", "current_a", "voltage_v", "z_d_m", "v_d_mps", "a_d_mps2",
-                "s_mps", "pressure_pa", "correction_mps2", "sample_time_s", "smc_integral_ms", "smc_integral_time_s")
-(TIME, THRUST, DEPTH, VELOCITY, ACCEL, ESTIMATE_TIME, SMOOTHING_DT, SMOOTHING, ENERGY, CONSUMED, CURRENT, VOLTAGE,
- Z_D, V_D, A_D, S, PRESSURE, CORRECTION, SAMPLE_TIME, INTEGRAL, INTEGRAL_TIME) = range(len(STATE_FIELDS))
-SETTING_FIELDS = ("surface_pa", "density_kgm3", "gravity_mps2", "alpha", "beta", "accel_tau_s", "inertial", "k1",
-                  "k2", "k3", "capacity_mah", "cells", "tracking", "arrive_from_s", "target_m", "tolerance_m",
-                  "watch_phi_mps")
-(SURFACE, DENSITY, GRAVITY, ALPHA, BETA, ACCEL_TAU, INERTIAL, K1, K2, K3, CAPACITY, CELLS, TRACKING, ARRIVE_FROM,
- TARGET, TOLERANCE, WATCH_PHI) = range(len(SETTING_FIELDS))
+
+class SpanState(NamedTuple):
+    """The firmware's numbers fast_tick carries from tick to tick (its state row, SPAN)."""
+
+    time_s: float                # the last tick's
+    thrust_n: float              # its command
+    estimate: FilterState        # the depth estimator's filters
+    energy_j: float              # the battery's
+    consumed_mah: float
+    current_a: float
+    voltage_v: float
+    z_d_m: float                 # the reference the last tick tracked, and its sliding variable
+    v_d_mps: float
+    a_d_mps2: float
+    s_mps: float
+    pressure_pa: float           # the last reading's
+    smc_integral_ms: float       # the SMC's int(e) and when it last grew (Autopilot.smc_integral)
+    smc_integral_time_s: float
+
+
+class SpanSettings(NamedTuple):
+    """What fast_tick reads but never changes (its settings row, SETTINGS), made again when one of them changes."""
+
+    filter: FilterSettings       # the depth estimator's constants
+    capacity_mah: float          # BATT_CAPACITY
+    cells: int                   # the battery's cells in series
+    tracking: bool               # armed, tracking the plan (else no thrust)
+    arrive_from_s: float         # the plan's arrival, from which a tick at the target needs tick() (inf: none)
+    target_m: float              # the goal's depth and how near counts as there (m)
+    tolerance_m: float
+    watch_phi_mps: float         # SmcWatch's |s| bound (inf: none)
+
+
+SPAN = layout(SpanState)
+SETTINGS = layout(SpanSettings)
+
+
 # the estimator's, compiled
 _pressure_depth_m, _follow_reading, _inertial_update = (kernel(pressure_depth_m), kernel(follow_reading),
                                                         kernel(inertial_update))
@@ -49,50 +80,65 @@ def fast_tick(t: float, pressure_pa: float, velocity_mps: float, accel_mps2: flo
               state: np.ndarray, settings: np.ndarray, table: np.ndarray, design: np.ndarray, power: PowerTable,
               checkpoint: np.ndarray, keep_checkpoint: bool) -> bool:
     """Autopilot.tick at t (s) for a reading of a pressure sample pressure_pa (Pa) taken at pressure_time_s (s)
-    with, settings' inertial 1.0, the accelerometer's accel_mps2 (m/s^2), else a perfect velocity_mps (m/s).
+    with, the estimate inertial, the accelerometer's accel_mps2 (m/s^2), else a perfect velocity_mps (m/s), on the
+    rows state (SPAN) and settings (SETTINGS) of a QuietWindow (the rows one by one: a tuple of arrays handed to a
+    kernel costs their reference counts, every tick).
 
     Battery drain of the last thrust since the last tick, the estimate, then, tracking, the reference of
     table at t and the SMC (Eq. 44, design a smc_design row) or, disarmed, no thrust. True when done (state
-    updated, and with keep_checkpoint the row after the sensors in checkpoint); False, state untouched, when
-    the tick needs the per-tick path (see the module docstring).
+    updated, and with keep_checkpoint the row after the sensors in checkpoint's first SPAN.size); False, state
+    untouched, when the tick needs the per-tick path (see the module docstring).
     """
-    inertial = settings[INERTIAL] == 1.0
+    e, f = SPAN.estimate, SETTINGS.filter  # where the estimator's filters (FILTER) and constants start
+    g = f + FILTER_SETTINGS.gains
+    inertial = settings[f + FILTER_SETTINGS.inertial] == 1.0
     if not (math.isfinite(pressure_pa) and math.isfinite(accel_mps2 if inertial else velocity_mps)):
         return False
-    measured = _pressure_depth_m(pressure_pa, settings[SURFACE], settings[DENSITY], settings[GRAVITY])
-    smoothing_dt, smoothing, correction = state[SMOOTHING_DT], state[SMOOTHING], state[CORRECTION]
+    measured = _pressure_depth_m(pressure_pa, settings[f + FILTER_SETTINGS.surface_pa],
+                                 settings[f + FILTER_SETTINGS.density_kgm3], settings[f + FILTER_SETTINGS.gravity_mps2])
+    smoothing_dt, smoothing = state[e + FILTER.smoothing_dt_s], state[e + FILTER.smoothing]
+    correction = state[e + FILTER.correction_mps2]
     if inertial:
         depth, velocity, accel, correction, est_t, sample_t = _inertial_update(
-            state[DEPTH], state[VELOCITY], state[ACCEL], correction, state[ESTIMATE_TIME], state[SAMPLE_TIME], t,
-            accel_mps2, measured, pressure_time_s, settings[K1], settings[K2], settings[K3])
+            state[e + FILTER.depth_m], state[e + FILTER.velocity_mps], state[e + FILTER.accel_mps2], correction,
+            state[e + FILTER.time_s], state[e + FILTER.sample_time_s], t, accel_mps2, measured, pressure_time_s,
+            settings[g + GAINS.k1], settings[g + GAINS.k2], settings[g + GAINS.k3])
     else:
         depth, velocity, accel, est_t, smoothing_dt, smoothing = _follow_reading(
-            state[DEPTH], state[VELOCITY], state[ACCEL], state[ESTIMATE_TIME], smoothing_dt, smoothing, t,
-            measured, velocity_mps, True, settings[ALPHA], settings[BETA], settings[ACCEL_TAU])
+            state[e + FILTER.depth_m], state[e + FILTER.velocity_mps], state[e + FILTER.accel_mps2],
+            state[e + FILTER.time_s], smoothing_dt, smoothing, t, measured, velocity_mps, True,
+            settings[f + FILTER_SETTINGS.alpha], settings[f + FILTER_SETTINGS.beta],
+            settings[f + FILTER_SETTINGS.accel_tau_s])
         sample_t = pressure_time_s
-    energy, consumed, current, voltage = state[ENERGY], state[CONSUMED], state[CURRENT], state[VOLTAGE]
-    if t > state[TIME]:
-        energy, consumed, current, voltage = drain(energy, consumed, voltage, state[THRUST], t - state[TIME],
-                                                   settings[CAPACITY], int(settings[CELLS]), power)
+    energy, consumed = state[SPAN.energy_j], state[SPAN.consumed_mah]
+    current, voltage = state[SPAN.current_a], state[SPAN.voltage_v]
+    if t > state[SPAN.time_s]:
+        energy, consumed, current, voltage = drain(energy, consumed, voltage, state[SPAN.thrust_n],
+                                                   t - state[SPAN.time_s], settings[SETTINGS.capacity_mah],
+                                                   int(settings[SETTINGS.cells]), power)
     u = 0.0
-    z_d, v_d, a_d, s = state[Z_D], state[V_D], state[A_D], state[S]
-    integral, integral_t = state[INTEGRAL], state[INTEGRAL_TIME]
-    if settings[TRACKING] == 1.0:
-        if t >= settings[ARRIVE_FROM] and abs(depth - settings[TARGET]) <= settings[TOLERANCE]:
+    z_d, v_d, a_d, s = state[SPAN.z_d_m], state[SPAN.v_d_mps], state[SPAN.a_d_mps2], state[SPAN.s_mps]
+    integral, integral_t = state[SPAN.smc_integral_ms], state[SPAN.smc_integral_time_s]
+    if settings[SETTINGS.tracking] == 1.0:
+        if t >= settings[SETTINGS.arrive_from_s] and abs(depth - settings[SETTINGS.target_m]) <= \
+                settings[SETTINGS.tolerance_m]:
             return False
         z_d, v_d, a_d = reference(table, t)
         integral = smc_integrate(integral, depth - z_d, 0.0 if math.isnan(integral_t) else t - integral_t, design)
         integral_t = t
         u, s, _ = smc_law(depth, velocity, z_d, v_d, a_d, integral, design)
-        if not (design[MIN_N] < u < design[MAX_N]) or abs(s) > settings[WATCH_PHI]:
+        if not (design[DESIGN.min_n] < u < design[DESIGN.max_n]) or abs(s) > settings[SETTINGS.watch_phi_mps]:
             return False
-    state[TIME], state[PRESSURE] = t, pressure_pa
-    state[DEPTH], state[VELOCITY], state[ACCEL] = depth, velocity, accel
-    state[ESTIMATE_TIME], state[SMOOTHING_DT], state[SMOOTHING] = est_t, smoothing_dt, smoothing
-    state[CORRECTION], state[SAMPLE_TIME] = correction, sample_t
-    state[ENERGY], state[CONSUMED], state[CURRENT], state[VOLTAGE] = energy, consumed, current, voltage
+    state[SPAN.time_s], state[SPAN.pressure_pa] = t, pressure_pa
+    state[e + FILTER.depth_m], state[e + FILTER.velocity_mps], state[e + FILTER.accel_mps2] = depth, velocity, accel
+    state[e + FILTER.time_s], state[e + FILTER.smoothing_dt_s], state[e + FILTER.smoothing] = (est_t, smoothing_dt,
+                                                                                                smoothing)
+    state[e + FILTER.correction_mps2], state[e + FILTER.sample_time_s] = correction, sample_t
+    state[SPAN.energy_j], state[SPAN.consumed_mah] = energy, consumed
+    state[SPAN.current_a], state[SPAN.voltage_v] = current, voltage
     if keep_checkpoint:  # the sensors read; the thrust and the reference still the last tick's
         checkpoint[:state.size] = state
-    state[THRUST], state[Z_D], state[V_D], state[A_D], state[S] = u, z_d, v_d, a_d, s
-    state[INTEGRAL], state[INTEGRAL_TIME] = integral, integral_t
+    state[SPAN.thrust_n] = u
+    state[SPAN.z_d_m], state[SPAN.v_d_mps], state[SPAN.a_d_mps2], state[SPAN.s_mps] = z_d, v_d, a_d, s
+    state[SPAN.smc_integral_ms], state[SPAN.smc_integral_time_s] = integral, integral_t
     return True

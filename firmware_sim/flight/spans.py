@@ -18,9 +18,10 @@ import numpy as np
 from firmware_sim.control.energy import PowerTable
 from firmware_sim.control.guidance import Guidance
 from firmware_sim.control.smc_watch import SmcWatch
-from firmware_sim.control.trajectory import ROW_FIELDS
+from firmware_sim.control.trajectory import SEGMENT
 from firmware_sim.estimation.battery import Battery
 from firmware_sim.estimation.depth_estimate import ALPHA_BETA, DepthEstimator
+from firmware_sim.flight.fast_tick import SETTINGS, SPAN, SpanSettings, SpanState
 from firmware_sim.flight.flight_modes import FlightMode
 from firmware_sim.gcs.mission_link import MissionLink
 from firmware_sim.gcs.streams import StreamScheduler
@@ -32,13 +33,13 @@ from firmware_sim.vehicle.readings import SensorReading
 from firmware_sim.vehicle.scheduler import Scheduler
 from firmware_sim.vehicle.state import VehicleState
 
-_NO_PLAN = np.zeros((1, len(ROW_FIELDS)))  # the table a disarmed quiet window hands fast_tick (never read)
+_NO_PLAN = np.zeros((1, SEGMENT.size))  # the table a disarmed quiet window hands fast_tick (never read)
 
 
 class QuietWindow(NamedTuple):
-    """Ticks that are nothing but fast_tick's arithmetic: those before until_s (s), on state and settings
-    (fast_tick's STATE_FIELDS and SETTING_FIELDS rows), the plan's table, the SMC design and the power table;
-    the scheduled tasks are next due at tasks_due (s, task_periods apart: Scheduler.deadlines)."""
+    """Ticks that are nothing but fast_tick's arithmetic: those before until_s (s), on the rows state (SPAN) and
+    settings (SETTINGS), the plan's table, the SMC design and the power table; the scheduled tasks are next due at
+    tasks_due (s, task_periods apart: Scheduler.deadlines)."""
 
     until_s: float
     state: np.ndarray
@@ -99,28 +100,33 @@ class Spans:
         ap = self.host
         st, g, est = ap.state, ap.guidance, ap.estimator
         until = min(ap.streams.next_due_s if ap.streaming else math.inf, ap.outbox.next_summary_s())
-        filter_state = est.filter_state
-        if (until <= next_tick_s or ap.last_tick_s is None or filter_state[3] is None or not ap.mission.quiet
+        estimate = est.filter_state
+        if (until <= next_tick_s or ap.last_tick_s is None or estimate.time_s is None or not ap.mission.quiet
                 or est.source == ALPHA_BETA):
             return None
         tracking = st.armed
         if tracking and (g.plan is None or not ap.flight_mode().quiet(ap)):
             return None
         bat = ap.battery
-        state = np.array((ap.last_tick_s, st.thrust_n, *filter_state[:6], bat.energy_j, bat.consumed_mah,
-                          bat.current_a, bat.voltage_v, st.z_d_m, st.v_d_mps, st.a_d_mps2, st.s_mps, st.pressure_pa,
-                          *filter_state[6:], *ap.smc_integral))
+        integral, integral_s = ap.smc_integral
+        state = SPAN.pack(SpanState(
+            time_s=ap.last_tick_s, thrust_n=st.thrust_n, estimate=estimate, energy_j=bat.energy_j,
+            consumed_mah=bat.consumed_mah, current_a=bat.current_a, voltage_v=bat.voltage_v, z_d_m=st.z_d_m,
+            v_d_mps=st.v_d_mps, a_d_mps2=st.a_d_mps2, s_mps=st.s_mps, pressure_pa=st.pressure_pa,
+            smc_integral_ms=integral, smc_integral_time_s=integral_s))
         key = (ap.params.version, g.plan, g.arrived, tracking, est.source)
         if self._settings[0] != key:
             ctrl = ap.controller
-            settings = np.array((*est.filter_settings(), ap.params.values["BATT_CAPACITY"], bat.cells,
-                                 float(tracking), g.plan.t_end if tracking and not g.arrived else math.inf,
-                                 g.target_depth_m, ap.config.arrival_tolerance_m,
-                                 ctrl.phi if ctrl.switch == "sat" else math.inf))
+            settings = SETTINGS.pack(SpanSettings(
+                filter=est.filter_settings(), capacity_mah=ap.params.values["BATT_CAPACITY"], cells=bat.cells,
+                tracking=tracking, arrive_from_s=g.plan.t_end if tracking and not g.arrived else math.inf,
+                target_m=g.target_depth_m, tolerance_m=ap.config.arrival_tolerance_m,
+                watch_phi_mps=ctrl.phi if ctrl.switch == "sat" else math.inf))
             self._settings = key, settings
         tasks_due, task_periods = ap.scheduler.deadlines()
-        return QuietWindow(until, state, self._settings[1], g.plan.table if tracking else _NO_PLAN, ap.design,
-                           bat.power.table, np.array(tasks_due), np.array(task_periods))
+        return QuietWindow(until_s=until, state=state, settings=self._settings[1],
+                           table=g.plan.table if tracking else _NO_PLAN, design=ap.design, power=bat.power.table,
+                           tasks_due=np.array(tasks_due), task_periods=np.array(task_periods))
 
     def absorb_span(self, window: QuietWindow, first_tick_s: Callable[[float], float],
                     checkpoints: np.ndarray) -> int | None:
@@ -128,7 +134,7 @@ class Spans:
         would have left after the last of them. first_tick_s(t) is the time (s) of the shell's first tick at or
         after t: not streaming, the stream deadlines the ticks passed advance as at those ticks.
 
-        checkpoints (fast_tick's rows, in order) are the ticks at which the scheduled tasks were due: they
+        checkpoints (fast_tick's SPAN rows, in order) are the ticks at which the scheduled tasks were due: they
         run here, on each row. Should they act at one (a failsafe: anything announced, the mode, arming, plan
         or stick changed), that tick is finished as tick() would have and its index returned: the ticks
         after it are void. None: the whole span stands."""
@@ -147,23 +153,25 @@ class Spans:
         return None
 
     def _take_state(self, row: np.ndarray, first_tick_s: Callable[[float], float], through_t: bool) -> float:
-        """The firmware's state from a fast_tick row, at the row's tick time (returned, s); not streaming, the
-        stream deadlines of the ticks before it (through_t: and of it) advanced as those ticks would have."""
-        (t, thrust, depth, velocity, accel, est_t, smoothing_dt, smoothing, energy, consumed, current, voltage, z_d,
-         v_d, a_d, s, pressure, correction, sample_t, integral, integral_t) = row.tolist()
+        """The firmware's state from a fast_tick row (SPAN), at the row's tick time (returned, s); not streaming,
+        the stream deadlines of the ticks before it (through_t: and of it) advanced as those ticks would have."""
+        r: SpanState = SPAN.unpack(row)
+        t, estimate = r.time_s, r.estimate
         ap = self.host
         st, bat = ap.state, ap.battery
         ap.outbox.now_s = ap.last_tick_s = t
         ap.outbox.roll_second()
-        ap.estimator.filter_state = depth, velocity, accel, est_t, smoothing_dt, smoothing, correction, sample_t
-        st.time_s, st.depth_m, st.velocity_mps, st.accel_mps2, st.pressure_pa = t, depth, velocity, accel, pressure
+        ap.estimator.filter_state = estimate
+        st.time_s, st.pressure_pa = t, r.pressure_pa
+        st.depth_m, st.velocity_mps, st.accel_mps2 = estimate.depth_m, estimate.velocity_mps, estimate.accel_mps2
         st.depth_healthy, st.leak = True, False
-        bat.energy_j, bat.consumed_mah, bat.current_a, bat.voltage_v = energy, consumed, current, voltage
-        st.energy_j, st.consumed_mah, st.current_a, st.voltage_v = energy, consumed, current, voltage
-        st.thrust_n = ap.thrust_cmd_n = thrust
+        battery = r.energy_j, r.consumed_mah, r.current_a, r.voltage_v
+        bat.energy_j, bat.consumed_mah, bat.current_a, bat.voltage_v = battery
+        st.energy_j, st.consumed_mah, st.current_a, st.voltage_v = battery
+        st.thrust_n = ap.thrust_cmd_n = r.thrust_n
         if st.armed:
-            st.z_d_m, st.v_d_mps, st.a_d_mps2, st.s_mps = z_d, v_d, a_d, s
-            ap.smc_integral = integral, integral_t
+            st.z_d_m, st.v_d_mps, st.a_d_mps2, st.s_mps = r.z_d_m, r.v_d_mps, r.a_d_mps2, r.s_mps
+            ap.smc_integral = r.smc_integral_ms, r.smc_integral_time_s
         ap.smc_watch.reset()
         streams = ap.streams
         while not ap.streaming and streams.next_due_s <= t:

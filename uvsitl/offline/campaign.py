@@ -29,8 +29,8 @@ from firmware_sim.control.planner import plan
 from firmware_sim.control.trajectory import Trajectory
 from uvsitl.config import Config
 from uvsitl.offline.montecarlo import Outcomes, draw_plants, fly_batch, fly_rows
-from uvsitl.world.plant import AMP, AMP_C, DIST, OMEGA, PHASE, WAVES, WOBBLE_PHASE
-from uvsitl.offline.simulate import OUTCOMES, plant_from_config
+from uvsitl.world.plant import PLANT, WAVES
+from uvsitl.offline.simulate import OUTCOME, plant_from_config
 from uvsitl.world.waves import wave_components
 
 CHUNK_RUNS = 10 * 1024  # runs per chunk, about 1e4: one Dask task, one compiled batch, one stored file
@@ -91,7 +91,7 @@ class Campaign:
     def digest(self, code: str) -> str:
         """16 hex digits naming this campaign's chunks; code is code_digest(), so changed kernels change it."""
         text = json.dumps({"config": self.config.data, "target_m": self.target_m, "start_m": self.start_m,
-                           "seed": self.seed, "outcomes": OUTCOMES, "code": code}
+                           "seed": self.seed, "outcomes": OUTCOME.names, "code": code}
                           | ({} if self.ideal_thrusters else {"thrusters": "t200"}), sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -103,7 +103,7 @@ class Campaign:
         drawn = draw_plants(self.seed, stop - first, c.vehicle(), unc["a"], unc["disturbance"],
                             unc["disturbance_omega"], first=first)
         rows = np.tile(base.row, (stop - first, 1))
-        columns = [AMP, AMP_C, WOBBLE_PHASE, DIST, PHASE, OMEGA]
+        columns = [PLANT.a, PLANT.a_c, PLANT.wobble_phase, PLANT.disturbance_n, PLANT.phase, PLANT.omega]
         rows[:, columns] = drawn[:, columns]
         for i in range(stop - first):
             sea = wave_components(env["wave_height_m"], env["wave_period_s"], env["wave_gamma"],
@@ -135,7 +135,7 @@ def chunks(campaign: Campaign, runs: int, chunk_runs: int = CHUNK_RUNS, code: st
 
 def fly_chunk(chunk: Chunk, threads: int | None = None,
               progress: Callable[[float], None] | None = None) -> np.ndarray:
-    """The chunk's outcomes, (runs, len(OUTCOMES)), flown by the compiled batch on `threads` of numba's threads
+    """The chunk's outcomes, (runs, OUTCOME.size), flown by the compiled batch on `threads` of numba's threads
     (None: all, capped by NUMBA_NUM_THREADS), progress told the fraction done; a pure function of the chunk,
     so it may run anywhere, twice."""
     c, traj, sim = chunk.campaign.config, chunk.campaign.trajectory(), chunk.campaign.config["simulate"]

@@ -24,7 +24,7 @@ from numpy.lib.npyio import NpzFile
 
 from firmware_sim.errors import UvsitlError
 from uvsitl.offline.campaign import Chunk
-from uvsitl.offline.simulate import OUTCOMES
+from uvsitl.offline.simulate import OUTCOME
 
 ROWS, KEY = "rows", "key"  # the archive's members
 
@@ -53,8 +53,8 @@ def read_chunk(path: Path, chunk: Chunk) -> np.ndarray | str:
         return f"is torn or damaged ({type(exc).__name__}: {exc})" if str(exc) else f"is torn or damaged ({exc!r})"
     if key.shape != () or key.dtype.kind != "U" or str(key) != chunk.key:
         return f"holds another chunk ({str(key)[:60] if key.dtype.kind == 'U' else 'no key'})"
-    if rows.shape != (chunk.runs, len(OUTCOMES)) or rows.dtype != np.float64:
-        return f"holds {rows.shape} {rows.dtype} rows, not ({chunk.runs}, {len(OUTCOMES)}) float64"
+    if rows.shape != (chunk.runs, OUTCOME.size) or rows.dtype != np.float64:
+        return f"holds {rows.shape} {rows.dtype} rows, not ({chunk.runs}, {OUTCOME.size}) float64"
     return rows
 
 

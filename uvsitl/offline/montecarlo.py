@@ -2,7 +2,7 @@
 
 Every run flies the same plan with the same controller (designed for the nominal vehicle, Eqs. 38-47);
 only the plant differs. A run's draw (Eqs. 48-51 with random amplitudes and phases) is a plant row
-(uvsitl.world.plant.PLANT_FIELDS) that depends on the seed and the run's index alone, so any single run can
+(uvsitl.world.plant.PLANT) that depends on the seed and the run's index alone, so any single run can
 be replayed with uvsitl.offline.simulate.simulate and gives the same numbers, and the runs may be flown in
 chunks of any size. A chunk is one call of fly_batch: numba's threads share its runs (prange).
 """
@@ -20,9 +20,9 @@ from firmware_sim.errors import UvsitlError
 from firmware_sim.jit import kernel, prange, set_threads
 from firmware_sim.model import ControllerConfig, ThrustConfig, VehicleModel
 from firmware_sim.control.smc import smc_design
-from firmware_sim.control.trajectory import V_START, Z_START, Trajectory, sample_grid
-from uvsitl.world.plant import AMP, AMP_C, DIST, OMEGA, PHASE, WOBBLE_PHASE, PlantParams
-from uvsitl.offline.simulate import LANES, OUTCOMES, fly_group
+from firmware_sim.control.trajectory import SEGMENT, Trajectory, sample_grid
+from uvsitl.world.plant import PLANT, PlantParams
+from uvsitl.offline.simulate import LANES, LOG_SIZE, OUTCOME, fly_group
 
 PERCENTILES = (("p5", 5.0), ("p50", 50.0), ("p95", 95.0))
 METRICS = ("arrival_time_s", "peak_depth_error_m", "peak_thrust_n", "energy_j", "overshoot_m", "hold_error_m")
@@ -35,7 +35,7 @@ DRAW_BLOCK = 1024  # runs drawn from one generator seeded with (seed, block): a 
 def draw_plants(seed: int, runs: int, vehicle: VehicleModel, a_bound: float, d_bound_n: float,
                 omega: float = 2.0, thrust_limits_n: tuple[float, float] = (-math.inf, math.inf),
                 first: int = 0) -> np.ndarray:
-    """The random plants of runs first .. first + runs - 1 as rows of a (runs, len(PLANT_FIELDS)) array (Eqs. 48-51).
+    """The random plants of runs first .. first + runs - 1 as rows of a (runs, PLANT.size) array (Eqs. 48-51).
 
     A's amplitude is drawn in [0, a_bound] and C's separately in [-a_bound, a_bound] (so C may vary
     with or against A), the phase of their common sine and of the disturbance in [0, 2 pi) rad, the
@@ -50,11 +50,11 @@ def draw_plants(seed: int, runs: int, vehicle: VehicleModel, a_bound: float, d_b
         rng = np.random.default_rng((seed, block))
         lo, hi = max(first, block * DRAW_BLOCK), min(first + runs, (block + 1) * DRAW_BLOCK)
         part = rows[lo - first:hi - first]
-        for column, low, high in ((AMP, 0.0, a_bound), (AMP_C, -a_bound, a_bound),
-                                  (WOBBLE_PHASE, 0.0, 2.0 * math.pi), (DIST, 0.0, d_bound_n),
-                                  (PHASE, 0.0, 2.0 * math.pi)):
+        for column, low, high in ((PLANT.a, 0.0, a_bound), (PLANT.a_c, -a_bound, a_bound),
+                                  (PLANT.wobble_phase, 0.0, 2.0 * math.pi), (PLANT.disturbance_n, 0.0, d_bound_n),
+                                  (PLANT.phase, 0.0, 2.0 * math.pi)):
             part[:, column] = rng.uniform(low, high, DRAW_BLOCK)[lo - block * DRAW_BLOCK:hi - block * DRAW_BLOCK]
-    rows[:, OMEGA] = omega
+    rows[:, PLANT.omega] = omega
     return rows
 
 
@@ -89,23 +89,23 @@ class Outcomes:
 
     @classmethod
     def from_array(cls, out: np.ndarray) -> Outcomes:
-        """The outcomes of fly_batch's (runs, len(OUTCOMES)) array, columns in OUTCOMES' order."""
-        columns = {name: out[:, j].copy() for j, name in enumerate(OUTCOMES)}
+        """The outcomes of fly_batch's array, an OUTCOME row a run."""
+        columns = {name: out[:, j].copy() for name, j in OUTCOME._asdict().items()}
         return cls(**columns | {"saturated": columns["saturated"] > 0.0})
 
 
 @kernel(parallel=True)
 def fly_batch(table: np.ndarray, t_start: float, t_end: float, steps: int, dt: float, design: np.ndarray,
               plants: np.ndarray, power: PowerTable, z_target: float, tolerance_m: float, out: np.ndarray) -> None:
-    """out[i] = uvsitl.offline.simulate.fly_group's OUTCOMES for plant row plants[i], the trajectory's table sampled
+    """out[i] = uvsitl.offline.simulate.fly_group's OUTCOME row for plant row plants[i], the trajectory's table sampled
     once for all; groups of GROUP_RUNS runs are shared by numba's threads."""
     ref = sample_grid(table, t_start, dt, steps)
-    no_log = np.empty((0, 10))
+    no_log = np.empty((0, LOG_SIZE))
     groups = -(-plants.shape[0] // GROUP_RUNS)
     for g in prange(groups):
         lo, hi = g * GROUP_RUNS, min((g + 1) * GROUP_RUNS, plants.shape[0])
-        fly_group(ref, t_start, dt, table[0, Z_START], table[0, V_START], design, plants[lo:hi], power, z_target,
-                  tolerance_m, t_end, out[lo:hi], no_log)
+        fly_group(ref, t_start, dt, table[0, SEGMENT.z_start], table[0, SEGMENT.v_start], design, plants[lo:hi], power,
+                  z_target, tolerance_m, t_end, out[lo:hi], no_log)
 
 
 def fly(traj: Trajectory, vehicle: VehicleModel, ctrl: ControllerConfig, thrust: ThrustConfig,
@@ -119,7 +119,7 @@ def fly(traj: Trajectory, vehicle: VehicleModel, ctrl: ControllerConfig, thrust:
 def fly_rows(traj: Trajectory, vehicle: VehicleModel, ctrl: ControllerConfig, thrust: ThrustConfig,
              power: PowerModel, plants: np.ndarray, dt: float, duration: float, tolerance_m: float,
              progress: Callable[[float], None] | None = None, workers: int | None = None) -> np.ndarray:
-    """fly's outcomes as fly_batch leaves them, one row a run and a column per OUTCOMES (what a chunk stores).
+    """fly's outcomes as fly_batch leaves them, an OUTCOME row a run (what a chunk stores).
 
     The runs go in chunks of CHUNK_RUNS, each one compiled call on `workers` threads (default: every
     core); progress gets the fraction done (0..1) after each chunk.
@@ -129,7 +129,7 @@ def fly_rows(traj: Trajectory, vehicle: VehicleModel, ctrl: ControllerConfig, th
         raise UvsitlError("a Monte-Carlo batch needs at least one run")
     steps = int(round(duration / dt)) + 1
     design = smc_design(vehicle, ctrl, thrust)
-    out = np.empty((runs, len(OUTCOMES)))
+    out = np.empty((runs, OUTCOME.size))
     set_threads(workers)
     for start in range(0, runs, CHUNK_RUNS):
         stop = min(start + CHUNK_RUNS, runs)

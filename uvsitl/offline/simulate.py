@@ -12,31 +12,63 @@ import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
-from firmware_sim.control.energy import PowerModel, PowerTable, electrical_power_w
+from firmware_sim.control.energy import PowerModel, PowerTable, electrical_power_w, tabulated
+from firmware_sim.control.planner import plan
+from firmware_sim.control.smc import DESIGN, smc_design, smc_integrate, smc_law
+from firmware_sim.control.thrusters import thrust_limits_n
+from firmware_sim.control.trajectory import REFERENCE, SEGMENT, Trajectory, sample_grid
 from firmware_sim.errors import PlanError
 from firmware_sim.jit import VECTOR_WIDTH, kernel
+from firmware_sim.layout import layout
 from firmware_sim.model import ControllerConfig, ThrustConfig, VehicleModel
-from firmware_sim.control.planner import plan
-from firmware_sim.control.smc import MAX_N, MIN_N, smc_design, smc_integrate, smc_law
-from firmware_sim.control.thrusters import thrust_limits_n
-from firmware_sim.control.trajectory import V_START, Z_START, Trajectory, sample_grid
 from uvsitl.config import Config
-from uvsitl.world.plant import PROPULSION, WAVES, PlantParams, surface_acceleration, surface_step
-from uvsitl.world.propulsion import (CELLS, CHARGE, PLANT_STATE_FIELDS, START_CHARGE, THRUSTERS, VOLTAGE, Propulsion,
-                               open_circuit_v, propulsion_step)
+from uvsitl.world.plant import PLANT, WAVES, PlantParams, surface_acceleration, surface_step
+from uvsitl.world.propulsion import PLANT_STATE, PROPULSION, PlantState, Propulsion, open_circuit_v, propulsion_step
 from uvsitl.world.waves import wave_components
 
-CSV_COLUMNS = ("t", "z", "v", "a", "z_d", "v_d", "a_d", "U", "s", "energy_j")  # also the columns of fly_dive's log
-OUTCOMES = ("arrival_time_s", "peak_depth_error_m", "peak_thrust_n", "energy_j", "saturated", "overshoot_m",
-            "hold_error_m", "hold_rms_m")  # fly_group's result
+
+class Step(NamedTuple):
+    """One step of a run as fly_dive logs it (a LOG row; SimResult's series, a field a column), SI units."""
+
+    t: float
+    z: float
+    v: float
+    a: float
+    z_d: float
+    v_d: float
+    a_d: float
+    thrust: float
+    s: float
+    energy_j: float           # through this step
+
+
+class Outcome(NamedTuple):
+    """One run's figures as fly_group leaves them (an OUTCOME row; uvsitl.offline.montecarlo.Outcomes says each)."""
+
+    arrival_time_s: float
+    peak_depth_error_m: float
+    peak_thrust_n: float
+    energy_j: float
+    saturated: float
+    overshoot_m: float
+    hold_error_m: float
+    hold_rms_m: float
+
+
+LOG = layout(Step)
+OUTCOME = layout(Outcome)
+LOG_SIZE, OUTCOME_SIZE = LOG.size, OUTCOME.size  # for the kernels, which read a layout's members only
+CSV_NAMES = {"thrust": "U"}  # the CSV's column of a log field named otherwise (the paper's symbol)
+CSV_COLUMNS = tuple(CSV_NAMES.get(name, name) for name in LOG.names)
 
 
 @dataclass(frozen=True)
 class SimResult:
-    """Time series of one closed-loop run (SI units, one row per step) and its reference."""
+    """Time series of one closed-loop run (SI units, one row per step, the fields of Step) and its reference."""
 
     trajectory: Trajectory
     t: np.ndarray
@@ -78,25 +110,40 @@ class SimResult:
 
     def write_csv(self, path: str | Path) -> None:
         """One row per step with the columns of CSV_COLUMNS."""
-        cols = (self.t, self.z, self.v, self.a, self.z_d, self.v_d, self.a_d, self.thrust, self.s, self.energy_j)
+        cols = [getattr(self, name) for name in LOG.names]
         with open(path, "w", newline="", encoding="utf-8") as f:
             writer = csv.writer(f)
             writer.writerow(CSV_COLUMNS)
             writer.writerows(zip(*(c.tolist() for c in cols), strict=True))
 
 
-STATE_FIELDS = ("z", "v", "energy_j", "peak_error_m", "peak_thrust_n", "saturated", "last_outside", "overshoot_m",
-                "hold_error_m", "smc_integral_ms", "hold_square_m2", "hold_steps", *PLANT_STATE_FIELDS)
-(Z, V, ENERGY, PEAK_ERROR, PEAK_THRUST, SATURATED, LAST_OUTSIDE, OVERSHOOT, HOLD_ERROR, INTEGRAL, HOLD_SQUARE,
- HOLD_STEPS) = range(len(STATE_FIELDS) - len(PLANT_STATE_FIELDS))
-THRUSTER_STATE = HOLD_STEPS + 1  # where the thrusters' and battery's state (PLANT_STATE_FIELDS) starts
+class Lane(NamedTuple):
+    """A vehicle's state in fly_lanes (a LANE row, laid out field by field over the lanes: at)."""
+
+    z: float                  # m
+    v: float                  # m/s
+    energy_j: float
+    peak_error_m: float
+    peak_thrust_n: float
+    saturated: float          # 1.0 once U reached a bound
+    last_outside: float       # the last step with |z - z_target| > tolerance (-1: none)
+    overshoot_m: float
+    hold_error_m: float       # -1 until a step holds
+    smc_integral_ms: float
+    hold_square_m2: float
+    hold_steps: float
+    plant_state: PlantState   # the thrusters' and battery's
+
+
+LANE = layout(Lane)
+LANE_SIZE = LANE.size
 LANES = 16  # vehicles fly_lanes steps together: four AVX2 vectors of four (fewer than 16, LLVM vectorises no loop
 # that needs run-time alias checks)
 
 
 @kernel
 def at(field: int, i: int) -> int:
-    """Where field (of STATE_FIELDS) of vehicle i is in fly_lanes' state array: field by field, LANES vehicles each.
+    """Where field (of LANE) of vehicle i is in fly_lanes' state array: field by field, LANES vehicles each.
     LANES is a constant, so the compiler sees that two fields never overlap and vectorises the loop over vehicles;
     unsigned, so numba adds no check for a negative index, which would hide the bounds from the compiler."""
     return np.uintp(field * LANES + i)
@@ -109,39 +156,40 @@ def fly_step(k: int, t: float, holding: float, ref: np.ndarray, dt: float, direc
     """Step k (at t = t_start + k dt, s) of vehicle i, whose state is at(field, i) of states, updated in place.
 
     The SMC thrust (Eqs. 38-47, design from firmware_sim.control.smc.smc_design, its integral surface's int(e) grown
-    by this step's error as the firmware's ticks grow it) for the reference row ref[k]
-    (z_d, v_d, a_d) is held over an RK4 step of the plant row (Eqs. 37, 48-51), through its T200s when
-    thrusters is set (their state from THRUSTER_STATE on); the energy (the firmware's power model of the
-    command), the peaks of |z - z_d| and |U|, whether U reached a bound and the last step with
-    |z - z_target| > tolerance_m are kept, and before the step how far z is past z_target in the dive's direction
-    (+1 down, -1 up) and, holding (1.0 from the planned arrival on, else 0.0), |z - z_d| and its square. log, if
-    it has rows, gets row k (CSV_COLUMNS; energy through this step). Every choice per vehicle is a select, not a
-    jump, so a loop over vehicles vectorises.
+    by this step's error as the firmware's ticks grow it) for the reference ref[k] (a REFERENCE row) is held over an
+    RK4 step of the plant row (Eqs. 37, 48-51), through its T200s when thrusters is set (their state the LANE's
+    plant_state); the energy (the firmware's power model of the command), the peaks of |z - z_d| and |U|, whether U
+    reached a bound and the last step with |z - z_target| > tolerance_m are kept, and before the step how far z is
+    past z_target in the dive's direction (+1 down, -1 up) and, holding (1.0 from the planned arrival on, else 0.0),
+    |z - z_d| and its square. log, if it has rows, gets row k (a LOG row). Every choice per vehicle is a select, not
+    a jump, so a loop over vehicles vectorises.
     """
-    z, v = states[at(Z, i)], states[at(V, i)]
-    z_d, v_d, a_d = ref[k, 0], ref[k, 1], ref[k, 2]
-    states[at(OVERSHOOT, i)] = max(states[at(OVERSHOOT, i)], direction * (z - z_target))
-    held = states[at(HOLD_ERROR, i)]
-    states[at(HOLD_ERROR, i)] = max(held, abs(z - z_d)) if holding else held
-    states[at(HOLD_SQUARE, i)] += holding * (z - z_d) * (z - z_d)
-    states[at(HOLD_STEPS, i)] += holding
-    integral = smc_integrate(states[at(INTEGRAL, i)], z - z_d, dt if k > 0 else 0.0, design)  # as the firmware's
-    states[at(INTEGRAL, i)] = integral
+    z, v = states[at(LANE.z, i)], states[at(LANE.v, i)]
+    z_d, v_d, a_d = ref[k, REFERENCE.z_d], ref[k, REFERENCE.v_d], ref[k, REFERENCE.a_d]
+    states[at(LANE.overshoot_m, i)] = max(states[at(LANE.overshoot_m, i)], direction * (z - z_target))
+    held = states[at(LANE.hold_error_m, i)]
+    states[at(LANE.hold_error_m, i)] = max(held, abs(z - z_d)) if holding else held
+    states[at(LANE.hold_square_m2, i)] += holding * (z - z_d) * (z - z_d)
+    states[at(LANE.hold_steps, i)] += holding
+    integral = smc_integrate(states[at(LANE.smc_integral_ms, i)], z - z_d, dt if k > 0 else 0.0,
+                             design)  # as the firmware's
+    states[at(LANE.smc_integral_ms, i)] = integral
     u, s, _ = smc_law(z, v, z_d, v_d, a_d, integral, design)
-    states[at(ENERGY, i)] += electrical_power_w(u, power) * dt
-    states[at(PEAK_ERROR, i)] = max(states[at(PEAK_ERROR, i)], abs(z - z_d))
-    states[at(PEAK_THRUST, i)] = max(states[at(PEAK_THRUST, i)], abs(u))
-    saturated, outside = states[at(SATURATED, i)], states[at(LAST_OUTSIDE, i)]
-    states[at(SATURATED, i)] = 1.0 if u <= design[MIN_N] or u >= design[MAX_N] else saturated
-    states[at(LAST_OUTSIDE, i)] = k if abs(z - z_target) > tolerance_m else outside
+    states[at(LANE.energy_j, i)] += electrical_power_w(u, power) * dt
+    states[at(LANE.peak_error_m, i)] = max(states[at(LANE.peak_error_m, i)], abs(z - z_d))
+    states[at(LANE.peak_thrust_n, i)] = max(states[at(LANE.peak_thrust_n, i)], abs(u))
+    saturated, outside = states[at(LANE.saturated, i)], states[at(LANE.last_outside, i)]
+    states[at(LANE.saturated, i)] = 1.0 if u <= design[DESIGN.min_n] or u >= design[DESIGN.max_n] else saturated
+    states[at(LANE.last_outside, i)] = k if abs(z - z_target) > tolerance_m else outside
     given = u
     if thrusters:
-        given = propulsion_step(u, dt, states[at(THRUSTER_STATE, i)::LANES], plant[PROPULSION:WAVES])
+        given = propulsion_step(u, dt, states[at(LANE.plant_state, i)::LANES], plant[PLANT.propulsion:WAVES])
     if log.shape[0]:
-        log[k, 0], log[k, 1], log[k, 2], log[k, 4], log[k, 5], log[k, 6] = t, z, v, z_d, v_d, a_d
-        log[k, 3], log[k, 7], log[k, 8] = surface_acceleration(t, z, v, given, plant), u, s
-        log[k, 9] = states[at(ENERGY, i)]
-    states[at(Z, i)], states[at(V, i)] = surface_step(t, z, v, given, dt, plant)
+        log[k, LOG.t], log[k, LOG.z], log[k, LOG.v] = t, z, v
+        log[k, LOG.z_d], log[k, LOG.v_d], log[k, LOG.a_d] = z_d, v_d, a_d
+        log[k, LOG.a], log[k, LOG.thrust], log[k, LOG.s] = surface_acceleration(t, z, v, given, plant), u, s
+        log[k, LOG.energy_j] = states[at(LANE.energy_j, i)]
+    states[at(LANE.z, i)], states[at(LANE.v, i)] = surface_step(t, z, v, given, dt, plant)
 
 
 @kernel(counted=False, vector_width=VECTOR_WIDTH)
@@ -152,7 +200,7 @@ def fly_lanes(ref: np.ndarray, t_start: float, dt: float, direction: float, desi
     states; through every row of ref, the hold figures kept from t_hold_s (s) on, direction +1 for a dive down and
     -1 up. With no waves, T200s, log or power law, all LANES lanes are stepped (those past runs copy a real one)
     in a loop the compiler vectorises; otherwise the first runs, one by one."""
-    plain = columns.shape[0] == WAVES and not thrusters and log.shape[0] == 0 and power[3].shape[1] > 0
+    plain = columns.shape[0] == WAVES and not thrusters and log.shape[0] == 0 and tabulated(power)
     for k in range(ref.shape[0]):
         t = t_start + dt * k
         holding = 1.0 if t >= t_hold_s else 0.0
@@ -175,54 +223,59 @@ def fly_group(ref: np.ndarray, t_start: float, dt: float, z0: float, v0: float, 
     LANES vehicles at a time advance step by step together, their states and plants a column each (structure
     of arrays), so the processor's vector unit runs four at once. The rows share their propulsion (as
     uvsitl.offline.montecarlo.draw_plants makes them): the first row's says whether they have T200s.
-    out[i] gets plant i's OUTCOMES: the first time after which |z - z_target| stays within tolerance_m
+    out[i] gets plant i's OUTCOME row: the first time after which |z - z_target| stays within tolerance_m
     (nan: never), max |z - z_d| (m), max |U| (N), the electrical energy (J), 1.0 if U ever reached a bound,
     how far z went past z_target in the direction of the dive (m, >= 0), max |z - z_d| over the steps
     at t >= t_hold_s (m, the planned arrival: SimResult.summary's steady error; nan when no step is there) and
     over the same steps the RMS sqrt(mean (z - z_d)^2) (m, nan likewise).
     """
-    steps, thrusters = ref.shape[0], plants[0, PROPULSION + THRUSTERS] > 0.0
+    q = PLANT.propulsion  # where a plant row's propulsion (PROPULSION) starts
+    steps, thrusters = ref.shape[0], plants[0, q + PROPULSION.thrusters] > 0.0
     direction = 1.0 if z_target >= z0 else -1.0
     for lo in range(0, plants.shape[0], LANES):
         runs = min(LANES, plants.shape[0] - lo)
         columns = np.empty((plants.shape[1], LANES))
-        states = np.zeros(len(STATE_FIELDS) * LANES)
+        states = np.zeros(LANE_SIZE * LANES)
         for i in range(LANES):
             row = plants[lo + min(i, runs - 1)]
             columns[:, i] = row
-            states[at(Z, i)], states[at(V, i)], states[at(LAST_OUTSIDE, i)] = z0, v0, -1.0
-            states[at(HOLD_ERROR, i)] = -1.0
-            states[at(THRUSTER_STATE + CHARGE, i)] = row[PROPULSION + START_CHARGE]
-            states[at(THRUSTER_STATE + VOLTAGE, i)] = open_circuit_v(row[PROPULSION + START_CHARGE],
-                                                                    row[PROPULSION + CELLS])
+            states[at(LANE.z, i)], states[at(LANE.v, i)], states[at(LANE.last_outside, i)] = z0, v0, -1.0
+            states[at(LANE.hold_error_m, i)] = -1.0
+            states[at(LANE.plant_state + PLANT_STATE.charge, i)] = row[q + PROPULSION.charge]
+            states[at(LANE.plant_state + PLANT_STATE.voltage_v, i)] = open_circuit_v(row[q + PROPULSION.charge],
+                                                                                    row[q + PROPULSION.cells])
         fly_lanes(ref, t_start, dt, direction, design, columns, power, z_target, tolerance_m, t_hold_s, thrusters,
                   runs, states, log)
         for i in range(runs):
             o = out[lo + i]
-            after = states[at(LAST_OUTSIDE, i)] + 1.0
-            o[0] = t_start + dt * after if after < steps else math.nan
-            o[1], o[2], o[3] = states[at(PEAK_ERROR, i)], states[at(PEAK_THRUST, i)], states[at(ENERGY, i)]
-            o[4], o[5] = states[at(SATURATED, i)], states[at(OVERSHOOT, i)]
-            o[6] = states[at(HOLD_ERROR, i)] if states[at(HOLD_ERROR, i)] >= 0.0 else math.nan
-            held = states[at(HOLD_STEPS, i)]
-            o[7] = math.sqrt(states[at(HOLD_SQUARE, i)] / held) if held > 0.0 else math.nan
+            after = states[at(LANE.last_outside, i)] + 1.0
+            o[OUTCOME.arrival_time_s] = t_start + dt * after if after < steps else math.nan
+            o[OUTCOME.peak_depth_error_m] = states[at(LANE.peak_error_m, i)]
+            o[OUTCOME.peak_thrust_n] = states[at(LANE.peak_thrust_n, i)]
+            o[OUTCOME.energy_j] = states[at(LANE.energy_j, i)]
+            o[OUTCOME.saturated] = states[at(LANE.saturated, i)]
+            o[OUTCOME.overshoot_m] = states[at(LANE.overshoot_m, i)]
+            hold_error = states[at(LANE.hold_error_m, i)]
+            o[OUTCOME.hold_error_m] = hold_error if hold_error >= 0.0 else math.nan
+            held = states[at(LANE.hold_steps, i)]
+            o[OUTCOME.hold_rms_m] = math.sqrt(states[at(LANE.hold_square_m2, i)] / held) if held > 0.0 else math.nan
 
 
 @kernel
 def fly_dive(table: np.ndarray, t_start: float, steps: int, dt: float, design: np.ndarray, plant: np.ndarray,
              power: PowerTable, log: np.ndarray) -> None:
     """Fly a trajectory's table from its start state for steps steps of dt (s) with one plant row, into log."""
-    fly_group(sample_grid(table, t_start, dt, steps), t_start, dt, table[0, Z_START], table[0, V_START], design,
-              plant.reshape((1, plant.size)), power, 0.0, 0.0, math.inf, np.empty((1, len(OUTCOMES))), log)
+    fly_group(sample_grid(table, t_start, dt, steps), t_start, dt, table[0, SEGMENT.z_start], table[0, SEGMENT.v_start],
+              design, plant.reshape((1, plant.size)), power, 0.0, 0.0, math.inf, np.empty((1, OUTCOME_SIZE)), log)
 
 
 def simulate(traj: Trajectory, vehicle: VehicleModel, ctrl: ControllerConfig, thrust: ThrustConfig,
              power: PowerModel, plant: PlantParams, dt: float, duration: float) -> SimResult:
     """Fly traj from its start state for duration s of simulated time at step dt s (one call of fly_dive)."""
     steps = int(round(duration / dt)) + 1
-    log = np.empty((steps, len(CSV_COLUMNS)))
+    log = np.empty((steps, LOG.size))
     fly_dive(traj.table, traj.t_start, steps, dt, smc_design(vehicle, ctrl, thrust), plant.row, power.table, log)
-    return SimResult(traj, *(log[:, j].copy() for j in range(len(CSV_COLUMNS))))
+    return SimResult(traj, **{name: log[:, j].copy() for name, j in LOG._asdict().items()})
 
 
 def plant_from_config(config: Config, ideal_thrusters: bool = True) -> PlantParams:

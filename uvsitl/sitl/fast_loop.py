@@ -14,57 +14,103 @@ Autopilot.absorb_span runs those tasks afterwards; should one act, the SITL resu
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
+from firmware_sim.flight.fast_tick import SPAN, SpanState, fast_tick
 from firmware_sim.flight.spans import QuietWindow
-from firmware_sim.control.energy import PowerTable
-from firmware_sim.flight.fast_tick import STATE_FIELDS, THRUST, fast_tick
 from firmware_sim.jit import kernel
+from firmware_sim.layout import layout
 from firmware_sim.vehicle.scheduler import due_after_s
-from uvsitl.world.plant import integrate
-from uvsitl.world.propulsion import PLANT_STATE_FIELDS
 from uvsitl.sitl.scheduler import US_PER_S, steps_until, tick_time_us
-from uvsitl.world.sensors import (ACCEL_BIAS, ACCEL_NOISE, ATMOSPHERE, IDEAL, PRESSURE_NOISE, PRESSURE_STEP, RHO_G,
-                            DepthSensor, bar30_pressure, imu_accel, pressure_at, pressure_slot)
+from uvsitl.world.plant import integrate
+from uvsitl.world.propulsion import PlantState
+from uvsitl.world.sensors import (HELD, NOISE, SENSOR, DepthSensor, HeldSample, bar30_pressure, imu_accel,
+                                  pressure_at, pressure_slot)
 
 # the loop's, the sensor's and the scheduler's own functions, compiled here (the per-tick path runs them as Python)
 _tick_time_us, _steps_until, _pressure_at = kernel(tick_time_us), kernel(steps_until), kernel(pressure_at)
 _bar30_pressure, _pressure_slot, _imu_accel = kernel(bar30_pressure), kernel(pressure_slot), kernel(imu_accel)
 _due_after_s = kernel(due_after_s)
-# a tick whose scheduled tasks are due: the firmware's row, the plant's, the sensor's held sample (DepthSensor.held)
-# and the plant's PLANT_STATE_FIELDS (thrusters, battery)
-CHECKPOINT_FIELDS = (*STATE_FIELDS, "z_m", "v_mps", "a_mps2", "done_steps", "tick", "held_slot", "held_pa",
-                     "held_time_s", *PLANT_STATE_FIELDS)
-(CHECKPOINT_Z, CHECKPOINT_V, CHECKPOINT_A, CHECKPOINT_STEPS, CHECKPOINT_TICK, CHECKPOINT_HELD_SLOT, CHECKPOINT_HELD_PA,
- CHECKPOINT_HELD_TIME, CHECKPOINT_PLANT) = range(len(STATE_FIELDS), len(STATE_FIELDS) + 9)
+
+
+class Ticks(NamedTuple):
+    """The ticks a compiled span may fly: tick first of ap_hz (Hz) and on, at most max_ticks of them, none at or
+    after until_s (s) or after last_us (us); the plant steps at phys_hz (Hz) between them."""
+
+    first: int
+    max_ticks: int
+    until_s: float
+    last_us: int
+    ap_hz: int
+    phys_hz: int
+
+
+class Motion(NamedTuple):
+    """The plant at a tick: done_steps physics steps done, depth z_m (m, down), v_mps (m/s), a_mps2 (m/s^2)."""
+
+    done_steps: int
+    z_m: float
+    v_mps: float
+    a_mps2: float
+
+
+class Sensing(NamedTuple):
+    """The sensors a span reads: their row (SENSOR), the Bar30's held sample as a HELD row (updated in place) and
+    the noise block holding tick noise_first and on (uvsitl.world.sensors.noise_block, NOISE rows)."""
+
+    row: np.ndarray
+    held: np.ndarray
+    noise_first: int
+    noise: np.ndarray
+
+
+class Checkpoint(NamedTuple):
+    """A tick at which the firmware's scheduled tasks were due, as fly_quiet leaves it (a CHECKPOINT row) for
+    Autopilot.absorb_span and, should the tasks act there, for the SITL to resume from."""
+
+    span: SpanState              # the firmware's row after the sensors (first: fast_tick writes it at the start)
+    motion: Motion               # the plant's
+    tick: int
+    held: HeldSample             # the sensor's held sample (DepthSensor.held)
+    plant_state: PlantState      # the thrusters' and battery's
+
+
+MOTION = layout(Motion)
+CHECKPOINT = layout(Checkpoint)
 
 
 @kernel
-def fly_quiet(k: int, max_ticks: int, until_s: float, last_us: int, ap_hz: int, phys_hz: int, done_steps: int,
-              z: float, v: float, a: float, plant: np.ndarray, plant_state: np.ndarray, sensor: np.ndarray,
-              held: np.ndarray,
-              noise_first: int, noise: np.ndarray, state: np.ndarray, settings: np.ndarray, table: np.ndarray,
-              design: np.ndarray, power: PowerTable, tasks_due: np.ndarray, task_periods: np.ndarray,
-              checkpoints: np.ndarray) -> tuple[int, int, float, float, float, int]:
-    """Ticks k, k + 1, ... of ap_hz with the plant (row plant, state z m, v m/s, z'' a m/s^2 after done_steps steps
-    of phys_hz) between them, at most max_ticks, none at or after until_s (s) or after last_us (us). plant_state
-    (the plant's PLANT_STATE_FIELDS) is advanced with the ticks run, as z and v are.
+def fly_quiet(ticks: tuple, plant: np.ndarray, plant_state: np.ndarray, start: tuple, sensors: tuple,
+              window: tuple, checkpoints: np.ndarray) -> tuple[int, tuple[int, float, float, float], int]:
+    """Fly the ticks that Ticks ticks allows, none at or after the QuietWindow window's until_s either, from the
+    plant (row plant) at the Motion start; plant_state (PLANT_STATE) advances with the ticks run, as the motion does.
 
-    The sensors are those of the row sensor (SENSOR_FIELDS); realistic, their held sample is held (DepthSensor.held
-    as an array, updated here) and their draws are noise's rows from tick noise_first on: the ticks stop at its end.
-    A tick at which a scheduled task is due (tasks_due, s, advanced here by due_after_s with task_periods as
-    the Scheduler would) leaves a row of CHECKPOINT_FIELDS in checkpoints; when they are full the ticks stop
-    before the next such tick. Returns (ticks run, physics steps done, z, v, a, checkpoints kept), the plant's
-    state at the last tick run; state holds the firmware's after it (fast_tick's row).
+    Realistic, the Sensing sensors' draws are its noise block's from its first tick on: the ticks stop at its end. A
+    tick at which a scheduled task is due (window.tasks_due, s, advanced here by due_after_s with window.task_periods
+    as the Scheduler would) leaves a CHECKPOINT row in checkpoints; when they are full the ticks stop before the next
+    such tick. Returns (ticks run, the Motion's fields at the last of them, checkpoints kept); window.state holds the
+    firmware's after it (fast_tick's row). The bundles come and go as plain tuples of their fields (fly_window's
+    tuple()), made bundles again here: numba's dispatch types a plain tuple in C, a NamedTuple in Python, some 8 us
+    more a call, and a streaming SITL calls this a dozen times a simulated second.
     """
+    ticks, start, sensors, window = Ticks(*ticks), Motion(*start), Sensing(*sensors), QuietWindow(*window)
+    # the bundles' fields as locals, once: a tuple's array handed on every tick would cost its reference counts
+    first, max_ticks, last_us, ap_hz, phys_hz = ticks.first, ticks.max_ticks, ticks.last_us, ticks.ap_hz, ticks.phys_hz
+    until_s = min(ticks.until_s, window.until_s)
+    done_steps, z, v, a = start.done_steps, start.z_m, start.v_mps, start.a_mps2
+    sensor, held, noise, noise_first = sensors.row, sensors.held, sensors.noise, sensors.noise_first
+    state, settings, table, design, power = window.state, window.settings, window.table, window.design, window.power
+    tasks_due, task_periods = window.tasks_due, window.task_periods
     dt = 1.0 / phys_hz
     ran = kept = 0
     room = checkpoints.shape[0]
-    ideal = sensor[IDEAL] == 1.0
+    ideal = sensor[SENSOR.ideal] == 1.0
     noise_end = noise_first + noise.shape[0]
     trial = plant_state.copy()  # the plant's state at the tick being tried, kept only if fast_tick runs it
     while ran < max_ticks:
-        tick = k + ran
+        tick = first + ran
         now_us = _tick_time_us(tick, ap_hz)
         t = now_us / US_PER_S
         due = t >= tasks_due.min()
@@ -74,53 +120,56 @@ def fly_quiet(k: int, max_ticks: int, until_s: float, last_us: int, ap_hz: int, 
         z_tick, v_tick, a_tick = z, v, a
         trial[:] = plant_state
         if steps:
-            z_tick, v_tick, a_tick = integrate(done_steps * dt, z, v, state[THRUST], dt, steps, plant, trial)
-        held_slot, held_pa, held_s = held[0], held[1], held[2]
+            z_tick, v_tick, a_tick = integrate(done_steps * dt, z, v, state[SPAN.thrust_n], dt, steps, plant, trial)
+        held_slot, held_pa, held_s = held[HELD.slot], held[HELD.pressure_pa], held[HELD.time_s]
         if ideal:
-            pressure, accel, sampled_s = _pressure_at(z_tick, sensor[ATMOSPHERE], sensor[RHO_G]), 0.0, t
+            pressure = _pressure_at(z_tick, sensor[SENSOR.atmosphere_pa], sensor[SENSOR.rho_g])
+            accel, sampled_s = 0.0, t
         else:
+            draws = tick - noise_first
             slot = _pressure_slot(now_us)
             if slot >= 0 and slot != held_slot:
                 held_slot, held_s = slot, t
-                held_pa = _bar30_pressure(_pressure_at(z_tick, sensor[ATMOSPHERE], sensor[RHO_G]),
-                                          sensor[PRESSURE_NOISE] * noise[tick - noise_first, 1], sensor[PRESSURE_STEP])
+                held_pa = _bar30_pressure(_pressure_at(z_tick, sensor[SENSOR.atmosphere_pa], sensor[SENSOR.rho_g]),
+                                          sensor[SENSOR.pressure_noise_pa] * noise[draws, NOISE.pressure],
+                                          sensor[SENSOR.pressure_step_pa])
             pressure, sampled_s = held_pa, held_s
-            accel = _imu_accel(a_tick, sensor[ACCEL_BIAS], sensor[ACCEL_NOISE], noise[tick - noise_first, 0])
+            accel = _imu_accel(a_tick, sensor[SENSOR.accel_bias_mps2], sensor[SENSOR.accel_noise_mps2],
+                               noise[draws, NOISE.accel])
         row = checkpoints[min(kept, room - 1)]
         if not fast_tick(t, pressure, v_tick, accel, sampled_s, state, settings, table, design, power, row, due):
             break
         z, v, a, done_steps = z_tick, v_tick, a_tick, done_steps + steps
-        held[0], held[1], held[2] = held_slot, held_pa, held_s
+        held[HELD.slot], held[HELD.pressure_pa], held[HELD.time_s] = held_slot, held_pa, held_s
         plant_state[:] = trial
         if due:
-            row[CHECKPOINT_Z], row[CHECKPOINT_V], row[CHECKPOINT_A] = z, v, a
-            row[CHECKPOINT_STEPS], row[CHECKPOINT_TICK] = done_steps, tick
-            row[CHECKPOINT_HELD_SLOT], row[CHECKPOINT_HELD_PA], row[CHECKPOINT_HELD_TIME] = held_slot, held_pa, held_s
-            row[CHECKPOINT_PLANT:] = plant_state
+            m, h, p = CHECKPOINT.motion, CHECKPOINT.held, CHECKPOINT.plant_state
+            row[m + MOTION.done_steps], row[m + MOTION.z_m], row[m + MOTION.v_mps] = done_steps, z, v
+            row[m + MOTION.a_mps2], row[CHECKPOINT.tick] = a, tick
+            row[h + HELD.slot], row[h + HELD.pressure_pa], row[h + HELD.time_s] = held_slot, held_pa, held_s
+            row[p:p + plant_state.size] = plant_state
             for i in range(tasks_due.size):
                 if t >= tasks_due[i]:
                     tasks_due[i] = _due_after_s(t, task_periods[i])
             kept += 1
         ran += 1
-    return ran, done_steps, z, v, a, kept
+    return ran, (done_steps, z, v, a), kept
 
 
-def fly_window(window: QuietWindow, k: int, max_ticks: int, until_s: float, last_us: int, ap_hz: int, phys_hz: int,
-               done_steps: int, z: float, v: float, a: float, plant: np.ndarray, plant_state: np.ndarray,
-               sensor: DepthSensor, checkpoints: np.ndarray) -> tuple[int, int, float, float, float, int]:
-    """fly_quiet on the rows of an Autopilot.quiet_window, before its until_s and until_s, reading sensor (its
-    noise block holding tick k; its held sample is left as after the last tick run); window.state holds the
-    firmware's state after the ticks run."""
-    noise_first, noise = sensor.block(k)
-    held = np.array(sensor.held, dtype=float)
-    out = fly_quiet(k, max_ticks, min(window.until_s, until_s), last_us, ap_hz, phys_hz, done_steps, z, v, a, plant,
-                    plant_state, sensor.row, held, noise_first, noise, window.state, window.settings, window.table,
-                    window.design, window.power, window.tasks_due, window.task_periods, checkpoints)
-    sensor.held = held_sample(held)
-    return out
+def fly_window(window: QuietWindow, ticks: Ticks, start: Motion, plant: np.ndarray, plant_state: np.ndarray,
+               sensor: DepthSensor, checkpoints: np.ndarray) -> tuple[int, Motion, int]:
+    """fly_quiet on an Autopilot.quiet_window, reading sensor (its noise block holding tick ticks.first; its held
+    sample left as after the last tick run): (ticks run, the plant's motion after them, checkpoints kept);
+    window.state holds the firmware's state after the ticks run."""
+    noise_first, noise = sensor.block(ticks.first)
+    held = HELD.pack(sensor.held)
+    sensing = Sensing(row=sensor.row, held=held, noise_first=noise_first, noise=noise)
+    ran, motion, kept = fly_quiet(tuple(ticks), plant, plant_state, tuple(start), tuple(sensing), tuple(window),
+                                  checkpoints)
+    sensor.held = HELD.unpack(held)
+    return ran, Motion._make(motion), kept
 
 
-def held_sample(values: np.ndarray) -> tuple[int, float, float]:
-    """DepthSensor.held from its array form (slot, pressure Pa, time s), as fly_quiet and the checkpoints keep it."""
-    slot, pressure, time_s = values.tolist()
-    return int(slot), pressure, time_s
+def span_rows(checkpoints: np.ndarray, kept: int) -> np.ndarray:
+    """The firmware's rows (SPAN) of the first kept checkpoints: what Autopilot.absorb_span runs the tasks on."""
+    return checkpoints[:kept, CHECKPOINT.span:CHECKPOINT.span + SPAN.size]

@@ -25,7 +25,6 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.autopilot import Autopilot
 from firmware_sim.vehicle.config import FirmwareConfig, firmware_settings
-from firmware_sim.flight.fast_tick import STATE_FIELDS
 from firmware_sim.gcs.handlers import MAGIC_FORCE_ARM
 from firmware_sim.jit import announcing
 from firmware_sim.vehicle.modes import Mode
@@ -125,10 +124,12 @@ def warm_up(firmware: FirmwareConfig, sensor_model: DepthSensorModel, plant: Pla
     window = ap.quiet_window(WARM_UP_TICKS / FAST_LOOP_HZ) if spans else None
     if window is not None:
         rate = int(FAST_LOOP_HZ)
-        checkpoints = np.empty((QUIET_CHECKPOINTS, len(fast_loop.CHECKPOINT_FIELDS)))
-        kept = fast_loop.fly_window(window, WARM_UP_TICKS, WARM_UP_TICKS, inf, NO_END_US, rate, rate, WARM_UP_TICKS,
-                                    z_m, v_mps, a_mps2, plant.row, plant_state, sensor, checkpoints)[-1]
-        ap.absorb_span(window, lambda time_s: first_tick_s(time_s, rate), checkpoints[:kept, :len(STATE_FIELDS)])
+        checkpoints = np.empty((QUIET_CHECKPOINTS, fast_loop.CHECKPOINT.size))
+        ticks = fast_loop.Ticks(first=WARM_UP_TICKS, max_ticks=WARM_UP_TICKS, until_s=inf, last_us=NO_END_US,
+                                ap_hz=rate, phys_hz=rate)
+        start = fast_loop.Motion(done_steps=WARM_UP_TICKS, z_m=z_m, v_mps=v_mps, a_mps2=a_mps2)
+        kept = fast_loop.fly_window(window, ticks, start, plant.row, plant_state, sensor, checkpoints)[-1]
+        ap.absorb_span(window, lambda time_s: first_tick_s(time_s, rate), fast_loop.span_rows(checkpoints, kept))
     return ap
 
 
@@ -183,7 +184,7 @@ class Sitl:
             log.warning("%s: stored parameter ignored: %s (the file keeps its values)", options.params_file, problem)
         self.autopilot.tick = wrap_tick(self.autopilot.tick, crash_s)  # test-only fault, off unless set
         self._quiet_retry_k = 0
-        self._checkpoints = np.empty((QUIET_CHECKPOINTS, len(fast_loop.CHECKPOINT_FIELDS)))
+        self._checkpoints = np.empty((QUIET_CHECKPOINTS, fast_loop.CHECKPOINT.size))
         self.sysid: int = self.autopilot.sysid
         self.faults = FaultInjector(self.sensor, self.autopilot, config["energy"]["thrusters"],
                                     config["vehicle"]["N"], config["payload"]["weight"])  # SIM_* faults and the payload
@@ -480,23 +481,22 @@ class Sitl:
         if window is None:
             return 0, done_steps, z, v, a
         checkpoints = self._checkpoints
-        ran, done_steps, z, v, a, kept = fast_loop.fly_window(window, k, QUIET_MAX_TICKS, until_s,
-                                                              NO_END_US if end_us is None else end_us, ap_hz,
-                                                              self.physics_hz, done_steps, z, v, a, self.plant.row,
-                                                              self.plant_state, self.sensor, checkpoints)
+        ticks = fast_loop.Ticks(first=k, max_ticks=QUIET_MAX_TICKS, until_s=until_s,
+                                last_us=NO_END_US if end_us is None else end_us, ap_hz=ap_hz, phys_hz=self.physics_hz)
+        ran, (done_steps, z, v, a), kept = fast_loop.fly_window(window, ticks, fast_loop.Motion(done_steps, z, v, a),
+                                                                self.plant.row, self.plant_state, self.sensor,
+                                                                checkpoints)
         if not ran:
             self._quiet_retry_k = k + QUIET_RETRY_TICKS
             return 0, done_steps, z, v, a
         acted = autopilot.absorb_span(window, lambda time_s: first_tick_s(time_s, ap_hz),
-                                      checkpoints[:kept, :len(STATE_FIELDS)])
+                                      fast_loop.span_rows(checkpoints, kept))
         if acted is not None:  # the scheduled tasks acted at that tick, finished there: the ticks after it are void
-            row = checkpoints[acted]
-            z, v, a = (float(row[fast_loop.CHECKPOINT_Z]), float(row[fast_loop.CHECKPOINT_V]),
-                       float(row[fast_loop.CHECKPOINT_A]))
-            done_steps = int(row[fast_loop.CHECKPOINT_STEPS])
-            self.sensor.held = fast_loop.held_sample(row[fast_loop.CHECKPOINT_HELD_SLOT:fast_loop.CHECKPOINT_PLANT])
-            self.plant_state[:] = row[fast_loop.CHECKPOINT_PLANT:]
-            ran = int(row[fast_loop.CHECKPOINT_TICK]) - k + 1
+            there: fast_loop.Checkpoint = fast_loop.CHECKPOINT.unpack(checkpoints[acted])
+            done_steps, z, v, a = there.motion
+            self.sensor.held = there.held
+            self.plant_state[:] = there.plant_state
+            ran = there.tick - k + 1
         now_us = tick_time_us(k + ran - 1, ap_hz)
         self.faults.read(now_us / US_PER_S, z, v, a)  # the reading a fault that starts next holds on to
         self.now_us, self.z_m, self.v_mps, self.a_mps2, self.thrust_n = now_us, z, v, a, autopilot.state.thrust_n

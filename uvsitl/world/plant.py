@@ -1,35 +1,29 @@
 """The depth plant: A z'' + C z'|z'| + N = U + D (Eq. 7 / 37) with the uncertainty of Eqs. 48-51.
 
 The plant has its own true parameters; it never sees the controller's estimates. Its numerics are
-compiled kernels (firmware_sim.jit) on plain floats, which read a plant as its ``row`` (PLANT_FIELDS, then
-any wave components, uvsitl.world.waves.WAVE_FIELDS each), so one implementation serves the SITL loop, simulate()
+compiled kernels (firmware_sim.jit) on plain floats, which read a plant as its ``row`` (PLANT, then any wave
+components, a uvsitl.world.waves.WAVE row each), so one implementation serves the SITL loop, simulate()
 and the Monte-Carlo engine; their sines are uvsitl.world.sine's, so a loop over vehicles vectorises. The sea surface
 bounds the plant above, a floating vehicle stops at z = 0, and the seafloor at bottom_m below, where it rests.
 The thrusters are ideal (the commanded thrust, clipped to the limits) unless the row's propulsion
 (uvsitl.world.propulsion) has thrusters; then integrate carries their state and the battery's in a small array
-(PLANT_STATE_FIELDS) from step to step.
+(PLANT_STATE) from step to step.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from firmware_sim.jit import kernel
+from firmware_sim.layout import layout
 from firmware_sim.model import VehicleModel
-from uvsitl.world.propulsion import PROPULSION_FIELDS, THRUST_EACH, THRUSTERS, Propulsion, propulsion_step, start_state
+from uvsitl.world.propulsion import PLANT_STATE, PROPULSION, Propulsion, propulsion_step, start_state
 from uvsitl.world.sine import sine
-from uvsitl.world.waves import WAVE_FIELDS, heave_water
-
-BASE_FIELDS = ("A", "C", "N", "a", "disturbance_n", "omega", "phase", "current_n", "a_c", "wobble_phase",
-               "thrust_min_n", "thrust_max_n", "bottom_m")
-PLANT_FIELDS = (*BASE_FIELDS, *PROPULSION_FIELDS)
-(A, C, N, AMP, DIST, OMEGA, PHASE, CURRENT, AMP_C, WOBBLE_PHASE, THRUST_MIN, THRUST_MAX,
- BOTTOM) = range(len(BASE_FIELDS))
-PROPULSION, WAVES = len(BASE_FIELDS), len(PLANT_FIELDS)  # where the propulsion and the wave components start
+from uvsitl.world.waves import WAVE, heave_water
 
 
 @dataclass(frozen=True)
@@ -41,7 +35,8 @@ class PlantParams:
     (Eq. 50), and the disturbance D = disturbance_n sin(omega t + phase) (Eq. 51) plus a steady current_n
     (N, positive down). The thrusters apply the commanded thrust clipped to [thrust_min_n, thrust_max_n]
     (N; unlimited by default), or, with propulsion.thrusters, what the T200s give (uvsitl.world.propulsion). The
-    seafloor is at bottom_m (m; none by default); waves are rows of uvsitl.world.waves.WAVE_FIELDS (calm: none).
+    seafloor is at bottom_m (m; none by default); waves are uvsitl.world.waves.WAVE rows (calm: none). The kernels
+    read it as its row: the number fields and the propulsion's (PLANT), then the waves'.
     """
 
     A: float = 89.0
@@ -58,17 +53,15 @@ class PlantParams:
     thrust_max_n: float = math.inf
     bottom_m: float = math.inf
     propulsion: Propulsion = Propulsion()
-    waves: np.ndarray = field(default_factory=lambda: np.empty((0, len(WAVE_FIELDS))), compare=False)
+    waves: np.ndarray = field(default_factory=lambda: np.empty((0, WAVE.size)), compare=False)
     row: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        values = {f.name: getattr(self, f.name) for f in fields(self) if f.name in BASE_FIELDS}
-        values["a_c"] = self.a if self.a_c is None else self.a_c
-        row = [float(values[name]) for name in BASE_FIELDS] + list(self.propulsion.values())
-        object.__setattr__(self, "row", np.concatenate((row, np.ravel(self.waves))))
+        fixed = PLANT.pack(self, a_c=self.a if self.a_c is None else self.a_c)
+        object.__setattr__(self, "row", np.concatenate((fixed, np.ravel(self.waves))))
 
     def start_state(self) -> np.ndarray:
-        """A fresh state array for integrate (PLANT_STATE_FIELDS): thrusters stopped, battery at its start."""
+        """A fresh state array for integrate (PLANT_STATE): thrusters stopped, battery at its start."""
         return start_state(self.propulsion)
 
     @classmethod
@@ -78,19 +71,19 @@ class PlantParams:
 
     @classmethod
     def from_row(cls, row: np.ndarray) -> PlantParams:
-        """The plant whose row is row (PLANT_FIELDS order, then its wave components)."""
-        kinds = Propulsion()
-        propulsion = Propulsion(**{name: type(getattr(kinds, name))(x)
-                                   for name, x in zip(PROPULSION_FIELDS, row[PROPULSION:WAVES], strict=True)})
-        return cls(**{name: float(x) for name, x in zip(BASE_FIELDS, row, strict=False)}, propulsion=propulsion,
-                   waves=np.reshape(row[WAVES:], (-1, len(WAVE_FIELDS))))
+        """The plant whose row is row (PLANT, then its wave components)."""
+        return PLANT.unpack(row[:WAVES], waves=np.reshape(row[WAVES:], (-1, WAVE.size)))
+
+
+PLANT = layout(PlantParams)
+WAVES = PLANT.size  # where a plant row's wave components start
 
 
 def with_current(row: np.ndarray, extra_n: float) -> np.ndarray:
     """A copy of a plant row with extra_n (N, + down) added to its current: a force on the hull that is not
     the thrusters' (the SITL's SIM_CUR_* current), so the thrust limits do not clip it."""
     out = row.copy()
-    out[CURRENT] += extra_n
+    out[PLANT.current_n] += extra_n
     return out
 
 
@@ -101,9 +94,10 @@ def held_force(t: float, thrust_n: float, p: np.ndarray) -> float:
     U is thrust_n clipped to the thrusters' limits; D is Eq. 51, its sine skipped when its amplitude is zero
     (the same result, bit for bit).
     """
-    low, high, amplitude, omega, phase = p[THRUST_MIN], p[THRUST_MAX], p[DIST], p[OMEGA], p[PHASE]
+    low, high = p[PLANT.thrust_min_n], p[PLANT.thrust_max_n]
+    amplitude, omega, phase = p[PLANT.disturbance_n], p[PLANT.omega], p[PLANT.phase]
     u = low if thrust_n < low else high if thrust_n > high else thrust_n
-    force = u + p[CURRENT] - p[N]
+    force = u + p[PLANT.current_n] - p[PLANT.N]
     if amplitude != 0.0:
         force += amplitude * sine(omega * t + phase)
     return force
@@ -115,7 +109,7 @@ def accel_under(t: float, v: float, force_n: float, p: np.ndarray) -> float:
 
     The wobble's sine is skipped when both amplitudes are zero (the same result, bit for bit).
     """
-    mass, drag, amp, amp_c, phase = p[A], p[C], p[AMP], p[AMP_C], p[WOBBLE_PHASE]
+    mass, drag, amp, amp_c, phase = p[PLANT.A], p[PLANT.C], p[PLANT.a], p[PLANT.a_c], p[PLANT.wobble_phase]
     if amp != 0.0 or amp_c != 0.0:
         wobble = sine(2.0 * abs(v) * t + phase)
         mass, drag = mass * (1.0 + amp * wobble), drag * (1.0 + amp_c * wobble)
@@ -129,7 +123,7 @@ def acceleration(t: float, z: float, v: float, thrust_n: float, p: np.ndarray) -
     if p.size == WAVES:
         return accel_under(t, v, held_force(t, thrust_n, p), p)
     w, a_w = heave_water(t, z, p, WAVES)
-    return accel_under(t, v - w, held_force(t, thrust_n, p) + p[A] * a_w, p)
+    return accel_under(t, v - w, held_force(t, thrust_n, p) + p[PLANT.A] * a_w, p)
 
 
 @kernel
@@ -163,14 +157,14 @@ def rk4_step(t: float, z: float, v: float, thrust_n: float, dt: float, p: np.nda
     if p.size == WAVES:
         return rk4_in_water(t, z, v, thrust_n, dt, p, 0.0, 0.0)
     w, a_w = heave_water(t + 0.5 * dt, z, p, WAVES)
-    return rk4_in_water(t, z, v, thrust_n, dt, p, w, p[A] * a_w)
+    return rk4_in_water(t, z, v, thrust_n, dt, p, w, p[PLANT.A] * a_w)
 
 
 @kernel
 def surface_step(t: float, z: float, v: float, thrust_n: float, dt: float, p: np.ndarray) -> tuple[float, float]:
     """rk4_step, then the sea surface and the seafloor: a vehicle above z = 0 is put back there, no longer
     rising; one below bottom_m is put back on the floor, no longer sinking (contact, no penetration)."""
-    bottom = p[BOTTOM]
+    bottom = p[PLANT.bottom_m]
     z, v = rk4_step(t, z, v, thrust_n, dt, p)
     if z < 0.0:
         return 0.0, max(v, 0.0)
@@ -182,7 +176,7 @@ def surface_step(t: float, z: float, v: float, thrust_n: float, dt: float, p: np
 @kernel
 def surface_acceleration(t: float, z: float, v: float, thrust_n: float, p: np.ndarray) -> float:
     """acceleration, but 0 for a vehicle at the surface pushed up or on the floor pushed down."""
-    bottom = p[BOTTOM]
+    bottom = p[PLANT.bottom_m]
     a = acceleration(t, z, v, thrust_n, p)
     return 0.0 if z <= 0.0 and a < 0.0 or z >= bottom and a > 0.0 else a
 
@@ -192,14 +186,14 @@ def integrate(t: float, z: float, v: float, thrust_n: float, dt: float, steps: i
               x: np.ndarray) -> tuple[float, float, float]:
     """(z, v, z'') after `steps` surface_steps of dt (s) from time t (s) under a constant commanded thrust (the
     SITL's zero-order hold between two autopilot ticks). With thrusters in the row, each step gets what they
-    give (uvsitl.world.propulsion.propulsion_step), advancing the state x (PLANT_STATE_FIELDS) in place; ideal, x is
-    not read."""
+    give (uvsitl.world.propulsion.propulsion_step), advancing the state x (PLANT_STATE) in place; ideal, x is not
+    read."""
     u = thrust_n
-    thrusters = p[PROPULSION + THRUSTERS] > 0.0
+    thrusters = p[PLANT.propulsion + PROPULSION.thrusters] > 0.0
     for i in range(steps):
         if thrusters:
-            u = propulsion_step(thrust_n, dt, x, p[PROPULSION:WAVES])
+            u = propulsion_step(thrust_n, dt, x, p[PLANT.propulsion:WAVES])
         z, v = surface_step(t + i * dt, z, v, u, dt, p)
     if thrusters:
-        u = p[PROPULSION + THRUSTERS] * x[THRUST_EACH]
+        u = p[PLANT.propulsion + PROPULSION.thrusters] * x[PLANT_STATE.thrust_each_n]
     return z, v, surface_acceleration(t + steps * dt, z, v, u, p)

@@ -29,32 +29,27 @@ so I solves P = (Voc - I R) I. The thrust the next step gives is read at the vol
 from __future__ import annotations
 
 import math
-from dataclasses import astuple, dataclass
+from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from firmware_sim.control.energy import GRAVITY, T200_CURVES, T200_REVERSE_CURVES, PowerModel, electrical_power_w
-from firmware_sim.jit import kernel
 from firmware_sim.control.thrusters import PWM_NEUTRAL_US, PWM_SPAN_US, motor_pwm_us
+from firmware_sim.jit import kernel
+from firmware_sim.layout import layout
 
 _motor_pwm_us = kernel(motor_pwm_us)  # the firmware's motor output, compiled for the plant's mixer
 TABLE_LOW_V, TABLE_HIGH_V = 12.0, 16.0       # the voltages of the measured T200 tables
 # the most one T200 gives (kgf) at 12 V and 16 V, forward (down here) and reverse (up): the tables' last points
 MOST_FORWARD_KGF = (T200_CURVES["t200_12v"][0][-1], T200_CURVES["t200_16v"][0][-1])
 MOST_REVERSE_KGF = (T200_REVERSE_CURVES["t200_12v"][0][-1], T200_REVERSE_CURVES["t200_16v"][0][-1])
-# one T200's power (W) for its thrust (N) at 12 V and 16 V: firmware_sim.control.energy's straight pieces, (3, PIECES) each
-_LOW, _HIGH = (PowerModel(curve=name, thrusters=1, hotel_w=0.0).table for name in ("t200_12v", "t200_16v"))
-LOW_FORWARD, LOW_REVERSE, HIGH_FORWARD, HIGH_REVERSE = _LOW[3], _LOW[4], _HIGH[3], _HIGH[4]
+# one T200's power (W) for its thrust (N) at 12 V and 16 V: the power tables of firmware_sim.control.energy's pieces
+LOW_TABLE, HIGH_TABLE = (PowerModel(curve=name, thrusters=1, hotel_w=0.0).table for name in ("t200_12v", "t200_16v"))
 # open-circuit voltage of one Li-ion cell (V) against its state of charge (0..1): a typical NMC curve
 OCV_CHARGE = np.array([0.0, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0])
 OCV_CELL_V = np.array([3.00, 3.30, 3.45, 3.55, 3.61, 3.66, 3.72, 3.80, 3.88, 3.97, 4.07, 4.20])
 
-PROPULSION_FIELDS = ("thrusters", "share_max_n", "share_min_n", "dead_band_us", "spin_up_s", "cells",
-                     "capacity_ah", "resistance_ohm", "hotel_w", "charge", "motor_dead_band_us")
-(THRUSTERS, SHARE_MAX, SHARE_MIN, DEAD_BAND, SPIN_UP, CELLS, CAPACITY, RESISTANCE, HOTEL,
- START_CHARGE, MOTOR_DEAD_BAND) = range(len(PROPULSION_FIELDS))
-PLANT_STATE_FIELDS = ("thrust_each_n", "charge", "voltage_v", "current_a")  # what the kernels carry step to step
-THRUST_EACH, CHARGE, VOLTAGE, CURRENT_A = range(len(PLANT_STATE_FIELDS))
 
 
 @dataclass(frozen=True)
@@ -65,6 +60,7 @@ class Propulsion:
     dead_band_us (us) around 1500 us; spin_up_s (s), 0: none; cells in series; capacity_ah (Ah);
     resistance_ohm (ohm); hotel_w (W) drawn besides the thrusters; charge: the state of charge at the start (0..1);
     motor_dead_band_us (us): the dead band the firmware's motor output steps over (firmware_sim.control.thrusters).
+    The kernels read it as a float row (PROPULSION), a slice of the plant's.
     """
 
     thrusters: int = 0
@@ -79,9 +75,18 @@ class Propulsion:
     charge: float = 1.0
     motor_dead_band_us: float = 0.0
 
-    def values(self) -> tuple[float, ...]:
-        """The fields in PROPULSION_FIELDS order, as floats (a slice of the plant row)."""
-        return tuple(float(x) for x in astuple(self))
+
+class PlantState(NamedTuple):
+    """What the plant's kernels carry from step to step besides depth and velocity (the row PLANT_STATE)."""
+
+    thrust_each_n: float     # each thruster's, spun up so far
+    charge: float            # the battery's state of charge (0..1)
+    voltage_v: float         # its terminal voltage after the last step
+    current_a: float
+
+
+PROPULSION = layout(Propulsion)
+PLANT_STATE = layout(PlantState)
 
 
 @kernel
@@ -103,8 +108,7 @@ def t200_thrust_n(pwm_us: float, voltage_v: float, dead_band_us: float) -> float
 def t200_power_w(thrust_n: float, voltage_v: float) -> float:
     """Electrical power (W) of one T200 giving thrust_n (N) at voltage_v (V): the 12 V and 16 V tables,
     interpolated linearly in the voltage."""
-    low = electrical_power_w(thrust_n, (0.0, 0.0, 1.0, LOW_FORWARD, LOW_REVERSE))
-    high = electrical_power_w(thrust_n, (0.0, 0.0, 1.0, HIGH_FORWARD, HIGH_REVERSE))
+    low, high = electrical_power_w(thrust_n, LOW_TABLE), electrical_power_w(thrust_n, HIGH_TABLE)
     return low + (voltage_v - TABLE_LOW_V) / (TABLE_HIGH_V - TABLE_LOW_V) * (high - low)
 
 
@@ -133,29 +137,29 @@ def battery_current_a(power_w: float, open_v: float, resistance_ohm: float) -> f
 @kernel
 def pwm_of_share(share_n: float, q: np.ndarray) -> float:
     """The firmware's motor output for one thruster's share share_n (N) of the commanded force: the share over
-    the firmware's bound in its direction (q a PROPULSION_FIELDS row) as a throttle, through motor_pwm_us."""
-    throttle = share_n / q[SHARE_MAX] if share_n >= 0.0 else share_n / -q[SHARE_MIN]
-    return _motor_pwm_us(throttle, q[MOTOR_DEAD_BAND])
+    the firmware's bound in its direction (q a PROPULSION row) as a throttle, through motor_pwm_us."""
+    throttle = share_n / q[PROPULSION.share_max_n] if share_n >= 0.0 else share_n / -q[PROPULSION.share_min_n]
+    return _motor_pwm_us(throttle, q[PROPULSION.motor_dead_band_us])
 
 
 @kernel
 def propulsion_step(command_n: float, dt: float, x: np.ndarray, q: np.ndarray) -> float:
-    """The total thrust (N) the thrusters (q, PROPULSION_FIELDS) give over a step of dt (s) under the
-    commanded total force command_n (N); the state x (PLANT_STATE_FIELDS) is advanced over the step: the
-    spin-up towards the thrust at the present voltage, then the battery under the power that thrust draws."""
-    n = q[THRUSTERS]
-    target = t200_thrust_n(pwm_of_share(command_n / n, q), x[VOLTAGE], q[DEAD_BAND])
-    keep = math.exp(-dt / q[SPIN_UP]) if q[SPIN_UP] > 0.0 else 0.0
-    x[THRUST_EACH] = target + (x[THRUST_EACH] - target) * keep
-    power = n * t200_power_w(x[THRUST_EACH], x[VOLTAGE]) + q[HOTEL]
-    open_v = open_circuit_v(x[CHARGE], q[CELLS])
-    current = battery_current_a(power, open_v, q[RESISTANCE])
-    x[CURRENT_A], x[VOLTAGE] = current, open_v - current * q[RESISTANCE]
-    x[CHARGE] = max(x[CHARGE] - current * dt / (3600.0 * q[CAPACITY]), 0.0)
-    return n * x[THRUST_EACH]
+    """The total thrust (N) the thrusters (q, PROPULSION) give over a step of dt (s) under the commanded total
+    force command_n (N); the state x (PLANT_STATE) is advanced over the step: the spin-up towards the thrust at
+    the present voltage, then the battery under the power that thrust draws."""
+    n, spin_up, resistance = q[PROPULSION.thrusters], q[PROPULSION.spin_up_s], q[PROPULSION.resistance_ohm]
+    target = t200_thrust_n(pwm_of_share(command_n / n, q), x[PLANT_STATE.voltage_v], q[PROPULSION.dead_band_us])
+    keep = math.exp(-dt / spin_up) if spin_up > 0.0 else 0.0
+    x[PLANT_STATE.thrust_each_n] = target + (x[PLANT_STATE.thrust_each_n] - target) * keep
+    power = n * t200_power_w(x[PLANT_STATE.thrust_each_n], x[PLANT_STATE.voltage_v]) + q[PROPULSION.hotel_w]
+    open_v = open_circuit_v(x[PLANT_STATE.charge], q[PROPULSION.cells])
+    current = battery_current_a(power, open_v, resistance)
+    x[PLANT_STATE.current_a], x[PLANT_STATE.voltage_v] = current, open_v - current * resistance
+    x[PLANT_STATE.charge] = max(x[PLANT_STATE.charge] - current * dt / (3600.0 * q[PROPULSION.capacity_ah]), 0.0)
+    return n * x[PLANT_STATE.thrust_each_n]
 
 
 def start_state(propulsion: Propulsion) -> np.ndarray:
-    """The plant state (PLANT_STATE_FIELDS) at rest: thrusters stopped, the battery at its starting charge."""
+    """The plant state (PLANT_STATE) at rest: thrusters stopped, the battery at its starting charge."""
     open_v = open_circuit_v.py_func(propulsion.charge, propulsion.cells)
-    return np.array([0.0, propulsion.charge, open_v, 0.0])
+    return PLANT_STATE.pack(PlantState(thrust_each_n=0.0, charge=propulsion.charge, voltage_v=open_v, current_a=0.0))

@@ -36,9 +36,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
+from firmware_sim.layout import layout
 from firmware_sim.vehicle.readings import SensorReading
 from uvsitl.sitl.scheduler import US_PER_S
 
@@ -46,9 +48,6 @@ BLOCK_TICKS = 4096          # ticks of noise drawn at once (about 10 s at 400 Hz
 SLOT_US = 10_000            # us, ArduPilot's MS56XX timer period: one conversion read a slot
 TEMPERATURE_SLOT = 4        # of every 5 slots this one reads the temperature (D2), the others a pressure (D1)
 SLOTS_PER_CYCLE = 5
-SENSOR_FIELDS = ("ideal", "atmosphere_pa", "rho_g", "pressure_noise_pa", "pressure_step_pa", "accel_bias_mps2",
-                 "accel_noise_mps2")
-IDEAL, ATMOSPHERE, RHO_G, PRESSURE_NOISE, PRESSURE_STEP, ACCEL_BIAS, ACCEL_NOISE = range(len(SENSOR_FIELDS))
 
 
 @dataclass(frozen=True)
@@ -96,6 +95,40 @@ class DepthSensorModel:
         return self.accel_bias_mps2 + self.accel_bias_std_mps2 * draw
 
 
+class SensorRow(NamedTuple):
+    """What the sensors' functions read of a DepthSensorModel, its draws made (the row SENSOR)."""
+
+    ideal: bool
+    atmosphere_pa: float
+    rho_g: float              # water density times gravity (Pa/m)
+    pressure_noise_pa: float
+    pressure_step_pa: float
+    accel_bias_mps2: float    # the bias in all (DepthSensorModel.accel_bias_total_mps2)
+    accel_noise_mps2: float   # a sample's standard deviation (DepthSensorModel.accel_noise_mps2)
+
+
+class HeldSample(NamedTuple):
+    """The Bar30's last sample, held until the next: its slot (-1: none yet), pressure_pa (Pa) and time_s (s), the
+    row HELD in the compiled spans."""
+
+    slot: int
+    pressure_pa: float
+    time_s: float
+
+
+class NoiseDraws(NamedTuple):
+    """A tick's standard normal draws (a row of noise_block's, NOISE): the accelerometer's, and the pressure
+    sample's (used at the ticks a sample is taken)."""
+
+    accel: float
+    pressure: float
+
+
+SENSOR = layout(SensorRow)
+HELD = layout(HeldSample)
+NOISE = layout(NoiseDraws)
+
+
 def pressure_pa(depth_m: float, model: DepthSensorModel) -> float:
     """Absolute pressure (Pa) at depth_m (m, positive down); above the surface reads the atmosphere."""
     return pressure_at(float(depth_m), model.atmosphere_pa, model.water_density_kgm3 * model.gravity_mps2)
@@ -131,9 +164,8 @@ def imu_accel(true_mps2: float, bias_mps2: float, noise_mps2: float, unit_noise:
 
 
 def noise_block(seed: int, block: int) -> np.ndarray:
-    """The standard normal draws of ticks block * BLOCK_TICKS onwards: a row a tick, the accelerometer's then
-    the pressure sample's (used at the ticks a sample is taken)."""
-    return np.random.default_rng((seed, 1, block)).standard_normal((BLOCK_TICKS, 2))
+    """The standard normal draws of ticks block * BLOCK_TICKS onwards: a NOISE row a tick."""
+    return np.random.default_rng((seed, 1, block)).standard_normal((BLOCK_TICKS, NOISE.size))
 
 
 class DepthSensor:
@@ -141,13 +173,14 @@ class DepthSensor:
 
     def __init__(self, model: DepthSensorModel) -> None:
         self.model = model
-        self.row = np.array((float(model.ideal), model.atmosphere_pa, model.water_density_kgm3 * model.gravity_mps2,
-                             model.pressure_noise_pa, model.pressure_step_pa, model.accel_bias_total_mps2,
-                             model.accel_noise_mps2))  # SENSOR_FIELDS, for uvsitl.sitl.fast_loop
-        self._values = self.row.tolist()  # the same as Python floats, for the per-tick path
+        self.row = SENSOR.pack(SensorRow(
+            ideal=model.ideal, atmosphere_pa=model.atmosphere_pa, rho_g=model.water_density_kgm3 * model.gravity_mps2,
+            pressure_noise_pa=model.pressure_noise_pa, pressure_step_pa=model.pressure_step_pa,
+            accel_bias_mps2=model.accel_bias_total_mps2, accel_noise_mps2=model.accel_noise_mps2))  # for fast_loop
+        self._values: SensorRow = SENSOR.unpack(self.row)  # the same as floats, for the per-tick path
         self._block_index = -1
-        self._block = np.empty((0, 2))
-        self.held = (-1, model.atmosphere_pa, 0.0)   # the last sample's slot, pressure (Pa) and time (s)
+        self._block = np.empty((0, NOISE.size))
+        self.held = HeldSample(-1, model.atmosphere_pa, 0.0)
 
     def block(self, tick: int) -> tuple[int, np.ndarray]:
         """The first tick of the noise block holding tick, and that block (kept until the next is asked for)."""
@@ -169,11 +202,13 @@ class DepthSensor:
         time_us = round(time_s * US_PER_S)
         tick = -(-time_us * model.imu_hz // US_PER_S)  # the tick at time_us (the first at or after it)
         first, block = self.block(tick)
-        unit_accel, unit_pressure = block[tick - first].tolist()
+        draws = block[tick - first].tolist()  # read by index, as a list: every tick
         slot = pressure_slot(time_us)
-        if slot >= 0 and slot != self.held[0]:
-            true_pa = pressure_at(float(depth_m), row[ATMOSPHERE], row[RHO_G])
-            self.held = (slot, bar30_pressure(true_pa, row[PRESSURE_NOISE] * unit_pressure, row[PRESSURE_STEP]), time_s)
-        _, p, sampled_s = self.held
-        accel = imu_accel(float(accel_mps2), row[ACCEL_BIAS], row[ACCEL_NOISE], unit_accel)
-        return SensorReading(time_s, p, model.temperature_c, None, accel_mps2=accel, pressure_time_s=sampled_s)
+        if slot >= 0 and slot != self.held.slot:
+            true_pa = pressure_at(float(depth_m), row.atmosphere_pa, row.rho_g)
+            self.held = HeldSample(slot, bar30_pressure(true_pa, row.pressure_noise_pa * draws[NOISE.pressure],
+                                                        row.pressure_step_pa), time_s)
+        held = self.held
+        accel = imu_accel(float(accel_mps2), row.accel_bias_mps2, row.accel_noise_mps2, draws[NOISE.accel])
+        return SensorReading(time_s, held.pressure_pa, model.temperature_c, None, accel_mps2=accel,
+                             pressure_time_s=held.time_s)

@@ -12,20 +12,35 @@ and acceleration a w^2 e^(-k z) cos(w t + phase) (+ down). The plant (uvsitl.wor
 Morison's equation does for a body small against the wave length (DNV-RP-C205 Sec. 6): inertia, the
 Froude-Krylov force plus the added mass's, (rho V + m_a) times the water's acceleration, which for a vehicle
 close to neutral buoyancy is the plant's A (mass plus added mass) times it; and the quadratic drag on the
-velocity relative to the water. A plant row carries the components after its fields, WAVE_FIELDS each.
+velocity relative to the water. A plant row carries the components after its fields, a WAVE row each.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
 from firmware_sim.control.energy import GRAVITY
 from firmware_sim.jit import kernel
+from firmware_sim.layout import layout
 
-WAVE_FIELDS = ("amplitude_m", "omega_rps", "wavenumber_pm", "phase_rad")
 BAND = (0.5, 4.0)  # the spectrum's band, in multiples of the peak frequency
+
+
+class WaveComponent(NamedTuple):
+    """One component of the sea: the surface's amplitude_m (m) at omega_rps (rad/s), wavenumber_pm (rad/m) and
+    phase_rad (rad) (the row WAVE)."""
+
+    amplitude_m: float
+    omega_rps: float
+    wavenumber_pm: float
+    phase_rad: float
+
+
+WAVE = layout(WaveComponent)
+WAVE_SIZE = WAVE.size  # for the kernels, which read a layout's members only
 
 
 def jonswap_m2s(omega_rps: np.ndarray, hs_m: float, tp_s: float, gamma: float) -> np.ndarray:
@@ -40,22 +55,23 @@ def jonswap_m2s(omega_rps: np.ndarray, hs_m: float, tp_s: float, gamma: float) -
 
 
 def wave_components(hs_m: float, tp_s: float, gamma: float, count: int, seed: int | tuple[int, ...]) -> np.ndarray:
-    """count components (rows of WAVE_FIELDS) of the JONSWAP sea (hs_m m, tp_s s, gamma), random phases from
-    seed (an int or a tuple of ints, as numpy's default_rng takes it); none (an empty (0, 4) array) for a calm
-    sea (hs_m 0)."""
+    """count components (WAVE rows) of the JONSWAP sea (hs_m m, tp_s s, gamma), random phases from seed (an int or
+    a tuple of ints, as numpy's default_rng takes it); none (an empty (0, WAVE.size) array) for a calm sea (hs_m
+    0)."""
     if hs_m == 0.0 or count == 0:
-        return np.empty((0, len(WAVE_FIELDS)))
+        return np.empty((0, WAVE.size))
     wp = 2.0 * math.pi / tp_s
     edges = np.linspace(BAND[0] * wp, BAND[1] * wp, count + 1)
     omega = 0.5 * (edges[:-1] + edges[1:])
     amplitude = np.sqrt(2.0 * jonswap_m2s(omega, hs_m, tp_s, gamma) * np.diff(edges))
     phase = np.random.default_rng(seed).uniform(0.0, 2.0 * math.pi, count)
-    return np.column_stack((amplitude, omega, omega ** 2 / GRAVITY, phase))
+    return np.column_stack(WaveComponent(amplitude_m=amplitude, omega_rps=omega, wavenumber_pm=omega ** 2 / GRAVITY,
+                                         phase_rad=phase))  # a field a column, in WAVE's order
 
 
 def significant_height_m(components: np.ndarray) -> float:
     """Hs = 4 sqrt(m0) (m), m0 the surface elevation's variance, the sum of a^2 / 2 over the components."""
-    return 4.0 * math.sqrt(float(np.sum(components[:, 0] ** 2)) / 2.0)
+    return 4.0 * math.sqrt(float(np.sum(components[:, WAVE.amplitude_m] ** 2)) / 2.0)
 
 
 def significant_heave_force_n(components: np.ndarray, depth_m: float, inertia_kg: float) -> float:
@@ -63,7 +79,7 @@ def significant_heave_force_n(components: np.ndarray, depth_m: float, inertia_kg
     at depth_m (m): twice the force's standard deviation, 2 sqrt(sum F_i^2 / 2) with F_i = A a_i w_i^2 e^(-k_i z),
     as the significant wave amplitude Hs / 2 = 2 sqrt(m0) (DNV-RP-C205 Sec. 3.5.5). A bound for the SMC's d
     that the force exceeds in about 14 % of its crests (Rayleigh), not its largest: the components' sum is."""
-    a, omega, k = components[:, 0], components[:, 1], components[:, 2]
+    a, omega, k = components[:, WAVE.amplitude_m], components[:, WAVE.omega_rps], components[:, WAVE.wavenumber_pm]
     force = inertia_kg * a * omega ** 2 * np.exp(-k * depth_m)
     return 2.0 * math.sqrt(float(np.sum(force ** 2)) / 2.0)
 
@@ -73,8 +89,9 @@ def heave_water(t: float, z: float, p: np.ndarray, start: int) -> tuple[float, f
     """(vertical velocity m/s, acceleration m/s^2), + down, of the water at depth z (m) and time t (s) under the
     components that follow index start of the plant row p."""
     w = a = 0.0
-    for i in range(start, p.size, len(WAVE_FIELDS)):
-        amplitude, omega, k, phase = p[i], p[i + 1], p[i + 2], p[i + 3]
+    for i in range(start, p.size, WAVE_SIZE):
+        amplitude, omega = p[i + WAVE.amplitude_m], p[i + WAVE.omega_rps]
+        k, phase = p[i + WAVE.wavenumber_pm], p[i + WAVE.phase_rad]
         decay = amplitude * omega * math.exp(-k * z)
         angle = omega * t + phase
         w += decay * math.sin(angle)
