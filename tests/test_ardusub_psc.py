@@ -59,11 +59,11 @@ def fly_shaping(goal_m, limits, seconds):
     q = psc.PscParams().row()
     x = psc.new_state(q)
     psc.engage(limits, 0.0, 0.0, 0.0, q, x)
-    x[psc.GOAL_POS] = goal_m
+    x[psc.STATE.goal_pos] = goal_m
     path = []
     for _ in range(round(seconds / DT)):
         psc.input_pos_vel_accel(DT, x)
-        path.append((x[psc.POS_DESIRED], x[psc.VEL_DESIRED], x[psc.ACCEL_DESIRED]))
+        path.append((x[psc.STATE.pos_desired], x[psc.STATE.vel_desired], x[psc.STATE.accel_desired]))
     return np.array(path), x
 
 
@@ -72,7 +72,7 @@ def test_shaping_keeps_within_its_speed_acceleration_and_jerk_and_stops_at_the_g
     limits = psc.GUIDED_LIMITS
     path, x = fly_shaping(goal_m, limits, 25.0)
     pos, vel, acc = path.T
-    jerk_max = x[psc.JERK_MAX]
+    jerk_max = x[psc.STATE.jerk_max]
     assert jerk_max == pytest.approx(min(50.0, limits.accel_mss * 2 * math.pi * 20.0 / 5.0))  # PSC_ACCZ_FLTE bound
     assert np.all(vel >= -limits.down_mps - 1e-9) and np.all(vel <= limits.up_mps + 1e-9)
     assert np.max(np.abs(acc)) <= limits.accel_mss + 1e-9
@@ -91,16 +91,16 @@ def test_climb_rate_shaping_reaches_the_pilots_rate_within_the_limits():
     vel, acc = [], []
     for _ in range(round(3.0 / DT)):
         psc.input_climb_rate(0.8, DT, x)
-        vel.append(x[psc.VEL_DESIRED])
-        acc.append(x[psc.ACCEL_DESIRED])
+        vel.append(x[psc.STATE.vel_desired])
+        acc.append(x[psc.STATE.accel_desired])
     assert vel[-1] == pytest.approx(0.8, abs=1e-6)
     assert max(acc) <= psc.ALT_HOLD_LIMITS.accel_mss + 1e-9
-    assert np.max(np.abs(np.diff(acc))) <= x[psc.JERK_MAX] * DT * (1 + 1e-9)
+    assert np.max(np.abs(np.diff(acc))) <= x[psc.STATE.jerk_max] * DT * (1 + 1e-9)
 
 
 def fresh_pid(**gains):
     """A PSC row with the acceleration PID's gains given (the rest zero) and a state whose PIDs reset first."""
-    fields = {f"accz_{k}": 0.0 for k in psc.PID_FIELDS} | {f"velz_{k}": 0.0 for k in psc.PID_FIELDS}
+    fields = {f"accz_{k}": 0.0 for k in psc.PidGains._fields} | {f"velz_{k}": 0.0 for k in psc.PidGains._fields}
     q = psc.PscParams(**(fields | gains)).row()
     return q, psc.new_state(q)
 
@@ -108,47 +108,47 @@ def fresh_pid(**gains):
 def test_pid_error_filter_and_integrator_follow_their_closed_forms():
     f_hz, kp, ki, e0 = 20.0, 0.5, 0.1, 100.0
     q, x = fresh_pid(accz_p=kp, accz_i=ki, accz_imax=1e9, accz_flte_hz=f_hz)
-    s = psc.ACCZ_STATE
-    assert psc.pid_update(0.0, 0.0, DT, False, 1e9, q, psc.ACCZ, x, s) == 0.0  # the reset takes the raw error
+    s = psc.STATE.accz
+    assert psc.pid_update(0.0, 0.0, DT, False, 1e9, q, psc.PSC.accz, x, s) == 0.0  # the reset takes the raw error
     alpha = DT / (DT + 1.0 / (2 * math.pi * f_hz))
     total = 0.0
     for k in range(1, 200):
-        out = psc.pid_update(e0, 0.0, DT, False, 1e9, q, psc.ACCZ, x, s)
+        out = psc.pid_update(e0, 0.0, DT, False, 1e9, q, psc.PSC.accz, x, s)
         error = e0 * (1.0 - (1.0 - alpha) ** k)
         total += error
-        assert x[s + psc.ERROR] == pytest.approx(error, rel=1e-9)
-        assert x[s + psc.INTEGRATOR] == pytest.approx(ki * DT * total, rel=1e-9)
+        assert x[s + psc.PID_STATE.error] == pytest.approx(error, rel=1e-9)
+        assert x[s + psc.PID_STATE.integrator] == pytest.approx(ki * DT * total, rel=1e-9)
         assert out == pytest.approx(kp * error + ki * DT * total, rel=1e-9)
 
 
 def test_pid_target_and_derivative_filters_follow_their_closed_forms():
     ft, fd, kd, step = 10.0, 5.0, 0.02, 50.0
     q, x = fresh_pid(accz_d=kd, accz_fltt_hz=ft, accz_fltd_hz=fd)
-    s = psc.ACCZ_STATE
-    psc.pid_update(0.0, 0.0, DT, False, 0.0, q, psc.ACCZ, x, s)
+    s = psc.STATE.accz
+    psc.pid_update(0.0, 0.0, DT, False, 0.0, q, psc.PSC.accz, x, s)
     at, ad = (DT / (DT + 1.0 / (2 * math.pi * f)) for f in (ft, fd))
     derivative = 0.0
     for k in range(1, 100):
-        out = psc.pid_update(step, 0.0, DT, False, 0.0, q, psc.ACCZ, x, s)
+        out = psc.pid_update(step, 0.0, DT, False, 0.0, q, psc.PSC.accz, x, s)
         target = step * (1.0 - (1.0 - at) ** k)  # no error filter: the error is the filtered target
         derivative += ad * (step * at * (1.0 - at) ** (k - 1) / DT - derivative)
-        assert x[s + psc.TARGET] == pytest.approx(target, rel=1e-9)
+        assert x[s + psc.PID_STATE.target] == pytest.approx(target, rel=1e-9)
         assert out == pytest.approx(kd * derivative, rel=1e-9)
 
 
 def test_pid_integrators_hold_at_a_limit_as_arduPilot_does():
     q, x = fresh_pid(accz_i=1.0, velz_i=1.0, velz_imax=5.0)
-    a, v = psc.ACCZ_STATE, psc.VELZ_STATE
-    x[a + psc.INTEGRATOR], x[a + psc.RESET] = 2.0, 0.0
-    psc.pid_update(10.0, 0.0, DT, True, 100.0, q, psc.ACCZ, x, a)    # limited: may not grow
-    assert x[a + psc.INTEGRATOR] == 2.0
-    psc.pid_update(-10.0, 0.0, DT, True, 100.0, q, psc.ACCZ, x, a)   # but may shrink
-    assert x[a + psc.INTEGRATOR] < 2.0
-    psc.pid_basic_update(1.0, 0.0, DT, False, True, q, psc.VELZ, x, v)  # positive side limited, positive error
-    assert x[v + psc.INTEGRATOR] == 0.0
+    a, v = psc.STATE.accz, psc.STATE.velz
+    x[a + psc.PID_STATE.integrator], x[a + psc.PID_STATE.reset] = 2.0, 0.0
+    psc.pid_update(10.0, 0.0, DT, True, 100.0, q, psc.PSC.accz, x, a)    # limited: may not grow
+    assert x[a + psc.PID_STATE.integrator] == 2.0
+    psc.pid_update(-10.0, 0.0, DT, True, 100.0, q, psc.PSC.accz, x, a)   # but may shrink
+    assert x[a + psc.PID_STATE.integrator] < 2.0
+    psc.pid_basic_update(1.0, 0.0, DT, False, True, q, psc.PSC.velz, x, v)  # positive side limited, positive error
+    assert x[v + psc.PID_STATE.integrator] == 0.0
     for _ in range(5000):
-        psc.pid_basic_update(1.0, 0.0, DT, True, False, q, psc.VELZ, x, v)  # the other side: grows, to IMAX
-    assert x[v + psc.INTEGRATOR] == pytest.approx(5.0)
+        psc.pid_basic_update(1.0, 0.0, DT, True, False, q, psc.PSC.velz, x, v)  # the other side: grows, to IMAX
+    assert x[v + psc.PID_STATE.integrator] == pytest.approx(5.0)
 
 
 @pytest.mark.parametrize("b", [-1.0, -0.5, -0.01, 0.0, 0.3, 1.0])
@@ -163,15 +163,15 @@ def test_throttle_gives_arduSubs_pwm_through_uvsitls_propulsion(b):
 def test_the_throttle_filter_is_first_order_at_its_cutoff():
     q = psc.PscParams().row()
     x = psc.new_state(q)
-    x[psc.THROTTLE_IN] = 0.75
+    x[psc.STATE.throttle_in] = 0.75
     alpha = DT / (DT + 1.0 / (2 * math.pi * 2.0))
     for k in range(1, 200):
         b = psc.motors_output(DT, q, x)
         assert b == pytest.approx(0.5 * (1.0 - (1.0 - alpha) ** k), rel=1e-9)
-    x[psc.THROTTLE_IN] = -3.0
+    x[psc.STATE.throttle_in] = -3.0
     for _ in range(2000):
         b = psc.motors_output(DT, q, x)
-    assert b == -1.0 and x[psc.LIMIT_LOWER] == 1.0 and x[psc.LIMIT_UPPER] == 0.0
+    assert b == -1.0 and x[psc.STATE.limit_lower] == 1.0 and x[psc.STATE.limit_upper] == 0.0
 
 
 def fly(step, seconds, plant, z=0.0):
@@ -200,7 +200,7 @@ def test_a_guided_dive_reaches_its_depth_and_stays(goal_m):
     assert np.all(thrusts <= THRUST.max_n) and np.all(thrusts >= THRUST.min_n)
     settled = depths[-round(10.0 / DT):]
     assert np.max(np.abs(settled - goal_m)) < 0.02
-    assert x[psc.ACCZ_IMAX] == pytest.approx(500.0)  # raised to the hover throttle in flight
+    assert x[psc.STATE.accz_imax] == pytest.approx(500.0)  # raised to the hover throttle in flight
 
 
 def test_alt_hold_holds_its_depth_against_a_steady_current():

@@ -6,7 +6,7 @@ shape_vel_accel, shape_pos_vel_accel, update_pos_vel_accel), the position P with
 the velocity PID (AC_PID_Basic), the acceleration PID with its target, error and derivative filters (AC_PID),
 the throttle around the hover throttle (update_U_controller), and the motors' throttle filter, bidirectional
 mixing and PWM (AP_MotorsMulticopter, AP_Motors6DOF, vectored frame). The hot functions take plain floats and
-two float rows: the parameters (PSC_FIELDS, psc_row) and the controller's state (STATE_FIELDS), updated in
+two float rows: the parameters (PSC, PscParams.row) and the controller's state (STATE), updated in
 place, so firmware_sim.jit compiles them and a loop over vehicles can hold one row each.
 
 Frame and units: the state is in ArduPilot's vertical frame, up positive (U), in SI (m, m/s, m/s^2); the
@@ -18,11 +18,13 @@ gains and IMAX are the PSC_ACCZ_* numbers as a ground station shows them.
 from __future__ import annotations
 
 import math
-from dataclasses import astuple, dataclass
+from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from firmware_sim.jit import kernel
+from firmware_sim.layout import layout
 
 FLT_EPSILON = 1.1920929e-07  # ArduPilot's is_zero / is_positive / is_negative threshold (float's epsilon)
 GRAVITY_MSS = 9.80665        # m/s^2, AP_Math's GRAVITY_MSS
@@ -31,24 +33,77 @@ OVERSPEED_GAIN = 2.0         # POSCONTROL_OVERSPEED_GAIN_U
 ACCEL_CAP_MSS = 7.5          # m/s^2, the 750 cm/s^2 cap on the shaping's deceleration (input_*_U_cm)
 PWM_NEUTRAL_US, PWM_RANGE_US = 1500.0, 400.0  # AP_Motors6DOF::calc_thrust_to_pwm at MOT_PWM_MIN/MAX 1100/1900
 
-PID_FIELDS = ("p", "i", "d", "ff", "imax", "fltt_hz", "flte_hz", "fltd_hz")  # one PID's gains in the row
-P, I, D, FF, IMAX, FLTT, FLTE, FLTD = range(len(PID_FIELDS))
-PSC_FIELDS = ("posz_p", "jerk_z", "thst_hover", "throttle_cutoff_hz",
-              *(f"velz_{f}" for f in PID_FIELDS), *(f"accz_{f}" for f in PID_FIELDS))
-POSZ_P, JERK_Z, THST_HOVER, THROTTLE_CUTOFF = range(4)
-VELZ, ACCZ = 4, 4 + len(PID_FIELDS)  # where each PID's gains start
 
-PID_STATE_FIELDS = ("target", "error", "derivative", "integrator", "reset")  # one PID's memory; reset 1.0: pending
-TARGET, ERROR, DERIVATIVE, INTEGRATOR, RESET = range(len(PID_STATE_FIELDS))
-STATE_FIELDS = ("pos_desired", "vel_desired", "accel_desired", "pos_target", "vel_target", "accel_target",
-                "pos_error", "err_min", "err_max", "d1_max", "vel_max_down", "vel_max_up", "accel_max", "jerk_max",
-                "accz_imax", "throttle_in", "throttle_filt", "limit_lower", "limit_upper", "limit_z",
-                "goal_pos", "goal_vel", "goal_accel",
-                *(f"velz_{f}" for f in PID_STATE_FIELDS), *(f"accz_{f}" for f in PID_STATE_FIELDS))
-(POS_DESIRED, VEL_DESIRED, ACCEL_DESIRED, POS_TARGET, VEL_TARGET, ACCEL_TARGET, POS_ERROR, ERR_MIN, ERR_MAX,
- D1_MAX, VEL_MAX_DOWN, VEL_MAX_UP, ACCEL_MAX, JERK_MAX, ACCZ_IMAX, THROTTLE_IN, THROTTLE_FILT, LIMIT_LOWER,
- LIMIT_UPPER, LIMIT_Z, GOAL_POS, GOAL_VEL, GOAL_ACCEL) = range(23)
-VELZ_STATE, ACCZ_STATE = 23, 23 + len(PID_STATE_FIELDS)  # where each PID's memory starts
+class PidGains(NamedTuple):
+    """One PID's gains as the kernels read them (a PID sub-row of PSC): PscParams' velz_* or accz_* of these names."""
+
+    p: float
+    i: float
+    d: float
+    ff: float
+    imax: float
+    fltt_hz: float   # the target's filter
+    flte_hz: float   # the error's
+    fltd_hz: float   # the derivative's
+
+
+class PscRow(NamedTuple):
+    """PscParams as the float row the kernels read (PSC, made by PscParams.row)."""
+
+    posz_p: float
+    jerk_z: float
+    thst_hover: float
+    throttle_cutoff_hz: float
+    velz: PidGains
+    accz: PidGains
+
+
+class PidState(NamedTuple):
+    """One PID's memory (a PID_STATE sub-row of STATE): its filtered target and error, the error's derivative, the
+    integrator, and reset (1.0: pending, the filters take the next input raw)."""
+
+    target: float
+    error: float
+    derivative: float
+    integrator: float
+    reset: float
+
+
+class PscState(NamedTuple):
+    """The controller's state row (STATE), ArduPilot's frame (up positive, SI): the shaped desired path, the
+    targets the PIDs track, the position error and its bounds, the shaping's limits, the throttle, the motors'
+    limit flags (1.0: at that limit; limit_z +1 upper, -1 lower), the goal being shaped towards and each PID's
+    memory."""
+
+    pos_desired: float
+    vel_desired: float
+    accel_desired: float
+    pos_target: float
+    vel_target: float
+    accel_target: float
+    pos_error: float
+    err_min: float
+    err_max: float
+    d1_max: float
+    vel_max_down: float
+    vel_max_up: float
+    accel_max: float
+    jerk_max: float
+    accz_imax: float
+    throttle_in: float
+    throttle_filt: float
+    limit_lower: float
+    limit_upper: float
+    limit_z: float
+    goal_pos: float
+    goal_vel: float
+    goal_accel: float
+    velz: PidState
+    accz: PidState
+
+
+PID, PSC = layout(PidGains), layout(PscRow)
+PID_STATE, STATE = layout(PidState), layout(PscState)
 
 
 @dataclass(frozen=True)
@@ -84,8 +139,12 @@ class PscParams:
     accz_fltd_hz: float = 0.0
 
     def row(self) -> np.ndarray:
-        """The parameters as the float row the kernels read (PSC_FIELDS)."""
-        return np.array(astuple(self), dtype=float)
+        """The parameters as the float row the kernels read (PSC)."""
+        return PSC.pack(self, velz=self._gains("velz"), accz=self._gains("accz"))
+
+    def _gains(self, pid: str) -> PidGains:
+        """The gains of the PID named pid (velz, accz): the fields of that prefix."""
+        return PidGains(*(getattr(self, f"{pid}_{name}") for name in PidGains._fields))
 
 
 @dataclass(frozen=True)
@@ -106,11 +165,11 @@ GUIDED_LIMITS = SpeedLimits(1.5, 2.5, 1.0)    # WPNAV_SPEED_DN 150, WPNAV_SPEED_
 
 
 def new_state(params: np.ndarray) -> np.ndarray:
-    """A controller state row (STATE_FIELDS) at rest, neutral throttle, both PIDs waiting to reset their filters."""
-    x = np.zeros(len(STATE_FIELDS))
-    x[THROTTLE_IN] = x[THROTTLE_FILT] = 0.5
-    x[ACCZ_IMAX] = params[ACCZ + IMAX]
-    x[VELZ_STATE + RESET] = x[ACCZ_STATE + RESET] = 1.0
+    """A controller state row (STATE) at rest, neutral throttle, both PIDs waiting to reset their filters."""
+    x = np.zeros(STATE.size)
+    x[STATE.throttle_in] = x[STATE.throttle_filt] = 0.5
+    x[STATE.accz_imax] = params[PSC.accz + PID.imax]
+    x[STATE.velz + PID_STATE.reset] = x[STATE.accz + PID_STATE.reset] = 1.0
     return x
 
 
@@ -234,20 +293,21 @@ def update_pos_vel_accel(pos: float, vel: float, accel: float, dt: float, limit:
 
 @kernel
 def pid_filter(target: float, measurement: float, dt: float, q: np.ndarray, g: int, x: np.ndarray, s: int) -> None:
-    """The filters of a PID whose gains start at q[g] (PID_FIELDS) and memory at x[s] (PID_STATE_FIELDS): the
+    """The filters of a PID whose gains start at q[g] (PID) and memory at x[s] (PID_STATE): the
     target low-passed at FLTT, the error at FLTE and its derivative at FLTD; on a reset, the raw target and error
     and a zero derivative."""
-    if x[s + RESET] == 1.0:
-        x[s + RESET] = 0.0
-        x[s + TARGET] = target
-        x[s + ERROR] = target - measurement
-        x[s + DERIVATIVE] = 0.0
+    if x[s + PID_STATE.reset] == 1.0:
+        x[s + PID_STATE.reset] = 0.0
+        x[s + PID_STATE.target] = target
+        x[s + PID_STATE.error] = target - measurement
+        x[s + PID_STATE.derivative] = 0.0
         return
-    x[s + TARGET] += lowpass_alpha(dt, q[g + FLTT]) * (target - x[s + TARGET])
-    last = x[s + ERROR]
-    x[s + ERROR] += lowpass_alpha(dt, q[g + FLTE]) * ((x[s + TARGET] - measurement) - last)
+    target_at, error_at, derivative_at = s + PID_STATE.target, s + PID_STATE.error, s + PID_STATE.derivative
+    x[target_at] += lowpass_alpha(dt, q[g + PID.fltt_hz]) * (target - x[target_at])
+    last = x[error_at]
+    x[error_at] += lowpass_alpha(dt, q[g + PID.flte_hz]) * ((x[target_at] - measurement) - last)
     if dt > 0.0:
-        x[s + DERIVATIVE] += lowpass_alpha(dt, q[g + FLTD]) * ((x[s + ERROR] - last) / dt - x[s + DERIVATIVE])
+        x[derivative_at] += lowpass_alpha(dt, q[g + PID.fltd_hz]) * ((x[error_at] - last) / dt - x[derivative_at])
 
 
 @kernel
@@ -256,12 +316,13 @@ def pid_basic_update(target: float, measurement: float, dt: float, limit_neg: bo
     """AC_PID_Basic::update_all: P + I + D + FF target. The integrator does not grow with an error towards a
     limited side (limit_neg, limit_pos), stays within IMAX, and is zero with no I gain."""
     pid_filter(target, measurement, dt, q, g, x, s)
-    error = x[s + ERROR]
-    if q[g + I] == 0.0:
-        x[s + INTEGRATOR] = 0.0
+    error, integrator_at = x[s + PID_STATE.error], s + PID_STATE.integrator
+    if q[g + PID.i] == 0.0:
+        x[integrator_at] = 0.0
     elif not ((limit_neg and error <= -FLT_EPSILON) or (limit_pos and error >= FLT_EPSILON)):
-        x[s + INTEGRATOR] = clamp(x[s + INTEGRATOR] + error * q[g + I] * dt, -q[g + IMAX], q[g + IMAX])
-    return error * q[g + P] + x[s + INTEGRATOR] + x[s + DERIVATIVE] * q[g + D] + target * q[g + FF]
+        x[integrator_at] = clamp(x[integrator_at] + error * q[g + PID.i] * dt, -q[g + PID.imax], q[g + PID.imax])
+    return (error * q[g + PID.p] + x[integrator_at] + x[s + PID_STATE.derivative] * q[g + PID.d]
+            + target * q[g + PID.ff])
 
 
 @kernel
@@ -270,13 +331,13 @@ def pid_update(target: float, measurement: float, dt: float, limit: bool, imax: 
     """AC_PID::update_all: P + I + D on the filtered target and error (the feed-forward is the caller's). Limited,
     the integrator may only shrink; it stays within imax and is zero with no I gain."""
     pid_filter(target, measurement, dt, q, g, x, s)
-    error, integrator = x[s + ERROR], x[s + INTEGRATOR]
-    if q[g + I] == 0.0 or dt <= 0.0:
-        x[s + INTEGRATOR] = 0.0
+    error, integrator = x[s + PID_STATE.error], x[s + PID_STATE.integrator]
+    if q[g + PID.i] == 0.0 or dt <= 0.0:
+        x[s + PID_STATE.integrator] = 0.0
     elif not limit or (integrator >= FLT_EPSILON and error <= -FLT_EPSILON) or \
             (integrator <= -FLT_EPSILON and error >= FLT_EPSILON):
-        x[s + INTEGRATOR] = clamp(integrator + error * q[g + I] * dt, -imax, imax)
-    return error * q[g + P] + x[s + INTEGRATOR] + x[s + DERIVATIVE] * q[g + D]
+        x[s + PID_STATE.integrator] = clamp(integrator + error * q[g + PID.i] * dt, -imax, imax)
+    return error * q[g + PID.p] + x[s + PID_STATE.integrator] + x[s + PID_STATE.derivative] * q[g + PID.d]
 
 
 @kernel
@@ -286,21 +347,22 @@ def set_limits(speed_down: float, speed_up: float, accel: float, q: np.ndarray, 
     target and error filters pass: min(g, accel) 2 pi f / 5), and the position P's error bounds, the errors
     whose sqrt correction is the speed limits with the acceleration as its second-order limit."""
     if speed_down >= FLT_EPSILON:
-        x[VEL_MAX_DOWN] = -speed_down
+        x[STATE.vel_max_down] = -speed_down
     if speed_up >= FLT_EPSILON:
-        x[VEL_MAX_UP] = speed_up
+        x[STATE.vel_max_up] = speed_up
     if accel >= FLT_EPSILON:
-        x[ACCEL_MAX] = accel
-    jerk, reach = q[JERK_Z], min(GRAVITY_MSS, x[ACCEL_MAX]) * 2.0 * math.pi / 5.0
-    if q[ACCZ + FLTT] >= FLT_EPSILON:
-        jerk = min(jerk, reach * q[ACCZ + FLTT])
-    if q[ACCZ + FLTE] >= FLT_EPSILON:
-        jerk = min(jerk, reach * q[ACCZ + FLTE])
-    x[JERK_MAX] = jerk
-    kp = q[POSZ_P]
-    x[D1_MAX] = accel if accel >= FLT_EPSILON else 0.0
-    x[ERR_MIN] = inv_sqrt_controller(-speed_down, kp, x[D1_MAX]) if kp >= FLT_EPSILON and speed_down > 0.0 else 0.0
-    x[ERR_MAX] = inv_sqrt_controller(speed_up, kp, x[D1_MAX]) if kp >= FLT_EPSILON and speed_up > 0.0 else 0.0
+        x[STATE.accel_max] = accel
+    jerk, reach = q[PSC.jerk_z], min(GRAVITY_MSS, x[STATE.accel_max]) * 2.0 * math.pi / 5.0
+    if q[PSC.accz + PID.fltt_hz] >= FLT_EPSILON:
+        jerk = min(jerk, reach * q[PSC.accz + PID.fltt_hz])
+    if q[PSC.accz + PID.flte_hz] >= FLT_EPSILON:
+        jerk = min(jerk, reach * q[PSC.accz + PID.flte_hz])
+    x[STATE.jerk_max] = jerk
+    kp = q[PSC.posz_p]
+    x[STATE.d1_max] = accel if accel >= FLT_EPSILON else 0.0
+    d1_max = x[STATE.d1_max]
+    x[STATE.err_min] = inv_sqrt_controller(-speed_down, kp, d1_max) if kp >= FLT_EPSILON and speed_down > 0.0 else 0.0
+    x[STATE.err_max] = inv_sqrt_controller(speed_up, kp, d1_max) if kp >= FLT_EPSILON and speed_up > 0.0 else 0.0
 
 
 @kernel
@@ -308,14 +370,15 @@ def init_controller(pos: float, vel: float, accel: float, q: np.ndarray, x: np.n
     """init_U_controller at the measured height pos (m, up), climb rate vel (m/s) and acceleration accel (m/s^2,
     up): targets there, the velocity PID reset and emptied, the acceleration target the measured one (within the
     limit), and the acceleration PID's integrator set to give the present throttle."""
-    x[POS_TARGET] = x[POS_DESIRED] = pos
-    x[VEL_TARGET] = x[VEL_DESIRED] = vel
-    x[VELZ_STATE + RESET], x[VELZ_STATE + INTEGRATOR] = 1.0, 0.0
-    x[ACCEL_TARGET] = x[ACCEL_DESIRED] = clamp(accel, -x[ACCEL_MAX], x[ACCEL_MAX])
-    x[ACCZ_STATE + RESET] = 1.0
-    wanted = (x[THROTTLE_IN] - q[THST_HOVER]) * 1000.0 - q[ACCZ + P] * 100.0 * (x[ACCEL_TARGET] - accel) \
-        - q[ACCZ + FF] * 100.0 * x[ACCEL_TARGET]
-    x[ACCZ_STATE + INTEGRATOR] = clamp(wanted, -x[ACCZ_IMAX], x[ACCZ_IMAX])
+    x[STATE.pos_target] = x[STATE.pos_desired] = pos
+    x[STATE.vel_target] = x[STATE.vel_desired] = vel
+    x[STATE.velz + PID_STATE.reset], x[STATE.velz + PID_STATE.integrator] = 1.0, 0.0
+    x[STATE.accel_target] = x[STATE.accel_desired] = clamp(accel, -x[STATE.accel_max], x[STATE.accel_max])
+    x[STATE.accz + PID_STATE.reset] = 1.0
+    accel_target, hover = x[STATE.accel_target], q[PSC.thst_hover]
+    wanted = (x[STATE.throttle_in] - hover) * 1000.0 - q[PSC.accz + PID.p] * 100.0 * (accel_target - accel) \
+        - q[PSC.accz + PID.ff] * 100.0 * accel_target
+    x[STATE.accz + PID_STATE.integrator] = clamp(wanted, -x[STATE.accz_imax], x[STATE.accz_imax])
 
 
 @kernel
@@ -324,15 +387,16 @@ def relax_controller(pos: float, vel: float, accel: float, throttle: float, dt: 
     """relax_U_controller: init_controller, then the acceleration integrator moved towards the one that gives
     throttle by dt / (dt + 0.16 s), as the modes do while disarmed."""
     init_controller(pos, vel, accel, q, x)
-    wanted = clamp((throttle - q[THST_HOVER]) * 1000.0, -x[ACCZ_IMAX], x[ACCZ_IMAX])
+    wanted = clamp((throttle - q[PSC.thst_hover]) * 1000.0, -x[STATE.accz_imax], x[STATE.accz_imax])
     if dt > 0.0:
-        x[ACCZ_STATE + INTEGRATOR] += (wanted - x[ACCZ_STATE + INTEGRATOR]) * dt / (dt + RELAX_TC_S)
+        integrator_at = STATE.accz + PID_STATE.integrator
+        x[integrator_at] += (wanted - x[integrator_at]) * dt / (dt + RELAX_TC_S)
 
 
 @kernel
 def overspeed_gain(x: np.ndarray) -> float:
     """calculate_overspeed_gain: 2 v / v_max when the desired velocity is past a speed limit, else 1."""
-    v, down, up = x[VEL_DESIRED], x[VEL_MAX_DOWN], x[VEL_MAX_UP]
+    v, down, up = x[STATE.vel_desired], x[STATE.vel_max_down], x[STATE.vel_max_up]
     if v < down and down != 0.0:
         return OVERSPEED_GAIN * v / down
     if v > up and up != 0.0:
@@ -344,22 +408,25 @@ def overspeed_gain(x: np.ndarray) -> float:
 def advance_desired(dt: float, x: np.ndarray) -> None:
     """The desired path moved on by dt, not further into a limited direction (update_pos_vel_accel with the
     limit vector and the position and velocity errors)."""
-    x[POS_DESIRED], x[VEL_DESIRED] = update_pos_vel_accel(x[POS_DESIRED], x[VEL_DESIRED], x[ACCEL_DESIRED], dt,
-                                                          x[LIMIT_Z], x[POS_ERROR], x[VELZ_STATE + ERROR])
+    x[STATE.pos_desired], x[STATE.vel_desired] = update_pos_vel_accel(
+        x[STATE.pos_desired], x[STATE.vel_desired], x[STATE.accel_desired], dt, x[STATE.limit_z], x[STATE.pos_error],
+        x[STATE.velz + PID_STATE.error])
 
 
 @kernel
 def input_pos_vel_accel(dt: float, x: np.ndarray) -> None:
-    """input_pos_vel_accel_U_cm for the goal (GOAL_POS m up, GOAL_VEL, GOAL_ACCEL): the desired path advanced,
-    its acceleration shaped towards the goal within the speed, acceleration and jerk limits (the totals too),
-    then the goal itself advanced by dt."""
+    """input_pos_vel_accel_U_cm for the goal (STATE's goal_pos m up, goal_vel, goal_accel): the desired path
+    advanced, its acceleration shaped towards the goal within the speed, acceleration and jerk limits (the totals
+    too), then the goal itself advanced by dt."""
     gain = overspeed_gain(x)
-    accel_max, jerk = x[ACCEL_MAX] * gain, x[JERK_MAX] * gain
+    accel_max, jerk = x[STATE.accel_max] * gain, x[STATE.jerk_max] * gain
     advance_desired(dt, x)
-    x[ACCEL_DESIRED] = shape_pos_vel_accel(x[GOAL_POS], x[GOAL_VEL], x[GOAL_ACCEL], x[POS_DESIRED], x[VEL_DESIRED],
-                                           x[ACCEL_DESIRED], x[VEL_MAX_DOWN], x[VEL_MAX_UP],
-                                           -clamp(accel_max, 0.0, ACCEL_CAP_MSS), accel_max, jerk, dt, True)
-    x[GOAL_POS], x[GOAL_VEL] = update_pos_vel_accel(x[GOAL_POS], x[GOAL_VEL], x[GOAL_ACCEL], dt, 0.0, 0.0, 0.0)
+    x[STATE.accel_desired] = shape_pos_vel_accel(
+        x[STATE.goal_pos], x[STATE.goal_vel], x[STATE.goal_accel], x[STATE.pos_desired], x[STATE.vel_desired],
+        x[STATE.accel_desired], x[STATE.vel_max_down], x[STATE.vel_max_up], -clamp(accel_max, 0.0, ACCEL_CAP_MSS),
+        accel_max, jerk, dt, True)
+    x[STATE.goal_pos], x[STATE.goal_vel] = update_pos_vel_accel(x[STATE.goal_pos], x[STATE.goal_vel],
+                                                                x[STATE.goal_accel], dt, 0.0, 0.0, 0.0)
 
 
 @kernel
@@ -367,9 +434,9 @@ def input_climb_rate(climb_mps: float, dt: float, x: np.ndarray) -> None:
     """set_pos_target_U_from_climb_rate_cm (input_vel_accel_U_cm with no acceleration): the desired path advanced
     and its acceleration shaped towards the climb rate climb_mps (m/s, up) within the limits."""
     gain = overspeed_gain(x)
-    accel_max, jerk = x[ACCEL_MAX] * gain, x[JERK_MAX] * gain
+    accel_max, jerk = x[STATE.accel_max] * gain, x[STATE.jerk_max] * gain
     advance_desired(dt, x)
-    x[ACCEL_DESIRED] = shape_vel_accel(climb_mps, 0.0, x[VEL_DESIRED], x[ACCEL_DESIRED],
+    x[STATE.accel_desired] = shape_vel_accel(climb_mps, 0.0, x[STATE.vel_desired], x[STATE.accel_desired],
                                        -clamp(accel_max, 0.0, ACCEL_CAP_MSS), accel_max, jerk, dt, True)
 
 
@@ -378,27 +445,28 @@ def update_controller(pos: float, vel: float, accel: float, dt: float, q: np.nda
     """update_U_controller at the measured height pos (m, up), climb rate vel (m/s) and acceleration accel (m/s^2,
     up): the position P (sqrt, its error bounded, dragging the target), plus the desired velocity; the velocity
     PID, plus the desired acceleration; the acceleration PID in cm/s^2 to per-mille throttle around the hover
-    throttle (its IMAX raised to the hover's). Returns the throttle (0..1) handed to the motors (THROTTLE_IN)."""
-    x[POS_TARGET] = x[POS_DESIRED]
-    error = x[POS_TARGET] - pos
-    if x[ERR_MIN] <= -FLT_EPSILON and error < x[ERR_MIN]:
-        error = x[ERR_MIN]
-        x[POS_TARGET] = pos + error
-    elif x[ERR_MAX] >= FLT_EPSILON and error > x[ERR_MAX]:
-        error = x[ERR_MAX]
-        x[POS_TARGET] = pos + error
-    x[POS_ERROR] = error
-    x[POS_DESIRED] = x[POS_TARGET]
-    x[VEL_TARGET] = sqrt_controller(error, q[POSZ_P], x[D1_MAX], dt) + x[VEL_DESIRED]
-    lower, upper = x[LIMIT_LOWER] == 1.0, x[LIMIT_UPPER] == 1.0
-    x[ACCEL_TARGET] = pid_basic_update(x[VEL_TARGET], vel, dt, lower, upper, q, VELZ, x, VELZ_STATE) \
-        + x[ACCEL_DESIRED]
-    hover = q[THST_HOVER]
-    x[ACCZ_IMAX] = max(x[ACCZ_IMAX], hover * 1000.0)
-    out = pid_update(100.0 * x[ACCEL_TARGET], 100.0 * accel, dt, lower or upper, x[ACCZ_IMAX], q, ACCZ, x, ACCZ_STATE)
-    throttle = 0.001 * (out + q[ACCZ + FF] * x[ACCZ_STATE + TARGET]) + hover
-    x[THROTTLE_IN] = throttle
-    x[LIMIT_Z] = 1.0 if upper else -1.0 if lower else 0.0
+    throttle (its IMAX raised to the hover's). Returns the throttle (0..1) handed to the motors (STATE.throttle_in)."""
+    x[STATE.pos_target] = x[STATE.pos_desired]
+    error = x[STATE.pos_target] - pos
+    if x[STATE.err_min] <= -FLT_EPSILON and error < x[STATE.err_min]:
+        error = x[STATE.err_min]
+        x[STATE.pos_target] = pos + error
+    elif x[STATE.err_max] >= FLT_EPSILON and error > x[STATE.err_max]:
+        error = x[STATE.err_max]
+        x[STATE.pos_target] = pos + error
+    x[STATE.pos_error] = error
+    x[STATE.pos_desired] = x[STATE.pos_target]
+    x[STATE.vel_target] = sqrt_controller(error, q[PSC.posz_p], x[STATE.d1_max], dt) + x[STATE.vel_desired]
+    lower, upper = x[STATE.limit_lower] == 1.0, x[STATE.limit_upper] == 1.0
+    x[STATE.accel_target] = pid_basic_update(x[STATE.vel_target], vel, dt, lower, upper, q, PSC.velz, x, STATE.velz) \
+        + x[STATE.accel_desired]
+    hover = q[PSC.thst_hover]
+    x[STATE.accz_imax] = max(x[STATE.accz_imax], hover * 1000.0)
+    out = pid_update(100.0 * x[STATE.accel_target], 100.0 * accel, dt, lower or upper, x[STATE.accz_imax], q, PSC.accz,
+                     x, STATE.accz)
+    throttle = 0.001 * (out + q[PSC.accz + PID.ff] * x[STATE.accz + PID_STATE.target]) + hover
+    x[STATE.throttle_in] = throttle
+    x[STATE.limit_z] = 1.0 if upper else -1.0 if lower else 0.0
     return throttle
 
 
@@ -407,12 +475,13 @@ def motors_output(dt: float, q: np.ndarray, x: np.ndarray) -> float:
     """The motors' output at the start of a fast loop: the last throttle handed over, low-passed at the cutoff the
     position controller asked for and kept in 0..1, as the bidirectional throttle 2 (throttle - 0.5) in [-1, 1]
     (+ up); at either end the limit flags the next update reads are set."""
-    filt = x[THROTTLE_FILT] + lowpass_alpha(dt, q[THROTTLE_CUTOFF]) * (x[THROTTLE_IN] - x[THROTTLE_FILT])
+    last = x[STATE.throttle_filt]
+    filt = last + lowpass_alpha(dt, q[PSC.throttle_cutoff_hz]) * (x[STATE.throttle_in] - last)
     filt = clamp(filt, 0.0, 1.0)
-    x[THROTTLE_FILT] = filt
+    x[STATE.throttle_filt] = filt
     b = clamp(2.0 * (filt - 0.5), -1.0, 1.0)
-    x[LIMIT_LOWER] = 1.0 if b <= -1.0 else 0.0
-    x[LIMIT_UPPER] = 1.0 if b >= 1.0 else 0.0
+    x[STATE.limit_lower] = 1.0 if b <= -1.0 else 0.0
+    x[STATE.limit_upper] = 1.0 if b >= 1.0 else 0.0
     return b
 
 
@@ -435,7 +504,7 @@ def thrust_command_n(b: float, max_n: float, min_n: float) -> float:
 @kernel
 def guided_step(z: float, v: float, a: float, dt: float, max_n: float, min_n: float, q: np.ndarray,
                 x: np.ndarray) -> float:
-    """One 400 Hz fast loop in GUIDED towards the goal in x (GOAL_* m up, set by set_depth_goal) from the measured
+    """One 400 Hz fast loop in GUIDED towards the goal in x (goal_* m up, set by set_depth_goal) from the measured
     depth z (m), its rate v (m/s) and acceleration a (m/s^2), all down positive. In ArduSub's order: the motors
     output the throttle of the last loop (the force over this step, returned, N + down), then the goal is shaped
     into the desired path and the controller sets the next throttle."""
@@ -464,4 +533,4 @@ def engage(limits: SpeedLimits, z: float, v: float, a: float, q: np.ndarray, x: 
 
 def set_depth_goal(depth_m: float, x: np.ndarray) -> None:
     """A GUIDED position target at depth_m (m, down) with no velocity or acceleration (guided_set_posvelaccel)."""
-    x[GOAL_POS], x[GOAL_VEL], x[GOAL_ACCEL] = -depth_m, 0.0, 0.0
+    x[STATE.goal_pos], x[STATE.goal_vel], x[STATE.goal_accel] = -depth_m, 0.0, 0.0
