@@ -25,8 +25,9 @@ MODULES = sorted(m.name for m in pkgutil.walk_packages(gcs_tools.__path__, "gcs_
 SIMULATOR = ("uvsitl", "firmware_sim")
 DEPENDENCIES = ("pymavlink", "zenoh", "foxglove", "mcap", "numpy", "matplotlib", "yaml")
 # package of gcs_tools -> what its modules may import of gcs_tools (errors: the error base, a top-level module)
-MAY_IMPORT = {"client": {"client", "errors"}, "logs": {"logs", "client", "errors"},
-              "cli": {"cli", "client", "logs", "errors"}, "simulator": {"simulator", "client", "logs", "errors"}}
+SHARED = {"errors", "log_lines", "yaml_loader"}  # gcs_tools' top-level modules, which every package may import
+MAY_IMPORT = {"client": {"client"} | SHARED, "logs": {"logs", "client"} | SHARED,
+              "cli": {"cli", "client", "logs"} | SHARED, "simulator": {"simulator", "client", "logs"} | SHARED}
 
 # Runs in a fresh interpreter: import the modules named in argv[1], run uvgcs with the rest of argv if any,
 # then report on stderr's last line the exit code and which simulator modules got loaded.
@@ -120,6 +121,9 @@ def gcs_imports(path: Path) -> set[str]:
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
         names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
             [node.module or ""] if isinstance(node, ast.ImportFrom) and node.level == 0 else []
+        if isinstance(node, ast.ImportFrom) and node.module == "gcs_tools":  # `from gcs_tools import a_module`
+            names = [f"gcs_tools.{a.name}" if (PACKAGE / f"{a.name}.py").is_file() else "gcs_tools"
+                     for a in node.names]
         found |= {(n.split(".") + ["gcs_tools"])[1] for n in names if n.partition(".")[0] == "gcs_tools"}
     return found
 
