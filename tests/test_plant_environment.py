@@ -9,7 +9,7 @@ import pytest
 from firmware_sim.control.energy import GRAVITY
 from uvsitl.config import ConfigError, load_config
 from uvsitl.world.plant import PLANT_FIELDS, PlantParams, acceleration, integrate
-from uvsitl.offline.simulate import plant_from_config
+from uvsitl.world.build import plant_from_config
 from uvsitl.world.waves import heave_water, jonswap_m2s, significant_height_m, wave_components
 
 DT = 1e-3

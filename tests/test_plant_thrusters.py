@@ -15,7 +15,7 @@ from uvsitl.config import load_config
 from uvsitl.world.plant import PlantParams, integrate
 from uvsitl.world.propulsion import (CHARGE, CURRENT_A, THRUST_EACH, VOLTAGE, Propulsion, battery_current_a,
                                open_circuit_v, propulsion_step, pwm_of_share, start_state, t200_power_w, t200_thrust_n)
-from uvsitl.offline.simulate import plant_from_config
+from uvsitl.world.build import plant_from_config
 
 DT = 1e-3
 VOLTS = {"t200_12v": 12.0, "t200_16v": 16.0}

@@ -8,7 +8,7 @@ import pytest
 CHECK = """
 from uvsitl.config import load_config
 from uvsitl.world.sensors import DepthSensorModel
-from uvsitl.offline.simulate import plant_from_config
+from uvsitl.world.build import plant_from_config
 from uvsitl.sitl.vehicle import firmware_config, warm_up
 import firmware_sim.control.smc, firmware_sim.control.trajectory, firmware_sim.estimation.battery, uvsitl.world.plant, uvsitl.sitl.fast_loop
 

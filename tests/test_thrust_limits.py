@@ -12,7 +12,7 @@ from firmware_rig import Rig
 from sitl_process import Gcs, running
 from uvsitl.config import ConfigError, load_config
 from uvsitl.world.plant import PlantParams, acceleration, integrate, rk4_step, with_current
-from uvsitl.offline.simulate import plant_from_config
+from uvsitl.world.build import plant_from_config
 
 PAPER_PEAK_N = 74.55        # docs/paper.md, Figures reproduced: Plan I with 75 % uncertainty
 

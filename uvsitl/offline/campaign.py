@@ -1,7 +1,7 @@
 """A Monte-Carlo campaign cut into chunks: what determines a chunk's outcomes, its key, and flying it.
 
 A campaign is a validated configuration, a dive (start and target depth), a seed and whether the thrusters are
-ideal. A run's plant is the configured one (uvsitl.offline.simulate.plant_from_config: the vehicle, the environment's
+ideal. A run's plant is the configured one (uvsitl.world.build.plant_from_config: the vehicle, the environment's
 current, seafloor and waves, ideal thrusters or the T200s and battery) with the run's draws of Eqs. 48-51 on top
 (uvsitl.offline.montecarlo.draw_plants) and its own sea: the wave phases seeded with (environment.wave_seed, seed, run
 index), so the sea differs run to run. The controller sees the true state (no sensor model), as in
@@ -25,12 +25,14 @@ from typing import Any, Protocol
 import numpy as np
 
 import firmware_sim.control.planner
+import uvsitl.world.build
 from firmware_sim.control.planner import plan
 from firmware_sim.control.trajectory import Trajectory
 from uvsitl.config import Config
 from uvsitl.offline.montecarlo import Outcomes, draw_plants, fly_batch, fly_rows
 from uvsitl.world.plant import AMP, AMP_C, DIST, OMEGA, PHASE, WAVES, WOBBLE_PHASE
-from uvsitl.offline.simulate import OUTCOMES, plant_from_config
+from uvsitl.offline.simulate import OUTCOMES
+from uvsitl.world.build import plant_from_config
 from uvsitl.world.waves import wave_components
 
 CHUNK_RUNS = 10 * 1024  # runs per chunk, about 1e4: one Dask task, one compiled batch, one stored file
@@ -57,8 +59,10 @@ def kernel_files(fn: Any) -> set[str]:
 
 
 def code_digest() -> str:
-    """A hash of the source that turns a chunk's inputs into its outcomes: the kernels, the planner, this file."""
-    files = sorted(kernel_files(fly_batch) | {firmware_sim.control.planner.__file__, __file__})
+    """A hash of the source that turns a chunk's inputs into its outcomes: the kernels, the planner, the building
+    of the plant from the configuration, this file."""
+    files = sorted(kernel_files(fly_batch) | {firmware_sim.control.planner.__file__, uvsitl.world.build.__file__,
+                                              __file__})
     return hashlib.sha256(b"".join(Path(f).read_bytes() for f in files)).hexdigest()
 
 

@@ -21,13 +21,12 @@ from firmware_sim.jit import VECTOR_WIDTH, kernel
 from firmware_sim.model import ControllerConfig, ThrustConfig, VehicleModel
 from firmware_sim.control.planner import plan
 from firmware_sim.control.smc import MAX_N, MIN_N, smc_design, smc_integrate, smc_law
-from firmware_sim.control.thrusters import thrust_limits_n
 from firmware_sim.control.trajectory import V_START, Z_START, Trajectory, sample_grid
 from uvsitl.config import Config
+from uvsitl.world.build import plant_from_config
 from uvsitl.world.plant import PROPULSION, WAVES, PlantParams, surface_acceleration, surface_step
-from uvsitl.world.propulsion import (CELLS, CHARGE, PLANT_STATE_FIELDS, START_CHARGE, THRUSTERS, VOLTAGE, Propulsion,
-                               open_circuit_v, propulsion_step)
-from uvsitl.world.waves import wave_components
+from uvsitl.world.propulsion import (CELLS, CHARGE, PLANT_STATE_FIELDS, START_CHARGE, THRUSTERS, VOLTAGE,
+                                     open_circuit_v, propulsion_step)
 
 CSV_COLUMNS = ("t", "z", "v", "a", "z_d", "v_d", "a_d", "U", "s", "energy_j")  # also the columns of fly_dive's log
 OUTCOMES = ("arrival_time_s", "peak_depth_error_m", "peak_thrust_n", "energy_j", "saturated", "overshoot_m",
@@ -223,28 +222,6 @@ def simulate(traj: Trajectory, vehicle: VehicleModel, ctrl: ControllerConfig, th
     log = np.empty((steps, len(CSV_COLUMNS)))
     fly_dive(traj.table, traj.t_start, steps, dt, smc_design(vehicle, ctrl, thrust), plant.row, power.table, log)
     return SimResult(traj, *(log[:, j].copy() for j in range(len(CSV_COLUMNS))))
-
-
-def plant_from_config(config: Config, ideal_thrusters: bool = True) -> PlantParams:
-    """The true plant: the vehicle's nominal values plus the `uncertainty` section (Eqs. 48-51) and the
-    `environment` (steady current, seafloor, waves: uvsitl.world.waves). Ideal thrusters give the command saturated at
-    what the configured thrusters give (firmware_sim.control.thrusters); otherwise the `thrusters` and `battery`
-    sections' T200s and pack (uvsitl.world.propulsion), which saturate by themselves."""
-    u, env = config["uncertainty"], config["environment"]
-    thrust_min_n, thrust_max_n = thrust_limits_n(config.power())
-    propulsion = Propulsion()
-    if not ideal_thrusters:
-        t, b, thrust, count = config["thrusters"], config["battery"], config.thrust(), config["energy"]["thrusters"]
-        propulsion = Propulsion(count, thrust.max_n / count, thrust.min_n / count, t["dead_band_us"], t["spin_up_s"],
-                                b["cells"], b["capacity_ah"], b["internal_resistance_ohm"],
-                                config["energy"]["hotel_w"], b["charge"], config["autopilot"]["motor_dead_band_us"])
-        thrust_min_n, thrust_max_n = -math.inf, math.inf
-    waves = wave_components(env["wave_height_m"], env["wave_period_s"], env["wave_gamma"], env["wave_components"],
-                            env["wave_seed"])
-    return PlantParams.nominal(config.vehicle(), a=u["a"], disturbance_n=u["disturbance"],
-                               omega=u["disturbance_omega"], phase=u["disturbance_phase"],
-                               current_n=env["current_n"], thrust_min_n=thrust_min_n, thrust_max_n=thrust_max_n,
-                               bottom_m=env["bottom_depth"], propulsion=propulsion, waves=waves)
 
 
 def simulate_dive(config: Config, target_m: float, start_m: float = 0.0, start_velocity_mps: float = 0.0,

@@ -38,13 +38,13 @@ from uvsitl.sitl.crash_hook import crash_after_s, wrap_tick
 from uvsitl.links.exposure import exposure_warnings
 from uvsitl.world.faults import FaultInjector
 from uvsitl.links.foxglove_publisher import FoxglovePublisher
+from uvsitl.world.build import plant_from_config
 from uvsitl.world.ground_truth import with_truth
 from uvsitl.links.mavlink_udp import Address, MavlinkUdp, format_endpoint
 from uvsitl.world.plant import PlantParams, integrate, with_current
 from uvsitl.world.rangefinder import Rangefinder, RangefinderModel
 from uvsitl.sitl.scheduler import US_PER_S, LatenessStats, Pacer, Shortfall, first_tick_s, steps_until, tick_time_us
 from uvsitl.world.sensors import DepthSensor, DepthSensorModel
-from uvsitl.offline.simulate import plant_from_config
 from uvsitl.sitl.tlog import TlogWriter
 from uvsitl.links.zenoh_mavlink import ZenohMavlink
 
