@@ -27,7 +27,7 @@ SPIN_BASELINE_S = 3.0
 AUTOPILOT_HZ = 400.0
 TARGET_P99_MS = 0.5
 TARGET_DRIFT_PPM = 1000.0  # 0.1 %: 60 ms over the minute
-HISTOGRAM_TOP_MS = 100.0  # uvsitl.sitl.scheduler keeps lateness in 10 us bins up to 100 ms, then one overflow bin
+HISTOGRAM_TOP_MS = 100.0  # uvsitl.sitl.pacing keeps lateness in 10 us bins up to 100 ms, then one overflow bin
 LATE_FLOOR_MS = 1e-3  # on the log axis, wake-ups less than 1 us late (a busy-wait's usual) are drawn at 1 us
 
 

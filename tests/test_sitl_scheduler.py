@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from uvsitl.world.plant import PlantParams, integrate, rk4_step
-from uvsitl.sitl.scheduler import LatenessStats, Pacer, steps_until, tick_time_us
+from uvsitl.sitl.pacing import LatenessStats, Pacer
+from uvsitl.world.timeline import steps_until, tick_time_us
 
 
 def test_rates_that_do_not_divide_share_one_timeline_without_drift():

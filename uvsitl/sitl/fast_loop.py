@@ -23,9 +23,9 @@ from firmware_sim.jit import kernel
 from firmware_sim.vehicle.scheduler import due_after_s
 from uvsitl.world.plant import integrate
 from uvsitl.world.propulsion import PLANT_STATE_FIELDS
-from uvsitl.sitl.scheduler import US_PER_S, steps_until, tick_time_us
 from uvsitl.world.sensors import (ACCEL_BIAS, ACCEL_NOISE, ATMOSPHERE, IDEAL, PRESSURE_NOISE, PRESSURE_STEP, RHO_G,
-                            DepthSensor, bar30_pressure, imu_accel, pressure_at, pressure_slot)
+                                  DepthSensor, bar30_pressure, imu_accel, pressure_at, pressure_slot)
+from uvsitl.world.timeline import US_PER_S, steps_until, tick_time_us
 
 # the loop's, the sensor's and the scheduler's own functions, compiled here (the per-tick path runs them as Python)
 _tick_time_us, _steps_until, _pressure_at = kernel(tick_time_us), kernel(steps_until), kernel(pressure_at)

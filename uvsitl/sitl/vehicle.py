@@ -43,8 +43,9 @@ from uvsitl.world.ground_truth import with_truth
 from uvsitl.links.mavlink_udp import Address, MavlinkUdp, format_endpoint
 from uvsitl.world.plant import PlantParams, integrate, with_current
 from uvsitl.world.rangefinder import Rangefinder, RangefinderModel
-from uvsitl.sitl.scheduler import US_PER_S, LatenessStats, Pacer, Shortfall, first_tick_s, steps_until, tick_time_us
+from uvsitl.sitl.pacing import LatenessStats, Pacer, Shortfall
 from uvsitl.world.sensors import DepthSensor, DepthSensorModel
+from uvsitl.world.timeline import US_PER_S, first_tick_s, steps_until, tick_time_us
 from uvsitl.sitl.tlog import TlogWriter
 from uvsitl.links.zenoh_mavlink import ZenohMavlink
 

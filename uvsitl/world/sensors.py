@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from firmware_sim.autopilot import SensorReading
-from uvsitl.sitl.scheduler import US_PER_S
+from uvsitl.world.timeline import US_PER_S
 
 BLOCK_TICKS = 4096          # ticks of noise drawn at once (about 10 s at 400 Hz)
 SLOT_US = 10_000            # us, ArduPilot's MS56XX timer period: one conversion read a slot

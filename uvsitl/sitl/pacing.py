@@ -1,9 +1,7 @@
-"""Fixed-rate scheduling: physics and autopilot on one simulated timeline, paced against the wall clock.
+"""Pacing: the simulated timeline (uvsitl.world.timeline) held to the wall clock, and how late the ticks came.
 
-Simulated time is integer microseconds; tick k of a task at rate f (Hz) falls at floor(k * 1e6 / f),
-an absolute deadline computed from k, so rounding never accumulates and rates that do not divide one
-another (1000 Hz physics, 400 Hz autopilot) share the timeline exactly. Wall-clock pacing also uses
-absolute deadlines (start + simulated / speedup) on time.monotonic, so the clock never drifts.
+Wall-clock pacing uses absolute deadlines (start + simulated / speedup) on time.monotonic, as the timeline's
+ticks are absolute, so the clock never drifts.
 """
 
 from __future__ import annotations
@@ -13,27 +11,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-US_PER_S = 1_000_000
-
-
-def tick_time_us(k: int, rate_hz: int) -> int:
-    """Simulated time (us) of tick k of a task running at rate_hz."""
-    return k * US_PER_S // rate_hz
-
-
-def first_tick_s(time_s: float, rate_hz: int) -> float:
-    """The time (s) of the first tick of a task at rate_hz at or after time_s (s)."""
-    k = max(math.ceil(time_s * rate_hz), 0)
-    while k > 0 and tick_time_us(k - 1, rate_hz) / US_PER_S >= time_s:
-        k -= 1
-    while tick_time_us(k, rate_hz) / US_PER_S < time_s:
-        k += 1
-    return tick_time_us(k, rate_hz) / US_PER_S
-
-
-def steps_until(time_us: int, rate_hz: int) -> int:
-    """How many fixed steps of 1/rate_hz end at or before time_us: the physics steps run before a tick at time_us."""
-    return time_us * rate_hz // US_PER_S
+from uvsitl.world.timeline import US_PER_S
 
 
 @dataclass
