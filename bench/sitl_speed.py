@@ -85,7 +85,7 @@ def timed(fn, part, count=None):
         return out
     return wrapped
 fast_loop.fly_quiet = timed(fast_loop.fly_quiet, "compiled_spans", "spans")
-sitl._fly_quiet = timed(sitl._fly_quiet, "span_setup_and_take_back")
+sitl.spans.fly = timed(sitl.spans.fly, "span_setup_and_take_back")
 sitl.autopilot.tick = timed(sitl.autopilot.tick, "python_ticks", "python_ticks")
 began = time.process_time()
 assert sitl.run() == 0

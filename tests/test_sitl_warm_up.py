@@ -9,7 +9,8 @@ CHECK = """
 from uvsitl.config import load_config
 from uvsitl.world.sensors import DepthSensorModel
 from uvsitl.world.build import plant_from_config
-from uvsitl.sitl.vehicle import firmware_config, warm_up
+from uvsitl.sitl.vehicle import firmware_config
+from uvsitl.sitl.warm_up import warm_up
 import firmware_sim.control.smc, firmware_sim.control.trajectory, firmware_sim.estimation.battery, uvsitl.world.plant, uvsitl.sitl.fast_loop
 
 config = load_config()

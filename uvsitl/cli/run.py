@@ -134,7 +134,9 @@ def _configure_logging() -> None:
 
 def run(args: argparse.Namespace, config: Config) -> int:
     """Build the vehicle, print the ready line, run until stopped; 0 on a clean stop, 1 on a loop fault."""
-    from uvsitl.sitl.vehicle import Sitl, SitlOptions, summary_line
+    from uvsitl.sitl.options import SitlOptions
+    from uvsitl.sitl.summary import summary_line
+    from uvsitl.sitl.vehicle import Sitl
 
     if args.no_zenoh and args.zenoh_mavlink:
         raise UvsitlError("--zenoh-mavlink needs the Zenoh session that --no-zenoh turns off")

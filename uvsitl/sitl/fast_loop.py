@@ -1,8 +1,8 @@
 """Many fixed-rate ticks in one compiled call: the plant between ticks, the sensors and the firmware's
 arithmetic-only fast loop (firmware_sim.flight.fast_tick), from one event of the SITL's loop to the next.
 
-The SITL's loop (uvsitl.sitl.vehicle) calls fly_quiet when the autopilot's quiet_window says the coming ticks need no
-Python: per tick it integrates the plant up to the tick under the last thrust (the zero-order hold of the
+The SITL's loop calls fly_quiet (through uvsitl.sitl.spans) when the autopilot's quiet_window says the coming ticks
+need no Python: per tick it integrates the plant up to the tick under the last thrust (the zero-order hold of the
 per-tick path, the same integrate call), reads the sensors (ideal: pressure_at and the perfect velocity; else
 the Bar30's held sample and the accelerometer, uvsitl.world.sensors' functions on the noise block the per-tick
 sensor reads) and runs fast_tick, until a tick fast_tick refuses, the window's end, the noise block's end,

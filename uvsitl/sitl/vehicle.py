@@ -6,7 +6,7 @@ Autopilot.tick, send what the firmware queued (with SIM_STATE, the plant's truth
 hand its snapshot and events to Zenoh and Foxglove (the telemetry planes). Between ticks the loop waits on
 the socket, so commands are answered as they arrive instead of at the next tick. Unpaced, the ticks up to
 the next one that needs Python (a stream or a publish due, a mode's decision, an SMC warning) run in one
-compiled call (uvsitl.sitl.fast_loop), the failsafe checks afterwards on the checkpoints their ticks left, with
+compiled call (uvsitl.sitl.spans), the failsafe checks afterwards on the checkpoints their ticks left, with
 the same numbers as tick by tick.
 """
 
@@ -16,73 +16,38 @@ import gc
 import logging
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from math import inf
-from pathlib import Path
 
-import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.autopilot import Autopilot, FirmwareConfig, firmware_settings
-from firmware_sim.flight.fast_tick import STATE_FIELDS
-from firmware_sim.gcs.handlers import MAGIC_FORCE_ARM
-from firmware_sim.jit import announcing
-from firmware_sim.vehicle.modes import Mode
-from firmware_sim.vehicle.scheduler import FAST_LOOP_HZ
-from uvsitl.sitl import fast_loop
-from uvsitl.sitl import params_file
-from uvsitl.links import rx_drops
-from uvsitl.links import signing
 from uvsitl.config import Config
-from uvsitl.sitl.crash_hook import crash_after_s, wrap_tick
+from uvsitl.links import rx_drops, signing
 from uvsitl.links.exposure import exposure_warnings
-from uvsitl.world.faults import FaultInjector
 from uvsitl.links.foxglove_publisher import FoxglovePublisher
-from uvsitl.world.build import plant_from_config
-from uvsitl.world.ground_truth import with_truth
 from uvsitl.links.mavlink_udp import Address, MavlinkUdp, format_endpoint
-from uvsitl.world.plant import PlantParams, integrate, with_current
-from uvsitl.world.rangefinder import Rangefinder, RangefinderModel
-from uvsitl.sitl.pacing import LatenessStats, Pacer, Shortfall
-from uvsitl.world.sensors import DepthSensor, DepthSensorModel
-from uvsitl.world.timeline import US_PER_S, first_tick_s, steps_until, tick_time_us
-from uvsitl.sitl.tlog import TlogWriter
 from uvsitl.links.zenoh_mavlink import ZenohMavlink
+from uvsitl.sitl import params_file
+from uvsitl.sitl.crash_hook import crash_after_s, wrap_tick
+from uvsitl.sitl.options import SitlOptions
+from uvsitl.sitl.pacing import Pacer, Shortfall
+from uvsitl.sitl.spans import QuietSpans
+from uvsitl.sitl.summary import run_figures
+from uvsitl.sitl.tlog import TlogWriter
+from uvsitl.sitl.warm_up import warm_up
+from uvsitl.world.build import plant_from_config, sensors_from_config
+from uvsitl.world.faults import FaultInjector
+from uvsitl.world.ground_truth import with_truth
+from uvsitl.world.plant import integrate, with_current
+from uvsitl.world.timeline import US_PER_S, steps_until, tick_time_us
 
 log = logging.getLogger("uvsitl.sitl")
 
-SUMMARY_VERSION = 1  # of the --summary-json document
 BAD_FRAMES_REPORT_S = 10.0  # wall s, at most one STATUSTEXT summary this often about dropped frames
 _NAMED_VALUE_FLOAT = mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT
 UNPACED_LINK_PERIOD_S = 5e-4  # wall s: unpaced (--speedup max), the link is read and queued frames sent this often
 UNPACED_CLOCK_TICKS = 8       # unpaced, the wall clock is looked at every 8th pass of the loop for that
-QUIET_MAX_TICKS = 1000        # unpaced, ticks one compiled call runs at most (well within a link period of wall time)
-QUIET_CHECKPOINTS = 32        # ticks with scheduled tasks due that one compiled call runs at most
-QUIET_RETRY_TICKS = 16        # ticks run one by one after a compiled call refused its first (an SMC at a bound)
-NO_END_US = 2**62             # the last tick time of a run without --duration
-WARM_UP_TICKS = 8             # autopilot ticks of the throwaway dive that loads the kernels
-WARM_UP_TYPE_MASK = (mavlink2.POSITION_TARGET_TYPEMASK_X_IGNORE | mavlink2.POSITION_TARGET_TYPEMASK_Y_IGNORE
-                     | mavlink2.POSITION_TARGET_TYPEMASK_VX_IGNORE | mavlink2.POSITION_TARGET_TYPEMASK_VY_IGNORE
-                     | mavlink2.POSITION_TARGET_TYPEMASK_VZ_IGNORE | mavlink2.POSITION_TARGET_TYPEMASK_AX_IGNORE
-                     | mavlink2.POSITION_TARGET_TYPEMASK_AY_IGNORE | mavlink2.POSITION_TARGET_TYPEMASK_AZ_IGNORE
-                     | mavlink2.POSITION_TARGET_TYPEMASK_YAW_IGNORE
-                     | mavlink2.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE)  # a depth target alone
 
-
-@dataclass(frozen=True)
-class SitlOptions:
-    """What `uvsitl run` was asked for, after defaults: speedup None runs as fast as possible."""
-
-    sysid: int
-    speedup: float | None
-    listen: Address
-    outs: tuple[Address, ...]
-    params_file: Path | None = None
-    tlog: Path | None = None
-    duration_s: float | None = None
-    signing_key: bytes | None = None  # MAVLink 2 signing key (uvsitl.links.signing); None: unsigned, as ArduPilot's default
-    foxglove: tuple[str, int] | None = None  # Foxglove WebSocket server (host, port); None: none
-    mcap: Path | None = None
 
 
 def firmware_config(config: Config, sysid: int) -> FirmwareConfig:
@@ -92,44 +57,6 @@ def firmware_config(config: Config, sysid: int) -> FirmwareConfig:
     return FirmwareConfig(vehicle=config.vehicle(), thrust=config.thrust(), controller=config.controller(),
                           planner=config.planner(), power=config.power(),
                           battery_wh=config["energy"]["battery_wh"], sysid=sysid, **firmware_settings(config.data))
-
-
-@announcing()  # a first run's compile is reported once, with the time of all the loop's kernels
-def warm_up(firmware: FirmwareConfig, sensor_model: DepthSensorModel, plant: PlantParams,
-            spans: bool = False) -> Autopilot:
-    """Load every numerical kernel the loop calls before the loop runs: a throwaway autopilot is armed,
-    given a GUIDED goal and flown a few ticks over the plant, then, for a loop that runs compiled spans
-    (spans: unpaced), a few more as one span. A kernel is loaded (on a first run compiled) at its first call,
-    a pause of up to a second; inside the loop that pause is simulated time caught up at many times the
-    speedup afterwards, which starves ground stations of heartbeats (a GCS failsafe). It reads a sensor of its
-    own (of sensor_model), leaving the loop's untouched. Returns the throwaway autopilot."""
-    ap = Autopilot(firmware)
-    sensor = DepthSensor(sensor_model)
-    to = (ap.sysid, mavlink2.MAV_COMP_ID_AUTOPILOT1)
-    for msg in (mavlink2.MAVLink_command_long_message(*to, mavlink2.MAV_CMD_DO_SET_MODE, 0,
-                                                      mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, Mode.GUIDED,
-                                                      0, 0, 0, 0, 0),
-                mavlink2.MAVLink_command_long_message(*to, mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1,
-                                                      MAGIC_FORCE_ARM, 0, 0, 0, 0, 0),
-                mavlink2.MAVLink_set_position_target_global_int_message(
-                    0, *to, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, WARM_UP_TYPE_MASK, 0, 0,
-                    -min(1.0, firmware.planner.max_depth_m / 2.0),
-                    0, 0, 0, 0, 0, 0, 0, 0)):
-        ap.handle_message(msg, 0, 0.0)
-    z_m = v_mps = a_mps2 = 0.0
-    plant_state = plant.start_state()
-    for k in range(WARM_UP_TICKS):
-        t_s = k / FAST_LOOP_HZ
-        thrust_n = ap.tick(sensor.read(t_s, z_m, v_mps, a_mps2))
-        z_m, v_mps, a_mps2 = integrate(t_s, z_m, v_mps, thrust_n, 1.0 / FAST_LOOP_HZ, 1, plant.row, plant_state)
-    window = ap.quiet_window(WARM_UP_TICKS / FAST_LOOP_HZ) if spans else None
-    if window is not None:
-        rate = int(FAST_LOOP_HZ)
-        checkpoints = np.empty((QUIET_CHECKPOINTS, len(fast_loop.CHECKPOINT_FIELDS)))
-        kept = fast_loop.fly_window(window, WARM_UP_TICKS, WARM_UP_TICKS, inf, NO_END_US, rate, rate, WARM_UP_TICKS,
-                                    z_m, v_mps, a_mps2, plant.row, plant_state, sensor, checkpoints)[-1]
-        ap.absorb_span(window, lambda time_s: first_tick_s(time_s, rate), checkpoints[:kept, :len(STATE_FIELDS)])
-    return ap
 
 
 def shortfall_text(s: Shortfall) -> str:
@@ -160,8 +87,7 @@ class Sitl:
         self.autopilot_hz: int = s["autopilot_hz"]
         self.plant = plant_from_config(config, ideal_thrusters=config["thrusters"]["ideal"])
         self.plant_state = self.plant.start_state()  # the thrusters' and battery's, beside z_m and v_mps
-        self.sensor = DepthSensor(DepthSensorModel.from_section(config["sensors"], self.autopilot_hz))
-        self.rangefinder = Rangefinder(RangefinderModel.from_config(config["environment"], config["rangefinder"]))
+        self.sensor, self.rangefinder = sensors_from_config(config, self.autopilot_hz)
         self._save_interval_s = s["params_save_interval_s"]
         self._peer_timeout_s = s["peer_timeout_s"]
         self._pacer_args = (s["miss_tolerance_s"], s["max_lag_s"], s["report_interval_s"])
@@ -182,11 +108,11 @@ class Sitl:
         for problem in self.autopilot.restore_problems:
             log.warning("%s: stored parameter ignored: %s (the file keeps its values)", options.params_file, problem)
         self.autopilot.tick = wrap_tick(self.autopilot.tick, crash_s)  # test-only fault, off unless set
-        self._quiet_retry_k = 0
-        self._checkpoints = np.empty((QUIET_CHECKPOINTS, len(fast_loop.CHECKPOINT_FIELDS)))
         self.sysid: int = self.autopilot.sysid
         self.faults = FaultInjector(self.sensor, self.autopilot, config["energy"]["thrusters"],
                                     config["vehicle"]["N"], config["payload"]["weight"])  # SIM_* faults and the payload
+        self.spans = QuietSpans(self.autopilot, self.faults, self.sensor, self.plant.row, self.plant_state,
+                                self.autopilot_hz, self.physics_hz)
         self.signing = signing.signing_state(options.signing_key) if options.signing_key is not None else None
         self.transport = MavlinkUdp(options.listen, list(options.outs), self.sysid, max_peers=s["max_peers"],
                                     signing=self.signing)
@@ -403,16 +329,15 @@ class Sitl:
         done_steps = 0
         z, v, a, thrust = self.z_m, self.v_mps, self.a_mps2, self.thrust_n
         k = loops = 0
-        quiet = not paced and self._quiet_spans
+        quiet, spans, fly_span = not paced and self._quiet_spans, self.spans, self.spans.fly
         while not self.stop_requested:
             now_us = tick_time_us(k, ap_hz)
-            if quiet and k >= self._quiet_retry_k:
-                ran, done_steps, z, v, a = self._fly_quiet(k, done_steps, z, v, a, end_us,
-                                                           min(next_publish_s, default=inf))
+            if quiet and k >= spans.retry_k:
+                autopilot.streaming = self._listened()
+                ran, done_steps, z, v, a = fly_span(k, done_steps, z, v, a, end_us, min(next_publish_s, default=inf))
                 if ran:
                     k += ran
-                    thrust = self.thrust_n
-                    now_us = tick_time_us(k, ap_hz)
+                    thrust, now_us = self._after_span(k - 1, z, v, a), tick_time_us(k, ap_hz)
             if end_us is not None and now_us > end_us:
                 break
             if paced:
@@ -469,62 +394,16 @@ class Sitl:
         """Something receives the streams: a link (a --mavlink-out target or a station), a recorder or Zenoh."""
         return bool(self.transport.links) or self._record is not None or self.zenoh is not None
 
-    def _fly_quiet(self, k: int, done_steps: int, z: float, v: float, a: float, end_us: int | None,
-                   until_s: float) -> tuple[int, int, float, float, float]:
-        """Ticks k, k + 1, ... in one compiled call (uvsitl.sitl.fast_loop) while they need no Python, before until_s (s)
-        and end_us (us); (ticks run, physics steps done, z m, v m/s, z'' m/s^2) after them. Only with no SIM_*
-        fault."""
-        autopilot, ap_hz = self.autopilot, self.autopilot_hz
-        autopilot.streaming = self._listened()
-        window = autopilot.quiet_window(tick_time_us(k, ap_hz) / US_PER_S) if self.faults.fault_free else None
-        if window is None:
-            return 0, done_steps, z, v, a
-        checkpoints = self._checkpoints
-        ran, done_steps, z, v, a, kept = fast_loop.fly_window(window, k, QUIET_MAX_TICKS, until_s,
-                                                              NO_END_US if end_us is None else end_us, ap_hz,
-                                                              self.physics_hz, done_steps, z, v, a, self.plant.row,
-                                                              self.plant_state, self.sensor, checkpoints)
-        if not ran:
-            self._quiet_retry_k = k + QUIET_RETRY_TICKS
-            return 0, done_steps, z, v, a
-        acted = autopilot.absorb_span(window, lambda time_s: first_tick_s(time_s, ap_hz),
-                                      checkpoints[:kept, :len(STATE_FIELDS)])
-        if acted is not None:  # the scheduled tasks acted at that tick, finished there: the ticks after it are void
-            row = checkpoints[acted]
-            z, v, a = (float(row[fast_loop.CHECKPOINT_Z]), float(row[fast_loop.CHECKPOINT_V]),
-                       float(row[fast_loop.CHECKPOINT_A]))
-            done_steps = int(row[fast_loop.CHECKPOINT_STEPS])
-            self.sensor.held = fast_loop.held_sample(row[fast_loop.CHECKPOINT_HELD_SLOT:fast_loop.CHECKPOINT_PLANT])
-            self.plant_state[:] = row[fast_loop.CHECKPOINT_PLANT:]
-            ran = int(row[fast_loop.CHECKPOINT_TICK]) - k + 1
-        now_us = tick_time_us(k + ran - 1, ap_hz)
-        self.faults.read(now_us / US_PER_S, z, v, a)  # the reading a fault that starts next holds on to
-        self.now_us, self.z_m, self.v_mps, self.a_mps2, self.thrust_n = now_us, z, v, a, autopilot.state.thrust_n
-        return ran, done_steps, z, v, a
+    def _after_span(self, last_k: int, z: float, v: float, a: float) -> float:
+        """Take the state a compiled span left at its last tick last_k (the plant's z m, v m/s, z'' m/s^2); the
+        thrust it left, which the plant is held at next."""
+        self.now_us, self.z_m, self.v_mps, self.a_mps2 = tick_time_us(last_k, self.autopilot_hz), z, v, a
+        thrust = self.thrust_n = self.autopilot.state.thrust_n
+        return thrust
 
     def figures(self) -> dict:
-        """How the run went, as `--summary-json` writes it: simulated time (s), real-time factor, tick lateness
-        (ms, with the histogram of every tick: [lower edge ms, count] of each non-empty 0.01 ms bin, the last
-        bin holding all from 100 ms) when paced, and the frames in and out."""
-        pacer, t = self.pacer, self.transport
-        frames = {"received": t.rx_frames, "sent": t.tx_frames, "datagrams_sent": t.tx_datagrams,
-                  "bad_dropped": t.rx_bad, "dropped_by_reason": {r: n for r, n in t.dropped.items() if n},
-                  "socket_errors": t.os_errors, "withheld_from_absent": t.tx_withheld}
-        z = self.zenoh_link
-        if z is not None:
-            frames["zenoh"] = {"received": z.rx_frames, "sent": z.tx_frames, "inbox_overflow": z.rx_overflow,
-                               "publisher_dropped": z.tx_dropped}
-        speedup, lateness = self.options.speedup, None
-        if speedup is not None:
-            st, slips = (pacer.stats, pacer.slips) if pacer is not None else (LatenessStats(), 0)
-            bin_ms = st.bin_s * 1e3
-            lateness = {"p50_ms": round(st.percentile_s(50) * 1e3, 6),
-                        "p99_ms": round(st.percentile_s(99) * 1e3, 6), "max_ms": round(st.max_s * 1e3, 6),
-                        "ticks": st.count, "deadline_misses": st.misses, "re_anchored": slips, "bin_ms": bin_ms,
-                        "histogram": [[round(i * bin_ms, 6), n] for i, n in enumerate(st.bins) if n]}
-        rtf = pacer.real_time_factor(self.now_us) if pacer is not None else 0.0
-        return {"version": SUMMARY_VERSION, "simulated_s": self.now_us / US_PER_S, "speedup": speedup,
-                "real_time_factor": rtf, "lateness": lateness, "frames": frames}
+        """How the run went, as `--summary-json` writes it (uvsitl.sitl.summary.run_figures)."""
+        return run_figures(self.options.speedup, self.pacer, self.now_us, self.transport, self.zenoh_link)
 
     def close(self) -> None:
         """Flush and release everything (idempotent)."""
@@ -538,17 +417,3 @@ class Sitl:
             self.foxglove.close()
         self.transport.close()
 
-
-def summary_line(figures: dict) -> str:
-    """The run's figures (Sitl.figures) as the one line logged at exit."""
-    late, frames = figures["lateness"], figures["frames"]
-    timing = (f"; tick lateness p50 {late['p50_ms']:.3f} ms, p99 {late['p99_ms']:.3f} ms, "
-              f"max {late['max_ms']:.3f} ms; deadline misses {late['deadline_misses']} of {late['ticks']}; "
-              f"re-anchored {late['re_anchored']} times" if late else "")
-    return (f"stopped at t={figures['simulated_s']:.3f} s simulated, real-time factor "
-            f"{figures['real_time_factor']:.1f}x{timing}; bad frames dropped {frames['bad_dropped']} "
-            f"({rx_drops.summary(frames['dropped_by_reason'])}); frames received {frames['received']}, "
-            f"sent {frames['sent']} in {frames['datagrams_sent']} datagrams ({frames['withheld_from_absent']} withheld from "
-            f"stations not there), socket errors {frames['socket_errors']}"
-            + (f"; over Zenoh: frames received {z['received']}, sent {z['sent']}"
-               if (z := frames.get("zenoh")) else ""))
