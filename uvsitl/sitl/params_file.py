@@ -94,3 +94,39 @@ def load(path: str | Path) -> LoadResult:
 def save(path: str | Path, stored: Stored) -> None:
     """Write stored to path atomically; raises OSError when the directory is not writable."""
     write_atomically(path, encode(stored))
+
+
+class Keeper:
+    """What --params-file keeps for a running vehicle: loaded once at start, saved whenever the parameters a
+    ground station set or the mission change. Without a file (path None) it keeps nothing and saves nothing."""
+
+    def __init__(self, path: Path | None) -> None:
+        """Load path (a bad file is set aside: message says so, for the operator)."""
+        self.path = path
+        loaded = load(path) if path is not None else LoadResult(Stored())
+        self.stored, self.message, self._may_save = loaded.stored, loaded.message, loaded.may_save
+        self._mission: list[dict] | None = None  # the mission as last seen (None before watch)
+
+    def watch(self, mission: list[dict]) -> None:
+        """The mission as the vehicle booted with it: later changes of it are saved."""
+        self._mission = mission
+
+    def update(self, changed: dict[str, float], mission: list[dict]) -> bool:
+        """Take the parameters set since the last update and the mission as it is now; True when either moved
+        (the store is then to be saved)."""
+        moved = mission != self._mission
+        if changed:
+            self.stored = Stored({**self.stored.params, **changed}, self.stored.mission)
+        if moved:
+            self.stored, self._mission = Stored(self.stored.params, mission), mission
+        return bool(changed) or moved
+
+    def save(self) -> str | None:
+        """Write the store now (when there is a file that may be written); the operator's message when it cannot be."""
+        if self.path is None or not self._may_save:
+            return None
+        try:
+            save(self.path, self.stored)
+        except OSError as exc:
+            return f"{self.path}: cannot save parameters ({exc.strerror})"
+        return None

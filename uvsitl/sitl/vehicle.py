@@ -1,13 +1,16 @@
-"""The SITL process's wiring: plant, depth sensor, firmware, fixed-rate loop, MAVLink, tlog, params, Zenoh, Foxglove.
+"""The SITL process's vehicle: the firmware flown over the simulated world at a fixed rate, served to ground stations.
 
-Each autopilot tick: integrate the plant up to the tick under the last thrust (zero-order hold),
-read the sensors (depth, and the sonar's range from the true depth), serve the ground stations, run
-Autopilot.tick, send what the firmware queued (with SIM_STATE, the plant's truth, after each ATTITUDE) and
-hand its snapshot and events to Zenoh and Foxglove (the telemetry planes). Between ticks the loop waits on
-the socket, so commands are answered as they arrive instead of at the next tick. Unpaced, the ticks up to
-the next one that needs Python (a stream or a publish due, a mode's decision, an SMC warning) run in one
-compiled call (uvsitl.sitl.spans), the failsafe checks afterwards on the checkpoints their ticks left, with
-the same numbers as tick by tick.
+Each autopilot tick: integrate the plant up to the tick under the last thrust (zero-order hold), read the
+sensors (depth, and the sonar's range from the true depth), serve the ground stations, run Autopilot.tick, send
+what the firmware queued (with SIM_STATE, the plant's truth, after each ATTITUDE) and hand its snapshot and events
+to Zenoh and Foxglove (the telemetry planes). Between ticks the loop waits on the links, so commands are answered
+as they arrive instead of at the next tick. Unpaced, the ticks up to the next one that needs Python (a stream or a
+publish due, a mode's decision, an SMC warning) run in one compiled call (uvsitl.sitl.spans), the failsafe checks
+afterwards on the checkpoints their ticks left, with the same numbers as tick by tick.
+
+The vehicle is put together from the world (uvsitl.world.build), its kernels loaded first (uvsitl.sitl.warm_up),
+the params file (uvsitl.sitl.params_file), the links (uvsitl.sitl.link_set) and the planes (uvsitl.sitl.planes);
+its run's figures are uvsitl.sitl.summary's.
 """
 
 from __future__ import annotations
@@ -16,24 +19,21 @@ import gc
 import logging
 import time
 from collections.abc import Callable
-from math import inf
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.autopilot import Autopilot, FirmwareConfig, firmware_settings
 from uvsitl.config import Config
-from uvsitl.links import rx_drops, signing
-from uvsitl.links.exposure import exposure_warnings
-from uvsitl.links.foxglove_publisher import FoxglovePublisher
-from uvsitl.links.mavlink_udp import Address, MavlinkUdp, format_endpoint
-from uvsitl.links.zenoh_mavlink import ZenohMavlink
+from uvsitl.links import rx_drops
+from uvsitl.links.mavlink_udp import Address, format_endpoint
 from uvsitl.sitl import params_file
 from uvsitl.sitl.crash_hook import crash_after_s, wrap_tick
+from uvsitl.sitl.link_set import LinkSet, ZenohFactory
 from uvsitl.sitl.options import SitlOptions
 from uvsitl.sitl.pacing import Pacer, Shortfall
+from uvsitl.sitl.planes import TelemetryPlanes
 from uvsitl.sitl.spans import QuietSpans
 from uvsitl.sitl.summary import run_figures
-from uvsitl.sitl.tlog import TlogWriter
 from uvsitl.sitl.warm_up import warm_up
 from uvsitl.world.build import plant_from_config, sensors_from_config
 from uvsitl.world.faults import FaultInjector
@@ -47,7 +47,7 @@ BAD_FRAMES_REPORT_S = 10.0  # wall s, at most one STATUSTEXT summary this often 
 _NAMED_VALUE_FLOAT = mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT
 UNPACED_LINK_PERIOD_S = 5e-4  # wall s: unpaced (--speedup max), the link is read and queued frames sent this often
 UNPACED_CLOCK_TICKS = 8       # unpaced, the wall clock is looked at every 8th pass of the loop for that
-
+UNPACED_CHORES_MASK = 63      # unpaced, the chores' clock is looked at every 64th pass
 
 
 def firmware_config(config: Config, sysid: int) -> FirmwareConfig:
@@ -79,214 +79,64 @@ def ready_line(sysid: int, listen: Address, outs: tuple[Address, ...], zenoh: li
 class Sitl:
     """One simulated vehicle. Build it (binds sockets, opens files), print ready_line(), then run()."""
 
-    def __init__(self, config: Config, options: SitlOptions,
-                 zenoh_factory: Callable[[int], object | None] = lambda sysid: None) -> None:
+    def __init__(self, config: Config, options: SitlOptions, zenoh_factory: ZenohFactory = lambda sysid: None) -> None:
         s = config["sitl"]
         self.options = options
         self.physics_hz: int = s["physics_hz"]
         self.autopilot_hz: int = s["autopilot_hz"]
+        self._chores_interval_s, self._peer_timeout_s = s["params_save_interval_s"], s["peer_timeout_s"]
+        self._pacer_args = (s["miss_tolerance_s"], s["max_lag_s"], s["report_interval_s"])
         self.plant = plant_from_config(config, ideal_thrusters=config["thrusters"]["ideal"])
         self.plant_state = self.plant.start_state()  # the thrusters' and battery's, beside z_m and v_mps
         self.sensor, self.rangefinder = sensors_from_config(config, self.autopilot_hz)
-        self._save_interval_s = s["params_save_interval_s"]
-        self._peer_timeout_s = s["peer_timeout_s"]
-        self._pacer_args = (s["miss_tolerance_s"], s["max_lag_s"], s["report_interval_s"])
-        self._stored = params_file.Stored()
-        self._held: list = []  # frames an unpaced loop queued for the next link period
-        self._may_save = True
-        if options.params_file is not None:
-            loaded = params_file.load(options.params_file)
-            if loaded.message:
-                log.warning("%s", loaded.message)
-            self._stored, self._may_save = loaded.stored, loaded.may_save
+        self.kept = params_file.Keeper(options.params_file)
+        if self.kept.message:
+            log.warning("%s", self.kept.message)
         crash_s = crash_after_s()
         self._quiet_spans = crash_s is None  # the injected fault is in tick(), which compiled spans skip
-        firmware = firmware_config(config, options.sysid)
-        warm_up(firmware, self.sensor.model, self.plant, spans=options.speedup is None and self._quiet_spans)
-        self.autopilot = Autopilot(firmware, stored_params=self._stored.params,
-                                   stored_mission=self._stored.mission or None)
-        for problem in self.autopilot.restore_problems:
-            log.warning("%s: stored parameter ignored: %s (the file keeps its values)", options.params_file, problem)
-        self.autopilot.tick = wrap_tick(self.autopilot.tick, crash_s)  # test-only fault, off unless set
+        self.autopilot = self._boot(firmware_config(config, options.sysid), crash_s)
         self.sysid: int = self.autopilot.sysid
         self.faults = FaultInjector(self.sensor, self.autopilot, config["energy"]["thrusters"],
                                     config["vehicle"]["N"], config["payload"]["weight"])  # SIM_* faults and the payload
         self.spans = QuietSpans(self.autopilot, self.faults, self.sensor, self.plant.row, self.plant_state,
                                 self.autopilot_hz, self.physics_hz)
-        self.signing = signing.signing_state(options.signing_key) if options.signing_key is not None else None
-        self.transport = MavlinkUdp(options.listen, list(options.outs), self.sysid, max_peers=s["max_peers"],
-                                    signing=self.signing)
-        self.tlog: TlogWriter | None = None
-        self.zenoh = None
-        self.zenoh_link: ZenohMavlink | None = None  # MAVLink over Zenoh, a link beside UDP's
-        self.foxglove: FoxglovePublisher | None = None
-        try:
-            self.tlog = TlogWriter(options.tlog) if options.tlog is not None else None
-            if options.foxglove is not None or options.mcap is not None:
-                self.foxglove = FoxglovePublisher(options.foxglove, options.mcap, config["foxglove"]["rate_hz"])
-            self.zenoh = zenoh_factory(self.sysid)
-            if self.zenoh is not None:
-                self.zenoh_link = self.zenoh.mavlink_link(self.signing, self.transport.dropped)
-        except BaseException:
-            self.close()
-            raise
-        self._warn_exposure()
-        # the telemetry planes the loop feeds, each with its period (s of simulated time)
-        self._planes = tuple((plane, 1.0 / config[section]["rate_hz"]) for section, plane in
-                             (("zenoh", self.zenoh), ("foxglove", self.foxglove)) if plane is not None)
-        self._wake_fds = (self.zenoh_link.fileno(),) if self.zenoh_link is not None else ()
-        self._record = self._recorder()
-        for plane, _ in self._planes:
-            plane.set_params(self.autopilot.param_values())
-        self._saved_mission = self.autopilot.mission_items()
-        self._bad_reported = 0
-        self._next_bad_report = 0.0
+        self.links = LinkSet(config, options, self.sysid, zenoh_factory)
+        self.transport = self.links.transport
+        self._listened: Callable[[], bool] = self.links.listened  # a station, recorder or Zenoh takes the streams
+        self.planes = TelemetryPlanes(self.links.planes, self.autopilot)
+        self.planes.set_params(self.autopilot.param_values())
+        self.kept.watch(self.autopilot.mission_items())
+        self._held: list = []  # frames an unpaced loop queued for the next link period
+        self._next_link_s = 0.0  # perf_counter s: when an unpaced loop next serves the links
+        self._bad_reported, self._next_bad_report = 0, 0.0
         self.stop_requested = False
         self.pacer: Pacer | None = None
-        self.z_m = 0.0
-        self.v_mps = 0.0
+        self.z_m = self.v_mps = 0.0
         self.a_mps2 = 0.0  # the plant's z'' at the last tick, what the accelerometer reads
         self.thrust_n = 0.0
         self.now_us = 0
 
-    def _warn_exposure(self) -> None:
-        """Warn about every listen endpoint other hosts can reach, and about multicast scouting."""
-        zenoh_settings = getattr(self.zenoh, "settings", None)
-        texts = exposure_warnings("MAVLink", [format_endpoint(self.options.listen)], self.signing is not None)
-        if zenoh_settings is not None:
-            texts += exposure_warnings("Zenoh", list(zenoh_settings.listen))
-            if zenoh_settings.mavlink:
-                texts += exposure_warnings("Zenoh MAVLink", list(zenoh_settings.listen), self.signing is not None)
-                texts += exposure_warnings("Zenoh MAVLink", list(zenoh_settings.connect), self.signing is not None,
-                                           verb="connects to")
-            if zenoh_settings.multicast:
-                texts.append("Zenoh multicast scouting is on: the vehicle announces itself on the LAN")
-        if self.options.foxglove is not None:
-            host, port = self.options.foxglove
-            texts += exposure_warnings("Foxglove", [f"tcp/[{host}]:{port}" if ":" in host else f"tcp/{host}:{port}"])
-        for text in texts:
-            log.warning("%s", text)
-        if self.signing is not None:
-            log.info("MAVLink 2 signing on: unsigned or badly signed frames are refused (RADIO_STATUS excepted)")
+    def _boot(self, firmware: FirmwareConfig, crash_s: float | None) -> Autopilot:
+        """The firmware, its kernels loaded first (for the compiled spans too when unpaced), with the stored
+        parameters and mission; the test-only fault wrapped round its tick when UVSITL_CRASH_AFTER_S asks."""
+        warm_up(firmware, self.sensor.model, self.plant, spans=self.options.speedup is None and self._quiet_spans)
+        stored = self.kept.stored
+        autopilot = Autopilot(firmware, stored_params=stored.params, stored_mission=stored.mission or None)
+        for problem in autopilot.restore_problems:
+            log.warning("%s: stored parameter ignored: %s (the file keeps its values)", self.options.params_file,
+                        problem)
+        autopilot.tick = wrap_tick(autopilot.tick, crash_s)
+        return autopilot
 
     def ready_line(self) -> str:
         """The ready line for this vehicle's bound endpoints."""
-        return ready_line(self.sysid, self.transport.address, self.options.outs,
-                          self.zenoh.endpoints() if self.zenoh is not None else None, self.options.speedup,
-                          self.foxglove.endpoint() if self.foxglove is not None else None,
-                          (self.zenoh.mavlink_url() or "on") if self.zenoh_link is not None else None)
+        zenoh, foxglove, zenoh_mavlink = self.links.endpoints()
+        return ready_line(self.sysid, self.transport.address, self.options.outs, zenoh, self.options.speedup,
+                          foxglove, zenoh_mavlink)
 
     def request_stop(self, *_: object) -> None:
         """Ask the loop to finish after the current tick (safe from a signal handler)."""
         self.stop_requested = True
-
-    def _recorder(self) -> Callable[[bytes], None] | None:
-        """What takes each raw frame, sent or received: the tlog, the MCAP's /mavlink channel, both or none."""
-        writers = [w for w in (self.tlog.write if self.tlog is not None else None,
-                               self.foxglove.record_frame if self.options.mcap is not None else None) if w]
-        if len(writers) == 2:
-            first, second = writers
-            return lambda frame: (first(frame), second(frame))
-        return writers[0] if writers else None
-
-    def _send(self, msg: object, link: int | None) -> None:
-        self._send_all([(msg, link)])
-
-    def _send_all(self, messages: list) -> None:
-        """Send (message, link) pairs over UDP (a peer's frames batched into datagrams) and Zenoh's MAVLink
-        link, and mirror them to Zenoh."""
-        self.transport.send_all(messages, self._record)
-        if self.zenoh_link is not None:
-            self.zenoh_link.send_all(messages)
-        if self.zenoh is not None:
-            for msg, _ in messages:
-                self.zenoh.publish_mavlink(msg)
-
-    def _serve(self) -> None:
-        """Feed every waiting frame to the firmware, send its replies to the link it came on and what it
-        queued for everyone (e.g. the PARAM_VALUE after a PARAM_SET) right away, not at the next tick."""
-        received = self.transport.poll()
-        if self.zenoh_link is not None:
-            received += self.zenoh_link.poll()
-        if not received:
-            return
-        now_s = self.now_us / US_PER_S
-        record, autopilot, sysid = self._record, self.autopilot, self.sysid
-        replies: list = []
-        for rx in received:
-            if record is not None:
-                record(rx.raw)
-            if getattr(rx.msg, "target_system", 0) not in (0, sysid):  # the firmware ignores it; counted here
-                self.transport.dropped["wrong_target"] += 1
-            replies.extend((reply, rx.link) for reply in autopilot.handle_message(rx.msg, rx.link, now_s))
-        self._send_outgoing(replies + autopilot.drain_outgoing())
-
-    def _send_outgoing(self, outgoing: list) -> None:
-        """Send what the firmware queued; its NAMED_VALUE_FLOAT stream also carries the SITL's RX_DROP count."""
-        if any(msg.id == _NAMED_VALUE_FLOAT and link is None for msg, link in outgoing):
-            outgoing = [*outgoing, (rx_drops.named_value(self.transport.dropped, self.now_us // 1000), None)]
-        if outgoing:
-            self._send_all(outgoing)
-
-    def _flush_held(self) -> None:
-        """Send the frames an unpaced loop queued since the last link period: every tick's frames to a station
-        would each wake it, a system call that costs more than the tick (docs/sitl.md)."""
-        if self._held:
-            batch = list(self._held)
-            self._held.clear()  # cleared first: a send that fails is not retried on the way out
-            self._send_outgoing(batch)
-
-    def _wait(self, timeout_s: float) -> None:
-        if self.transport.wait(timeout_s, self._wake_fds):
-            self._serve()
-
-    def _warn_shortfall(self, shortfall: Shortfall) -> None:
-        text = shortfall_text(shortfall)
-        log.warning("%s over the last %.1f s (wall); deadline misses so far: %d", text, shortfall.window_s,
-                    self.pacer.stats.misses)
-        self._send(mavlink2.MAVLink_statustext_message(mavlink2.MAV_SEVERITY_WARNING, text.encode()), None)
-
-    def _housekeeping(self) -> None:
-        """Slow chores every sitl.params_save_interval_s (wall): tlog flush, bad-frame report, silent peers
-        forgotten, parameters and mission saved."""
-        if self.tlog is not None:
-            self.tlog.maybe_flush()
-        if self.signing is not None:
-            signing.keep_up_with_clock(self.signing)
-        self._report_bad_frames()
-        for address in self.transport.forget_silent_peers(self._peer_timeout_s):
-            log.info("%s silent for %g s: no longer streamed to", format_endpoint(address), self._peer_timeout_s)
-        changed = self.autopilot.drain_changed_params()
-        for plane, _ in self._planes if changed else ():
-            plane.set_params(self.autopilot.param_values())
-        if changed:
-            self._stored = params_file.Stored({**self._stored.params, **changed}, self._stored.mission)
-        mission = self.autopilot.mission_items()
-        if mission != self._saved_mission:
-            self._stored = params_file.Stored(self._stored.params, mission)
-            self._saved_mission = mission
-            changed = True
-        if changed:
-            self.save_params()
-
-    def _report_bad_frames(self) -> None:
-        """Tell the operators (STATUSTEXT summary, log line) what was dropped and why, when the count grows."""
-        bad, now = self.transport.rx_bad, time.monotonic()
-        if bad > self._bad_reported and now >= self._next_bad_report:
-            self._bad_reported, self._next_bad_report = bad, now + BAD_FRAMES_REPORT_S
-            log.warning("%d received MAVLink frames dropped so far: %s", bad, rx_drops.summary(self.transport.dropped))
-            for text in rx_drops.statustexts(self.transport.dropped):
-                self._send(mavlink2.MAVLink_statustext_message(mavlink2.MAV_SEVERITY_WARNING, text.encode()), None)
-
-    def save_params(self) -> None:
-        """Write parameters and mission to --params-file now (when one was given and may be written)."""
-        path = self.options.params_file
-        if path is None or not self._may_save:
-            return
-        try:
-            params_file.save(path, self._stored)
-        except OSError as exc:
-            log.warning("%s: cannot save parameters (%s)", path, exc.strerror)
 
     def run(self) -> int:
         """The fixed-rate loop until stop, --duration, or a fault; returns the exit code (0, or 1 on a fault)."""
@@ -303,38 +153,27 @@ class Sitl:
             self._housekeeping_safely()
             self.close()
 
-    def _housekeeping_safely(self) -> None:
-        """On the way out: the frames still queued sent, then the chores (state saved, tlog flushed), each
-        attempted whatever the other did."""
-        for what, chore in (("sending the queued frames", self._flush_held), ("saving state", self._housekeeping)):
-            try:
-                chore()
-            except Exception as exc:  # noqa: BLE001 - best effort on the way out; the cause is logged
-                log.error("%s at exit failed: %s: %s", what, type(exc).__name__, exc)
-
     def _loop(self) -> None:
-        opts = self.options
-        phys_hz, ap_hz, plant = self.physics_hz, self.autopilot_hz, self.plant.row
-        dt = 1.0 / phys_hz
-        pacer = self.pacer = Pacer(opts.speedup, *self._pacer_args)
+        """Tick after tick until stopped or past --duration: a compiled span where the ticks need no Python, else
+        pacing, the plant's steps, the links served, the firmware's tick and what it sends, its events, the
+        planes fed, and now and then the chores. What runs every tick is bound to locals first."""
+        opts, ap_hz, phys_hz = self.options, self.autopilot_hz, self.physics_hz
         paced = opts.speedup is not None
+        pacer = self.pacer = Pacer(opts.speedup, *self._pacer_args)
         end_us = None if opts.duration_s is None else round(opts.duration_s * US_PER_S)
-        autopilot, sensor, inputs = self.autopilot, self.faults, self.faults.plant_inputs
-        with_range, position = self.rangefinder.with_range, autopilot.state
-        send_outgoing, serve, wait, dropped = self._send_outgoing, self._serve, self._wait, self.transport.dropped
-        held, flush_held, next_link_s = self._held, self._flush_held, 0.0
-        planes = self._planes
-        next_publish_s = [0.0] * len(planes)
-        next_chores = time.monotonic() + self._save_interval_s
-        done_steps = 0
+        spans, quiet, autopilot, listened = self.spans, not paced and self._quiet_spans, self.autopilot, self._listened
+        fly_span, next_due_s = spans.fly, self.planes.next_due_s
+        step_plant, tick, drain_events = self._plant_stepper(), self._ticker(paced), autopilot.drain_events
+        serve, serve_unpaced, wait = self._serve, self._serve_unpaced, self._wait
+        on_events, publish, has_planes = self._on_events, self.planes.publish, len(self.planes) > 0
+        next_chores = time.monotonic() + self._chores_interval_s
         z, v, a, thrust = self.z_m, self.v_mps, self.a_mps2, self.thrust_n
-        k = loops = 0
-        quiet, spans, fly_span = not paced and self._quiet_spans, self.spans, self.spans.fly
+        k = loops = done_steps = 0
         while not self.stop_requested:
             now_us = tick_time_us(k, ap_hz)
             if quiet and k >= spans.retry_k:
-                autopilot.streaming = self._listened()
-                ran, done_steps, z, v, a = fly_span(k, done_steps, z, v, a, end_us, min(next_publish_s, default=inf))
+                autopilot.streaming = listened()
+                ran, done_steps, z, v, a = fly_span(k, done_steps, z, v, a, end_us, next_due_s())
                 if ran:
                     k += ran
                     thrust, now_us = self._after_span(k - 1, z, v, a), tick_time_us(k, ap_hz)
@@ -344,55 +183,27 @@ class Sitl:
                 pacer.wait_until(now_us, wait)
             steps = steps_until(now_us, phys_hz) - done_steps
             if steps:
-                delivered, external = inputs(thrust, done_steps * dt)
-                row = with_current(plant, external) if external else plant
-                z, v, a = integrate(done_steps * dt, z, v, delivered, dt, steps, row, self.plant_state)
+                z, v, a = step_plant(done_steps, steps, z, v, thrust)
                 done_steps += steps
                 self.z_m, self.v_mps, self.a_mps2 = z, v, a
             self.now_us = now_us
             if paced:
-                shortfall = pacer.record(now_us)
-                if shortfall is not None:
-                    self._warn_shortfall(shortfall)
-            if paced:
+                self._record_pace(pacer, now_us)
                 serve()
-            elif not loops % UNPACED_CLOCK_TICKS and time.perf_counter() >= next_link_s:
-                flush_held()  # the older frames first: a reply must not overtake the state before it
-                serve()
-                next_link_s = time.perf_counter() + UNPACED_LINK_PERIOD_S
+            elif not loops % UNPACED_CLOCK_TICKS:
+                serve_unpaced()
             now_s = now_us / US_PER_S
-            autopilot.streaming = self._listened()
-            thrust = self.thrust_n = autopilot.tick(with_range(sensor.read(now_s, z, v, a), z))
-            outgoing = autopilot.drain_outgoing()
-            if outgoing:
-                outgoing = with_truth(outgoing, z, v, a, position.lat_e7, position.lon_e7)
-                if paced:
-                    send_outgoing(outgoing)
-                else:
-                    held.extend(outgoing)
-            events = autopilot.drain_events()
+            thrust = self.thrust_n = tick(now_s, z, v, a)
+            events = drain_events()
             if events:
-                dropped["refused"] += sum(1 for e in events if e["type"] == "refusal")
-                for e in events:
-                    if e["type"] == "gripper":
-                        (self.faults.drop_payload if e["action"] == "release" else self.faults.grab_payload)()
-            snapshot = None
-            for i, (plane, period_s) in enumerate(planes):
-                if events:
-                    plane.publish_events(events)
-                if now_s >= next_publish_s[i]:
-                    snapshot = snapshot or autopilot.snapshot()
-                    plane.publish_telemetry(snapshot)
-                    next_publish_s[i] = (now_s // period_s + 1.0) * period_s
-            if (paced or not loops & 63) and time.monotonic() >= next_chores:
+                on_events(events)
+            if has_planes:
+                publish(now_s, events)
+            if (paced or not loops & UNPACED_CHORES_MASK) and time.monotonic() >= next_chores:
                 self._housekeeping()
-                next_chores = time.monotonic() + self._save_interval_s
+                next_chores = time.monotonic() + self._chores_interval_s
             k += 1
             loops += 1
-
-    def _listened(self) -> bool:
-        """Something receives the streams: a link (a --mavlink-out target or a station), a recorder or Zenoh."""
-        return bool(self.transport.links) or self._record is not None or self.zenoh is not None
 
     def _after_span(self, last_k: int, z: float, v: float, a: float) -> float:
         """Take the state a compiled span left at its last tick last_k (the plant's z m, v m/s, z'' m/s^2); the
@@ -401,19 +212,145 @@ class Sitl:
         thrust = self.thrust_n = self.autopilot.state.thrust_n
         return thrust
 
+    def _plant_stepper(self) -> Callable[[int, int, float, float, float], tuple[float, float, float]]:
+        """step(done_steps, steps, z, v, thrust_n): the plant from physics step done_steps (at depth z m, velocity v
+        m/s) through steps more under thrust_n (N) held, as the thrusters deliver it, with the faults' current;
+        (z, v, z'') after them."""
+        dt, row, state, inputs = 1.0 / self.physics_hz, self.plant.row, self.plant_state, self.faults.plant_inputs
+
+        def step(done_steps: int, steps: int, z: float, v: float, thrust_n: float) -> tuple[float, float, float]:
+            delivered, external = inputs(thrust_n, done_steps * dt)
+            return integrate(done_steps * dt, z, v, delivered, dt, steps, with_current(row, external) if external
+                             else row, state)
+
+        return step
+
+    def _ticker(self, paced: bool) -> Callable[[float, float, float, float], float]:
+        """tick(now_s, z, v, a): the firmware's tick at now_s (s) on what the sensors read of the plant (z m, v m/s,
+        z'' m/s^2), its thrust (N) returned; what it queued goes out with the plant's truth, sent now when paced,
+        else held for the next link period."""
+        autopilot, listened = self.autopilot, self._listened
+        read, with_range = self.faults.read, self.rangefinder.with_range
+        firmware_tick, drain_outgoing, position = autopilot.tick, autopilot.drain_outgoing, autopilot.state
+        send_outgoing, held = self._send_outgoing, self._held
+
+        def tick(now_s: float, z: float, v: float, a: float) -> float:
+            autopilot.streaming = listened()
+            thrust_n = firmware_tick(with_range(read(now_s, z, v, a), z))
+            outgoing = drain_outgoing()
+            if outgoing:
+                outgoing = with_truth(outgoing, z, v, a, position.lat_e7, position.lon_e7)
+                if paced:
+                    send_outgoing(outgoing)
+                else:
+                    held.extend(outgoing)
+            return thrust_n
+
+        return tick
+
+    def _record_pace(self, pacer: Pacer, now_us: int) -> None:
+        """Paced, note the tick at now_us as started, and warn the operators when the speedup is not held."""
+        shortfall = pacer.record(now_us)
+        if shortfall is not None:
+            text = shortfall_text(shortfall)
+            log.warning("%s over the last %.1f s (wall); deadline misses so far: %d", text, shortfall.window_s,
+                        pacer.stats.misses)
+            self._send(mavlink2.MAVLink_statustext_message(mavlink2.MAV_SEVERITY_WARNING, text.encode()), None)
+
+    def _on_events(self, events: list[dict]) -> None:
+        """The SITL's part in the firmware's events: refusals counted (RX_DROP's "refused"), the payload released
+        or grabbed by the gripper."""
+        self.transport.dropped["refused"] += sum(1 for e in events if e["type"] == "refusal")
+        for e in events:
+            if e["type"] == "gripper":
+                (self.faults.drop_payload if e["action"] == "release" else self.faults.grab_payload)()
+
+    def _send(self, msg: object, link: int | None) -> None:
+        self.links.send_all([(msg, link)])
+
+    def _serve(self) -> None:
+        """Feed every waiting frame to the firmware, send its replies to the link it came on and what it
+        queued for everyone (e.g. the PARAM_VALUE after a PARAM_SET) right away, not at the next tick."""
+        received = self.links.poll()
+        if not received:
+            return
+        now_s = self.now_us / US_PER_S
+        record, autopilot, sysid, dropped = self.links.record, self.autopilot, self.sysid, self.transport.dropped
+        replies: list = []
+        for rx in received:
+            if record is not None:
+                record(rx.raw)
+            if getattr(rx.msg, "target_system", 0) not in (0, sysid):  # the firmware ignores it; counted here
+                dropped["wrong_target"] += 1
+            replies.extend((reply, rx.link) for reply in autopilot.handle_message(rx.msg, rx.link, now_s))
+        self._send_outgoing(replies + autopilot.drain_outgoing())
+
+    def _serve_unpaced(self) -> None:
+        """Unpaced, the links once a link period of wall time: the frames held since then sent first (a reply
+        must not overtake the state before it), then the stations served."""
+        if time.perf_counter() >= self._next_link_s:
+            self._flush_held()
+            self._serve()
+            self._next_link_s = time.perf_counter() + UNPACED_LINK_PERIOD_S
+
+    def _send_outgoing(self, outgoing: list) -> None:
+        """Send what the firmware queued; its NAMED_VALUE_FLOAT stream also carries the SITL's RX_DROP count."""
+        if any(msg.id == _NAMED_VALUE_FLOAT and link is None for msg, link in outgoing):
+            outgoing = [*outgoing, (rx_drops.named_value(self.transport.dropped, self.now_us // 1000), None)]
+        if outgoing:
+            self.links.send_all(outgoing)
+
+    def _flush_held(self) -> None:
+        """Send the frames an unpaced loop queued since the last link period: every tick's frames to a station
+        would each wake it, a system call that costs more than the tick (docs/sitl.md)."""
+        if self._held:
+            batch = list(self._held)
+            self._held.clear()  # cleared first: a send that fails is not retried on the way out
+            self._send_outgoing(batch)
+
+    def _wait(self, timeout_s: float) -> None:
+        if self.links.wait(timeout_s):
+            self._serve()
+
+    def _housekeeping(self) -> None:
+        """Slow chores every sitl.params_save_interval_s (wall): the bad-frame report, the links' own (tlog
+        flushed, silent stations forgotten), parameters and mission saved."""
+        self._report_bad_frames()
+        self.links.chores(self._peer_timeout_s)
+        changed = self.autopilot.drain_changed_params()
+        if changed:
+            self.planes.set_params(self.autopilot.param_values())
+        if self.kept.update(changed, self.autopilot.mission_items()):
+            self.save_params()
+
+    def _report_bad_frames(self) -> None:
+        """Tell the operators (STATUSTEXT summary, log line) what was dropped and why, when the count grows."""
+        bad, now = self.transport.rx_bad, time.monotonic()
+        if bad > self._bad_reported and now >= self._next_bad_report:
+            self._bad_reported, self._next_bad_report = bad, now + BAD_FRAMES_REPORT_S
+            log.warning("%d received MAVLink frames dropped so far: %s", bad, rx_drops.summary(self.transport.dropped))
+            for text in rx_drops.statustexts(self.transport.dropped):
+                self._send(mavlink2.MAVLink_statustext_message(mavlink2.MAV_SEVERITY_WARNING, text.encode()), None)
+
+    def save_params(self) -> None:
+        """Write parameters and mission to --params-file now (when one was given and may be written)."""
+        problem = self.kept.save()
+        if problem is not None:
+            log.warning("%s", problem)
+
+    def _housekeeping_safely(self) -> None:
+        """On the way out: the frames still queued sent, then the chores (state saved, tlog flushed), each
+        attempted whatever the other did."""
+        for what, chore in (("sending the queued frames", self._flush_held), ("saving state", self._housekeeping)):
+            try:
+                chore()
+            except Exception as exc:  # noqa: BLE001 - best effort on the way out; the cause is logged
+                log.error("%s at exit failed: %s: %s", what, type(exc).__name__, exc)
+
     def figures(self) -> dict:
         """How the run went, as `--summary-json` writes it (uvsitl.sitl.summary.run_figures)."""
-        return run_figures(self.options.speedup, self.pacer, self.now_us, self.transport, self.zenoh_link)
+        return run_figures(self.options.speedup, self.pacer, self.now_us, self.transport, self.links.zenoh_link)
 
     def close(self) -> None:
         """Flush and release everything (idempotent)."""
-        if self.tlog is not None:
-            self.tlog.close()
-        if self.zenoh_link is not None:
-            self.zenoh_link.close()
-        if self.zenoh is not None:
-            self.zenoh.close()
-        if self.foxglove is not None:
-            self.foxglove.close()
-        self.transport.close()
-
+        self.links.close()

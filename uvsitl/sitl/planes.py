@@ -1,0 +1,55 @@
+"""The telemetry planes the loop feeds (Zenoh, Foxglove): every event as it happens, the autopilot's snapshot at
+each plane's own rate of simulated time."""
+
+from __future__ import annotations
+
+from math import inf
+from typing import Protocol
+
+
+class Plane(Protocol):
+    """What the loop hands a telemetry plane (uvsitl.links.zenoh_telemetry, uvsitl.links.foxglove_publisher)."""
+
+    def publish_events(self, events: list[dict]) -> None: ...
+
+    def publish_telemetry(self, snapshot: dict) -> None: ...
+
+    def set_params(self, params: dict[str, float]) -> None: ...
+
+
+class Snapshots(Protocol):
+    """The autopilot as the planes read it."""
+
+    def snapshot(self) -> dict: ...
+
+
+class TelemetryPlanes:
+    """planes: (plane, period s of simulated time) pairs; a snapshot is taken only when one is due, once for all."""
+
+    def __init__(self, planes: tuple[tuple[Plane, float], ...], autopilot: Snapshots) -> None:
+        self._planes = planes
+        self._autopilot = autopilot
+        self._next_s = [0.0] * len(planes)  # when each plane's next snapshot is due (s)
+
+    def __len__(self) -> int:
+        return len(self._planes)
+
+    def publish(self, now_s: float, events: list[dict]) -> None:
+        """Hand each plane the events of the tick at now_s (s) and, when due, the autopilot's snapshot."""
+        snapshot, next_s = None, self._next_s
+        for i, (plane, period_s) in enumerate(self._planes):
+            if events:
+                plane.publish_events(events)
+            if now_s >= next_s[i]:
+                snapshot = snapshot or self._autopilot.snapshot()
+                plane.publish_telemetry(snapshot)
+                next_s[i] = (now_s // period_s + 1.0) * period_s
+
+    def next_due_s(self) -> float:
+        """When the first plane wants its next snapshot (s; inf with no plane): a compiled span stops before."""
+        return min(self._next_s, default=inf)
+
+    def set_params(self, params: dict[str, float]) -> None:
+        """Give every plane the parameter table as it is now."""
+        for plane, _ in self._planes:
+            plane.set_params(params)
