@@ -17,10 +17,10 @@ import time
 from pathlib import Path
 from typing import Any
 
-from uvsitl.offline.campaign import Campaign, chunks, code_digest
+from uvsitl.cli.campaign import add_campaign_arguments, campaign_config, fly_campaign
 from uvsitl.cli.options import print_json
 from uvsitl.config import Config
-from uvsitl.cli.montecarlo import add_campaign_arguments, campaign_config, fly_campaign
+from uvsitl.offline.campaign import Campaign, chunks, code_digest
 from uvsitl.offline.sweep import COLUMNS, Axis, cell_config, cells, pareto_front, parse_grid, row
 
 
