@@ -27,7 +27,8 @@ import zenoh
 
 from bench.common import Figure, Result
 from uvsitl.config import load_config
-from uvsitl.links.zenoh_telemetry import ZenohTelemetry, resolve_settings
+from uvsitl.links.zenoh_settings import resolve_settings
+from uvsitl.links.zenoh_telemetry import ZenohTelemetry
 
 
 BENCH_SAMPLES = 500  # per latency figure in `python -m bench` (about 15 s)

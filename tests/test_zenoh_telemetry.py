@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import logging
 import math
 import threading
 import time
-from argparse import Namespace
 
 import numpy as np
 import pytest
@@ -16,9 +16,10 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from uvsitl.links import handoff
 from uvsitl.config import ConfigError, load_config
-from uvsitl.links.zenoh_telemetry import (
-    PAYLOAD_VERSION, SimRate, ZenohTelemetry, offset_endpoint, resolve_settings, to_json,
-)
+from uvsitl.cli.run import add_arguments, zenoh_factory, zenoh_overrides
+from uvsitl.links.publishing import SimRate, to_json
+from uvsitl.links.zenoh_settings import ZenohOverrides, offset_endpoint, resolve_settings
+from uvsitl.links.zenoh_telemetry import PAYLOAD_VERSION, ZenohTelemetry
 from zenoh_support import (
     SYSID, WAIT_S, free_endpoint, make, peer_session, query, snapshot, subscribe, subscribe_liveliness, wait_matched,
     wait_until,
@@ -50,9 +51,11 @@ def test_defaults_listen_on_7447_plus_ten_per_instance_and_prefix_names_the_sysi
 
 
 def test_cli_options_override_the_config_and_cli_listen_is_taken_as_given(config):
-    args = Namespace(zenoh_mode="peer", zenoh_listen=["tcp/127.0.0.1:9000"], zenoh_connect=["tcp/127.0.0.1:9100"],
-                     zenoh_prefix="fleet/{instance}/auv{sysid}", zenoh_multicast=True, no_zenoh=False)
-    s = resolve_settings(config, args, 3, 4)
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    args = parser.parse_args(["--zenoh-mode", "peer", "--zenoh-listen", "tcp/127.0.0.1:9000", "--zenoh-connect",
+                              "tcp/127.0.0.1:9100", "--zenoh-prefix", "fleet/{instance}/auv{sysid}", "--zenoh-multicast"])
+    s = resolve_settings(config, zenoh_overrides(args), 3, 4)
     assert s.listen == ("tcp/127.0.0.1:9000",)
     assert s.connect == ("tcp/127.0.0.1:9100",)
     assert s.prefix == "fleet/3/auv4"
@@ -60,26 +63,28 @@ def test_cli_options_override_the_config_and_cli_listen_is_taken_as_given(config
 
 
 def test_no_zenoh_gives_none(config):
-    assert ZenohTelemetry.from_config(config, Namespace(no_zenoh=True), 0, 1) is None
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    assert zenoh_factory(config, parser.parse_args(["--no-zenoh"]), 0)(1) is None
 
 
 def test_client_mode_does_not_listen_and_needs_a_router(config):
-    s = resolve_settings(config, Namespace(zenoh_mode="client", zenoh_connect=["tcp/127.0.0.1:9100"]), 0, 1)
+    s = resolve_settings(config, ZenohOverrides(mode="client", connect=("tcp/127.0.0.1:9100",)), 0, 1)
     assert s.listen == () and s.connect == ("tcp/127.0.0.1:9100",)
     with pytest.raises(ConfigError, match="client mode needs a router"):
-        resolve_settings(config, Namespace(zenoh_mode="client"), 0, 1)
+        resolve_settings(config, ZenohOverrides(mode="client"), 0, 1)
 
 
 @pytest.mark.parametrize("endpoint", ["127.0.0.1:7447", "tcp/127.0.0.1", "tcp/127.0.0.1:99999", "tcp/:7447", "tcp"])
 def test_malformed_endpoints_are_config_errors_naming_the_endpoint(config, endpoint):
     with pytest.raises(ConfigError, match="zenoh endpoint"):
-        resolve_settings(config, Namespace(zenoh_listen=[endpoint]), 0, 1)
+        resolve_settings(config, ZenohOverrides(listen=(endpoint,)), 0, 1)
 
 
 @pytest.mark.parametrize("prefix", ["uvsitl/*", "uvsitl/**", "a//b", "/a", "a/", "x/{nope}", "a?b"])
 def test_bad_prefixes_are_config_errors(config, prefix):
     with pytest.raises(ConfigError, match="zenoh prefix"):
-        resolve_settings(config, Namespace(zenoh_prefix=prefix), 0, 1)
+        resolve_settings(config, ZenohOverrides(prefix=prefix), 0, 1)
 
 
 def test_bad_config_values_are_refused_by_the_schema():

@@ -7,7 +7,6 @@ import re
 import socket
 import threading
 import time
-from argparse import Namespace
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -15,7 +14,8 @@ from pathlib import Path
 import zenoh
 
 from uvsitl.config import load_config
-from uvsitl.links.zenoh_telemetry import ZenohTelemetry, resolve_settings
+from uvsitl.links.zenoh_settings import ZenohOverrides, resolve_settings
+from uvsitl.links.zenoh_telemetry import ZenohTelemetry
 
 SYSID = 7
 WAIT_S = 10.0  # generous: behaviour, not timing, is what the tests check
@@ -100,10 +100,10 @@ def snapshot(t: float) -> dict:
             "battery_voltage_v": 16.0, "failsafe": None}
 
 
-def make(*overrides: str, args: Namespace | None = None, instance: int = 0) -> ZenohTelemetry:
+def make(*overrides: str, cli: ZenohOverrides | None = None, instance: int = 0) -> ZenohTelemetry:
     """A ZenohTelemetry listening on a free loopback port (unless overrides say otherwise)."""
     config = load_config(None, ["zenoh.listen=[tcp/127.0.0.1:0]", *overrides])
-    return ZenohTelemetry(resolve_settings(config, args, instance, SYSID))
+    return ZenohTelemetry(resolve_settings(config, cli, instance, SYSID))
 
 
 def wait_matched(zt: ZenohTelemetry, kind: str = "telemetry") -> None:

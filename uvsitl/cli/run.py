@@ -13,6 +13,7 @@ import logging
 import math
 import signal
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 from firmware_sim.errors import UvsitlError
@@ -21,7 +22,8 @@ from uvsitl.links import signing
 from gcs_tools.logs.foxglove_topics import AddressError, parse_address
 from uvsitl.config import Config
 from uvsitl.links.mavlink_udp import Address, parse_endpoint
-from uvsitl.links.zenoh_telemetry import ZenohTelemetry, add_zenoh_arguments
+from uvsitl.links.zenoh_settings import ZenohOverrides, resolve_settings
+from uvsitl.links.zenoh_telemetry import ZenohTelemetry
 
 LISTEN_PORT = 14551
 OUT_PORT = 14550
@@ -53,6 +55,34 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="MAVLink 2 signing key: 32 raw bytes, 64 hex digits or a passphrase (MAVProxy's); "
                         "default $UVSITL_SIGNING_KEY, else unsigned (docs/security.md)")
     add_zenoh_arguments(p)
+
+
+def add_zenoh_arguments(parser: argparse.ArgumentParser) -> None:
+    """The Zenoh options of `uvsitl run`; unset ones fall back to the config's zenoh section."""
+    g = parser.add_argument_group("zenoh")
+    g.add_argument("--no-zenoh", action="store_true", help="do not start the Zenoh telemetry plane")
+    g.add_argument("--zenoh-mode", choices=("peer", "client"), help="zenoh session mode (default: zenoh.mode)")
+    g.add_argument("--zenoh-listen", action="append", metavar="ENDPOINT",
+                   help="endpoint to listen on, taken as given (repeatable; default: zenoh.listen + 10*instance)")
+    g.add_argument("--zenoh-connect", action="append", metavar="ENDPOINT",
+                   help="router or peer endpoint to connect to (repeatable; default: zenoh.connect)")
+    g.add_argument("--zenoh-prefix", metavar="KEYEXPR",
+                   help="key prefix, {sysid} and {instance} filled in (default: zenoh.prefix)")
+    g.add_argument("--zenoh-multicast", action=argparse.BooleanOptionalAction, default=None,
+                   help="multicast scouting (default: zenoh.multicast)")
+    g.add_argument("--zenoh-mavlink", action=argparse.BooleanOptionalAction, default=None,
+                   help="MAVLink over Zenoh both ways, in BlueOS mavlink-server's layout (default: zenoh.mavlink)")
+    g.add_argument("--zenoh-mavlink-prefix", metavar="KEYEXPR",
+                   help="namespace of the MAVLink keys, {sysid} and {instance} filled in, e.g. uvsitl/{sysid} "
+                        "for a fleet on one router (default: zenoh.mavlink_prefix, none)")
+
+
+def zenoh_overrides(args: argparse.Namespace) -> ZenohOverrides:
+    """What the --zenoh-* options ask of the session (uvsitl.links.zenoh_settings)."""
+    return ZenohOverrides(mode=args.zenoh_mode, listen=tuple(args.zenoh_listen or ()),
+                          connect=tuple(args.zenoh_connect or ()), prefix=args.zenoh_prefix,
+                          multicast=args.zenoh_multicast, mavlink=args.zenoh_mavlink,
+                          mavlink_prefix=args.zenoh_mavlink_prefix)
 
 
 def _int_in(text: str, name: str, low: int, high: int) -> int:
@@ -166,7 +196,7 @@ def run(args: argparse.Namespace, config: Config) -> int:
     previous = {sig: signal.signal(sig, lambda signum, frame: early.append(signum))
                 for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        sitl = Sitl(config, options, _zenoh_factory(config, args, instance))
+        sitl = Sitl(config, options, zenoh_factory(config, args, instance))
     except BaseException:
         _restore(previous)
         raise
@@ -205,6 +235,10 @@ def _restore(handlers: dict) -> None:
         signal.signal(sig, handler)
 
 
-def _zenoh_factory(config: Config, args: argparse.Namespace, instance: int):
-    """Opens the Zenoh telemetry plane once the system id is known (None with --no-zenoh)."""
-    return lambda sysid: ZenohTelemetry.from_config(config, args, instance, sysid)
+def zenoh_factory(config: Config, args: argparse.Namespace, instance: int) -> Callable[[int], ZenohTelemetry | None]:
+    """What opens the Zenoh telemetry plane once the system id is known (it gives None with --no-zenoh); a bad
+    setting is a ConfigError when it opens."""
+    if args.no_zenoh:
+        return lambda sysid: None
+    overrides = zenoh_overrides(args)
+    return lambda sysid: ZenohTelemetry(resolve_settings(config, overrides, instance, sysid))

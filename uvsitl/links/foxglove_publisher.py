@@ -17,7 +17,7 @@ from gcs_tools.logs import foxglove_topics as topics
 from gcs_tools.logs.foxglove_sinks import FoxgloveSinks, SinkError
 from uvsitl.config import ConfigError
 from uvsitl.links.handoff import Handoff
-from uvsitl.links.zenoh_telemetry import SimRate, to_json
+from uvsitl.links.publishing import SimRate, to_json
 
 log = logging.getLogger("uvsitl.foxglove")
 
