@@ -5,7 +5,8 @@ its own pymavlink parser, so one station's garbage never corrupts another's fram
 a link with its first well-formed frame, so garbage from ever-new addresses takes no station's place.
 Out targets are links from the start; a station that listens on a target and talks back from it stays
 on that link.
-One pymavlink encoder (srcSystem = sysid, srcComponent = MAV_COMP_ID_AUTOPILOT1) packs every frame.
+One pymavlink encoder (srcSystem = sysid, srcComponent = MAV_COMP_ID_AUTOPILOT1) packs every frame
+(uvsitl.links.mavlink_frames, as MAVLink over Zenoh does).
 The socket is non-blocking and polled from the fixed-rate loop; nothing here raises on bad input.
 A station that is not there (its port refuses: the kernel's ICMP port-unreachable, read from the socket's
 error queue on Linux) is sent nothing but one probe datagram a second until it listens again, so a SITL
@@ -27,8 +28,7 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.errors import UvsitlError
-from uvsitl.links.rx_drops import WELL_FORMED, classify
-from uvsitl.links.signing import SignatureFirstParser
+from uvsitl.links.mavlink_frames import Received, decode_datagram, new_parser, pack_next
 
 Address = tuple[str, int]
 MAX_DATAGRAM_BYTES = 1400  # frames sent together share a datagram up to this size (under a 1500-byte Ethernet MTU)
@@ -69,65 +69,6 @@ class Link:
     parser: mavlink2.MAVLink
     last_rx_s: float = -1.0  # time.monotonic() of the last datagram from this address
     refused_until_s: float = 0.0  # time.monotonic() before which nothing is sent: its port refused (no station)
-
-
-@dataclass
-class Received:
-    """A decoded frame: the message, the link it came on, and its raw bytes (for the tlog)."""
-
-    msg: mavlink2.MAVLink_message
-    link: int
-    raw: bytes
-
-
-def new_parser(signing: mavlink2.MAVLinkSigning | None) -> mavlink2.MAVLink:
-    """A robust parser of one link, checking signatures with the vehicle's one signing state (if any)."""
-    parser = SignatureFirstParser(None)
-    parser.robust_parsing = True
-    if signing is not None:
-        parser.signing = signing
-    return parser
-
-
-def _reset_parser(parser: mavlink2.MAVLink) -> None:
-    """Drop a datagram's unparsed tail: UDP frames never span datagrams, so a tail is a truncated frame."""
-    parser.buf = bytearray()
-    parser.buf_index = 0
-    parser.expected_length = mavlink2.HEADER_LEN_V1 + 2
-
-
-def decode_datagram(parser: mavlink2.MAVLink, link_id: int, data: bytes, out: list[Received],
-                    dropped: Counter[str]) -> bool:
-    """Decode one datagram (or one Zenoh sample) of a link into out, counting what is dropped by reason; True
-    when it held a well-formed frame (one with a right CRC, even if refused for its signature). A tail that is
-    not a whole frame is dropped: frames never span datagrams. Never raises on bad input."""
-    well_formed = False
-    try:
-        msgs = parser.parse_buffer(data) or []
-    except Exception:  # noqa: BLE001 - pymavlink raises assorted errors on hostile frames
-        msgs = [mavlink2.MAVLink_bad_data(data, "undecodable")]
-    for msg in msgs:
-        if isinstance(msg, mavlink2.MAVLink_bad_data):
-            reason = classify(msg)
-            dropped[reason] += 1
-            well_formed = well_formed or reason in WELL_FORMED
-        elif isinstance(msg, mavlink2.MAVLink_unknown):  # pymavlink cannot check its CRC: not evidence
-            dropped["unknown_id"] += 1
-        else:
-            out.append(Received(msg, link_id, bytes(msg.get_msgbuf())))
-            well_formed = True
-    if parser.buf_len():
-        dropped["truncated"] += 1
-        _reset_parser(parser)
-    return well_formed
-
-
-def pack_next(encoder: mavlink2.MAVLink, msg: mavlink2.MAVLink_message) -> bytes:
-    """msg as a frame of encoder's system and component ids and its next sequence number (signed when the
-    encoder has a signing state)."""
-    frame = msg.pack(encoder)
-    encoder.seq = (encoder.seq + 1) % 256
-    return frame
 
 
 class MavlinkUdp:

@@ -34,7 +34,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 from gcs_tools.client import mavlink_json
 from gcs_tools.client.zenoh_keys import MavlinkKeys
 from uvsitl.links.handoff import Handoff
-from uvsitl.links.mavlink_udp import Received, decode_datagram, new_parser, pack_next
+from uvsitl.links.mavlink_frames import Received, decode_datagram, new_parser, pack_next
 
 LINK_ID = -2                     # the firmware's link id of Zenoh (UDP's count up from 0; -1 is its strangers)
 INBOX_SIZE = 4096                # received samples waiting for the loop

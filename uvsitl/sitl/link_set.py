@@ -10,7 +10,8 @@ from uvsitl.config import Config
 from uvsitl.links import signing
 from uvsitl.links.exposure import exposure_warnings
 from uvsitl.links.foxglove_publisher import FoxglovePublisher
-from uvsitl.links.mavlink_udp import MavlinkUdp, Received, format_endpoint
+from uvsitl.links.mavlink_frames import Received
+from uvsitl.links.mavlink_udp import MavlinkUdp, format_endpoint
 from uvsitl.links.zenoh_mavlink import ZenohMavlink
 from uvsitl.links.zenoh_telemetry import ZenohTelemetry
 from uvsitl.sitl.options import SitlOptions
