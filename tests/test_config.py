@@ -2,7 +2,9 @@
 
 import pytest
 
+from firmware_sim.vehicle.params import param_specs
 from uvsitl.config import ConfigError, load_config
+from uvsitl.config_rules import PARAM_KEYS
 
 
 def write(tmp_path, text):
@@ -22,11 +24,18 @@ def test_defaults_are_the_paper_tables(config):
 @pytest.mark.parametrize("text,fragment", [
     ("vehicle:\n  A: 80\n  Q: 1\n", "c.yaml:3: unknown key 'vehicle.Q'"),
     ("vehicle:\n  C: fast\n", "c.yaml:2: 'vehicle.C' must be float"),
-    ("vehicle:\n  A: -1\n", "c.yaml:2: 'vehicle.A' must be > 0"),
-    ("thrust:\n  min: 10\n  max: 5\n", "thrust.min must be below thrust.max"),
+    ("vehicle:\n  A: -1\n", "c.yaml:2: 'vehicle.A' must be in [0.1, 100000] kg (VEH_A), got -1.0"),
+    ("thrust:\n  min: 10\n  max: 5\n", "c.yaml:2: 'thrust.min' must be in [-79.8261, 0] N (THR_MIN), got 10.0"),
+    ("thrust:\n  min: 0\n  max: 0\n", "c.yaml:2: thrust.min must be below thrust.max"),
     ("nonsense:\n  x: 1\n", "c.yaml:1: unknown section 'nonsense'"),
     ("vehicle: [1, 2\n", "not valid YAML"),
-    ("controller:\n  switch: maybe\n", "'controller.switch' must be sat or sign"),
+    ("controller:\n  switch: maybe\n", "c.yaml:2: 'controller.switch' must be sat or sign (SMC_SWITCH), got 'maybe'"),
+    ("failsafe:\n  gcs_timeout: 500\n",
+     "c.yaml:2: 'failsafe.gcs_timeout' must be in [0.1, 120] s (FS_GCS_TIMEOUT), got 500.0"),
+    ("streams:\n  position: 2.5\n",
+     "c.yaml:2: 'streams.position' must be a whole number in 0..400 Hz (SR0_POSITION), got 2.5"),
+    ("sensors:\n  water_density: 1200\n",
+     "c.yaml:2: 'sensors.water_density' must be in [900, 1100] kg/m^3 (BARO_SPEC_GRAV), got 1200.0"),
     ("vehicle:\n  A: .nan\n", "must be finite"),
     ("vehicle:\n  A: .inf\n", "must be finite"),
     ("environment:\n  bottom_depth: .nan\n", "must be finite"),
@@ -66,3 +75,24 @@ def test_an_infinite_bottom_is_accepted_where_the_default_is_infinite(config):
     """The shipped default of environment.bottom_depth is .inf (no bottom): --set may restore it."""
     shallow = config.with_overrides(["environment.bottom_depth=20"])
     assert shallow.with_overrides(["environment.bottom_depth=.inf"])["environment"]["bottom_depth"] == float("inf")
+
+
+@pytest.mark.parametrize("section, key", list(PARAM_KEYS))
+def test_a_key_that_is_a_parameters_default_is_held_to_that_parameters_limits(config, section, key):
+    """The key's value is its parameter's default in the table the firmware gets, and a value one parameter unit
+    beyond the parameter's limits (a name it does not have, for a key of names) is refused naming the key, the
+    parameter and the value, or for a thrust bound, the thrusters' limit."""
+    p = PARAM_KEYS[(section, key)]
+    spec = {s.name: s for s in param_specs(config.firmware())}[p.param]
+    default = config[section][key]
+    assert p.param_value(default) == spec.default
+    if p.names:
+        bad = "nonsense"
+    else:
+        bad = (spec.min - 1.0) / p.scale if p.scale > 0 else (spec.max + 1.0) / p.scale
+        bad = int(bad) if isinstance(default, int) else bad
+    with pytest.raises(ConfigError) as err:
+        config.with_overrides([f"{section}.{key}={bad!r}"])
+    message = str(err.value)
+    assert message.startswith(f"--set {section}.{key}: ") and "\n" not in message
+    assert (spec.physical and "thrusters'" in message) or (p.param in message and f"got {bad!r}" in message)

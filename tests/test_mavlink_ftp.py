@@ -14,7 +14,6 @@ from pymavlink.mavftp import MAVFTP, FtpError
 
 from firmware_sim.vehicle.params import ParamTable, param_specs
 from tests.sitl_process import Gcs, running
-from uvsitl.sitl.vehicle import firmware_config
 
 MAVPROXY_TIMEOUT_S = 25.0
 
@@ -31,7 +30,7 @@ def parm_file(path) -> dict[str, float]:
 
 
 def test_pymavlink_fetches_param_pck_with_defaults(sitl, config, tmp_path):
-    table = ParamTable(param_specs(firmware_config(config, 1)))
+    table = ParamTable(param_specs(config.firmware(1)))
     with Gcs(sitl) as gcs:
         assert gcs.set_param("SMC_LAMBDA", 1.25) == 1.25
         ftp = MAVFTP(gcs.conn, gcs.target, 1)
@@ -75,7 +74,7 @@ def lines_of(process: subprocess.Popen) -> queue.Queue:
 
 
 def test_mavproxy_gets_the_parameters_by_ftp_without_a_timeout_or_a_fence_message(config, tmp_path):
-    count = len(ParamTable(param_specs(firmware_config(config, 1))))
+    count = len(ParamTable(param_specs(config.firmware(1))))
     with running(speedup=1) as sitl:
         port = sitl.ready["mavlink"].rpartition(":")[2]
         env = {**os.environ, "HOME": str(tmp_path)}          # no ~/.mavinit.scr of the user's

@@ -9,12 +9,11 @@ CHECK = """
 from uvsitl.config import load_config
 from uvsitl.world.sensors import DepthSensorModel
 from uvsitl.world.build import plant_from_config
-from uvsitl.sitl.vehicle import firmware_config
 from uvsitl.sitl.warm_up import warm_up
 import firmware_sim.control.smc, firmware_sim.control.trajectory, firmware_sim.estimation.battery, uvsitl.world.plant, uvsitl.sitl.fast_loop
 
 config = load_config()
-ap = warm_up(firmware_config(config, 1), DepthSensorModel.from_section(config["sensors"], 400),
+ap = warm_up(config.firmware(1), DepthSensorModel.from_section(config["sensors"], 400),
              plant_from_config(config), spans=SPANS)
 assert ap.active_plan is not None and ap.snapshot()["armed"] and ap.snapshot()["mode"] == "GUIDED"
 loaded = [name for name, fn in (("integrate", uvsitl.world.plant.integrate), ("smc_law", firmware_sim.control.smc.smc_law),

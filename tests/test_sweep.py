@@ -59,7 +59,8 @@ def test_a_2x2_sweep_is_four_montecarlo_runs(tmp_path, capsys):
 @pytest.mark.parametrize("grid, message", [
     ("controller.lamda=1,2", "--grid controller.lamda=1,2: unknown key 'controller.lamda' (known: lambda,"),
     ("control.lambda=1,2", "--grid control.lambda=1,2: unknown section 'control'"),
-    ("controller.lambda=1,-2", "--grid controller.lambda=1,-2: 'controller.lambda' must be > 0, got -2"),
+    ("controller.lambda=1,-2",
+     "--grid controller.lambda=1,-2: 'controller.lambda' must be in [0.001, 100] 1/s (SMC_LAMBDA), got -2"),
     ("controller.lambda=1,x", "'controller.lambda' must be float, got 'x'"),
     ("controller.lambda", "--grid controller.lambda: expected section.key=V1,V2,..."),
     ("controller.lambda=1,,2", "expected section.key=V1,V2,..."),

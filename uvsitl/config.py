@@ -2,8 +2,9 @@
 overrides, validated in one place.
 
 The shipped ``config/*.yaml`` files are the schema: a key they lack is unknown, and each value must
-have the type of its default (an int is accepted for a float). ``RULES`` adds the physical limits.
-Every error is a ``ConfigError`` naming the file, line and key.
+have the type of its default (an int is accepted for a float). uvsitl.config_rules adds the limits, those of a
+key that is a firmware parameter's default from the parameter table. Every error is a ``ConfigError`` naming the
+file, line and key.
 """
 
 from __future__ import annotations
@@ -18,11 +19,12 @@ from typing import Any
 
 import yaml
 
-from firmware_sim.control.energy import CURVES, PowerModel
+from firmware_sim.autopilot import FirmwareConfig, firmware_settings
+from firmware_sim.control.energy import PowerModel
 from firmware_sim.errors import UvsitlError
 from firmware_sim.model import ControllerConfig, PlannerConfig, ThrustConfig, VehicleModel
-from firmware_sim.vehicle.params import PLANNERS
-from firmware_sim.control.thrusters import thrust_limits_n
+from firmware_sim.vehicle.params import param_specs
+from uvsitl.config_rules import UNBOUNDED, Problem, cross_problem, name_problem, param_problem, rule_problem
 
 
 class ConfigError(UvsitlError):
@@ -32,135 +34,6 @@ class ConfigError(UvsitlError):
     def __init__(self, message: str, reason: str | None = None) -> None:
         super().__init__(message)
         self.reason = message if reason is None else reason
-
-
-def _positive(x: Any) -> bool:
-    return x > 0
-
-
-def _non_negative(x: Any) -> bool:
-    return x >= 0
-
-
-def _one_of(*choices: str) -> Callable[[Any], bool]:
-    def check(x: Any) -> bool:
-        return x in choices
-
-    check.__doc__ = "one of " + ", ".join(choices)
-    return check
-
-
-# Keys whose infinity means "none" (the shipped environment.bottom_depth .inf: no bottom); every other float
-# must be finite, and NaN never passes. Their RULES still judge the sign.
-UNBOUNDED: frozenset[tuple[str, str]] = frozenset({("environment", "bottom_depth")})
-
-# (section, key) -> (check, what the check means)
-RULES: dict[tuple[str, str], tuple[Callable[[Any], bool], str]] = {
-    ("vehicle", "A"): (_positive, "> 0"),
-    ("vehicle", "C"): (_positive, "> 0"),
-    ("vehicle", "dA"): (_non_negative, ">= 0"),
-    ("vehicle", "dC"): (_non_negative, ">= 0"),
-    ("vehicle", "dN"): (_non_negative, ">= 0"),
-    ("vehicle", "d"): (_non_negative, ">= 0"),
-    ("controller", "lambda"): (_positive, "> 0"),
-    ("controller", "phi"): (_positive, "> 0"),
-    ("controller", "eta"): (_positive, "> 0"),
-    ("controller", "xi"): (lambda x: 0 < x < 1, "in (0, 1)"),
-    ("controller", "switch"): (_one_of("sat", "sign"), "sat or sign"),
-    ("planner", "kind"): (_one_of(*PLANNERS), "one of " + ", ".join(PLANNERS)),
-    ("planner", "max_depth"): (_positive, "> 0"),
-    ("planner", "boost_thrust"): (math.isfinite, "a finite thrust in N"),
-    ("planner", "boost_fraction"): (lambda x: 0 <= x <= 1, "in [0, 1]"),
-    ("energy", "curve"): (_one_of(*CURVES), " or ".join(CURVES)),
-    ("energy", "thrusters"): (lambda x: x >= 1, ">= 1"),
-    ("energy", "power_law_k"): (_positive, "> 0"),
-    ("energy", "power_law_exponent"): (_positive, "> 0"),
-    ("energy", "hotel_w"): (_non_negative, ">= 0"),
-    ("energy", "battery_wh"): (_positive, "> 0"),
-    ("uncertainty", "a"): (lambda x: 0 <= x < 1, "in [0, 1)"),
-    ("uncertainty", "disturbance"): (_non_negative, ">= 0"),
-    ("payload", "weight"): (_non_negative, ">= 0 N"),
-    ("simulate", "dt"): (lambda x: 0 < x <= 0.1, "in (0, 0.1] s"),
-    ("simulate", "settle_time"): (_non_negative, ">= 0"),
-    ("sitl", "physics_hz"): (lambda x: 1 <= x <= 100_000, "in [1, 100000] Hz"),
-    ("sitl", "autopilot_hz"): (lambda x: 1 <= x <= 10_000, "in [1, 10000] Hz"),
-    ("sitl", "speedup"): (_positive, "> 0"),
-    ("sitl", "miss_tolerance_s"): (_positive, "> 0"),
-    ("sitl", "max_lag_s"): (_positive, "> 0"),
-    ("sitl", "report_interval_s"): (_positive, "> 0"),
-    ("sitl", "max_peers"): (lambda x: x >= 1, ">= 1"),
-    ("sitl", "peer_timeout_s"): (_positive, "> 0"),
-    ("sitl", "params_save_interval_s"): (_positive, "> 0"),
-    ("sensors", "water_density"): (_positive, "> 0"),
-    ("sensors", "gravity"): (_positive, "> 0"),
-    ("sensors", "atmosphere_pa"): (_non_negative, ">= 0"),
-    ("sensors", "pressure_noise_pa"): (_non_negative, ">= 0"),
-    ("sensors", "pressure_step_pa"): (_non_negative, ">= 0 (0: not quantised)"),
-    ("sensors", "accel_noise_density"): (_non_negative, ">= 0"),
-    ("sensors", "accel_bias_mps2"): (math.isfinite, "a finite acceleration in m/s^2"),
-    ("sensors", "accel_bias_std_mps2"): (_non_negative, ">= 0"),
-    ("simulate", "arrival_tolerance"): (_positive, "> 0"),
-    ("zenoh", "mode"): (_one_of("peer", "client"), "peer or client"),
-    ("zenoh", "listen"): (lambda x: all(isinstance(e, str) and e for e in x), "a list of endpoint strings"),
-    ("zenoh", "connect"): (lambda x: all(isinstance(e, str) and e for e in x), "a list of endpoint strings"),
-    ("zenoh", "prefix"): (lambda x: bool(x) and not any(c in x for c in "*$?#"), "a key expression without wildcards"),
-    ("zenoh", "rate_hz"): (lambda x: 0 < x <= 1000, "in (0, 1000] Hz"),
-    ("zenoh", "mavlink_prefix"): (lambda x: not any(c in x for c in "*$?#"),
-                                  'a key expression without wildcards, or "" for none'),
-    ("zenoh", "connect_timeout_s"): (_positive, "> 0"),
-    ("foxglove", "rate_hz"): (lambda x: 0 < x <= 1000, "in (0, 1000] Hz"),
-    ("failsafe", "gcs_enable"): (lambda x: 0 <= x <= 4, "in 0..4"),
-    ("failsafe", "gcs_timeout"): (lambda x: 0.1 <= x <= 120, "in [0.1, 120] s"),
-    ("failsafe", "gcs_sysid"): (lambda x: 1 <= x <= 255, "in 1..255"),
-    ("failsafe", "pilot_input"): (lambda x: 0 <= x <= 2, "in 0..2"),
-    ("failsafe", "pilot_timeout"): (lambda x: 0.1 <= x <= 3, "in [0.1, 3] s"),
-    ("failsafe", "leak_enable"): (lambda x: 0 <= x <= 2, "in 0..2"),
-    ("failsafe", "batt_low_mah"): (_non_negative, ">= 0"),
-    ("failsafe", "batt_low_act"): (lambda x: 0 <= x <= 3, "in 0..3"),
-    ("failsafe", "batt_crt_mah"): (_non_negative, ">= 0"),
-    ("failsafe", "batt_crt_act"): (lambda x: 0 <= x <= 3, "in 0..3"),
-    **{("streams", k): (lambda x: 0 <= x <= 400 and x == int(x), "a whole number of Hz in [0, 400]")
-       for k in ("raw_sens", "ext_stat", "rc_chan", "raw_ctrl", "position", "extra1", "extra2", "extra3",
-                 "params", "adsb")},
-    ("autopilot", "battery_cells"): (lambda x: 1 <= x <= 24, "in 1..24"),
-    ("autopilot", "arrival_tolerance"): (_positive, "> 0"),
-    ("autopilot", "motor_dead_band_us"): (lambda x: 0 <= x < 400, "in [0, 400) us"),
-    ("autopilot", "surface_depth"): (lambda x: 0 <= x <= 1, "in [0, 1] m"),
-    ("autopilot", "velocity_filter_alpha"): (lambda x: 0 < x < 1, "in (0, 1)"),
-    ("autopilot", "accel_filter_tau"): (_positive, "> 0"),
-    ("autopilot", "inertial_nav_tc"): (lambda x: 0.05 <= x <= 100, "in [0.05, 100] s"),
-    ("environment", "bottom_depth"): (_positive, "> 0 m (.inf: no bottom)"),
-    ("environment", "current_n"): (math.isfinite, "a finite force in N"),
-    ("environment", "wave_height_m"): (lambda x: 0 <= x <= 20, "in [0, 20] m"),
-    ("environment", "wave_period_s"): (lambda x: 1 <= x <= 30, "in [1, 30] s"),
-    ("environment", "wave_gamma"): (lambda x: 1 <= x <= 10, "in [1, 10]"),
-    ("environment", "wave_components"): (lambda x: 1 <= x <= 1000 and x == int(x), "a whole number in 1..1000"),
-    ("thrusters", "dead_band_us"): (lambda x: 0 <= x < 400, "in [0, 400) us"),
-    ("thrusters", "spin_up_s"): (lambda x: 0 <= x <= 10, "in [0, 10] s"),
-    ("battery", "cells"): (lambda x: 1 <= x <= 24 and x == int(x), "a whole number in 1..24"),
-    ("battery", "capacity_ah"): (_positive, "> 0 Ah"),
-    ("battery", "internal_resistance_ohm"): (lambda x: 0 <= x <= 10, "in [0, 10] ohm"),
-    ("battery", "charge"): (lambda x: 0 <= x <= 1, "in [0, 1]"),
-    ("rangefinder", "min_range"): (_non_negative, ">= 0 m"),
-    ("rangefinder", "max_range"): (lambda x: 0 < x <= 327.67, "in (0, 327.67] m (RNGFND1_MAX_CM)"),
-    ("rangefinder", "noise"): (lambda x: 0 <= x < 1, "in [0, 1)"),
-}
-
-# Checks across keys: (keys it concerns, check on the whole config, message)
-CROSS_RULES: list[tuple[tuple[str, ...], Callable[[dict], bool], str]] = [
-    (("thrust.min", "thrust.max"), lambda c: c["thrust"]["min"] < c["thrust"]["max"], "thrust.min must be below thrust.max"),
-    (("thrust.U2",), lambda c: c["thrust"]["min"] <= c["thrust"]["U2"] <= c["thrust"]["max"],
-     "thrust.U2 must lie within [thrust.min, thrust.max]"),
-    (("thrust.U1",), lambda c: c["thrust"]["min"] <= c["thrust"]["U1"] <= c["thrust"]["max"],
-     "thrust.U1 must lie within [thrust.min, thrust.max]"),
-    (("planner.kind", "planner.boost_thrust"), lambda c: c["planner"]["kind"] != "eet-boost"
-     or c["thrust"]["U2"] < c["planner"]["boost_thrust"] <= c["thrust"]["max"],
-     "planner.kind eet-boost needs thrust.U2 < planner.boost_thrust <= thrust.max (pair it with the "
-     "energy-optimal U2 that `uvsitl design` gives, e.g. --set thrust.U2=11.71)"),
-    (("rangefinder.min_range", "rangefinder.max_range"),
-     lambda c: c["rangefinder"]["min_range"] < c["rangefinder"]["max_range"],
-     "rangefinder.min_range must be below rangefinder.max_range"),
-]
 
 
 def _defaults() -> dict:
@@ -265,6 +138,14 @@ class Config:
         e = self.data["energy"]
         return PowerModel(e["curve"], e["thrusters"], e["power_law_k"], e["power_law_exponent"], e["hotel_w"])
 
+    def firmware(self, sysid: int = 1) -> FirmwareConfig:
+        """The firmware's configuration (its parameter defaults) for MAVLink system id sysid: the models plus the
+        failsafe, streams, autopilot, sensors and rangefinder sections (the firmware converts pressure to depth
+        with the hydrostatics the sensor model uses)."""
+        return FirmwareConfig(vehicle=self.vehicle(), thrust=self.thrust(), controller=self.controller(),
+                              planner=self.planner(), power=self.power(), battery_wh=self.data["energy"]["battery_wh"],
+                              sysid=sysid, **firmware_settings(self.data))
+
     def with_overrides(self, overrides: Iterable[str], option: str | None = None) -> Config:
         """A copy with ``section.key=value`` overrides applied and validated; errors name ``option`` when given
         (the command-line option the overrides stand for), else the ``--set`` key."""
@@ -290,32 +171,18 @@ def _parse_overrides(overrides: Iterable[str]) -> dict:
 
 
 def _validated(data: dict, where: Callable[[tuple[str, ...]], str]) -> Config:
-    for (section, key), (check, meaning) in RULES.items():
-        value = data[section][key]
-        if not check(value):
-            reason = f"'{section}.{key}' must be {meaning}, got {value!r}"
-            raise ConfigError(f"{where((section, key))}: {reason}", reason)
-    for keys, check, message in CROSS_RULES:
-        if not check(data):
-            raise ConfigError(f"{where(tuple(keys[0].split('.')))}: {message}", message)
-    config = Config(data)
-    problem = _beyond_thrusters(config)
+    """data as a Config if every limit holds (uvsitl.config_rules), else the first problem as a ConfigError."""
+    problem = rule_problem(data) or name_problem(data) or _param_problem(data) or cross_problem(data)
     if problem is not None:
-        key, message = problem
-        raise ConfigError(f"{where(('thrust', key))}: {message}", message)
-    return config
+        key, reason = problem
+        raise ConfigError(f"{where(key)}: {reason}", reason)
+    return Config(data)
 
 
-def _beyond_thrusters(config: Config) -> tuple[str, str] | None:
-    """(thrust key, message) when a thrust bound is beyond what the energy.thrusters can give, else None."""
-    reverse_n, forward_n = thrust_limits_n(config.power())
-    t, e = config["thrust"], config["energy"]
-    which = f"{e['thrusters']} x {e['curve']}"
-    if t["max"] > forward_n:
-        return "max", f"thrust.max {t['max']:g} N above the thrusters' {forward_n:.1f} N ({which})"
-    if t["min"] < reverse_n:
-        return "min", f"thrust.min {t['min']:g} N below the thrusters' {reverse_n:.1f} N ({which} in reverse)"
-    return None
+def _param_problem(data: dict) -> Problem | None:
+    """The keys that are firmware parameters' defaults judged by the parameter table the firmware would have
+    with this configuration (its thrust limits are those of its thrusters)."""
+    return param_problem(data, {spec.name: spec for spec in param_specs(Config(data).firmware())})
 
 
 PRESET_KINDS: dict[str, str] = {"vehicle": "vehicles", "environment": "environments"}  # kind -> folder in config/

@@ -8,7 +8,8 @@ import math
 import sys
 
 from firmware_sim.vehicle.params import PLANNERS
-from uvsitl.config import RULES, Config, ConfigError
+from uvsitl.config import Config, ConfigError
+from uvsitl.config_rules import RULES
 
 
 def finite_float(text: str) -> float:

@@ -22,7 +22,7 @@ from collections.abc import Callable
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from firmware_sim.autopilot import Autopilot, FirmwareConfig, firmware_settings
+from firmware_sim.autopilot import Autopilot, FirmwareConfig
 from uvsitl.config import Config
 from uvsitl.links import rx_drops
 from uvsitl.links.mavlink_udp import Address, format_endpoint
@@ -48,15 +48,6 @@ _NAMED_VALUE_FLOAT = mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT
 UNPACED_LINK_PERIOD_S = 5e-4  # wall s: unpaced (--speedup max), the link is read and queued frames sent this often
 UNPACED_CLOCK_TICKS = 8       # unpaced, the wall clock is looked at every 8th pass of the loop for that
 UNPACED_CHORES_MASK = 63      # unpaced, the chores' clock is looked at every 64th pass
-
-
-def firmware_config(config: Config, sysid: int) -> FirmwareConfig:
-    """The firmware's configuration (its parameter defaults) from the validated Config: the models plus the
-    failsafe, streams, autopilot and sensors sections (the firmware converts pressure to depth with the
-    hydrostatics the sensor model uses)."""
-    return FirmwareConfig(vehicle=config.vehicle(), thrust=config.thrust(), controller=config.controller(),
-                          planner=config.planner(), power=config.power(),
-                          battery_wh=config["energy"]["battery_wh"], sysid=sysid, **firmware_settings(config.data))
 
 
 def shortfall_text(s: Shortfall) -> str:
@@ -94,7 +85,7 @@ class Sitl:
             log.warning("%s", self.kept.message)
         crash_s = crash_after_s()
         self._quiet_spans = crash_s is None  # the injected fault is in tick(), which compiled spans skip
-        self.autopilot = self._boot(firmware_config(config, options.sysid), crash_s)
+        self.autopilot = self._boot(config.firmware(options.sysid), crash_s)
         self.sysid: int = self.autopilot.sysid
         self.faults = FaultInjector(self.sensor, self.autopilot, config["energy"]["thrusters"],
                                     config["vehicle"]["N"], config["payload"]["weight"])  # SIM_* faults and the payload
