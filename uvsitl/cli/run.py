@@ -24,6 +24,7 @@ from uvsitl.config import Config
 from uvsitl.links.mavlink_udp import Address, parse_endpoint
 from uvsitl.links.zenoh_settings import ZenohOverrides, resolve_settings
 from uvsitl.links.zenoh_telemetry import ZenohTelemetry
+from uvsitl.sitl.options import SitlOptions
 
 LISTEN_PORT = 14551
 OUT_PORT = 14550
@@ -164,39 +165,58 @@ def _configure_logging() -> None:
 
 def run(args: argparse.Namespace, config: Config) -> int:
     """Build the vehicle, print the ready line, run until stopped; 0 on a clean stop, 1 on a loop fault."""
-    from uvsitl.sitl.options import SitlOptions
     from uvsitl.sitl.summary import summary_line
-    from uvsitl.sitl.vehicle import Sitl
 
     if args.no_zenoh and args.zenoh_mavlink:
         raise UvsitlError("--zenoh-mavlink needs the Zenoh session that --no-zenoh turns off")
     instance = _int_in(args.instance, "--instance", 0, MAX_INSTANCE)
+    options, key_warning = sitl_options(args, config, instance)
+    _configure_logging()
+    if key_warning:
+        logging.getLogger("uvsitl.sitl").warning("%s", key_warning)
+    _prepare_outputs(options.params_file, args.summary_json)
+    code, figures = _fly(config, options, zenoh_factory(config, args, instance))
+    logging.getLogger("uvsitl.sitl").info("%s", summary_line(figures))
+    return _write_summary(args.summary_json, figures, code)
+
+
+def sitl_options(args: argparse.Namespace, config: Config, instance: int) -> tuple[SitlOptions, str | None]:
+    """What the options ask of vehicle instance, after defaults, and the warning the signing key's source calls
+    for (None: none)."""
     sysid = _int_in(args.sysid, "--sysid", 1, 255) if args.sysid is not None else min(instance + 1, 255)
     speedup = parse_speedup(args.speedup) if args.speedup is not None else config["sitl"]["speedup"]
     listen, outs = resolve_endpoints(args.mavlink_listen, args.mavlink_out, instance)
     key, key_warning = signing.load_key(args.signing_key_file)
-    options = SitlOptions(sysid=sysid, speedup=speedup, listen=listen, outs=outs,
-                          params_file=Path(args.params_file) if args.params_file else None,
-                          tlog=Path(args.tlog) if args.tlog else None, duration_s=parse_duration(args.duration),
-                          signing_key=key, foxglove=_foxglove_address(args.foxglove),
-                          mcap=Path(args.mcap) if args.mcap else None)
-    _configure_logging()
-    if key_warning:
-        logging.getLogger("uvsitl.sitl").warning("%s", key_warning)
-    for option, path in (("--params-file", options.params_file), ("--summary-json", args.summary_json)):
+    return SitlOptions(sysid=sysid, speedup=speedup, listen=listen, outs=outs,
+                       params_file=Path(args.params_file) if args.params_file else None,
+                       tlog=Path(args.tlog) if args.tlog else None, duration_s=parse_duration(args.duration),
+                       signing_key=key, foxglove=_foxglove_address(args.foxglove),
+                       mcap=Path(args.mcap) if args.mcap else None), key_warning
+
+
+def _prepare_outputs(params_file: Path | None, summary_json: str | None) -> None:
+    """Before anything starts: the files the run writes must be writable, and an earlier run's summary must not
+    pass for this one's if it fails, so it is removed."""
+    for option, path in (("--params-file", params_file), ("--summary-json", summary_json)):
         if path is not None:
             files.check_writable(path, option)
-    if args.summary_json is not None:  # an earlier run's summary must not pass for this one's if it fails
+    if summary_json is not None:
         try:
-            Path(args.summary_json).unlink(missing_ok=True)
+            Path(summary_json).unlink(missing_ok=True)
         except OSError as exc:
-            raise UvsitlError(f"--summary-json {args.summary_json}: cannot remove the old file "
-                              f"({exc.strerror})") from None
-    early: list[int] = []  # a signal during start-up (opening Zenoh may take seconds) stops the run at once
+            raise UvsitlError(f"--summary-json {summary_json}: cannot remove the old file ({exc.strerror})") from None
+
+
+def _fly(config: Config, options: SitlOptions, zenoh: Callable[[int], ZenohTelemetry | None]) -> tuple[int, dict]:
+    """The vehicle built, announced and run until stopped, SIGINT and SIGTERM asking it to stop (one during
+    start-up, opening Zenoh may take seconds, stops the run at once); its exit code and figures."""
+    from uvsitl.sitl.vehicle import Sitl
+
+    early: list[int] = []
     previous = {sig: signal.signal(sig, lambda signum, frame: early.append(signum))
                 for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        sitl = Sitl(config, options, zenoh_factory(config, args, instance))
+        sitl = Sitl(config, options, zenoh)
     except BaseException:
         _restore(previous)
         raise
@@ -208,15 +228,18 @@ def run(args: argparse.Namespace, config: Config) -> int:
     code = sitl.run()
     for sig in previous:  # state is saved: later signals are ignored, even while the interpreter finalizes
         signal.signal(sig, signal.SIG_IGN)  # (it resets Python-level handlers to the default, fatal, action)
-    figures = sitl.figures()
-    logging.getLogger("uvsitl.sitl").info("%s", summary_line(figures))
-    if args.summary_json is not None:
-        try:
-            files.write_atomically(args.summary_json, json.dumps({**figures, "exit_code": code}) + "\n")
-        except OSError as exc:
-            logging.getLogger("uvsitl.sitl").error("--summary-json %s: not written: %s", args.summary_json,
-                                                   exc.strerror or exc)
-            return 1
+    return code, sitl.figures()
+
+
+def _write_summary(path: str | None, figures: dict, code: int) -> int:
+    """--summary-json written (atomically) with the exit code; the code, or 1 when the file cannot be written."""
+    if path is None:
+        return code
+    try:
+        files.write_atomically(path, json.dumps({**figures, "exit_code": code}) + "\n")
+    except OSError as exc:
+        logging.getLogger("uvsitl.sitl").error("--summary-json %s: not written: %s", path, exc.strerror or exc)
+        return 1
     return code
 
 
