@@ -12,6 +12,7 @@ import json
 import logging
 import math
 import signal
+from collections.abc import Callable
 from pathlib import Path
 
 from firmware_sim.errors import UvsitlError
@@ -21,7 +22,9 @@ from gcs_tools.logs.foxglove_topics import AddressError, parse_address
 from gcs_tools.log_lines import StderrHandler
 from uvsitl.config import Config
 from uvsitl.links.mavlink_udp import Address, parse_endpoint
-from uvsitl.links.zenoh_telemetry import ZenohTelemetry, add_zenoh_arguments
+from uvsitl.links.zenoh_settings import ZenohOverrides, resolve_settings
+from uvsitl.links.zenoh_telemetry import ZenohTelemetry
+from uvsitl.sitl.options import SitlOptions
 
 LISTEN_PORT = 14551
 OUT_PORT = 14550
@@ -53,6 +56,34 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="MAVLink 2 signing key: 32 raw bytes, 64 hex digits or a passphrase (MAVProxy's); "
                         "default $UVSITL_SIGNING_KEY, else unsigned (docs/security.md)")
     add_zenoh_arguments(p)
+
+
+def add_zenoh_arguments(parser: argparse.ArgumentParser) -> None:
+    """The Zenoh options of `uvsitl run`; unset ones fall back to the config's zenoh section."""
+    g = parser.add_argument_group("zenoh")
+    g.add_argument("--no-zenoh", action="store_true", help="do not start the Zenoh telemetry plane")
+    g.add_argument("--zenoh-mode", choices=("peer", "client"), help="zenoh session mode (default: zenoh.mode)")
+    g.add_argument("--zenoh-listen", action="append", metavar="ENDPOINT",
+                   help="endpoint to listen on, taken as given (repeatable; default: zenoh.listen + 10*instance)")
+    g.add_argument("--zenoh-connect", action="append", metavar="ENDPOINT",
+                   help="router or peer endpoint to connect to (repeatable; default: zenoh.connect)")
+    g.add_argument("--zenoh-prefix", metavar="KEYEXPR",
+                   help="key prefix, {sysid} and {instance} filled in (default: zenoh.prefix)")
+    g.add_argument("--zenoh-multicast", action=argparse.BooleanOptionalAction, default=None,
+                   help="multicast scouting (default: zenoh.multicast)")
+    g.add_argument("--zenoh-mavlink", action=argparse.BooleanOptionalAction, default=None,
+                   help="MAVLink over Zenoh both ways, in BlueOS mavlink-server's layout (default: zenoh.mavlink)")
+    g.add_argument("--zenoh-mavlink-prefix", metavar="KEYEXPR",
+                   help="namespace of the MAVLink keys, {sysid} and {instance} filled in, e.g. uvsitl/{sysid} "
+                        "for a fleet on one router (default: zenoh.mavlink_prefix, none)")
+
+
+def zenoh_overrides(args: argparse.Namespace) -> ZenohOverrides:
+    """What the --zenoh-* options ask of the session (uvsitl.links.zenoh_settings)."""
+    return ZenohOverrides(mode=args.zenoh_mode, listen=tuple(args.zenoh_listen or ()),
+                          connect=tuple(args.zenoh_connect or ()), prefix=args.zenoh_prefix,
+                          multicast=args.zenoh_multicast, mavlink=args.zenoh_mavlink,
+                          mavlink_prefix=args.zenoh_mavlink_prefix)
 
 
 def _int_in(text: str, name: str, low: int, high: int) -> int:
@@ -122,37 +153,58 @@ def _configure_logging() -> None:
 
 def run(args: argparse.Namespace, config: Config) -> int:
     """Build the vehicle, print the ready line, run until stopped; 0 on a clean stop, 1 on a loop fault."""
-    from uvsitl.sitl.vehicle import Sitl, SitlOptions, summary_line
+    from uvsitl.sitl.summary import summary_line
 
     if args.no_zenoh and args.zenoh_mavlink:
         raise UvsitlError("--zenoh-mavlink needs the Zenoh session that --no-zenoh turns off")
     instance = _int_in(args.instance, "--instance", 0, MAX_INSTANCE)
+    options, key_warning = sitl_options(args, config, instance)
+    _configure_logging()
+    if key_warning:
+        logging.getLogger("uvsitl.sitl").warning("%s", key_warning)
+    _prepare_outputs(options.params_file, args.summary_json)
+    code, figures = _fly(config, options, zenoh_factory(config, args, instance))
+    logging.getLogger("uvsitl.sitl").info("%s", summary_line(figures))
+    return _write_summary(args.summary_json, figures, code)
+
+
+def sitl_options(args: argparse.Namespace, config: Config, instance: int) -> tuple[SitlOptions, str | None]:
+    """What the options ask of vehicle instance, after defaults, and the warning the signing key's source calls
+    for (None: none)."""
     sysid = _int_in(args.sysid, "--sysid", 1, 255) if args.sysid is not None else min(instance + 1, 255)
     speedup = parse_speedup(args.speedup) if args.speedup is not None else config["sitl"]["speedup"]
     listen, outs = resolve_endpoints(args.mavlink_listen, args.mavlink_out, instance)
     key, key_warning = signing.load_key(args.signing_key_file)
-    options = SitlOptions(sysid=sysid, speedup=speedup, listen=listen, outs=outs,
-                          params_file=Path(args.params_file) if args.params_file else None,
-                          tlog=Path(args.tlog) if args.tlog else None, duration_s=parse_duration(args.duration),
-                          signing_key=key, foxglove=_foxglove_address(args.foxglove),
-                          mcap=Path(args.mcap) if args.mcap else None)
-    _configure_logging()
-    if key_warning:
-        logging.getLogger("uvsitl.sitl").warning("%s", key_warning)
-    for option, path in (("--params-file", options.params_file), ("--summary-json", args.summary_json)):
+    return SitlOptions(sysid=sysid, speedup=speedup, listen=listen, outs=outs,
+                       params_file=Path(args.params_file) if args.params_file else None,
+                       tlog=Path(args.tlog) if args.tlog else None, duration_s=parse_duration(args.duration),
+                       signing_key=key, foxglove=_foxglove_address(args.foxglove),
+                       mcap=Path(args.mcap) if args.mcap else None), key_warning
+
+
+def _prepare_outputs(params_file: Path | None, summary_json: str | None) -> None:
+    """Before anything starts: the files the run writes must be writable, and an earlier run's summary must not
+    pass for this one's if it fails, so it is removed."""
+    for option, path in (("--params-file", params_file), ("--summary-json", summary_json)):
         if path is not None:
             files.check_writable(path, option)
-    if args.summary_json is not None:  # an earlier run's summary must not pass for this one's if it fails
+    if summary_json is not None:
         try:
-            Path(args.summary_json).unlink(missing_ok=True)
+            Path(summary_json).unlink(missing_ok=True)
         except OSError as exc:
-            raise UvsitlError(f"--summary-json {args.summary_json}: cannot remove the old file "
-                              f"({exc.strerror})") from None
-    early: list[int] = []  # a signal during start-up (opening Zenoh may take seconds) stops the run at once
+            raise UvsitlError(f"--summary-json {summary_json}: cannot remove the old file ({exc.strerror})") from None
+
+
+def _fly(config: Config, options: SitlOptions, zenoh: Callable[[int], ZenohTelemetry | None]) -> tuple[int, dict]:
+    """The vehicle built, announced and run until stopped, SIGINT and SIGTERM asking it to stop (one during
+    start-up, opening Zenoh may take seconds, stops the run at once); its exit code and figures."""
+    from uvsitl.sitl.vehicle import Sitl
+
+    early: list[int] = []
     previous = {sig: signal.signal(sig, lambda signum, frame: early.append(signum))
                 for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        sitl = Sitl(config, options, _zenoh_factory(config, args, instance))
+        sitl = Sitl(config, options, zenoh)
     except BaseException:
         _restore(previous)
         raise
@@ -164,15 +216,18 @@ def run(args: argparse.Namespace, config: Config) -> int:
     code = sitl.run()
     for sig in previous:  # state is saved: later signals are ignored, even while the interpreter finalizes
         signal.signal(sig, signal.SIG_IGN)  # (it resets Python-level handlers to the default, fatal, action)
-    figures = sitl.figures()
-    logging.getLogger("uvsitl.sitl").info("%s", summary_line(figures))
-    if args.summary_json is not None:
-        try:
-            files.write_atomically(args.summary_json, json.dumps({**figures, "exit_code": code}) + "\n")
-        except OSError as exc:
-            logging.getLogger("uvsitl.sitl").error("--summary-json %s: not written: %s", args.summary_json,
-                                                   exc.strerror or exc)
-            return 1
+    return code, sitl.figures()
+
+
+def _write_summary(path: str | None, figures: dict, code: int) -> int:
+    """--summary-json written (atomically) with the exit code; the code, or 1 when the file cannot be written."""
+    if path is None:
+        return code
+    try:
+        files.write_atomically(path, json.dumps({**figures, "exit_code": code}) + "\n")
+    except OSError as exc:
+        logging.getLogger("uvsitl.sitl").error("--summary-json %s: not written: %s", path, exc.strerror or exc)
+        return 1
     return code
 
 
@@ -191,6 +246,10 @@ def _restore(handlers: dict) -> None:
         signal.signal(sig, handler)
 
 
-def _zenoh_factory(config: Config, args: argparse.Namespace, instance: int):
-    """Opens the Zenoh telemetry plane once the system id is known (None with --no-zenoh)."""
-    return lambda sysid: ZenohTelemetry.from_config(config, args, instance, sysid)
+def zenoh_factory(config: Config, args: argparse.Namespace, instance: int) -> Callable[[int], ZenohTelemetry | None]:
+    """What opens the Zenoh telemetry plane once the system id is known (it gives None with --no-zenoh); a bad
+    setting is a ConfigError when it opens."""
+    if args.no_zenoh:
+        return lambda sysid: None
+    overrides = zenoh_overrides(args)
+    return lambda sysid: ZenohTelemetry(resolve_settings(config, overrides, instance, sysid))
