@@ -39,7 +39,6 @@ from hostile_inputs import (
 from uvsitl.sitl import params_file
 from uvsitl.config import ConfigError, load_config
 from uvsitl.links.mavlink_udp import decode_datagram, new_parser
-from uvsitl.sitl.vehicle import firmware_config
 from uvsitl.links.zenoh_mavlink import MAX_SAMPLE_BYTES, ZenohMavlink
 from zenoh_support import WAIT_S, peer_session, wait_until
 
@@ -207,7 +206,7 @@ def params_document(**params: object) -> bytes:
     return json.dumps({"format": "uvsitl-params", "version": 1, "params": params, "mission": []}).encode()
 
 
-PARAM_SPECS = param_specs(firmware_config(load_config(), 1))
+PARAM_SPECS = param_specs(load_config().firmware(1))
 
 
 @FUZZ

@@ -10,7 +10,6 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 from firmware_sim.gcs.mission import MissionItem, MissionStore
 from firmware_sim.vehicle.params import ParamTable, param_specs
 from uvsitl.sitl import params_file
-from uvsitl.sitl.vehicle import firmware_config
 from uvsitl.sitl.tlog import TlogWriter
 
 
@@ -71,7 +70,7 @@ def test_a_second_bad_file_does_not_overwrite_the_first(tmp_path):
 
 
 def test_the_largest_file_uvsitl_writes_is_well_within_the_size_a_file_may_have(config):
-    names = ParamTable(param_specs(firmware_config(config, 1))).names
+    names = ParamTable(param_specs(config.firmware(1))).names
     longest = -1.2345678901234567e-300  # a float's longest repr
     item = asdict(MissionItem(65535, 255, longest, longest, longest, longest, -2**31, -2**31, longest))
     stored = params_file.Stored(dict.fromkeys(names, longest), [item] * (MissionStore(100.0).max_items + 1))
