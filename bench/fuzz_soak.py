@@ -15,7 +15,9 @@ import time
 
 from bench.sitl_support import summary_of
 from firmware_sim.control.planner import plan
-from tests.reliability_rig import (
+from tests.support.ground_station import Gcs, running
+from tests.support.ground_station import mavlink2 as M
+from tests.support.reliability_rig import (
     Flood,
     exit_drops,
     fly,
@@ -23,8 +25,6 @@ from tests.reliability_rig import (
     start_dive,
     udp_address,
 )
-from tests.sitl_process import Gcs, running
-from tests.sitl_process import mavlink2 as M
 from uvsitl.config import load_config
 
 DEPTHS_M = (8.0, 3.0)

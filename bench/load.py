@@ -17,13 +17,13 @@ import time
 
 from bench.common import Figure, Result, print_figures
 from bench.sitl_support import summary_of
-from tests.load_rig import REQUESTS, STREAMS, DiveRun, fly_dive, percentile
+from tests.support.load_rig import REQUESTS, STREAMS, DiveRun, fly_dive, percentile
 
 DEPTH_M = 12.0
 STATIONS = 8
 RATE_HZ = 300.0
 BASELINE_RATE_HZ = 30.0
-TRACKING_FACTOR = 3.0  # as tests/test_reliability_load.py: 20 Hz samples of a sub-millimetre error
+TRACKING_FACTOR = 3.0  # as tests/reliability/test_load.py: 20 Hz samples of a sub-millimetre error
 MIN_DELIVERED = 0.7
 
 

@@ -1,0 +1,1 @@
+"""uvsitl.cli: the commands as a user runs them."""

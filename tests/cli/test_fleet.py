@@ -1,0 +1,163 @@
+"""`uvsitl fleet` of 3 real vehicles through its own Zenoh router on loopback: `uvgcs dive` over Zenoh flies
+only the vehicle it names, MAVProxy flies another through `uvgcs bridge`, a vehicle that dies is reported."""
+
+from __future__ import annotations
+
+import math
+import os
+import queue
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+
+from tests.support.zenoh_peers import WAIT_S, free_endpoint, peer_session, query, wait_until
+
+COUNT = 3
+SPEEDUP = 4.0
+START_TIMEOUT_S = 90.0       # three processes importing numba and pymavlink on a shared machine
+
+
+class Child:
+    """A subprocess whose output lines are read by a thread, waited on by the test."""
+
+    def __init__(self, argv: list[str], **kwargs) -> None:
+        self.proc = subprocess.Popen(argv, stdin=kwargs.pop("stdin", subprocess.DEVNULL), stdout=subprocess.PIPE,
+                                     stderr=subprocess.STDOUT, text=True, start_new_session=True, **kwargs)
+        self.lines: list[str] = []
+        self._new: queue.Queue = queue.Queue()
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self) -> None:
+        for line in self.proc.stdout:
+            self.lines.append(line.rstrip())
+            self._new.put(line)
+
+    def wait_line(self, predicate, timeout: float = WAIT_S) -> str:
+        """The first line (already printed or to come) for which predicate holds; AssertionError on timeout."""
+        deadline = time.monotonic() + timeout
+        seen = 0
+        while True:
+            for line in self.lines[seen:]:
+                if predicate(line):
+                    return line
+            seen = len(self.lines)
+            left = deadline - time.monotonic()
+            if left <= 0 or self.proc.poll() is not None and self._new.empty():
+                raise AssertionError(f"no such line within {timeout} s; last: {self.lines[-8:]}")
+            try:
+                self._new.get(timeout=min(left, 0.2))
+            except queue.Empty:
+                pass
+
+    def stop(self, sig: int = signal.SIGINT, timeout: float = 20.0) -> int:
+        """Signal it (then SIGKILL if it lingers); its exit code."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(sig)
+            try:
+                return self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+        return self.proc.wait()
+
+
+def fields(line: str) -> dict[str, str]:
+    return dict(item.partition("=")[::2] for item in line.split() if "=" in item)
+
+
+def depth(session, sysid: int) -> float:
+    """Vehicle sysid's depth from its uvsitl/<sysid>/state queryable (NaN if it does not answer)."""
+    states = query(session, f"uvsitl/{sysid}/state", timeout=2.0)
+    return states[0]["depth_m"] if states else float("nan")
+
+
+@pytest.fixture(scope="module")
+def fleet():
+    router = free_endpoint()
+    child = Child([sys.executable, "-m", "uvsitl.cli", "fleet", "--count", str(COUNT), "--speedup", f"{SPEEDUP:g}",
+                   "--zenoh-listen", router, "--set", "failsafe.gcs_timeout=60"])
+    try:
+        child.wait_line(lambda s: s.startswith("uvsitl fleet ready:"), START_TIMEOUT_S)
+        ready = {int(fields(s)["sysid"]): fields(s) for s in child.lines if s.startswith("uvsitl ready:")}
+        yield child, router, ready
+    finally:
+        child.stop()
+
+
+@pytest.fixture(scope="module")
+def ground(fleet):
+    with peer_session(connect=[fleet[1]], mode="client") as session:
+        yield session
+
+
+def test_the_fleet_prints_a_ready_line_each_and_zenoh_echo_lists_it(fleet):
+    child, router, ready = fleet
+    assert sorted(ready) == [1, 2, 3]
+    assert all(r["zenoh_mavlink"] == f"zenoh:{router}?prefix=uvsitl/{n}" for n, r in ready.items())
+    echo = subprocess.run([sys.executable, "-m", "gcs_tools.cli", "zenoh-echo", "--connect", router, "--table",
+                           "--duration", "2"], capture_output=True, text=True, timeout=60)
+    last_table = echo.stdout.split("vehicle ")[-1]
+    alive = {line.split()[1]: line for line in last_table.splitlines() if line.startswith("* ")}
+    assert set(alive) == {"uvsitl/1", "uvsitl/2", "uvsitl/3"}, echo.stdout
+    assert all(f"?prefix={vehicle}" in row for vehicle, row in alive.items()), echo.stdout
+
+
+def test_uvgcs_dive_over_zenoh_flies_vehicle_2_and_only_it(fleet, ground):
+    _, _, ready = fleet
+    dive = subprocess.run([sys.executable, "-m", "gcs_tools.cli", "dive", "6", "--connect", ready[2]["zenoh_mavlink"],
+                           "--settle", "1", "--timeout", "60"], capture_output=True, text=True, timeout=120)
+    assert dive.returncode == 0, dive.stderr[-500:]
+    assert depth(ground, 2) == pytest.approx(6.0, abs=0.3)
+    assert abs(depth(ground, 1)) < 0.05 and abs(depth(ground, 3)) < 0.05
+
+
+def test_mavproxy_through_uvgcs_bridge_sets_guided_arms_and_dives_vehicle_3(fleet, ground, tmp_path):
+    _, router, _ = fleet
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    bridge = Child([sys.executable, "-m", "gcs_tools.cli", "bridge", "--zenoh", f"{router}?prefix=uvsitl/3",
+                    "--udp", f"127.0.0.1:{port}"])
+    mavproxy = None
+    try:
+        bridge.wait_line(lambda s: s.startswith("uvgcs bridge ready:"), 30)
+        mavproxy = Child([sys.executable, "-m", "MAVProxy.mavproxy", f"--master=udpin:127.0.0.1:{port}",
+                          f"--state-basedir={tmp_path}"], stdin=subprocess.PIPE,
+                         env={**os.environ, "HOME": str(tmp_path)})  # no ~/.mavinit.scr of the user's
+        mavproxy.wait_line(lambda s: "Detected vehicle 3:1" in s, 30)
+        for command, answer in (("mode GUIDED", "DO_SET_MODE: ACCEPTED"), ("arm throttle", "ARMED"),
+                                ("guided 0 0 -6", "DO_REPOSITION: ACCEPTED")):
+            mavproxy.proc.stdin.write(command + "\n")
+            mavproxy.proc.stdin.flush()
+            mavproxy.wait_line(lambda s, a=answer: a in s, 20)
+        assert wait_until(lambda: depth(ground, 3) > 3.0, timeout=30)
+        assert abs(depth(ground, 1)) < 0.05
+    finally:
+        if mavproxy is not None:
+            mavproxy.stop(signal.SIGTERM, timeout=3)
+        assert bridge.stop() == 0
+    assert any("frames to UDP" in s for s in bridge.lines)
+
+
+def test_a_vehicle_that_dies_is_reported_and_the_rest_fly_on_then_sigint_stops_all(fleet, ground):
+    child, _, ready = fleet
+    pids = [int(line.split()[1]) for line in child.lines if line[:1].isdigit()]
+    assert len(pids) == COUNT
+    os.kill(pids[0], signal.SIGKILL)
+    child.wait_line(lambda s: "vehicle 1 exited with code -9" in s, 10)
+    assert not math.isnan(depth(ground, 2))       # the others still answer
+    assert child.stop(signal.SIGINT) == 1        # not every vehicle stopped cleanly: one was killed
+    for pid in pids[1:]:
+        assert wait_until(lambda p=pid: not os.path.exists(f"/proc/{p}") or _zombie(p), timeout=10)
+
+
+def _zombie(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(")")[-1].split()[0] == "Z"
+    except OSError:
+        return True

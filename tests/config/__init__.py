@@ -1,0 +1,1 @@
+"""uvsitl.config and the shipped presets under config/."""

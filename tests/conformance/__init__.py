@@ -1,0 +1,1 @@
+"""The vehicle as real ground stations see it: MAVSDK, pymavlink's and MAVProxy's FTP."""

@@ -1,0 +1,154 @@
+"""MAVSDK (the native `mavsdk` package) against a real `uvsitl run` over loopback UDP: it connects, reads
+telemetry and parameters, arms, flies goto_location to a depth once GUIDED is set, disarms, and nothing it
+asks is refused, by the vehicle (its refusal counter) or in MAVSDK's own log. The README's script runs as
+pasted. MAVSDK is the ground station here, listening where the SITL streams (`--mavlink-out`), as
+QGroundControl does."""
+
+from __future__ import annotations
+
+import math
+import re
+import socket
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+
+from mavsdk import ComponentType, Configuration, LogLevel, Mavsdk, log_subscribe, log_unsubscribe
+from mavsdk.plugins.action import Action, ActionError
+from mavsdk.plugins.param import Param
+from mavsdk.plugins.telemetry import FlightMode, Telemetry
+import pytest
+from pymavlink import mavutil
+
+from tests.support.ground_station import SitlProcess
+from tests.support.paths import ROOT
+
+README = ROOT / "README.md"
+SPEEDUP = 5.0
+DEPTH_M = 3.0
+# STATUSTEXTs MAVSDK relays into its log as "MAVLink: <severity>: <text>"; these severities are problems
+BAD_SEVERITIES = ("emergency", "alert", "critical", "error", "warning")
+
+
+def free_udp_port() -> int:
+    """A loopback UDP port nobody holds now (MAVSDK must be told a port to listen on)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@contextmanager
+def streaming_to(port: int, speedup: float) -> Iterator[SitlProcess]:
+    """A `uvsitl run` on a free listen port that streams to 127.0.0.1:port; a clean exit asserted."""
+    sitl = SitlProcess(args=[], speedup=speedup)
+    sitl.argv[sitl.argv.index("none")] = f"udp:127.0.0.1:{port}"
+    with sitl:
+        yield sitl
+    assert sitl.figures is not None, list(sitl.output)[-5:]
+
+
+def wait_until(check: Callable[[], object], timeout_s: float, what: str):
+    """check()'s first truthy value, polled every 50 ms; AssertionError naming what after timeout_s (wall)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = check()
+        if value:
+            return value
+        time.sleep(0.05)
+    raise AssertionError(f"{what}: not within {timeout_s} s")
+
+
+def set_guided(listen_url: str) -> None:
+    """GUIDED by DO_SET_MODE from pymavlink, as the README does (MAVSDK cannot name ArduSub's modes)."""
+    link = mavutil.mavlink_connection(listen_url)
+    try:
+        link.mav.command_long_send(1, 1, mavutil.mavlink.MAV_CMD_DO_SET_MODE, 0,
+                                   mavutil.mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4, 0, 0, 0, 0, 0)
+        ack = link.recv_match(type="COMMAND_ACK", blocking=True, timeout=5)
+        assert ack is not None and ack.result == mavutil.mavlink.MAV_RESULT_ACCEPTED, ack
+    finally:
+        link.close()
+
+
+def problems(log: list[tuple[LogLevel, str]]) -> list[str]:
+    """MAVSDK's warnings and errors, and the vehicle's warning-or-worse STATUSTEXTs it relayed."""
+    relayed = re.compile(rf"MAVLink: ({'|'.join(BAD_SEVERITIES)}):")
+    return [f"{level.name} {text}" for level, text in log if level >= LogLevel.WARN or relayed.match(text)]
+
+
+class MavsdkLog:
+    """Every line MAVSDK logs (in this process), kept instead of printed."""
+
+    def __init__(self) -> None:
+        self.lines: list[tuple[LogLevel, str]] = []
+        self._lock = threading.Lock()
+
+    def _record(self, level: LogLevel, text: str, file: str | None, line: int) -> bool:
+        with self._lock:
+            self.lines.append((level, text))
+        return True
+
+    def __enter__(self) -> MavsdkLog:
+        log_subscribe(self._record)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        log_unsubscribe()
+
+    def snapshot(self) -> list[tuple[LogLevel, str]]:
+        with self._lock:
+            return list(self.lines)
+
+
+def test_mavsdk_connects_reads_sets_flies_a_depth_and_nothing_is_refused():
+    port = free_udp_port()
+    with MavsdkLog() as log, streaming_to(port, SPEEDUP) as sitl, \
+            Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION)) as mavsdk:
+        assert mavsdk.add_any_connection(f"udpin://127.0.0.1:{port}").name == "SUCCESS"
+        sub = mavsdk.first_autopilot(10.0)
+        assert sub is not None and sub.is_connected()
+        telemetry, action, param = Telemetry(sub), Action(sub), Param(sub)
+        wait_until(lambda: (h := telemetry.health()).is_armable and h.is_home_position_ok and h.is_local_position_ok,
+                   10.0, "armable, home and local position")
+        battery = wait_until(lambda: (b := telemetry.battery()).voltage_v > 0 and b, 10.0, "battery")
+        assert 0 < battery.remaining_percent <= 100
+        assert abs(telemetry.position().relative_altitude_m) < 0.05          # at the surface
+
+        assert param.get_param_float("SMC_LAMBDA") > 0
+        param.set_param_float("SMC_LAMBDA", 1.5)
+        assert param.get_param_float("SMC_LAMBDA") == 1.5
+        assert param.get_param_int("FS_GCS_ENABLE") == 2
+
+        set_guided(sitl.mavlink_url)
+        wait_until(lambda: telemetry.flight_mode() == FlightMode.OFFBOARD, 10.0, "GUIDED seen as OFFBOARD")
+        action.arm()
+        wait_until(telemetry.armed, 10.0, "armed")
+        here = telemetry.position()
+        action.goto_location(here.latitude_deg, here.longitude_deg, -DEPTH_M, math.nan)
+        wait_until(lambda: abs(telemetry.position().relative_altitude_m + DEPTH_M) < 0.05, 20.0,
+                   f"at {DEPTH_M} m")
+        action.disarm()
+        wait_until(lambda: not telemetry.armed(), 10.0, "disarmed")
+        assert problems(log.snapshot()) == []
+
+        with pytest.raises(ActionError) as held:
+            action.hold()
+        assert held.value.result.name == "UNKNOWN"      # refused inside MAVSDK, before anything is sent
+        assert any("Cannot translate flight mode" in text for _, text in log.snapshot())
+    assert sitl.figures["frames"]["dropped_by_reason"] == {}, list(sitl.output)[-3:]
+
+
+def test_the_readme_mavsdk_script_dives_as_pasted(tmp_path):
+    code = re.search(r"\*\*MAVSDK\*\*.*?```python\n(.*?)```", README.read_text(encoding="utf-8"), re.S).group(1)
+    port = free_udp_port()
+    with streaming_to(port, SPEEDUP) as sitl:
+        listen_port = sitl.ready["mavlink"].rsplit(":", 1)[1]
+        script = tmp_path / "mavsdk_dive.py"
+        script.write_text(code.replace("14550", str(port)).replace("14551", listen_port), encoding="utf-8")
+        run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert re.search(r"^at (1\.9[5-9]|2\.\d\d) m$", run.stdout, re.M), run.stdout
+    assert sitl.figures["frames"]["dropped_by_reason"] == {}, list(sitl.output)[-3:]

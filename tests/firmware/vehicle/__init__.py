@@ -1,0 +1,1 @@
+"""firmware_sim.vehicle: parameters, failsafes, the task scheduler."""

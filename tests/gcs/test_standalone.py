@@ -1,0 +1,118 @@
+"""gcs_tools stands on its own: its modules load nothing of the simulator, and what it shares with the
+simulated vehicle (the mission item, the mission file's meaning) has not drifted in the split."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import pkgutil
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+import gcs_tools
+from firmware_sim.gcs import mission as firmware_mission
+from gcs_tools.client.mission_file import load_mission, to_mission_items
+from gcs_tools.client.mission_item import HOME_ITEM, MissionItem
+from tests.support import paths
+
+MISSIONS = sorted(paths.MISSIONS.glob("*.yaml"))
+MODULES = sorted(m.name for m in pkgutil.walk_packages(gcs_tools.__path__, "gcs_tools.") if not m.name.endswith("__main__"))
+SIMULATOR = ("uvsitl", "firmware_sim")
+
+# Runs in a fresh interpreter: import the modules named in argv[1], run uvgcs with the rest of argv if any,
+# then report on stderr's last line the exit code and which simulator modules got loaded.
+PROBE = """
+import importlib, json, sys
+code = 0
+for name in sys.argv[1].split(","):
+    importlib.import_module(name)
+if len(sys.argv) > 2:
+    from gcs_tools.cli import main
+    try:
+        code = main(sys.argv[2:])
+    except SystemExit as exc:
+        code = exc.code
+loaded = sorted(m for m in sys.modules if m.partition(".")[0] in %r)
+print(json.dumps({"code": code, "simulator": loaded}), file=sys.stderr)
+""" % (SIMULATOR,)
+
+
+def probe(modules: list[str], *uvgcs_args: str) -> tuple[dict, subprocess.CompletedProcess]:
+    proc = subprocess.run([sys.executable, "-c", PROBE, ",".join(modules), *uvgcs_args],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.stderr, proc
+    return json.loads(proc.stderr.splitlines()[-1]), proc
+
+
+def test_the_client_modules_are_all_probed():
+    for name in ("client.vehicle", "client.mission_file", "cli.mission", "cli.params", "cli.monitor", "cli.log",
+                 "cli.zenoh_echo", "cli", "client.zenoh_keys", "simulator.pytest_plugin", "simulator.launcher",
+                 "simulator.demo"):
+        assert f"gcs_tools.{name}" in MODULES
+
+
+@pytest.mark.parametrize("module", MODULES)
+def test_importing_a_gcs_module_loads_no_simulator(module):
+    report, proc = probe([module])
+    assert proc.returncode == 0, proc.stderr
+    assert report["simulator"] == []
+
+
+@pytest.mark.parametrize("args, usage, fragment", [
+    (["--help"], "usage: uvgcs [-h] COMMAND", "zenoh-echo"),
+    (["mission", "--help"], "usage: uvgcs mission [-h]", "--mode {auto,guided}"),
+])
+def test_uvgcs_help_loads_no_simulator(args, usage, fragment):
+    report, proc = probe(["gcs_tools.cli"], *args)
+    assert report == {"code": 0, "simulator": []}
+    assert proc.stdout.startswith(usage) and fragment in proc.stdout
+
+
+def test_a_uvgcs_error_is_one_line_exit_2_without_the_simulator():
+    report, proc = probe(["gcs_tools.cli"], "dive", "5", "--wait", "-1")
+    assert report == {"code": 2, "simulator": []}
+    assert proc.stderr.splitlines()[:-1] == ["uvgcs: error: --wait '-1': must be > 0"]
+
+
+def test_the_pytest_plugin_in_an_unrelated_project_loads_no_simulator(tmp_path):
+    (tmp_path / "test_other.py").write_text(textwrap.dedent(f"""
+        import sys
+
+        def test_nothing_of_the_simulator():
+            assert "gcs_tools.simulator.pytest_plugin" in sys.modules  # the entry point did load the plugin
+            assert [m for m in sys.modules if m.partition(".")[0] in {SIMULATOR!r}] == []
+        """))
+    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--rootdir",
+                           str(tmp_path), str(tmp_path)], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "1 passed" in proc.stdout
+
+
+def test_the_two_mission_items_carry_the_same_fields():
+    def layout(cls: type) -> list[tuple[str, object, object]]:
+        return [(f.name, f.type, f.default) for f in dataclasses.fields(cls)]
+
+    assert layout(MissionItem) == layout(firmware_mission.MissionItem)
+
+
+@pytest.mark.parametrize("path", MISSIONS, ids=lambda p: p.name)
+def test_the_simulated_ardusub_flies_a_shipped_mission_as_the_file_says(path):
+    steps = load_mission(path)
+    store = firmware_mission.MissionStore(max_depth_m=100.0)
+    store.load_items([dataclasses.asdict(item) for item in [HOME_ITEM, *to_mission_items(steps)]])
+    executor = store.executor
+    executor.start(0.0)
+    now_s, depth_m, flown = 0.0, 0.0, []
+    while not flown or flown[-1].kind != "done":
+        command = executor.update(now_s, depth_m, arrived=True)  # every goal reached at once
+        if command is not None:
+            flown.append(command)
+            depth_m = command.depth_m
+        now_s += 0.5
+        assert now_s < 1000.0, flown
+    expected = [("surface", 0.0, 0.0) if step.depth_m == 0.0 else ("goto", step.depth_m, step.hold_s)
+                for step in steps]
+    assert [(c.kind, c.depth_m, c.hold_s) for c in flown] == [*expected, ("done", 0.0, 0.0)]

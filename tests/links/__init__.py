@@ -1,0 +1,1 @@
+"""uvsitl.links: MAVLink over UDP, signing, Zenoh and Foxglove."""

@@ -1,0 +1,1 @@
+"""uvsitl.offline: simulate, Monte Carlo, Dask campaigns and sweeps."""

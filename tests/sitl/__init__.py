@@ -1,0 +1,1 @@
+"""uvsitl.sitl: the SITL process, its loop, compiled spans, scheduler and files."""

@@ -1,0 +1,1 @@
+"""uvsitl.world: plant, propulsion, waves, sensors, rangefinder, faults."""
