@@ -94,22 +94,20 @@ def ground(fleet):
         yield session
 
 
-def test_the_fleet_prints_a_ready_line_each_and_zenoh_echo_lists_it(fleet):
+def test_the_fleet_prints_a_ready_line_each_and_zenoh_echo_lists_it(uvgcs, fleet):
     child, router, ready = fleet
     assert sorted(ready) == [1, 2, 3]
     assert all(r["zenoh_mavlink"] == f"zenoh:{router}?prefix=uvsitl/{n}" for n, r in ready.items())
-    echo = subprocess.run([sys.executable, "-m", "gcs_tools.cli", "zenoh-echo", "--connect", router, "--table",
-                           "--duration", "2"], capture_output=True, text=True, timeout=60)
+    echo = uvgcs("zenoh-echo", "--connect", router, "--table", "--duration", "2", timeout_s=60)
     last_table = echo.stdout.split("vehicle ")[-1]
     alive = {line.split()[1]: line for line in last_table.splitlines() if line.startswith("* ")}
     assert set(alive) == {"uvsitl/1", "uvsitl/2", "uvsitl/3"}, echo.stdout
     assert all(f"?prefix={vehicle}" in row for vehicle, row in alive.items()), echo.stdout
 
 
-def test_uvgcs_dive_over_zenoh_flies_vehicle_2_and_only_it(fleet, ground):
+def test_uvgcs_dive_over_zenoh_flies_vehicle_2_and_only_it(uvgcs, fleet, ground):
     _, _, ready = fleet
-    dive = subprocess.run([sys.executable, "-m", "gcs_tools.cli", "dive", "6", "--connect", ready[2]["zenoh_mavlink"],
-                           "--settle", "1", "--timeout", "60"], capture_output=True, text=True, timeout=120)
+    dive = uvgcs("dive", "6", "--connect", ready[2]["zenoh_mavlink"], "--settle", "1", "--timeout", "60")
     assert dive.returncode == 0, dive.stderr[-500:]
     assert depth(ground, 2) == pytest.approx(6.0, abs=0.3)
     assert abs(depth(ground, 1)) < 0.05 and abs(depth(ground, 3)) < 0.05

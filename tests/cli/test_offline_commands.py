@@ -2,18 +2,11 @@
 
 import csv
 import json
-import subprocess
-import sys
 
 import pytest
 
 
-def uvsitl(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "uvsitl.cli", *args], capture_output=True, text=True,
-                          timeout=120, cwd=cwd)
-
-
-def test_plan_json():
+def test_plan_json(uvsitl):
     out = uvsitl("plan", "--target", "12", "--json")
     assert out.returncode == 0, out.stderr
     d = json.loads(out.stdout)
@@ -22,13 +15,13 @@ def test_plan_json():
     assert d["plan"] == "I" and abs(d["t_end"] - 19.1) < 0.1 and d["energy_j"] > 0
 
 
-def test_plan_text_and_time_optimal():
+def test_plan_text_and_time_optimal(uvsitl):
     out = uvsitl("plan", "--target", "2", "--start", "1", "--planner", "time-optimal")
     assert out.returncode == 0
     assert "time-optimal plan II" in out.stdout and "accelerate" in out.stdout
 
 
-def test_simulate_writes_csv_plot_and_json(tmp_path):
+def test_simulate_writes_csv_plot_and_json(uvsitl, tmp_path):
     csv_path, png = tmp_path / "run.csv", tmp_path / "run.png"
     out = uvsitl("simulate", "--target", "2", "--dt", "0.002", "--out", str(csv_path), "--plot", str(png), "--json")
     assert out.returncode == 0, out.stderr
@@ -43,7 +36,7 @@ def test_simulate_writes_csv_plot_and_json(tmp_path):
     assert png.stat().st_size > 10_000
 
 
-def test_compare_and_design(tmp_path):
+def test_compare_and_design(uvsitl, tmp_path):
     png = tmp_path / "cmp.png"
     out = uvsitl("compare", "--target", "5", "--plot", str(png), "--json")
     assert out.returncode == 0, out.stderr
@@ -80,7 +73,7 @@ def test_compare_and_design(tmp_path):
     (["compare", "--target", "5", "--planners", "eet", "eet-boost"], "--planners eet-boost: planner.kind eet-boost"),
     (["compare", "--target", "0"], "no dive to compare"),
 ])
-def test_bad_input_is_one_line_exit_2(tmp_path, args, fragment):
+def test_bad_input_is_one_line_exit_2(uvsitl, tmp_path, args, fragment):
     written = tmp_path / "x.csv"
     extra = ["--out", str(written)] if args[0] == "simulate" else ["--json"]
     out = uvsitl(*args, *extra)

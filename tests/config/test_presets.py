@@ -1,9 +1,6 @@
 """The shipped vehicle and environment presets: each loads and validates, overlays before --config and --set,
 is listed by `uvsitl presets`, and an unknown name is one error listing the known ones."""
 
-import subprocess
-import sys
-
 import pytest
 
 from tests.support.ground_station import GUIDED, Gcs, mavlink2, running
@@ -11,10 +8,6 @@ from tests.support.paths import ROOT
 from uvsitl.config import ConfigError, load_config, presets
 
 VEHICLES, ENVIRONMENTS = presets("vehicle"), presets("environment")
-
-
-def uvsitl(*args):
-    return subprocess.run([sys.executable, "-m", "uvsitl.cli", *args], capture_output=True, text=True, timeout=120)
 
 
 def test_the_presets_the_issue_asks_for_are_shipped_with_a_description():
@@ -79,14 +72,14 @@ def test_unknown_preset_lists_the_known_ones():
                               + ", ".join(VEHICLES) + "; `uvsitl presets`)")
 
 
-def test_presets_command_lists_each_with_its_description():
+def test_presets_command_lists_each_with_its_description(uvsitl):
     out = uvsitl("presets")
     assert out.returncode == 0, out.stderr
     for name, description in (*VEHICLES.items(), *ENVIRONMENTS.items()):
         assert any(line.split(None, 1) == [name, description] for line in out.stdout.splitlines()), name
 
 
-def test_cli_takes_presets_and_refuses_an_unknown_one():
+def test_cli_takes_presets_and_refuses_an_unknown_one(uvsitl):
     out = uvsitl("plan", "--target", "5", "--vehicle", "bluerov2-heavy", "--environment", "harbour", "--json")
     assert out.returncode == 0, out.stderr
     out = uvsitl("simulate", "--target", "1", "--environment", "atlantis")

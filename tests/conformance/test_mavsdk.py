@@ -9,8 +9,6 @@ from __future__ import annotations
 import math
 import re
 import socket
-import subprocess
-import sys
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -141,14 +139,14 @@ def test_mavsdk_connects_reads_sets_flies_a_depth_and_nothing_is_refused():
     assert sitl.figures["frames"]["dropped_by_reason"] == {}, list(sitl.output)[-3:]
 
 
-def test_the_readme_mavsdk_script_dives_as_pasted(tmp_path):
+def test_the_readme_mavsdk_script_dives_as_pasted(python, tmp_path):
     code = re.search(r"\*\*MAVSDK\*\*.*?```python\n(.*?)```", README.read_text(encoding="utf-8"), re.S).group(1)
     port = free_udp_port()
     with streaming_to(port, SPEEDUP) as sitl:
         listen_port = sitl.ready["mavlink"].rsplit(":", 1)[1]
         script = tmp_path / "mavsdk_dive.py"
         script.write_text(code.replace("14550", str(port)).replace("14551", listen_port), encoding="utf-8")
-        run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=60)
+        run = python(script, timeout_s=60)
     assert run.returncode == 0, run.stdout + run.stderr
     assert re.search(r"^at (1\.9[5-9]|2\.\d\d) m$", run.stdout, re.M), run.stdout
     assert sitl.figures["frames"]["dropped_by_reason"] == {}, list(sitl.output)[-3:]

@@ -1,13 +1,11 @@
 """The compiled numerical core against its own source run as plain Python (NUMBA_DISABLE_JIT=1), and its import cost."""
 
 import json
-import os
 import re
-import subprocess
-import sys
 import time
 
 import numpy as np
+import pytest
 
 SCRIPT = """
 import json, sys
@@ -28,14 +26,18 @@ json.dump({"dive": [getattr(dive, n).tolist() for n in ("z", "v", "a", "z_d", "t
 """
 
 
-def run_python(code, **env):
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600,
-                         env={**os.environ, **env})
-    assert out.returncode == 0, out.stderr
-    return out
+@pytest.fixture
+def run_python(python):
+    """`python -c CODE` with the environment variables env, which must exit 0."""
+    def run(code: str, **env: str):
+        out = python("-c", code, timeout_s=600, env=env)
+        assert out.returncode == 0, out.stderr
+        return out
+
+    return run
 
 
-def test_compiled_dive_and_batch_equal_the_plain_python_reference():
+def test_compiled_dive_and_batch_equal_the_plain_python_reference(run_python):
     compiled = json.loads(run_python(SCRIPT).stdout)
     reference = json.loads(run_python(SCRIPT, NUMBA_DISABLE_JIT="1").stdout)
     for part in ("dive", "batch"):
@@ -68,7 +70,7 @@ json.dump([len(ticks), sitl.z_m, sitl.v_mps, sitl.thrust_n, ap.state.s_mps, ap.b
 """
 
 
-def test_the_sitls_compiled_spans_equal_their_plain_python_reference():
+def test_the_sitls_compiled_spans_equal_their_plain_python_reference(run_python):
     """A 30 s GUIDED dive to 8 m through the SITL loop, its spans compiled and as plain Python."""
     compiled = json.loads(run_python(SITL_SCRIPT).stdout)
     reference = json.loads(run_python(SITL_SCRIPT, NUMBA_DISABLE_JIT="1").stdout)
@@ -76,7 +78,7 @@ def test_the_sitls_compiled_spans_equal_their_plain_python_reference():
     assert np.allclose(compiled, reference, rtol=1e-12, atol=1e-12)
 
 
-def test_plan_and_help_do_not_import_numba():
+def test_plan_and_help_do_not_import_numba(run_python):
     code = """
 import contextlib, io, sys
 from uvsitl.cli import main
@@ -89,7 +91,7 @@ print("ok")
     assert run_python(code).stdout.strip() == "ok"
 
 
-def test_the_first_compile_is_announced_once_for_the_whole_warm_up_then_cached(tmp_path):
+def test_the_first_compile_is_announced_once_for_the_whole_warm_up_then_cached(run_python, tmp_path):
     """A paced SITL on an empty cache compiles its loop's kernels in its warm-up: one line as it begins, one with
     the time when all are done; run again it loads them from the cache and says nothing."""
     code = ("import sys; from uvsitl.cli import main; sys.exit(main(['run', '--mavlink-listen', 'udp:127.0.0.1:0', "

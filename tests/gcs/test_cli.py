@@ -21,11 +21,6 @@ PNG = b"\x89PNG\r\n\x1a\n"
 PATIENT = ["--set", "failsafe.gcs_timeout=60"]
 
 
-def uvgcs(*args, timeout=120) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "gcs_tools.cli", *map(str, args)],
-                          capture_output=True, text=True, timeout=timeout)
-
-
 @pytest.fixture(scope="module")
 def sitl():
     """One SITL for the read-mostly commands of this module (each test leaves it disarmed or holding)."""
@@ -33,7 +28,7 @@ def sitl():
         yield process
 
 
-def test_dive_json_summary_and_plot(sitl, tmp_path):
+def test_dive_json_summary_and_plot(uvgcs, sitl, tmp_path):
     plot = tmp_path / "dive.png"
     proc = uvgcs("dive", 6, "--connect", sitl.mavlink_url, "--settle", 3, "--plot", plot, "--json")
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr
@@ -47,7 +42,7 @@ def test_dive_json_summary_and_plot(sitl, tmp_path):
     assert "step 1 6 m [" in proc.stderr          # the progress bar, kept off stdout with --json
 
 
-def test_dive_text_summary(sitl):
+def test_dive_text_summary(uvgcs, sitl):
     proc = uvgcs("dive", 2.5, "--connect", sitl.mavlink_url, "--settle", 1)
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr
     out = proc.stdout
@@ -57,7 +52,7 @@ def test_dive_text_summary(sitl):
     assert "step 1 2.5 m [" in out
 
 
-def test_dive_refusal_is_one_line_with_the_vehicles_reason(sitl):
+def test_dive_refusal_is_one_line_with_the_vehicles_reason(uvgcs, sitl):
     proc = uvgcs("dive", 5000, "--connect", sitl.mavlink_url)
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
@@ -66,13 +61,13 @@ def test_dive_refusal_is_one_line_with_the_vehicles_reason(sitl):
     assert "5000" in lines[0]                      # the STATUSTEXT the vehicle sent with the ack
 
 
-def test_dive_timeout(sitl):
+def test_dive_timeout(uvgcs, sitl):
     proc = uvgcs("dive", 15, "--connect", sitl.mavlink_url, "--timeout", 0.3)
     assert proc.returncode == 2
     assert "timed out after 0.3 s waiting for arrival at 15 m" in proc.stderr
 
 
-def test_no_vehicle():
+def test_no_vehicle(uvgcs):
     proc = uvgcs("dive", 5, "--connect", "udpout:127.0.0.1:9", "--wait", 1)
     assert proc.returncode == 2
     assert proc.stderr.strip() == ("uvgcs: error: timed out after 1 s waiting for a vehicle heartbeat"
@@ -88,7 +83,7 @@ def test_bad_arguments_are_one_line_and_touch_nothing(args, capsys):
     assert err.startswith("uvgcs: error: ") and len(err.strip().splitlines()) == 1
 
 
-def test_params_list_get_set(sitl):
+def test_params_list_get_set(uvgcs, sitl):
     listing = uvgcs("params", "list", "--connect", sitl.mavlink_url)
     assert listing.returncode == 0, listing.stderr
     names = dict(line.split() for line in listing.stdout.splitlines())
@@ -105,7 +100,7 @@ def test_params_list_get_set(sitl):
     assert unknown.returncode == 2 and "no parameter NO_SUCH_PARAM" in unknown.stderr
 
 
-def test_monitor_once(sitl):
+def test_monitor_once(uvgcs, sitl):
     proc = uvgcs("monitor", "--once", "--connect", sitl.mavlink_url)
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr
     assert "vehicle  sysid 1  mode " in proc.stdout
@@ -114,7 +109,7 @@ def test_monitor_once(sitl):
 
 
 @pytest.mark.parametrize("mode", ["auto", "guided"])
-def test_mission_table_and_plot(mode, tmp_path):
+def test_mission_table_and_plot(uvgcs, mode, tmp_path):
     mission = tmp_path / "short.yaml"
     mission.write_text("- depth: 3\n  hold: 2\n- depth: 1.5\n  hold: 1\n  tolerance: 0.05\n- surface: true\n")
     plot = tmp_path / f"{mode}.png"
@@ -127,7 +122,7 @@ def test_mission_table_and_plot(mode, tmp_path):
     assert plot.read_bytes()[:8] == PNG
 
 
-def test_mission_json_of_the_shipped_demo(sitl):
+def test_mission_json_of_the_shipped_demo(uvgcs, sitl):
     proc = uvgcs("mission", MISSIONS / "demo.yaml", "--connect", sitl.mavlink_url, "--json")
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr
     report = json.loads(proc.stdout)
@@ -136,7 +131,7 @@ def test_mission_json_of_the_shipped_demo(sitl):
     assert all(s["reached"] and s["planned_s"] is not None for s in report["steps"])
 
 
-def test_a_refused_step_ends_the_mission_after_the_table_of_what_was_flown(sitl, tmp_path):
+def test_a_refused_step_ends_the_mission_after_the_table_of_what_was_flown(uvgcs, sitl, tmp_path):
     mission = tmp_path / "too_deep.yaml"
     mission.write_text("- depth: 1\n- depth: 500\n- surface: true\n")
     plot = tmp_path / "partial.png"
@@ -164,7 +159,7 @@ def test_lost_link_mid_dive():
     assert err.strip() == "uvgcs: error: link lost: nothing heard from the vehicle for 5 s"
 
 
-def test_sitl_tlog_read_back_by_uvgcs_log(tmp_path):
+def test_sitl_tlog_read_back_by_uvgcs_log(uvgcs, tmp_path):
     tlog, csv_path, plot = tmp_path / "run.tlog", tmp_path / "run.csv", tmp_path / "run.png"
     with SitlProcess(args=PATIENT, speedup=20, tlog=tlog) as sitl:
         dive = uvgcs("dive", 4, "--connect", sitl.mavlink_url, "--settle", 1)

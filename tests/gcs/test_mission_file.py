@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import pytest
 
 from gcs_tools.client.mission_file import MissionFileError, MissionStep, load_mission, parse_mission, to_mission_items
@@ -77,11 +74,10 @@ def test_shipped_samples_are_valid():
         assert steps and steps[-1].surface
 
 
-def test_cli_reports_a_bad_file_in_one_line(tmp_path):
+def test_cli_reports_a_bad_file_in_one_line(uvgcs, tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("- depth: 5\n  hold: -2\n")
-    proc = subprocess.run([sys.executable, "-m", "gcs_tools.cli", "mission", str(bad), "--wait", "1"],
-                          capture_output=True, text=True, timeout=60)
+    proc = uvgcs("mission", bad, "--wait", "1", timeout_s=60)
     assert proc.returncode == 2
     assert proc.stderr.strip() == f"uvgcs: error: {bad}:2: step 1, key 'hold': must be a number >= 0 s, not -2"
     assert proc.stdout == ""

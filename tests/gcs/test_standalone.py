@@ -7,7 +7,6 @@ import dataclasses
 import json
 import pkgutil
 import subprocess
-import sys
 import textwrap
 
 import pytest
@@ -40,11 +39,15 @@ print(json.dumps({"code": code, "simulator": loaded}), file=sys.stderr)
 """ % (SIMULATOR,)
 
 
-def probe(modules: list[str], *uvgcs_args: str) -> tuple[dict, subprocess.CompletedProcess]:
-    proc = subprocess.run([sys.executable, "-c", PROBE, ",".join(modules), *uvgcs_args],
-                          capture_output=True, text=True, timeout=60)
-    assert proc.stderr, proc
-    return json.loads(proc.stderr.splitlines()[-1]), proc
+@pytest.fixture
+def probe(python):
+    """Import modules in a fresh interpreter (then run `uvgcs ARGS`): PROBE's report, and the process."""
+    def run(modules: list[str], *uvgcs_args: str) -> tuple[dict, subprocess.CompletedProcess]:
+        proc = python("-c", PROBE, ",".join(modules), *uvgcs_args, timeout_s=60)
+        assert proc.stderr, proc
+        return json.loads(proc.stderr.splitlines()[-1]), proc
+
+    return run
 
 
 def test_the_client_modules_are_all_probed():
@@ -55,7 +58,7 @@ def test_the_client_modules_are_all_probed():
 
 
 @pytest.mark.parametrize("module", MODULES)
-def test_importing_a_gcs_module_loads_no_simulator(module):
+def test_importing_a_gcs_module_loads_no_simulator(probe, module):
     report, proc = probe([module])
     assert proc.returncode == 0, proc.stderr
     assert report["simulator"] == []
@@ -65,19 +68,19 @@ def test_importing_a_gcs_module_loads_no_simulator(module):
     (["--help"], "usage: uvgcs [-h] COMMAND", "zenoh-echo"),
     (["mission", "--help"], "usage: uvgcs mission [-h]", "--mode {auto,guided}"),
 ])
-def test_uvgcs_help_loads_no_simulator(args, usage, fragment):
+def test_uvgcs_help_loads_no_simulator(probe, args, usage, fragment):
     report, proc = probe(["gcs_tools.cli"], *args)
     assert report == {"code": 0, "simulator": []}
     assert proc.stdout.startswith(usage) and fragment in proc.stdout
 
 
-def test_a_uvgcs_error_is_one_line_exit_2_without_the_simulator():
+def test_a_uvgcs_error_is_one_line_exit_2_without_the_simulator(probe):
     report, proc = probe(["gcs_tools.cli"], "dive", "5", "--wait", "-1")
     assert report == {"code": 2, "simulator": []}
     assert proc.stderr.splitlines()[:-1] == ["uvgcs: error: --wait '-1': must be > 0"]
 
 
-def test_the_pytest_plugin_in_an_unrelated_project_loads_no_simulator(tmp_path):
+def test_the_pytest_plugin_in_an_unrelated_project_loads_no_simulator(python, tmp_path):
     (tmp_path / "test_other.py").write_text(textwrap.dedent(f"""
         import sys
 
@@ -85,8 +88,7 @@ def test_the_pytest_plugin_in_an_unrelated_project_loads_no_simulator(tmp_path):
             assert "gcs_tools.simulator.pytest_plugin" in sys.modules  # the entry point did load the plugin
             assert [m for m in sys.modules if m.partition(".")[0] in {SIMULATOR!r}] == []
         """))
-    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--rootdir",
-                           str(tmp_path), str(tmp_path)], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    proc = python("-m", "pytest", "-q", "-p", "no:cacheprovider", "--rootdir", tmp_path, tmp_path, cwd=tmp_path)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "1 passed" in proc.stdout
 

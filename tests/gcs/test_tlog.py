@@ -6,8 +6,6 @@ from __future__ import annotations
 import csv
 import json
 import struct
-import subprocess
-import sys
 
 import pytest
 
@@ -88,14 +86,9 @@ def test_plot_writes_a_png(dive_tlog, tmp_path):
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def run_uvgcs(*args):
-    return subprocess.run([sys.executable, "-m", "gcs_tools.cli", *map(str, args)],
-                          capture_output=True, text=True, timeout=120)
-
-
-def test_uvgcs_log_summary_csv_and_plot(dive_tlog, tmp_path):
+def test_uvgcs_log_summary_csv_and_plot(uvgcs, dive_tlog, tmp_path):
     csv_path, png = tmp_path / "dive.csv", tmp_path / "dive.png"
-    proc = run_uvgcs("log", dive_tlog, "--csv", csv_path, "--plot", png)
+    proc = uvgcs("log", dive_tlog, "--csv", csv_path, "--plot", png)
     assert proc.returncode == 0, proc.stderr
     assert "vehicle sysid 1: " in proc.stdout
     assert "max 4.000 m" in proc.stdout
@@ -109,8 +102,8 @@ def test_uvgcs_log_summary_csv_and_plot(dive_tlog, tmp_path):
     assert png.stat().st_size > 0
 
 
-def test_uvgcs_log_json(dive_tlog):
-    proc = run_uvgcs("log", dive_tlog, "--json")
+def test_uvgcs_log_json(uvgcs, dive_tlog):
+    proc = uvgcs("log", dive_tlog, "--json")
     assert proc.returncode == 0, proc.stderr
     info = json.loads(proc.stdout)
     assert info["energy_j"] == pytest.approx(400.0)
@@ -119,7 +112,7 @@ def test_uvgcs_log_json(dive_tlog):
     assert last["time_s"] == pytest.approx(0.3, abs=0.1 + 1e-9)  # a HEARTBEAT takes the last vehicle time seen
 
 
-def test_uvgcs_log_errors_are_one_line(tmp_path):
-    proc = run_uvgcs("log", tmp_path / "none.tlog")
+def test_uvgcs_log_errors_are_one_line(uvgcs, tmp_path):
+    proc = uvgcs("log", tmp_path / "none.tlog")
     assert proc.returncode == 2
     assert proc.stderr.strip() == f"uvgcs: error: {tmp_path / 'none.tlog'}: no such tlog file"

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 import threading
 
 import pytest
@@ -13,9 +11,10 @@ from gcs_tools.cli.zenoh_echo import VehicleTable
 from tests.support.zenoh_peers import SYSID, free_endpoint, make, peer_session, snapshot
 
 
-def echo(*args: str, timeout: float = 60) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "gcs_tools.cli", "zenoh-echo", *args],
-                          capture_output=True, text=True, timeout=timeout)
+@pytest.fixture
+def echo(uvgcs):
+    """`uvgcs zenoh-echo ARGS`."""
+    return lambda *args: uvgcs("zenoh-echo", *args, timeout_s=60)
 
 
 @pytest.fixture
@@ -38,7 +37,7 @@ def publishing():
     zt.close()
 
 
-def test_count_prints_exactly_that_many_sample_lines_and_names_the_vehicle(publishing):
+def test_count_prints_exactly_that_many_sample_lines_and_names_the_vehicle(echo, publishing):
     n = 5
     result = echo(f"uvsitl/{SYSID}/**", "--connect", publishing.endpoints()[0], "--count", str(n), "--duration", "30")
     assert result.returncode == 0, result.stderr
@@ -51,7 +50,7 @@ def test_count_prints_exactly_that_many_sample_lines_and_names_the_vehicle(publi
     assert f"vehicle up: uvsitl/{SYSID}" in result.stderr
 
 
-def test_table_shows_a_live_row_per_vehicle(publishing):
+def test_table_shows_a_live_row_per_vehicle(echo, publishing):
     result = echo("--connect", publishing.endpoints()[0], "--table", "--duration", "3")
     assert result.returncode == 0, result.stderr
     last_table = result.stdout.split("vehicle ")[-1]
@@ -59,7 +58,7 @@ def test_table_shows_a_live_row_per_vehicle(publishing):
     assert row.startswith("* ") and "GUIDED" in row
 
 
-def test_too_few_samples_before_the_duration_is_exit_code_1(publishing):
+def test_too_few_samples_before_the_duration_is_exit_code_1(echo, publishing):
     result = echo("nothing/here", "--connect", publishing.endpoints()[0], "--count", "1", "--duration", "1")
     assert result.returncode == 1
     assert result.stdout == "" and "received 0 of 1" in result.stderr
@@ -69,7 +68,7 @@ def test_too_few_samples_before_the_duration_is_exit_code_1(publishing):
                                            (["a//b"], "key expression"),
                                            (["--count", "0"], "--count"),
                                            (["--duration", "nan"], "--duration")])
-def test_bad_endpoints_and_key_expressions_are_one_line_errors(args, message):
+def test_bad_endpoints_and_key_expressions_are_one_line_errors(echo, args, message):
     result = echo("--duration", "1", *args)
     assert result.returncode == 2
     assert message in result.stderr and len(result.stderr.strip().splitlines()) == 1
@@ -90,7 +89,7 @@ def test_vehicle_table_marks_live_vehicles_and_keeps_the_last_event():
     assert row2.startswith("  uvsitl/2") and f"{snapshot(4.0)['depth_m']:.3f}" in row2
 
 
-def test_binary_payloads_are_printed_not_a_traceback():
+def test_binary_payloads_are_printed_not_a_traceback(echo):
     endpoint = free_endpoint()
     with peer_session(listen=[endpoint]) as session:
         stop = threading.Event()

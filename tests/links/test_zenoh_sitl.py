@@ -176,11 +176,10 @@ def test_the_mavlink_mirror_carries_the_heartbeat_when_enabled(ground):
     assert hb["mavpackettype"] == "HEARTBEAT" and hb["type"] == mavlink2.MAV_TYPE_SUBMARINE
 
 
-def test_zenoh_echo_prints_count_lines_from_the_real_process(sitl):
+def test_zenoh_echo_prints_count_lines_from_the_real_process(uvgcs, sitl):
     n = 4
-    result = subprocess.run([sys.executable, "-m", "gcs_tools.cli", "zenoh-echo", "uvsitl/1/telemetry",
-                             "--connect", sitl.ready["zenoh"], "--count", str(n), "--duration", "60"],
-                            capture_output=True, text=True, timeout=90)
+    result = uvgcs("zenoh-echo", "uvsitl/1/telemetry", "--connect", sitl.ready["zenoh"], "--count", n,
+                   "--duration", "60", timeout_s=90)
     assert result.returncode == 0, result.stderr
     lines = result.stdout.splitlines()
     assert len(lines) == n and all(line.startswith("uvsitl/1/telemetry {") for line in lines)

@@ -54,11 +54,6 @@ def free_tcp_port() -> int:
         return s.getsockname()[1]
 
 
-def uvsitl(*args, timeout=120):
-    return subprocess.run([sys.executable, "-m", "uvsitl.cli", "montecarlo", *args], capture_output=True,
-                          text=True, timeout=timeout)
-
-
 def test_a_chunk_draws_the_plants_of_its_runs(config):
     whole = mc.draw_plants(3, 3000, config.vehicle(), 0.5, 5.0)
     for first, runs in ((0, 10), (1000, 48), (1023, 2), (2047, 953)):
@@ -158,9 +153,9 @@ def test_a_chunk_is_a_pure_function_of_its_range(config):
         np.column_stack([getattr(expected, n)[25:].astype(float) for n in OUTCOMES])))
 
 
-def test_the_cli_with_a_local_cluster_reports_the_local_engines_figures():
-    local = json.loads(uvsitl(*DIVE, "--runs", "90", "--json").stdout)
-    out = uvsitl(*DIVE, "--runs", "90", "--json", "--scheduler", "local", "--workers", "2", "--chunk-runs", "40")
+def test_the_cli_with_a_local_cluster_reports_the_local_engines_figures(uvsitl):
+    local = json.loads(uvsitl("montecarlo", *DIVE, "--runs", "90", "--json").stdout)
+    out = uvsitl("montecarlo", *DIVE, "--runs", "90", "--json", "--scheduler", "local", "--workers", "2", "--chunk-runs", "40")
     assert out.returncode == 0 and out.stderr == "", out.stderr  # no progress bar on a pipe, no Dask chatter
     dask = json.loads(out.stdout)
     assert dask["scheduler"] == "local" and dask["chunks"] == 3
@@ -172,9 +167,10 @@ def test_the_cli_with_a_local_cluster_reports_the_local_engines_figures():
     ("tcp://127.0.0.1:{port}", "cannot reach the Dask scheduler at 'tcp://127.0.0.1:{port}'"),
     ("nowhere", "cannot reach the Dask scheduler at 'nowhere'"),
 ])
-def test_an_unreachable_scheduler_is_one_line_and_exit_2(scheduler, message):
+def test_an_unreachable_scheduler_is_one_line_and_exit_2(uvsitl, scheduler, message):
     port = free_tcp_port()  # nobody listens there: refused until the connect timeout
-    out = uvsitl("--target", "1", "--runs", "3", "--scheduler", scheduler.format(port=port), timeout=30)
+    out = uvsitl("montecarlo", "--target", "1", "--runs", "3", "--scheduler", scheduler.format(port=port),
+                 timeout_s=30)
     assert out.returncode == 2 and out.stdout == ""
     assert "Traceback" not in out.stderr and len(out.stderr.strip().splitlines()) == 1
     assert out.stderr.startswith("uvsitl: error: " + message.format(port=port))

@@ -3,8 +3,6 @@
 import dataclasses
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -125,20 +123,15 @@ def test_never_arrived_runs_are_counted_not_percentiled():
     assert mc.percentiles(np.array([math.nan]))["max"] is None
 
 
-def uvsitl(*args):
-    return subprocess.run([sys.executable, "-m", "uvsitl.cli", "montecarlo", *args], capture_output=True,
-                          text=True, timeout=120)
-
-
-def run_json(*args):
-    out = uvsitl("--target", "1", "--dt", "0.005", "--json", *args)
+def run_json(uvsitl, *args):
+    out = uvsitl("montecarlo", "--target", "1", "--dt", "0.005", "--json", *args)
     assert out.returncode == 0, out.stderr
     return json.loads(out.stdout)
 
 
-def test_cli_json_plot_and_seed(tmp_path):
+def test_cli_json_plot_and_seed(uvsitl, tmp_path):
     png = tmp_path / "hist.png"
-    first = run_json("--runs", "20", "--seed", "5", "--uncertainty", "0.5", "--plot", str(png))
+    first = run_json(uvsitl, "--runs", "20", "--seed", "5", "--uncertainty", "0.5", "--plot", str(png))
     for key in ("runs", "seed", "uncertainty", "disturbance_n", "planned_arrival_s", "within_thrust_bounds",
                 "not_arrived", "vehicle_steps_per_s", *mc.METRICS):
         assert key in first, key
@@ -146,7 +139,7 @@ def test_cli_json_plot_and_seed(tmp_path):
         assert set(first[name]) == {"p5", "p50", "p95", "max"}
     assert first["runs"] == 20 and first["uncertainty"] == 0.5 and first["disturbance_n"] == 5.0
     assert png.stat().st_size > 10_000
-    again = run_json("--runs", "20", "--seed", "5", "--uncertainty", "0.5")
+    again = run_json(uvsitl, "--runs", "20", "--seed", "5", "--uncertainty", "0.5")
     assert all(again[name] == first[name] for name in mc.METRICS)
 
 
@@ -183,8 +176,8 @@ def test_the_chunking_does_not_change_the_outcomes(config, monkeypatch):
     (["--target", "2", "--runs", "3", "--uncertainty", "1.5"], "must be in [0, 1)"),
     (["--target", "500", "--runs", "3"], "outside [0, 100] m"),
 ])
-def test_bad_input_is_one_line_and_exit_2(args, message):
-    out = uvsitl(*args)
+def test_bad_input_is_one_line_and_exit_2(uvsitl, args, message):
+    out = uvsitl("montecarlo", *args)
     assert out.returncode == 2
     assert "Traceback" not in out.stderr and out.stdout == ""
     last = out.stderr.strip().splitlines()[-1]  # argparse prints its usage above; the error is one line

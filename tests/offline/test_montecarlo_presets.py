@@ -3,8 +3,6 @@ the configured environment and thrusters with a sea of its own each run, chunks 
 the command line's new figures."""
 
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -81,10 +79,9 @@ def test_chunks_of_a_wavy_t200_campaign_equal_its_whole_runs():
     assert np.array_equal(np.concatenate([fly_chunk(c) for c in reversed(parts)][::-1]), whole, equal_nan=True)
 
 
-def test_the_command_line_prints_the_new_figures():
-    done = subprocess.run([sys.executable, "-m", "uvsitl.cli", "montecarlo", "--vehicle", "bluerov2-heavy",
-                           "--environment", "harbour", "--runs", "16", "--target", "11", "--dt", "0.002",
-                           "--thrusters", "t200"], capture_output=True, text=True, timeout=600)
+def test_the_command_line_prints_the_new_figures(uvsitl):
+    done = uvsitl("montecarlo", "--vehicle", "bluerov2-heavy", "--environment", "harbour", "--runs", "16",
+                  "--target", "11", "--dt", "0.002", "--thrusters", "t200", timeout_s=600)
     assert done.returncode == 0, done.stderr
     lines = {line.split(" (")[0]: line for line in done.stdout.splitlines()}
     for figure in ("arrival_time", "overshoot", "hold_rms", "energy", "arrival_over_plan"):

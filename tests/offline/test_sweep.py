@@ -2,8 +2,6 @@
 
 import csv
 import json
-import subprocess
-import sys
 
 import pytest
 
@@ -14,11 +12,7 @@ DIVE = ["--target", "1", "--dt", "0.005", "--runs", "40", "--seed", "4", "--unce
 GRID = {"controller.lambda": ("2", "8"), "thrust.U2": ("30", "46")}
 
 
-def uvsitl(*args):
-    return subprocess.run([sys.executable, "-m", "uvsitl.cli", *args], capture_output=True, text=True, timeout=120)
-
-
-def test_a_bad_grid_from_the_command_line_is_one_line_without_a_traceback():
+def test_a_bad_grid_from_the_command_line_is_one_line_without_a_traceback(uvsitl):
     out = uvsitl("sweep", "--target", "1", "--runs", "3", "--grid", "uncertainty.amplitude=0.2,0.5")
     assert out.returncode == 2 and out.stdout == "" and "Traceback" not in out.stderr
     assert out.stderr == ("uvsitl: error: --grid uncertainty.amplitude=0.2,0.5: unknown key 'uncertainty.amplitude' "
@@ -32,7 +26,7 @@ def in_process(capsys, *args):
     return json.loads(capsys.readouterr().out)
 
 
-def test_a_2x2_sweep_is_four_montecarlo_runs(tmp_path, capsys):
+def test_a_2x2_sweep_is_four_montecarlo_runs(uvsitl, tmp_path, capsys):
     grid = [f"--grid={key}={','.join(values)}" for key, values in GRID.items()]
     out = uvsitl("sweep", *DIVE, *grid, "--scheduler", "local", "--workers", "2", "--chunk-runs", "25",
                  "--out", str(tmp_path), "--json")

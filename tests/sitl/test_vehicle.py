@@ -6,8 +6,6 @@ import json
 import math
 import signal
 import socket
-import subprocess
-import sys
 import time
 
 import numpy as np
@@ -296,31 +294,29 @@ def test_sigterm_stops_cleanly_with_a_complete_tlog(tmp_path):
     assert sum(1 for _ in iter(lambda: log.recv_msg(), None)) == len(frames)
 
 
-def test_duration_runs_that_many_simulated_seconds_and_exits_0():
-    out = subprocess.run([sys.executable, "-m", "uvsitl.cli", "run", "--mavlink-listen", "udp:127.0.0.1:0",
-                          "--mavlink-out", "none", "--no-zenoh", "--speedup", "max", "--duration", "5"],
-                         capture_output=True, text=True, timeout=60)
+def test_duration_runs_that_many_simulated_seconds_and_exits_0(uvsitl):
+    out = uvsitl("run", "--mavlink-listen", "udp:127.0.0.1:0", "--mavlink-out", "none", "--no-zenoh", "--speedup", "max",
+                 "--duration", "5", timeout_s=60)
     assert out.returncode == 0, out.stderr
     lines = out.stdout.splitlines()
     assert len(lines) == 1 and lines[0].startswith("uvsitl ready:")
     assert "stopped at t=5.000 s" in out.stderr
 
 
-def run_with_summary(tmp_path, speedup: str, station: socket.socket) -> tuple[dict, str]:
+def run_with_summary(uvsitl, tmp_path, speedup: str, station: socket.socket) -> tuple[dict, str]:
     path = tmp_path / "summary.json"
-    out = subprocess.run([sys.executable, "-m", "uvsitl.cli", "run", "--mavlink-listen", "udp:127.0.0.1:0",
-                          "--mavlink-out", f"udp:127.0.0.1:{station.getsockname()[1]}", "--no-zenoh",
-                          "--speedup", speedup, "--duration", "2", "--summary-json", str(path)],
-                         capture_output=True, text=True, timeout=60)
+    out = uvsitl("run", "--mavlink-listen", "udp:127.0.0.1:0", "--mavlink-out",
+                 f"udp:127.0.0.1:{station.getsockname()[1]}", "--no-zenoh", "--speedup", speedup, "--duration", "2",
+                 "--summary-json", path, timeout_s=60)
     assert out.returncode == 0, out.stderr
     return json.loads(path.read_text()), out.stderr
 
 
-def test_summary_json_has_the_summary_lines_figures_and_every_ticks_lateness(tmp_path):
+def test_summary_json_has_the_summary_lines_figures_and_every_ticks_lateness(uvsitl, tmp_path):
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as station:
         station.bind(("127.0.0.1", 0))
-        paced, paced_err = run_with_summary(tmp_path, "20", station)
-        flat_out, _ = run_with_summary(tmp_path, "max", station)
+        paced, paced_err = run_with_summary(uvsitl, tmp_path, "20", station)
+        flat_out, _ = run_with_summary(uvsitl, tmp_path, "max", station)
     assert paced["exit_code"] == 0 and paced["simulated_s"] == 2.0 and paced["speedup"] == 20.0
     late, frames = paced["lateness"], paced["frames"]
     assert late["ticks"] == 2 * 400 + 1 == sum(n for _, n in late["histogram"])  # ticks at 0, 2.5 ms, ..., 2 s
@@ -369,15 +365,15 @@ def test_at_speedup_max_a_reply_never_overtakes_the_telemetry_before_it():
     assert stamps_ms == sorted(stamps_ms)  # what is lost while a round is decoded leaves the rest in order
 
 
-def test_at_speedup_max_every_streamed_frame_arrives_including_the_last_before_exit():
+def test_at_speedup_max_every_streamed_frame_arrives_including_the_last_before_exit(uvsitl):
     station = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     station.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
     station.bind(("127.0.0.1", 0))
     station.settimeout(5.0)
     seconds = 20
-    out = subprocess.run([sys.executable, "-m", "uvsitl.cli", "run", "--mavlink-listen", "udp:127.0.0.1:0",
-                          "--mavlink-out", f"udp:127.0.0.1:{station.getsockname()[1]}", "--no-zenoh",
-                          "--speedup", "max", "--duration", str(seconds)], capture_output=True, text=True, timeout=60)
+    out = uvsitl("run", "--mavlink-listen", "udp:127.0.0.1:0", "--mavlink-out",
+                 f"udp:127.0.0.1:{station.getsockname()[1]}", "--no-zenoh", "--speedup", "max", "--duration", seconds,
+                 timeout_s=60)
     assert out.returncode == 0, out.stderr
     reader, times_ms = M.MAVLink(None), []
     station.settimeout(0.5)

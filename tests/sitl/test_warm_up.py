@@ -1,8 +1,5 @@
 """The SITL loads its numerical kernels before its loop runs, so no first-call pause ever lands inside it."""
 
-import subprocess
-import sys
-
 import pytest
 
 CHECK = """
@@ -24,9 +21,8 @@ print(",".join(loaded))
 
 
 @pytest.mark.parametrize("spans", [False, True])
-def test_warm_up_flies_a_planned_dive_and_leaves_the_loops_kernels_loaded(spans):
+def test_warm_up_flies_a_planned_dive_and_leaves_the_loops_kernels_loaded(python, spans):
     """Unpaced (spans) the compiled span of uvsitl.sitl.fast_loop too; paced it is never loaded (nor paid for)."""
-    out = subprocess.run([sys.executable, "-c", CHECK.replace("SPANS", str(spans))], capture_output=True, text=True,
-                         timeout=300)
+    out = python("-c", CHECK.replace("SPANS", str(spans)), timeout_s=300)
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["integrate,smc_law,drain" + (",fly_quiet" if spans else "")], out.stdout

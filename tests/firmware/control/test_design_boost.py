@@ -1,8 +1,6 @@
 """The design tool's optimal boost: the best eet-boost for a dive, next to the optimal U2, in `uvsitl design`."""
 
 import json
-import subprocess
-import sys
 from dataclasses import replace
 
 import pytest
@@ -39,16 +37,16 @@ def test_without_room_above_u2_there_is_no_boost(setup):
     assert best.fraction == 0.0 and best.thrust_n == full.u2_n and best.energy_j == best.eet_energy_j
 
 
-def test_uvsitl_design_reports_the_boost_next_to_the_optimal_u2(setup):
+def test_uvsitl_design_reports_the_boost_next_to_the_optimal_u2(setup, uvsitl):
     vehicle, thrust, power, cfg = setup
-    out = subprocess.run([sys.executable, "-m", "uvsitl.cli", "design", "--target", "2", "--json"],
-                         capture_output=True, text=True, timeout=120, check=True)
+    out = uvsitl("design", "--target", "2", "--json")
+    assert out.returncode == 0, out.stderr
     report = json.loads(out.stdout)
     assert report["optimal_U2_n"] == pytest.approx(thrust.u2_n)
     best = optimal_boost(0.0, 2.0, vehicle, thrust, cfg, power)
     assert report["optimal_boost_thrust_n"] == pytest.approx(best.thrust_n)
     assert report["optimal_boost_fraction"] == pytest.approx(best.fraction)
     assert report["optimal_boost_energy_j"] < report["optimal_u2_eet_energy_j"]
-    text = subprocess.run([sys.executable, "-m", "uvsitl.cli", "design", "--target", "2"],
-                          capture_output=True, text=True, timeout=120, check=True).stdout
-    assert "energy-optimal boost" in text and "eet-boost" in text
+    plain = uvsitl("design", "--target", "2")
+    assert plain.returncode == 0, plain.stderr
+    assert "energy-optimal boost" in plain.stdout and "eet-boost" in plain.stdout

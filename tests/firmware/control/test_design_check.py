@@ -3,8 +3,6 @@ a table, and a WARNING naming each bound that is smaller than what it must cover
 
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -13,11 +11,6 @@ from firmware_sim.control.design import PlantMismatch, bound_checks, sag_thrust_
 from firmware_sim.control.energy import GRAVITY
 from firmware_sim.model import VehicleModel
 from uvsitl.world.waves import significant_heave_force_n, wave_components
-
-
-def design(*args):
-    return subprocess.run([sys.executable, "-m", "uvsitl.cli", "design", "--target", "10", *args],
-                          capture_output=True, text=True, timeout=120)
 
 
 def test_battery_sag_follows_the_t200_tables():
@@ -49,14 +42,18 @@ def test_the_significant_heave_force_is_twice_its_standard_deviation_and_decays_
     assert significant_heave_force_n(chop, 12.0, 89.0) < 0.01 * significant_heave_force_n(chop, 0.0, 89.0)
 
 
-def checks_of(*args):
+@pytest.fixture
+def checks_of(uvsitl):
     """`uvsitl design --target 10 --json` (with args): its bound checks by name, and its stderr."""
-    out = design("--json", *args)
-    assert out.returncode == 0, out.stderr
-    return {c["bound"]: c for c in json.loads(out.stdout)["bound_checks"]}, out.stderr
+    def run(*args: str) -> tuple[dict, str]:
+        out = uvsitl("design", "--target", "10", "--json", *args)
+        assert out.returncode == 0, out.stderr
+        return {c["bound"]: c for c in json.loads(out.stdout)["bound_checks"]}, out.stderr
+
+    return run
 
 
-def test_a_too_small_bound_is_flagged_in_the_json_and_warned_on_stderr():
+def test_a_too_small_bound_is_flagged_in_the_json_and_warned_on_stderr(checks_of):
     checks, stderr = checks_of("--vehicle", "bluerov2-heavy", "--set", "payload.weight=5")
     assert (checks["dN"]["value"], checks["dN"]["mismatch"], checks["dN"]["covered"]) == (3.3, 5.0, False)
     assert checks["d"]["covered"]
@@ -64,7 +61,7 @@ def test_a_too_small_bound_is_flagged_in_the_json_and_warned_on_stderr():
     assert stderr.startswith("WARNING: dN = 3.3 N is smaller than the 5.00 N of payload.weight")
 
 
-def test_battery_sag_counts_only_when_the_plant_models_it():
+def test_battery_sag_counts_only_when_the_plant_models_it(checks_of):
     """The SITL's T200s sag with the battery (thrusters.ideal false, the default); ideal thrusters do not."""
     sagging, _ = checks_of()
     ideal, stderr = checks_of("--set", "thrusters.ideal=true")
@@ -73,7 +70,7 @@ def test_battery_sag_counts_only_when_the_plant_models_it():
     assert "WARNING" not in stderr
 
 
-def test_each_environment_adds_its_gusts_current_and_waves_to_d():
+def test_each_environment_adds_its_gusts_current_and_waves_to_d(checks_of):
     """d's mismatch is the gusts plus |current| plus the waves' significant heave force at the hold (10 m)."""
     ideal = ("--set", "thrusters.ideal=true")
     for name, gusts, current, hs, tp, gamma, seed in (("pool", 0.0, 0.0, 0.0, 8.0, 1.0, 0),
