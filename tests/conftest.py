@@ -1,14 +1,16 @@
-"""Shared fixtures: the shipped configuration, and the commands a test runs as separate processes (fixtures rather
-than imports, so a test that starts a process names it in its signature). Under CI hypothesis draws the same
+"""Shared fixtures: the shipped configuration, a real `uvsitl run` a module's tests share, and the commands a test
+runs as separate processes (fixtures rather than imports, so a test that starts a process names it in its
+signature). Under CI hypothesis draws the same
 examples every run (derandomize), so a CI result is reproducible with CI=true; elsewhere it explores afresh each
 run."""
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 import pytest
 from hypothesis import settings
 
+from gcs_tools.simulator.launcher import SitlProcess
 from tests.support import processes
 from uvsitl.config import Config, load_config
 
@@ -20,6 +22,23 @@ if os.environ.get("CI"):
 @pytest.fixture(scope="session")
 def config() -> Config:
     return load_config()
+
+
+@pytest.fixture(scope="module")
+def sitl_process() -> SitlProcess:
+    """The `uvsitl run` (not started) that `sitl` shares among a module's tests: the defaults; a module that wants
+    other options overrides this fixture."""
+    return SitlProcess()
+
+
+@pytest.fixture(scope="module")
+def sitl(sitl_process: SitlProcess) -> Iterator[SitlProcess]:
+    """sitl_process, started once for the module's tests that name it, and stopped after the last of them with a
+    clean exit (code 0) asserted."""
+    sitl_process.start()
+    yield sitl_process
+    code = sitl_process.stop()
+    assert code == 0, f"uvsitl run exited with code {code}: {list(sitl_process.output)[-5:]}"
 
 
 @pytest.fixture(scope="session")

@@ -13,16 +13,16 @@ import pytest
 from pymavlink.mavftp import MAVFTP, FtpError
 
 from firmware_sim.vehicle.params import ParamTable, param_specs
-from tests.support.ground_station import Gcs, running
+from tests.support.ground_station import Gcs, SitlProcess, running
 from uvsitl.sitl.vehicle import firmware_config
 
 MAVPROXY_TIMEOUT_S = 25.0
 
 
 @pytest.fixture(scope="module")
-def sitl():
-    with running(speedup=1) as process:
-        yield process
+def sitl_process() -> SitlProcess:
+    """The shared `sitl`, in real time."""
+    return SitlProcess(speedup=1)
 
 
 def parm_file(path) -> dict[str, float]:

@@ -22,10 +22,9 @@ PATIENT = ["--set", "failsafe.gcs_timeout=60"]
 
 
 @pytest.fixture(scope="module")
-def sitl():
-    """One SITL for the read-mostly commands of this module (each test leaves it disarmed or holding)."""
-    with SitlProcess(args=PATIENT, speedup=20) as process:
-        yield process
+def sitl_process() -> SitlProcess:
+    """The shared `sitl` for the read-mostly commands of this module (each test leaves it disarmed or holding)."""
+    return SitlProcess(args=PATIENT, speedup=20)
 
 
 def test_dive_json_summary_and_plot(uvgcs, sitl, tmp_path):

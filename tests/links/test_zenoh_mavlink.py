@@ -39,18 +39,9 @@ def zenoh_vehicle(*args: str, speedup: float = 20.0) -> SitlProcess:
 
 
 @pytest.fixture(scope="module")
-def sitl():
-    proc = zenoh_vehicle().start()
-    try:
-        yield proc
-    finally:
-        assert proc.stop() == 0, list(proc.output)[-5:]
-
-
-@pytest.fixture(scope="module")
-def ground(sitl):
-    with peer_session(connect=sitl.ready["zenoh"].split(",")) as session:
-        yield session
+def sitl_process() -> SitlProcess:
+    """The shared `sitl`: a vehicle with MAVLink over Zenoh."""
+    return zenoh_vehicle()
 
 
 def test_every_message_round_trips_through_the_mavlink2rest_form():

@@ -27,9 +27,8 @@ RATE_HZ = 10.0  # not the default 20, so the test shows the configured rate is t
 
 def zenoh_sitl_process(*args: str, speedup: float = SPEEDUP, listen: bool = True) -> SitlProcess:
     """A `uvsitl run` with Zenoh on (on a free loopback port unless listen is False or args choose), not started."""
-    proc = SitlProcess(args=[*(["--zenoh-listen", "tcp/127.0.0.1:0"] if listen else []), *args], speedup=speedup)
-    proc.argv.remove("--no-zenoh")
-    return proc
+    return SitlProcess(args=[*(["--zenoh-listen", "tcp/127.0.0.1:0"] if listen else []), *args], speedup=speedup,
+                       zenoh=True)
 
 
 def start_all(*procs: SitlProcess) -> list[SitlProcess]:
@@ -63,16 +62,9 @@ def dive(gcs: Gcs, depth_m: float) -> None:
 
 
 @pytest.fixture(scope="module")
-def sitl():
-    proc = zenoh_sitl_process("--set", "zenoh.mavlink_mirror=true", "--set", f"zenoh.rate_hz={RATE_HZ}").start()
-    yield proc
-    assert proc.stop() == 0
-
-
-@pytest.fixture(scope="module")
-def ground(sitl):
-    with peer_session(connect=sitl.ready["zenoh"].split(",")) as session:
-        yield session
+def sitl_process() -> SitlProcess:
+    """The shared `sitl`: Zenoh on, at RATE_HZ, with the MAVLink mirror."""
+    return zenoh_sitl_process("--set", "zenoh.mavlink_mirror=true", "--set", f"zenoh.rate_hz={RATE_HZ}")
 
 
 def test_a_dive_publishes_telemetry_at_the_rate_plan_events_and_matches_mavlink_depth(sitl, ground, config):

@@ -20,15 +20,10 @@ from uvsitl.config import load_config
 M = mavlink2
 
 
-@pytest.fixture(scope="module")
-def sitl():
-    """One shared vehicle for the tests that leave it disarmed at the surface."""
-    with running(speedup=10) as process:
-        yield process
-
-
 @pytest.fixture
 def gcs(sitl):
+    """A ground station on the module's shared `sitl`; the tests that take it leave the vehicle disarmed at the
+    surface."""
     with Gcs(sitl) as g:
         yield g
 
