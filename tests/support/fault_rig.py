@@ -7,8 +7,6 @@ PARAM_SET from the rig's pymavlink GCS, as a ground station would.
 
 from __future__ import annotations
 
-from pymavlink.dialects.v20 import ardupilotmega as mavlink2
-
 from tests.support.firmware_rig import Rig
 from uvsitl.world.faults import FaultInjector
 from uvsitl.world.plant import integrate
@@ -22,14 +20,6 @@ class FaultRig(Rig):
         super().__init__(**kw)
         self.faults = FaultInjector(DepthSensor(DepthSensorModel()), self.ap, self.config.power.thrusters,
                                      self.config.vehicle.N)
-
-    def set_param(self, name: str, value: float) -> list:
-        """PARAM_SET from the GCS; returns the PARAM_VALUE echoes it caused."""
-        before = len(self.sent)
-        replies = self.send(mavlink2.MAVLink_param_set_message(1, 1, name.encode(), value,
-                                                               mavlink2.MAV_PARAM_TYPE_REAL32))
-        echoes = replies + [m for m, _ in self.sent[before:]]
-        return [m for m in echoes if m.get_type() == "PARAM_VALUE" and m.param_id == name]
 
     def step(self) -> None:
         self.thrust = self.ap.tick(self.faults.read(self.t, self.z, self.v))

@@ -92,6 +92,13 @@ class Rig:
         return self.send(mavlink2.MAVLink_set_position_target_global_int_message(
             0, 1, 1, frame, type_mask, 0, 0, -depth_m, 0, 0, 0, 0, 0, 0, 0, 0))
 
+    def set_param(self, name: str, value: float, ptype: int = mavlink2.MAV_PARAM_TYPE_REAL32) -> list:
+        """PARAM_SET from the GCS; the PARAM_VALUE echoes of name it caused, on its link or sent to every link."""
+        before = len(self.sent)
+        replies = self.send(mavlink2.MAVLink_param_set_message(1, 1, name.encode(), value, ptype))
+        return [m for m in replies + [m for m, _ in self.sent[before:]]
+                if m.get_type() == "PARAM_VALUE" and m.param_id == name]
+
     def heartbeat(self) -> None:
         self.send(mavlink2.MAVLink_heartbeat_message(mavlink2.MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3))
 

@@ -4,7 +4,6 @@ firmware and the config refuse bounds beyond it, and the paper's peak thrust sta
 import math
 
 import pytest
-from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.control.energy import GRAVITY, T200_CURVES, T200_REVERSE_CURVES, PowerModel
 from firmware_sim.control.thrusters import thrust_limits_n
@@ -68,8 +67,8 @@ def test_more_thrusters_allow_more_thrust():
 def test_param_set_beyond_the_thrusters_is_refused_naming_the_limit():
     rig = Rig()
     lo, hi = thrust_limits_n(rig.config.power)
-    rig.send(mavlink2.MAVLink_param_set_message(1, 1, b"THR_MAX", 150.0, mavlink2.MAV_PARAM_TYPE_REAL32))
-    rig.send(mavlink2.MAVLink_param_set_message(1, 1, b"THR_MIN", -100.0, mavlink2.MAV_PARAM_TYPE_REAL32))
+    rig.set_param("THR_MAX", 150.0)
+    rig.set_param("THR_MIN", -100.0)
     assert rig.ap.param_values()["THR_MAX"] <= hi and rig.ap.param_values()["THR_MIN"] >= lo
     assert f"THR_MAX 150 N above the thrusters' {hi:.1f} N" in rig.texts()
     assert f"THR_MIN -100 N below the thrusters' {lo:.1f} N" in rig.texts()

@@ -8,24 +8,20 @@ from firmware_sim.control.design import optimal_cruise_thrust
 from firmware_sim.vehicle.params import PLANNERS
 from tests.support.firmware_rig import Rig
 
-REAL32, INT32 = mavlink2.MAV_PARAM_TYPE_REAL32, mavlink2.MAV_PARAM_TYPE_INT32
+INT32 = mavlink2.MAV_PARAM_TYPE_INT32
 ACCEPTED = mavlink2.MAV_RESULT_ACCEPTED
-
-
-def param_set(rig: Rig, name: str, value: float, ptype: int = REAL32) -> None:
-    rig.send(mavlink2.MAVLink_param_set_message(1, 1, name.encode(), value, ptype))
 
 
 def test_eet_planner_2_needs_a_boost_above_u2_then_boosts_and_arrives():
     config = FirmwareConfig()
     rig = Rig(config)
     boost = PLANNERS.index("eet-boost")
-    param_set(rig, "EET_PLANNER", boost, INT32)
+    rig.set_param("EET_PLANNER", boost, INT32)
     assert rig.ap.params.values["EET_PLANNER"] == 0  # refused: EET_U3 is below the paper's U2
     assert any("EET_U3 must exceed EET_U2" in t for t in rig.texts())
     u2 = optimal_cruise_thrust(config.vehicle, config.thrust, config.power).thrust_n
-    param_set(rig, "EET_U2", u2)
-    param_set(rig, "EET_PLANNER", boost, INT32)
+    rig.set_param("EET_U2", u2)
+    rig.set_param("EET_PLANNER", boost, INT32)
     assert rig.ap.params.values["EET_PLANNER"] == boost
     assert rig.arm() == ACCEPTED and rig.set_mode("GUIDED") == ACCEPTED
     rig.run(0.5)

@@ -152,7 +152,7 @@ def test_reposition_as_command_int_in_relative_frame():
 
 def test_a_depth_limit_parameter_lowers_the_deepest_goal():
     rig = guided_rig()
-    rig.send(mavlink2.MAVLink_param_set_message(1, 1, b"FS_DEPTH_MAX", 10.0, mavlink2.MAV_PARAM_TYPE_REAL32))
+    rig.set_param("FS_DEPTH_MAX", 10.0)
     assert rig.ack(REPOSITION, -1, 0, 0, 0, 0, 0, -12.0) == DENIED
     assert rig.ack(REPOSITION, -1, 0, 0, 0, 0, 0, -10.0) == ACCEPTED
     assert rig.run_until(lambda r: r.events_of("arrival"), timeout_s=25.0)
@@ -190,7 +190,7 @@ def test_time_optimal_planner_selected_by_parameter_plans_faster():
     rig = guided_rig(config=FirmwareConfig(planner=PlannerConfig()))
     rig.goal_global(5.0)
     eet = rig.events_of("plan")[-1]["plan"]
-    rig.send(mavlink2.MAVLink_param_set_message(1, 1, b"EET_PLANNER", 1, mavlink2.MAV_PARAM_TYPE_INT32))
+    rig.set_param("EET_PLANNER", 1, mavlink2.MAV_PARAM_TYPE_INT32)
     rig.goal_global(5.1)
     fast = rig.events_of("plan")[-1]["plan"]
     assert fast["planner"] == "time-optimal" and eet["planner"] == "eet"
@@ -226,7 +226,7 @@ def test_in_alt_hold_the_pilot_stick_asks_a_climb_rate_and_letting_go_holds_the_
     rig = guided_rig()
     assert rig.set_mode("ALT_HOLD") == ACCEPTED
     for name, value in (("PILOT_SPEED_DN", 40), ("PILOT_SPEED_UP", 30), ("PILOT_ACCEL_Z", 200)):
-        rig.send(mavlink2.MAVLink_param_set_message(1, 1, name.encode(), value, mavlink2.MAV_PARAM_TYPE_INT32))
+        rig.set_param(name, value, mavlink2.MAV_PARAM_TYPE_INT32)
     hold_stick(rig, 550, 1.0)                                                  # inside THR_DZ: still holding
     assert abs(rig.z) < 0.01
     hold_stick(rig, 0, 4.0)                                                    # full down: 0.4 m/s

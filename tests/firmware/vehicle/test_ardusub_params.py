@@ -14,10 +14,6 @@ REAL32, INT32 = mavlink2.MAV_PARAM_TYPE_REAL32, mavlink2.MAV_PARAM_TYPE_INT32
 ACRO = 1
 
 
-def param_set(rig: Rig, name: str, value: float, ptype: int = REAL32) -> None:
-    rig.send(mavlink2.MAVLink_param_set_message(1, 1, name.encode(), value, ptype))
-
-
 def read(rig: Rig, name: str):
     return rig.send(mavlink2.MAVLink_param_request_read_message(1, 1, name.encode(), -1))[0]
 
@@ -33,7 +29,7 @@ def test_frame_config_follows_the_vertical_thrusters_and_is_fixed_by_them():
     assert Rig(FirmwareConfig(power=PowerModel(thrusters=4))).ap.param_values()["FRAME_CONFIG"] == 2   # Heavy
     assert Rig(FirmwareConfig(power=PowerModel(thrusters=3))).ap.param_values()["FRAME_CONFIG"] == 7   # custom
     rig = Rig()
-    param_set(rig, "FRAME_CONFIG", 2, INT32)
+    rig.set_param("FRAME_CONFIG", 2, INT32)
     assert rig.ap.param_values()["FRAME_CONFIG"] == 1 and "FRAME_CONFIG is read-only" in rig.texts()
 
 
@@ -43,13 +39,13 @@ def test_arming_check_without_the_depth_bit_arms_with_a_failing_depth_sensor(mas
     rig.depth_healthy = False
     rig.step()
     assert rig.arm() == FAILED and "PreArm: Depth sensor error" in rig.texts()
-    param_set(rig, "ARMING_CHECK", mask, INT32)
+    rig.set_param("ARMING_CHECK", mask, INT32)
     assert rig.arm() == ACCEPTED and rig.ap.snapshot()["armed"]
 
 
 def test_arming_check_with_the_baro_bit_still_checks_the_depth_sensor():
     rig = Rig()
-    param_set(rig, "ARMING_CHECK", 2, INT32)
+    rig.set_param("ARMING_CHECK", 2, INT32)
     rig.depth_healthy = False
     rig.step()
     assert rig.arm() == FAILED
@@ -61,7 +57,7 @@ def test_baro_spec_grav_changes_the_firmwares_depth_not_the_water():
     rig.run(0.5)
     fresh = rig.ap.snapshot()["depth_m"]
     assert fresh == pytest.approx(rig.z, abs=1e-3)
-    param_set(rig, "BARO_SPEC_GRAV", 1.024)
+    rig.set_param("BARO_SPEC_GRAV", 1.024)
     rig.run(0.5)
     assert rig.ap.snapshot()["depth_m"] == pytest.approx(rig.z / 1.024, abs=1e-3)
     assert rig.ap.param_values()["BARO_SPEC_GRAV"] == pytest.approx(1.024)
@@ -72,7 +68,7 @@ def test_acro_flies_the_depth_axis_as_manual():
     for mode in ("MANUAL", "ACRO"):
         rig = Rig()
         rig.depth_healthy = False                   # ACRO, as MANUAL, needs no depth estimate
-        param_set(rig, "ARMING_CHECK", 0, INT32)
+        rig.set_param("ARMING_CHECK", 0, INT32)
         assert rig.set_mode(mode) == ACCEPTED and rig.arm() == ACCEPTED
         thrusts[mode] = []
         for z in (500, 1000, 0, 750):
@@ -109,9 +105,9 @@ def test_a_voltage_under_batt_low_volt_for_its_timer_is_a_low_battery():
     rig.arm()
     rig.run(0.1, gcs_heartbeat=True)
     volts = rig.ap.snapshot()["battery_voltage_v"]
-    param_set(rig, "BATT_FS_LOW_ACT", 1, INT32)
-    param_set(rig, "BATT_LOW_TIMER", 3, INT32)
-    param_set(rig, "BATT_LOW_VOLT", volts + 0.5)
+    rig.set_param("BATT_FS_LOW_ACT", 1, INT32)
+    rig.set_param("BATT_LOW_TIMER", 3, INT32)
+    rig.set_param("BATT_LOW_VOLT", volts + 0.5)
     rig.run(2.5, gcs_heartbeat=True)
     assert "battery_low" not in rig.ap.snapshot()["failsafe"]             # under it, but not for 3 s yet
     rig.run(1.0, gcs_heartbeat=True)

@@ -10,7 +10,8 @@ CRITICAL = mavlink2.MAV_STATE_CRITICAL
 
 
 def param(rig: Rig, name: str, value: float) -> None:
-    rig.send(mavlink2.MAVLink_param_set_message(1, 1, name.encode(), value, mavlink2.MAV_PARAM_TYPE_REAL32))
+    """Set name to value by PARAM_SET, which the firmware must take."""
+    rig.set_param(name, value)
     assert rig.ap.param_values()[name] == value
 
 

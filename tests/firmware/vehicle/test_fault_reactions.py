@@ -54,7 +54,7 @@ def test_the_firmware_itself_ignores_sim_parameters():
     rig = Rig(autopilot_hz=100)
     rig.arm()
     rig.set_mode("ALT_HOLD")
-    rig.send(mavlink2.MAVLink_param_set_message(1, 1, b"SIM_BARO_DISABLE", 1, mavlink2.MAV_PARAM_TYPE_REAL32))
+    rig.set_param("SIM_BARO_DISABLE", 1)
     rig.run(1.0)
     assert rig.ap.snapshot()["mode"] == "ALT_HOLD" and rig.ap.snapshot()["failsafe"] == []
 

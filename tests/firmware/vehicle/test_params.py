@@ -17,16 +17,6 @@ REQUIRED = ("SYSID_THISMAV", "SMC_LAMBDA", "SMC_PHI", "SMC_ETA", "SMC_SWITCH", "
             "SR0_EXT_STAT", "SR0_RAW_SENS", "SR0_RC_CHAN", "FS_PILOT_INPUT", "FS_LEAK_ENABLE")
 
 
-def param_set(rig: Rig, name: str, value: float, ptype: int = REAL32) -> list:
-    return rig.send(mavlink2.MAVLink_param_set_message(1, 1, name.encode(), value, ptype))
-
-
-def echoed(rig: Rig, replies: list, name: str) -> list:
-    """PARAM_VALUE for name, whether answered on the link or sent to every link."""
-    broadcast = [m for m, link in rig.sent if m.get_type() == "PARAM_VALUE"]
-    return [m for m in replies + broadcast if m.get_type() == "PARAM_VALUE" and m.param_id == name]
-
-
 def test_the_list_is_complete_and_its_count_and_indices_are_consistent():
     rig = Rig()
     values = rig.send(mavlink2.MAVLink_param_request_list_message(1, 1))
@@ -62,8 +52,7 @@ def test_read_by_name_and_by_index_agree():
 
 def test_set_is_echoed_applied_and_reported_for_persistence():
     rig = Rig()
-    replies = param_set(rig, "SMC_LAMBDA", 4.0)
-    assert [m.param_value for m in echoed(rig, replies, "SMC_LAMBDA")] == [4.0]
+    assert [m.param_value for m in rig.set_param("SMC_LAMBDA", 4.0)] == [4.0]
     assert rig.ap.param_values()["SMC_LAMBDA"] == 4.0
     assert rig.ap.controller.lam == 4.0
     assert rig.ap.drain_changed_params() == {"SMC_LAMBDA": 4.0}
@@ -76,8 +65,7 @@ def test_set_is_echoed_applied_and_reported_for_persistence():
 def test_bad_values_are_refused_with_the_old_value_echoed(name, value):
     rig = Rig()
     old = rig.ap.param_values()[name]
-    replies = param_set(rig, name, value)
-    assert [m.param_value for m in echoed(rig, replies, name)] == [pytest.approx(old)]
+    assert [m.param_value for m in rig.set_param(name, value)] == [pytest.approx(old)]
     assert rig.ap.param_values()[name] == old
     assert any(t.startswith(name) for t in rig.texts())
     assert rig.ap.drain_changed_params() == {}
@@ -86,7 +74,7 @@ def test_bad_values_are_refused_with_the_old_value_echoed(name, value):
 def test_an_unknown_name_is_refused_with_a_statustext():
     rig = Rig()
     before = rig.ap.param_values()
-    assert param_set(rig, "NO_SUCH_PARAM", 1.0) == []
+    assert rig.send(mavlink2.MAVLink_param_set_message(1, 1, b"NO_SUCH_PARAM", 1.0, REAL32)) == []  # no reply at all
     assert any("Unknown parameter NO_SUCH_PARAM" in t for t in rig.texts())
     assert rig.ap.param_values() == before
 
@@ -102,7 +90,7 @@ def test_stored_values_are_restored_and_bad_ones_ignored_with_a_warning():
 
 def test_a_stream_rate_parameter_changes_the_stream():
     rig = Rig()
-    param_set(rig, "SR0_EXTRA2", 1, INT32)
+    rig.set_param("SR0_EXTRA2", 1, INT32)
     rig.clear()
     rig.run(4.0)
     assert 3 <= len(rig.received("VFR_HUD")) <= 5
@@ -112,7 +100,7 @@ def test_vehicle_parameters_take_effect_on_the_next_plan():
     rig = Rig()
     rig.arm()
     rig.set_mode("GUIDED")
-    param_set(rig, "EET_U2", 60.0)
+    rig.set_param("EET_U2", 60.0)
     rig.goal_global(10.0)
     plan = rig.events_of("plan")[-1]["plan"]
     assert plan["segments"][0]["thrust_n"] == 60.0
