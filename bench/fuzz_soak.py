@@ -17,14 +17,7 @@ from bench.sitl_support import summary_of
 from firmware_sim.control.planner import plan
 from tests.support.ground_station import Gcs, running
 from tests.support.ground_station import mavlink2 as M
-from tests.support.reliability_rig import (
-    Flood,
-    exit_drops,
-    fly,
-    hostile_datagrams,
-    start_dive,
-    udp_address,
-)
+from tests.support.reliability_rig import Flood, exit_drops, fly, hostile_datagrams, udp_address
 from uvsitl.config import load_config
 
 DEPTHS_M = (8.0, 3.0)
@@ -42,7 +35,7 @@ def main() -> None:
     errors_s, latencies_ms, asked, z = [], [], 0, 0.0
     with running(speedup=a.speedup) as sitl, Gcs(sitl) as gcs:
         flood = Flood(udp_address(sitl.ready["mavlink"]), datagrams, max(a.rate, 1.0))
-        start_dive(gcs, DEPTHS_M[0])
+        gcs.dive(DEPTHS_M[0], position_hz=50.0)
         flood.start()
         began, leg = time.monotonic(), 0
         while time.monotonic() - began < a.seconds:

@@ -3,7 +3,7 @@ is listed by `uvsitl presets`, and an unknown name is one error listing the know
 
 import pytest
 
-from tests.support.ground_station import GUIDED, Gcs, mavlink2, running
+from tests.support.ground_station import Gcs, running
 from tests.support.paths import ROOT
 from uvsitl.config import ConfigError, load_config, presets
 
@@ -90,10 +90,6 @@ def test_cli_takes_presets_and_refuses_an_unknown_one(uvsitl):
 
 def test_uvsitl_run_flies_the_bluerov2_heavy_in_the_pool():
     with running("--vehicle", "bluerov2-heavy", "--environment", "pool", speedup=20) as sitl, Gcs(sitl) as gcs:
-        gcs.patient()
-        gcs.send(mavlink2.MAVLink_param_request_read_message(gcs.target, 1, b"FRAME_CONFIG", -1))
-        assert gcs.wait("PARAM_VALUE", lambda m: m.param_id == "FRAME_CONFIG").param_value == 2  # 4 vertical T200s
-        gcs.arm()
-        gcs.set_mode(GUIDED)
-        gcs.goto_depth(2.0)
+        assert gcs.read_param("FRAME_CONFIG") == 2  # 4 vertical T200s
+        gcs.dive(2.0)
         gcs.wait_text(lambda text: text.startswith("Arrived at 2.0"), timeout=30)

@@ -8,15 +8,13 @@ import os
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 from mcap.reader import make_reader
 
 from gcs_tools.cli import main as uvgcs
 from gcs_tools.logs.foxglove_topics import EVENTS, MAVLINK, PLAN, STATE, TOPICS
-from tests.support.foxglove_client import depth_errors_m, dive, foxglove_client, tlog_frames
+from tests.support.foxglove_client import depth_errors_m, foxglove_client, tlog_frames, watch_dive
 from tests.support.ground_station import Gcs, running
-from tests.support.zenoh_peers import wait_until
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +23,7 @@ def dive_tlog(tmp_path_factory):
     path = tmp_path_factory.mktemp("dive") / "dive.tlog"
     with running(speedup=10.0, tlog=path) as sitl:
         gcs = Gcs(sitl)
-        dive(gcs, 2.0)
+        gcs.dive(2.0)
         gcs.wait("GLOBAL_POSITION_INT", lambda m: m.relative_alt < -1000, timeout=30.0)
     return path
 
@@ -85,16 +83,11 @@ def test_uvgcs_monitor_serves_the_vehicle_to_foxglove():
             with foxglove_client(line.split(" on ", 1)[1].strip()) as client:
                 assert set(client.channels) == set(TOPICS)
                 client.subscribe(STATE, EVENTS)
-                gcs = Gcs(sitl)
-                dive(gcs, 3.0)
-                positions = gcs.collect(3.0, ["GLOBAL_POSITION_INT"])
-                assert wait_until(lambda: client.messages(STATE) and
-                                  client.messages(STATE)[-1]["time_s"] >= positions[-1].time_boot_ms / 1000)
+                positions = watch_dive(client, Gcs(sitl), 3.0)
         finally:
             monitor.terminate()
             monitor.wait(10.0)
     states = client.messages(STATE)
-    errors = depth_errors_m(states, np.array([m.time_boot_ms / 1000 for m in positions]),
-                            np.array([-m.relative_alt / 1000 for m in positions]))
+    errors = depth_errors_m(states, positions)
     assert len(errors) >= 5 and max(errors) <= 0.003, errors
     assert {"arm", "mode"} <= {e["type"] for e in client.messages(EVENTS)}

@@ -8,15 +8,13 @@ import json
 import os
 import signal
 
-import numpy as np
 from mcap.reader import make_reader
 from pymavlink import mavutil
 
 from gcs_tools.logs.foxglove_topics import EVENTS, MAVLINK, PLAN, SCHEMAS, STATE, TOPICS
 from gcs_tools.simulator.launcher import SitlProcess
-from tests.support.foxglove_client import depth_errors_m, dive, foxglove_client, tlog_frames
+from tests.support.foxglove_client import depth_errors_m, foxglove_client, tlog_frames, watch_dive
 from tests.support.ground_station import Gcs, running
-from tests.support.zenoh_peers import wait_until
 
 DEPTH_TOLERANCE_M = 0.003
 
@@ -32,14 +30,9 @@ def test_a_foxglove_client_sees_the_topics_and_the_depths_of_a_dive():
                 assert channel["encoding"] == "json" and channel["schemaEncoding"] == "jsonschema"
                 assert json.loads(channel["schema"]) == SCHEMAS[topic]
             client.subscribe(STATE, EVENTS, PLAN)
-            gcs = Gcs(sitl)
-            dive(gcs, 3.0)
-            positions = gcs.collect(3.0, ["GLOBAL_POSITION_INT"])
-            assert wait_until(lambda: client.messages(STATE) and
-                              client.messages(STATE)[-1]["time_s"] >= positions[-1].time_boot_ms / 1000)
+            positions = watch_dive(client, Gcs(sitl), 3.0)
     states = client.messages(STATE)
-    errors = depth_errors_m(states, np.array([m.time_boot_ms / 1000 for m in positions]),
-                            np.array([-m.relative_alt / 1000 for m in positions]))
+    errors = depth_errors_m(states, positions)
     assert len(errors) >= 5 and max(errors) <= DEPTH_TOLERANCE_M, errors
     assert max(s["depth_m"] for s in states) > 0.2 and states[-1]["armed"] and states[-1]["mode"] == "GUIDED"
     assert states[-1]["thrust_max_n"] > 0 > states[-1]["thrust_min_n"] and states[-1]["phi_mps"] > 0
@@ -52,7 +45,7 @@ def test_the_mcap_of_a_run_stopped_by_sigterm_mid_dive_holds_every_topic_and_fra
     sitl = SitlProcess(args=["--mcap", str(mcap_path)], speedup=10.0, tlog=tlog_path).start()
     try:
         gcs = Gcs(sitl)
-        dive(gcs, 8.0)
+        gcs.dive(8.0)
         gcs.wait("GLOBAL_POSITION_INT", lambda m: m.relative_alt < -1000, timeout=30.0)
         os.kill(sitl.pid, signal.SIGTERM)
         assert sitl._proc.wait(timeout=30.0) == 0
@@ -77,8 +70,7 @@ def test_the_mcap_of_a_run_stopped_by_sigterm_mid_dive_holds_every_topic_and_fra
     positions = [p for p in positions if p.get_type() == "GLOBAL_POSITION_INT" and p.get_srcSystem() == 1]
     assert max(-p.relative_alt for p in positions) > 1000  # stopped mid-dive
     assert states[-1]["time_s"] >= positions[-1].time_boot_ms / 1000 - 0.05  # messages up to the stop
-    errors = depth_errors_m(states, np.array([p.time_boot_ms / 1000 for p in positions]),
-                            np.array([-p.relative_alt / 1000 for p in positions]))
+    errors = depth_errors_m(states, positions)
     assert len(errors) >= 5 and max(errors) <= DEPTH_TOLERANCE_M, errors
     assert 8.0 in [json.loads(m.data)["target_depth_m"] for m in by_topic[PLAN]]
     assert {"arm", "mode"} <= {json.loads(m.data)["type"] for m in by_topic[EVENTS]}

@@ -9,7 +9,7 @@ from pymavlink import mavutil
 
 from tests.support.ground_station import STABILIZE, Gcs, running
 from tests.support.ground_station import mavlink2 as M
-from tests.support.reliability_rig import exit_drops, read_param, udp_address
+from tests.support.reliability_rig import exit_drops, udp_address
 from uvsitl.links import signing
 from uvsitl.links.exposure import exposure_warnings
 
@@ -78,7 +78,7 @@ def test_signed_frames_are_served_unsigned_wrongly_signed_and_replayed_ones_refu
             replay.sendto(captured, udp_address(sitl.ready["mavlink"]))
         good.conn.write(captured)  # ...and on the original link
         assert not [m for m in plain.collect(1.0, ["COMMAND_ACK"])]
-        assert read_param(good, "SMC_LAMBDA") == 3.0
+        assert good.read_param("SMC_LAMBDA") == 3.0
         hb = good.wait("HEARTBEAT", lambda m: m.get_srcSystem() == good.target)
         assert not hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED
     drops = exit_drops(sitl.output)

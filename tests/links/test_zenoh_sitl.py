@@ -15,7 +15,7 @@ import pytest
 import zenoh
 
 from gcs_tools.simulator.launcher import SitlProcess
-from tests.support.ground_station import GUIDED, Gcs, mavlink2
+from tests.support.ground_station import Gcs, mavlink2
 from tests.support.zenoh_peers import (
     WAIT_S, Collector, documented_fields, free_endpoint, peer_session, query, subscribe, subscribe_liveliness,
 )
@@ -53,14 +53,6 @@ def is_arrival_at(event: dict, depth_m: float) -> bool:
     return event["type"] == "arrival" and event["target_depth_m"] == pytest.approx(depth_m)
 
 
-def dive(gcs: Gcs, depth_m: float) -> None:
-    ack = gcs.command(mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL, mavlink2.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 1e6 / 50)
-    assert ack.result == mavlink2.MAV_RESULT_ACCEPTED
-    gcs.arm()
-    gcs.set_mode(GUIDED)
-    gcs.goto_depth(depth_m)
-
-
 @pytest.fixture(scope="module")
 def sitl_process() -> SitlProcess:
     """The shared `sitl`: Zenoh on, at RATE_HZ, with the MAVLink mirror."""
@@ -73,7 +65,7 @@ def test_a_dive_publishes_telemetry_at_the_rate_plan_events_and_matches_mavlink_
     wait_telemetry(got, telemetry_key)
     depths_by_ms: dict[int, float] = {}
     with Gcs(sitl) as gcs:
-        dive(gcs, DIVE_M)
+        gcs.dive(DIVE_M, position_hz=50.0)
         deadline = time.monotonic() + 60
         while not [e for e in got.payloads("uvsitl/1/event") if is_arrival_at(e, DIVE_M)]:
             assert time.monotonic() < deadline, "no arrival event"

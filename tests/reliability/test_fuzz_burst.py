@@ -34,10 +34,7 @@ def hostile_datagrams(rng: random.Random, n: int):
 
 def test_fuzz_during_a_dive_is_dropped_and_the_vehicle_still_answers():
     with running(speedup=10) as sitl, Gcs(sitl) as gcs:
-        gcs.patient()
-        gcs.arm()
-        gcs.set_mode(4)
-        gcs.goto_depth(5.0)
+        gcs.dive(5.0)
         host, port = sitl.ready["mavlink"].removeprefix("udp:").rsplit(":", 1)
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as fuzz:
             for datagram in hostile_datagrams(random.Random(7), 4000):

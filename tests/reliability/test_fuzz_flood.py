@@ -10,15 +10,7 @@ import random
 from firmware_sim.control.planner import plan
 from tests.support.ground_station import GUIDED, Gcs, running
 from tests.support.ground_station import mavlink2 as M
-from tests.support.reliability_rig import (
-    Flood,
-    exit_drops,
-    fly,
-    hostile_datagrams,
-    read_param,
-    start_dive,
-    udp_address,
-)
+from tests.support.reliability_rig import Flood, exit_drops, fly, hostile_datagrams, udp_address
 from uvsitl.links import rx_drops
 
 DEPTH_M = 8.0
@@ -28,10 +20,10 @@ def test_fuzz_during_a_dive_changes_nothing_and_is_counted_by_reason(config):
     planned_s = plan(0.0, 0.0, DEPTH_M, config.vehicle(), config.thrust(), config.planner()).t_end
     # the ideal sensors and thrusters fly the plan's duration to well within 1 s, so a slower dive is the fuzz's
     with running("--set", "sensors.ideal=true", "--set", "thrusters.ideal=true", speedup=5) as sitl, Gcs(sitl) as gcs:
-        lam = read_param(gcs, "SMC_LAMBDA")
+        lam = gcs.read_param("SMC_LAMBDA")
         flood = Flood(udp_address(sitl.ready["mavlink"]),
                       hostile_datagrams(random.Random(11), 24_000, gcs.target), rate_hz=8000)
-        start_dive(gcs, DEPTH_M)
+        gcs.dive(DEPTH_M, position_hz=50.0)
         flood.start()
         for _ in range(3):  # a real client is answered while the fuzz runs
             ack = gcs.command(M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, timeout=2.0, attempts=5)
@@ -44,7 +36,7 @@ def test_fuzz_during_a_dive_changes_nothing_and_is_counted_by_reason(config):
         assert dive.deepest_m < DEPTH_M + 0.1
         hb = gcs.wait("HEARTBEAT", lambda m: m.get_srcSystem() == gcs.target)
         assert hb.custom_mode == GUIDED and hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED
-        assert read_param(gcs, "SMC_LAMBDA") == lam
+        assert gcs.read_param("SMC_LAMBDA") == lam
         gcs.wait("POSITION_TARGET_GLOBAL_INT", lambda m: m.alt == -DEPTH_M)  # the reference ends at the goal
         drop = gcs.wait("NAMED_VALUE_FLOAT", lambda m: m.name == "RX_DROP" and m.value > 0)
         summary = gcs.wait_text(lambda text: text.startswith("RX: ") and "bad frames dropped" in text, timeout=15)

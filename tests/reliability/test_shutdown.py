@@ -13,13 +13,7 @@ from pymavlink import mavutil
 
 from tests.support.ground_station import Gcs, SitlProcess, running, waypoints
 from tests.support.ground_station import mavlink2 as M
-from tests.support.reliability_rig import (
-    Flood,
-    hostile_datagrams,
-    read_param,
-    start_dive,
-    udp_address,
-)
+from tests.support.reliability_rig import Flood, hostile_datagrams, udp_address
 from uvsitl.cli import main
 from uvsitl.sitl.crash_hook import ENV
 
@@ -73,7 +67,7 @@ def test_a_signal_in_the_middle_of_a_fuzzed_dive_leaves_a_whole_tlog(tmp_path):
     sitl = SitlProcess(speedup=5, tlog=tlog).start()
     try:
         with Gcs(sitl) as gcs:
-            start_dive(gcs, 8.0)
+            gcs.dive(8.0, position_hz=50.0)
             flood = Flood(udp_address(sitl.ready["mavlink"]), hostile_datagrams(random.Random(3), 20_000), 8000)
             flood.start()
             gcs.wait("GLOBAL_POSITION_INT", lambda m: m.relative_alt < -1000, timeout=30)
@@ -130,7 +124,7 @@ def test_a_foreign_params_file_is_kept_aside_and_defaults_used(tmp_path):
     foreign = json.dumps({"format": "uvsitl-params", "version": 99, "params": {"SMC_LAMBDA": 9.0}})
     path.write_text(foreign)
     with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
-        assert read_param(gcs, "SMC_LAMBDA") != 9.0
+        assert gcs.read_param("SMC_LAMBDA") != 9.0
         assert gcs.set_param("SMC_LAMBDA", 1.0) == 1.0
         assert any("version 99" in line and "kept as vehicle.params.bad" in line for line in sitl.output)
     assert (tmp_path / "vehicle.params.bad").read_text() == foreign

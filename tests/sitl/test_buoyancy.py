@@ -4,7 +4,7 @@ moving the held thrust by payload.weight."""
 
 from __future__ import annotations
 
-from tests.support.ground_station import AUTO, GUIDED, Gcs, mavlink2, running
+from tests.support.ground_station import AUTO, Gcs, mavlink2, running
 
 M = mavlink2
 K0 = 5.0 + 0.001 * (89.0 + 17.8)   # N, Eq. 46's gain at rest with Table 1 (dN = 0)
@@ -25,10 +25,8 @@ def streamed(gcs: Gcs, msg_type: str, field: str, count: int = 3, name: str | No
 
 
 def hold_3m(gcs: Gcs) -> None:
-    gcs.patient()
-    gcs.arm()
-    gcs.set_mode(GUIDED)
-    gcs.goto_depth(3.0)
+    """Dive to 3 m and wait for the arrival."""
+    gcs.dive(3.0)
     gcs.wait_text(lambda text: text.startswith("Arrived at"), timeout=30)
 
 

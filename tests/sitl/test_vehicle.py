@@ -32,11 +32,6 @@ def planned_dive_s(config, depth_m: float) -> float:
     return plan(0.0, 0.0, depth_m, config.vehicle(), config.thrust(), config.planner()).t_end
 
 
-def stream_fast(gcs: Gcs, msg_id: int, hz: float) -> None:
-    ack = gcs.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / hz)
-    assert ack.result == M.MAV_RESULT_ACCEPTED
-
-
 def test_ready_line_names_the_endpoints(sitl):
     assert sitl.ready["sysid"] == "1"
     assert sitl.ready["mavlink"].startswith("udp:127.0.0.1:") and not sitl.ready["mavlink"].endswith(":0")
@@ -137,13 +132,10 @@ def test_a_station_listening_on_the_out_target_gets_streams_and_answers_there():
 def test_param_set_is_checked_and_survives_a_restart(tmp_path):
     path = tmp_path / "vehicle.params"
     with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:  # stopped by SIGINT, which saves
-        gcs.send(M.MAVLink_param_set_message(1, 1, b"SMC_LAMBDA", 4.0, M.MAV_PARAM_TYPE_REAL32))
-        assert gcs.wait("PARAM_VALUE", lambda m: m.param_id == "SMC_LAMBDA").param_value == 4.0
-        gcs.send(M.MAVLink_param_set_message(1, 1, b"SMC_LAMBDA", math.nan, M.MAV_PARAM_TYPE_REAL32))
-        assert gcs.wait("PARAM_VALUE", lambda m: m.param_id == "SMC_LAMBDA").param_value == 4.0
+        assert gcs.set_param("SMC_LAMBDA", 4.0) == 4.0
+        assert gcs.set_param("SMC_LAMBDA", math.nan) == 4.0
     with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
-        gcs.send(M.MAVLink_param_request_read_message(1, 1, b"SMC_LAMBDA", -1))
-        assert gcs.wait("PARAM_VALUE", lambda m: m.param_id == "SMC_LAMBDA").param_value == 4.0
+        assert gcs.read_param("SMC_LAMBDA") == 4.0
 
 
 def test_failsafe_streams_and_autopilot_settings_reach_the_firmware():
@@ -153,27 +145,16 @@ def test_failsafe_streams_and_autopilot_settings_reach_the_firmware():
     args = [arg for key, (_, value) in overrides.items() for arg in ("--set", f"{key}={values.get(key, value):g}")]
     with running(*args) as sitl, Gcs(sitl) as gcs:
         for name, value in overrides.values():
-            gcs.send(M.MAVLink_param_request_read_message(1, 1, name.encode(), -1))
-            assert gcs.wait("PARAM_VALUE", lambda m, n=name: m.param_id == n).param_value == pytest.approx(value)
+            assert gcs.read_param(name) == pytest.approx(value)
 
 
 def test_a_corrupt_params_file_is_kept_aside(tmp_path):
     path = tmp_path / "vehicle.params"
     path.write_text("{ this is not json")
     with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
-        gcs.send(M.MAVLink_param_request_read_message(1, 1, b"SMC_LAMBDA", -1))
-        gcs.wait("PARAM_VALUE", lambda m: m.param_id == "SMC_LAMBDA")
+        gcs.read_param("SMC_LAMBDA")
         assert any("kept as vehicle.params.bad" in line for line in sitl.output)
     assert (tmp_path / "vehicle.params.bad").read_text() == "{ this is not json"
-
-
-def dive(gcs: Gcs, depth_m: float, patient: bool = True):
-    if patient:
-        gcs.patient()
-    stream_fast(gcs, M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 50)
-    gcs.arm()
-    gcs.set_mode(GUIDED)
-    gcs.goto_depth(depth_m)
 
 
 def test_a_12_m_dive_at_speedup_20_arrives_on_plan_holds_and_takes_a_fraction_of_the_wall_time(config):
@@ -181,7 +162,7 @@ def test_a_12_m_dive_at_speedup_20_arrives_on_plan_holds_and_takes_a_fraction_of
     tests/world/test_propulsion.py)."""
     planned = planned_dive_s(config, 12.0)
     with running("--set", "thrusters.ideal=true", speedup=20) as sitl, Gcs(sitl) as gcs:
-        dive(gcs, 12.0)
+        gcs.dive(12.0, position_hz=50.0)
         began = time.monotonic()
         start = arrival = None
         while arrival is None:
@@ -202,7 +183,7 @@ def test_a_12_m_dive_at_speedup_20_arrives_on_plan_holds_and_takes_a_fraction_of
 
 def test_a_new_goal_mid_dive_replans():
     with running(speedup=20) as sitl, Gcs(sitl) as gcs:
-        dive(gcs, 12.0)
+        gcs.dive(12.0, position_hz=50.0)
         gcs.wait("GLOBAL_POSITION_INT", lambda m: m.relative_alt < -2500, timeout=30)
         gcs.goto_depth(8.0)
         gcs.wait("POSITION_TARGET_GLOBAL_INT", lambda m: abs(m.alt + 8.0) < 0.5, timeout=10)
@@ -218,7 +199,7 @@ def test_a_new_goal_mid_dive_replans():
 def test_gcs_loss_triggers_the_configured_failsafe():
     with running(speedup=20) as sitl, Gcs(sitl) as gcs:
         assert gcs.set_param("FS_GCS_ENABLE", 4) == 4
-        dive(gcs, 3.0, patient=False)
+        gcs.dive(3.0, position_hz=50.0, patient=False)
         gcs.wait("GLOBAL_POSITION_INT", lambda m: m.relative_alt < -1000, timeout=30)
         gcs.heartbeats.clear()
         hb = gcs.wait("HEARTBEAT", lambda m: m.custom_mode == SURFACE, timeout=10)
@@ -233,7 +214,7 @@ def test_a_mission_of_three_depths_runs_in_auto_and_survives_a_restart(tmp_path)
         gcs.upload_mission(waypoints(depths, hold_s=1.0))
     with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
         assert gcs.mission_count() == len(depths) + 1
-        stream_fast(gcs, M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 20)
+        gcs.stream(M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 20)
         gcs.patient()
         gcs.arm()
         ack = gcs.command(M.MAV_CMD_MISSION_START)

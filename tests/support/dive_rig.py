@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gcs_tools.client.metrics import overshoot_m, settled_at
-from tests.support.ground_station import GUIDED, Gcs
+from tests.support.ground_station import Gcs
 
 PLAN_TEXT = re.compile(r"Plan (?P<goal>[\d.]+) m: arrive in (?P<travel>[\d.]+) s at t=(?P<arrival>[\d.]+)")
 ARRIVAL_TOLERANCE_M = 0.1   # within this of the goal, for good, is arrived (the firmware's autopilot.arrival_tolerance)
@@ -67,10 +67,8 @@ def record_truth(gcs: Gcs, until_s: float, timeout_s: float) -> tuple[np.ndarray
 
 
 def fly_dive(gcs: Gcs, goal_m: float, hold_s: float = 10.0, timeout_s: float = 120.0) -> DiveMeasurement:
-    """Arm in GUIDED, send goal_m (m) with SET_POSITION_TARGET_GLOBAL_INT and measure the dive on the truth."""
-    gcs.set_mode(GUIDED)
-    gcs.arm()
-    gcs.goto_depth(goal_m)
+    """Dive to goal_m (m) in GUIDED (Gcs.dive: SET_POSITION_TARGET_GLOBAL_INT) and measure the dive on the truth."""
+    gcs.dive(goal_m, patient=False)
     plan = PLAN_TEXT.search(gcs.wait_text(lambda text: _plans(text, goal_m), timeout_s))
     planned_s, arrival_s = float(plan["travel"]), float(plan["arrival"])
     start_s = arrival_s - planned_s

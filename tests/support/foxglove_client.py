@@ -15,7 +15,9 @@ from pymavlink import mavutil
 from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
-from tests.support.ground_station import GUIDED, Gcs
+from gcs_tools.logs.foxglove_topics import STATE
+from tests.support.ground_station import Gcs
+from tests.support.zenoh_peers import wait_until
 
 # foxglove-sdk servers accept the SDK's name of the protocol; the Foxglove app offers both, as here
 SUBPROTOCOLS = ["foxglove.sdk.v1", "foxglove.websocket.v1"]
@@ -89,21 +91,25 @@ class FoxgloveClient:
             self._thread.join(5.0)
 
 
-def depth_errors_m(states: list[dict], position_times_s: np.ndarray, position_depths_m: np.ndarray) -> np.ndarray:
-    """|GLOBAL_POSITION_INT depth - /vehicle/state depth| at each position sample inside the states' time span
-    (the state, at 20 Hz, interpolated linearly to the position sample's time)."""
+def depth_errors_m(states: list[dict], positions: list) -> np.ndarray:
+    """|GLOBAL_POSITION_INT depth - /vehicle/state depth| at each of positions (GLOBAL_POSITION_INT messages) inside
+    the states' time span (the state, at 20 Hz, interpolated linearly to the position's time)."""
     t = np.array([s["time_s"] for s in states])
     z = np.array([s["depth_m"] for s in states])
+    position_times_s = np.array([p.time_boot_ms / 1000 for p in positions])
+    position_depths_m = np.array([-p.relative_alt / 1000 for p in positions])
     inside = (position_times_s >= t[0]) & (position_times_s <= t[-1])
     return np.abs(np.interp(position_times_s[inside], t, z) - position_depths_m[inside])
 
 
-def dive(gcs: Gcs, depth_m: float) -> None:
-    """GUIDED, armed, a depth goal (a patient GCS failsafe, for a busy machine)."""
-    gcs.patient()
-    gcs.set_mode(GUIDED)
-    gcs.arm()
-    gcs.goto_depth(depth_m)
+def watch_dive(client: FoxgloveClient, gcs: Gcs, depth_m: float, seconds: float = 3.0) -> list:
+    """Start a dive to depth_m (m) from gcs and collect the vehicle's GLOBAL_POSITION_INTs for seconds (wall), then
+    wait until client has the /vehicle/state of the last of them; the positions."""
+    gcs.dive(depth_m)
+    positions = gcs.collect(seconds, ["GLOBAL_POSITION_INT"])
+    assert wait_until(lambda: client.messages(STATE) and
+                      client.messages(STATE)[-1]["time_s"] >= positions[-1].time_boot_ms / 1000)
+    return positions
 
 
 def tlog_frames(path) -> list[tuple[float, bytes]]:

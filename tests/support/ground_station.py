@@ -149,10 +149,31 @@ class Gcs:
         self.send(mavlink2.MAVLink_param_set_message(self.target, 1, name.encode(), value, mavlink2.MAV_PARAM_TYPE_REAL32))
         return self.wait("PARAM_VALUE", lambda m: m.param_id == name).param_value
 
+    def read_param(self, name: str) -> float:
+        """The vehicle's value of parameter name (PARAM_REQUEST_READ)."""
+        self.send(mavlink2.MAVLink_param_request_read_message(self.target, 1, name.encode(), -1))
+        return self.wait("PARAM_VALUE", lambda m: m.param_id == name).param_value
+
+    def stream(self, msg_id: int, hz: float) -> None:
+        """MAV_CMD_SET_MESSAGE_INTERVAL: message msg_id at hz (simulated Hz), which the vehicle must accept."""
+        ack = self.command(mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / hz)
+        assert ack.result == mavlink2.MAV_RESULT_ACCEPTED, ack
+
     def patient(self) -> None:
         """A 60 s GCS failsafe timeout: on a busy machine the heartbeat thread may stall longer than
         5 s / speedup, which would trip the failsafe in tests that are not about it."""
         assert self.set_param("FS_GCS_TIMEOUT", 60.0) == 60.0
+
+    def dive(self, depth_m: float, position_hz: float | None = None, patient: bool = True) -> None:
+        """Start a GUIDED dive to depth_m (m) as a ground station does: a patient() failsafe (unless not patient),
+        GLOBAL_POSITION_INT at position_hz (simulated Hz; None: the vehicle's own rate), armed, GUIDED, the goal."""
+        if patient:
+            self.patient()
+        if position_hz is not None:
+            self.stream(mavlink2.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, position_hz)
+        self.arm()
+        self.set_mode(GUIDED)
+        self.goto_depth(depth_m)
 
     def upload_mission(self, items: list[tuple[int, float, float, float]]) -> None:
         """Home plus items (command, param1, param2, alt m) by the MISSION_* protocol, framed as QGroundControl and

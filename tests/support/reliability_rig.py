@@ -11,7 +11,7 @@ import threading
 import time
 from dataclasses import dataclass
 
-from tests.support.ground_station import GUIDED, Gcs
+from tests.support.ground_station import Gcs
 from tests.support.ground_station import mavlink2 as M
 
 NAN, INF = math.nan, math.inf
@@ -117,16 +117,6 @@ def udp_address(endpoint: str) -> tuple[str, int]:
     return host, int(port)
 
 
-def start_dive(gcs: Gcs, depth_m: float, position_hz: float = 50.0) -> None:
-    """Arm, GUIDED, fast GLOBAL_POSITION_INT, then the depth goal."""
-    gcs.patient()
-    ack = gcs.command(M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 1e6 / position_hz)
-    assert ack.result == M.MAV_RESULT_ACCEPTED
-    gcs.arm()
-    gcs.set_mode(GUIDED)
-    gcs.goto_depth(depth_m)
-
-
 @dataclass(frozen=True)
 class Dive:
     """One dive in the vehicle's simulated time (s), from GLOBAL_POSITION_INT: when the depth first moved 5 mm
@@ -155,12 +145,6 @@ def fly(gcs: Gcs, depth_m: float, timeout_s: float, moved_m: float = 0.005, with
         if departed is not None and abs(depth - depth_m) < within_m:
             return Dive(departed, t, deepest)
     raise AssertionError(f"no arrival at {depth_m} m within {timeout_s} s")
-
-
-def read_param(gcs: Gcs, name: str) -> float:
-    """The vehicle's value of parameter name (PARAM_REQUEST_READ)."""
-    gcs.send(M.MAVLink_param_request_read_message(gcs.target, 1, name.encode(), -1))
-    return gcs.wait("PARAM_VALUE", lambda m: m.param_id == name).param_value
 
 
 def exit_drops(lines) -> dict[str, int]:

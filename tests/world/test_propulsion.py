@@ -5,12 +5,11 @@ import math
 
 import numpy as np
 import pytest
-from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.control.energy import GRAVITY, T200_CURVES, T200_REVERSE_CURVES
 from firmware_sim.control.planner import plan
 from firmware_sim.control.thrusters import motor_pwm_us
-from tests.support.ground_station import GUIDED, Gcs, running
+from tests.support.ground_station import Gcs, running
 from uvsitl.config import load_config
 from uvsitl.offline.simulate import plant_from_config
 from uvsitl.world.plant import PlantParams, integrate
@@ -153,11 +152,7 @@ def test_a_guided_dive_over_udp_arrives_with_the_default_thrusters_on(config):
     assert config["thrusters"]["ideal"] is False
     planned = plan(0.0, 0.0, 6.0, config.vehicle(), config.thrust(), config.planner()).t_end
     with running(speedup=20) as sitl, Gcs(sitl) as gcs:
-        gcs.patient()
-        gcs.command(mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL, mavlink2.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 2e4)
-        gcs.arm()
-        gcs.set_mode(GUIDED)
-        gcs.goto_depth(6.0)
+        gcs.dive(6.0, position_hz=50.0)
         start = gcs.wait("GLOBAL_POSITION_INT").time_boot_ms / 1000.0
         arrived = gcs.wait("GLOBAL_POSITION_INT", lambda m: abs(m.relative_alt / 1000.0 + 6.0) < 0.05,
                            timeout=planned / 5 + 10.0)

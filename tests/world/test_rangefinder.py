@@ -10,7 +10,7 @@ import statistics
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as M
 
-from tests.support.ground_station import GUIDED, Gcs, running
+from tests.support.ground_station import Gcs, running
 from uvsitl.world.rangefinder import Rangefinder, RangefinderModel
 
 BOTTOM_M = 20.0
@@ -37,9 +37,7 @@ def test_the_sonar_noise_is_proportional_and_the_same_for_the_same_seed_and_time
 
 def _dive_telemetry(gcs: Gcs, goal_m: float) -> list:
     """What the station receives from the goal until the vehicle reports the goal's depth (within 0.1 m)."""
-    gcs.set_mode(GUIDED)
-    gcs.arm()
-    gcs.goto_depth(goal_m)
+    gcs.dive(goal_m, patient=False)
     messages: list = []
 
     def keep(msg) -> bool:
@@ -187,10 +185,7 @@ def test_surftrak_says_why_it_cannot_hold_range_yet_and_holds_depth(bottom, says
 def _surftrak_at(gcs: Gcs, depth_m: float) -> float:
     """Dive in GUIDED to depth_m, let the filtered range settle, switch to SURFTRAK and return the range target
     it announces (m, to the cm it says)."""
-    gcs.patient()
-    gcs.set_mode(GUIDED)
-    gcs.arm()
-    gcs.goto_depth(depth_m)
+    gcs.dive(depth_m)
     gcs.wait_text(lambda text: text.startswith(f"Arrived at {int(depth_m)}"), 60.0)
     for _ in range(30):   # 3 s of SIM_STATE at 10 Hz: the filtered range settles (tau 0.64 s)
         gcs.wait("SIM_STATE")
