@@ -1,10 +1,10 @@
-"""Shared fixtures: the shipped configuration, a real `uvsitl run` a module's tests share, and the commands a test
-runs as separate processes (fixtures rather than imports, so a test that starts a process names it in its
-signature). Under CI hypothesis draws the same
+"""Shared fixtures: the shipped configuration, a real `uvsitl run` a module's tests share, and the commands and child
+processes a test starts (fixtures rather than imports, so a test that starts a process names it in its signature). Under CI hypothesis draws the same
 examples every run (derandomize), so a CI result is reproducible with CI=true; elsewhere it explores afresh each
 run."""
 
 import os
+import subprocess
 from collections.abc import Callable, Iterator
 
 import pytest
@@ -57,3 +57,21 @@ def uvsitl() -> Callable:
 def uvgcs() -> Callable:
     """processes.uvgcs: the `uvgcs` command as a user runs it."""
     return processes.uvgcs
+
+
+@pytest.fixture
+def spawn() -> Iterator[Callable[..., subprocess.Popen]]:
+    """Start a child process: subprocess.Popen(argv, **kwargs), stdout and stderr text pipes unless kwargs say
+    otherwise; the test's children still running at its end are killed, the last started first."""
+    children: list[subprocess.Popen] = []
+
+    def start(argv: list, **kwargs) -> subprocess.Popen:
+        children.append(subprocess.Popen(argv, **{"stdout": subprocess.PIPE, "stderr": subprocess.PIPE,
+                                                  "text": True, **kwargs}))
+        return children[-1]
+
+    yield start
+    for child in reversed(children):
+        if child.poll() is None:
+            child.kill()
+        child.wait()

@@ -5,64 +5,21 @@ from __future__ import annotations
 
 import math
 import os
-import queue
 import signal
 import socket
 import subprocess
 import sys
-import threading
-import time
 
 import pytest
 
-from tests.support.zenoh_peers import WAIT_S, free_endpoint, peer_session, query, wait_until
+from tests.support.child import Child
+from tests.support.loopback import free_port
+from tests.support.waiting import wait_until
+from tests.support.zenoh_peers import free_endpoint, peer_session, query
 
 COUNT = 3
 SPEEDUP = 4.0
 START_TIMEOUT_S = 90.0       # three processes importing numba and pymavlink on a shared machine
-
-
-class Child:
-    """A subprocess whose output lines are read by a thread, waited on by the test."""
-
-    def __init__(self, argv: list[str], **kwargs) -> None:
-        self.proc = subprocess.Popen(argv, stdin=kwargs.pop("stdin", subprocess.DEVNULL), stdout=subprocess.PIPE,
-                                     stderr=subprocess.STDOUT, text=True, start_new_session=True, **kwargs)
-        self.lines: list[str] = []
-        self._new: queue.Queue = queue.Queue()
-        threading.Thread(target=self._read, daemon=True).start()
-
-    def _read(self) -> None:
-        for line in self.proc.stdout:
-            self.lines.append(line.rstrip())
-            self._new.put(line)
-
-    def wait_line(self, predicate, timeout: float = WAIT_S) -> str:
-        """The first line (already printed or to come) for which predicate holds; AssertionError on timeout."""
-        deadline = time.monotonic() + timeout
-        seen = 0
-        while True:
-            for line in self.lines[seen:]:
-                if predicate(line):
-                    return line
-            seen = len(self.lines)
-            left = deadline - time.monotonic()
-            if left <= 0 or self.proc.poll() is not None and self._new.empty():
-                raise AssertionError(f"no such line within {timeout} s; last: {self.lines[-8:]}")
-            try:
-                self._new.get(timeout=min(left, 0.2))
-            except queue.Empty:
-                pass
-
-    def stop(self, sig: int = signal.SIGINT, timeout: float = 20.0) -> int:
-        """Signal it (then SIGKILL if it lingers); its exit code."""
-        if self.proc.poll() is None:
-            self.proc.send_signal(sig)
-            try:
-                return self.proc.wait(timeout)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-        return self.proc.wait()
 
 
 def fields(line: str) -> dict[str, str]:
@@ -115,9 +72,7 @@ def test_uvgcs_dive_over_zenoh_flies_vehicle_2_and_only_it(uvgcs, fleet, ground)
 
 def test_mavproxy_through_uvgcs_bridge_sets_guided_arms_and_dives_vehicle_3(fleet, ground, tmp_path):
     _, router, _ = fleet
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
+    port = free_port(socket.SOCK_DGRAM)
     bridge = Child([sys.executable, "-m", "gcs_tools.cli", "bridge", "--zenoh", f"{router}?prefix=uvsitl/3",
                     "--udp", f"127.0.0.1:{port}"])
     mavproxy = None
@@ -132,11 +87,11 @@ def test_mavproxy_through_uvgcs_bridge_sets_guided_arms_and_dives_vehicle_3(flee
             mavproxy.proc.stdin.write(command + "\n")
             mavproxy.proc.stdin.flush()
             mavproxy.wait_line(lambda s, a=answer: a in s, 20)
-        assert wait_until(lambda: depth(ground, 3) > 3.0, timeout=30)
+        assert wait_until(lambda: depth(ground, 3) > 3.0, timeout_s=30)
         assert abs(depth(ground, 1)) < 0.05
     finally:
         if mavproxy is not None:
-            mavproxy.stop(signal.SIGTERM, timeout=3)
+            mavproxy.stop(signal.SIGTERM, timeout_s=3)
         assert bridge.stop() == 0
     assert any("frames to UDP" in s for s in bridge.lines)
 
@@ -150,7 +105,7 @@ def test_a_vehicle_that_dies_is_reported_and_the_rest_fly_on_then_sigint_stops_a
     assert not math.isnan(depth(ground, 2))       # the others still answer
     assert child.stop(signal.SIGINT) == 1        # not every vehicle stopped cleanly: one was killed
     for pid in pids[1:]:
-        assert wait_until(lambda p=pid: not os.path.exists(f"/proc/{p}") or _zombie(p), timeout=10)
+        assert wait_until(lambda p=pid: not os.path.exists(f"/proc/{p}") or _zombie(p), timeout_s=10)
 
 
 def _zombie(pid: int) -> bool:

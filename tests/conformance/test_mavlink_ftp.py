@@ -3,16 +3,14 @@
 from __future__ import annotations
 
 import os
-import queue
-import subprocess
+import signal
 import sys
-import threading
-import time
 
 import pytest
 from pymavlink.mavftp import MAVFTP, FtpError
 
 from firmware_sim.vehicle.params import ParamTable, param_specs
+from tests.support.child import Child
 from tests.support.ground_station import Gcs, SitlProcess, running
 from uvsitl.sitl.vehicle import firmware_config
 
@@ -61,42 +59,18 @@ def test_pymavlink_lists_and_reads_sys_and_is_refused_writes(sitl, tmp_path):
         assert ftp.cmd_rm(["@PARAM/param.pck"]).error_code == FtpError.FailErrno
 
 
-def lines_of(process: subprocess.Popen) -> queue.Queue:
-    """Every line the process prints, as it prints it (a reader thread; None at its end)."""
-    lines: queue.Queue = queue.Queue()
-
-    def read() -> None:
-        for line in process.stdout:
-            lines.put(line.rstrip())
-        lines.put(None)
-
-    threading.Thread(target=read, daemon=True).start()
-    return lines
-
-
 def test_mavproxy_gets_the_parameters_by_ftp_without_a_timeout_or_a_fence_message(config, tmp_path):
     count = len(ParamTable(param_specs(firmware_config(config, 1))))
     with running(speedup=1) as sitl:
         port = sitl.ready["mavlink"].rpartition(":")[2]
         env = {**os.environ, "HOME": str(tmp_path)}          # no ~/.mavinit.scr of the user's
-        mavproxy = subprocess.Popen(
-            [sys.executable, "-u", "-m", "MAVProxy.mavproxy", f"--master=udpout:127.0.0.1:{port}", "--non-interactive",
-             f"--state-basedir={tmp_path}"],
-            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
-        seen: list[str] = []
+        mavproxy = Child([sys.executable, "-u", "-m", "MAVProxy.mavproxy", f"--master=udpout:127.0.0.1:{port}",
+                          "--non-interactive", f"--state-basedir={tmp_path}"], env=env)
         try:
-            lines, deadline = lines_of(mavproxy), time.monotonic() + MAVPROXY_TIMEOUT_S
-            while not any("parameters (ftp)" in s for s in seen) and (left := deadline - time.monotonic()) > 0:
-                try:
-                    line = lines.get(timeout=left)
-                except queue.Empty:
-                    break
-                if line is None:
-                    break
-                seen.append(line)
+            got = mavproxy.wait_line(lambda s: "parameters (ftp)" in s, MAVPROXY_TIMEOUT_S)
         finally:
-            mavproxy.terminate()
-            mavproxy.wait(10)
+            mavproxy.stop(signal.SIGTERM, timeout_s=10)
+        seen = mavproxy.lines[:mavproxy.lines.index(got) + 1]  # what it said up to the parameters
     assert f"Received {count} parameters (ftp)" in seen, seen
     assert not any("FTP: request timed out" in s for s in seen), seen
     assert not any("bad frames" in s for s in seen), seen

@@ -10,8 +10,7 @@ import math
 import re
 import socket
 import threading
-import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager
 
 from mavsdk import ComponentType, Configuration, LogLevel, Mavsdk, log_subscribe, log_unsubscribe
@@ -22,20 +21,15 @@ import pytest
 from pymavlink import mavutil
 
 from tests.support.ground_station import SitlProcess
+from tests.support.loopback import free_port
 from tests.support.paths import ROOT
+from tests.support.waiting import wait_until
 
 README = ROOT / "README.md"
 SPEEDUP = 5.0
 DEPTH_M = 3.0
 # STATUSTEXTs MAVSDK relays into its log as "MAVLink: <severity>: <text>"; these severities are problems
 BAD_SEVERITIES = ("emergency", "alert", "critical", "error", "warning")
-
-
-def free_udp_port() -> int:
-    """A loopback UDP port nobody holds now (MAVSDK must be told a port to listen on)."""
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @contextmanager
@@ -46,17 +40,6 @@ def streaming_to(port: int, speedup: float) -> Iterator[SitlProcess]:
     with sitl:
         yield sitl
     assert sitl.figures is not None, list(sitl.output)[-5:]
-
-
-def wait_until(check: Callable[[], object], timeout_s: float, what: str):
-    """check()'s first truthy value, polled every 50 ms; AssertionError naming what after timeout_s (wall)."""
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        value = check()
-        if value:
-            return value
-        time.sleep(0.05)
-    raise AssertionError(f"{what}: not within {timeout_s} s")
 
 
 def set_guided(listen_url: str) -> None:
@@ -102,7 +85,7 @@ class MavsdkLog:
 
 
 def test_mavsdk_connects_reads_sets_flies_a_depth_and_nothing_is_refused():
-    port = free_udp_port()
+    port = free_port(socket.SOCK_DGRAM)  # MAVSDK must be told a port to listen on
     with MavsdkLog() as log, streaming_to(port, SPEEDUP) as sitl, \
             Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION)) as mavsdk:
         assert mavsdk.add_any_connection(f"udpin://127.0.0.1:{port}").name == "SUCCESS"
@@ -141,7 +124,7 @@ def test_mavsdk_connects_reads_sets_flies_a_depth_and_nothing_is_refused():
 
 def test_the_readme_mavsdk_script_dives_as_pasted(python, tmp_path):
     code = re.search(r"\*\*MAVSDK\*\*.*?```python\n(.*?)```", README.read_text(encoding="utf-8"), re.S).group(1)
-    port = free_udp_port()
+    port = free_port(socket.SOCK_DGRAM)
     with streaming_to(port, SPEEDUP) as sitl:
         listen_port = sitl.ready["mavlink"].rsplit(":", 1)[1]
         script = tmp_path / "mavsdk_dive.py"

@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import os
 import signal
-import subprocess
 import sys
 import time
 
@@ -142,18 +141,12 @@ def test_a_refused_step_ends_the_mission_after_the_table_of_what_was_flown(uvgcs
     assert plot.read_bytes()[:8] == PNG
 
 
-def test_lost_link_mid_dive():
+def test_lost_link_mid_dive(spawn):
     with SitlProcess(speedup=2) as sitl:
-        dive = subprocess.Popen([sys.executable, "-m", "gcs_tools.cli", "dive", "30", "--connect", sitl.mavlink_url],
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        try:
-            assert dive.stdout.readline().startswith("step 1 30 m [")   # diving
-            sitl.stop()
-            out, err = dive.communicate(timeout=30)
-        finally:
-            if dive.poll() is None:
-                dive.kill()
-                dive.wait()
+        dive = spawn([sys.executable, "-m", "gcs_tools.cli", "dive", "30", "--connect", sitl.mavlink_url])
+        assert dive.stdout.readline().startswith("step 1 30 m [")   # diving
+        sitl.stop()
+        out, err = dive.communicate(timeout=30)
     assert dive.returncode == 2
     assert err.strip() == "uvgcs: error: link lost: nothing heard from the vehicle for 5 s"
 
@@ -178,37 +171,25 @@ def test_sitl_tlog_read_back_by_uvgcs_log(uvgcs, tmp_path):
     assert plot.read_bytes()[:8] == PNG
 
 
-def test_demo_ctrl_c_leaves_nothing_running(tmp_path):
-    demo = subprocess.Popen([sys.executable, "-m", "gcs_tools.simulator.demo", "--plot", str(tmp_path / "demo.png")],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        started = demo.stdout.readline()
-        assert started.startswith("uvsitl run started (pid "), started
-        sitl_pid = int(started.split("(pid ")[1].split(",")[0])
-        assert demo.stdout.readline().startswith("step 1 5 m [")   # flying
-        demo.send_signal(signal.SIGINT)
-        _, err = demo.communicate(timeout=30)
-    finally:
-        if demo.poll() is None:
-            demo.kill()
-            demo.wait()
+def test_demo_ctrl_c_leaves_nothing_running(spawn, tmp_path):
+    demo = spawn([sys.executable, "-m", "gcs_tools.simulator.demo", "--plot", str(tmp_path / "demo.png")])
+    started = demo.stdout.readline()
+    assert started.startswith("uvsitl run started (pid "), started
+    sitl_pid = int(started.split("(pid ")[1].split(",")[0])
+    assert demo.stdout.readline().startswith("step 1 5 m [")   # flying
+    demo.send_signal(signal.SIGINT)
+    _, err = demo.communicate(timeout=30)
     assert demo.returncode == 130
     assert "interrupted; SITL stopped" in err
     with pytest.raises(ProcessLookupError):
         os.kill(sitl_pid, 0)
 
 
-def test_monitor_live_until_ctrl_c(sitl):
-    monitor = subprocess.Popen([sys.executable, "-m", "gcs_tools.cli", "monitor", "--interval", "0.2",
-                                "--connect", sitl.mavlink_url], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               text=True)
-    try:
-        views = [monitor.stdout.readline() for _ in range(20)]
-        monitor.send_signal(signal.SIGINT)
-        out, err = monitor.communicate(timeout=30)
-    finally:
-        if monitor.poll() is None:
-            monitor.kill()
-            monitor.wait()
+def test_monitor_live_until_ctrl_c(spawn, sitl):
+    monitor = spawn([sys.executable, "-m", "gcs_tools.cli", "monitor", "--interval", "0.2", "--connect",
+                     sitl.mavlink_url])
+    views = [monitor.stdout.readline() for _ in range(20)]
+    monitor.send_signal(signal.SIGINT)
+    out, err = monitor.communicate(timeout=30)
     assert monitor.returncode == 0, err
     assert sum(line.startswith("vehicle  sysid 1") for line in views) >= 2   # redrawn, not printed once

@@ -9,20 +9,21 @@ import sys
 import threading
 import time
 
-from tests.support.zenoh_peers import DOC, SYSID, documented_fields, make, snapshot, wait_matched, wait_until
+from tests.support.waiting import wait_until
+from tests.support.zenoh_peers import DOC, SYSID, documented_fields, make, snapshot, wait_matched
 
 
 def test_every_telemetry_field_is_documented():
     assert set(snapshot(0.0)) | {"version", "sysid"} <= documented_fields()
 
 
-def test_the_pasteable_subscriber_prints_state_vehicles_telemetry_and_events(tmp_path):
+def test_the_pasteable_subscriber_prints_state_vehicles_telemetry_and_events(spawn, tmp_path):
     code = re.search(r"```python\n(.*?)```", DOC.read_text(encoding="utf-8"), re.S).group(1)
     zt = make()
     script = tmp_path / "subscriber.py"
     script.write_text(code.replace("tcp/127.0.0.1:7447", zt.endpoints()[0]))
     zt.publish_telemetry(snapshot(0.0))
-    proc = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    proc = spawn([sys.executable, str(script)], stderr=subprocess.STDOUT)
     lines: list[str] = []
     reader = threading.Thread(target=lambda: lines.extend(proc.stdout), daemon=True)
     reader.start()

@@ -18,7 +18,8 @@ from gcs_tools.client.vehicle import Vehicle
 from gcs_tools.client.zenoh_keys import MavlinkKeys
 from gcs_tools.client.zenoh_link import open_zenoh_link
 from gcs_tools.simulator.launcher import SitlProcess
-from tests.support.zenoh_peers import WAIT_S, free_endpoint, peer_session, subscribe, wait_until
+from tests.support.waiting import WAIT_S, wait_until
+from tests.support.zenoh_peers import free_endpoint, peer_session, subscribe
 from uvsitl.cli import main as uvsitl_main
 from uvsitl.links.exposure import exposure_warnings
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import os
 import signal
-import subprocess
 import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -16,8 +15,9 @@ import zenoh
 
 from gcs_tools.simulator.launcher import SitlProcess
 from tests.support.ground_station import Gcs, mavlink2
+from tests.support.waiting import WAIT_S
 from tests.support.zenoh_peers import (
-    WAIT_S, Collector, documented_fields, free_endpoint, peer_session, query, subscribe, subscribe_liveliness,
+    Collector, documented_fields, free_endpoint, peer_session, query, subscribe, subscribe_liveliness,
 )
 
 SPEEDUP = 20.0
@@ -170,15 +170,14 @@ def test_zenoh_echo_prints_count_lines_from_the_real_process(uvgcs, sitl):
     assert "vehicle up: uvsitl/1" in result.stderr
 
 
-def test_bad_zenoh_settings_stop_the_process_at_start_with_one_line():
+def test_bad_zenoh_settings_stop_the_process_at_start_with_one_line(spawn):
     cases = [(["--zenoh-listen", "localhost:7447"], "zenoh endpoint"),
              (["--zenoh-mode", "client", "--zenoh-connect", free_endpoint(), "--set", "zenoh.connect_timeout_s=0.5"],
               "cannot open a client session"),
              (["--zenoh-prefix", "uvsitl/*"], "zenoh prefix")]
     base = [sys.executable, "-m", "uvsitl.cli", "run", "--mavlink-listen", "udp:127.0.0.1:0", "--mavlink-out", "none",
             "--duration", "1"]
-    procs = [subprocess.Popen([*base, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-             for args, _ in cases]
+    procs = [spawn([*base, *args]) for args, _ in cases]
     for proc, (_, message) in zip(procs, cases):
         out, err = proc.communicate(timeout=90)
         assert proc.returncode == 2, err

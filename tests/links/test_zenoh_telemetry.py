@@ -14,9 +14,9 @@ import pytest
 import zenoh
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from tests.support.waiting import WAIT_S, wait_until
 from tests.support.zenoh_peers import (
-    SYSID, WAIT_S, free_endpoint, make, peer_session, query, snapshot, subscribe, subscribe_liveliness, wait_matched,
-    wait_until,
+    SYSID, free_endpoint, make, peer_session, query, snapshot, subscribe, subscribe_liveliness, wait_matched,
 )
 from uvsitl.config import ConfigError, load_config
 from uvsitl.links import handoff
@@ -281,7 +281,7 @@ def test_losing_the_router_is_a_warning_and_publishing_resumes_when_it_is_back(c
         assert wait_until(lambda: "lost the router" in caplog.text)
         with peer_session(listen=[router_ep], mode=router_mode) as router:
             got = subscribe(router, "uvsitl/**")
-            assert wait_until(lambda: "reconnected" in caplog.text, timeout=30)
+            assert wait_until(lambda: "reconnected" in caplog.text, timeout_s=30)
             t = 0.0
             while not got.samples and t < 100:  # zenoh re-declares the routes after reconnecting
                 zt.publish_telemetry(snapshot(t))

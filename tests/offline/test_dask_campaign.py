@@ -4,7 +4,6 @@ the scheduler, a killed worker or a resumed --out; and the errors a user can mak
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -15,6 +14,7 @@ import pytest
 
 import uvsitl.offline.montecarlo as mc
 from firmware_sim.control.thrusters import thrust_limits_n
+from tests.support.loopback import free_port
 from uvsitl.offline.campaign import Campaign, chunks, fly_chunk, local_engine, run_chunks
 from uvsitl.offline.chunk_store import ChunkStore
 from uvsitl.offline.dask_engine import dask_client, dask_engine
@@ -48,12 +48,6 @@ def stored_outcomes(out: Path, campaign_chunks) -> mc.Outcomes:
     return mc.Outcomes.from_array(np.concatenate([store.load(c) for c in campaign_chunks]))
 
 
-def free_tcp_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def test_a_chunk_draws_the_plants_of_its_runs(config):
     whole = mc.draw_plants(3, 3000, config.vehicle(), 0.5, 5.0)
     for first, runs in ((0, 10), (1000, 48), (1023, 2), (2047, 953)):
@@ -72,48 +66,37 @@ def test_a_local_cluster_of_two_processes_flies_the_local_engines_runs(config):
     assert_same_outcomes(flown.outcomes(todo), expected)
 
 
-def test_a_worker_killed_mid_campaign_loses_nothing(config, tmp_path):
+def test_a_worker_killed_mid_campaign_loses_nothing(config, tmp_path, spawn):
     from distributed import Client
 
     campaign, expected = local_outcomes(config)
-    port = free_tcp_port()
+    port = free_port()
     address = f"tcp://127.0.0.1:{port}"
     dask = Path(sys.executable).with_name("dask")
-    processes = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port),
-                                   "--dashboard-address", f"127.0.0.1:{free_tcp_port()}"],
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
-    try:
-        for _ in range(2):
-            processes.append(subprocess.Popen([dask, "worker", address, "--nthreads", "1", "--no-nanny",
-                                               "--host", "127.0.0.1", "--no-dashboard"],
-                                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
-        victim = processes[1]
-        with Client(address, timeout=30) as watcher:
-            watcher.wait_for_workers(2, timeout=30)
-            victim_address = next(w for w, pid in watcher.run(os.getpid).items() if pid == victim.pid)
-            campaign_cli = subprocess.Popen(
-                [sys.executable, "-m", "uvsitl.cli", "montecarlo", *DIVE, "--runs", str(RUNS), "--chunk-runs",
-                 str(CHUNK), "--scheduler", address, "--out", str(tmp_path), "--json"],
-                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-            processes.append(campaign_cli)
-            deadline = time.monotonic() + 60
-            while not watcher.processing().get(victim_address) and time.monotonic() < deadline:
-                time.sleep(0.01)
-            held = list(watcher.processing()[victim_address])
-            victim.send_signal(signal.SIGKILL)
-            finished_at_kill = len(list((tmp_path / "chunks").glob("*.npy")))
-            stdout, stderr = campaign_cli.communicate(timeout=90)
-        assert held, "the killed worker held no task"
-        assert finished_at_kill < RUNS // CHUNK
-        assert campaign_cli.returncode == 0, stderr
-        report = json.loads(stdout)
-        assert report["chunks"] == RUNS // CHUNK and report["kept_runs"] == 0
-        assert_same_outcomes(stored_outcomes(tmp_path, chunks(campaign, RUNS, CHUNK)), expected)
-        assert report["energy_j"] == json.loads(json.dumps(mc.summarise(expected)))["energy_j"]
-    finally:
-        for p in reversed(processes):
-            p.kill()
-            p.wait(timeout=10)
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    spawn([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--dashboard-address",
+           f"127.0.0.1:{free_port()}"], **quiet)
+    victim, _ = [spawn([dask, "worker", address, "--nthreads", "1", "--no-nanny", "--host", "127.0.0.1",
+                        "--no-dashboard"], **quiet) for _ in range(2)]
+    with Client(address, timeout=30) as watcher:
+        watcher.wait_for_workers(2, timeout=30)
+        victim_address = next(w for w, pid in watcher.run(os.getpid).items() if pid == victim.pid)
+        campaign_cli = spawn([sys.executable, "-m", "uvsitl.cli", "montecarlo", *DIVE, "--runs", str(RUNS),
+                              "--chunk-runs", str(CHUNK), "--scheduler", address, "--out", str(tmp_path), "--json"])
+        deadline = time.monotonic() + 60
+        while not watcher.processing().get(victim_address) and time.monotonic() < deadline:
+            time.sleep(0.01)
+        held = list(watcher.processing()[victim_address])
+        victim.send_signal(signal.SIGKILL)
+        finished_at_kill = len(list((tmp_path / "chunks").glob("*.npy")))
+        stdout, stderr = campaign_cli.communicate(timeout=90)
+    assert held, "the killed worker held no task"
+    assert finished_at_kill < RUNS // CHUNK
+    assert campaign_cli.returncode == 0, stderr
+    report = json.loads(stdout)
+    assert report["chunks"] == RUNS // CHUNK and report["kept_runs"] == 0
+    assert_same_outcomes(stored_outcomes(tmp_path, chunks(campaign, RUNS, CHUNK)), expected)
+    assert report["energy_j"] == json.loads(json.dumps(mc.summarise(expected)))["energy_j"]
 
 
 class CountingEngine:
@@ -168,7 +151,7 @@ def test_the_cli_with_a_local_cluster_reports_the_local_engines_figures(uvsitl):
     ("nowhere", "cannot reach the Dask scheduler at 'nowhere'"),
 ])
 def test_an_unreachable_scheduler_is_one_line_and_exit_2(uvsitl, scheduler, message):
-    port = free_tcp_port()  # nobody listens there: refused until the connect timeout
+    port = free_port()  # nobody listens there: refused until the connect timeout
     out = uvsitl("montecarlo", "--target", "1", "--runs", "3", "--scheduler", scheduler.format(port=port),
                  timeout_s=30)
     assert out.returncode == 2 and out.stdout == ""

@@ -17,7 +17,7 @@ from websockets.sync.client import connect
 
 from gcs_tools.logs.foxglove_topics import STATE
 from tests.support.ground_station import Gcs
-from tests.support.zenoh_peers import wait_until
+from tests.support.waiting import wait_until
 
 # foxglove-sdk servers accept the SDK's name of the protocol; the Foxglove app offers both, as here
 SUBPROTOCOLS = ["foxglove.sdk.v1", "foxglove.websocket.v1"]

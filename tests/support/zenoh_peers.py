@@ -4,28 +4,25 @@ from __future__ import annotations
 
 import json
 import re
-import socket
 import threading
-import time
 from argparse import Namespace
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
 import zenoh
 
+from tests.support.loopback import free_port
 from tests.support.paths import DOCS
+from tests.support.waiting import WAIT_S, wait_until
 from uvsitl.config import load_config
 from uvsitl.links.zenoh_telemetry import ZenohTelemetry, resolve_settings
 
 SYSID = 7
-WAIT_S = 10.0  # generous: behaviour, not timing, is what the tests check
 
 
 def free_endpoint() -> str:
     """A tcp/127.0.0.1:PORT endpoint on a port that was free a moment ago."""
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return f"tcp/127.0.0.1:{s.getsockname()[1]}"
+    return f"tcp/127.0.0.1:{free_port()}"
 
 
 @contextmanager
@@ -82,14 +79,6 @@ def subscribe_liveliness(session: zenoh.Session, keyexpr: str) -> Collector:
 def query(session: zenoh.Session, selector: str, timeout: float = WAIT_S) -> list[dict]:
     """The JSON payloads of the ok replies to a get."""
     return [json.loads(r.ok.payload.to_string()) for r in session.get(selector, timeout=timeout) if r.ok is not None]
-
-
-def wait_until(predicate: Callable[[], bool], timeout: float = WAIT_S, period: float = 0.05) -> bool:
-    """Poll predicate until it holds or timeout passes; its last value."""
-    deadline = time.monotonic() + timeout
-    while not (ok := predicate()) and time.monotonic() < deadline:
-        time.sleep(period)
-    return ok
 
 
 def snapshot(t: float) -> dict:
