@@ -1,11 +1,17 @@
-"""The UDP transport: peers as links with their own parsers, bad frames counted, streams to targets."""
+"""The UDP transport: peers as links with their own parsers, bad frames counted, streams to targets; garbage from
+ever-new addresses takes no ground station's place, and a well-formed frame, even one refused for its signature,
+still makes its sender a link (it gets the streams)."""
 
+import random
 import socket
 import time
 
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from tests.support.loopback import free_port
+from tests.support.reliability_rig import hostile_datagrams
+from uvsitl.links import signing
 from uvsitl.links.exposure import faces_other_hosts
 from uvsitl.links.mavlink_udp import EndpointError, MavlinkUdp, parse_endpoint
 
@@ -28,6 +34,15 @@ def poll_until(transport, count, timeout=2.0):
     while len(got) < count and time.monotonic() < deadline:
         transport.wait(0.05)
         got += transport.poll()
+    return got
+
+
+def drain(t: MavlinkUdp, seconds: float = 0.3) -> list:
+    """Everything the transport receives during the next seconds (wall s)."""
+    got, deadline = [], time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        t.wait(0.05)
+        got += t.poll()
     return got
 
 
@@ -165,9 +180,7 @@ def test_frames_sent_together_share_datagrams_that_pymavlink_reads_back_in_order
 def test_a_station_that_is_not_there_is_sent_nothing_but_a_probe_until_it_listens(monkeypatch):
     import uvsitl.links.mavlink_udp as udp
     monkeypatch.setattr(udp, "ABSENT_PROBE_S", 0.3)
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as reserve:
-        reserve.bind(("127.0.0.1", 0))
-        absent = reserve.getsockname()  # a port nobody listens on once closed
+    absent = ("127.0.0.1", free_port(socket.SOCK_DGRAM))  # a port nobody listens on
     t = MavlinkUdp(("127.0.0.1", 0), [absent], sysid=7)
     hb = mavlink2.MAVLink_heartbeat_message(mavlink2.MAV_TYPE_SUBMARINE, mavlink2.MAV_AUTOPILOT_ARDUPILOTMEGA,
                                             0, 0, 0, 3)
@@ -191,3 +204,32 @@ def test_a_station_that_is_not_there_is_sent_nothing_but_a_probe_until_it_listen
             assert t.tx_withheld == withheld  # listening again: every frame goes out
     finally:
         t.close()
+
+
+def test_garbage_from_many_addresses_does_not_evict_a_ground_station():
+    t = MavlinkUdp(("127.0.0.1", 0), [], sysid=1, max_peers=2)
+    station, mav = gcs()
+    strangers = [gcs()[0] for _ in range(20)]
+    try:
+        station.sendto(heartbeat(mav), t.address)
+        assert [r.msg.get_type() for r in drain(t)] == ["HEARTBEAT"]
+        # random bytes, truncated and bit-flipped frames (hostile_datagrams' kinds 0-2)
+        garbage = [d for i, d in enumerate(hostile_datagrams(random.Random(5), 1400)) if i % 7 < 3]
+        for i, datagram in enumerate(garbage):
+            strangers[i % len(strangers)].sendto(datagram, t.address)
+        drain(t)
+        assert [lk.address for lk in t.links.values()] == [station.getsockname()]
+        assert t.dropped["framing"] > 0
+    finally:
+        t.close(), station.close(), [s.close() for s in strangers]
+
+
+def test_a_station_refused_for_its_signature_is_still_a_link():
+    t = MavlinkUdp(("127.0.0.1", 0), [], sysid=1, signing=signing.signing_state(b"k" * 32))
+    station, mav = gcs()
+    try:
+        station.sendto(heartbeat(mav), t.address)
+        assert drain(t) == []
+        assert t.dropped["unsigned"] == 1 and [lk.address for lk in t.links.values()] == [station.getsockname()]
+    finally:
+        t.close(), station.close()
