@@ -5,21 +5,14 @@ from dataclasses import replace
 
 import pytest
 
-from firmware_sim.control.design import optimal_boost, optimal_cruise_thrust
+from firmware_sim.control.design import optimal_boost
 from firmware_sim.control.energy import plan_energy_j
 from firmware_sim.control.planner import plan
 
 
-@pytest.fixture(scope="module")
-def setup(config):
-    vehicle, power = config.vehicle(), config.power()
-    thrust = replace(config.thrust(), u2_n=optimal_cruise_thrust(vehicle, config.thrust(), power).thrust_n)
-    return vehicle, thrust, power, replace(config.planner(), kind="eet-boost")
-
-
 @pytest.mark.parametrize("depth", [1.0, 2.0, 12.0])
-def test_the_optimal_boost_is_feasible_consistent_and_no_worse_than_the_configured_one(setup, depth):
-    vehicle, thrust, power, cfg = setup
+def test_the_optimal_boost_is_feasible_consistent_and_no_worse_than_the_configured_one(boost_setup, depth):
+    vehicle, thrust, power, cfg = boost_setup
     best = optimal_boost(0.0, depth, vehicle, thrust, cfg, power)
     assert thrust.u2_n < best.thrust_n <= thrust.max_n and 0.0 < best.fraction <= 1.0
     flown = plan(0.0, 0.0, depth, vehicle, thrust, replace(cfg, boost_n=best.thrust_n, boost_fraction=best.fraction))
@@ -30,15 +23,15 @@ def test_the_optimal_boost_is_feasible_consistent_and_no_worse_than_the_configur
     assert best.energy_j <= configured * (1.0 + 1e-6) and best.energy_j < best.eet_energy_j
 
 
-def test_without_room_above_u2_there_is_no_boost(setup):
-    vehicle, thrust, power, cfg = setup
+def test_without_room_above_u2_there_is_no_boost(boost_setup):
+    vehicle, thrust, power, cfg = boost_setup
     full = replace(thrust, u2_n=thrust.max_n)
     best = optimal_boost(0.0, 2.0, vehicle, full, cfg, power)
     assert best.fraction == 0.0 and best.thrust_n == full.u2_n and best.energy_j == best.eet_energy_j
 
 
-def test_uvsitl_design_reports_the_boost_next_to_the_optimal_u2(setup, uvsitl):
-    vehicle, thrust, power, cfg = setup
+def test_uvsitl_design_reports_the_boost_next_to_the_optimal_u2(boost_setup, uvsitl):
+    vehicle, thrust, power, cfg = boost_setup
     out = uvsitl("design", "--target", "2", "--json")
     assert out.returncode == 0, out.stderr
     report = json.loads(out.stdout)

@@ -10,7 +10,6 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from firmware_sim.autopilot import FirmwareConfig
-from firmware_sim.control.design import optimal_cruise_thrust
 from firmware_sim.control.energy import plan_energy_j
 from firmware_sim.control.planner import plan
 from firmware_sim.errors import PlanError
@@ -18,14 +17,6 @@ from firmware_sim.model import PlannerConfig, ThrustConfig, VehicleModel
 from firmware_sim.vehicle.params import ParamTable, param_specs
 from uvsitl.config import ConfigError
 from uvsitl.offline.min_energy import min_energy
-
-
-@pytest.fixture(scope="module")
-def setup(config):
-    """Vehicle, thrust at the energy-optimal U2, power, and the configured planner as eet-boost."""
-    vehicle, power = config.vehicle(), config.power()
-    thrust = replace(config.thrust(), u2_n=optimal_cruise_thrust(vehicle, config.thrust(), power).thrust_n)
-    return vehicle, thrust, power, replace(config.planner(), kind="eet-boost")
 
 
 def check_shape(traj, z0, v0, z_target, thrust, boost_n):
@@ -51,8 +42,8 @@ def check_shape(traj, z0, v0, z_target, thrust, boost_n):
 
 @pytest.mark.parametrize("continuous", [False, True])
 @pytest.mark.parametrize("depth", [0.3, 2.0, 12.0])
-def test_a_descent_boosts_then_flies_the_eet_and_stops_at_the_target(setup, depth, continuous):
-    vehicle, thrust, _, cfg = setup
+def test_a_descent_boosts_then_flies_the_eet_and_stops_at_the_target(boost_setup, depth, continuous):
+    vehicle, thrust, _, cfg = boost_setup
     cfg = replace(cfg, continuous=continuous)
     traj = plan(0.0, 0.0, depth, vehicle, thrust, cfg)
     kinds = [s.kind for s in traj.segments]
@@ -63,9 +54,9 @@ def test_a_descent_boosts_then_flies_the_eet_and_stops_at_the_target(setup, dept
     assert 0.0 < boost.v_end <= accel_end + 1e-12
 
 
-def test_the_designed_thrust_flown_open_loop_arrives_at_rest_at_the_target(setup):
+def test_the_designed_thrust_flown_open_loop_arrives_at_rest_at_the_target(boost_setup):
     """Integrating A z'' + C z'|z'| + N = U numerically, segment by segment, agrees with the closed forms."""
-    vehicle, thrust, _, cfg = setup
+    vehicle, thrust, _, cfg = boost_setup
     traj = plan(0.0, 0.0, 2.0, vehicle, thrust, cfg)
     y = [0.0, 0.0]
     for seg in traj.segments[:-1]:
@@ -78,8 +69,8 @@ def test_the_designed_thrust_flown_open_loop_arrives_at_rest_at_the_target(setup
     assert y[0] == pytest.approx(2.0, abs=1e-6) and abs(y[1]) < 1e-6
 
 
-def test_at_2_m_it_uses_less_energy_than_the_eet_and_is_within_the_target_of_the_numerical_minimum(setup):
-    vehicle, thrust, power, cfg = setup
+def test_at_2_m_it_uses_less_energy_than_the_eet_and_is_within_the_target_of_the_numerical_minimum(boost_setup):
+    vehicle, thrust, power, cfg = boost_setup
     boosted = plan(0.0, 0.0, 2.0, vehicle, thrust, cfg)
     plain = plan(0.0, 0.0, 2.0, vehicle, thrust, replace(cfg, kind="eet"))
     e_boost, e_plain = plan_energy_j(boosted, power), plan_energy_j(plain, power)
@@ -91,8 +82,8 @@ def test_at_2_m_it_uses_less_energy_than_the_eet_and_is_within_the_target_of_the
     assert e_plain / bound.energy_j > e_boost / bound.energy_j
 
 
-def test_no_boost_fraction_is_the_plain_eet_and_ascents_are_the_paper_s(setup):
-    vehicle, thrust, _, cfg = setup
+def test_no_boost_fraction_is_the_plain_eet_and_ascents_are_the_paper_s(boost_setup):
+    vehicle, thrust, _, cfg = boost_setup
     eet = replace(cfg, kind="eet")
     for z0, v0, z_target in ((0.0, 0.0, 5.0), (3.0, 0.2, 0.5), (10.0, -0.3, 12.0)):
         assert plan(z0, v0, z_target, vehicle, thrust, replace(cfg, boost_fraction=0.0)).segments == \
@@ -109,14 +100,14 @@ def test_no_boost_fraction_is_the_plain_eet_and_ascents_are_the_paper_s(setup):
     ({"boost_fraction": -0.1}, "boost fraction"),
     ({"boost_fraction": 1.5}, "boost fraction"),
 ])
-def test_an_infeasible_boost_is_a_plan_error(setup, change, match):
-    vehicle, thrust, _, cfg = setup
+def test_an_infeasible_boost_is_a_plan_error(boost_setup, change, match):
+    vehicle, thrust, _, cfg = boost_setup
     with pytest.raises(PlanError, match=match):
         plan(0.0, 0.0, 2.0, vehicle, thrust, replace(cfg, **change))
 
 
-def test_bad_dive_input_is_a_plan_error(setup):
-    vehicle, thrust, _, cfg = setup
+def test_bad_dive_input_is_a_plan_error(boost_setup):
+    vehicle, thrust, _, cfg = boost_setup
     with pytest.raises(PlanError, match="finite"):
         plan(0.0, math.nan, 2.0, vehicle, thrust, cfg)
     with pytest.raises(PlanError, match="outside"):
@@ -148,8 +139,8 @@ def test_any_dive_is_continuous_within_bounds_and_ends_at_rest(d):
 
 @settings(max_examples=100, deadline=None)
 @given(depth=st.floats(0.05, 100.0))
-def test_from_rest_the_boost_never_costs_more_than_the_eet(setup, depth):
-    vehicle, thrust, power, cfg = setup
+def test_from_rest_the_boost_never_costs_more_than_the_eet(boost_setup, depth):
+    vehicle, thrust, power, cfg = boost_setup
     boosted = plan(0.0, 0.0, depth, vehicle, thrust, cfg)
     assert boosted.segments[0].kind == "boost"
     assert plan_energy_j(boosted, power) < plan_energy_j(plan(0.0, 0.0, depth, vehicle, thrust,
@@ -168,8 +159,8 @@ def test_config_accepts_eet_boost_and_rejects_a_bad_boost(config):
             config.with_overrides(overrides)
 
 
-def test_the_firmware_parameters_carry_the_boost(setup):
-    _, _, _, cfg = setup
+def test_the_firmware_parameters_carry_the_boost(boost_setup):
+    _, _, _, cfg = boost_setup
     table = ParamTable(param_specs(FirmwareConfig(planner=cfg)))
     assert table.values["EET_PLANNER"] == 2
     assert table.planner() == cfg
