@@ -1,7 +1,8 @@
-"""Shared fixtures: the shipped configuration, a real `uvsitl run` a module's tests share, and the commands and child
-processes a test starts (fixtures rather than imports, so a test that starts a process names it in its signature). Under CI hypothesis draws the same
-examples every run (derandomize), so a CI result is reproducible with CI=true; elsewhere it explores afresh each
-run."""
+"""Shared fixtures: the shipped configuration, a real `uvsitl run` a module's tests share, and the SITLs, commands
+and child processes a test starts: fixtures rather than imports, so that a test that starts a process names one in
+its signature and is marked `sitl` for it (pytest -m "not sitl" is then a unit run that starts none). Under CI
+hypothesis draws the same examples every run (derandomize), so a CI result is reproducible with CI=true; elsewhere
+it explores afresh each run."""
 
 import os
 import subprocess
@@ -11,12 +12,25 @@ import pytest
 from hypothesis import settings
 
 from gcs_tools.simulator.launcher import SitlProcess
-from tests.support import processes
+from tests.support import ground_station, processes
 from uvsitl.config import Config, load_config
 
 settings.register_profile("ci", derandomize=True)
 if os.environ.get("CI"):
     settings.load_profile("ci")
+
+# the fixtures that start a process (the last two are gcs_tools' pytest plugin's)
+PROCESS_FIXTURES = frozenset({"sitl", "running", "spawn", "python", "uvsitl", "uvgcs", "uvsitl_process",
+                              "uvsitl_vehicle"})
+
+
+@pytest.hookimpl(tryfirst=True)  # before -m deselects by marker
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Mark `sitl` each test that uses one of PROCESS_FIXTURES, itself or through another fixture. A module that
+    starts processes by other means (a rig's own SitlProcess, make, MAVSDK) marks itself with pytestmark."""
+    for item in items:
+        if PROCESS_FIXTURES.intersection(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.sitl)
 
 
 @pytest.fixture(scope="session")
@@ -39,6 +53,12 @@ def sitl(sitl_process: SitlProcess) -> Iterator[SitlProcess]:
     yield sitl_process
     code = sitl_process.stop()
     assert code == 0, f"uvsitl run exited with code {code}: {list(sitl_process.output)[-5:]}"
+
+
+@pytest.fixture(scope="session")
+def running() -> Callable:
+    """ground_station.running: a `uvsitl run` of the test's own for a with block, its clean exit asserted after."""
+    return ground_station.running
 
 
 @pytest.fixture(scope="session")

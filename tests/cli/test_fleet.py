@@ -17,6 +17,8 @@ from tests.support.loopback import free_port
 from tests.support.waiting import wait_until
 from tests.support.zenoh_peers import free_endpoint, peer_session, query
 
+pytestmark = pytest.mark.sitl  # a `uvsitl fleet` and its vehicles, `uvgcs bridge`, MAVProxy
+
 COUNT = 3
 SPEEDUP = 4.0
 START_TIMEOUT_S = 90.0       # three processes importing numba and pymavlink on a shared machine

@@ -3,7 +3,7 @@ is listed by `uvsitl presets`, and an unknown name is one error listing the know
 
 import pytest
 
-from tests.support.ground_station import Gcs, running
+from tests.support.ground_station import Gcs
 from tests.support.paths import ROOT
 from uvsitl.config import ConfigError, load_config, presets
 
@@ -88,7 +88,7 @@ def test_cli_takes_presets_and_refuses_an_unknown_one(uvsitl):
                                   + ", ".join(ENVIRONMENTS) + "; `uvsitl presets`)")
 
 
-def test_uvsitl_run_flies_the_bluerov2_heavy_in_the_pool():
+def test_uvsitl_run_flies_the_bluerov2_heavy_in_the_pool(running):
     with running("--vehicle", "bluerov2-heavy", "--environment", "pool", speedup=20) as sitl, Gcs(sitl) as gcs:
         assert gcs.read_param("FRAME_CONFIG") == 2  # 4 vertical T200s
         gcs.dive(2.0)

@@ -11,7 +11,7 @@ from pymavlink.mavftp import MAVFTP, FtpError
 
 from firmware_sim.vehicle.params import ParamTable, param_specs
 from tests.support.child import Child
-from tests.support.ground_station import Gcs, SitlProcess, running
+from tests.support.ground_station import Gcs, SitlProcess
 from uvsitl.sitl.vehicle import firmware_config
 
 MAVPROXY_TIMEOUT_S = 25.0
@@ -59,7 +59,7 @@ def test_pymavlink_lists_and_reads_sys_and_is_refused_writes(sitl, tmp_path):
         assert ftp.cmd_rm(["@PARAM/param.pck"]).error_code == FtpError.FailErrno
 
 
-def test_mavproxy_gets_the_parameters_by_ftp_without_a_timeout_or_a_fence_message(config, tmp_path):
+def test_mavproxy_gets_the_parameters_by_ftp_without_a_timeout_or_a_fence_message(running, config, tmp_path):
     count = len(ParamTable(param_specs(firmware_config(config, 1))))
     with running(speedup=1) as sitl:
         port = sitl.ready["mavlink"].rpartition(":")[2]

@@ -25,6 +25,8 @@ from tests.support.loopback import free_port
 from tests.support.paths import ROOT
 from tests.support.waiting import wait_until
 
+pytestmark = pytest.mark.sitl  # every test starts a `uvsitl run` MAVSDK listens to
+
 README = ROOT / "README.md"
 SPEEDUP = 5.0
 DEPTH_M = 3.0

@@ -14,11 +14,11 @@ from mcap.reader import make_reader
 from gcs_tools.cli import main as uvgcs
 from gcs_tools.logs.foxglove_topics import EVENTS, MAVLINK, PLAN, STATE, TOPICS
 from tests.support.foxglove_client import depth_errors_m, foxglove_client, tlog_frames, watch_dive
-from tests.support.ground_station import Gcs, running
+from tests.support.ground_station import Gcs
 
 
 @pytest.fixture(scope="module")
-def dive_tlog(tmp_path_factory):
+def dive_tlog(running, tmp_path_factory):
     """A tlog of a short dive to 2 m, the SITL stopped cleanly."""
     path = tmp_path_factory.mktemp("dive") / "dive.tlog"
     with running(speedup=10.0, tlog=path) as sitl:
@@ -72,7 +72,7 @@ def test_uvgcs_log_mcap_to_an_unwritable_place_is_one_line(dive_tlog, tmp_path, 
     assert err.startswith("uvgcs: error: ") and "cannot write the MCAP file" in err and "\n" not in err
 
 
-def test_uvgcs_monitor_serves_the_vehicle_to_foxglove(spawn):
+def test_uvgcs_monitor_serves_the_vehicle_to_foxglove(running, spawn):
     with running(speedup=10.0) as sitl:
         monitor = spawn([sys.executable, "-m", "gcs_tools.cli", "monitor", "--connect", sitl.mavlink_url, "--foxglove",
                          "0", "--interval", "1"], stdout=subprocess.DEVNULL, env={**os.environ, "PYTHONUNBUFFERED": "1"})

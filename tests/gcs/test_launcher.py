@@ -17,6 +17,8 @@ from gcs_tools.simulator.launcher import (
     SitlStartError,
 )
 
+pytestmark = pytest.mark.sitl  # the launcher's tests start stand-in children
+
 READY = f"{READY_PREFIX} sysid=1 mavlink=udp:127.0.0.1:1 out=none zenoh=off speedup=1"
 
 

@@ -8,18 +8,21 @@ import json
 import os
 import signal
 
+import pytest
 from mcap.reader import make_reader
 from pymavlink import mavutil
 
 from gcs_tools.logs.foxglove_topics import EVENTS, MAVLINK, PLAN, SCHEMAS, STATE, TOPICS
 from gcs_tools.simulator.launcher import SitlProcess
 from tests.support.foxglove_client import depth_errors_m, foxglove_client, tlog_frames, watch_dive
-from tests.support.ground_station import Gcs, running
+from tests.support.ground_station import Gcs
+
+pytestmark = pytest.mark.sitl  # every test starts a `uvsitl run`
 
 DEPTH_TOLERANCE_M = 0.003
 
 
-def test_a_foxglove_client_sees_the_topics_and_the_depths_of_a_dive():
+def test_a_foxglove_client_sees_the_topics_and_the_depths_of_a_dive(running):
     with running("--foxglove", "0", speedup=10.0) as sitl:
         assert sitl.ready["foxglove"].startswith("ws://127.0.0.1:")
         with foxglove_client(sitl.ready["foxglove"]) as client:

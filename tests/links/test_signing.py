@@ -7,7 +7,7 @@ import socket
 import pytest
 from pymavlink import mavutil
 
-from tests.support.ground_station import STABILIZE, Gcs, running
+from tests.support.ground_station import STABILIZE, Gcs
 from tests.support.ground_station import mavlink2 as M
 from tests.support.reliability_rig import exit_drops, udp_address
 from uvsitl.links import signing
@@ -55,7 +55,7 @@ def test_the_key_comes_from_the_environment_and_bad_keys_are_one_line(tmp_path):
     assert "other users" in signing.load_key(path, {})[1]
 
 
-def test_signed_frames_are_served_unsigned_wrongly_signed_and_replayed_ones_refused(tmp_path):
+def test_signed_frames_are_served_unsigned_wrongly_signed_and_replayed_ones_refused(running, tmp_path):
     path = key_file(tmp_path, PASSPHRASE.encode())
     with running("--signing-key-file", str(path), speedup=1) as sitl, client(sitl, KEY, link_id=1) as good, \
             client(sitl, None) as plain, client(sitl, b"\x01" * 32, 2, False) as wrong:
@@ -85,7 +85,7 @@ def test_signed_frames_are_served_unsigned_wrongly_signed_and_replayed_ones_refu
     assert drops.get("unsigned", 0) > 0 and drops.get("bad_signature", 0) >= 3, drops
 
 
-def test_a_forged_frame_from_the_future_does_not_lock_the_genuine_station_out(tmp_path):
+def test_a_forged_frame_from_the_future_does_not_lock_the_genuine_station_out(running, tmp_path):
     """A station without the key forges the genuine station's stream (same link id, system and component)
     with timestamps a year ahead: its frames are refused and the genuine station's still served, so the
     GCS failsafe (disarm) never trips."""
@@ -107,7 +107,7 @@ def test_a_forged_frame_from_the_future_does_not_lock_the_genuine_station_out(tm
     assert exit_drops(sitl.output).get("bad_signature", 0) > 0
 
 
-def test_without_a_key_unsigned_ground_stations_are_served():
+def test_without_a_key_unsigned_ground_stations_are_served(running):
     with running() as sitl, client(sitl, None) as plain:
         assert plain.set_param("SMC_LAMBDA", 2.0) == 2.0
         assert not plain.wait("HEARTBEAT", lambda m: m.get_srcSystem() == plain.target).get_signed()

@@ -4,7 +4,7 @@ ignores it; a frame that fails its CRC is still counted (RX_DROP) and announced 
 from __future__ import annotations
 
 from firmware_sim.gcs.ftp import Frame, Op
-from tests.support.ground_station import Gcs, mavlink2, running
+from tests.support.ground_station import Gcs, mavlink2
 
 M = mavlink2
 
@@ -13,7 +13,7 @@ def rx_drop(gcs: Gcs, cond) -> float:
     return gcs.wait("NAMED_VALUE_FLOAT", lambda m: m.name == "RX_DROP" and cond(m.value)).value
 
 
-def test_unhandled_messages_are_not_bad_frames_but_a_bad_crc_is():
+def test_unhandled_messages_are_not_bad_frames_but_a_bad_crc_is(running):
     with running(speedup=5) as sitl, Gcs(sitl) as gcs:
         gcs.send(M.MAVLink_gimbal_manager_set_attitude_message(1, 1, 0, 0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0))
         gcs.send(M.MAVLink_gimbal_manager_set_pitchyaw_message(1, M.MAV_COMP_ID_GIMBAL, 0, 0, 0.1, 0.2, 0.0, 0.0))

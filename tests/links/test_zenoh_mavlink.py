@@ -95,6 +95,7 @@ def test_a_ground_station_flies_over_the_raw_link(sitl):
         vehicle.disarm()
 
 
+@pytest.mark.sitl  # a zenoh_vehicle of its own
 def test_hostile_payloads_on_both_inputs_are_counted_and_change_nothing(tmp_path):
     good = mavlink_json.encode(M.MAVLink_command_long_message(1, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1,
                                                               21196, 0, 0, 0, 0, 0), 255, 190, 0)
@@ -125,6 +126,7 @@ def test_hostile_payloads_on_both_inputs_are_counted_and_change_nothing(tmp_path
     assert proc.figures["frames"]["zenoh"]["received"] > 0  # the ground station's frames, none of the hostile ones
 
 
+@pytest.mark.sitl  # a zenoh_vehicle of its own
 def test_a_signed_vehicle_refuses_unsigned_zenoh_frames_and_serves_signed_ones(tmp_path):
     key_file = tmp_path / "signing.key"
     key_file.write_text(PASSPHRASE + "\n")

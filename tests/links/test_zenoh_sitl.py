@@ -20,6 +20,8 @@ from tests.support.zenoh_peers import (
     Collector, documented_fields, free_endpoint, peer_session, query, subscribe, subscribe_liveliness,
 )
 
+pytestmark = pytest.mark.sitl  # every test talks to a `uvsitl run`, some start several
+
 SPEEDUP = 20.0
 DIVE_M = 4.0
 RATE_HZ = 10.0  # not the default 20, so the test shows the configured rate is the one used

@@ -55,6 +55,7 @@ def test_a_chunk_draws_the_plants_of_its_runs(config):
                               whole[first:first + runs])
 
 
+@pytest.mark.sitl  # a Dask LocalCluster of two worker processes
 def test_a_local_cluster_of_two_processes_flies_the_local_engines_runs(config):
     campaign, expected = local_outcomes(config)
     todo = chunks(campaign, RUNS, CHUNK)

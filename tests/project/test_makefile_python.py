@@ -22,7 +22,8 @@ REAL = os.path.realpath(sys.executable)
 SHIM = "#!/bin/sh\necho 'pyenv: {name}: command not found' >&2\nexit 127\n"   # exists on PATH, does not run
 TOO_OLD = "#!/bin/sh\nexit 1\n"   # answers the version probe as a Python 3.10 would
 
-pytestmark = pytest.mark.skipif(MAKE is None, reason="no make on PATH")
+pytestmark = [pytest.mark.sitl,  # make, and the interpreters its probes run
+              pytest.mark.skipif(MAKE is None, reason="no make on PATH")]
 
 
 def path_of(tmp_path: Path, real: tuple[str, ...] = (), shims: tuple[str, ...] = (),

@@ -4,11 +4,11 @@ counts what it dropped, still answers."""
 import random
 import socket
 
-from tests.support.ground_station import Gcs, mavlink2 as M, running
+from tests.support.ground_station import Gcs, mavlink2 as M
 from tests.support.reliability_rig import hostile_datagrams, udp_address
 
 
-def test_fuzz_during_a_dive_is_dropped_and_the_vehicle_still_answers():
+def test_fuzz_during_a_dive_is_dropped_and_the_vehicle_still_answers(running):
     with running(speedup=10) as sitl, Gcs(sitl) as gcs:
         gcs.dive(5.0)
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as fuzz:

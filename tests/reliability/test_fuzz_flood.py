@@ -8,7 +8,7 @@ reason where a ground station reads it (NAMED_VALUE_FLOAT RX_DROP, STATUSTEXT) a
 import random
 
 from firmware_sim.control.planner import plan
-from tests.support.ground_station import GUIDED, Gcs, running
+from tests.support.ground_station import GUIDED, Gcs
 from tests.support.ground_station import mavlink2 as M
 from tests.support.reliability_rig import Flood, exit_drops, fly, hostile_datagrams, udp_address
 from uvsitl.links import rx_drops
@@ -16,7 +16,7 @@ from uvsitl.links import rx_drops
 DEPTH_M = 8.0
 
 
-def test_fuzz_during_a_dive_changes_nothing_and_is_counted_by_reason(config):
+def test_fuzz_during_a_dive_changes_nothing_and_is_counted_by_reason(running, config):
     planned_s = plan(0.0, 0.0, DEPTH_M, config.vehicle(), config.thrust(), config.planner()).t_end
     # the ideal sensors and thrusters fly the plan's duration to well within 1 s, so a slower dive is the fuzz's
     with running("--set", "sensors.ideal=true", "--set", "thrusters.ideal=true", speedup=5) as sitl, Gcs(sitl) as gcs:

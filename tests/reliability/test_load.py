@@ -15,6 +15,8 @@ from firmware_sim.control.planner import plan
 from firmware_sim.gcs.streams import StreamRates
 from tests.support.load_rig import REQUESTS, STREAMS, fly_dive
 
+pytestmark = pytest.mark.sitl  # every test flies a dive on a `uvsitl run` of load_rig's
+
 DEPTH_M = 8.0
 SPEEDUP = 2.0
 STATIONS = 4

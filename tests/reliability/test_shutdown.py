@@ -11,11 +11,13 @@ import time
 import pytest
 from pymavlink import mavutil
 
-from tests.support.ground_station import Gcs, SitlProcess, running, waypoints
+from tests.support.ground_station import Gcs, SitlProcess, waypoints
 from tests.support.ground_station import mavlink2 as M
 from tests.support.reliability_rig import Flood, hostile_datagrams, udp_address
 from uvsitl.cli import main
 from uvsitl.sitl.crash_hook import ENV
+
+pytestmark = pytest.mark.sitl  # the tests signal, crash and restart `uvsitl run` processes
 
 
 def tlog_messages(path) -> list:
@@ -119,7 +121,7 @@ def test_an_old_summary_json_is_removed_at_start_so_it_cannot_pass_for_a_failed_
     assert not old.exists()
 
 
-def test_a_foreign_params_file_is_kept_aside_and_defaults_used(tmp_path):
+def test_a_foreign_params_file_is_kept_aside_and_defaults_used(running, tmp_path):
     path = tmp_path / "vehicle.params"
     foreign = json.dumps({"format": "uvsitl-params", "version": 99, "params": {"SMC_LAMBDA": 9.0}})
     path.write_text(foreign)
@@ -153,7 +155,7 @@ def mission_items(gcs: Gcs) -> list[tuple]:
     return items
 
 
-def test_a_restart_with_the_same_params_file_and_instance_has_the_same_parameters_and_mission(tmp_path):
+def test_a_restart_with_the_same_params_file_and_instance_has_the_same_parameters_and_mission(running, tmp_path):
     path = tmp_path / "vehicle.params"
     args = ("--params-file", str(path), "--instance", "3")
     with running(*args) as sitl, Gcs(sitl) as gcs:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from tests.support.dive_rig import fly_dive
-from tests.support.ground_station import Gcs, running
+from tests.support.ground_station import Gcs
 
 GOAL_M = 12.0
 FAST = ("--speedup", "max", "--set", "failsafe.gcs_enable=0")  # flat out: a station's heartbeats lag in sim time
@@ -17,7 +17,7 @@ FAST = ("--speedup", "max", "--set", "failsafe.gcs_enable=0")  # flat out: a sta
     pytest.param(["--environment", "harbour"], 0.25, 0.2, 0.05, id="harbour"),   # issue 13's limits
     pytest.param(["--environment", "open-sea"], 0.25, 0.2, 0.05, id="open-sea"), # Hs 2 m Tp 8 s: e^-kz 0.47 at 12 m
 ])
-def test_a_guided_dive_arrives_on_its_plan_and_holds(args, late, overshoot_m, hold_rms_m):
+def test_a_guided_dive_arrives_on_its_plan_and_holds(running, args, late, overshoot_m, hold_rms_m):
     """Arrival within `late` of the planned travel time, overshoot under overshoot_m, hold error RMS under
     hold_rms_m over 10 s after arrival, all on the truth."""
     with running(*FAST, *args) as sitl, Gcs(sitl) as gcs:

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-from tests.support.ground_station import ALT_HOLD, MANUAL, SURFACE, Gcs, mavlink2, running
+from tests.support.ground_station import ALT_HOLD, MANUAL, SURFACE, Gcs, mavlink2
 
 M = mavlink2
 
 
-def test_a_depth_sensor_dropout_set_by_param_set_drops_alt_hold_to_manual(tmp_path):
+def test_a_depth_sensor_dropout_set_by_param_set_drops_alt_hold_to_manual(running, tmp_path):
     params = tmp_path / "params.json"
     with running("--params-file", str(params), speedup=20) as sitl, Gcs(sitl) as gcs:
         gcs.patient()
@@ -25,7 +25,7 @@ def test_a_depth_sensor_dropout_set_by_param_set_drops_alt_hold_to_manual(tmp_pa
         assert ack.result == M.MAV_RESULT_FAILED
 
 
-def test_a_leak_with_fs_leak_enable_2_surfaces_the_vehicle():
+def test_a_leak_with_fs_leak_enable_2_surfaces_the_vehicle(running):
     with running(speedup=20) as sitl, Gcs(sitl) as gcs:
         assert gcs.set_param("FS_LEAK_ENABLE", 2) == 2
         gcs.dive(3.0)

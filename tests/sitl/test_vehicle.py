@@ -13,7 +13,7 @@ import pytest
 from pymavlink import mavutil
 
 from firmware_sim.control.planner import plan
-from tests.support.ground_station import ALT_HOLD, AUTO, GUIDED, SURFACE, Gcs, SitlProcess, mavlink2, running, waypoints
+from tests.support.ground_station import ALT_HOLD, AUTO, GUIDED, SURFACE, Gcs, SitlProcess, mavlink2, waypoints
 from uvsitl.cli import main
 from uvsitl.config import load_config
 
@@ -109,6 +109,7 @@ def test_two_ground_stations_are_both_answered_and_streamed(sitl):
             g.wait("AUTOPILOT_VERSION")
 
 
+@pytest.mark.sitl  # its own SitlProcess, streaming to the station
 def test_a_station_listening_on_the_out_target_gets_streams_and_answers_there():
     """QGroundControl's way: listen on 14550-style port, reply from it; one link, no duplicates."""
     listener = mavutil.mavlink_connection("udpin:127.0.0.1:0", source_system=255, source_component=190,
@@ -129,7 +130,7 @@ def test_a_station_listening_on_the_out_target_gets_streams_and_answers_there():
             assert seqs and all(a != b for a, b in zip(seqs, seqs[1:]))  # each frame once: target and station are one link
 
 
-def test_param_set_is_checked_and_survives_a_restart(tmp_path):
+def test_param_set_is_checked_and_survives_a_restart(running, tmp_path):
     path = tmp_path / "vehicle.params"
     with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:  # stopped by SIGINT, which saves
         assert gcs.set_param("SMC_LAMBDA", 4.0) == 4.0
@@ -138,7 +139,7 @@ def test_param_set_is_checked_and_survives_a_restart(tmp_path):
         assert gcs.read_param("SMC_LAMBDA") == 4.0
 
 
-def test_failsafe_streams_and_autopilot_settings_reach_the_firmware():
+def test_failsafe_streams_and_autopilot_settings_reach_the_firmware(running):
     overrides = {"failsafe.gcs_enable": ("FS_GCS_ENABLE", 3), "failsafe.gcs_timeout": ("FS_GCS_TIMEOUT", 42.0),
                  "streams.extra1": ("SR0_EXTRA1", 7), "autopilot.surface_depth": ("SURFACE_DEPTH", -30.0)}
     values = {"autopilot.surface_depth": 0.3}  # m in the config, cm (negative) in the parameter
@@ -148,7 +149,7 @@ def test_failsafe_streams_and_autopilot_settings_reach_the_firmware():
             assert gcs.read_param(name) == pytest.approx(value)
 
 
-def test_a_corrupt_params_file_is_kept_aside(tmp_path):
+def test_a_corrupt_params_file_is_kept_aside(running, tmp_path):
     path = tmp_path / "vehicle.params"
     path.write_text("{ this is not json")
     with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
@@ -157,7 +158,7 @@ def test_a_corrupt_params_file_is_kept_aside(tmp_path):
     assert (tmp_path / "vehicle.params.bad").read_text() == "{ this is not json"
 
 
-def test_a_12_m_dive_at_speedup_20_arrives_on_plan_holds_and_takes_a_fraction_of_the_wall_time(config):
+def test_a_12_m_dive_at_speedup_20_arrives_on_plan_holds_and_takes_a_fraction_of_the_wall_time(running, config):
     """On the ideal thrusters, whose hold is exact (with the T200s' dead band it is off by ~2 cm:
     tests/world/test_propulsion.py)."""
     planned = planned_dive_s(config, 12.0)
@@ -181,7 +182,7 @@ def test_a_12_m_dive_at_speedup_20_arrives_on_plan_holds_and_takes_a_fraction_of
         assert len(hold) > 50 and max(abs(d - 12.0) for d in hold) < 0.02
 
 
-def test_a_new_goal_mid_dive_replans():
+def test_a_new_goal_mid_dive_replans(running):
     with running(speedup=20) as sitl, Gcs(sitl) as gcs:
         gcs.dive(12.0, position_hz=50.0)
         gcs.wait("GLOBAL_POSITION_INT", lambda m: m.relative_alt < -2500, timeout=30)
@@ -196,7 +197,7 @@ def test_a_new_goal_mid_dive_replans():
         gcs.wait_text(lambda text: "8.0" in text)  # the replan's, among every STATUSTEXT since connecting
 
 
-def test_gcs_loss_triggers_the_configured_failsafe():
+def test_gcs_loss_triggers_the_configured_failsafe(running):
     with running(speedup=20) as sitl, Gcs(sitl) as gcs:
         assert gcs.set_param("FS_GCS_ENABLE", 4) == 4
         gcs.dive(3.0, position_hz=50.0, patient=False)
@@ -207,7 +208,7 @@ def test_gcs_loss_triggers_the_configured_failsafe():
         gcs.wait("GLOBAL_POSITION_INT", lambda m: m.relative_alt > -100, timeout=30)
 
 
-def test_a_mission_of_three_depths_runs_in_auto_and_survives_a_restart(tmp_path):
+def test_a_mission_of_three_depths_runs_in_auto_and_survives_a_restart(running, tmp_path):
     path = tmp_path / "vehicle.params"
     depths = [3.0, 6.0, 4.0]
     with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
@@ -233,7 +234,7 @@ def test_a_mission_of_three_depths_runs_in_auto_and_survives_a_restart(tmp_path)
             assert abs(at - want) < 0.15
 
 
-def test_a_speedup_it_cannot_hold_is_reported():
+def test_a_speedup_it_cannot_hold_is_reported(running):
     with running("--set", "sitl.report_interval_s=0.5", speedup=1e6) as sitl, Gcs(sitl) as gcs:
         gcs.wait("STATUSTEXT", lambda m: m.text.startswith("SITL slow:") and "of 1e+06x" in m.text, timeout=10)
     assert any("SITL slow:" in line for line in sitl.output)
@@ -255,7 +256,7 @@ def read_tlog_frames(path):
     return out
 
 
-def test_sigterm_stops_cleanly_with_a_complete_tlog(tmp_path):
+def test_sigterm_stops_cleanly_with_a_complete_tlog(running, tmp_path):
     path = tmp_path / "run.tlog"
     with running(tlog=path) as sitl:
         with Gcs(sitl) as gcs:
@@ -306,7 +307,7 @@ def test_summary_json_has_the_summary_lines_figures_and_every_ticks_lateness(uvs
     assert flat_out["lateness"] is None and flat_out["speedup"] is None and flat_out["simulated_s"] == 2.0
 
 
-def test_at_speedup_max_a_reply_never_overtakes_the_telemetry_before_it():
+def test_at_speedup_max_a_reply_never_overtakes_the_telemetry_before_it(running):
     """A TIMESYNC reply carries the simulated time it was handled at: nothing stamped earlier may follow it.
     The station only stores datagrams and decodes them afterwards, so it keeps up with the flood even on a
     loaded machine (a decoding station falls behind and loses datagrams, which says nothing of order)."""

@@ -9,7 +9,7 @@ import pytest
 from firmware_sim.control.energy import GRAVITY, T200_CURVES, T200_REVERSE_CURVES
 from firmware_sim.control.planner import plan
 from firmware_sim.control.thrusters import motor_pwm_us
-from tests.support.ground_station import Gcs, running
+from tests.support.ground_station import Gcs
 from uvsitl.config import load_config
 from uvsitl.offline.simulate import plant_from_config
 from uvsitl.world.plant import PlantParams, integrate
@@ -147,7 +147,7 @@ def test_integrate_with_thrusters_carries_their_state_and_the_ideal_plant_ignore
     assert integrate(0.25, z_step, v_step, 60.0, DT, 250, real.row, y)[:2] == (z, v)
 
 
-def test_a_guided_dive_over_udp_arrives_with_the_default_thrusters_on(config):
+def test_a_guided_dive_over_udp_arrives_with_the_default_thrusters_on(running, config):
     """A real `uvsitl run` with the shipped defaults (T200s, ESC dead band, spin-up, sagging battery)."""
     assert config["thrusters"]["ideal"] is False
     planned = plan(0.0, 0.0, 6.0, config.vehicle(), config.thrust(), config.planner()).t_end

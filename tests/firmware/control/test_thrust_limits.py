@@ -8,7 +8,7 @@ import pytest
 from firmware_sim.control.energy import GRAVITY, T200_CURVES, T200_REVERSE_CURVES, PowerModel
 from firmware_sim.control.thrusters import thrust_limits_n
 from tests.support.firmware_rig import Rig
-from tests.support.ground_station import Gcs, running
+from tests.support.ground_station import Gcs
 from uvsitl.config import ConfigError, load_config
 from uvsitl.offline.simulate import plant_from_config
 from uvsitl.world.plant import PlantParams, acceleration, integrate, rk4_step, with_current
@@ -74,7 +74,7 @@ def test_param_set_beyond_the_thrusters_is_refused_naming_the_limit():
     assert f"THR_MIN -100 N below the thrusters' {lo:.1f} N" in rig.texts()
 
 
-def test_param_set_thr_max_150_over_mavlink_keeps_it_within_the_thrusters():
+def test_param_set_thr_max_150_over_mavlink_keeps_it_within_the_thrusters(running):
     _, hi = thrust_limits_n(PowerModel())
     with running() as sitl, Gcs(sitl) as gcs:
         assert gcs.set_param("THR_MAX", 150.0) <= hi

@@ -7,7 +7,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 from firmware_sim.autopilot import FirmwareConfig
 from firmware_sim.control.energy import PowerModel
 from tests.support.firmware_rig import Rig
-from tests.support.ground_station import Gcs, running
+from tests.support.ground_station import Gcs
 
 ACCEPTED, FAILED = mavlink2.MAV_RESULT_ACCEPTED, mavlink2.MAV_RESULT_FAILED
 REAL32, INT32 = mavlink2.MAV_PARAM_TYPE_REAL32, mavlink2.MAV_PARAM_TYPE_INT32
@@ -79,7 +79,7 @@ def test_acro_flies_the_depth_axis_as_manual():
     assert thrusts["ACRO"][2] == Rig().config.thrust.max_n
 
 
-def test_acro_is_accepted_over_mavlink():
+def test_acro_is_accepted_over_mavlink(running):
     with running() as sitl, Gcs(sitl) as gcs:
         gcs.set_mode(ACRO)                          # COMMAND_ACK accepted and the heartbeat shows it
         gcs.arm()

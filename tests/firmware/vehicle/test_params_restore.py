@@ -9,7 +9,7 @@ import pytest
 from firmware_sim.autopilot import FirmwareConfig
 from firmware_sim.model import ThrustConfig
 from firmware_sim.vehicle.params import CROSS_CHECKS, ParamTable, param_specs
-from tests.support.ground_station import Gcs, running
+from tests.support.ground_station import Gcs
 
 # Bounds inside the thrusters' limits with room on both sides, so every pair of a cross-check can be moved.
 CONFIG = FirmwareConfig(thrust=ThrustConfig(u1_n=0.0, u2_n=46.0, min_n=-20.0, max_n=60.0))
@@ -71,7 +71,7 @@ def test_a_set_invalid_as_a_whole_falls_back_by_name_and_keeps_the_rest():
     assert any(p.startswith("VEH_A:") for p in problems)
 
 
-def test_the_readme_boost_recipe_survives_a_restart_of_the_real_sitl(tmp_path):
+def test_the_readme_boost_recipe_survives_a_restart_of_the_real_sitl(running, tmp_path):
     path = tmp_path / "sub.json"
     with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
         assert gcs.set_param("EET_U2", 11.71) == pytest.approx(11.71)
@@ -81,7 +81,7 @@ def test_the_readme_boost_recipe_survives_a_restart_of_the_real_sitl(tmp_path):
         assert read_param(gcs, "EET_PLANNER") == 2 and read_param(gcs, "EET_U2") == pytest.approx(11.71)
 
 
-def test_an_invalid_stored_set_is_reported_by_name_and_the_file_is_not_rewritten(tmp_path):
+def test_an_invalid_stored_set_is_reported_by_name_and_the_file_is_not_rewritten(running, tmp_path):
     path = tmp_path / "sub.json"
     path.write_text(json.dumps({"format": "uvsitl-params", "version": 1, "mission": [],
                                 "params": {"EET_PLANNER": 2, "EET_U3": 10.0, "SMC_LAMBDA": 4.0}}))
