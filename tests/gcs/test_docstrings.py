@@ -12,7 +12,9 @@ import textwrap
 import gcs_tools
 from gcs_tools.client import mission_file
 
-MODULES = sorted(f"gcs_tools.{m.name}" for m in pkgutil.iter_modules(gcs_tools.__path__))
+# every module of the package and of its subpackages (not __main__, which runs the CLI when imported)
+MODULES = sorted(m.name for m in pkgutil.walk_packages(gcs_tools.__path__, "gcs_tools.")
+                 if not m.name.endswith("__main__"))
 
 
 def _gcs_objects() -> list[tuple[str, object]]:
