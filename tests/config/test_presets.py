@@ -10,7 +10,7 @@ from uvsitl.config import ConfigError, load_config, presets
 VEHICLES, ENVIRONMENTS = presets("vehicle"), presets("environment")
 
 
-def test_the_presets_the_issue_asks_for_are_shipped_with_a_description():
+def test_the_named_presets_are_shipped_with_a_description():
     assert {"paper", "bluerov2-heavy"} <= set(VEHICLES)
     assert {"pool", "harbour", "open-sea", "storm"} <= set(ENVIRONMENTS)
     assert all(VEHICLES.values()) and all(ENVIRONMENTS.values())

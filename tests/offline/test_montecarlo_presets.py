@@ -1,4 +1,4 @@
-"""The Monte Carlo over a preset (issue 13 part 6): the hold error's RMS against its closed form, campaigns that fly
+"""The Monte Carlo over a preset: the hold error's RMS against its closed form, campaigns that fly
 the configured environment and thrusters with a sea of its own each run, chunks that still equal whole runs, and
 the command line's new figures."""
 

@@ -14,7 +14,7 @@ FAST = ("--speedup", "max", "--set", "failsafe.gcs_enable=0")  # flat out: a sta
 
 @pytest.mark.parametrize("args, late, overshoot_m, hold_rms_m", [
     pytest.param([], 0.15, 0.1, 0.02, id="defaults"),
-    pytest.param(["--environment", "harbour"], 0.25, 0.2, 0.05, id="harbour"),   # issue 13's limits
+    pytest.param(["--environment", "harbour"], 0.25, 0.2, 0.05, id="harbour"),   # chop Hs 0.25 m Tp 3 s, current 1 N
     pytest.param(["--environment", "open-sea"], 0.25, 0.2, 0.05, id="open-sea"), # Hs 2 m Tp 8 s: e^-kz 0.47 at 12 m
 ])
 def test_a_guided_dive_arrives_on_its_plan_and_holds(running, args, late, overshoot_m, hold_rms_m):

@@ -1,4 +1,4 @@
-"""Ground stations that load the vehicle, and one dive flown under their load (issue 7, Load), shared by
+"""Ground stations that load the vehicle, and one dive flown under their load, shared by
 tests/reliability/test_load.py and bench/load.py.
 
 A LoadStation has its own pymavlink connection on its own 127.0.0.1 socket and system id; it sends a

@@ -1,4 +1,4 @@
-"""The water around the plant (issue 13, part 3): the wave spectrum and its heave decaying with depth, the steady
+"""The water around the plant: the wave spectrum and its heave decaying with depth, the steady
 current, and the seafloor the vehicle rests on."""
 
 import math

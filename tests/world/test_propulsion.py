@@ -1,4 +1,4 @@
-"""The T200s and their battery in the plant (issue 13, part 2): the measured tables at 12 V and 16 V, the ESC's
+"""The T200s and their battery in the plant: the measured tables at 12 V and 16 V, the ESC's
 dead band, the spin-up, saturation, the pack's sag, and the ideal plant left as it was."""
 
 import math

@@ -78,7 +78,7 @@ def test_at_2_m_it_uses_less_energy_than_the_eet_and_is_within_the_target_of_the
     bound = min_energy(2.0, boosted.duration, boosted, vehicle, thrust, power)
     assert bound.max_defect < 1e-6 and bound.arrival_s <= boosted.duration + 1e-9
     assert bound.energy_j <= e_boost * (1.0 + 1e-9)
-    assert e_boost / bound.energy_j <= 1.05  # issue 6's target for the energy against the bound
+    assert e_boost / bound.energy_j <= 1.05  # the boost's design target: within 5 % of the minimum energy
     assert e_plain / bound.energy_j > e_boost / bound.energy_j
 
 

@@ -1,4 +1,4 @@
-"""The thrusters' physical limits (issue 11, D3): the plant saturates at what the configured T200s give, the
+"""The thrusters' physical limits: the plant saturates at what the configured T200s give, the
 firmware and the config refuse bounds beyond it, and the paper's peak thrust stays reachable."""
 
 import math

@@ -1,4 +1,4 @@
-"""ArduSub's own parameters and modes where a GCS looks for them (issue 11, C5): ARMING_CHECK, FRAME_CONFIG,
+"""ArduSub's own parameters and modes where a GCS looks for them: ARMING_CHECK, FRAME_CONFIG,
 BARO_SPEC_GRAV with ArduSub's defaults and types, doing what they say; ACRO accepted and flown as MANUAL."""
 
 import pytest

@@ -1,4 +1,4 @@
-"""A stored parameter set is restored as a whole (issue 11, D1): values that depend on each other come back
+"""A stored parameter set is restored as a whole: values that depend on each other come back
 together whatever their order in the file, and a set that is invalid as a whole falls back by name."""
 
 import itertools
