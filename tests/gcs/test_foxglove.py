@@ -75,7 +75,8 @@ def test_uvgcs_log_mcap_to_an_unwritable_place_is_one_line(dive_tlog, tmp_path, 
 def test_uvgcs_monitor_serves_the_vehicle_to_foxglove(running, spawn):
     with running(speedup=10.0) as sitl:
         monitor = spawn([sys.executable, "-m", "gcs_tools.cli", "monitor", "--connect", sitl.mavlink_url, "--foxglove",
-                         "0", "--interval", "1"], stdout=subprocess.DEVNULL, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+                         "0", "--interval", "1"], stdout=subprocess.DEVNULL,
+                        env={**os.environ, "PYTHONUNBUFFERED": "1"})
         try:
             line = monitor.stderr.readline()
             assert line.startswith("uvgcs: Foxglove server on ws://127.0.0.1:"), line

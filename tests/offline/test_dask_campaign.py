@@ -139,7 +139,8 @@ def test_a_chunk_is_a_pure_function_of_its_range(config):
 
 def test_the_cli_with_a_local_cluster_reports_the_local_engines_figures(uvsitl):
     local = json.loads(uvsitl("montecarlo", *DIVE, "--runs", "90", "--json").stdout)
-    out = uvsitl("montecarlo", *DIVE, "--runs", "90", "--json", "--scheduler", "local", "--workers", "2", "--chunk-runs", "40")
+    out = uvsitl("montecarlo", *DIVE, "--runs", "90", "--json", "--scheduler", "local", "--workers", "2",
+                 "--chunk-runs", "40")
     assert out.returncode == 0 and out.stderr == "", out.stderr  # no progress bar on a pipe, no Dask chatter
     dask = json.loads(out.stdout)
     assert dask["scheduler"] == "local" and dask["chunks"] == 3

@@ -272,8 +272,8 @@ def test_sigterm_stops_cleanly_with_a_complete_tlog(running, tmp_path):
 
 
 def test_duration_runs_that_many_simulated_seconds_and_exits_0(uvsitl):
-    out = uvsitl("run", "--mavlink-listen", "udp:127.0.0.1:0", "--mavlink-out", "none", "--no-zenoh", "--speedup", "max",
-                 "--duration", "5", timeout_s=60)
+    out = uvsitl("run", "--mavlink-listen", "udp:127.0.0.1:0", "--mavlink-out", "none", "--no-zenoh", "--speedup",
+                 "max", "--duration", "5", timeout_s=60)
     assert out.returncode == 0, out.stderr
     lines = out.stdout.splitlines()
     assert len(lines) == 1 and lines[0].startswith("uvsitl ready:")

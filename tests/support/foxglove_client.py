@@ -1,5 +1,5 @@
 """Test helpers for the Foxglove view: a WebSocket client speaking the Foxglove protocol (the `websockets`
-package, nothing of foxglove-sdk), and the depth comparisons the tests share."""
+package, nothing of foxglove-sdk), a dive watched through it, and the depth comparison the tests share."""
 
 from __future__ import annotations
 

@@ -41,7 +41,8 @@ def test_the_shipped_sensors_are_realistic(config):
     assert not sensor.model.ideal and reading.velocity_mps is None and reading.accel_mps2 is not None
 
 
-def test_a_12_m_dive_at_speedup_max_with_the_default_sensors_reports_the_depth_the_pressure_says(running, config, tmp_path):
+def test_a_12_m_dive_at_speedup_max_with_the_default_sensors_reports_the_depth_the_pressure_says(running, config,
+                                                                                                tmp_path):
     """A real `uvsitl run --speedup max` on the shipped (realistic) sensors flies a GUIDED 12 m dive; its tlog
     says afterwards what the vehicle reported. While it holds, the reported depth (GLOBAL_POSITION_INT, the
     estimate) agrees with the mean of the Bar30's samples (SCALED_PRESSURE2, unbiased: the truth within
