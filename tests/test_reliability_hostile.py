@@ -6,6 +6,7 @@ number or an alias bomb. Each is a counted drop or one line (exit 2 for the CLIs
 from __future__ import annotations
 
 import json
+import socket
 import stat
 import subprocess
 import sys
@@ -14,6 +15,7 @@ import time
 import zenoh
 
 from gcs_tools.client import mavlink_json
+from uvsitl.links.mavlink_frames import BAD_RUN_LIMIT
 from gcs_tools.simulator.launcher import SitlProcess
 from gcs_tools.client.zenoh_keys import MavlinkKeys
 from hostile_inputs import (
@@ -30,6 +32,7 @@ from tests.sitl_process import Gcs, running
 from zenoh_support import WAIT_S, free_endpoint, peer_session, subscribe, wait_until
 
 KEYS = MavlinkKeys()
+MAX_DATAGRAM = 65_507  # bytes, the largest UDP datagram over IPv4
 MAX_HEARTBEAT_GAP_S = 2.0  # wall s at speedup 1: the heartbeat's 1 s period, and as long again for a loaded machine
 
 
@@ -83,6 +86,36 @@ def test_a_4_mb_raw_sample_is_dropped_unread_and_the_heartbeat_keeps_its_pace():
         assert proc.stop() == 0, list(proc.output)[-5:]
     drops = proc.figures["frames"]["dropped_by_reason"]
     assert drops == {"oversize": 1}, drops  # not one byte of it parsed
+
+
+def test_a_burst_of_64_largest_junk_datagrams_is_dropped_after_a_few_frames_each_and_the_heartbeat_keeps_its_pace():
+    junk = RAW_GARBAGE * (MAX_DATAGRAM // len(RAW_GARBAGE))
+    proc = SitlProcess(speedup=1.0).start()
+    try:
+        with Gcs(proc) as gcs, socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+            gcs.wait("HEARTBEAT", lambda m: m.get_srcSystem() == gcs.target)
+            sent_s = time.monotonic()
+            for _ in range(64):
+                sock.sendto(junk, udp_address(proc))
+            beats = [sent_s]
+            while time.monotonic() - sent_s < 5.0:
+                hb = gcs.conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.2)
+                if hb is not None and hb.get_srcSystem() == gcs.target:
+                    beats.append(time.monotonic())
+            beats.append(time.monotonic())
+            gaps = [b - a for a, b in zip(beats, beats[1:])]
+            assert max(gaps) < MAX_HEARTBEAT_GAP_S, gaps
+            assert read_param(gcs, "SMC_LAMBDA") > 0
+    finally:
+        assert proc.stop() == 0, list(proc.output)[-5:]
+    drops = proc.figures["frames"]["dropped_by_reason"]
+    assert drops["garbage"] == 64 and drops["crc"] == 64 * BAD_RUN_LIMIT, drops
+
+
+def udp_address(proc: SitlProcess) -> tuple[str, int]:
+    """(host, port) of the vehicle's MAVLink listen endpoint, from its ready line's udp:HOST:PORT."""
+    host, _, port = proc.ready["mavlink"].removeprefix("udp:").rpartition(":")
+    return host, int(port)
 
 
 def params_file_text(**params: object) -> str:

@@ -11,6 +11,10 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 from uvsitl.links.rx_drops import WELL_FORMED, classify
 from uvsitl.links.signing import SignatureFirstParser
 
+# bad frames in a row after which the rest of a datagram is dropped unread (counted once as garbage): a real
+# sender's datagram is whole frames, and parsing a 64 kB datagram of junk frame by frame costs ~0.2 s of CPU
+BAD_RUN_LIMIT = 16
+
 
 @dataclass
 class Received:
@@ -44,7 +48,7 @@ def decode_datagram(parser: mavlink2.MAVLink, link_id: int, data: bytes, out: li
     not a whole frame is dropped: frames never span datagrams. Never raises on bad input."""
     well_formed = False
     try:
-        msgs = parser.parse_buffer(data) or []
+        msgs = _frames(parser, data, dropped)
     except Exception:  # noqa: BLE001 - pymavlink raises assorted errors on hostile frames
         msgs = [mavlink2.MAVLink_bad_data(data, "undecodable")]
     for msg in msgs:
@@ -61,6 +65,23 @@ def decode_datagram(parser: mavlink2.MAVLink, link_id: int, data: bytes, out: li
         dropped["truncated"] += 1
         _reset_parser(parser)
     return well_formed
+
+
+def _frames(parser: mavlink2.MAVLink, data: bytes, dropped: Counter[str]) -> list[mavlink2.MAVLink_message]:
+    """The frames of one datagram as pymavlink's parse_buffer gives them, stopping after BAD_RUN_LIMIT bad ones
+    in a row: the rest is dropped unread (the parser emptied) and counted once as garbage."""
+    out: list[mavlink2.MAVLink_message] = []
+    bad_run = 0
+    msg = parser.parse_char(data)
+    while msg is not None:
+        out.append(msg)
+        bad_run = bad_run + 1 if isinstance(msg, mavlink2.MAVLink_bad_data) else 0
+        if bad_run == BAD_RUN_LIMIT:
+            dropped["garbage"] += 1
+            _reset_parser(parser)
+            break
+        msg = parser.parse_char(b"")
+    return out
 
 
 def pack_next(encoder: mavlink2.MAVLink, msg: mavlink2.MAVLink_message) -> bytes:

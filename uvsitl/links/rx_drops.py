@@ -7,8 +7,9 @@ dialect does not define: its CRC cannot be checked, and ArduPilot's parser fails
 CRC), unsigned and bad_signature (refused by MAVLink 2 signing; a replayed frame has a bad signature: its
 timestamp is old), wrong_target (addressed to another system) and refused (a valid frame whose values the
 firmware refused, e.g. a NaN goal), json (a sample on Zenoh's mavlink/in that is not a MAVLink message in
-the mavlink2rest form, or whose values do not fit the message's fields) and oversize (a Zenoh sample larger
-than any UDP datagram, dropped unread). A ground station reads the total as the NAMED_VALUE_FLOAT "RX_DROP"
+the mavlink2rest form, or whose values do not fit the message's fields), oversize (a Zenoh sample larger
+than any UDP datagram, dropped unread) and garbage (the rest of a datagram after 16 bad frames in a row,
+dropped unread: a real sender's datagram is whole frames). A ground station reads the total as the NAMED_VALUE_FLOAT "RX_DROP"
 in the streams and the breakdown in a STATUSTEXT summary.
 
 Unsupported is not bad: a well-formed frame of a defined message the vehicle does not handle (a GIMBAL_*
@@ -23,10 +24,10 @@ from collections.abc import Mapping
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 REASONS = ("framing", "length", "crc", "truncated", "unknown_id", "unsigned", "bad_signature",
-           "wrong_target", "refused", "json", "oversize")
+           "wrong_target", "refused", "json", "oversize", "garbage")
 _SHORT = {"framing": "pfx", "length": "len", "crc": "crc", "truncated": "trunc", "unknown_id": "id",
           "unsigned": "unsig", "bad_signature": "badsig", "wrong_target": "tgt", "refused": "ref", "json": "json",
-          "oversize": "big"}
+          "oversize": "big", "garbage": "junk"}
 WELL_FORMED = frozenset({"unsigned", "bad_signature"})  # right framing and CRC: a real MAVLink sender
 STATUSTEXT_LEN = 50
 NAMED_VALUE = b"RX_DROP"
