@@ -51,6 +51,17 @@ def publisher(session: zenoh.Session, key: str) -> zenoh.Publisher:
     return pub
 
 
+def heartbeat_gaps(gcs: Gcs, since_s: float, for_s: float) -> list[float]:
+    """The wall-clock gaps (s) between the vehicle's heartbeats from since_s (monotonic s) for for_s."""
+    beats = [since_s]
+    while time.monotonic() - since_s < for_s:
+        hb = gcs.conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.2)
+        if hb is not None and hb.get_srcSystem() == gcs.target:
+            beats.append(time.monotonic())
+    beats.append(time.monotonic())
+    return [b - a for a, b in zip(beats, beats[1:])]
+
+
 def test_json_samples_the_decoder_once_died_on_are_counted_and_the_vehicle_answers():
     hostile = [json_sample(PARAM_REQUEST, param_id=LONE_SURROGATE), json_sample(REQUEST_VERSION, param1=HUGE),
                json_sample(REQUEST_VERSION, target_system=HUGE), json_sample(REQUEST_VERSION, param1=-HUGE)]
@@ -78,13 +89,7 @@ def test_a_4_mb_raw_sample_is_dropped_unread_and_the_heartbeat_keeps_its_pace():
             gcs.wait("HEARTBEAT", lambda m: m.get_srcSystem() == gcs.target)
             sent_s = time.monotonic()
             raw_in.put(RAW_GARBAGE * (2 << 20))
-            beats = [sent_s]
-            while time.monotonic() - sent_s < 5.0:
-                hb = gcs.conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.2)
-                if hb is not None and hb.get_srcSystem() == gcs.target:
-                    beats.append(time.monotonic())
-            beats.append(time.monotonic())
-            gaps = [b - a for a, b in zip(beats, beats[1:])]
+            gaps = heartbeat_gaps(gcs, sent_s, 5.0)
             assert max(gaps) < MAX_HEARTBEAT_GAP_S, gaps
             assert gcs.read_param("SMC_LAMBDA") > 0
     finally:
@@ -102,15 +107,9 @@ def test_a_burst_of_64_largest_junk_datagrams_is_dropped_after_a_few_frames_each
             sent_s = time.monotonic()
             for _ in range(64):
                 sock.sendto(junk, udp_address(proc.ready["mavlink"]))
-            beats = [sent_s]
-            while time.monotonic() - sent_s < 5.0:
-                hb = gcs.conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.2)
-                if hb is not None and hb.get_srcSystem() == gcs.target:
-                    beats.append(time.monotonic())
-            beats.append(time.monotonic())
-            gaps = [b - a for a, b in zip(beats, beats[1:])]
+            gaps = heartbeat_gaps(gcs, sent_s, 5.0)
             assert max(gaps) < MAX_HEARTBEAT_GAP_S, gaps
-            assert read_param(gcs, "SMC_LAMBDA") > 0
+            assert gcs.read_param("SMC_LAMBDA") > 0
     finally:
         assert proc.stop() == 0, list(proc.output)[-5:]
     drops = proc.figures["frames"]["dropped_by_reason"]
