@@ -1,4 +1,4 @@
-"""The compiled numerical core (issue 12) against the commit before it and against its own plain-Python source.
+"""The compiled numerical core against the commit before it and against its own plain-Python source.
 
 simulate: one 12 m dive flown for 40 simulated s at 1 kHz (uvsitl.offline.simulate.simulate_dive), CPU time of
 the call, best of REPEATS, in this checkout, in it with NUMBA_DISABLE_JIT=1 (the same source as plain

@@ -1,4 +1,4 @@
-"""The robustness table (issue 13 part 6): a Monte Carlo of every vehicle preset in every environment preset,
+"""The robustness table: a Monte Carlo of every vehicle preset in every environment preset,
 the SMC's integral off and on.
 
 Each cell is a campaign (uvsitl.offline.campaign) of RUNS runs: the preset pair's configured plant (the environment's

@@ -1,4 +1,4 @@
-"""SITL speed (issue 12): the real-time factor `uvsitl run --speedup max` holds at the default rates (physics
+"""SITL speed: the real-time factor `uvsitl run --speedup max` holds at the default rates (physics
 1000 Hz, autopilot 400 Hz), armed in GUIDED, diving 12 m then holding, against BASELINE (c382572, the commit
 before the compiled core, checked out by bench.baseline) and against this checkout's own source run as plain
 Python (NUMBA_DISABLE_JIT=1), all in the same run, rounds interleaved, best of each.

@@ -1,4 +1,4 @@
-"""MAVLink over Zenoh (issue 16): COMMAND_LONG -> COMMAND_ACK over Zenoh against UDP, and the deadline misses
+"""MAVLink over Zenoh: COMMAND_LONG -> COMMAND_ACK over Zenoh against UDP, and the deadline misses
 of a fleet of 8 at --speedup 1 against one vehicle alone, all in the same run.
 
 Run: .venv/bin/python -m bench.zenoh_mavlink [--acks N] [--duration S] [--count N] [--rounds R]

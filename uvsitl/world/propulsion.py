@@ -1,4 +1,4 @@
-"""The vertical thrusters and their battery as the plant's truth (issue 13): ArduSub's mixing, the T200's dead
+"""The vertical thrusters and their battery as the plant's truth: ArduSub's mixing, the T200's dead
 band, spin-up and voltage-dependent thrust, and a Li-ion pack that sags under the current.
 
 The firmware commands a total force with its nominal model; the plant shares it equally over the vertical

@@ -1,4 +1,4 @@
-"""Surface waves as the plant feels them in heave (issue 13): a JONSWAP spectrum cut into components with random
+"""Surface waves as the plant feels them in heave: a JONSWAP spectrum cut into components with random
 phases, deep-water linear (Airy) kinematics decaying with depth.
 
 The spectrum is JONSWAP in the form of DNV-RP-C205 (2010), Sec. 3.5.5: S(w) = A_g S_PM(w) g^r, with the
