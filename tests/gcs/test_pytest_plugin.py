@@ -41,6 +41,26 @@ def test_mission_upload_download_clear(uvsitl_vehicle):
     assert uvsitl_vehicle.download_mission() == []
 
 
+def test_an_item_the_vehicle_gets_twice_is_no_refusal(uvsitl_vehicle, monkeypatch):
+    """Each item sent twice, as when the vehicle re-requests one whose copy was on the way: it answers the late
+    copy INVALID_SEQUENCE and asks for the next; the upload goes on and completes."""
+    connection, acks = uvsitl_vehicle.connection, []
+    send = connection.send_to_vehicle
+    connection.listeners.append(lambda msg: msg.get_type() == "MISSION_ACK" and acks.append(msg.type))
+
+    def twice(method: str, *args) -> None:
+        send(method, *args)
+        if method == "mission_item_int_send":
+            send(method, *args)
+
+    monkeypatch.setattr(connection, "send_to_vehicle", twice)
+    items = to_mission_items(parse_mission("- depth: 4\n- depth: 8\n- surface: true\n"))
+    uvsitl_vehicle.upload_mission(items)
+    monkeypatch.undo()
+    assert [(i.command, i.z) for i in uvsitl_vehicle.download_mission()] == [(i.command, i.z) for i in items]
+    assert {mavlink2.MAV_MISSION_INVALID_SEQUENCE, mavlink2.MAV_MISSION_ACCEPTED} <= set(acks), acks
+
+
 def test_a_refused_mission_item(uvsitl_vehicle):
     above_water = MissionItem(mavlink2.MAV_CMD_NAV_WAYPOINT, MISSION_FRAME, z=5.0)   # alt > 0: ArduSub says BAD NAV ALT at run time
     deep = MissionItem(mavlink2.MAV_CMD_NAV_WAYPOINT, MISSION_FRAME, z=-5000.0)

@@ -29,7 +29,10 @@ def _refused(connection: Connection, what: str, ack, start: int) -> MissionRefus
 
 def upload_mission(connection: Connection, items: Sequence[MissionItem], timeout_s: float = 5.0,
                    home: bool = True) -> None:
-    """Upload a mission (MISSION_COUNT, then each item the vehicle requests, until MISSION_ACK)."""
+    """Upload a mission (MISSION_COUNT, then each item the vehicle requests, until MISSION_ACK). An
+    INVALID_SEQUENCE ack on the way is not a refusal: the vehicle re-requests an item it waited for, so an item
+    can reach it twice, and it answers the late copy so; it goes on asking for the next (as Mission Planner,
+    ArduPilot's own protocol, treats it)."""
     sequence = [HOME_ITEM, *items] if home else list(items)
     start = len(connection.statustexts)
     connection.send_to_vehicle("mission_count_send", len(sequence), MISSION)
@@ -37,6 +40,8 @@ def upload_mission(connection: Connection, items: Sequence[MissionItem], timeout
         msg = connection.wait_for(("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"), timeout_s,
                                   what="the vehicle's next MISSION_REQUEST or MISSION_ACK")
         if msg.get_type() == "MISSION_ACK":
+            if msg.type == mavlink2.MAV_MISSION_INVALID_SEQUENCE:
+                continue  # an item sent twice (its request repeated while ours was on the way): it moved on
             if msg.type != mavlink2.MAV_MISSION_ACCEPTED:
                 raise _refused(connection, "mission upload", msg, start)
             return
