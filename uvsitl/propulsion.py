@@ -139,20 +139,51 @@ def pwm_of_share(share_n: float, q: np.ndarray) -> float:
 
 
 @kernel
+def spun_up_n(target_n: float, thrust_n: float, dt: float, spin_up_s: float) -> float:
+    """One T200's thrust (N) after a step of dt (s) from thrust_n (N) towards target_n (N): the first-order
+    spin-up of time constant spin_up_s (s; 0: at once)."""
+    keep = math.exp(-dt / spin_up_s) if spin_up_s > 0.0 else 0.0
+    return target_n + (thrust_n - target_n) * keep
+
+
+@kernel
+def battery_step(power_w: float, dt: float, x: np.ndarray, q: np.ndarray) -> None:
+    """The battery (q, PROPULSION_FIELDS) over a step of dt (s) under the constant load power_w (W): the
+    current, the voltage it sags to and the charge left, in the state x (PLANT_STATE_FIELDS), in place."""
+    open_v = open_circuit_v(x[CHARGE], q[CELLS])
+    current = battery_current_a(power_w, open_v, q[RESISTANCE])
+    x[CURRENT_A], x[VOLTAGE] = current, open_v - current * q[RESISTANCE]
+    x[CHARGE] = max(x[CHARGE] - current * dt / (3600.0 * q[CAPACITY]), 0.0)
+
+
+@kernel
 def propulsion_step(command_n: float, dt: float, x: np.ndarray, q: np.ndarray) -> float:
     """The total thrust (N) the thrusters (q, PROPULSION_FIELDS) give over a step of dt (s) under the
     commanded total force command_n (N); the state x (PLANT_STATE_FIELDS) is advanced over the step: the
     spin-up towards the thrust at the present voltage, then the battery under the power that thrust draws."""
     n = q[THRUSTERS]
     target = t200_thrust_n(pwm_of_share(command_n / n, q), x[VOLTAGE], q[DEAD_BAND])
-    keep = math.exp(-dt / q[SPIN_UP]) if q[SPIN_UP] > 0.0 else 0.0
-    x[THRUST_EACH] = target + (x[THRUST_EACH] - target) * keep
-    power = n * t200_power_w(x[THRUST_EACH], x[VOLTAGE]) + q[HOTEL]
-    open_v = open_circuit_v(x[CHARGE], q[CELLS])
-    current = battery_current_a(power, open_v, q[RESISTANCE])
-    x[CURRENT_A], x[VOLTAGE] = current, open_v - current * q[RESISTANCE]
-    x[CHARGE] = max(x[CHARGE] - current * dt / (3600.0 * q[CAPACITY]), 0.0)
+    x[THRUST_EACH] = spun_up_n(target, x[THRUST_EACH], dt, q[SPIN_UP])
+    battery_step(n * t200_power_w(x[THRUST_EACH], x[VOLTAGE]) + q[HOTEL], dt, x, q)
     return n * x[THRUST_EACH]
+
+
+@kernel
+def pwm_propulsion_step(pwm_us: np.ndarray, dt: float, each_n: np.ndarray, x: np.ndarray, q: np.ndarray) -> float:
+    """The total thrust (N, + down) the thrusters (q) give over a step of dt (s) when each gets its own width
+    pwm_us[i] (us, what an autopilot's motor outputs send; PWM above 1500 us pushes down), rather than a share
+    of a commanded force: each spins up towards its own thrust at the present voltage (each_n[i], N, advanced in
+    place), the battery then carries the power they draw together. x[THRUST_EACH] gets their mean, so the state
+    reads as the shared path's does."""
+    power, total = q[HOTEL], 0.0
+    for i in range(pwm_us.size):
+        target = t200_thrust_n(pwm_us[i], x[VOLTAGE], q[DEAD_BAND])
+        each_n[i] = spun_up_n(target, each_n[i], dt, q[SPIN_UP])
+        power += t200_power_w(each_n[i], x[VOLTAGE])
+        total += each_n[i]
+    x[THRUST_EACH] = total / pwm_us.size
+    battery_step(power, dt, x, q)
+    return total
 
 
 def start_state(propulsion: Propulsion) -> np.ndarray:
