@@ -1,13 +1,15 @@
 """Where the dive's Foxglove topics go: a live Foxglove WebSocket server, an MCAP file, or both (foxglove-sdk).
 
-One foxglove Context holds the topics of gcs_tools.foxglove_topics; every message logged goes to each sink
-attached to it. The server gets the JSON topics only; the MCAP file also the raw MAVLink frames. Used by
-`uvgcs monitor`/`uvgcs log` and, behind its publisher thread, by `uvsitl run`.
+One foxglove Context holds topics of gcs_tools.foxglove_topics (a vehicle's, or a physics process's truth);
+every message logged goes to each sink attached to it. The server gets the JSON topics only; the MCAP file
+also the raw MAVLink frames. Used by `uvgcs monitor`/`uvgcs log` and, behind their publisher thread, by
+`uvsitl run` and `uvsitl physics`.
 """
 
 from __future__ import annotations
 
 import logging
+from collections.abc import Sequence
 from pathlib import Path
 
 import foxglove
@@ -23,13 +25,14 @@ class SinkError(GcsError):
 
 
 class FoxgloveSinks:
-    """The topics on a server at `server` (host, port) and/or recorded to `mcap`; close() finishes the file."""
+    """The topics (a vehicle's by default) on a server at `server` (host, port) and/or recorded to `mcap`;
+    close() finishes the file."""
 
     def __init__(self, server: tuple[str, int] | None = None, mcap: str | Path | None = None,
-                 name: str = "uvsitl") -> None:
+                 name: str = "uvsitl", topics: Sequence[str] = TOPICS) -> None:
         self._context = foxglove.Context()
         self._channels = {topic: foxglove.Channel(topic, schema=SCHEMAS[topic], context=self._context)
-                          for topic in TOPICS}
+                          for topic in topics}
         self._frames = None
         self._writer = None
         self._server = None

@@ -17,8 +17,10 @@ from gcs_tools.errors import GcsError
 STATE = "/vehicle/state"
 PLAN = "/vehicle/plan"
 EVENTS = "/vehicle/events"
+TRUTH = "/vehicle/truth"
 MAVLINK = "/mavlink"
-TOPICS = (STATE, PLAN, EVENTS)  # the JSON topics; MAVLINK is the MCAP-only channel of raw frames
+TOPICS = (STATE, PLAN, EVENTS)  # a vehicle's JSON topics; MAVLINK is the MCAP-only channel of raw frames
+TRUTH_TOPICS = (TRUTH,)  # a physics process's (`uvsitl physics`: the plant an outside autopilot flies)
 
 # /mavlink: one message per MAVLink frame exactly as on the wire (v1 or v2, signature included), no schema.
 # Neither Foxglove nor PlotJuggler decodes MAVLink, so the encoding is a name of our own; log time is when
@@ -89,6 +91,25 @@ SCHEMAS: dict[str, dict] = {
             mode=("string", "mode events: the new mode"),
             armed=("boolean", "arm and disarm events from MAVLink: armed afterwards")),
         "required": ["type"],
+    },
+    TRUTH: {
+        "title": "uvsitl.Truth", "type": "object",
+        "description": "the plant's true state under an outside autopilot's thrusters (SI units, positive down)",
+        "properties": _fields(
+            time_s=("number", "physics time since the autopilot started, s"),
+            depth_m=("number", "true depth, m"),
+            velocity_mps=("number", "true vertical velocity, m/s"),
+            accel_mps2=("number", "true vertical acceleration, m/s^2"),
+            thrust_n=("number", "thrust the vertical thrusters give together, N"),
+            thrust_each_n=({"type": "array", "items": {"type": "number"}}, "each vertical thruster's thrust, N"),
+            pwm_us=({"type": "array", "items": {"type": "number"}}, "each vertical thruster's PWM width, us"),
+            battery_voltage_v=("number", "battery voltage, V"),
+            battery_current_a=("number", "battery current, A"),
+            battery_remaining_pct=("number", "battery charge left, %"),
+            energy_j=("number", "electrical energy drawn since the start, J"),
+            range_m=(_NUMBER_OR_NULL, "what the downward sonar reads, m (null: no echo, or none fitted)"),
+            frame_count=("integer", "the autopilot's frame count of the servo packet answered")),
+        "required": ["time_s", "depth_m", "velocity_mps", "thrust_n", "pwm_us"],
     },
 }
 

@@ -46,6 +46,11 @@ class Keys:
         return f"{self.prefix}/state"
 
     @property
+    def truth(self) -> str:
+        """The plant's true state, from a physics process (`uvsitl physics`) that has no autopilot of its own."""
+        return f"{self.prefix}/truth"
+
+    @property
     def params(self) -> str:
         return f"{self.prefix}/params"
 

@@ -1,5 +1,6 @@
 """The SITL's Foxglove view and MCAP log: the autopilot's snapshots, events and plans on the topics of
-gcs_tools.foxglove_topics, and (MCAP only) every MAVLink frame, sent or received.
+gcs_tools.foxglove_topics, and (MCAP only) every MAVLink frame, sent or received; for a physics process
+(`uvsitl physics`), the plant's truth on /vehicle/truth instead.
 
 The fixed-rate loop only hands samples to a publisher thread (uvsitl.handoff), which encodes them and
 logs them to the server and the file (gcs_tools.foxglove_sinks); a slow client or disk never slows the
@@ -11,6 +12,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 from gcs_tools import foxglove_topics as topics
@@ -32,16 +34,19 @@ def state_message(snapshot: dict, bound_fields: dict[str, float | None]) -> dict
 
 
 class FoxglovePublisher:
-    """The topics on a Foxglove server at `server` (host, port) and/or in the MCAP file `mcap`."""
+    """The topics named (a vehicle's by default) on a Foxglove server at `server` (host, port) and/or in the MCAP
+    file `mcap`."""
 
-    def __init__(self, server: tuple[str, int] | None, mcap: Path | None, rate_hz: float) -> None:
+    def __init__(self, server: tuple[str, int] | None, mcap: Path | None, rate_hz: float,
+                 names: Sequence[str] = topics.TOPICS) -> None:
         """Bind the server and create the file: ConfigError (one line) if either fails."""
         try:
-            self._sinks = FoxgloveSinks(server, mcap, name="uvsitl")
+            self._sinks = FoxgloveSinks(server, mcap, name="uvsitl", topics=names)
         except SinkError as exc:
             raise ConfigError(str(exc)) from None
         self._server = server
         self._rate = SimRate(rate_hz)
+        self._truth_rate = SimRate(rate_hz)
         self._bounds = topics.bounds({})
         self._handoff = Handoff("foxglove publisher", self._deliver, log)
 
@@ -60,6 +65,11 @@ class FoxglovePublisher:
         """Queue /vehicle/state when due at rate_hz of snapshot["time_s"]."""
         if self._rate.due(snapshot["time_s"]):
             self._handoff.put(topics.STATE, (time.time_ns(), state_message(snapshot, self._bounds)))
+
+    def publish_truth(self, sample: dict) -> None:
+        """Queue /vehicle/truth (a physics process's plant state) when due at rate_hz of sample["time_s"]."""
+        if self._truth_rate.due(sample["time_s"]):
+            self._handoff.put(topics.TRUTH, (time.time_ns(), sample))
 
     def publish_events(self, events: list[dict]) -> None:
         """Queue each event: "plan" events on /vehicle/plan, the others on /vehicle/events."""

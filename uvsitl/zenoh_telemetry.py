@@ -234,6 +234,7 @@ class ZenohTelemetry:
         self.settings = settings
         self.keys = Keys(settings.prefix)
         self._rate = SimRate(settings.rate_hz)
+        self._truth_rate = SimRate(settings.rate_hz)
         self._lock = threading.Lock()
         self._latest: dict | None = None
         self._params: dict[str, float] = {}
@@ -318,6 +319,12 @@ class ZenohTelemetry:
         if self._rate.due(snapshot["time_s"]):
             self._handoff.put("telemetry", snapshot)
 
+    def publish_truth(self, sample: dict) -> None:
+        """Publish a physics process's plant state to <prefix>/truth when due at rate_hz of sample["time_s"]
+        (its publisher declared at the first)."""
+        if self._truth_rate.due(sample["time_s"]):
+            self._handoff.put("truth", sample)
+
     def publish_events(self, events: list[dict]) -> None:
         """Publish each event: "plan" events to <prefix>/plan, the others to <prefix>/event."""
         for event in events:
@@ -364,6 +371,8 @@ class ZenohTelemetry:
                 self._mavlink_publishers[name] = pub
             pub.put(to_json(item.to_dict()))
         else:
+            if kind not in self._publishers:  # the truth's: only a physics process publishes it
+                self._publishers[kind] = self._session.declare_publisher(self.keys.truth, encoding=_JSON)
             self._publishers[kind].put(to_json(stamped(item, self.settings.sysid)))
 
     def _answer_state(self, query: zenoh.Query) -> None:
