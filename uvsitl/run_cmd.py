@@ -13,7 +13,9 @@ import logging
 import math
 import signal
 import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import Protocol, TypeVar
 
 from firmware_sim.errors import UvsitlError
 from uvsitl import files, signing
@@ -40,10 +42,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="stream target, repeatable, or 'none' (default udp:127.0.0.1:14550 + 10*I)")
     p.add_argument("--params-file", metavar="FILE", help="keep parameters and the mission here across restarts")
     p.add_argument("--tlog", metavar="FILE", help="write every MAVLink frame, both directions, to this .tlog")
-    p.add_argument("--foxglove", metavar="[HOST:]PORT",
-                   help="serve the dive to Foxglove (WebSocket; host default 127.0.0.1, port 0: any free port; "
-                        "docs/foxglove.md)")
-    p.add_argument("--mcap", metavar="FILE", help="record the Foxglove topics and every MAVLink frame to this MCAP file")
+    add_view_arguments(p, "record the Foxglove topics and every MAVLink frame to this MCAP file")
     p.add_argument("--duration", metavar="S", help="stop after S simulated seconds (exit 0)")
     p.add_argument("--summary-json", metavar="FILE",
                    help="at exit, write how the run went as JSON: real-time factor, tick lateness with its "
@@ -54,7 +53,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_zenoh_arguments(p)
 
 
-def _int_in(text: str, name: str, low: int, high: int) -> int:
+def add_view_arguments(p: argparse.ArgumentParser, mcap_help: str) -> None:
+    """--foxglove and --mcap, the Foxglove view and its MCAP recording (`uvsitl run`, `uvsitl physics`)."""
+    p.add_argument("--foxglove", metavar="[HOST:]PORT",
+                   help="serve the dive to Foxglove (WebSocket; host default 127.0.0.1, port 0: any free port; "
+                        "docs/foxglove.md)")
+    p.add_argument("--mcap", metavar="FILE", help=mcap_help)
+
+
+def int_in(text: str, name: str, low: int, high: int) -> int:
     try:
         value = int(text)
     except ValueError:
@@ -121,7 +128,7 @@ class _StderrHandler(logging.StreamHandler):
         pass
 
 
-def _configure_logging() -> None:
+def configure_logging() -> None:
     """uvsitl's log lines on stderr as `uvsitl: LEVEL: text`, installed once per process."""
     root = logging.getLogger("uvsitl")
     if not any(isinstance(h, _StderrHandler) for h in root.handlers):
@@ -137,17 +144,17 @@ def run(args: argparse.Namespace, config: Config) -> int:
 
     if args.no_zenoh and args.zenoh_mavlink:
         raise UvsitlError("--zenoh-mavlink needs the Zenoh session that --no-zenoh turns off")
-    instance = _int_in(args.instance, "--instance", 0, MAX_INSTANCE)
-    sysid = _int_in(args.sysid, "--sysid", 1, 255) if args.sysid is not None else min(instance + 1, 255)
+    instance = int_in(args.instance, "--instance", 0, MAX_INSTANCE)
+    sysid = int_in(args.sysid, "--sysid", 1, 255) if args.sysid is not None else min(instance + 1, 255)
     speedup = parse_speedup(args.speedup) if args.speedup is not None else config["sitl"]["speedup"]
     listen, outs = resolve_endpoints(args.mavlink_listen, args.mavlink_out, instance)
     key, key_warning = signing.load_key(args.signing_key_file)
     options = SitlOptions(sysid=sysid, speedup=speedup, listen=listen, outs=outs,
                           params_file=Path(args.params_file) if args.params_file else None,
                           tlog=Path(args.tlog) if args.tlog else None, duration_s=parse_duration(args.duration),
-                          signing_key=key, foxglove=_foxglove_address(args.foxglove),
+                          signing_key=key, foxglove=foxglove_address(args.foxglove),
                           mcap=Path(args.mcap) if args.mcap else None)
-    _configure_logging()
+    configure_logging()
     if key_warning:
         logging.getLogger("uvsitl.sitl").warning("%s", key_warning)
     for option, path in (("--params-file", options.params_file), ("--summary-json", args.summary_json)):
@@ -159,22 +166,7 @@ def run(args: argparse.Namespace, config: Config) -> int:
         except OSError as exc:
             raise UvsitlError(f"--summary-json {args.summary_json}: cannot remove the old file "
                               f"({exc.strerror})") from None
-    early: list[int] = []  # a signal during start-up (opening Zenoh may take seconds) stops the run at once
-    previous = {sig: signal.signal(sig, lambda signum, frame: early.append(signum))
-                for sig in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        sitl = Sitl(config, options, _zenoh_factory(config, args, instance))
-    except BaseException:
-        _restore(previous)
-        raise
-    for sig in previous:  # a second signal during the flush only repeats the request
-        signal.signal(sig, sitl.request_stop)
-    if early:
-        sitl.request_stop()
-    print(sitl.ready_line(), flush=True)
-    code = sitl.run()
-    for sig in previous:  # state is saved: later signals are ignored, even while the interpreter finalizes
-        signal.signal(sig, signal.SIG_IGN)  # (it resets Python-level handlers to the default, fatal, action)
+    sitl, code = serve(lambda: Sitl(config, options, _zenoh_factory(config, args, instance)))
     figures = sitl.figures()
     logging.getLogger("uvsitl.sitl").info("%s", summary_line(figures))
     if args.summary_json is not None:
@@ -187,7 +179,45 @@ def run(args: argparse.Namespace, config: Config) -> int:
     return code
 
 
-def _foxglove_address(text: str | None) -> tuple[str, int] | None:
+class Served(Protocol):
+    """What serve() runs: a vehicle (uvsitl.sitl.Sitl) or a physics process (uvsitl.physics_server)."""
+
+    def ready_line(self) -> str: ...
+
+    def request_stop(self, *_: object) -> None: ...
+
+    def run(self) -> int: ...
+
+
+S = TypeVar("S", bound=Served)
+
+
+def serve(build: Callable[[], S]) -> tuple[S, int]:
+    """Build the server, print its ready line and run it until SIGINT or SIGTERM; (server, its exit code).
+
+    A signal during the build (opening Zenoh may take seconds) stops the run as soon as it starts; one during
+    the run asks it to stop (a second, during the flush, only repeats the request); afterwards they are ignored,
+    even while the interpreter finalizes (it resets Python-level handlers to the default, fatal, action)."""
+    early: list[int] = []
+    previous = {sig: signal.signal(sig, lambda signum, frame: early.append(signum))
+                for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        server = build()
+    except BaseException:
+        _restore(previous)
+        raise
+    for sig in previous:
+        signal.signal(sig, server.request_stop)
+    if early:
+        server.request_stop()
+    print(server.ready_line(), flush=True)
+    code = server.run()
+    for sig in previous:
+        signal.signal(sig, signal.SIG_IGN)
+    return server, code
+
+
+def foxglove_address(text: str | None) -> tuple[str, int] | None:
     """--foxglove [HOST:]PORT as (host, port), loopback when no host is given."""
     if text is None:
         return None
