@@ -22,6 +22,7 @@ COMMANDS: dict[str, str] = {
     "montecarlo": "uvsitl.montecarlo_cmd",
     "sweep": "uvsitl.sweep_cmd",
     "run": "uvsitl.run_cmd",
+    "physics": "uvsitl.physics_cmd",
     "fleet": "uvsitl.fleet_cmd",
     "foxglove-layout": "uvsitl.foxglove_layout_cmd",
     "presets": "uvsitl.presets_cmd",
