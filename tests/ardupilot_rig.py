@@ -1,9 +1,9 @@
 """Test rig: a real `uvsitl physics` and a real ArduSub SITL binary (env ARDUSUB_BIN) flying it, on loopback, and
 the flight the tests judge: a GUIDED dive then an ALT_HOLD hold, measured on the plant's truth from Zenoh.
 
-The binary's defaults are ArduPilot's own for the frame (ARDUSUB_DEFAULTS, else default_params/ beside the
-binary, as /work/shared/ardupilot lays it out) followed by the shipped config/ardupilot/uvsitl-json.parm, as
-docs/ardupilot.md's recipe has them. Each ArduSub runs in its own temporary directory (its eeprom.bin and logs)
+The binary's defaults are ArduPilot's own for the frame (from ARDUSUB_DEFAULTS, else the default_params/ folder
+beside the binary) followed by the shipped config/ardupilot/uvsitl-json.parm, as docs/ardupilot.md's recipe has
+them. Each ArduSub runs in its own temporary directory (its eeprom.bin and logs)
 on an instance whose TCP and UDP ports are free, its SERIAL0 sent to a pymavlink ground station over UDP.
 """
 
