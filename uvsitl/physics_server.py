@@ -102,7 +102,7 @@ class PhysicsServer:
         self.peer: Address | None = None
         self.answered = self.bad = self.socket_errors = 0
         self._next_bad_report = 0.0
-        self._started: tuple[float, float] | None = None  # (wall s, physics s) at the first packet answered
+        self._first = self._last = (0.0, 0.0)  # (wall s, physics s) at the first and the last packet of this run
 
     def ready_line(self) -> str:
         """The ready line for the bound socket and planes."""
@@ -149,6 +149,9 @@ class PhysicsServer:
             if core.restarts != restarts:
                 log.info("ArduPilot restarted (its frame count went back): the plant starts over")
                 next_publish_s = [0.0] * len(planes)
+            self._last = (time.monotonic(), core.time_s)
+            if core.restarts != restarts or self.answered == 1:
+                self._first = self._last
             truth = None
             for i, (plane, period_s) in enumerate(planes):
                 if core.time_s >= next_publish_s[i]:
@@ -157,13 +160,11 @@ class PhysicsServer:
                     next_publish_s[i] = (core.time_s // period_s + 1.0) * period_s
 
     def _note(self, peer: Address, rate_hz: int) -> None:
-        """Log a new ArduPilot (address); remember when the answering began."""
+        """Log a new ArduPilot (address)."""
         if peer != self.peer:
             log.info("ArduPilot at %s: %d Hz frames, %s vertical thrusters on SERVO%s", format_endpoint(peer),
                      rate_hz, self.options.frame.name, "/".join(str(c + 1) for c in self.options.frame.channels))
             self.peer = peer
-        if self._started is None:
-            self._started = (time.monotonic(), self.core.time_s)
 
     def _count_bad(self, exc: PacketError) -> None:
         self.bad += 1
@@ -173,11 +174,11 @@ class PhysicsServer:
             self._next_bad_report = now + BAD_REPORT_S
 
     def summary_line(self) -> str:
-        """How the run went, logged at exit: frames answered, physics time, the speed ArduPilot kept."""
-        core, rate = self.core, "-"
-        if self._started is not None:
-            wall_s = time.monotonic() - self._started[0]
-            rate = f"{(core.time_s - self._started[1]) / wall_s:.1f}x" if wall_s > 0 else "-"
+        """How the run went, logged at exit: frames answered, physics time, the speed ArduPilot kept (physics over
+        wall time from the first packet of its last run to the last packet)."""
+        (wall0, t0), (wall1, t1) = self._first, self._last
+        rate = f"{(t1 - t0) / (wall1 - wall0):.1f}x" if wall1 > wall0 else "-"
+        core = self.core
         return (f"stopped at t={core.time_s:.3f} s physics time, {self.answered} servo packets answered "
                 f"({core.repeats} resent, {core.restarts} restarts), real-time factor {rate}; "
                 f"{self.bad} bad datagrams dropped, socket errors {self.socket_errors}")
