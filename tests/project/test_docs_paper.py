@@ -15,7 +15,8 @@ CODE = ("firmware_sim", "uvsitl", "gcs_tools")
 NOT_PROJECT = {".git", ".venv", "__pycache__", ".pytest_cache", ".hypothesis", "build", "out",
                ".baseline"}  # bench/.baseline: git-ignored checkouts of older commits (bench.baseline)
 # spelled in pieces so that this file does not mention them itself
-OUTSIDE = ("REFERENCE" ".md", ".." "/shared", "/work" "/shared")
+OUTSIDE = ("REFERENCE" ".md", "shared" "/seed", "/work" "/shared")  # the notes the project's own account replaces
+SHARED_BINARY = ".." "/shared/ardupilot/ardusub"  # the real ArduSub SITL, the one outside file the Makefile names
 CITED = {kind: re.compile(rf"\b{kind}s?\.?\s+(\d+(?:\s*(?:-|,|/|and)\s*\d+)*)")
          for kind in ("Eq", "Table", "Fig")}
 SECTION_CITE = re.compile(r"\b(docs/\w+\.md),\s+([A-Z][A-Za-z0-9 ]*[A-Za-z0-9])")
@@ -88,3 +89,5 @@ def test_no_file_points_at_notes_outside_the_project():
         data = path.read_bytes()
         for outside in OUTSIDE:
             assert outside.encode() not in data, f"{path.relative_to(ROOT)} mentions {outside}"
+        assert data.count(b".." b"/shared") == data.count(SHARED_BINARY.encode()), \
+            f"{path.relative_to(ROOT)} names another outside file than the ArduSub binary"
