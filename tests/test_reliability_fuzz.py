@@ -2,7 +2,9 @@
 
 The vehicle never dies, the dive arrives as planned (as it does without the fuzz), a real ground station
 is still answered, nothing the fuzz sent changes the vehicle's state, and what was dropped is counted by
-reason where a ground station reads it (NAMED_VALUE_FLOAT RX_DROP, STATUSTEXT) and in the exit summary.
+reason where a ground station reads it (NAMED_VALUE_FLOAT RX_DROP, a DEBUG STATUSTEXT) and in the exit summary;
+the fuzz's well-formed frames that the firmware refuses (NaN goals, unknown modes) were read and answered, so they
+are counted as no drop.
 """
 
 import random
@@ -50,7 +52,8 @@ def test_fuzz_during_a_dive_changes_nothing_and_is_counted_by_reason(config):
         summary = gcs.wait_text(lambda text: text.startswith("RX: ") and "bad frames dropped" in text, timeout=15)
         assert int(summary.split()[1]) > 0 and drop.value > 0
     drops = exit_drops(sitl.output)
-    assert set(drops) >= {"framing", "crc", "truncated", "unknown_id", "wrong_target", "refused"}, drops
+    assert set(drops) >= {"framing", "crc", "truncated", "unknown_id", "wrong_target"}, drops
+    assert "refused" not in drops and set(drops) <= set(rx_drops.REASONS), drops
 
 
 def test_drop_summaries_fit_a_statustext_and_name_every_reason():

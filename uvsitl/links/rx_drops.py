@@ -5,14 +5,16 @@ rare, since the parser finds a frame's end by its length field: a wrong length s
 as truncated when too long), crc, truncated (a datagram ending mid-frame), unknown_id (a message this
 dialect does not define: its CRC cannot be checked, and ArduPilot's parser fails such a frame as a bad
 CRC), unsigned and bad_signature (refused by MAVLink 2 signing; a replayed frame has a bad signature: its
-timestamp is old), wrong_target (addressed to another system) and refused (a valid frame whose values the
-firmware refused, e.g. a NaN goal), json (a sample on Zenoh's mavlink/in that is not a MAVLink message in
-the mavlink2rest form, or whose values do not fit the message's fields) and oversize (a Zenoh sample larger
-than any UDP datagram, dropped unread). A ground station reads the total as the NAMED_VALUE_FLOAT "RX_DROP"
-in the streams and the breakdown in a STATUSTEXT summary.
+timestamp is old), wrong_target (addressed to another system), json (a sample on Zenoh's mavlink/in that is
+not a MAVLink message in the mavlink2rest form, or whose values do not fit the message's fields) and oversize
+(a Zenoh sample larger than any UDP datagram, dropped unread). A ground station reads the total as the
+NAMED_VALUE_FLOAT "RX_DROP" in the streams and the breakdown in a DEBUG STATUSTEXT summary: news of the link,
+not of the vehicle, which ArduSub (dropping such frames silently) has no text for.
 
 Unsupported is not bad: a well-formed frame of a defined message the vehicle does not handle (a GIMBAL_*
-message, a REQUEST_MESSAGE for one) is ignored silently, as ArduPilot ignores it, and counts nowhere.
+message, a REQUEST_MESSAGE for one) is ignored silently, as ArduPilot ignores it, and counts nowhere. Nor is a
+request the firmware refuses (an unknown parameter, a NaN goal, a mode it has not): that frame was read and
+answered (its ack, or its refusal's text), so it is no dropped frame.
 """
 
 from __future__ import annotations
@@ -23,9 +25,9 @@ from collections.abc import Mapping
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 REASONS = ("framing", "length", "crc", "truncated", "unknown_id", "unsigned", "bad_signature",
-           "wrong_target", "refused", "json", "oversize")
+           "wrong_target", "json", "oversize")
 _SHORT = {"framing": "pfx", "length": "len", "crc": "crc", "truncated": "trunc", "unknown_id": "id",
-          "unsigned": "unsig", "bad_signature": "badsig", "wrong_target": "tgt", "refused": "ref", "json": "json",
+          "unsigned": "unsig", "bad_signature": "badsig", "wrong_target": "tgt", "json": "json",
           "oversize": "big"}
 WELL_FORMED = frozenset({"unsigned", "bad_signature"})  # right framing and CRC: a real MAVLink sender
 STATUSTEXT_LEN = 50

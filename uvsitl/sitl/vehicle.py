@@ -344,13 +344,14 @@ class Sitl:
             self.save_params()
 
     def _report_bad_frames(self) -> None:
-        """Tell the operators (STATUSTEXT summary, log line) what was dropped and why, when the count grows."""
+        """Tell the operators (a DEBUG STATUSTEXT summary, the log line) what was dropped and why, when the count
+        grows (uvsitl.links.rx_drops)."""
         bad, now = self.transport.rx_bad, time.monotonic()
         if bad > self._bad_reported and now >= self._next_bad_report:
             self._bad_reported, self._next_bad_report = bad, now + BAD_FRAMES_REPORT_S
             log.warning("%d received MAVLink frames dropped so far: %s", bad, rx_drops.summary(self.transport.dropped))
             for text in rx_drops.statustexts(self.transport.dropped):
-                self._send(mavlink2.MAVLink_statustext_message(mavlink2.MAV_SEVERITY_WARNING, text.encode()), None)
+                self._send(mavlink2.MAVLink_statustext_message(mavlink2.MAV_SEVERITY_DEBUG, text.encode()), None)
 
     def save_params(self) -> None:
         """Write parameters and mission to --params-file now (when one was given and may be written)."""
@@ -395,7 +396,7 @@ class Sitl:
         end_us = None if opts.duration_s is None else round(opts.duration_s * US_PER_S)
         autopilot, sensor, inputs = self.autopilot, self.faults, self.faults.plant_inputs
         with_range, position = self.rangefinder.with_range, autopilot.state
-        send_outgoing, serve, wait, dropped = self._send_outgoing, self._serve, self._wait, self.transport.dropped
+        send_outgoing, serve, wait = self._send_outgoing, self._serve, self._wait
         held, flush_held, next_link_s = self._held, self._flush_held, 0.0
         planes = self._planes
         next_publish_s = [0.0] * len(planes)
@@ -447,7 +448,6 @@ class Sitl:
                     held.extend(outgoing)
             events = autopilot.drain_events()
             if events:
-                dropped["refused"] += sum(1 for e in events if e["type"] == "refusal")
                 for e in events:
                     if e["type"] == "gripper":
                         (self.faults.drop_payload if e["action"] == "release" else self.faults.grab_payload)()
