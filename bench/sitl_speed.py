@@ -53,13 +53,15 @@ ARM_AND_DIVE = """
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 from uvsitl.config import load_config
 from uvsitl.sitl.vehicle import Sitl, SitlOptions
-sitl = Sitl(load_config(), SitlOptions(1, None, ("127.0.0.1", 0), (), duration_s={duration}))
+config = load_config()
+sitl = Sitl(config, SitlOptions(1, None, ("127.0.0.1", 0), (), duration_s={duration}))
 gcs, decoder = mavlink2.MAVLink(None, 255, 190), mavlink2.MAVLink(None, 1, 1)
+lat, lon = (round(v * 1e7) for v in config["position"]["home"][:2])   # a GUIDED target where the vehicle is
 for msg in (mavlink2.MAVLink_command_long_message(1, 1, mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0),
             mavlink2.MAVLink_command_long_message(1, 1, mavlink2.MAV_CMD_DO_SET_MODE, 0, 1, 4, 0, 0, 0, 0, 0),
             mavlink2.MAVLink_set_position_target_global_int_message(
-                0, 1, 1, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, 0b0000_1111_1111_1011, 0, 0, -12.0, 0, 0, 0, 0,
-                0, 0, 0, 0)):
+                0, 1, 1, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, 0b0000_1101_1111_1000, lat, lon, -12.0, 0, 0, 0,
+                0, 0, 0, 0, 0)):
     sitl.autopilot.handle_message(decoder.decode(bytearray(msg.pack(gcs))), 0, 0.0)
 """
 IDLE = ARM_AND_DIVE + """

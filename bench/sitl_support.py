@@ -113,10 +113,13 @@ class Station:
         return at - sent, ack
 
     def dive_to(self, depth_m: float) -> float:
-        """A GUIDED depth goal as ArduSub takes it (SET_POSITION_TARGET_GLOBAL_INT, alt = -depth); send time."""
-        mask = 0b0000_1111_1111_1011  # everything ignored but the altitude
+        """A GUIDED depth goal as ArduSub flies it (SET_POSITION_TARGET_GLOBAL_INT at the vehicle's own lat/lon, its
+        GLOBAL_POSITION_INT's, alt = -depth, the position used); send time."""
+        mask = 0b0000_1101_1111_1000  # x, y, z used; velocity, acceleration, yaw and yaw rate ignored
+        _, here = self.wait("GLOBAL_POSITION_INT", lambda m: True, 5.0)
         return self.send(mavlink2.MAVLink_set_position_target_global_int_message(
-            0, self.target, 1, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mask, 0, 0, -depth_m, 0, 0, 0, 0, 0, 0, 0, 0))
+            0, self.target, 1, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mask, here.lat, here.lon, -depth_m, 0, 0, 0,
+            0, 0, 0, 0, 0))
 
     def arm_guided(self) -> None:
         """Armed, in GUIDED: ready for depth goals."""

@@ -6,7 +6,7 @@ failsafe:
   gcs_enable: 2         # FS_GCS_ENABLE on GCS heartbeat loss: 0 off, 1 warn, 2 disarm, 3 depth hold, 4 surface
   gcs_timeout: 5.0      # s, FS_GCS_TIMEOUT
   gcs_sysid: 255        # SYSID_MYGCS, the ground station whose heartbeat counts
-  pilot_input: 1        # FS_PILOT_INPUT on MANUAL_CONTROL loss: 0 off, 1 warn (neutral sticks), 2 disarm
+  pilot_input: 2        # FS_PILOT_INPUT on MANUAL_CONTROL loss: 0 off, 1 warn (neutral sticks), 2 disarm
   pilot_timeout: 3.0    # s, FS_PILOT_TIMEOUT
   leak_enable: 1        # FS_LEAK_ENABLE: 0 off, 1 warn, 2 surface (the leak detector is simulated by SIM_LEAK)
   batt_low_mah: 0.0     # mAh, BATT_LOW_MAH: remaining charge that is low (0: off)
@@ -15,14 +15,15 @@ failsafe:
   batt_crt_act: 0       # BATT_FS_CRT_ACT: as batt_low_act
 
 streams:                # Hz, ArduSub's default SR0_* rates; REQUEST_DATA_STREAM and SET_MESSAGE_INTERVAL change them
-  raw_sens: 2.0         # SCALED_PRESSURE2
-  ext_stat: 2.0         # SYS_STATUS, MISSION_CURRENT, NAV_CONTROLLER_OUTPUT, POSITION_TARGET_GLOBAL_INT, NAMED_VALUE_FLOAT
+  raw_sens: 2.0         # RAW_IMU, SCALED_IMU2, SCALED_PRESSURE (the enclosure), SCALED_PRESSURE2 (the Bar30)
+  ext_stat: 2.0         # SYS_STATUS, MISSION_CURRENT, GPS_RAW_INT, NAV_CONTROLLER_OUTPUT, POSITION_TARGET_GLOBAL_INT,
+                        # NAMED_VALUE_FLOAT
   rc_chan: 2.0          # SERVO_OUTPUT_RAW, RC_CHANNELS
   raw_ctrl: 0.0
   position: 3.0         # GLOBAL_POSITION_INT, LOCAL_POSITION_NED, POSITION_TARGET_LOCAL_NED
   extra1: 10.0          # ATTITUDE, AHRS2
   extra2: 10.0          # VFR_HUD
-  extra3: 3.0           # SYSTEM_TIME, BATTERY_STATUS
+  extra3: 3.0           # SYSTEM_TIME, BATTERY_STATUS, RANGEFINDER, DISTANCE_SENSOR, EKF_STATUS_REPORT
   params: 0.0
   adsb: 0.0
 

@@ -24,4 +24,7 @@ sensors:            # what the firmware sees: the Bar30 depth sensor (ArduSub's 
   accel_bias_mps2: 0.0      # m/s^2, the accelerometer's bias (+ down) ...
   accel_bias_std_mps2: 0.02 # m/s^2, ... plus one drawn from the seed with this standard deviation
   temperature_c: 15.0       # degC, water temperature
+  enclosure_warming_c: 8.0  # degC the electronics warm the sealed enclosure above the water (its board barometer,
+                            # SCALED_PRESSURE: FS_PRESS_MAX and FS_TEMP_MAX watch it); its pressure follows (p0 T/T0)
+  enclosure_warming_s: 600.0  # s, time constant of that warming
   seed: 0                   # noise generator seed, for reproducible runs

@@ -28,21 +28,23 @@ from firmware_sim.control.trajectory import Trajectory
 from firmware_sim.errors import PlanError, UvsitlError
 from firmware_sim.estimation.battery import Battery
 from firmware_sim.estimation.depth_estimate import DepthEstimator, DepthSensorConfig
+from firmware_sim.estimation.ekf_status import ekf_status
 from firmware_sim.estimation.rangefinder import RNGFND_TYPE_MAVLINK, RangeFilter, filter_range, in_range
 from firmware_sim.flight.flight_modes import FlightMode
-from firmware_sim.flight.registry import SUPPORTED, flight_modes
+from firmware_sim.flight.registry import flight_modes
 from firmware_sim.flight.spans import QuietWindow, Spans
 from firmware_sim.gcs.handlers import GcsMavlink
 from firmware_sim.gcs.mission_link import MissionLink
 from firmware_sim.gcs.telemetry import BUILDERS
-from firmware_sim.vehicle import failsafe as fs
 from firmware_sim.vehicle.arming import prearm_problem
 from firmware_sim.vehicle.config import FirmwareConfig
-from firmware_sim.vehicle.failsafe import FailsafeInputs, FailsafeMonitor, Trip
-from firmware_sim.vehicle.modes import DEPTH_CONTROLLED, Mode
+from firmware_sim.vehicle.failsafe import FailsafeInputs, FailsafeMonitor
+from firmware_sim.vehicle.failsafe_response import apply_failsafe, fill_inputs
+from firmware_sim.vehicle.modes import DEPTH_CONTROLLED, REQUIRES_POSITION, Mode, mode_name
 from firmware_sim.vehicle.outbox import STATUSTEXT_LEN, Outbox
 from firmware_sim.vehicle.params import FRESH_WATER_KGM3, ParamTable, param_specs
-from firmware_sim.vehicle.readings import SensorReading
+from firmware_sim.vehicle.position import place
+from firmware_sim.vehicle.readings import BoardBarometer, SensorReading
 from firmware_sim.vehicle.scheduler import FAST_LOOP, SLOW_TASKS, Scheduler
 from firmware_sim.vehicle.state import VehicleState
 
@@ -54,11 +56,17 @@ class Autopilot:
     """One vehicle's firmware. See the module docstring and the interface contract (docs/sitl.md)."""
 
     def __init__(self, config: FirmwareConfig, stored_params: dict[str, float] | None = None,
-                 stored_mission: list[dict] | None = None) -> None:
+                 stored_mission: list[dict] | None = None, board_barometer: BoardBarometer | None = None) -> None:
+        """board_barometer: the board's barometer in the enclosure (None: one that reads the surface's pressure and
+        the water's temperature, an enclosure that never warms); read when the streams or failsafes need it, so
+        a run reads it at the same times whichever of its ticks ran compiled."""
         self.config, self.sysid = config, config.sysid
         self.outbox = Outbox()
         self.params = ParamTable(param_specs(config))
         self.state = VehicleState(thrusters=config.power.thrusters, motor_dead_band_us=config.motor_dead_band_us)
+        place(self.state, config.position)
+        still = (config.depth_sensor.surface_pressure_pa, self.state.enclosure_c)
+        self.board_barometer = board_barometer or (lambda time_s: still)
         self.restore_problems = self.params.restore(stored_params or {})   # for the shell to log too
         for problem in self.restore_problems:
             self.outbox.announce("statustext", f"Param ignored: {problem}", "WARNING")
@@ -69,15 +77,18 @@ class Autopilot:
         self.scheduler = Scheduler(SLOW_TASKS, [getattr(self, task.method) for task in SLOW_TASKS])
         self._fast_loop = [getattr(self, task.method) for task in FAST_LOOP]
         self._after_scheduled = self._fast_loop[[task.method for task in FAST_LOOP].index("_run_scheduled") + 1:]
+        st = self.state
+        home = (st.lat_e7, st.lon_e7, st.home_alt_m) if st.has_position else (0, 0, 0.0)
         try:
-            self.mission = MissionLink(stored_mission, self.planner.max_depth_m, self.outbox.event)
+            self.mission = MissionLink(stored_mission, self.planner.max_depth_m, self.outbox.event, home)
         except UvsitlError as exc:
-            self.mission = MissionLink(None, self.planner.max_depth_m, self.outbox.event)
+            self.mission = MissionLink(None, self.planner.max_depth_m, self.outbox.event, home)
             self.outbox.announce("statustext", f"Stored mission ignored: {exc}"[:STATUSTEXT_LEN], "WARNING")
         self.gcs = GcsMavlink(self, self.state, self.params, self.mission, self.outbox)
         self.streams = self.gcs.streams
         self.guidance = Guidance()
         self.modes = flight_modes()
+        self.previous_mode = self.state.mode   # Sub::prev_control_mode, which MOTOR_DETECT returns to
         self.spans = Spans(self)
         self.thrust_cmd_n = 0.0
         self.smc_integral = (0.0, math.nan)  # int(e) (m s) of the integral surface and when it last grew (s)
@@ -86,9 +97,8 @@ class Autopilot:
         self.last_tick_s: float | None = None
         self.streaming = True  # False: nothing receives the streams, so they are not built (ArduPilot sends
                                # only on active channels); their deadlines still run, so a station gets them in phase
-        self.outbox.announce("statustext", "ArduSub V4.5.0 (uvsitl EET+SMC depth autopilot)", "INFO")
         for msg_id in (mavlink2.MAVLINK_MSG_ID_HOME_POSITION, mavlink2.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN):
-            for msg in BUILDERS[msg_id](self.state):  # home is set at boot
+            for msg in BUILDERS[msg_id](self.state):  # home is set at boot where there is a position
                 self.outbox.send(msg)
 
     # ---- the contract ------------------------------------------------------------------------------------
@@ -177,6 +187,7 @@ class Autopilot:
             est.hold(t, a if accel_ok else None)
         st.time_s, st.depth_m, st.velocity_mps, st.accel_mps2 = t, est.depth_m, est.velocity_mps, est.accel_mps2
         st.temperature_c, st.depth_healthy, st.leak = reading.temperature_c, healthy, reading.leak
+
         if reading.range_m is not None:
             st.range_m = reading.range_m
             if st.rangefinder and in_range(st.range_m, st.range_min_m, st.range_max_m):
@@ -193,7 +204,7 @@ class Autopilot:
             self.thrust_cmd_n = 0.0
             return
         self.modes[st.mode].navigate(self, t)
-        self.thrust_cmd_n = self.modes[st.mode].thrust(self, t)
+        self.thrust_cmd_n = self.modes[st.mode].thrust(self, t) if st.armed else 0.0  # a mode may disarm
 
     def _motors_output(self, reading: SensorReading) -> None:
         st, bat = self.state, self.battery
@@ -202,7 +213,13 @@ class Autopilot:
                                                                     bat.voltage_v)
 
     def _update_send(self, reading: SensorReading) -> None:
+        if self.streaming and self.streams.next_due_s <= reading.time_s:
+            self._read_board(reading.time_s)       # SCALED_PRESSURE's, only when streams are built
         self.gcs.update_send(reading.time_s, self.streaming)
+
+    def _read_board(self, t: float) -> None:
+        """The board barometer's reading at t (s) into the state (SCALED_PRESSURE, FS_PRESS_*, FS_TEMP_*)."""
+        self.state.enclosure_pa, self.state.enclosure_c = self.board_barometer(t)
 
     def flight_mode(self) -> FlightMode:
         """The mode in force (its object: the mode keeps state of its own)."""
@@ -245,25 +262,34 @@ class Autopilot:
         elif name == "BARO_SPEC_GRAV":
             self.estimator.cfg = self._depth_sensor()
 
-    def set_mode(self, mode: Mode | None, reason: str) -> str | None:
-        """Enter a mode as ArduSub's Sub::set_mode does; returns why not, or None on success."""
+    def set_mode(self, mode: Mode, reason: str) -> str | None:
+        """Enter a mode as ArduSub's Sub::set_mode does, a refusal said as it says it (a WARNING), a change by an
+        immediate HEARTBEAT (no text: the event has it); returns why not, or None on success."""
         st = self.state
-        if mode is None:
-            return "No such mode"
-        if mode not in SUPPORTED:
-            return f"Mode {mode.name} not available"
         if mode == st.mode:
             return None
-        if mode in DEPTH_CONTROLLED and not st.depth_healthy:
-            return "Depth sensor error"
-        if mode == Mode.AUTO and not self.mission.has_mission():
-            return "No mission"
+        name = mode_name(mode)
+        problem = (f"Mode change failed: {name} requires position" if mode in REQUIRES_POSITION
+                   and not self.position_ok() else
+                   f"Mode change failed: {name} need alt estimate" if mode in DEPTH_CONTROLLED
+                   and st.mode not in DEPTH_CONTROLLED and not st.depth_healthy else
+                   f"Flight mode change failed {name}" if mode == Mode.AUTO and not self.mission.has_mission()
+                   else None)                                         # the last ModeAuto::init's, no colon
+        if problem is not None:
+            self.outbox.refuse(problem)
+            return problem
         if st.mode == Mode.AUTO:
             self.mission.leave_auto()
-        st.mode = mode
-        self.outbox.announce("mode", f"Mode {mode.name}", "INFO", mode=mode.name, reason=reason)
+        self.previous_mode, st.mode = st.mode, mode
+        self.outbox.event("mode", f"Mode {name}", "INFO", mode=mode.name, reason=reason)
+        for msg in BUILDERS[mavlink2.MAVLINK_MSG_ID_HEARTBEAT](st):
+            self.outbox.send(msg)
         self._enter_mode(self.outbox.now_s)
         return None
+
+    def position_ok(self) -> bool:
+        """Sub::position_ok: a horizontal position (the source's, known from boot) and no EKF failsafe standing."""
+        return self.state.has_position and "ekf" not in self.failsafes.active
 
     def arm(self, force: bool) -> int:
         st = self.state
@@ -286,12 +312,10 @@ class Autopilot:
         self.clear_plan()
         if st.mode == Mode.AUTO:
             self.mission.leave_auto()
-        self.outbox.announce("disarm", f"Disarming motors ({reason})", "INFO", reason=reason)
+        self.outbox.announce("disarm", "Disarming motors", "INFO", reason=reason)
 
     def goal_problem(self, depth_m: float) -> str | None:
-        """Why a depth goal (m) is refused, or None: disarmed, not finite, above the surface, too deep."""
-        if not self.state.armed:
-            return "disarmed"
+        """Why a depth goal (m) could not be flown, or None: not finite, above the surface, too deep, no depth."""
         if not math.isfinite(depth_m):
             return "not a finite depth"
         if depth_m < 0.0:
@@ -304,7 +328,7 @@ class Autopilot:
 
     def request_goal(self, depth_m: float, source: str) -> int:
         """A depth goal from a ground station: plan it, or refuse it (STATUSTEXT) changing nothing."""
-        problem = self.goal_problem(depth_m)
+        problem = "disarmed" if not self.state.armed else self.goal_problem(depth_m)
         g = self.guidance
         if problem is None and g.plan is not None and abs(depth_m - g.target_depth_m) < SAME_GOAL_M:
             return mavlink2.MAV_RESULT_ACCEPTED      # a repeated target (streamed by some GCSs) is not a new goal
@@ -359,7 +383,7 @@ class Autopilot:
                 else f"Plan {depth_m:.2f} m: arrive in {duration:.1f} s at t={traj.t_end:.1f}")
         fields = dict(plan=traj.to_dict(), energy_j=plan_energy_j(traj, self.config.power), source=source,
                       target_depth_m=depth_m, arrival_s=traj.t_end)
-        (self.outbox.event if moved else self.outbox.announce)("plan", text, "INFO", **fields)
+        (self.outbox.event if moved else self.outbox.announce)("plan", text, "DEBUG", **fields)
         return None
 
     def check_arrival(self, t: float) -> None:
@@ -367,7 +391,7 @@ class Autopilot:
         st, g = self.state, self.guidance
         if g.check_arrival(t, st.depth_m, self.config.arrival_tolerance_m) and g.plan.plan != "hold":
             late = t - g.plan.t_end
-            self.outbox.announce("arrival", f"Arrived at {st.depth_m:.2f} m ({late:+.1f} s vs plan)", "INFO",
+            self.outbox.announce("arrival", f"Arrived at {st.depth_m:.2f} m ({late:+.1f} s vs plan)", "DEBUG",
                                  depth_m=st.depth_m, target_depth_m=g.target_depth_m, planned_arrival_s=g.plan.t_end)
 
     def run_mission(self, t: float) -> None:
@@ -402,42 +426,28 @@ class Autopilot:
         u, s = float(u), float(s)
         st.z_d_m, st.v_d_mps, st.a_d_mps2, st.s_mps = z_d, v_d, a_d, s
         for text in self.smc_watch.update(t, u, s, self.thrust, self.controller):
-            self.outbox.announce("statustext", text, "WARNING", s_mps=s, thrust_n=u)
+            self.outbox.announce("statustext", text, "DEBUG", s_mps=s, thrust_n=u)
         return u
 
     # ---- failsafes and pre-arm checks (scheduler.SLOW_TASKS) ---------------------------------------------------------
 
     def _failsafe_checks(self, t: float) -> None:
-        st, x = self.state, self._fs_inputs
-        capacity = self.params.values["BATT_CAPACITY"]
-        x.now_s, x.armed, x.depth_m, x.depth_healthy = t, st.armed, st.depth_m, st.depth_healthy
-        x.leak = st.leak and self.params.values["LEAK1_PIN"] != -1   # no detector connected, no leak seen
-        x.remaining_mah = capacity - self.battery.consumed_mah
-        x.voltage_v, x.consumed_mah = self.battery.voltage_v, self.battery.consumed_mah
-        for trip in self.failsafes.check(x, self.params.values):
-            self._apply_failsafe(trip)
+        """Sub's failsafe checks: the estimator's status (EKF_STATUS_REPORT, which FS_EKF_* watches) and the board's
+        barometer read first, then every failsafe (firmware_sim.vehicle.failsafe) and its action."""
+        self._read_board(t)
+        st, est = self.state, self.estimator
+        st.ekf = ekf_status(est.initialised, est.residual_m(st.pressure_pa), est.cfg.noise_m, est.unfused_s(t),
+                            st.has_position)
+        fill_inputs(self._fs_inputs, t, st, self.params.values, self.battery)
+        trips = self.failsafes.check(self._fs_inputs, self.params.values)
+        st.critical = bool(self.failsafes.active)     # before the actions: their heartbeat is CRITICAL already
+        for trip in trips:
+            apply_failsafe(self, trip)
         st.critical = bool(self.failsafes.active)
         st.battery_failsafe = bool({"battery_low", "battery_critical"} & self.failsafes.active)
-        st.remaining_pct = self.battery.remaining_pct(capacity)
+        st.remaining_pct = self.battery.remaining_pct(self.params.values["BATT_CAPACITY"])
 
     def _one_hz_loop(self, t: float) -> None:
         st = self.state
         st.prearm_ok = prearm_problem(self.params.values["ARMING_CHECK"], st) is None
         st.prearm_enabled = int(self.params.values["ARMING_CHECK"]) != 0
-
-    def _apply_failsafe(self, trip: Trip) -> None:
-        kind = "statustext" if trip.kind.endswith("_warning") else "failsafe"
-        self.outbox.announce(kind, trip.text, trip.severity, failsafe=trip.kind, action=trip.action)
-        if trip.action == fs.DISARM:
-            self.disarm(f"{trip.kind} failsafe")
-        elif trip.action in (fs.HOLD, fs.SURFACE):
-            mode = Mode.ALT_HOLD if trip.action == fs.HOLD else Mode.SURFACE
-            problem = self.set_mode(mode, f"{trip.kind} failsafe")
-            if problem is not None and trip.disarm_if_refused:
-                self.disarm(f"{trip.kind} failsafe, {mode.name} failed")
-            elif problem is not None:
-                self.outbox.refuse(f"Flight mode change failed: {problem}")
-        elif trip.action == fs.NEUTRAL:
-            self.state.pilot_z = 500
-        elif trip.action == fs.MANUAL and self.state.mode in DEPTH_CONTROLLED:
-            self.set_mode(Mode.MANUAL, "bad depth")

@@ -21,7 +21,8 @@ GCS_SYSID = 255
 GCS_COMPID = mavlink2.MAV_COMP_ID_MISSIONPLANNER
 RHO_G = 1000.0 * 9.80665
 SURFACE_PA = 101325.0
-SUB_MODE_NUMBERS = {name: number for number, name in mavutil.mode_mapping_sub.items()}
+SUB_MODE_NUMBERS = {**{name: number for number, name in mavutil.mode_mapping_sub.items()}, "MOTOR_DETECT": 20,
+                    "SURFTRAK": 21}   # pymavlink's table stops at MANUAL
 
 
 class Rig:
@@ -31,7 +32,9 @@ class Rig:
                  stored_params: dict | None = None, stored_mission: list | None = None,
                  noise_pa: float = 0.0, plant: PlantParams | None = None) -> None:
         self.config = config or FirmwareConfig()
-        self.ap = Autopilot(self.config, stored_params=stored_params, stored_mission=stored_mission)
+        self.enclosure = (SURFACE_PA, 15.0)   # what the board barometer reads (Pa, degC); set it to change that
+        self.ap = Autopilot(self.config, stored_params=stored_params, stored_mission=stored_mission,
+                            board_barometer=lambda time_s: self.enclosure)
         self.plant = plant or PlantParams.nominal(self.config.vehicle)
         self.plant_state = self.plant.start_state()
         self.dt = 1.0 / autopilot_hz
@@ -46,6 +49,7 @@ class Rig:
         self.v = 0.0
         self.thrust = 0.0
         self.depth_healthy = True
+        self.thrust_factor = 1.0     # of the commanded thrust the plant gets (0: every thruster failed)
         self.sent: list[tuple[object, int | None]] = []
         self.events: list[dict] = []
         self.trace: list[tuple[float, float, float, float]] = []   # (t, z, v, thrust)
@@ -89,10 +93,14 @@ class Rig:
         return self.ack(mavlink2.MAV_CMD_DO_SET_MODE, mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
                         SUB_MODE_NUMBERS[name])
 
-    def goal_global(self, depth_m: float, type_mask: int = 0b110111111000, frame: int = 6) -> list:
-        """SET_POSITION_TARGET_GLOBAL_INT with alt = -depth (frame 6: GLOBAL_RELATIVE_ALT_INT)."""
+    def goal_global(self, depth_m: float, type_mask: int = 0b110111111000, frame: int = 6,
+                    where: tuple[int, int] | None = None) -> list:
+        """SET_POSITION_TARGET_GLOBAL_INT with alt = -depth (frame 6: GLOBAL_RELATIVE_ALT_INT) at where (lat, lon
+        degE7; None: the vehicle's own, home's, as a target ArduSub flies is sent)."""
+        home = self.config.position.home
+        lat, lon = (home.lat_e7, home.lon_e7) if where is None else where
         return self.send(mavlink2.MAVLink_set_position_target_global_int_message(
-            0, 1, 1, frame, type_mask, 0, 0, -depth_m, 0, 0, 0, 0, 0, 0, 0, 0))
+            0, 1, 1, frame, type_mask, lat, lon, -depth_m, 0, 0, 0, 0, 0, 0, 0, 0))
 
     def heartbeat(self) -> None:
         self.send(mavlink2.MAVLink_heartbeat_message(mavlink2.MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3))
@@ -113,8 +121,8 @@ class Rig:
         self.thrust = self.ap.tick(reading)
         self.trace.append((self.t, self.z, self.v, self.thrust))
         h = self.dt / self.physics_steps
-        self.z, self.v, _ = integrate(self.t, self.z, self.v, float(self.thrust), h, self.physics_steps, self.plant.row,
-                                      self.plant_state)
+        self.z, self.v, _ = integrate(self.t, self.z, self.v, float(self.thrust) * self.thrust_factor, h,
+                                      self.physics_steps, self.plant.row, self.plant_state)
         self.k += 1
         self.t = self.k * self.dt
         self._drain()

@@ -21,6 +21,8 @@ from gcs_tools.client.link import open_link  # noqa: E402
 from gcs_tools.simulator.launcher import SitlProcess, mavlink_client_url  # noqa: E402
 
 GUIDED, ALT_HOLD, AUTO, SURFACE, MANUAL, STABILIZE = 4, 2, 3, 9, 19, 0
+# SET_POSITION_TARGET_*'s type_mask of a position target: x, y, z used, velocity, acceleration, yaw, yaw rate ignored
+POSITION_MASK = 0b0000_1101_1111_1000
 
 
 @contextmanager
@@ -139,10 +141,12 @@ class Gcs:
         self.wait("HEARTBEAT", lambda m: m.custom_mode == mode)
 
     def goto_depth(self, depth_m: float) -> None:
-        """A GUIDED depth goal as ArduSub takes it: SET_POSITION_TARGET_GLOBAL_INT, alt = -depth, only alt used."""
-        mask = 0b0000_1111_1111_1011  # ignore everything but the altitude (z position)
+        """A GUIDED depth goal as ArduSub flies it: SET_POSITION_TARGET_GLOBAL_INT at the vehicle's own lat/lon (its
+        GLOBAL_POSITION_INT's), alt = -depth above home, the position used (x, y, z), the rest ignored."""
+        here = self.wait("GLOBAL_POSITION_INT")
         self.send(mavlink2.MAVLink_set_position_target_global_int_message(
-            0, self.target, 1, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mask, 0, 0, -depth_m, 0, 0, 0, 0, 0, 0, 0, 0))
+            0, self.target, 1, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, POSITION_MASK, here.lat, here.lon,
+            -depth_m, 0, 0, 0, 0, 0, 0, 0, 0))
 
     def set_param(self, name: str, value: float) -> float:
         """PARAM_SET and the value the vehicle echoes."""
@@ -193,4 +197,4 @@ class Gcs:
         self.close()
 
 
-__all__ = ["Gcs", "SitlProcess", "running", "mavlink_client_url", "mavlink2"]
+__all__ = ["POSITION_MASK", "Gcs", "SitlProcess", "running", "mavlink_client_url", "mavlink2"]

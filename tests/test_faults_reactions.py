@@ -169,7 +169,7 @@ def test_leak_surface_while_disarmed_only_warns_and_a_refused_surface_does_not_d
     wet.set_param("SIM_LEAK", 1)
     wet.run(0.5)
     assert "Leak Detected" in wet.texts() and wet.ap.snapshot()["armed"]
-    assert any(t.startswith("Flight mode change failed") for t in wet.texts())
+    assert "Mode change failed: SURFACE need alt estimate" in wet.texts()        # Sub::set_mode's words
 
 
 def test_without_a_leak_detector_pin_no_leak_is_seen():

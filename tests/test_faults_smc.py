@@ -123,7 +123,9 @@ def test_both_thrusters_at_30_percent_saturate_the_thrust_and_cannot_hold_agains
     planned = rig.events_of("plan")[-1]["arrival_s"]
     rig.run(planned + 30.0)
     saturated = [m for m in rig.received("STATUSTEXT") if m.text.startswith("Thrust saturated")]
-    assert saturated and saturated[0].severity == mavlink2.MAV_SEVERITY_WARNING
+    # uvsitl's own controller's news, which ArduSub has no text for: DEBUG, and the event with its figures
+    assert saturated and saturated[0].severity == mavlink2.MAV_SEVERITY_DEBUG
+    assert [e for e in rig.events if e["text"].startswith("Thrust saturated") and e["thrust_n"] >= p["THR_MAX"] * 0.3]
     assert rig.events_of("arrival") == []
     z = np.array(rig.trace)[:, 1]
     assert z.max() < 12.0 and rig.z < z.max() and rig.v < 0.0     # it floats up, short of the goal

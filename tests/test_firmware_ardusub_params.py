@@ -7,6 +7,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 from firmware_sim.vehicle.config import FirmwareConfig
 from firmware_sim.control.energy import PowerModel
 from firmware_rig import Rig
+from parity_dialogue import QGC_PAGES
 from sitl_process import Gcs, running
 
 ACCEPTED, FAILED = mavlink2.MAV_RESULT_ACCEPTED, mavlink2.MAV_RESULT_FAILED
@@ -80,7 +81,7 @@ def test_acro_flies_the_depth_axis_as_manual():
             rig.step()
             thrusts[mode].append(rig.thrust)
     assert thrusts["ACRO"] == thrusts["MANUAL"]
-    assert thrusts["ACRO"][2] == Rig().config.thrust.max_n
+    assert thrusts["ACRO"][2] == Rig().config.thrust.max_n * 0.5      # full stick at JS_GAIN_DEFAULT 0.5
 
 
 def test_acro_is_accepted_over_mavlink():
@@ -117,3 +118,27 @@ def test_a_voltage_under_batt_low_volt_for_its_timer_is_a_low_battery():
     rig.run(1.0, gcs_heartbeat=True)
     assert "battery_low" in rig.ap.snapshot()["failsafe"]
     assert any(t.startswith("Battery 1 is low") for t in rig.texts())
+
+
+def test_qgcs_sub_pages_find_every_parameter_they_read_with_ardusubs_defaults():
+    """QGroundControl's Safety, Tuning, Motors and Joystick pages (the names tests/parity_dialogue.py lists from
+    its source) find every parameter they read, over a real PARAM_REQUEST_LIST, which the banner precedes as
+    ArduSub's does (firmware, board id, frame); the Safety page's values are ArduSub's defaults, but ARMING_CHECK
+    (4.5's 1) and LEAK1_PIN (the Navigator's 27)."""
+    with running(speedup=5) as sitl, Gcs(sitl) as gcs:
+        gcs.send(mavlink2.MAVLink_param_request_list_message(gcs.target, 1))
+        first = gcs.wait("PARAM_VALUE")
+        values = {first.param_id: first.param_value}
+        while len(values) < first.param_count:
+            msg = gcs.wait("PARAM_VALUE")
+            values[msg.param_id] = msg.param_value
+        banner = [t for t in gcs.texts if t.startswith(("ArduSub V", "Frame:")) or len(t) == 32]
+    assert banner[0].startswith("ArduSub V4.5.0") and banner[2] == "Frame: VECTORED" and int(banner[1], 16) >= 0
+    missing = {page: [n for n in names if n not in values] for page, names in QGC_PAGES.items()}
+    assert missing == {"Safety": [], "Tuning": [], "Motors": [], "Joystick": ["JS_CAM_TILT_STEP"]}  # 4.7 has none
+    assert {n: values[n] for n in QGC_PAGES["Safety"]} == pytest.approx({
+        "FS_EKF_ACTION": 0, "FS_EKF_THRESH": 0.8, "FS_GCS_ENABLE": 2, "FS_LEAK_ENABLE": 1, "FS_PILOT_INPUT": 2,
+        "FS_PILOT_TIMEOUT": 3.0, "FS_PRESS_ENABLE": 0, "FS_PRESS_MAX": 105000, "FS_TEMP_ENABLE": 0,
+        "FS_TEMP_MAX": 62, "LEAK1_PIN": 27, "LEAK1_LOGIC": 0, "ARMING_CHECK": 1, "BATT_FS_LOW_ACT": 0,
+        "BATT_LOW_VOLT": 10.5, "BATT_LOW_MAH": 0})
+    assert values["JS_GAIN_DEFAULT"] == 0.5 and values["BTN11_FUNCTION"] == 42 and values["MOT_5_DIRECTION"] == 1

@@ -66,15 +66,20 @@ def test_a_waypoint_above_the_surface_is_refused_at_run_time():
 
 
 def test_guided_goto_and_altitude_change_by_mission_item_current_2_and_3():
+    """A guided goto (current 2) flies its location's depth where the vehicle is, and is refused elsewhere (lat/lon
+    0,0: thousands of km away); an altitude change (current 3) its altitude alone."""
     rig = Rig()
     rig.arm()
     rig.set_mode("GUIDED")
-    for current, depth in ((2, 3.0), (3, 4.0)):
-        goto = mavlink2.MAVLink_mission_item_int_message(1, 1, 0, RELATIVE, WP, current, 1, 0, 0, 0, 0, 0, 0,
+    home = rig.config.position.home
+    for current, depth, (lat, lon) in ((2, 3.0, (home.lat_e7, home.lon_e7)), (3, 4.0, (0, 0))):
+        goto = mavlink2.MAVLink_mission_item_int_message(1, 1, 0, RELATIVE, WP, current, 1, 0, 0, 0, 0, lat, lon,
                                                          -depth)
         replies = rig.send(goto)
         assert replies[0].get_type() == "MISSION_ACK" and replies[0].type == mavlink2.MAV_MISSION_ACCEPTED
         assert rig.events_of("plan")[-1]["target_depth_m"] == depth
+    far = mavlink2.MAVLink_mission_item_int_message(1, 1, 0, RELATIVE, WP, 2, 1, 0, 0, 0, 0, 0, 0, -6.0)
+    assert rig.send(far)[0].type == mavlink2.MAV_MISSION_ERROR and rig.events_of("plan")[-1]["target_depth_m"] == 4.0
     assert rig.ap.mission_items() == []
 
 

@@ -12,11 +12,14 @@ SNAPSHOT_KEYS = {"time_s", "depth_m", "velocity_mps", "accel_mps2", "thrust_n", 
                  "battery_voltage_v", "failsafe"}
 
 
-def test_every_event_has_the_contract_fields_and_matches_a_statustext():
+def test_every_event_has_the_contract_fields_and_matches_a_statustext_but_a_mode_change():
+    """A mode change is told by an immediate HEARTBEAT, as ArduSub tells it (no text); every other event here has
+    its STATUSTEXT, the planner's at DEBUG (uvsitl's own news, which ArduSub has not)."""
     rig = Rig()
     rig.run(1.0, gcs_heartbeat=True)
     rig.arm()
     rig.set_mode("GUIDED")
+    assert rig.received("HEARTBEAT")[-1].custom_mode == 4   # sent with the change, before the next tick
     rig.goal_global(2.0)
     rig.goal_global(500.0)
     rig.run(10.0, gcs_heartbeat=True)                       # arrives (2 m is a 7.4 s plan)
@@ -27,7 +30,8 @@ def test_every_event_has_the_contract_fields_and_matches_a_statustext():
     severities = {v.name.removeprefix("MAV_SEVERITY_") for v in mavlink2.enums["MAV_SEVERITY"].values()}
     for e in rig.events:
         assert isinstance(e["time_s"], float) and e["severity"] in severities
-        assert e["text"] in texts and len(e["text"]) <= 50
+        assert (e["text"] not in texts) == (e["type"] == "mode") and len(e["text"]) <= 50
+    assert {e["severity"] for e in rig.events_of("plan") + rig.events_of("arrival")} == {"DEBUG"}
     plan = next(e for e in rig.events_of("plan") if e["target_depth_m"] == 2.0)
     assert plan["plan"]["z_target_m"] == 2.0 and plan["energy_j"] > 0.0
     assert rig.events_of("failsafe")[0]["failsafe"] == "gcs"

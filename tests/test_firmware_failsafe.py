@@ -71,8 +71,10 @@ def test_the_depth_limit_surfaces_the_vehicle():
     rig = Rig()
     param(rig, "FS_DEPTH_MAX", 1.5)
     rig.arm()
-    rig.send(mavlink2.MAVLink_manual_control_message(1, 0, 0, 0, 0, 0))      # full down
-    assert rig.run_until(lambda r: r.events_of("failsafe"), timeout_s=20.0)
+    for _ in range(300):                    # full down, streamed as a joystick does (its loss would disarm)
+        rig.send(mavlink2.MAVLink_manual_control_message(1, 0, 0, 0, 0, 0))
+        if rig.run_until(lambda r: r.events_of("failsafe"), timeout_s=0.1):
+            break
     assert rig.z > 1.5 + DEPTH_LIMIT_MARGIN_M
     assert rig.ap.snapshot()["mode"] == "SURFACE" and rig.ap.snapshot()["failsafe"] == ["depth"]
     assert any("Depth limit" in t for t in rig.texts())
@@ -103,7 +105,7 @@ def test_a_battery_failsafe_whose_surface_is_refused_keeps_the_vehicle_armed():
     rig.run(0.5)
     snap = rig.ap.snapshot()
     assert snap["armed"] and snap["mode"] != "SURFACE" and "battery_critical" in snap["failsafe"]
-    assert any("Flight mode change failed" in t for t in rig.texts())
+    assert "Mode change failed: SURFACE need alt estimate" in rig.texts()       # Sub::set_mode's
 
 
 def test_a_depth_sensor_dropout_falls_back_to_manual():
@@ -132,3 +134,54 @@ def test_lost_pilot_input_neutralises_or_disarms(action, armed):
     assert "Lost manual control" in rig.texts()
     assert rig.ap.snapshot()["armed"] is armed
     assert rig.thrust == 0.0
+
+
+def test_enclosure_pressure_and_temperature_failsafes_trip_as_ardusubs():
+    """Sub::failsafe_internal_pressure_check (and _temperature_): above FS_PRESS_MAX for 2 s the flag (HEARTBEAT
+    CRITICAL), the WARNING 30 s after the last good reading and every 30 s; off by default; disabling it after
+    leaves the flag latched, as ArduSub's early return does. SCALED_PRESSURE carries the board barometer's reading."""
+    rig = Rig()
+    rig.enclosure = (106_000.0, 70.0)               # above 105000 Pa and 62 degC
+    rig.run(5.0)
+    assert rig.ap.snapshot()["failsafe"] == [] and not rig.texts()       # FS_PRESS_ENABLE, FS_TEMP_ENABLE 0
+    press = rig.received("SCALED_PRESSURE")[-1]
+    assert press.press_abs == pytest.approx(1060.0) and press.temperature == 7000
+    param(rig, "FS_PRESS_ENABLE", 1)
+    param(rig, "FS_TEMP_ENABLE", 1)
+    rig.run(1.5)
+    assert rig.ap.snapshot()["failsafe"] == []                           # not 2 s yet
+    rig.run(1.0)
+    assert rig.ap.snapshot()["failsafe"] == ["internal_pressure", "internal_temperature"]
+    rig.run(1.0)
+    assert rig.received("HEARTBEAT")[-1].system_status == CRITICAL and not rig.texts()
+    rig.run(29.0)
+    assert rig.texts() == ["Internal pressure critical!", "Internal temperature critical!"]
+    rig.run(30.0)
+    assert rig.texts().count("Internal pressure critical!") == 2
+    param(rig, "FS_PRESS_ENABLE", 0)
+    rig.enclosure = (101_000.0, 70.0)
+    rig.run(1.0)
+    assert "internal_pressure" in rig.ap.snapshot()["failsafe"]         # latched while disabled
+    param(rig, "FS_PRESS_ENABLE", 1)
+    rig.run(1.0)
+    assert rig.ap.snapshot()["failsafe"] == ["internal_temperature"]
+
+
+def test_the_ekf_failsafe_watches_the_estimators_velocity_ratio():
+    """Sub::failsafe_ekf_check on EKF_STATUS_REPORT's ratios: a depth sensor out, the estimate dead-reckons and its
+    velocity ratio grows past FS_EKF_THRESH; 2 s later "EKF bad" and, with FS_EKF_ACTION 2, disarmed; the
+    failsafe also takes the position away (Sub::position_ok): GUIDED refused."""
+    rig = Rig()
+    param(rig, "FS_EKF_ACTION", 2)
+    param(rig, "FS_EKF_THRESH", 0.25)
+    rig.arm()
+    rig.run(1.0)
+    assert rig.received("EKF_STATUS_REPORT")[-1].velocity_variance < 0.01
+    rig.depth_healthy = False
+    assert rig.run_until(lambda r: "EKF bad" in r.texts(), timeout_s=10.0)
+    assert 4.0 < rig.t - 1.0 < 5.0                     # ratio 0.25 after 2.5 s of dead reckoning, then 2 s solid
+    report = rig.received("EKF_STATUS_REPORT")[-1]
+    assert report.velocity_variance >= 0.25
+    assert not rig.ap.snapshot()["armed"] and "ekf" in rig.ap.snapshot()["failsafe"]
+    assert rig.set_mode("GUIDED") == mavlink2.MAV_RESULT_FAILED
+    assert rig.texts()[-1] == "Mode change failed: GUIDED requires position"

@@ -14,6 +14,17 @@ ACCEPTED, DENIED = mavlink2.MAV_RESULT_ACCEPTED, mavlink2.MAV_RESULT_DENIED
 REPOSITION = mavlink2.MAV_CMD_DO_REPOSITION
 
 
+def here(rig: Rig) -> tuple[float, float]:
+    """The vehicle's own latitude and longitude (degrees), home's: where a DO_REPOSITION ArduSub flies goes."""
+    home = rig.config.position.home
+    return home.lat_deg, home.lon_deg
+
+
+def reposition(rig: Rig, depth_m: float, flags: int = 0) -> int:
+    """DO_REPOSITION as COMMAND_LONG to depth_m (m) where the vehicle is (relative altitude -depth)."""
+    return rig.ack(REPOSITION, -1, flags, 0, 0, *here(rig), -depth_m)
+
+
 def guided_rig(**kw) -> Rig:
     rig = Rig(**kw)
     assert rig.arm() == ACCEPTED
@@ -63,7 +74,7 @@ def test_a_new_goal_mid_dive_replans_from_the_reference_seamlessly():
 
 def test_an_ascent_goal_by_reposition_and_local_ned():
     rig = guided_rig()
-    assert rig.ack(REPOSITION, -1, 0, 0, 0, 0, 0, -3.0) == ACCEPTED
+    assert reposition(rig, 3.0) == ACCEPTED
     assert rig.run_until(lambda r: r.events_of("arrival"), timeout_s=20.0)
     rig.clear()
     rig.send(mavlink2.MAVLink_set_position_target_local_ned_message(
@@ -75,7 +86,7 @@ def test_an_ascent_goal_by_reposition_and_local_ned():
 
 def test_local_ned_offset_frame_is_relative_to_the_current_depth():
     rig = guided_rig()
-    rig.ack(REPOSITION, -1, 0, 0, 0, 0, 0, -2.0)
+    reposition(rig, 2.0)
     rig.run_until(lambda r: r.events_of("arrival"), timeout_s=20.0)
     rig.send(mavlink2.MAVLink_set_position_target_local_ned_message(
         0, 1, 1, mavlink2.MAV_FRAME_LOCAL_OFFSET_NED, 0b110111111000, 0, 0, 1.5, 0, 0, 0, 0, 0, 0, 0, 0))
@@ -113,7 +124,7 @@ def test_unsafe_goals_are_denied_with_a_statustext_and_change_nothing(depth):
     rig.run(1.0)
     before = rig.ap.snapshot()
     rig.clear()
-    assert rig.ack(REPOSITION, -1, 0, 0, 0, 0, 0, -depth) == DENIED
+    assert reposition(rig, depth) == DENIED
     rig.goal_global(depth)
     refusals = rig.events_of("refusal")
     assert len(refusals) == 2
@@ -122,39 +133,63 @@ def test_unsafe_goals_are_denied_with_a_statustext_and_change_nothing(depth):
     assert rig.ap.snapshot()["target_depth_m"] == before["target_depth_m"] == 2.0
 
 
-def test_goals_are_refused_while_disarmed_and_the_thrust_stays_zero():
+def test_goals_are_not_flown_while_disarmed_and_the_thrust_stays_zero():
+    """DO_REPOSITION disarmed is ACCEPTED, as ArduSub takes it (its GUIDED drops a disarmed destination), a
+    SET_POSITION_TARGET refused saying why; nothing is planned, no thrust, and arming holds where the vehicle is."""
     rig = Rig()
     assert rig.set_mode("GUIDED") == ACCEPTED
-    assert rig.ack(REPOSITION, -1, 0, 0, 0, 0, 0, -5.0) == DENIED
+    assert reposition(rig, 5.0) == ACCEPTED
     rig.goal_global(5.0)
-    assert any("disarmed" in t for t in rig.texts())
+    assert any("disarmed" in t for t in rig.texts()) and not rig.events_of("plan")
     rig.run(2.0)
     assert {thrust for _, _, _, thrust in rig.trace} == {0.0}
     assert rig.ap.snapshot()["armed"] is False
+    assert rig.arm() == ACCEPTED and rig.events_of("plan")[-1]["target_depth_m"] == 0.0
 
 
 def test_reposition_outside_guided_needs_the_change_mode_flag():
     rig = Rig()
     rig.arm()
-    assert rig.ack(REPOSITION, -1, 0, 0, 0, 0, 0, -2.0) == DENIED
+    assert reposition(rig, 2.0) == DENIED
     assert rig.ap.snapshot()["mode"] == "MANUAL"
-    assert rig.ack(REPOSITION, -1, mavlink2.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE, 0, 0, 0, 0, -2.0) == ACCEPTED
+    assert reposition(rig, 2.0, mavlink2.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE) == ACCEPTED
     assert rig.ap.snapshot()["mode"] == "GUIDED"
     assert rig.events_of("plan")[-1]["target_depth_m"] == 2.0
 
 
-def test_reposition_as_command_int_in_relative_frame():
+def test_reposition_as_command_int_in_relative_and_absolute_frames():
+    """COMMAND_INT's x/y are degE7; above mean sea level the depth is home's altitude (the surface) less alt."""
     rig = guided_rig()
-    assert rig.ack(REPOSITION, -1, 0, 0, 0, 0, 0, -4.0, as_int=True,
+    home = rig.config.position.home
+    assert rig.ack(REPOSITION, -1, 0, 0, 0, home.lat_e7, home.lon_e7, -4.0, as_int=True,
                    frame=mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT) == ACCEPTED
     assert rig.events_of("plan")[-1]["target_depth_m"] == 4.0
+    assert rig.ack(REPOSITION, -1, 0, 0, 0, home.lat_e7, home.lon_e7, home.alt_m - 3.0, as_int=True,
+                   frame=mavlink2.MAV_FRAME_GLOBAL_INT) == ACCEPTED
+    assert rig.events_of("plan")[-1]["target_depth_m"] == 3.0
+
+
+def test_reposition_where_arducopter_would_fill_in_here_or_travel_is_refused():
+    """ArduSub's sanitize fills lat/lon 0,0 and a relative altitude 0 with the vehicle's own (DENIED); a place
+    farther than WPNAV_RADIUS would need travel this vehicle cannot do (FAILED, saying so)."""
+    rig = guided_rig()
+    home = rig.config.position.home
+    for x, y, z, frame in ((0, 0, -4.0, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT),
+                           (home.lat_e7, home.lon_e7, 0.0, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT),
+                           (home.lat_e7, home.lon_e7, -4.0, mavlink2.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT)):
+        assert rig.ack(REPOSITION, -1, 0, 0, 0, x, y, z, as_int=True, frame=frame) == DENIED
+    north = home.lat_e7 + 1000     # 11 m north: beyond WPNAV_RADIUS (2 m)
+    assert rig.ack(REPOSITION, -1, 0, 0, 0, north, home.lon_e7, -4.0, as_int=True,
+                   frame=mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT) == mavlink2.MAV_RESULT_FAILED
+    assert any(t.startswith("Guided: target 11 m away") for t in rig.texts())
+    assert not [e for e in rig.events_of("plan") if e["target_depth_m"] == 4.0]
 
 
 def test_a_depth_limit_parameter_lowers_the_deepest_goal():
     rig = guided_rig()
     rig.send(mavlink2.MAVLink_param_set_message(1, 1, b"FS_DEPTH_MAX", 10.0, mavlink2.MAV_PARAM_TYPE_REAL32))
-    assert rig.ack(REPOSITION, -1, 0, 0, 0, 0, 0, -12.0) == DENIED
-    assert rig.ack(REPOSITION, -1, 0, 0, 0, 0, 0, -10.0) == ACCEPTED
+    assert reposition(rig, 12.0) == DENIED
+    assert reposition(rig, 10.0) == ACCEPTED
     assert rig.run_until(lambda r: r.events_of("arrival"), timeout_s=25.0)
     rig.run(1.0)
     assert rig.events_of("failsafe") == [] and rig.ap.snapshot()["mode"] == "GUIDED"   # on the limit is fine
@@ -173,17 +208,30 @@ def test_surface_mode_ascends_then_holds_at_the_surface_in_alt_hold():
     assert rig.ap.snapshot()["armed"]
 
 
-def test_manual_control_z_drives_thrust_over_the_bounds_as_ardusub():
+def test_manual_control_z_drives_thrust_over_the_bounds_through_the_pilot_gain_as_ardusub():
+    """transform_manual_control_to_rc_override: the throttle's swing is 0.8 us * gain * JS_THR_GAIN a unit of z, so
+    at JS_GAIN_DEFAULT 0.5 full stick is half the thrust; the gain buttons (BTN11 up, BTN12 down) step it by
+    (JS_GAIN_MAX - JS_GAIN_MIN) / (JS_GAIN_STEPS - 1), saying "#Gain is NN%", and PilotGain streams it."""
     rig = Rig()
     rig.arm()
-    for z, expected in ((500, 0.0), (1000, rig.config.thrust.min_n), (0, rig.config.thrust.max_n),
-                        (750, rig.config.thrust.min_n / 2)):
+    thrust = rig.config.thrust
+    for z, expected in ((500, 0.0), (1000, thrust.min_n / 2), (0, thrust.max_n / 2), (750, thrust.min_n / 4)):
         rig.send(mavlink2.MAVLink_manual_control_message(1, 0, 0, z, 0, 0))
         rig.step()
         assert rig.thrust == pytest.approx(expected)
     assert rig.set_mode("STABILIZE") == ACCEPTED
     rig.step()
-    assert rig.thrust == pytest.approx(rig.config.thrust.min_n / 2)
+    assert rig.thrust == pytest.approx(thrust.min_n / 4)
+    for buttons in (1 << 11, 0, 1 << 11, 1 << 11):        # pressed, released, pressed and held: two steps
+        rig.send(mavlink2.MAVLink_manual_control_message(1, 0, 0, 1000, 0, buttons))
+    assert [t for t in rig.texts() if t.startswith("#Gain")] == ["#Gain is 75%", "#Gain is 100%"]
+    rig.step()
+    assert rig.thrust == pytest.approx(thrust.min_n)
+    rig.send(mavlink2.MAVLink_manual_control_message(1, 0, 0, 1000, 0, 1 << 12))
+    rig.run(1.0)
+    assert rig.texts()[-1] == "#Gain is 75%" and rig.thrust == pytest.approx(thrust.min_n * 0.75, abs=0.5)
+    assert rig.received("NAMED_VALUE_FLOAT") and \
+        [m.value for m in rig.received("NAMED_VALUE_FLOAT") if m.name == "PilotGain"][-1] == 0.75
 
 
 def test_time_optimal_planner_selected_by_parameter_plans_faster():
@@ -213,6 +261,9 @@ def test_noisy_sensor_uses_the_firmware_filter_and_still_arrives():
     assert abs(rig.z - 3.0) < 0.05
 
 
+FULL_GAIN = {"JS_GAIN_DEFAULT": 1.0}   # the stick's full swing (the default gain of 0.5 halves it)
+
+
 def hold_stick(rig: Rig, z: int, seconds: float) -> None:
     """MANUAL_CONTROL at 10 Hz for `seconds`, as a joystick sends it (FS_PILOT_TIMEOUT would centre it)."""
     for _ in range(round(seconds * 10)):
@@ -222,8 +273,9 @@ def hold_stick(rig: Rig, z: int, seconds: float) -> None:
 
 def test_in_alt_hold_the_pilot_stick_asks_a_climb_rate_and_letting_go_holds_the_depth():
     """mode_althold.cpp: beyond THR_DZ the stick asks a rate up to PILOT_SPEED_DN / PILOT_SPEED_UP, reached at
-    PILOT_ACCEL_Z; let go, the reference stops at PILOT_ACCEL_Z and that depth is held."""
-    rig = guided_rig()
+    PILOT_ACCEL_Z; let go, the reference stops at PILOT_ACCEL_Z and that depth is held (the stick kept at neutral,
+    as a joystick sends it: stopping MANUAL_CONTROL disarms, FS_PILOT_INPUT 2)."""
+    rig = guided_rig(stored_params=FULL_GAIN)
     assert rig.set_mode("ALT_HOLD") == ACCEPTED
     for name, value in (("PILOT_SPEED_DN", 40), ("PILOT_SPEED_UP", 30), ("PILOT_ACCEL_Z", 200)):
         rig.send(mavlink2.MAVLink_param_set_message(1, 1, name.encode(), value, mavlink2.MAV_PARAM_TYPE_INT32))
@@ -238,12 +290,12 @@ def test_in_alt_hold_the_pilot_stick_asks_a_climb_rate_and_letting_go_holds_the_
     hold_stick(rig, 500, 1.0)                                                  # let go
     held = rig.events_of("plan")[-1]
     assert held["source"] == "hold" and 0.5 < held["target_depth_m"] < rig.z + 0.05
-    rig.run(5.0)
+    hold_stick(rig, 500, 5.0)
     assert abs(rig.z - held["target_depth_m"]) < 0.02 and rig.ap.snapshot()["mode"] == "ALT_HOLD"
 
 
 def test_the_pilot_never_asks_more_than_the_thrust_bounds_can_hold_against_the_drag():
-    rig = guided_rig()
+    rig = guided_rig(stored_params=FULL_GAIN)
     assert rig.set_mode("ALT_HOLD") == ACCEPTED
     hold_stick(rig, 0, 8.0)                                                    # full down, PILOT_SPEED_UP 5 m/s
     veh, thr = rig.ap.vehicle, rig.ap.thrust

@@ -1,10 +1,14 @@
 """What a ground station sees and can ask: HEARTBEAT and modes, streams and their rates, commands and acks."""
 
+import math
+
 import pytest
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_rig import SUB_MODE_NUMBERS, Rig
+from firmware_sim.vehicle.config import FirmwareConfig
+from firmware_sim.vehicle.position import Home, PositionConfig
 
 ACCEPTED, DENIED, FAILED, UNSUPPORTED = (mavlink2.MAV_RESULT_ACCEPTED, mavlink2.MAV_RESULT_DENIED,
                                          mavlink2.MAV_RESULT_FAILED, mavlink2.MAV_RESULT_UNSUPPORTED)
@@ -38,20 +42,50 @@ def test_heartbeat_is_an_ardusub_submarine_with_mode_names_mavutil_understands()
     assert mavutil.mode_string_v10(hb) == "GUIDED"
 
 
-def test_set_mode_message_is_acked_like_do_set_mode():
+def test_set_mode_message_changes_the_mode_as_do_set_mode_without_an_ack():
+    """ArduSub 4.7 answers SET_MODE with no COMMAND_ACK; the heartbeat that follows at once tells the change."""
     rig = Rig()
     replies = rig.send(mavlink2.MAVLink_set_mode_message(1, mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 2))
-    assert [(r.get_type(), r.command, r.result) for r in replies] == [("COMMAND_ACK", mavlink2.MAV_CMD_DO_SET_MODE,
-                                                                        ACCEPTED)]
-    assert rig.ap.snapshot()["mode"] == "ALT_HOLD"
+    assert replies == [] and rig.received("HEARTBEAT")[-1].custom_mode == 2
+    assert rig.ap.snapshot()["mode"] == "ALT_HOLD" and not any(t.startswith("Mode") for t in rig.texts())
 
 
-@pytest.mark.parametrize("base, custom, result", [(1, 16, FAILED), (1, 5, FAILED), (0, 4, DENIED)])
-def test_modes_it_cannot_fly_are_refused(base, custom, result):
+@pytest.mark.parametrize("base, custom, result, text", [
+    (1, 5, FAILED, "No such mode 5"), (1, 3, FAILED, "Flight mode change failed AUTO"),
+    (0, 4, DENIED, "Mode change refused: custom mode flag not set")])
+def test_modes_it_cannot_enter_are_refused_with_ardusubs_text(base, custom, result, text):
     rig = Rig()
     assert rig.ack(mavlink2.MAV_CMD_DO_SET_MODE, base, custom) == result
     assert rig.ap.snapshot()["mode"] == "MANUAL"
-    assert rig.events_of("refusal")
+    assert rig.events_of("refusal") and rig.texts()[-1] == text
+
+
+def test_every_ardusub_mode_is_accepted_with_a_position_and_four_need_one():
+    """CIRCLE, POSHOLD and MOTOR_DETECT are flown too; without a position source GUIDED, AUTO, CIRCLE and POSHOLD
+    are refused as Sub::set_mode refuses them (requires_GPS)."""
+    rig = Rig()
+    rig.send(mavlink2.MAVLink_mission_count_message(1, 1, 0, 0))
+    for number in (0, 1, 2, 4, 7, 9, 16, 19, 20, 21):
+        assert rig.ack(mavlink2.MAV_CMD_DO_SET_MODE, 1, number) == ACCEPTED, number
+        assert rig.received("HEARTBEAT")[-1].custom_mode == number
+    blind = Rig(FirmwareConfig(position=PositionConfig(gps=False)))
+    for number, name in ((4, "GUIDED"), (3, "AUTO"), (7, "CIRCLE"), (16, "POSHOLD")):
+        assert blind.ack(mavlink2.MAV_CMD_DO_SET_MODE, 1, number) == FAILED
+        assert blind.texts()[-1] == f"Mode change failed: {name} requires position"
+    for number in (0, 1, 2, 9, 19, 20, 21):
+        assert blind.ack(mavlink2.MAV_CMD_DO_SET_MODE, 1, number) == ACCEPTED
+
+
+def test_return_to_launch_is_unsupported_and_loiter_unlimited_is_poshold():
+    """GCS_MAVLINK_Sub handles no MAV_CMD_NAV_RETURN_TO_LAUNCH (UNSUPPORTED, mode unchanged); NAV_LOITER_UNLIM
+    enters POSHOLD; NAV_LAND SURFACE; DO_FLIGHTTERMINATION disarms."""
+    rig = Rig()
+    rig.arm()
+    assert rig.ack(mavlink2.MAV_CMD_NAV_RETURN_TO_LAUNCH) == UNSUPPORTED and rig.ap.snapshot()["mode"] == "MANUAL"
+    assert rig.ack(mavlink2.MAV_CMD_NAV_LOITER_UNLIM) == ACCEPTED and rig.ap.snapshot()["mode"] == "POSHOLD"
+    assert rig.ack(mavlink2.MAV_CMD_NAV_LAND) == ACCEPTED and rig.ap.snapshot()["mode"] == "SURFACE"
+    assert rig.ack(mavlink2.MAV_CMD_DO_FLIGHTTERMINATION, 0) == FAILED and rig.ap.snapshot()["armed"]
+    assert rig.ack(mavlink2.MAV_CMD_DO_FLIGHTTERMINATION, 1) == ACCEPTED and not rig.ap.snapshot()["armed"]
 
 
 def test_arming_and_forced_disarm_and_arming_refused_without_a_depth_sensor():
@@ -98,18 +132,24 @@ def test_default_stream_rates_are_ardusubs():
     rig.run(0.5)
     rig.clear()
     rig.run(10.0)
-    counts = {t: len(rig.received(t)) for t in (
-        "HEARTBEAT", "GLOBAL_POSITION_INT", "LOCAL_POSITION_NED", "VFR_HUD", "ATTITUDE", "AHRS2",
-        "SCALED_PRESSURE2", "SYS_STATUS", "BATTERY_STATUS", "SYSTEM_TIME", "SERVO_OUTPUT_RAW", "RC_CHANNELS",
-        "POSITION_TARGET_GLOBAL_INT", "POSITION_TARGET_LOCAL_NED", "NAV_CONTROLLER_OUTPUT", "MISSION_CURRENT")}
     expected = {"HEARTBEAT": 1, "GLOBAL_POSITION_INT": 3, "LOCAL_POSITION_NED": 3, "VFR_HUD": 10, "ATTITUDE": 10,
                 "AHRS2": 10, "SCALED_PRESSURE2": 2, "SYS_STATUS": 2, "BATTERY_STATUS": 3, "SYSTEM_TIME": 3,
-                "SERVO_OUTPUT_RAW": 2, "RC_CHANNELS": 2, "POSITION_TARGET_GLOBAL_INT": 2,
-                "POSITION_TARGET_LOCAL_NED": 3, "NAV_CONTROLLER_OUTPUT": 2, "MISSION_CURRENT": 2}
+                "SERVO_OUTPUT_RAW": 2, "RC_CHANNELS": 2, "NAV_CONTROLLER_OUTPUT": 2, "MISSION_CURRENT": 2,
+                "RAW_IMU": 2, "SCALED_IMU2": 2, "SCALED_PRESSURE": 2, "GPS_RAW_INT": 2, "EKF_STATUS_REPORT": 3,
+                "POSITION_TARGET_GLOBAL_INT": 0, "POSITION_TARGET_LOCAL_NED": 0}   # no reference flown: none
+    counts = {t: len(rig.received(t)) for t in expected}
     for name, hz in expected.items():
         assert abs(counts[name] - 10 * hz) <= 1, name
     names = {m.name for m in rig.received("NAMED_VALUE_FLOAT")}
-    assert names == {"SMC_S", "THRUST_N", "ENERGY_J", "RFTarget"}
+    assert names == {"CamTilt", "CamPan", "TetherTrn", "Lights1", "Lights2", "PilotGain", "InputHold", "RollPitch",
+                     "RFTarget", "SMC_S", "THRUST_N", "ENERGY_J"}
+    assert abs(len(rig.received("NAMED_VALUE_FLOAT")) - 10 * 2 * len(names)) <= len(names)
+    rig.arm()
+    rig.set_mode("GUIDED")
+    rig.clear()
+    rig.run(10.0)
+    for name, hz in (("POSITION_TARGET_GLOBAL_INT", 2), ("POSITION_TARGET_LOCAL_NED", 3)):
+        assert abs(len(rig.received(name)) - 10 * hz) <= 1, name       # the hold's reference
 
 
 def test_set_message_interval_sets_disables_and_restores_one_message():
@@ -187,10 +227,12 @@ def test_request_message_and_autopilot_capabilities():
     assert [r.get_type() for r in replies] == ["COMMAND_ACK", "AUTOPILOT_VERSION"]
     caps = replies[1].capabilities
     for bit in (mavlink2.MAV_PROTOCOL_CAPABILITY_MAVLINK2, mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_INT,
-                mavlink2.MAV_PROTOCOL_CAPABILITY_COMMAND_INT,
+                mavlink2.MAV_PROTOCOL_CAPABILITY_FTP, mavlink2.MAV_PROTOCOL_CAPABILITY_FLIGHT_TERMINATION,
                 mavlink2.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT,
                 mavlink2.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED):
         assert caps & bit
+    for bit in (mavlink2.MAV_PROTOCOL_CAPABILITY_COMMAND_INT, mavlink2.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST):
+        assert not caps & bit     # ArduSub sets neither
     replies = rig.command(mavlink2.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, 1)
     assert [r.get_type() for r in replies] == ["COMMAND_ACK", "AUTOPILOT_VERSION"]
     assert rig.ack(mavlink2.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, 0) == FAILED
@@ -201,18 +243,67 @@ def test_request_message_and_autopilot_capabilities():
 
 
 def test_home_and_origin_at_the_surface_are_sent_at_boot_and_on_request():
-    """MAVSDK asks REQUEST_MESSAGE(HOME_POSITION) at connect; ArduSub sends home and the EKF origin once set."""
-    rig = Rig()
+    """MAVSDK asks REQUEST_MESSAGE(HOME_POSITION) at connect; ArduSub sends home and the EKF origin once set: at
+    the configured home, on the water surface (its altitude above mean sea level)."""
+    home = Home(-27.598524, -48.459752, 12.5, 90.0)
+    rig = Rig(FirmwareConfig(position=PositionConfig(gps=True, home=home)))
     assert len(rig.received("HOME_POSITION")) == len(rig.received("GPS_GLOBAL_ORIGIN")) == 1
     for msg_id, name in ((mavlink2.MAVLINK_MSG_ID_HOME_POSITION, "HOME_POSITION"),
                          (mavlink2.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN, "GPS_GLOBAL_ORIGIN")):
         replies = rig.command(mavlink2.MAV_CMD_REQUEST_MESSAGE, msg_id)
         assert [(r.get_type(), getattr(r, "result", None)) for r in replies] == [("COMMAND_ACK", ACCEPTED),
                                                                                   (name, None)]
-        assert (replies[1].latitude, replies[1].longitude, replies[1].altitude) == (0, 0, 0)
+        assert (replies[1].latitude, replies[1].longitude, replies[1].altitude) == (-275985240, -484597520, 12500)
     replies = rig.command(mavlink2.MAV_CMD_GET_HOME_POSITION)
     assert [r.get_type() for r in replies] == ["COMMAND_ACK", "HOME_POSITION"] and replies[0].result == ACCEPTED
     assert replies[1].q == pytest.approx([1.0, 0.0, 0.0, 0.0])
+    rig.run(1.0)
+    gpi = rig.received("GLOBAL_POSITION_INT")[-1]
+    assert (gpi.lat, gpi.lon, gpi.alt, gpi.relative_alt, gpi.hdg) == (-275985240, -484597520, 12500, 0, 9000)
+    assert rig.received("ATTITUDE")[-1].yaw == pytest.approx(math.pi / 2)
+    assert rig.received("VFR_HUD")[-1].heading == 90 and rig.received("VFR_HUD")[-1].alt == pytest.approx(12.5)
+
+
+def test_without_a_position_source_there_is_no_home_and_no_lat_lon():
+    """ArduSub without a GPS: REQUEST_MESSAGE of home or the origin ACCEPTED and nothing comes, GLOBAL_POSITION_INT
+    at lat/lon/alt 0 with the depth in relative_alt, GPS_RAW_INT streamed with NO_GPS, EKF in constant-position
+    mode."""
+    rig = Rig(FirmwareConfig(position=PositionConfig(gps=False)))
+    assert not rig.received("HOME_POSITION") and not rig.received("GPS_GLOBAL_ORIGIN")
+    for msg_id in (mavlink2.MAVLINK_MSG_ID_HOME_POSITION, mavlink2.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN):
+        replies = rig.command(mavlink2.MAV_CMD_REQUEST_MESSAGE, msg_id)
+        assert [(r.get_type(), r.result) for r in replies] == [("COMMAND_ACK", ACCEPTED)]
+    rig.run(1.0)
+    gpi = rig.received("GLOBAL_POSITION_INT")[-1]
+    assert (gpi.lat, gpi.lon, gpi.alt) == (0, 0, 0)
+    raw = rig.received("GPS_RAW_INT")[-1]
+    assert (raw.fix_type, raw.lat, raw.satellites_visible, raw.eph) == (mavlink2.GPS_FIX_TYPE_NO_GPS, 0, 0, 65535)
+    flags = rig.received("EKF_STATUS_REPORT")[-1].flags
+    assert flags == (mavlink2.EKF_ATTITUDE | mavlink2.EKF_VELOCITY_HORIZ | mavlink2.EKF_VELOCITY_VERT
+                     | mavlink2.EKF_POS_VERT_ABS | mavlink2.EKF_CONST_POS_MODE)
+
+
+def test_ekf_status_and_gps_stream_what_the_estimator_knows():
+    """With a position: ArduSub's EKF3 flags with its GPS (0x33F) at 3 Hz, GPS_RAW_INT at 2 Hz at home's place and
+    the altitude above mean sea level; a depth sensor out long enough leaves the vertical position and velocity
+    unknown (their ratios past 1)."""
+    rig = Rig()
+    rig.run(2.0)
+    reports = rig.received("EKF_STATUS_REPORT")
+    assert 5 <= len(reports) <= 7 and reports[-1].flags == 0x33F
+    assert reports[-1].velocity_variance < 0.01 and reports[-1].pos_vert_variance < 1.0
+    raw = rig.received("GPS_RAW_INT")
+    assert 3 <= len(raw) <= 5
+    home = rig.config.position.home
+    assert (raw[-1].fix_type, raw[-1].lat, raw[-1].lon, raw[-1].alt) == (
+        mavlink2.GPS_FIX_TYPE_RTK_FIXED, home.lat_e7, home.lon_e7, round(home.alt_m * 1000))
+    rig.depth_healthy = False
+    rig.clear()
+    rig.run(12.0)
+    last = rig.received("EKF_STATUS_REPORT")[-1]
+    assert last.velocity_variance > 1.0 and last.pos_vert_variance > 1.0
+    assert not last.flags & (mavlink2.EKF_VELOCITY_VERT | mavlink2.EKF_POS_VERT_ABS)
+    assert last.flags & mavlink2.EKF_POS_HORIZ_ABS
 
 
 def test_timesync_is_answered_with_simulated_time():

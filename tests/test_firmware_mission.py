@@ -168,7 +168,7 @@ def test_partial_upload_is_re_requested_then_times_out_leaving_items_received_in
     (MissionItem(mavlink2.MAV_CMD_DO_SET_SERVO, param1=5, param2=1500), mavlink2.MAV_MISSION_UNSUPPORTED),
     (MissionItem(31000), mavlink2.MAV_MISSION_UNSUPPORTED),
     (MissionItem(WP, mavlink2.MAV_FRAME_LOCAL_NED, z=-5.0), mavlink2.MAV_MISSION_UNSUPPORTED_FRAME),
-    (MissionItem(WP, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, z=-5.0), mavlink2.MAV_MISSION_UNSUPPORTED_FRAME),
+    (MissionItem(WP, mavlink2.MAV_FRAME_BODY_FRD, z=-5.0), mavlink2.MAV_MISSION_UNSUPPORTED_FRAME),
     (MissionItem(WP, REL, param1=math.nan, z=-5.0), mavlink2.MAV_MISSION_INVALID_PARAM1),
     (MissionItem(LOITER, REL, param3=math.inf, z=-5.0), mavlink2.MAV_MISSION_INVALID_PARAM3),
     (MissionItem(COND_DELAY, param4=math.nan), mavlink2.MAV_MISSION_INVALID_PARAM4),
@@ -222,6 +222,7 @@ def test_clear_all_empties_the_mission(store):
     upload(store, THREE_DEPTHS)
     replies = send(store, mavlink2.MAVLink_mission_clear_all_message(1, 1))
     assert ack_of(replies).type == mavlink2.MAV_MISSION_ACCEPTED
+    assert texts(replies) == []           # ArduSub says nothing on a clear (no "Flight plan received")
     assert store.items == [] and download(store) == []
     assert store.mission_state == mavlink2.MISSION_STATE_NO_MISSION
     all_types = mavlink2.MAVLink_mission_clear_all_message(1, 1, mavlink2.MAV_MISSION_TYPE_ALL)
@@ -387,3 +388,33 @@ def test_random_missions_round_trip_through_upload_download_and_persistence(item
     restarted = MissionStore(MAX_DEPTH_M, home_lat_e7=HOME_LAT_E7, home_lon_e7=HOME_LON_E7)
     restarted.load_items(store.to_dicts())
     assert restarted.items == downloaded
+
+
+@pytest.mark.parametrize("frame, stored", [
+    (mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT, REL), (mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, REL),
+    (mavlink2.MAV_FRAME_GLOBAL, mavlink2.MAV_FRAME_GLOBAL), (mavlink2.MAV_FRAME_GLOBAL_INT, mavlink2.MAV_FRAME_GLOBAL),
+    (mavlink2.MAV_FRAME_GLOBAL_TERRAIN_ALT, mavlink2.MAV_FRAME_GLOBAL_TERRAIN_ALT),
+    (mavlink2.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT, mavlink2.MAV_FRAME_GLOBAL_TERRAIN_ALT)])
+def test_every_global_frame_is_taken_and_downloaded_as_ardusub_stores_it(frame, stored):
+    """AP_Mission keeps a Location absolute, above home or above terrain, and sends 0, 3 or 10 back: MAVSDK's
+    Mission plugin uploads in the _INT frames; seq 0 comes back as home (its lat/lon and altitude, frame 0)."""
+    store = MissionStore(MAX_DEPTH_M, home_lat_e7=HOME_LAT_E7, home_lon_e7=HOME_LON_E7, home_alt_m=12.5)
+    items = [MissionItem(WP, frame), MissionItem(WP, frame, x=HOME_LAT_E7 + 100, y=HOME_LON_E7, z=-2.0),
+             MissionItem(WP, frame, x=HOME_LAT_E7 + 200, y=HOME_LON_E7, z=-4.0)]
+    requested, replies = upload(store, items)
+    assert requested == [0, 1, 2] and ack_of(replies).type == mavlink2.MAV_MISSION_ACCEPTED
+    assert texts(replies) == ["Flight plan received"]
+    assert download(store) == [MissionItem(WP, mavlink2.MAV_FRAME_GLOBAL, x=HOME_LAT_E7, y=HOME_LON_E7, z=12.5),
+                               MissionItem(WP, stored, x=HOME_LAT_E7 + 100, y=HOME_LON_E7, z=-2.0),
+                               MissionItem(WP, stored, x=HOME_LAT_E7 + 200, y=HOME_LON_E7, z=-4.0)]
+
+
+def test_only_waypoints_relative_to_home_are_flown_as_sub_start_command_does(store):
+    """ArduSub flies AltFrame::ABOVE_HOME only (home is the surface): an absolute or terrain waypoint is skipped
+    with "BAD NAV AltFrame N", Location::AltFrame's number (0 absolute, 3 above terrain)."""
+    upload(store, [HOME, MissionItem(WP, mavlink2.MAV_FRAME_GLOBAL_INT, z=-3.0),
+                   MissionItem(WP, mavlink2.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT, z=-3.0), waypoint(2.0)])
+    store.executor.start(0.0)
+    command = store.executor.update(0.0, 0.0, arrived=False)
+    assert command == MissionCommand("goto", 2.0, 0.0)
+    assert texts(store.executor.drain_messages()) == ["BAD NAV AltFrame 0", "BAD NAV AltFrame 3"]

@@ -27,9 +27,14 @@ def echoed(rig: Rig, replies: list, name: str) -> list:
     return [m for m in replies + broadcast if m.get_type() == "PARAM_VALUE" and m.param_id == name]
 
 
-def test_the_list_is_complete_and_its_count_and_indices_are_consistent():
+def test_the_list_is_complete_and_its_count_and_indices_are_consistent_after_the_banner():
+    """ArduSub's banner (GCS_MAVLINK_Sub::send_banner) to the asking station first: firmware, board id, frame."""
     rig = Rig()
-    values = rig.send(mavlink2.MAVLink_param_request_list_message(1, 1))
+    replies = rig.send(mavlink2.MAVLink_param_request_list_message(1, 1))
+    banner, values = replies[:3], replies[3:]
+    assert [m.get_type() for m in banner] == ["STATUSTEXT"] * 3 and banner[0].text.startswith("ArduSub V4.5.0")
+    assert len(banner[1].text) == 32 and banner[2].text == "Frame: VECTORED"
+    assert not rig.received("STATUSTEXT")             # to the asking link alone
     names = [v.param_id for v in values]
     assert set(REQUIRED) <= set(names)
     assert len(set(names)) == len(names) == values[0].param_count
@@ -83,11 +88,14 @@ def test_bad_values_are_refused_with_the_old_value_echoed(name, value):
     assert rig.ap.drain_changed_params() == {}
 
 
-def test_an_unknown_name_is_refused_with_a_statustext():
+def test_an_unknown_name_gets_no_reply_and_no_text_as_from_ardupilot():
+    """ArduPilot answers neither a read nor a set of a name it has not (a ground station times out); the refusal
+    is an event for the telemetry planes only, and nothing changes."""
     rig = Rig()
     before = rig.ap.param_values()
     assert param_set(rig, "NO_SUCH_PARAM", 1.0) == []
-    assert any("Unknown parameter NO_SUCH_PARAM" in t for t in rig.texts())
+    assert rig.send(mavlink2.MAVLink_param_request_read_message(1, 1, b"NO_SUCH_PARAM", -1)) == []
+    assert not rig.texts() and [e["text"] for e in rig.events_of("refusal")] == ["Unknown parameter NO_SUCH_PARAM"] * 2
     assert rig.ap.param_values() == before
 
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.sitl_process import GUIDED, Gcs, mavlink2, running
+from tests.sitl_process import ALT_HOLD, GUIDED, Gcs, mavlink2, running
 from uvsitl.config import ConfigError, load_config, presets
 
 VEHICLES, ENVIRONMENTS = presets("vehicle"), presets("environment")
@@ -95,12 +95,21 @@ def test_cli_takes_presets_and_refuses_an_unknown_one():
                                   + ", ".join(ENVIRONMENTS) + "; `uvsitl presets`)")
 
 
-def test_uvsitl_run_flies_the_bluerov2_heavy_in_the_pool():
+def test_uvsitl_run_flies_the_bluerov2_heavy_in_the_pool_on_its_depth_alone():
+    """The BlueROV2 Heavy preset has no position source (a BlueROV2 under water has no GPS): no lat/lon, GUIDED
+    refused as ArduSub refuses it without a position, and ALT_HOLD flies a ground station's depth target."""
     with running("--vehicle", "bluerov2-heavy", "--environment", "pool", speedup=20) as sitl, Gcs(sitl) as gcs:
         gcs.patient()
         gcs.send(mavlink2.MAVLink_param_request_read_message(gcs.target, 1, b"FRAME_CONFIG", -1))
         assert gcs.wait("PARAM_VALUE", lambda m: m.param_id == "FRAME_CONFIG").param_value == 2  # 4 vertical T200s
+        here = gcs.wait("GLOBAL_POSITION_INT")
+        assert (here.lat, here.lon) == (0, 0) and gcs.wait("GPS_RAW_INT").fix_type == mavlink2.GPS_FIX_TYPE_NO_GPS
         gcs.arm()
-        gcs.set_mode(GUIDED)
-        gcs.goto_depth(2.0)
+        ack = gcs.command(mavlink2.MAV_CMD_DO_SET_MODE, mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, GUIDED)
+        assert ack.result == mavlink2.MAV_RESULT_FAILED
+        gcs.wait_text(lambda text: text == "Mode change failed: GUIDED requires position")
+        gcs.set_mode(ALT_HOLD)
+        gcs.send(mavlink2.MAVLink_set_position_target_global_int_message(     # the depth alone, as ALT_HOLD takes it
+            0, gcs.target, 1, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, 0b0000_1111_1111_1011, 0, 0, -2.0, 0, 0, 0,
+            0, 0, 0, 0, 0))
         gcs.wait_text(lambda text: text.startswith("Arrived at 2.0"), timeout=30)

@@ -12,6 +12,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.flight.fast_tick import SETTING_FIELDS, STATE_FIELDS
 from firmware_sim.control.smc import LAM, PHI, smc_design, smc_law
+from tests.sitl_process import POSITION_MASK
 from uvsitl.sitl import params_file
 from uvsitl.config import load_config
 from uvsitl.sitl.vehicle import Sitl, SitlOptions
@@ -44,9 +45,11 @@ def mode(number: int):
 
 
 def goal(depth_m: float):
-    mask = 0b0000_1111_1111_1011
+    """A GUIDED goal as ArduSub flies it: at the vehicle's own lat/lon (home's), the position used."""
+    lat, lon, *_ = load_config()["position"]["home"]
     return mavlink2.MAVLink_set_position_target_global_int_message(
-        0, 1, 1, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mask, 0, 0, -depth_m, 0, 0, 0, 0, 0, 0, 0, 0)
+        0, 1, 1, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, POSITION_MASK, round(lat * 1e7), round(lon * 1e7),
+        -depth_m, 0, 0, 0, 0, 0, 0, 0, 0)
 
 
 def param(name: str, value: float):

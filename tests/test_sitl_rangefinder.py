@@ -155,16 +155,22 @@ def test_surftrak_holds_the_range_it_had_and_the_pilot_moves_the_target():
         while depth_m > 10.5:   # full climb, the stick resent well within FS_PILOT_TIMEOUT
             gcs.send(climb)
             depth_m = -gcs.wait("SIM_STATE").alt
-        gcs.send(M.MAVLink_manual_control_message(gcs.target, 0, 0, 500, 0, 0))
+        neutral = M.MAVLink_manual_control_message(gcs.target, 0, 0, 500, 0, 0)
+        gcs.send(neutral)
         text = gcs.wait_text(lambda text: text.startswith("rangefinder target"), 30.0)
         target_m = gcs.wait("NAMED_VALUE_FLOAT", lambda m: m.name == "RFTarget" and m.value > 9.0).value  # unrounded
         assert 9.5 < target_m < 10.5 and text == f"rangefinder target is {target_m:.2f} meters"  # 8 m + ~2 climbed
-        for _ in range(100):   # 10 s of SIM_STATE at 10 Hz: the filtered range catches up, the goal settles
+        for k in range(100):   # 10 s of SIM_STATE at 10 Hz: the filtered range catches up, the goal settles
             gcs.wait("SIM_STATE")
-        later = gcs.collect(0.5, ["SIM_STATE", "DISTANCE_SENSOR"])
+            if not k % 5:      # the stick kept at neutral, as a joystick streams it (its loss would disarm)
+                gcs.send(neutral)
+        later = []
+        for _ in range(5):
+            gcs.send(neutral)
+            later += gcs.collect(0.1, ["SIM_STATE", "DISTANCE_SENSOR"])
     # within RANGE_SETTLE_M, what the filtered range's catching up after the climb may leave, and the tracking
-    assert all(abs(BOTTOM_M + m.alt - target_m) < 0.015 for m in later if m.get_type() == "SIM_STATE"), \
-        [round(BOTTOM_M + m.alt - target_m, 4) for m in later if m.get_type() == "SIM_STATE"]
+    assert all(abs(BOTTOM_M + m.alt - target_m) < 0.015 for m in later if m.get_type() == "SIM_STATE"), str(\
+        [round(BOTTOM_M + m.alt - target_m, 4) for m in later if m.get_type() == "SIM_STATE"])
     assert all(abs(m.current_distance / 100.0 - target_m) <= 0.015 for m in later if m.get_type() == "DISTANCE_SENSOR")
 
 
@@ -195,6 +201,8 @@ def _surftrak_at(gcs: Gcs, depth_m: float) -> float:
     for _ in range(30):   # 3 s of SIM_STATE at 10 Hz: the filtered range settles (tau 0.64 s)
         gcs.wait("SIM_STATE")
     gcs.set_mode(SURFTRAK)
+    for _ in range(10):   # 1 s of SIM_STATE: the mode's entry (a re-plan from the GUIDED reference to where the
+        gcs.wait("SIM_STATE")   # vehicle is, 0.2 s) ends; the heartbeat tells the mode at once, not at 1 Hz
     return float(gcs.wait_text(lambda text: text.startswith("rangefinder target")).split()[3])
 
 

@@ -10,7 +10,7 @@ import pytest
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from tests.sitl_process import running
+from tests.sitl_process import POSITION_MASK, running
 from uvsitl.world.sensors import DepthSensor, DepthSensorModel, pressure_pa
 
 
@@ -50,10 +50,11 @@ def test_a_12_m_dive_at_speedup_max_with_the_default_sensors_reports_the_depth_t
     nothing), so no station has to decode the flood; the test then waits for the run to end at its --duration."""
     tlog = tmp_path / "dive.tlog"
     packer = mavlink2.MAVLink(None, srcSystem=255, srcComponent=190)
+    lat, lon, *_ = config["position"]["home"]          # the vehicle's own place, where ArduSub flies a target
     commands = [command(mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 1), command(mavlink2.MAV_CMD_DO_SET_MODE, 1, 4),
                 mavlink2.MAVLink_set_position_target_global_int_message(
-                    0, 1, 1, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, 0b0000_1111_1111_1011, 0, 0, -12.0,
-                    0, 0, 0, 0, 0, 0, 0, 0)]
+                    0, 1, 1, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, POSITION_MASK, round(lat * 1e7),
+                    round(lon * 1e7), -12.0, 0, 0, 0, 0, 0, 0, 0, 0)]
     with running("--speedup", "max", "--set", "failsafe.gcs_enable=0", "--duration", "3000", tlog=tlog) as sitl:
         host, _, port = sitl.ready["mavlink"].partition(":")[2].rpartition(":")
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as station:

@@ -88,19 +88,22 @@ def test_parameter_list_is_complete_and_consistent(gcs):
 
 
 def test_refusals_change_nothing(gcs):
+    """Refused goals say why and change nothing: disarmed, at lat/lon 0,0 (ArduSub's "here", which it refuses),
+    NaN, deeper than FS_DEPTH_MAX; an unknown command is UNSUPPORTED."""
     gcs.set_mode(GUIDED)
     gcs.goto_depth(5.0)  # disarmed
-    assert gcs.statustexts(1.0), "a refused goal while disarmed says why"
+    gcs.wait_text(lambda text: text == "Depth goal refused: disarmed")
     ack = gcs.command(M.MAV_CMD_DO_REPOSITION, -1, 0, 0, 0, 0, 0, -5.0)
     assert ack.result == M.MAV_RESULT_DENIED
+    here = gcs.wait("GLOBAL_POSITION_INT")
     gcs.arm()
-    for params in ((-1, 0, 0, 0, 0, 0, math.nan), (-1, 0, 0, 0, 0, 0, -5000.0)):
-        ack = gcs.command(M.MAV_CMD_DO_REPOSITION, *params)
+    for depth in (math.nan, 5000.0):
+        ack = gcs.command(M.MAV_CMD_DO_REPOSITION, -1, 0, 0, 0, here.lat / 1e7, here.lon / 1e7, -depth)
         assert ack.result == M.MAV_RESULT_DENIED
     gcs.goto_depth(math.nan)
     gcs.goto_depth(5000.0)
-    texts = gcs.statustexts(1.0)
-    assert len(texts) >= 2
+    gcs.wait_text(lambda text: text == "Depth goal refused: not a finite depth")
+    gcs.wait_text(lambda text: text.startswith("Depth goal refused: 5000 m is deeper than"))
     ack = gcs.command(M.MAV_CMD_NAV_TAKEOFF)
     assert ack.result == M.MAV_RESULT_UNSUPPORTED
     assert gcs.depth_m() < 0.05

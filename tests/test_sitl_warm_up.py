@@ -12,10 +12,12 @@ from uvsitl.offline.simulate import plant_from_config
 from uvsitl.sitl.vehicle import firmware_config, warm_up
 import firmware_sim.control.smc, firmware_sim.control.trajectory, firmware_sim.estimation.battery, uvsitl.world.plant, uvsitl.sitl.fast_loop
 
-config = load_config()
-ap = warm_up(firmware_config(config, 1), DepthSensorModel.from_section(config["sensors"], 400),
-             plant_from_config(config), spans=SPANS)
-assert ap.active_plan is not None and ap.snapshot()["armed"] and ap.snapshot()["mode"] == "GUIDED"
+for vehicle in ("paper", "bluerov2-heavy"):     # with a position source and without: ALT_HOLD's depth goal either way
+    config = load_config(vehicle=vehicle)
+    ap = warm_up(firmware_config(config, 1), DepthSensorModel.from_section(config["sensors"], 400),
+                 plant_from_config(config), spans=SPANS)
+    assert ap.active_plan is not None and ap.snapshot()["armed"] and ap.snapshot()["mode"] == "ALT_HOLD"
+    assert ap.snapshot()["target_depth_m"] == min(1.0, config["planner"]["max_depth"] / 2.0)
 loaded = [name for name, fn in (("integrate", uvsitl.world.plant.integrate), ("smc_law", firmware_sim.control.smc.smc_law),
                                 ("drain", firmware_sim.estimation.battery.drain), ("fly_quiet", uvsitl.sitl.fast_loop.fly_quiet))
           if fn.loaded]
@@ -25,7 +27,8 @@ print(",".join(loaded))
 
 @pytest.mark.parametrize("spans", [False, True])
 def test_warm_up_flies_a_planned_dive_and_leaves_the_loops_kernels_loaded(spans):
-    """Unpaced (spans) the compiled span of uvsitl.sitl.fast_loop too; paced it is never loaded (nor paid for)."""
+    """Unpaced (spans) the compiled span of uvsitl.sitl.fast_loop too; paced it is never loaded (nor paid for). The
+    throwaway dive is ALT_HOLD's, which needs no position: a vehicle without one (the BlueROV2 Heavy) warms up too."""
     out = subprocess.run([sys.executable, "-c", CHECK.replace("SPANS", str(spans))], capture_output=True, text=True,
                          timeout=300)
     assert out.returncode == 0, out.stderr

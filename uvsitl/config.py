@@ -53,6 +53,13 @@ def _one_of(*choices: str) -> Callable[[Any], bool]:
     return check
 
 
+def _home_ok(x: Any) -> bool:
+    """[lat, lon, alt, yaw]: four finite numbers, latitude and longitude on the globe."""
+    numbers = isinstance(x, list) and len(x) == 4 and all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in x)
+    return numbers and abs(x[0]) <= 90 and abs(x[1]) <= 180
+
+
 # Keys whose infinity means "none" (the shipped environment.bottom_depth .inf: no bottom); every other float
 # must be finite, and NaN never passes. Their RULES still judge the sign.
 UNBOUNDED: frozenset[tuple[str, str]] = frozenset({("environment", "bottom_depth")})
@@ -102,6 +109,8 @@ RULES: dict[tuple[str, str], tuple[Callable[[Any], bool], str]] = {
     ("sensors", "accel_noise_density"): (_non_negative, ">= 0"),
     ("sensors", "accel_bias_mps2"): (math.isfinite, "a finite acceleration in m/s^2"),
     ("sensors", "accel_bias_std_mps2"): (_non_negative, ">= 0"),
+    ("sensors", "enclosure_warming_c"): (lambda x: 0 <= x <= 100, "in [0, 100] degC"),
+    ("sensors", "enclosure_warming_s"): (_positive, "> 0 s"),
     ("simulate", "arrival_tolerance"): (_positive, "> 0"),
     ("zenoh", "mode"): (_one_of("peer", "client"), "peer or client"),
     ("zenoh", "listen"): (lambda x: all(isinstance(e, str) and e for e in x), "a list of endpoint strings"),
@@ -147,6 +156,8 @@ RULES: dict[tuple[str, str], tuple[Callable[[Any], bool], str]] = {
     ("rangefinder", "min_range"): (_non_negative, ">= 0 m"),
     ("rangefinder", "max_range"): (lambda x: 0 < x <= 327.67, "in (0, 327.67] m (RNGFND1_MAX_CM)"),
     ("rangefinder", "noise"): (lambda x: 0 <= x < 1, "in [0, 1)"),
+    ("position", "home"): (_home_ok, "[lat, lon, alt, yaw]: finite numbers, lat in [-90, 90] and lon in [-180, 180] "
+                                     "deg, alt in m, yaw in deg"),
 }
 
 # Checks across keys: (keys it concerns, check on the whole config, message)

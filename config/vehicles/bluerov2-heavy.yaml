@@ -43,3 +43,7 @@ thrust:
 energy:
   curve: t200_16v
   thrusters: 4
+
+position:           # under water a BlueROV2 has no GPS (no USBL fitted): its depth alone is known, so GUIDED, AUTO,
+  gps: false        # CIRCLE and POSHOLD are refused ("Mode change failed: GUIDED requires position"), as ArduSub
+                    # refuses them; ALT_HOLD takes a ground station's depth goal (SET_POSITION_TARGET_GLOBAL_INT)

@@ -19,7 +19,8 @@ class DepthSensorConfig:
     filter_alpha: per-sample position gain of the alpha-beta filter at the autopilot rate; its beta is
     the critically damped alpha^2 / (2 - alpha). accel_tau_s: low-pass time constant of the acceleration
     estimate (telemetry only). inertial_tc_s: time constant of the accelerometer and pressure fusion
-    (firmware_sim.estimation.inertial_nav).
+    (firmware_sim.estimation.inertial_nav). noise_m: one sigma of a sample's depth noise (m), the unit of the
+    estimator's height gate (firmware_sim.estimation.ekf_status).
     """
 
     water_density_kgm3: float = 1000.0
@@ -28,6 +29,7 @@ class DepthSensorConfig:
     filter_alpha: float = 0.05
     accel_tau_s: float = 0.05
     inertial_tc_s: float = 1.0
+    noise_m: float = 0.0058
 
 
 def depth_from_pressure(pressure_pa: float, cfg: DepthSensorConfig) -> float:
@@ -130,6 +132,19 @@ class DepthEstimator:
         pressure sample's time (for a shell that runs them compiled)."""
         return (self.depth_m, self.velocity_mps, self.accel_mps2, self._t, self._smoothing_dt_s, self._smoothing,
                 self._correction_mps2, self._sample_s)
+
+    @property
+    def initialised(self) -> bool:
+        """The estimate has had its first reading."""
+        return self._t is not None
+
+    def unfused_s(self, now_s: float) -> float:
+        """Seconds (s) at now_s since the last pressure sample the estimate fused."""
+        return now_s - self._sample_s
+
+    def residual_m(self, pressure_pa: float) -> float:
+        """The depth (m) of a pressure sample (Pa) less the estimate."""
+        return depth_from_pressure(pressure_pa, self.cfg) - self.depth_m
 
     @filter_state.setter
     def filter_state(self, state: tuple[float, float, float, float | None, float, float, float, float]) -> None:

@@ -33,6 +33,7 @@ class ModeHost(Protocol):
     thrust: ThrustConfig
     planner: PlannerConfig
     range_filter: RangeFilter | None
+    previous_mode: Mode
 
     def clear_plan(self) -> None:
         """No depth goal: guidance, the pilot's reference and the SMC's integral cleared."""
@@ -55,5 +56,8 @@ class ModeHost(Protocol):
     def smc(self, t: float, z_d: float, v_d: float, a_d: float) -> float:
         """Thrust U (N) of the SMC on the reference (z_d m, v_d m/s, a_d m/s^2) at t (s)."""
 
-    def set_mode(self, mode: Mode | None, reason: str) -> str | None:
+    def set_mode(self, mode: Mode, reason: str) -> str | None:
         """Enter mode; why not, or None."""
+
+    def disarm(self, reason: str) -> None:
+        """Disarm, saying why."""

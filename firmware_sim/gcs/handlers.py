@@ -14,36 +14,35 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from firmware_sim.flight.joystick import ARM, ARM_TOGGLE, DISARM, MODE_BUTTONS, Joystick, throttle_z
+from firmware_sim.gcs.banner import banner
 from firmware_sim.gcs.ftp import FtpServer
+from firmware_sim.gcs.guided_link import GuidedLink
 from firmware_sim.gcs.mission import GRIPPER_ACTIONS
 from firmware_sim.gcs.mission_link import MissionLink
 from firmware_sim.gcs.streams import StreamScheduler
 from firmware_sim.gcs.sys_files import tasks_txt
+from firmware_sim.gcs.telemetry import BUILDERS
 from firmware_sim.gcs.vehicle_api import Vehicle
 from firmware_sim.vehicle.modes import Mode, mode_from_number
-from firmware_sim.vehicle.stream_groups import GROUPS, GROUP_BY_STREAM_ID
-from firmware_sim.gcs.telemetry import BUILDERS
 from firmware_sim.vehicle.outbox import Outbox
 from firmware_sim.vehicle.params import ParamTable
 from firmware_sim.vehicle.state import VehicleState
+from firmware_sim.vehicle.stream_groups import GROUPS, GROUP_BY_STREAM_ID
 
 MAGIC_FORCE_ARM = 2989
 MAGIC_FORCE_ARM_DISARM = 21196
 MAX_INTERVAL_US = 2**31 - 1  # us, the longest interval MESSAGE_INTERVAL (an int32) can report back
 FLIGHT_SW_VERSION = (4 << 24) | (5 << 16) | (0 << 8) | mavlink2.FIRMWARE_VERSION_TYPE_OFFICIAL
+# GCS_MAVLINK_Sub::capabilities and GCS_MAVLINK's, less what this vehicle has not: attitude targets, a compass
+# to calibrate, fences and rally points (ArduSub sets neither COMMAND_INT nor PARAM_ENCODE_C_CAST, though it takes
+# COMMAND_INT and encodes parameters by value; ground stations know ArduPilot by its autopilot type)
 CAPABILITIES = (mavlink2.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_INT
-                | mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
-                | mavlink2.MAV_PROTOCOL_CAPABILITY_COMMAND_INT | mavlink2.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
-                | mavlink2.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
+                | mavlink2.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT | mavlink2.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+                | mavlink2.MAV_PROTOCOL_CAPABILITY_FTP | mavlink2.MAV_PROTOCOL_CAPABILITY_FLIGHT_TERMINATION
                 | mavlink2.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
                 | mavlink2.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED)
-_RELATIVE_ALT_FRAMES = (mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
-_REPOSITION_FRAMES = _RELATIVE_ALT_FRAMES + (mavlink2.MAV_FRAME_GLOBAL, mavlink2.MAV_FRAME_GLOBAL_INT)
-_LOCAL_FRAMES = (mavlink2.MAV_FRAME_LOCAL_NED, mavlink2.MAV_FRAME_LOCAL_OFFSET_NED, mavlink2.MAV_FRAME_BODY_NED,
-                 mavlink2.MAV_FRAME_BODY_OFFSET_NED, mavlink2.MAV_FRAME_BODY_FRD)
-_Z_IGNORE = mavlink2.POSITION_TARGET_TYPEMASK_Z_IGNORE
-_ACC_IGNORE = (mavlink2.POSITION_TARGET_TYPEMASK_AX_IGNORE | mavlink2.POSITION_TARGET_TYPEMASK_AY_IGNORE
-               | mavlink2.POSITION_TARGET_TYPEMASK_AZ_IGNORE)
+
 
 
 @dataclass(frozen=True)
@@ -63,6 +62,9 @@ class GcsMavlink:
         self.vehicle, self.state, self.params, self.mission, self.outbox = vehicle, state, params, mission, outbox
         self.streams = StreamScheduler({g.param: params.values["SR0_" + g.param] for g in GROUPS})
         self.ftp = FtpServer(params, {"tasks.txt": lambda: tasks_txt(self.streams)})
+        self.guided = GuidedLink(vehicle, state, params, outbox)
+        self.joystick = Joystick(params.values)
+        state.pilot_gain = self.joystick.gain
 
     def handle_message(self, msg, link: int, now_s: float) -> list:
         """Handle one received message; returns the replies for the link it came from."""
@@ -82,7 +84,7 @@ class GcsMavlink:
         if replies is not None:
             return replies
         if msg.get_type() in ("MISSION_ITEM", "MISSION_ITEM_INT"):
-            return self._handle_guided_item(msg)
+            return self.guided.guided_item(msg)
         return []
 
     def update_send(self, now_s: float, streaming: bool) -> None:
@@ -102,36 +104,47 @@ class GcsMavlink:
         st = self.state
         st.mission_seq, st.mission_total, st.mission_state = self.mission.current()
 
-    def mode_or_refuse(self, mode: Mode | None, reason: str) -> int:
-        """Ask the vehicle for a mode; a refusal is announced and FAILED (GCS_MAVLINK::_set_mode_common)."""
-        problem = self.vehicle.set_mode(mode, reason)
-        if problem is None:
-            return mavlink2.MAV_RESULT_ACCEPTED
-        self.outbox.refuse(f"Flight mode change failed: {problem}")
-        return mavlink2.MAV_RESULT_FAILED
+    def mode_or_refuse(self, mode: Mode | None, number: float, reason: str) -> int:
+        """Ask the vehicle for a mode (ArduSub's custom_mode number); FAILED when refused, which the vehicle has
+        said why (Sub::set_mode), or when there is no such mode ("No such mode N", notify_no_such_mode)."""
+        if mode is None:
+            self.outbox.refuse(f"No such mode {number:g}" if math.isfinite(number) else "No such mode")
+            return mavlink2.MAV_RESULT_FAILED
+        return mavlink2.MAV_RESULT_ACCEPTED if self.vehicle.set_mode(mode, reason) is None else mavlink2.MAV_RESULT_FAILED
 
     def _handle_param_request_list(self, msg, now_s: float) -> list:
-        return [self.params.value_message(name) for name in self.params.names]
+        """The banner to the asking station (GCS_MAVLINK_Sub::send_banner, on its channel alone), then every
+        parameter."""
+        texts = [mavlink2.MAVLink_statustext_message(mavlink2.MAV_SEVERITY_INFO, text.encode())
+                 for text in banner(self.vehicle.sysid, int(self.params.values["FRAME_CONFIG"]))]
+        return texts + [self.params.value_message(name) for name in self.params.names]
 
     def _handle_param_request_read(self, msg, now_s: float) -> list:
+        """The value asked for; none for a name or index the vehicle has not (ArduPilot answers nothing: the
+        event says why)."""
         names = self.params.names
         if msg.param_index >= 0:
             if msg.param_index >= len(names):
-                self.outbox.refuse(f"Param index {msg.param_index} out of range")
+                self.outbox.event("refusal", f"Param index {msg.param_index} out of range", "WARNING")
                 return []
             return [self.params.value_message(names[msg.param_index])]
         name = msg.param_id
         if self.params.index_of(name) is None:
-            self.outbox.refuse(f"Unknown parameter {name}")
+            self.outbox.event("refusal", f"Unknown parameter {name}", "WARNING", param=name)
             return []
         return [self.params.value_message(name)]
 
     def _handle_param_set(self, msg, now_s: float) -> list:
+        """Set and echo a value; an unknown name gets no reply (ArduPilot's), a value out of range or not modelled is
+        refused with a warning and the value kept is echoed (stricter than ArduSub, which stores any value)."""
         name, value = msg.param_id, float(msg.param_value)
+        if name not in self.params.specs:
+            self.outbox.event("refusal", f"Unknown parameter {name}", "WARNING", param=name, value=value)
+            return []
         problem = self.params.problem(name, value)
         if problem is not None:
             self.outbox.refuse(problem, param=name, value=value)      # each problem names the parameter first
-            return [self.params.value_message(name)] if name in self.params.specs else []
+            return [self.params.value_message(name)]
         self.params.set(name, value)
         self.vehicle.param_changed(name, now_s)
         self.outbox.send(self.params.value_message(name))
@@ -151,8 +164,13 @@ class GcsMavlink:
         return []
 
     def _handle_command_long(self, msg, now_s: float) -> list:
-        cmd = _Command(msg.command, (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6,
-                                     msg.param7), mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT)
+        """A COMMAND_LONG as the COMMAND_INT it stands for (GCS_MAVLINK::convert_COMMAND_LONG_to_COMMAND_INT):
+        altitude relative to home, and a location command's latitude and longitude (degrees) as degE7."""
+        x, y = msg.param5, msg.param6
+        if msg.command == mavlink2.MAV_CMD_DO_REPOSITION:
+            x, y = (round(v * 1e7) if math.isfinite(v) else v for v in (x, y))
+        cmd = _Command(msg.command, (msg.param1, msg.param2, msg.param3, msg.param4, x, y, msg.param7),
+                       mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT)
         return self._run_command(cmd, msg)
 
     def _handle_command_int(self, msg, now_s: float) -> list:
@@ -183,9 +201,9 @@ class GcsMavlink:
     def _set_mode_common(self, base: float, custom: float) -> int:
         """GCS_MAVLINK::_set_mode_common: only custom modes are understood."""
         if not math.isfinite(base) or not int(base) & mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
-            self.outbox.refuse("Flight mode change failed: custom mode flag not set")
+            self.outbox.refuse("Mode change refused: custom mode flag not set")
             return mavlink2.MAV_RESULT_DENIED
-        return self.mode_or_refuse(mode_from_number(custom), "GCS command")
+        return self.mode_or_refuse(mode_from_number(custom), custom, "GCS command")
 
     def _cmd_mission_start(self, cmd: _Command, extra: list) -> int:
         if cmd.params[0] != 0.0 or cmd.params[1] != 0.0:
@@ -194,31 +212,24 @@ class GcsMavlink:
         if not self.state.armed:
             self.outbox.refuse("Mission start refused: disarmed")
             return mavlink2.MAV_RESULT_FAILED
-        return self.mode_or_refuse(Mode.AUTO, "mission start")
+        return self.mode_or_refuse(Mode.AUTO, Mode.AUTO, "mission start")
 
     def _cmd_do_reposition(self, cmd: _Command, extra: list) -> int:
-        change_mode = int(cmd.params[1]) & mavlink2.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE if math.isfinite(
-            cmd.params[1]) else 0
-        if self.state.mode != Mode.GUIDED and not change_mode:
-            self.outbox.refuse("Reposition refused: not in GUIDED")
-            return mavlink2.MAV_RESULT_DENIED
-        if cmd.frame not in _REPOSITION_FRAMES:
-            self.outbox.refuse(f"Reposition refused: frame {cmd.frame} not supported")
-            return mavlink2.MAV_RESULT_DENIED
-        depth = -cmd.params[6]
-        problem = self.vehicle.goal_problem(depth)
-        if problem is not None:
-            self.outbox.refuse(f"Depth goal refused: {problem}", source="reposition", depth_m=depth)
-            return mavlink2.MAV_RESULT_DENIED
-        if self.state.mode != Mode.GUIDED:
-            mode_problem = self.vehicle.set_mode(Mode.GUIDED, "reposition")
-            if mode_problem is not None:
-                self.outbox.refuse(f"Flight mode change failed: {mode_problem}")
-                return mavlink2.MAV_RESULT_FAILED
-        return self.vehicle.request_goal(depth, "reposition")
+        return self.guided.reposition(cmd.frame, cmd.params)
 
     def _cmd_surface(self, cmd: _Command, extra: list) -> int:
-        return self.mode_or_refuse(Mode.SURFACE, "GCS command")
+        return self.mode_or_refuse(Mode.SURFACE, Mode.SURFACE, "GCS command")
+
+    def _cmd_loiter_unlimited(self, cmd: _Command, extra: list) -> int:
+        """MAV_CMD_NAV_LOITER_UNLIM: POSHOLD (GCS_MAVLINK_Sub::handle_MAV_CMD_NAV_LOITER_UNLIM)."""
+        return self.mode_or_refuse(Mode.POSHOLD, Mode.POSHOLD, "GCS command")
+
+    def _cmd_flight_termination(self, cmd: _Command, extra: list) -> int:
+        """MAV_CMD_DO_FLIGHTTERMINATION: param1 > 0.5 disarms (GCS_MAVLINK_Sub::handle_flight_termination)."""
+        if not cmd.params[0] > 0.5:
+            return mavlink2.MAV_RESULT_FAILED
+        self.vehicle.disarm("flight termination")
+        return mavlink2.MAV_RESULT_ACCEPTED
 
     def _cmd_request_message(self, cmd: _Command, extra: list) -> int:
         msg_id = int(cmd.params[0]) if math.isfinite(cmd.params[0]) else -1
@@ -243,9 +254,11 @@ class GcsMavlink:
 
     def _cmd_set_message_interval(self, cmd: _Command, extra: list) -> int:
         msg_id, interval = cmd.params[0], cmd.params[1]
-        if not (math.isfinite(msg_id) and math.isfinite(interval)) or not -1 <= interval <= MAX_INTERVAL_US \
-                or not self.streams.streamable(int(msg_id)):
+        if not (math.isfinite(msg_id) and math.isfinite(interval)) or not -1 <= interval <= MAX_INTERVAL_US:
             self.outbox.refuse(f"Message interval refused for id {msg_id:g}")
+            return mavlink2.MAV_RESULT_DENIED
+        if not self.streams.streamable(int(msg_id)):   # GCS_MAVLINK::set_message_interval's text
+            self.outbox.refuse(f"No ap_message for mavlink id ({int(msg_id)})", severity="INFO")
             return mavlink2.MAV_RESULT_DENIED
         self.streams.set_message_interval(int(msg_id), interval, self.outbox.now_s)
         return mavlink2.MAV_RESULT_ACCEPTED
@@ -278,15 +291,31 @@ class GcsMavlink:
         return []
 
     def _handle_set_mode(self, msg, now_s: float) -> list:
-        result = self._set_mode_common(float(msg.base_mode), float(msg.custom_mode))
-        return [mavlink2.MAVLink_command_ack_message(mavlink2.MAV_CMD_DO_SET_MODE, result, 0, 0, msg.get_srcSystem(),
-                                                     msg.get_srcComponent())]
+        """SET_MODE changes the mode as DO_SET_MODE does, with no COMMAND_ACK (ArduSub 4.7 sends none)."""
+        self._set_mode_common(float(msg.base_mode), float(msg.custom_mode))
+        return []
 
     def _handle_manual_control(self, msg, now_s: float) -> list:
-        if msg.target != self.vehicle.sysid:
+        """GCS_MAVLINK_Sub's MANUAL_CONTROL: from our ground station (SYSID_MYGCS) to us only; the throttle through
+        the joystick's gain, the buttons' functions (firmware_sim.flight.joystick); pilot input and a GCS
+        heartbeat for the failsafes."""
+        p = self.params.values
+        if msg.get_srcSystem() != int(p["SYSID_MYGCS"]) or msg.target != self.vehicle.sysid:
             return []
-        self.state.pilot_z = min(max(int(msg.z), 0), 1000)
+        joystick, armed = self.joystick, self.state.armed
+        for press in joystick.presses(int(msg.buttons), p):
+            if (press.function == ARM or press.function == ARM_TOGGLE and not press.held) and not armed:
+                self.vehicle.arm(force=False)
+            elif (press.function == DISARM or press.function == ARM_TOGGLE and not press.held) and armed:
+                self.vehicle.disarm("joystick")
+            elif press.function in MODE_BUTTONS:
+                self.vehicle.set_mode(MODE_BUTTONS[press.function], "joystick")
+            elif not press.held and (text := joystick.step_gain(press.function, p)) is not None:
+                self.outbox.announce("statustext", text, "INFO", gain=joystick.gain)
+        self.state.pilot_gain = joystick.gain
+        self.state.pilot_z = throttle_z(min(max(int(msg.z), 0), 1000), joystick.gain, p["JS_THR_GAIN"])
         self.vehicle.pilot_input(now_s)
+        self.vehicle.gcs_heartbeat(now_s)
         return []
 
     def _handle_timesync(self, msg, now_s: float) -> list:
@@ -295,57 +324,12 @@ class GcsMavlink:
         return [mavlink2.MAVLink_timesync_message(int(now_s * 1e9), msg.ts1)]
 
     def _handle_position_target_global_int(self, msg, now_s: float) -> list:
-        """SET_POSITION_TARGET_GLOBAL_INT as GCS_MAVLINK_Sub: alt (m, up) is the goal in GUIDED and ALT_HOLD."""
-        mode = self.state.mode
-        if mode not in (Mode.GUIDED, Mode.ALT_HOLD):
-            self.outbox.refuse(f"Depth target ignored in {mode.name}")
-            return []
-        if msg.type_mask & _Z_IGNORE:
-            return []
-        if mode == Mode.GUIDED:
-            if (msg.type_mask & _ACC_IGNORE) != _ACC_IGNORE:
-                self.outbox.refuse("Guided: acceleration targets not supported")
-                return []
-            if msg.coordinate_frame not in _RELATIVE_ALT_FRAMES:
-                self.outbox.refuse(f"Guided: frame {msg.coordinate_frame} not supported")
-                return []
-            if abs(msg.lat_int) > 900_000_000 or abs(msg.lon_int) > 1_800_000_000:
-                self.outbox.refuse("Guided: invalid lat/lon")
-                return []
-        self.vehicle.request_goal(-float(msg.alt), "position_target_global_int")
+        self.guided.position_target_global_int(msg)
         return []
 
     def _handle_position_target_local_ned(self, msg, now_s: float) -> list:
-        """SET_POSITION_TARGET_LOCAL_NED in GUIDED: z (m, down), offset frames relative to the current depth."""
-        if self.state.mode != Mode.GUIDED:
-            self.outbox.refuse(f"Depth target ignored in {self.state.mode.name}")
-            return []
-        if msg.coordinate_frame not in _LOCAL_FRAMES:
-            self.outbox.refuse(f"Guided: frame {msg.coordinate_frame} not supported")
-            return []
-        if msg.type_mask & _Z_IGNORE or (msg.type_mask & _ACC_IGNORE) != _ACC_IGNORE:
-            return []
-        depth = float(msg.z)
-        if msg.coordinate_frame != mavlink2.MAV_FRAME_LOCAL_NED:
-            depth += self.state.depth_m
-        self.vehicle.request_goal(depth, "position_target_local_ned")
+        self.guided.position_target_local_ned(msg)
         return []
-
-    def _handle_guided_item(self, msg) -> list:
-        """MISSION_ITEM(_INT) with current=2 (guided goto) or 3 (altitude change): a depth goal in GUIDED."""
-        if msg.current not in (2, 3):
-            result = mavlink2.MAV_MISSION_UNSUPPORTED
-        elif self.state.mode != Mode.GUIDED:
-            self.outbox.refuse(f"Guided goto ignored in {self.state.mode.name}")
-            result = mavlink2.MAV_MISSION_ERROR
-        elif msg.frame not in _RELATIVE_ALT_FRAMES:
-            self.outbox.refuse(f"Guided: frame {msg.frame} not supported")
-            result = mavlink2.MAV_MISSION_UNSUPPORTED_FRAME
-        else:
-            accepted = self.vehicle.request_goal(-float(msg.z), "guided_goto") == mavlink2.MAV_RESULT_ACCEPTED
-            result = mavlink2.MAV_MISSION_ACCEPTED if accepted else mavlink2.MAV_MISSION_ERROR
-        return [mavlink2.MAVLink_mission_ack_message(msg.get_srcSystem(), msg.get_srcComponent(), result,
-                                                     mavlink2.MAV_MISSION_TYPE_MISSION)]
 
     _HANDLERS = {
         "HEARTBEAT": _handle_heartbeat,
@@ -367,7 +351,8 @@ class GcsMavlink:
         mavlink2.MAV_CMD_MISSION_START: _cmd_mission_start,
         mavlink2.MAV_CMD_DO_REPOSITION: _cmd_do_reposition,
         mavlink2.MAV_CMD_NAV_LAND: _cmd_surface,
-        mavlink2.MAV_CMD_NAV_RETURN_TO_LAUNCH: _cmd_surface,
+        mavlink2.MAV_CMD_NAV_LOITER_UNLIM: _cmd_loiter_unlimited,
+        mavlink2.MAV_CMD_DO_FLIGHTTERMINATION: _cmd_flight_termination,
         mavlink2.MAV_CMD_REQUEST_MESSAGE: _cmd_request_message,
         mavlink2.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: _cmd_request_capabilities,
         mavlink2.MAV_CMD_GET_HOME_POSITION: _cmd_get_home_position,

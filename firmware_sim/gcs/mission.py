@@ -6,7 +6,7 @@ ArduSub/commands_logic.cpp.
 
 Interface (the autopilot owns one MissionStore):
 
-``MissionStore(max_depth_m, home_lat_e7=0, home_lon_e7=0, max_items=700)``
+``MissionStore(max_depth_m, home_lat_e7=0, home_lon_e7=0, max_items=700, home_alt_m=0.0)``
   ``handle(msg, link, now_s) -> list | None``: a received pymavlink message in, the replies for that
   link out (MISSION_*, STATUSTEXT); None when ``msg`` is not a mission message, or is a
   MISSION_ITEM(_INT) with current=2/3, which ArduPilot treats as a guided goto / altitude change.
@@ -29,12 +29,13 @@ Interface (the autopilot owns one MissionStore):
 
 ArduPilot's behaviour kept: uploads are driven by MISSION_REQUEST (not _INT; ArduPilot still sends
 it and GCSs answer with MISSION_ITEM_INT), received in place over the old mission, so a timed-out
-upload leaves a mix; an alt > 0 or non-relative frame is accepted at upload and refused at run time
-("BAD NAV ALT"/"BAD NAV AltFrame", the item is skipped); CONDITION_DELAY is a "do" command that
+upload leaves a mix; every global frame is accepted at upload, stored as absolute, relative to home or above
+terrain (frames 0, 3, 10 on download, the _INT ones as theirs); an alt > 0 or a frame not relative to home is
+refused at run time ("BAD NAV ALT"/"BAD NAV AltFrame N", the item is skipped); CONDITION_DELAY is a "do" command that
 runs beside the next navigation command and only delays other do commands; a waypoint with alt 0
 holds the current depth. Deliberate differences: commands ArduSub would store but not run are
 refused with MAV_MISSION_UNSUPPORTED; altitudes round to the nearest cm (ArduPilot truncates,
-drifting 1 cm on some round trips); terrain frame is refused (no terrain data); RTL and the delays
+drifting 1 cm on some round trips); RTL and the delays
 run (ArduSub's start_command reads their unused location bytes and refuses them); NAV_DELAY by UTC
 time of day delays 0 s (no RTC); no opaque mission id.
 """
@@ -61,8 +62,14 @@ GRIPPER_ACTIONS = {mavlink2.GRIPPER_ACTION_RELEASE: "release", mavlink2.GRIPPER_
 LOCATION_COMMANDS = frozenset({mavlink2.MAV_CMD_NAV_WAYPOINT, mavlink2.MAV_CMD_NAV_LOITER_TIME,
                                mavlink2.MAV_CMD_NAV_LAND})
 PARAM4_MAY_BE_NAN = frozenset({mavlink2.MAV_CMD_NAV_WAYPOINT, mavlink2.MAV_CMD_NAV_LAND})
-ABSOLUTE_FRAMES = frozenset({mavlink2.MAV_FRAME_GLOBAL, mavlink2.MAV_FRAME_MISSION})
-RELATIVE = mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT
+RELATIVE, TERRAIN = mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT, mavlink2.MAV_FRAME_GLOBAL_TERRAIN_ALT
+# AP_Mission::mavlink_int_to_mission_cmd's frames and the one each is stored (and downloaded) as: its Location's
+# altitude is absolute, relative to home or above terrain (mission_cmd_to_mavlink_int sends 0, 3 or 10 back)
+ABSOLUTE = mavlink2.MAV_FRAME_GLOBAL
+STORED_FRAME = {ABSOLUTE: ABSOLUTE, mavlink2.MAV_FRAME_GLOBAL_INT: ABSOLUTE, mavlink2.MAV_FRAME_MISSION: ABSOLUTE,
+                RELATIVE: RELATIVE, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT: RELATIVE, TERRAIN: TERRAIN,
+                mavlink2.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT: TERRAIN}
+ALT_FRAME = {ABSOLUTE: 0, RELATIVE: 1, TERRAIN: 3}   # Location::AltFrame of each: ABSOLUTE, ABOVE_HOME, ABOVE_TERRAIN
 MISSION = mavlink2.MAV_MISSION_TYPE_MISSION
 INFO, WARNING = mavlink2.MAV_SEVERITY_INFO, mavlink2.MAV_SEVERITY_WARNING
 
@@ -135,11 +142,10 @@ def normalize_item(raw: MissionItem) -> tuple[int, MissionItem | None]:
             return mavlink2.MAV_MISSION_INVALID_PARAM6_Y, None
         if not abs(raw.z) < LOCATION_ALT_MAX_M:
             return mavlink2.MAV_MISSION_INVALID_PARAM7, None
-        if raw.frame != RELATIVE and raw.frame not in ABSOLUTE_FRAMES:
+        if raw.frame not in STORED_FRAME:
             return mavlink2.MAV_MISSION_UNSUPPORTED_FRAME, None
         alt_cm = round(_f32(raw.z) * 100.0)
-        location = {"frame": RELATIVE if raw.frame == RELATIVE else mavlink2.MAV_FRAME_GLOBAL,
-                    "x": raw.x, "y": raw.y, "z": _f32(alt_cm / 100.0)}
+        location = {"frame": STORED_FRAME[raw.frame], "x": raw.x, "y": raw.y, "z": _f32(alt_cm / 100.0)}
     p1 = float(_clamp_int(raw.param1, 0xFFFF))
     if raw.command == mavlink2.MAV_CMD_NAV_WAYPOINT:
         return mavlink2.MAV_MISSION_ACCEPTED, MissionItem(raw.command, param1=p1, **location)
@@ -379,7 +385,7 @@ class MissionExecutor:
                 self._out.append(_text(WARNING, f"BAD NAV ALT {item.alt_cm:.2f}"))
                 return False
             if item.frame != RELATIVE:
-                self._out.append(_text(WARNING, "BAD NAV AltFrame 0"))
+                self._out.append(_text(WARNING, f"BAD NAV AltFrame {ALT_FRAME[item.frame]}"))
                 return False
             if -item.alt_cm / 100.0 > self.max_depth_m:
                 self._out.append(_text(WARNING, _depth_limit_text(seq, -item.alt_cm / 100.0,
@@ -433,9 +439,9 @@ class MissionStore:
     """The stored mission and ArduPilot's MISSION_* protocol over it (MissionItemProtocol_Waypoints)."""
 
     def __init__(self, max_depth_m: float, home_lat_e7: int = 0, home_lon_e7: int = 0,
-                 max_items: int = 700):
+                 max_items: int = 700, home_alt_m: float = 0.0):
         self.home = MissionItem(mavlink2.MAV_CMD_NAV_WAYPOINT, mavlink2.MAV_FRAME_GLOBAL,
-                                x=home_lat_e7, y=home_lon_e7)
+                                x=home_lat_e7, y=home_lon_e7, z=_f32(home_alt_m))
         self.max_items = max_items
         self.items: list[MissionItem] = []
         self.executor = MissionExecutor(self.items, max_depth_m)
@@ -658,7 +664,8 @@ class MissionStore:
         if not self.executor.clear():
             return [self._ack(msg, mavlink2.MAV_MISSION_ERROR)]
         self.items.clear()
-        return self._transfer_complete(msg)
+        self._upload = None
+        return [self._ack(msg, mavlink2.MAV_MISSION_ACCEPTED)]     # no text: ArduSub says nothing on a clear
 
     def _on_set_current(self, msg, link: int, now_ms: int) -> list:
         """MISSION_SET_CURRENT: jump; answered by MISSION_CURRENT echoing the requested seq, else silence."""

@@ -18,8 +18,12 @@ _SEVERITY_NAMES = {e: v.name.removeprefix("MAV_SEVERITY_") for e, v in mavlink2.
 class MissionLink:
     """The mission store (item 0 is home) and its executor, started or resumed on entering AUTO."""
 
-    def __init__(self, stored: list[dict] | None, max_depth_m: float, event: Callable[..., None]) -> None:
-        self.store = MissionStore(max_depth_m)
+    def __init__(self, stored: list[dict] | None, max_depth_m: float, event: Callable[..., None],
+                 home: tuple[int, int, float] = (0, 0, 0.0)) -> None:
+        """home: item 0's latitude and longitude (degE7) and altitude (m above mean sea level), all 0 while
+        the vehicle has no home."""
+        lat_e7, lon_e7, alt_m = home
+        self.store = MissionStore(max_depth_m, lat_e7, lon_e7, home_alt_m=alt_m)
         if stored:
             self.store.load_items(stored)
         self._event = event

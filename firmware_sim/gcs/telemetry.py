@@ -1,7 +1,9 @@
 """Telemetry messages built from the vehicle state, with ArduSub's signs and units.
 
-Depth z is positive down: altitudes are -z (GLOBAL_POSITION_INT mm, VFR_HUD m), NED z is +z
-(docs/sitl.md, Looking like ArduSub).
+Depth z is positive down: altitudes relative to home are -z (GLOBAL_POSITION_INT's relative_alt mm), those
+above mean sea level home's less z (its alt, VFR_HUD's, GPS_RAW_INT's), NED z is +z
+(docs/sitl.md, Looking like ArduSub). Without a position source the vehicle knows no lat/lon and no home, as
+ArduSub without a GPS.
 Each builder returns a tuple of pymavlink messages; BUILDERS maps a message id to its builder.
 """
 
@@ -12,6 +14,7 @@ from collections.abc import Callable
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from firmware_sim.vehicle import position
 from firmware_sim.vehicle.modes import DEPTH_CONTROLLED, base_mode
 from firmware_sim.vehicle.state import VehicleState
 from firmware_sim.estimation.rangefinder import ROTATION_PITCH_270
@@ -20,6 +23,8 @@ from firmware_sim.control.thrusters import FIRST_VERTICAL_SERVO, motor_pwm_us
 UINT16_MAX = 65535
 SIGNAL_UNKNOWN = 0   # DISTANCE_SENSOR signal_quality of a backend without one, as the MAVLink backend's here
 RF_TARGET_NONE_M = -0.01   # RFTarget without a SURFTRAK target: ArduSub's INVALID_TARGET, -1 cm
+NEUTRAL_OUTPUT = 0.5       # a servo function's NAMED_VALUE_FLOAT (CamTilt, Lights1, ...) at its neutral output
+GRAVITY_MPS2 = 9.80665     # ArduPilot's GRAVITY_MSS, the IMU's 1000 mG
 INT16_MAX = 32767
 PWM_NEUTRAL = 1500
 # SYS_STATUS bits as ArduPilot sets them (GCS::update_sensor_status_flags, GCS_Sub::update_vehicle_sensor_status_flags):
@@ -105,21 +110,54 @@ def system_time(st: VehicleState) -> tuple:
     return (mavlink2.MAVLink_system_time_message(0, st.time_boot_ms),)
 
 
+def heading_cdeg(st: VehicleState) -> int:
+    """The heading in centidegrees, 0..35999."""
+    return round(math.degrees(st.yaw_rad) * 100.0) % 36000
+
+
 def global_position_int(st: VehicleState) -> tuple:
-    alt_mm = int(round(-st.depth_m * 1000.0))
-    return (mavlink2.MAVLink_global_position_int_message(st.time_boot_ms, st.lat_e7, st.lon_e7, alt_mm, alt_mm,
-                                                         0, 0, int(round(st.velocity_mps * 100.0)), 0),)
+    """GCS_MAVLINK_Sub's: alt above mean sea level (0 without a position: no origin), relative_alt -depth (mm)."""
+    alt_mm = round(st.alt_msl_m * 1000.0) if st.has_position else 0
+    return (mavlink2.MAVLink_global_position_int_message(st.time_boot_ms, st.lat_e7, st.lon_e7, alt_mm,
+                                                         round(-st.depth_m * 1000.0), 0, 0,
+                                                         round(st.velocity_mps * 100.0), heading_cdeg(st)),)
 
 
 def home_position(st: VehicleState) -> tuple:
-    """Home at the surface above the vehicle (altitude 0 mm, local origin), as ArduPilot's send_home_position."""
-    return (mavlink2.MAVLink_home_position_message(st.lat_e7, st.lon_e7, 0, 0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0],
-                                                   0.0, 0.0, 0.0, int(st.time_s * 1e6)),)
+    """Home on the water surface above the vehicle (local origin), as ArduPilot's send_home_position; none
+    without a position source (home is never set)."""
+    if not st.has_position:
+        return ()
+    return (mavlink2.MAVLink_home_position_message(st.lat_e7, st.lon_e7, round(st.home_alt_m * 1000.0), 0.0, 0.0,
+                                                   0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, int(st.time_s * 1e6)),)
 
 
 def gps_global_origin(st: VehicleState) -> tuple:
-    """The EKF origin: the same point as home (ArduPilot's send_gps_global_origin)."""
-    return (mavlink2.MAVLink_gps_global_origin_message(st.lat_e7, st.lon_e7, 0, int(st.time_s * 1e6)),)
+    """The EKF origin: the same point as home (ArduPilot's send_gps_global_origin); none without a position."""
+    if not st.has_position:
+        return ()
+    return (mavlink2.MAVLink_gps_global_origin_message(st.lat_e7, st.lon_e7, round(st.home_alt_m * 1000.0),
+                                                       int(st.time_s * 1e6)),)
+
+
+def gps_raw_int(st: VehicleState) -> tuple:
+    """GPS_RAW_INT as AP_GPS sends it: the simulated receiver's fix (firmware_sim.vehicle.position, altitude above
+    mean sea level); without a receiver fix_type NO_GPS, lat/lon/alt 0, DOPs unknown (65535), as ArduSub with
+    GPS1_TYPE 0 still streams it."""
+    if not st.has_position:
+        return (mavlink2.MAVLink_gps_raw_int_message(int(st.time_s * 1e6), mavlink2.GPS_FIX_TYPE_NO_GPS, 0, 0, 0,
+                                                     UINT16_MAX, UINT16_MAX, 0, 0, 0),)
+    alt_mm = round(st.alt_msl_m * 1000.0)
+    return (mavlink2.MAVLink_gps_raw_int_message(
+        int(st.time_s * 1e6), position.GPS_FIX_TYPE, st.lat_e7, st.lon_e7, alt_mm, position.GPS_EPH,
+        position.GPS_EPV, 0, 0, position.GPS_SATELLITES, 0, position.GPS_ACCURACY_MM, position.GPS_ACCURACY_MM),)
+
+
+def ekf_status_report(st: VehicleState) -> tuple:
+    """The estimator's flags and test ratios (firmware_sim.estimation.ekf_status)."""
+    e = st.ekf
+    return (mavlink2.MAVLink_ekf_status_report_message(e.flags, e.velocity, e.pos_horiz, e.pos_vert, e.compass,
+                                                       0.0, 0.0),)
 
 
 def local_position_ned(st: VehicleState) -> tuple:
@@ -128,16 +166,50 @@ def local_position_ned(st: VehicleState) -> tuple:
 
 
 def vfr_hud(st: VehicleState) -> tuple:
-    throttle = int(round(50.0 - 50.0 * thrust_fraction(st)))   # ArduSub: 50 % neutral, above climbs
-    return (mavlink2.MAVLink_vfr_hud_message(0.0, 0.0, 0, throttle, -st.depth_m, -st.velocity_mps),)
+    """Throttle 50 % neutral (above climbs, ArduSub's), the heading, alt above mean sea level (get_alt_msl)."""
+    throttle = int(round(50.0 - 50.0 * thrust_fraction(st)))
+    return (mavlink2.MAVLink_vfr_hud_message(0.0, 0.0, heading_cdeg(st) // 100, throttle, st.alt_msl_m,
+                                             -st.velocity_mps),)
 
 
 def attitude(st: VehicleState) -> tuple:
-    return (mavlink2.MAVLink_attitude_message(st.time_boot_ms, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),)
+    """Level, heading home's yaw, no rates: the plant has no attitude."""
+    return (mavlink2.MAVLink_attitude_message(st.time_boot_ms, 0.0, 0.0, st.yaw_rad, 0.0, 0.0, 0.0),)
 
 
 def ahrs2(st: VehicleState) -> tuple:
-    return (mavlink2.MAVLink_ahrs2_message(0.0, 0.0, 0.0, -st.depth_m, 0, 0),)
+    return (mavlink2.MAVLink_ahrs2_message(0.0, 0.0, st.yaw_rad, st.alt_msl_m, st.lat_e7, st.lon_e7),)
+
+
+def scaled_pressure(st: VehicleState) -> tuple:
+    """The autopilot board's barometer inside the dry enclosure, which FS_PRESS_* and FS_TEMP_* watch (ArduSub's
+    barometer 0 on a BlueROV2)."""
+    return (mavlink2.MAVLink_scaled_pressure_message(st.time_boot_ms, st.enclosure_pa / 100.0, 0.0,
+                                                     round(st.enclosure_c * 100.0)),)
+
+
+def _imu(st: VehicleState) -> tuple[int, int, int, int]:
+    """x, y, z acceleration (mG, the specific force in the body frame: -1000 on z level at rest), the vertical one
+    the accelerometer's as the estimator corrects it (its bias estimate removed), and the IMU's temperature
+    (cdegC, the enclosure's): the plant moves only vertically and is always level."""
+    return 0, 0, round((st.accel_mps2 - GRAVITY_MPS2) / GRAVITY_MPS2 * 1000.0), round(st.enclosure_c * 100.0)
+
+
+def raw_imu(st: VehicleState) -> tuple:
+    """The first IMU as GCS_MAVLINK::send_raw_imu scales it; no rotation (the plant has no attitude), no compass."""
+    x, y, z, temperature = _imu(st)
+    return (mavlink2.MAVLink_raw_imu_message(int(st.time_s * 1e6), x, y, z, 0, 0, 0, 0, 0, 0, 0, temperature),)
+
+
+def scaled_imu2(st: VehicleState) -> tuple:
+    """The second IMU: the same simulated accelerometer (one vertical accelerometer is simulated)."""
+    x, y, z, temperature = _imu(st)
+    return (mavlink2.MAVLink_scaled_imu2_message(st.time_boot_ms, x, y, z, 0, 0, 0, 0, 0, 0, temperature),)
+
+
+def flight_information(st: VehicleState) -> tuple:
+    """FLIGHT_INFORMATION: the boot time only (no real-time clock: the UTC times and the flight's UUID unknown, 0)."""
+    return (mavlink2.MAVLink_flight_information_message(st.time_boot_ms, 0, 0, 0),)
 
 
 def scaled_pressure2(st: VehicleState) -> tuple:
@@ -160,12 +232,18 @@ def rc_channels(st: VehicleState) -> tuple:
 
 
 def position_target_global_int(st: VehicleState) -> tuple:
+    """The depth reference flown (the plan's, or the pilot's); none without one, as ArduSub's Sub sends none."""
+    if math.isnan(st.z_d_m):
+        return ()
     return (mavlink2.MAVLink_position_target_global_int_message(
         st.time_boot_ms, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, TARGET_TYPE_MASK, 0, 0, -_ref_depth(st),
         0.0, 0.0, st.v_d_mps, 0.0, 0.0, st.a_d_mps2, 0.0, 0.0),)
 
 
 def position_target_local_ned(st: VehicleState) -> tuple:
+    """As position_target_global_int, in LOCAL_NED (z the depth)."""
+    if math.isnan(st.z_d_m):
+        return ()
     return (mavlink2.MAVLink_position_target_local_ned_message(
         st.time_boot_ms, mavlink2.MAV_FRAME_LOCAL_NED, TARGET_TYPE_MASK, 0.0, 0.0, _ref_depth(st),
         0.0, 0.0, st.v_d_mps, 0.0, 0.0, st.a_d_mps2, 0.0, 0.0),)
@@ -180,14 +258,18 @@ def nav_controller_output(st: VehicleState) -> tuple:
 
 
 def named_value_float(st: VehicleState) -> tuple:
-    """What MAVLink has no field for: sliding variable s (m/s), thrust U (N), energy used (J), and ArduSub's
-    RFTarget (GCS_MAVLINK_Sub::send_info): SURFTRAK's range target (m), -0.01 without one (its -1 cm)."""
+    """ArduSub's nine (GCS_MAVLINK_Sub::send_info, QGC's Sub instrument panel): the camera mount's tilt and pan and
+    the lights at their neutral 0.5 (this vehicle has none: their outputs stay neutral), the tether's turns 0 (it
+    never turns), the pilot's gain, input hold and roll-pitch mode 0 (firmware_sim.flight.joystick), SURFTRAK's
+    range target (m; -0.01, ArduSub's -1 cm, without one); then uvsitl's own, which ArduSub has not and QGC
+    ignores: the sliding variable s (m/s), the thrust U (N) and the energy used (J)."""
     t = st.time_boot_ms
     rf_target = RF_TARGET_NONE_M if st.range_target_m is None else st.range_target_m
-    return (mavlink2.MAVLink_named_value_float_message(t, b"SMC_S", st.s_mps),
-            mavlink2.MAVLink_named_value_float_message(t, b"THRUST_N", st.thrust_n),
-            mavlink2.MAVLink_named_value_float_message(t, b"ENERGY_J", st.energy_j),
-            mavlink2.MAVLink_named_value_float_message(t, b"RFTarget", rf_target))
+    values = (("CamTilt", NEUTRAL_OUTPUT), ("CamPan", NEUTRAL_OUTPUT), ("TetherTrn", 0.0),
+              ("Lights1", NEUTRAL_OUTPUT), ("Lights2", NEUTRAL_OUTPUT), ("PilotGain", st.pilot_gain),
+              ("InputHold", 0.0), ("RollPitch", 0.0), ("RFTarget", rf_target),
+              ("SMC_S", st.s_mps), ("THRUST_N", st.thrust_n), ("ENERGY_J", st.energy_j))
+    return tuple(mavlink2.MAVLink_named_value_float_message(t, name.encode(), value) for name, value in values)
 
 
 def _range_report_m(st: VehicleState) -> float:
@@ -236,7 +318,11 @@ BUILDERS: dict[int, Callable[[VehicleState], tuple]] = {
     mavlink2.MAVLINK_MSG_ID_VFR_HUD: vfr_hud,
     mavlink2.MAVLINK_MSG_ID_ATTITUDE: attitude,
     mavlink2.MAVLINK_MSG_ID_AHRS2: ahrs2,
+    mavlink2.MAVLINK_MSG_ID_SCALED_PRESSURE: scaled_pressure,
     mavlink2.MAVLINK_MSG_ID_SCALED_PRESSURE2: scaled_pressure2,
+    mavlink2.MAVLINK_MSG_ID_RAW_IMU: raw_imu,
+    mavlink2.MAVLINK_MSG_ID_SCALED_IMU2: scaled_imu2,
+    mavlink2.MAVLINK_MSG_ID_FLIGHT_INFORMATION: flight_information,
     mavlink2.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: servo_output_raw,
     mavlink2.MAVLINK_MSG_ID_RC_CHANNELS: rc_channels,
     mavlink2.MAVLINK_MSG_ID_POSITION_TARGET_GLOBAL_INT: position_target_global_int,
@@ -249,4 +335,6 @@ BUILDERS: dict[int, Callable[[VehicleState], tuple]] = {
     mavlink2.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: extended_sys_state,
     mavlink2.MAVLINK_MSG_ID_DISTANCE_SENSOR: distance_sensor,
     mavlink2.MAVLINK_MSG_ID_RANGEFINDER: rangefinder,
+    mavlink2.MAVLINK_MSG_ID_GPS_RAW_INT: gps_raw_int,
+    mavlink2.MAVLINK_MSG_ID_EKF_STATUS_REPORT: ekf_status_report,
 }

@@ -19,8 +19,8 @@ class Vehicle(Protocol):
     def note_time(self, now_s: float) -> None:
         """A message arrived at now_s (s): the vehicle's clock is at least that."""
 
-    def set_mode(self, mode: Mode | None, reason: str) -> str | None:
-        """Enter mode (None: a number with no mode); why not, or None."""
+    def set_mode(self, mode: Mode, reason: str) -> str | None:
+        """Enter mode, saying why not as ArduSub does; why not, or None."""
 
     def arm(self, force: bool) -> int:
         """Arm after the pre-arm checks (force: without them)."""
@@ -29,10 +29,10 @@ class Vehicle(Protocol):
         """Disarm, saying why."""
 
     def goal_problem(self, depth_m: float) -> str | None:
-        """Why a depth goal (m) would be refused now, or None."""
+        """Why a depth goal (m) could not be flown now, armed or not, or None."""
 
     def request_goal(self, depth_m: float, source: str) -> int:
-        """Fly to a depth goal (m), or refuse it changing nothing."""
+        """Fly to a depth goal (m), or refuse it changing nothing (disarmed too)."""
 
     def param_changed(self, name: str, now_s: float) -> None:
         """A parameter was set at now_s (s): whatever is built from it is rebuilt."""

@@ -12,6 +12,7 @@ from firmware_sim.estimation.depth_estimate import DepthSensorConfig
 from firmware_sim.estimation.rangefinder import RangefinderConfig
 from firmware_sim.model import ControllerConfig, PlannerConfig, ThrustConfig, VehicleModel
 from firmware_sim.vehicle.failsafe import FailsafeConfig
+from firmware_sim.vehicle.position import Home, PositionConfig
 from firmware_sim.vehicle.stream_groups import GROUPS, StreamRates
 
 
@@ -25,7 +26,8 @@ class FirmwareConfig:
     arrival_tolerance_m: how close to the goal after the planned arrival time counts as arrived;
     surface_depth_m: shallower than this is at the surface (ArduSub SURFACE_DEPTH);
     motor_dead_band_us: the ESCs' dead band (us either side of 1500) the motor output steps over
-    (firmware_sim.control.thrusters.motor_pwm_us).
+    (firmware_sim.control.thrusters.motor_pwm_us); position: home and the horizontal position source
+    (firmware_sim.vehicle.position).
     """
 
     vehicle: VehicleModel = field(default_factory=VehicleModel)
@@ -43,26 +45,31 @@ class FirmwareConfig:
     surface_depth_m: float = 0.1
     motor_dead_band_us: float = 0.0
     rangefinder: RangefinderConfig = field(default_factory=RangefinderConfig)
+    position: PositionConfig = field(default_factory=PositionConfig)
 
 
 def firmware_settings(sections: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
-    """FirmwareConfig keyword arguments from the `failsafe`, `streams`, `autopilot`, `sensors` and `rangefinder`
-    config sections.
+    """FirmwareConfig keyword arguments from the `failsafe`, `streams`, `autopilot`, `sensors`, `rangefinder` and
+    `position` config sections.
 
-    The caller adds vehicle, thrust, controller, planner, power, battery_wh and sysid; the hydrostatics
-    come from the same `sensors` section the simulated sensor uses, so pressure converts back exactly.
+    The caller adds vehicle, thrust, controller, planner, power, battery_wh and sysid; the hydrostatics (and
+    the sample noise the estimator's gate is in units of) come from the same `sensors` section the simulated
+    sensor uses, so pressure converts back exactly.
     """
     f, a, s, r = sections["failsafe"], sections["autopilot"], sections["sensors"], sections["rangefinder"]
+    position = sections["position"]
     return {
         "failsafe": FailsafeConfig(f["gcs_enable"], f["gcs_timeout"], f["gcs_sysid"], f["pilot_input"],
                                    f["pilot_timeout"], f["leak_enable"], f["batt_low_mah"], f["batt_low_act"],
                                    f["batt_crt_mah"], f["batt_crt_act"]),
         "streams": StreamRates(**{g.param: sections["streams"][g.param.lower()] for g in GROUPS}),
         "depth_sensor": DepthSensorConfig(s["water_density"], s["gravity"], s["atmosphere_pa"],
-                                          a["velocity_filter_alpha"], a["accel_filter_tau"], a["inertial_nav_tc"]),
+                                          a["velocity_filter_alpha"], a["accel_filter_tau"], a["inertial_nav_tc"],
+                                          s["pressure_noise_pa"] / (s["water_density"] * s["gravity"])),
         "battery_cells": a["battery_cells"],
         "arrival_tolerance_m": a["arrival_tolerance"],
         "surface_depth_m": a["surface_depth"],
         "motor_dead_band_us": a["motor_dead_band_us"],
         "rangefinder": RangefinderConfig(r["fitted"], r["min_range"], r["max_range"]),
+        "position": PositionConfig(position["gps"], Home(*map(float, position["home"]))),
     }

@@ -1,5 +1,5 @@
 """Failsafes as ArduSub runs them (ArduSub/failsafe.cpp): GCS heartbeat, pilot input, depth limit, battery, sensor,
-leak.
+leak, the estimator (EKF) and the enclosure's internal pressure and temperature.
 
 Pure decisions on simulated time: FailsafeMonitor says what tripped and which action to take; the
 autopilot applies the action (disarm, mode change) and announces it.
@@ -20,10 +20,16 @@ FS_LEAK_DISABLED, FS_LEAK_WARN_ONLY, FS_LEAK_SURFACE = range(3)
 BATT_ACTION_NONE, BATT_ACTION_WARN, BATT_ACTION_DISARM, BATT_ACTION_SURFACE = range(4)
 GCS_WARN_PERIOD_S = 30.0
 LEAK_WARN_PERIOD_S = 20.0    # "Leak Detected" repeats this often while the detector reports water
+EKF_BAD_S = 2.0              # s a test ratio must stay at or past FS_EKF_THRESH before the EKF failsafe
+EKF_WARN_PERIOD_S = 20.0     # "EKF bad" at most this often
+ENCLOSURE_BAD_S = 2.0        # s the enclosure's pressure or temperature must stay too high before its failsafe
+ENCLOSURE_WARN_PERIOD_S = 30.0   # "Internal pressure critical!" (temperature) 30 s after the last good reading, then
+                                 # every 30 s
 DEPTH_LIMIT_MARGIN_M = 0.5   # m beyond FS_DEPTH_MAX before surfacing, so tracking a goal on the limit never trips it
 
-# Actions the autopilot knows how to apply.
-WARN, DISARM, HOLD, SURFACE, NEUTRAL, MANUAL = "warn", "disarm", "hold", "surface", "neutral", "manual"
+# Actions the autopilot knows how to apply (neutral: the pilot's sticks centred).
+WARN, DISARM, HOLD, SURFACE, NEUTRAL, NEUTRAL_DISARM, MANUAL = ("warn", "disarm", "hold", "surface", "neutral",
+                                                                "neutral_disarm", "manual")
 
 
 @dataclass(frozen=True)
@@ -33,7 +39,7 @@ class FailsafeConfig:
     gcs_enable: int = FS_GCS_DISARM          # FS_GCS_ENABLE
     gcs_timeout_s: float = 5.0               # FS_GCS_TIMEOUT
     gcs_sysid: int = 255                     # SYSID_MYGCS: whose heartbeat counts
-    pilot_input: int = FS_PILOT_INPUT_WARN   # FS_PILOT_INPUT
+    pilot_input: int = FS_PILOT_INPUT_DISARM  # FS_PILOT_INPUT
     pilot_timeout_s: float = 3.0             # FS_PILOT_TIMEOUT
     leak_enable: int = FS_LEAK_WARN_ONLY     # FS_LEAK_ENABLE
     batt_low_mah: float = 0.0                # BATT_LOW_MAH (0: off)
@@ -69,6 +75,10 @@ class FailsafeInputs:
     remaining_mah: float = math.inf
     voltage_v: float = 0.0
     consumed_mah: float = 0.0
+    ekf_velocity: float = 0.0     # the estimator's velocity and compass test ratios (EKF_STATUS_REPORT)
+    ekf_compass: float = 0.0
+    enclosure_pa: float = 101325.0   # the board barometer inside the enclosure (SCALED_PRESSURE)
+    enclosure_c: float = 15.0
 
 
 _GCS_ACTIONS = {FS_GCS_WARN_ONLY: WARN, FS_GCS_DISARM: DISARM, FS_GCS_HOLD: HOLD, FS_GCS_SURFACE: SURFACE}
@@ -86,6 +96,10 @@ class FailsafeMonitor:
         self._gcs_last_warn_s = -math.inf
         self._leak_last_warn_s = -math.inf
         self._under_voltage_since: dict[str, float] = {}  # battery level -> when the voltage fell under its limit
+        self._ekf_good_s = -math.inf
+        self._ekf_last_warn_s = -math.inf
+        self._enclosure_good_s: dict[str, float] = {}   # kind -> when its reading was last below its maximum
+        self._enclosure_warn_s: dict[str, float] = {}
 
     def gcs_heartbeat(self, now_s: float) -> None:
         """A heartbeat from our GCS (SYSID_MYGCS) arrived."""
@@ -104,7 +118,51 @@ class FailsafeMonitor:
         self._check_leak(x, p, trips)
         self._check_depth(x, p, trips)
         self._check_battery(x, p, trips)
+        self._check_ekf(x, p, trips)
+        self._check_enclosure(x, "internal_pressure", x.enclosure_pa, p["FS_PRESS_ENABLE"], p["FS_PRESS_MAX"],
+                              "Internal pressure critical!", trips)
+        self._check_enclosure(x, "internal_temperature", x.enclosure_c, p["FS_TEMP_ENABLE"], p["FS_TEMP_MAX"],
+                              "Internal temperature critical!", trips)
         return trips
+
+    def _check_ekf(self, x: FailsafeInputs, p: dict[str, float], trips: list[Trip]) -> None:
+        """Sub::failsafe_ekf_check: the compass or velocity ratio at or past FS_EKF_THRESH for EKF_BAD_S solid
+        latches it once ("EKF bad", at most every EKF_WARN_PERIOD_S), disarming with FS_EKF_ACTION 2."""
+        action, threshold = int(p["FS_EKF_ACTION"]), p["FS_EKF_THRESH"]
+        if action == 0 or (x.ekf_compass < threshold and x.ekf_velocity < threshold):
+            self._ekf_good_s = x.now_s
+            self.active.discard("ekf")
+            return
+        if x.now_s < self._ekf_good_s + EKF_BAD_S:
+            self.active.discard("ekf")
+            return
+        if "ekf" in self.active:
+            return
+        self.active.add("ekf")
+        warn = x.now_s > self._ekf_last_warn_s + EKF_WARN_PERIOD_S
+        if warn:
+            self._ekf_last_warn_s = x.now_s
+        if warn or action == 2:
+            trips.append(Trip("ekf", DISARM if action == 2 else WARN, "EKF bad" if warn else "", "WARNING"))
+
+    def _check_enclosure(self, x: FailsafeInputs, kind: str, reading: float, enable: float, maximum: float,
+                         text: str, trips: list[Trip]) -> None:
+        """Sub::failsafe_internal_pressure_check (and _temperature_): disabled, nothing changes (a latched flag
+        stays, as in ArduSub); below the maximum clears it; above it for ENCLOSURE_BAD_S sets it (CRITICAL) and
+        warns ENCLOSURE_WARN_PERIOD_S after the last good reading, then every ENCLOSURE_WARN_PERIOD_S."""
+        if int(enable) == 0:
+            return
+        if reading < maximum:
+            self._enclosure_good_s[kind] = self._enclosure_warn_s[kind] = x.now_s
+            self.active.discard(kind)
+            return
+        good = self._enclosure_good_s.setdefault(kind, x.now_s)
+        if x.now_s > good + ENCLOSURE_BAD_S:
+            self.active.add(kind)
+        warned = self._enclosure_warn_s.setdefault(kind, x.now_s)
+        if kind in self.active and x.now_s > warned + ENCLOSURE_WARN_PERIOD_S:
+            self._enclosure_warn_s[kind] = x.now_s
+            trips.append(Trip(kind, WARN, text, "WARNING"))
 
     def _check_gcs(self, x: FailsafeInputs, p: dict[str, float], trips: list[Trip]) -> None:
         enable = int(p["FS_GCS_ENABLE"])
@@ -134,7 +192,8 @@ class FailsafeMonitor:
         if "pilot_input" in self.active:
             return
         self.active.add("pilot_input")
-        trips.append(Trip("pilot_input", DISARM if mode == FS_PILOT_INPUT_DISARM else NEUTRAL, "Lost manual control"))
+        trips.append(Trip("pilot_input", NEUTRAL_DISARM if mode == FS_PILOT_INPUT_DISARM else NEUTRAL,
+                          "Lost manual control"))
 
     def _check_sensor(self, x: FailsafeInputs, trips: list[Trip]) -> None:
         if x.depth_healthy:

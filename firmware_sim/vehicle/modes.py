@@ -25,10 +25,18 @@ class Mode(IntEnum):
 
 
 # The modes that hold or fly to a depth (ArduSub: those that need the depth sensor, requires_altitude()).
-DEPTH_CONTROLLED: frozenset[Mode] = frozenset({Mode.ALT_HOLD, Mode.GUIDED, Mode.AUTO, Mode.SURFACE, Mode.SURFTRAK})
+DEPTH_CONTROLLED: frozenset[Mode] = frozenset({Mode.ALT_HOLD, Mode.GUIDED, Mode.AUTO, Mode.SURFACE, Mode.SURFTRAK,
+                                               Mode.CIRCLE, Mode.POSHOLD})
+# The modes that need a horizontal position (ArduSub's requires_GPS(), mode.h)
+REQUIRES_POSITION: frozenset[Mode] = frozenset({Mode.AUTO, Mode.GUIDED, Mode.CIRCLE, Mode.POSHOLD})
 _GUIDED_FLAG_MODES = frozenset({Mode.AUTO, Mode.GUIDED, Mode.CIRCLE, Mode.POSHOLD})
 _BASE = (mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mavlink2.MAV_MODE_FLAG_STABILIZE_ENABLED
          | mavlink2.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED)
+
+
+def mode_name(mode: Mode) -> str:
+    """The mode's name as ArduSub's texts give it (Mode::name(): MOTOR_DETECT's is "MOTORDETECT")."""
+    return "MOTORDETECT" if mode == Mode.MOTOR_DETECT else mode.name
 
 
 def base_mode(mode: Mode, armed: bool) -> int:

@@ -41,12 +41,12 @@ class Outbox:
         """An event only (its STATUSTEXT, if any, is sent by whoever made it)."""
         self.events.append({"type": kind, "time_s": self.now_s, "text": text, "severity": severity, **fields})
 
-    def refuse(self, text: str, **fields) -> None:
+    def refuse(self, text: str, severity: str = "WARNING", **fields) -> None:
         """Announce a refusal; past REFUSALS_SHOWN_PER_S in one simulated second they are only counted."""
         self.roll_second()
         self._refusals_this_second += 1
         if self._refusals_this_second <= REFUSALS_SHOWN_PER_S:
-            self.announce("refusal", text, "WARNING", **fields)
+            self.announce("refusal", text, severity, **fields)
 
     def roll_second(self) -> None:
         """On a new simulated second, say how many refusals of the last one were not shown."""

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.vehicle.config import FirmwareConfig
+from firmware_sim.vehicle.param_pages import joystick_specs, motor_specs, tuning_specs
+from firmware_sim.vehicle.param_spec import ParamSpec
 from firmware_sim.model import ControllerConfig, PlannerConfig, ThrustConfig, VehicleModel
 from firmware_sim.estimation.rangefinder import RNGFND_TYPE_MAVLINK, RNGFND_TYPE_NONE, ROTATION_PITCH_270
 from firmware_sim.vehicle.stream_groups import GROUPS
@@ -36,26 +38,6 @@ MOTOR1_FUNCTION = 33                 # SRV_Channel::k_motor1
 LAST_GCS_SERVO = 14                  # QGroundControl's Sub lights page reads SERVO5..14_FUNCTION
 UNKNOWN_NAMES_SHOWN = 3              # a restore's unknown names are one problem naming this many of them
 PARAM_ID_LEN = 16                    # characters of a MAVLink param_id
-
-
-@dataclass(frozen=True)
-class ParamSpec:
-    """One parameter: name (<= 16 chars), default, inclusive limits, integer or float, what it means.
-
-    read_only: fixed by the process that runs the firmware (e.g. SYSID_THISMAV comes from --sysid);
-    physical: min..max is what the thrusters can give (N), and a refusal says so;
-    choices: the only values within min..max that are modelled (empty: all are).
-    """
-
-    name: str
-    default: float
-    min: float
-    max: float
-    integer: bool
-    doc: str
-    read_only: bool = False
-    physical: bool = False
-    choices: tuple[float, ...] = ()
 
 
 def param_specs(cfg: FirmwareConfig) -> tuple[ParamSpec, ...]:
@@ -102,6 +84,15 @@ def param_specs(cfg: FirmwareConfig) -> tuple[ParamSpec, ...]:
         ParamSpec("FS_PILOT_INPUT", fs.pilot_input, 0, 2, True, "pilot input loss: 0 off, 1 warn, 2 disarm"),
         ParamSpec("FS_PILOT_TIMEOUT", fs.pilot_timeout_s, 0.1, 3.0, False, "s, pilot input timeout"),
         ParamSpec("FS_LEAK_ENABLE", fs.leak_enable, 0, 2, True, "leak: 0 off, 1 warn, 2 surface"),
+        ParamSpec("FS_EKF_ACTION", 0, 0, 2, True, "estimator failsafe: 0 off, 1 warn, 2 disarm"),
+        ParamSpec("FS_EKF_THRESH", 0.8, 0.0, 10.0, False,
+                  "estimator velocity (or compass) test ratio that is bad for 2 s (EKF_STATUS_REPORT)"),
+        ParamSpec("FS_PRESS_ENABLE", 0, 0, 1, True, "enclosure pressure failsafe: 0 off, 1 warn"),
+        ParamSpec("FS_PRESS_MAX", 105000, 0, 500000, True,
+                  "Pa, the enclosure's pressure (the board barometer, SCALED_PRESSURE) that is too high"),
+        ParamSpec("FS_TEMP_ENABLE", 0, 0, 1, True, "enclosure temperature failsafe: 0 off, 1 warn"),
+        ParamSpec("FS_TEMP_MAX", 62, 0, 100, True,
+                  "degC, the enclosure's temperature (the board barometer's, SCALED_PRESSURE) that is too high"),
         ParamSpec("FS_DEPTH_MAX", pl.max_depth_m, 0.1, pl.max_depth_m, False,
                   "m, deepest goal accepted; deeper while armed surfaces"),
         # ArduSub's own names a GCS reads (ArduSub/Parameters.cpp, AP_Arming.cpp, AP_Baro.cpp, AP_Motors6DOF.h)
@@ -132,6 +123,7 @@ def param_specs(cfg: FirmwareConfig) -> tuple[ParamSpec, ...]:
                         "output function: the vertical thrusters' motors (33 + motor - 1), 0 none; from the frame",
                         True) for n, function in servo_functions(cfg.power.thrusters).items()]
     specs += sim_specs(cfg.power.thrusters, cfg.vehicle.N)
+    specs += tuning_specs() + motor_specs() + joystick_specs()
     specs += [ParamSpec("SR0_" + g.param, getattr(cfg.streams, g.param), 0, 400, True, "Hz, stream group rate")
               for g in GROUPS]
     return tuple(sorted(specs, key=lambda s: s.name))

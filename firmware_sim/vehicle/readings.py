@@ -3,7 +3,12 @@ and the autopilot."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import NamedTuple
+
+# The autopilot board's own barometer inside the dry enclosure, read when the firmware needs it (its driver): the
+# pressure (Pa) and temperature (degC) at a simulated time (s)
+BoardBarometer = Callable[[float], tuple[float, float]]
 
 
 class SensorReading(NamedTuple):

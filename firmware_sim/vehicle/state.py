@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from firmware_sim.estimation.ekf_status import EkfStatus
 from firmware_sim.vehicle.modes import Mode
 
 
@@ -21,6 +22,8 @@ class VehicleState:
     accel_mps2: float = 0.0
     pressure_pa: float = 101325.0
     temperature_c: float = 15.0
+    enclosure_pa: float = 101325.0   # the board barometer inside the dry enclosure (SCALED_PRESSURE)
+    enclosure_c: float = 15.0
     depth_healthy: bool = True
     leak: bool = False
     thrust_n: float = 0.0
@@ -44,9 +47,14 @@ class VehicleState:
     current_a: float = 0.0
     voltage_v: float = 0.0
     remaining_pct: float = 100.0
-    pilot_z: int = 500
-    lat_e7: int = 0       # the vehicle's horizontal position (degE7): fixed, the depth axis is all it flies
+    pilot_z: float = 500.0    # the throttle channel in MANUAL_CONTROL's z units (0..1000, 500 neutral), the gain in it
+    pilot_gain: float = 0.5   # the joystick's gain (firmware_sim.flight.joystick), NAMED_VALUE_FLOAT PilotGain
+    has_position: bool = False   # a horizontal position source knows lat_e7, lon_e7 (firmware_sim.vehicle.position)
+    lat_e7: int = 0       # the vehicle's horizontal position (degE7, 0 unknown): fixed, the depth axis is all it flies
     lon_e7: int = 0
+    home_alt_m: float = 0.0   # the water surface's altitude (m above mean sea level), home's
+    yaw_rad: float = 0.0      # the heading (rad, -pi..pi, 0 north): home's, the plant has no yaw
+    ekf: EkfStatus = EkfStatus()   # what the estimate knows (firmware_sim.estimation.ekf_status)
     mission_seq: int = 0
     mission_total: int = 0
     mission_state: int = mavlink2.MISSION_STATE_NO_MISSION
@@ -59,6 +67,11 @@ class VehicleState:
     @property
     def time_boot_ms(self) -> int:
         return int(self.time_s * 1000.0)
+
+    @property
+    def alt_msl_m(self) -> float:
+        """The vehicle's altitude above mean sea level (m): home's less the depth."""
+        return self.home_alt_m - self.depth_m
 
     @property
     def system_status(self) -> int:

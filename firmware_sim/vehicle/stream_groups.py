@@ -18,9 +18,12 @@ class StreamGroup:
 
 
 GROUPS: tuple[StreamGroup, ...] = (
-    StreamGroup("RAW_SENS", mavlink2.MAV_DATA_STREAM_RAW_SENSORS, (mavlink2.MAVLINK_MSG_ID_SCALED_PRESSURE2,)),
+    StreamGroup("RAW_SENS", mavlink2.MAV_DATA_STREAM_RAW_SENSORS,
+                (mavlink2.MAVLINK_MSG_ID_RAW_IMU, mavlink2.MAVLINK_MSG_ID_SCALED_IMU2,
+                 mavlink2.MAVLINK_MSG_ID_SCALED_PRESSURE, mavlink2.MAVLINK_MSG_ID_SCALED_PRESSURE2)),
     StreamGroup("EXT_STAT", mavlink2.MAV_DATA_STREAM_EXTENDED_STATUS,
                 (mavlink2.MAVLINK_MSG_ID_SYS_STATUS, mavlink2.MAVLINK_MSG_ID_MISSION_CURRENT,
+                 mavlink2.MAVLINK_MSG_ID_GPS_RAW_INT,
                  mavlink2.MAVLINK_MSG_ID_NAV_CONTROLLER_OUTPUT, mavlink2.MAVLINK_MSG_ID_POSITION_TARGET_GLOBAL_INT,
                  mavlink2.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT)),
     StreamGroup("RC_CHAN", mavlink2.MAV_DATA_STREAM_RC_CHANNELS,
@@ -34,7 +37,8 @@ GROUPS: tuple[StreamGroup, ...] = (
     StreamGroup("EXTRA2", mavlink2.MAV_DATA_STREAM_EXTRA2, (mavlink2.MAVLINK_MSG_ID_VFR_HUD,)),
     StreamGroup("EXTRA3", mavlink2.MAV_DATA_STREAM_EXTRA3,
                 (mavlink2.MAVLINK_MSG_ID_RANGEFINDER, mavlink2.MAVLINK_MSG_ID_DISTANCE_SENSOR,
-                 mavlink2.MAVLINK_MSG_ID_SYSTEM_TIME, mavlink2.MAVLINK_MSG_ID_BATTERY_STATUS)),
+                 mavlink2.MAVLINK_MSG_ID_SYSTEM_TIME, mavlink2.MAVLINK_MSG_ID_BATTERY_STATUS,
+                 mavlink2.MAVLINK_MSG_ID_EKF_STATUS_REPORT)),
     StreamGroup("PARAMS", None, ()),
     StreamGroup("ADSB", None, ()),
 )
@@ -42,7 +46,7 @@ GROUP_BY_STREAM_ID: dict[int, StreamGroup] = {g.stream_id: g for g in GROUPS if 
 # In no group, so off until MAV_CMD_SET_MESSAGE_INTERVAL asks for them, as ArduPilot streams any message it
 # can send (MAVSDK asks EXTENDED_SYS_STATE at connect; HOME_POSITION by Telemetry.set_rate_home).
 ON_REQUEST: tuple[int, ...] = (mavlink2.MAVLINK_MSG_ID_EXTENDED_SYS_STATE, mavlink2.MAVLINK_MSG_ID_HOME_POSITION,
-                               mavlink2.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN)
+                               mavlink2.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN, mavlink2.MAVLINK_MSG_ID_FLIGHT_INFORMATION)
 
 
 @dataclass(frozen=True)

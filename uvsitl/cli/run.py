@@ -45,6 +45,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="serve the dive to Foxglove (WebSocket; host default 127.0.0.1, port 0: any free port; "
                         "docs/foxglove.md)")
     p.add_argument("--mcap", metavar="FILE", help="record the Foxglove topics and every MAVLink frame to this MCAP file")
+    p.add_argument("--home", metavar="LAT,LON,ALT,YAW",
+                   help="where the vehicle starts, as ArduPilot's SITL takes it: degrees, degrees, the water "
+                        "surface's altitude in m above mean sea level, heading in degrees (default position.home: "
+                        "ArduPilot's ArduSub autotest home off Redondo Beach, CA; docs/sitl.md)")
     p.add_argument("--duration", metavar="S", help="stop after S simulated seconds (exit 0)")
     p.add_argument("--summary-json", metavar="FILE",
                    help="at exit, write how the run went as JSON: real-time factor, tick lateness with its "
@@ -76,6 +80,21 @@ def parse_speedup(text: str) -> float | None:
     if not (math.isfinite(value) and value > 0):
         raise UvsitlError(f"--speedup {text!r}: must be a finite number > 0, or 'max'")
     return value
+
+
+def with_home(config: Config, text: str | None) -> Config:
+    """config with --home LAT,LON,ALT,YAW as position.home (unchanged without --home)."""
+    if text is None:
+        return config
+    parts = text.split(",")
+    try:
+        values = [float(part) for part in parts]
+    except ValueError:
+        values = []
+    if len(values) != 4 or not all(math.isfinite(v) for v in values):
+        raise UvsitlError(f"--home {text!r}: expected LAT,LON,ALT,YAW, four finite numbers (degrees, degrees, "
+                          "metres, degrees)")
+    return config.with_overrides([f"position.home=[{','.join(repr(v) for v in values)}]"], option=f"--home {text}")
 
 
 def parse_duration(text: str | None) -> float | None:
@@ -126,6 +145,7 @@ def run(args: argparse.Namespace, config: Config) -> int:
 
     if args.no_zenoh and args.zenoh_mavlink:
         raise UvsitlError("--zenoh-mavlink needs the Zenoh session that --no-zenoh turns off")
+    config = with_home(config, args.home)
     instance = _int_in(args.instance, "--instance", 0, MAX_INSTANCE)
     sysid = _int_in(args.sysid, "--sysid", 1, 255) if args.sysid is not None else min(instance + 1, 255)
     speedup = parse_speedup(args.speedup) if args.speedup is not None else config["sitl"]["speedup"]

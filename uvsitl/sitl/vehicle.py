@@ -42,6 +42,7 @@ from uvsitl.links.foxglove_publisher import FoxglovePublisher
 from uvsitl.world.ground_truth import with_truth
 from uvsitl.links.mavlink_udp import Address, MavlinkUdp, format_endpoint
 from uvsitl.world.plant import PlantParams, integrate, with_current
+from uvsitl.world.enclosure import EnclosureModel
 from uvsitl.world.rangefinder import Rangefinder, RangefinderModel
 from uvsitl.sitl.scheduler import US_PER_S, LatenessStats, Pacer, Shortfall, first_tick_s, steps_until, tick_time_us
 from uvsitl.world.sensors import DepthSensor, DepthSensorModel
@@ -66,7 +67,7 @@ WARM_UP_TYPE_MASK = (mavlink2.POSITION_TARGET_TYPEMASK_X_IGNORE | mavlink2.POSIT
                      | mavlink2.POSITION_TARGET_TYPEMASK_VZ_IGNORE | mavlink2.POSITION_TARGET_TYPEMASK_AX_IGNORE
                      | mavlink2.POSITION_TARGET_TYPEMASK_AY_IGNORE | mavlink2.POSITION_TARGET_TYPEMASK_AZ_IGNORE
                      | mavlink2.POSITION_TARGET_TYPEMASK_YAW_IGNORE
-                     | mavlink2.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE)  # a depth target alone
+                     | mavlink2.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE)  # a depth target alone, as ALT_HOLD takes it
 
 
 @dataclass(frozen=True)
@@ -98,16 +99,17 @@ def firmware_config(config: Config, sysid: int) -> FirmwareConfig:
 def warm_up(firmware: FirmwareConfig, sensor_model: DepthSensorModel, plant: PlantParams,
             spans: bool = False) -> Autopilot:
     """Load every numerical kernel the loop calls before the loop runs: a throwaway autopilot is armed,
-    given a GUIDED goal and flown a few ticks over the plant, then, for a loop that runs compiled spans
+    given a depth goal and flown a few ticks over the plant, then, for a loop that runs compiled spans
     (spans: unpaced), a few more as one span. A kernel is loaded (on a first run compiled) at its first call,
     a pause of up to a second; inside the loop that pause is simulated time caught up at many times the
     speedup afterwards, which starves ground stations of heartbeats (a GCS failsafe). It reads a sensor of its
-    own (of sensor_model), leaving the loop's untouched. Returns the throwaway autopilot."""
+    own (of sensor_model), leaving the loop's untouched. The goal is ALT_HOLD's (a depth alone), which needs no
+    position source, so every vehicle warms up the same. Returns the throwaway autopilot."""
     ap = Autopilot(firmware)
     sensor = DepthSensor(sensor_model)
     to = (ap.sysid, mavlink2.MAV_COMP_ID_AUTOPILOT1)
     for msg in (mavlink2.MAVLink_command_long_message(*to, mavlink2.MAV_CMD_DO_SET_MODE, 0,
-                                                      mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, Mode.GUIDED,
+                                                      mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, Mode.ALT_HOLD,
                                                       0, 0, 0, 0, 0),
                 mavlink2.MAVLink_command_long_message(*to, mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1,
                                                       MAGIC_FORCE_ARM, 0, 0, 0, 0, 0),
@@ -162,6 +164,7 @@ class Sitl:
         self.plant_state = self.plant.start_state()  # the thrusters' and battery's, beside z_m and v_mps
         self.sensor = DepthSensor(DepthSensorModel.from_section(config["sensors"], self.autopilot_hz))
         self.rangefinder = Rangefinder(RangefinderModel.from_config(config["environment"], config["rangefinder"]))
+        self.enclosure = EnclosureModel.from_section(config["sensors"])
         self._save_interval_s = s["params_save_interval_s"]
         self._peer_timeout_s = s["peer_timeout_s"]
         self._pacer_args = (s["miss_tolerance_s"], s["max_lag_s"], s["report_interval_s"])
@@ -178,7 +181,8 @@ class Sitl:
         firmware = firmware_config(config, options.sysid)
         warm_up(firmware, self.sensor.model, self.plant, spans=options.speedup is None and self._quiet_spans)
         self.autopilot = Autopilot(firmware, stored_params=self._stored.params,
-                                   stored_mission=self._stored.mission or None)
+                                   stored_mission=self._stored.mission or None,
+                                   board_barometer=self.enclosure.reading)
         for problem in self.autopilot.restore_problems:
             log.warning("%s: stored parameter ignored: %s (the file keeps its values)", options.params_file, problem)
         self.autopilot.tick = wrap_tick(self.autopilot.tick, crash_s)  # test-only fault, off unless set
@@ -395,7 +399,7 @@ class Sitl:
         paced = opts.speedup is not None
         end_us = None if opts.duration_s is None else round(opts.duration_s * US_PER_S)
         autopilot, sensor, inputs = self.autopilot, self.faults, self.faults.plant_inputs
-        with_range, position = self.rangefinder.with_range, autopilot.state
+        with_range, home = self.rangefinder.with_range, self.autopilot.config.position.home
         send_outgoing, serve, wait = self._send_outgoing, self._serve, self._wait
         held, flush_held, next_link_s = self._held, self._flush_held, 0.0
         planes = self._planes
@@ -441,7 +445,7 @@ class Sitl:
             thrust = self.thrust_n = autopilot.tick(with_range(sensor.read(now_s, z, v, a), z))
             outgoing = autopilot.drain_outgoing()
             if outgoing:
-                outgoing = with_truth(outgoing, z, v, a, position.lat_e7, position.lon_e7)
+                outgoing = with_truth(outgoing, z, v, a, home)
                 if paced:
                     send_outgoing(outgoing)
                 else:
