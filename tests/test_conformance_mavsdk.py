@@ -6,6 +6,7 @@ QGroundControl does."""
 
 from __future__ import annotations
 
+import json
 import math
 import re
 import socket
@@ -19,6 +20,9 @@ from pathlib import Path
 
 from mavsdk import ComponentType, Configuration, LogLevel, Mavsdk, log_subscribe, log_unsubscribe
 from mavsdk.plugins.action import Action, ActionError
+from mavsdk.plugins.mavlink_direct import MavlinkDirect
+from mavsdk.plugins.mavlink_direct.mavlink_direct import MavlinkMessage
+from mavsdk.plugins.mission import Mission, MissionItem, MissionPlan
 from mavsdk.plugins.param import Param
 from mavsdk.plugins.telemetry import FlightMode, Telemetry
 import pytest
@@ -138,6 +142,49 @@ def test_mavsdk_connects_reads_sets_flies_a_depth_and_nothing_is_refused():
             action.hold()
         assert held.value.result.name == "UNKNOWN"      # refused inside MAVSDK, before anything is sent
         assert any("Cannot translate flight mode" in text for _, text in log.snapshot())
+    assert sitl.figures["frames"]["dropped_by_reason"] == {}, list(sitl.output)[-3:]
+
+
+def mission_start(sub) -> None:
+    """MAV_CMD_MISSION_START as a COMMAND_LONG through MAVSDK's MavlinkDirect: MAVSDK's own start_mission cannot
+    (it knows no ArduSub mode: "Cannot translate flight mode to ArduPilot mode, for MAV_TYPE: 12", against the real
+    ArduSub too)."""
+    fields = {"target_system": 1, "target_component": 1, "command": mavutil.mavlink.MAV_CMD_MISSION_START,
+              "confirmation": 0, **{f"param{n}": 0 for n in range(1, 8)}}
+    MavlinkDirect(sub).send_message(MavlinkMessage(message_name="COMMAND_LONG", system_id=245, component_id=190,
+                                                   target_system_id=1, target_component_id=1,
+                                                   fields_json=json.dumps(fields)))
+
+
+def test_mavsdks_mission_plugin_uploads_starts_and_completes_a_three_item_mission():
+    """MAVSDK's Mission plugin uploads three waypoints where the vehicle is (in GLOBAL_RELATIVE_ALT_INT, frame 6, as
+    it sends them to ArduPilot, the first standing for home, each hold a NAV_DELAY), the mission runs in AUTO, its
+    progress reaches 3 of 3 and is_mission_finished holds, the vehicle at the last waypoint's depth; nothing is
+    refused. (MAVSDK 4.1's download_mission refuses what ArduSub sends back, its seq 0 home in frame 0: "Waypoint
+    frame 0 not supported"; uvsitl sends the same, tests/test_firmware_mission.py.)"""
+    port = free_udp_port()
+    with MavsdkLog() as log, streaming_to(port, SPEEDUP) as sitl, \
+            Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION)) as mavsdk:
+        assert mavsdk.add_any_connection(f"udpin://127.0.0.1:{port}").name == "SUCCESS"
+        sub = mavsdk.first_autopilot(10.0)
+        telemetry, action, mission = Telemetry(sub), Action(sub), Mission(sub)
+        wait_until(lambda: (h := telemetry.health()).is_armable and h.is_home_position_ok, 10.0, "armable, home")
+        here = telemetry.position()
+        depths = (0.0, 2.0, 1.0)
+        mission.upload_mission(MissionPlan([MissionItem(latitude_deg=here.latitude_deg,
+                                                        longitude_deg=here.longitude_deg, relative_altitude_m=-depth,
+                                                        is_fly_through=False, loiter_time_s=1.0)
+                                            for depth in depths]))
+        action.arm()
+        wait_until(telemetry.armed, 10.0, "armed")
+        mission_start(sub)
+        wait_until(lambda: telemetry.flight_mode() == FlightMode.MISSION, 10.0, "AUTO seen as MISSION")
+        wait_until(mission.is_mission_finished, 60.0, "the mission finished")
+        progress = mission.mission_progress()
+        assert (progress.current, progress.total) == (3, 3)
+        assert abs(telemetry.position().relative_altitude_m + depths[-1]) < 0.05
+        action.disarm()
+        assert problems(log.snapshot()) == []
     assert sitl.figures["frames"]["dropped_by_reason"] == {}, list(sitl.output)[-3:]
 
 

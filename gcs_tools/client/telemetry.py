@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gcs_tools.client.protocol.ardusub import depth_goal, depth_state, energy_consumed_j, named_value_name
+from gcs_tools.client.protocol.ardusub import depth_goal, depth_state, energy_consumed_j, home_alt_m, named_value_name
 
 CHANNELS = ("depth_m", "velocity_mps", "reference_m", "goal_m", "thrust_n", "energy_j")
 # NAMED_VALUE_FLOAT name (at most 10 characters) -> channel
@@ -29,6 +29,7 @@ class TelemetrySeries:
     samples: dict[str, tuple[list[float], list[float]]] = field(
         default_factory=lambda: {name: ([], []) for name in CHANNELS})
     time_s: float | None = None
+    home_alt_m: float = 0.0     # home's altitude above mean sea level (m), from GLOBAL_POSITION_INT: absolute goals
     _named_energy: bool = False
 
     def add(self, channel: str, time_s: float, value: float) -> None:
@@ -52,6 +53,7 @@ class TelemetrySeries:
         kind = msg.get_type()
         if kind == "GLOBAL_POSITION_INT":
             state = depth_state(msg)
+            self.home_alt_m = home_alt_m(msg)
             self.add("depth_m", self.time_s, state.depth_m)
             self.add("velocity_mps", self.time_s, state.velocity_mps)
         elif kind == "POSITION_TARGET_GLOBAL_INT":
@@ -65,7 +67,7 @@ class TelemetrySeries:
 
     def feed_goal(self, msg) -> None:
         """Take a depth goal from a message a ground station sent (DO_REPOSITION, SET_POSITION_TARGET_GLOBAL_INT)."""
-        goal_m = depth_goal(msg)
+        goal_m = depth_goal(msg, self.home_alt_m)
         if self.time_s is not None and goal_m is not None:
             self.add("goal_m", self.time_s, goal_m)
 

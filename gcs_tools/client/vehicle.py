@@ -15,8 +15,8 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from gcs_tools.client.mission_item import MissionItem
 from gcs_tools.client.protocol import commands, missions, params
-from gcs_tools.client.protocol.ardusub import (ARDUSUB_MODES, DepthState, depth_state, energy_consumed_j, is_armed,
-                                               message_id, mode_name)
+from gcs_tools.client.protocol.ardusub import (ARDUSUB_MODES, DepthState, depth_state, energy_consumed_j, home_alt_m,
+                                               is_armed, message_id, mode_name)
 from gcs_tools.client.protocol.connection import Connection
 from gcs_tools.client.protocol.errors import VehicleError
 from gcs_tools.client.protocol.statustext import StatusText
@@ -145,15 +145,24 @@ class Vehicle:
         self.command_long(mavlink2.MAV_CMD_DO_SET_MODE, mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, number)
         self.connection.wait_heartbeat_until(lambda m: m.custom_mode == number, timeout_s, f"mode {name.upper()}")
 
-    def goto_depth(self, depth_m: float) -> None:
-        """Set a new depth goal in GUIDED (DO_REPOSITION, altitude -depth, current horizontal position).
+    def goto_depth(self, depth_m: float, timeout_s: float = 5.0) -> None:
+        """Set a new depth goal in GUIDED where the vehicle is, as ArduSub flies it: DO_REPOSITION at its own
+        latitude and longitude (the latest GLOBAL_POSITION_INT's) and at home's altitude less the depth, above mean
+        sea level (ArduSub takes lat/lon 0,0 or a relative altitude 0 for "here" and refuses them, and flies to any
+        other place it is sent).
 
-        The vehicle plans the dive from its current state; a refusal raises CommandRefused with its reason.
+        The vehicle plans the dive from its current state; a refusal raises CommandRefused with its reason, a
+        vehicle with no position (lat/lon 0: no GUIDED) VehicleError.
         """
         if not math.isfinite(depth_m):
             raise VehicleError(f"depth must be a finite number, not {depth_m!r}")
-        self.command_int(mavlink2.MAV_CMD_DO_REPOSITION, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
-                         (-1.0, 0.0, 0.0, math.nan), z=-float(depth_m))
+        here = self.telemetry.get("GLOBAL_POSITION_INT") or self.wait_for("GLOBAL_POSITION_INT", timeout_s,
+                                                                          what="the vehicle's position")
+        if here.lat == 0 and here.lon == 0:
+            raise VehicleError("the vehicle knows no position (lat/lon 0): GUIDED needs one; ALT_HOLD takes a "
+                               "depth target alone")
+        self.command_int(mavlink2.MAV_CMD_DO_REPOSITION, mavlink2.MAV_FRAME_GLOBAL_INT, (-1.0, 0.0, 0.0, math.nan),
+                         x=here.lat, y=here.lon, z=home_alt_m(here) - float(depth_m))
 
     def wait_arrival(self, depth_m: float, timeout_s: float, tolerance_m: float = 0.1,
                      progress: Callable[[DepthState], None] | None = None) -> DepthState:

@@ -15,7 +15,8 @@ import math
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from gcs_tools.client.protocol.ardusub import (depth_goal, depth_state, energy_consumed_j, is_armed, mode_name,
+from gcs_tools.client.protocol.ardusub import (depth_goal, depth_state, energy_consumed_j, home_alt_m, is_armed,
+                                               mode_name,
                                                named_value_name)
 from gcs_tools.client.protocol.statustext import StatusText
 from gcs_tools.logs import foxglove_topics as topics
@@ -33,6 +34,7 @@ class MavlinkTopics:
         self._mode: tuple[str, bool] | None = None
         self._params: dict[str, float] = {}
         self._named_energy = False
+        self._home_alt_m = 0.0     # from GLOBAL_POSITION_INT, for goals above mean sea level
         self._state: dict = {"z_d_m": None, "v_d_mps": None, "a_d_mps2": None, "thrust_n": None, "s_mps": None,
                              "energy_j": None, "battery_remaining_pct": None, "battery_voltage_v": None,
                              "mode": "UNKNOWN", "armed": False}
@@ -43,6 +45,8 @@ class MavlinkTopics:
         if boot_ms is not None:
             self.time_s = boot_ms / 1000.0
         kind, st = msg.get_type(), self._state
+        if kind == "GLOBAL_POSITION_INT":
+            self._home_alt_m = home_alt_m(msg)
         if kind == "GLOBAL_POSITION_INT" and self.time_s is not None:
             state = depth_state(msg)
             return [(topics.STATE, {"time_s": self.time_s, "depth_m": state.depth_m,
@@ -85,7 +89,7 @@ class MavlinkTopics:
 
     def feed_goal(self, msg) -> list[tuple[str, dict]]:
         """A depth goal a ground station sent (SET_POSITION_TARGET_GLOBAL_INT, DO_REPOSITION) as /vehicle/plan."""
-        depth_m = depth_goal(msg)
+        depth_m = depth_goal(msg, self._home_alt_m)
         if depth_m is None or self.time_s is None or not math.isfinite(depth_m):
             return []
         source = "reposition" if msg.get_type() == "COMMAND_INT" else "position_target_global_int"

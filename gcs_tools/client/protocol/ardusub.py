@@ -32,15 +32,26 @@ def depth_state(msg) -> DepthState:
     return DepthState(msg.time_boot_ms / 1000.0, -msg.relative_alt / 1000.0, msg.vz / 100.0)
 
 
-def depth_goal(msg) -> float | None:
-    """The depth goal (m, positive down) a ground station's message sets: a COMMAND_INT DO_REPOSITION (z is
-    -depth) or a SET_POSITION_TARGET_GLOBAL_INT that does not ignore its altitude (alt is -depth); else None."""
+_ABSOLUTE_FRAMES = (mavlink2.MAV_FRAME_GLOBAL, mavlink2.MAV_FRAME_GLOBAL_INT)
+
+
+def home_alt_m(global_position_int) -> float:
+    """Home's altitude above mean sea level (m), the water surface's: GLOBAL_POSITION_INT's alt less relative_alt."""
+    return (global_position_int.alt - global_position_int.relative_alt) / 1000.0
+
+
+def depth_goal(msg, home_alt: float = 0.0) -> float | None:
+    """The depth goal (m, positive down) a ground station's message sets: a COMMAND_INT DO_REPOSITION or a
+    SET_POSITION_TARGET_GLOBAL_INT that does not ignore its altitude, whose altitude is -depth above home, or home's
+    altitude (home_alt, m above mean sea level) less the depth in the absolute frames; else None."""
     kind = msg.get_type()
     if kind == "COMMAND_INT" and msg.command == mavlink2.MAV_CMD_DO_REPOSITION:
-        return -msg.z
-    if kind == "SET_POSITION_TARGET_GLOBAL_INT" and not msg.type_mask & mavlink2.POSITION_TARGET_TYPEMASK_Z_IGNORE:
-        return -msg.alt
-    return None
+        alt, frame = msg.z, msg.frame
+    elif kind == "SET_POSITION_TARGET_GLOBAL_INT" and not msg.type_mask & mavlink2.POSITION_TARGET_TYPEMASK_Z_IGNORE:
+        alt, frame = msg.alt, msg.coordinate_frame
+    else:
+        return None
+    return home_alt - alt if frame in _ABSOLUTE_FRAMES else -alt
 
 
 def energy_consumed_j(battery_status) -> float | None:
