@@ -14,7 +14,7 @@ STAMP_TEST := $(VENV)/.installed-test
 ARDUSUB_BIN ?= $(abspath $(wildcard ../shared/ardupilot/ardusub))
 export ARDUSUB_BIN
 
-.PHONY: run test bench clean
+.PHONY: run test bench parity clean
 
 $(BIN)/python:
 	$(if $(PYTHON),,$(error $(NO_PYTHON)))$(PYTHON) -m venv $(VENV)
@@ -36,6 +36,11 @@ test: $(STAMP_TEST)
 
 bench: $(STAMP_TEST)
 	$(BIN)/python -m bench
+
+# The dialogue against the real ArduSub, then docs/sitl.md's parity table (and docs/parity.json) from its run.
+parity: $(STAMP_TEST)
+	$(BIN)/python -m pytest tests/test_ardusub_parity.py -q
+	$(BIN)/python tests/parity_table.py --update out/parity.json
 
 clean:
 	rm -rf $(VENV) out build *.egg-info

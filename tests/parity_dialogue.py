@@ -10,13 +10,13 @@ runs compare key by key and the result can be written out for docs. Time is the 
 
 from __future__ import annotations
 
+import fnmatch
 import math
 import os
 import re
 import shutil
 import socket
 import subprocess
-import sys
 import tempfile
 import threading
 import time
@@ -117,11 +117,17 @@ def mode_name(number: int) -> str:
 STARTUP_TEXT = re.compile(r"^(EKF\d |AHRS: |GPS \d: |Barometer \d |ArduPilot Ready|RCInput: )")
 
 
+BOARD_ID = re.compile(r"^[0-9a-f]{32}$")  # the banner's line of the board's unique id (an STM32's 96 bits, SITL's hash)
+
+
 def normalized_text(text: str) -> str:
-    """A STATUSTEXT with its numbers replaced by #, so runs that differ only in counts or times compare equal, and
-    the version banner as "ArduSub V<version>" (the version reported is an intended difference)."""
+    """A STATUSTEXT with its numbers replaced by #, so runs that differ only in counts or times compare equal, the
+    version banner as "ArduSub V<version>" (the version reported is an intended difference) and the banner's board
+    id as "<board id>" (each board has its own)."""
     if text.startswith("ArduSub V"):
         return "ArduSub V<version>"
+    if BOARD_ID.match(text):
+        return "<board id>"
     return re.sub(r"-?\d+(\.\d+)?", "#", text)
 
 
@@ -276,8 +282,9 @@ def free_udp_port() -> int:
 
 
 def home_arg(home: Sequence[float]) -> str:
-    """--home's LAT,LON,ALT,YAW text, as ArduPilot's SITL takes it."""
-    return ",".join(f"{v:g}" for v in home)
+    """--home's LAT,LON,ALT,YAW text, as ArduPilot's SITL takes it, every digit kept (6 significant digits would
+    move the home some 10 m)."""
+    return ",".join(repr(float(v)) for v in home)
 
 
 def ardusub_command(binary: Path, gcs_port: int, sink_port: int, rc_port: int, speedup: float,
@@ -320,18 +327,11 @@ def ardusub_link(binary: Path, speedup: float, home: Sequence[float] = HOME) -> 
         shutil.rmtree(workdir, ignore_errors=True)
 
 
-def uvsitl_options() -> str:
-    """`uvsitl run --help`: which options this uvsitl has (the dialogue passes --home where it exists)."""
-    return subprocess.run([sys.executable, "-m", "uvsitl.cli", "run", "--help"], capture_output=True, text=True,
-                          timeout=60).stdout
-
-
 @contextmanager
 def uvsitl_link(speedup: float, home: Sequence[float] = HOME) -> Iterator[mavutil.mavfile]:
     """A running `uvsitl run` on a free loopback port (gcs_tools.simulator.launcher) and a udpout connection to it,
     bound to 127.0.0.1 before anything is sent."""
-    args = ["--home", home_arg(home)] if "--home" in uvsitl_options() else []
-    with SitlProcess(args=args, speedup=speedup, ready_timeout_s=120.0) as sitl:
+    with SitlProcess(args=["--home", home_arg(home)], speedup=speedup, ready_timeout_s=120.0) as sitl:
         conn = mavlink_link(sitl.mavlink_url)
         conn.port.bind(("127.0.0.1", 0))
         try:
@@ -375,6 +375,7 @@ def ekf_detail(report) -> dict[str, Any] | None:
 def latlon(lat_e7: int, lon_e7: int) -> list[float]:
     """degE7 to degrees rounded to 1e-5 (about 1 m): what a map shows."""
     return [round(lat_e7 / 1e7, 5), round(lon_e7 / 1e7, 5)]
+
 
 
 def half_metres(metres: float) -> float:
@@ -866,17 +867,51 @@ def unknown_to_ardusub(ardusub: Record, uvsitl: Record) -> list[str]:
                   if n not in theirs and not n.startswith(OWN_PARAM_PREFIXES))
 
 
-def compare(ardusub: Record, uvsitl: Record, intended: dict[str, str]) -> list[dict[str, Any]]:
+def item_reasons(name: str, intended_items: dict[str, dict[str, str]]) -> dict[str, str]:
+    """The intended items (patterns, fnmatch's) of row name: those of its own entry and of every pattern entry
+    ("STATUSTEXT *") that matches it."""
+    out: dict[str, str] = {}
+    for row, items in intended_items.items():
+        if fnmatch.fnmatchcase(name, row):
+            out.update(items)
+    return out
+
+
+def differing_items(a: Any, b: Any) -> list[str]:
+    """The items in which two list or dict rows differ: list entries one has and the other not, dict keys whose
+    values differ (as text, what an intended item's pattern matches); none for other rows. A list row one vehicle
+    did not record (no STATUSTEXT in that step) is an empty list."""
+    a, b = ([] if a is None and isinstance(b, list) else a), ([] if b is None and isinstance(a, list) else b)
+    if isinstance(a, dict) and isinstance(b, dict):
+        return [str(k) for k in sorted(set(a) | set(b), key=str) if a.get(k) != b.get(k)]
+    if isinstance(a, list) and isinstance(b, list):
+        return sorted({str(v) for v in a} ^ {str(v) for v in b})
+    return []
+
+
+def compare(ardusub: Record, uvsitl: Record, intended: dict[str, str],
+            intended_items: dict[str, dict[str, str]] | None = None) -> list[dict[str, Any]]:
     """One row per name either recorded (ArduSub's order first), and the uvsitl parameters ArduSub has not: both
-    values, equal, and the reason when the difference is an intended one."""
+    values, equal, and the reason when the difference is an intended one: the whole row's (intended), or, where
+    every item the row differs in matches an intended item of it (intended_items: row or row pattern -> item
+    pattern -> reason), those items' reasons. Each row also names the intended items that made up its difference
+    (intended_items_used), so a stale one shows."""
     names = list(ardusub.rows) + [n for n in uvsitl.rows if n not in ardusub.rows]
     pairs = [(name, ardusub.rows.get(name), uvsitl.rows.get(name)) for name in names]
     pairs.append(("parameters ArduSub has not (beyond SMC_, EET_, SR0_, SYSID_, VEH_, SIM_)", [],
                   unknown_to_ardusub(ardusub, uvsitl)))
     rows = []
     for name, a, b in pairs:
-        rows.append({"name": name, "ardusub": a, "uvsitl": b, "equal": same(name, a, b),
-                     "intended": intended.get(name)})
+        equal, reason, used = same(name, a, b), intended.get(name), []
+        if not equal and reason is None:
+            items = item_reasons(name, intended_items or {})
+            differing = differing_items(a, b)
+            matches = {d: next((p for p in items if fnmatch.fnmatchcase(d, p)), None) for d in differing}
+            if differing and all(matches.values()):
+                used = sorted(set(matches.values()))
+                reason = "; ".join(dict.fromkeys(items[p] for p in used))
+        rows.append({"name": name, "ardusub": a, "uvsitl": b, "equal": equal, "intended": reason,
+                     "intended_items_used": used})
     return rows
 
 

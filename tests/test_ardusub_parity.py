@@ -18,14 +18,27 @@ from pathlib import Path
 import pytest
 
 from tests.parity_dialogue import HOME, compare, ardusub_link, open_rows, run_dialogue, uvsitl_link
+from tests.parity_table import DOC, DOC_JSON, with_section
 
 ARDUSUB_ENV = "ARDUSUB_BIN"
 JSON_ENV = "UVSITL_PARITY_JSON"
 DEFAULT_JSON = Path(__file__).resolve().parents[1] / "out" / "parity.json"
 SPEEDUP = 5.0  # both vehicles; ArduSub's SITL keeps up at about 4.7x on two busy cores, lockstep either way
 
-# Row name -> why uvsitl differs from ArduSub there on purpose. Everything else must match.
+# Row name -> why uvsitl differs from ArduSub there on purpose, in the whole row. Everything else must match.
+POSITION_AT_BOOT = ("uvsitl's position source is ready at boot (no GPS to acquire, no EKF to align), so GUIDED flies at "
+                    "once; ArduSub's SITL GPS gives its EKF a position about 41 s after boot")
 INTENDED_DIFFERENCES: dict[str, str] = {
+    # ArduSub boots its sensors and EKF3 for seconds (CRITICAL until the EKF initialises, texts as each starts);
+    # uvsitl's estimator has its first reading at its first tick and its position source is known from boot
+    "heartbeat (first)": "ArduSub's first heartbeats come before its EKF initialises (CRITICAL); uvsitl's estimator "
+                         "is ready at its first tick",
+    "STATUSTEXT during sensor start-up (any step)": "ArduSub's barometers, GPS, AHRS and EKF3 announce their start; "
+                                                    "uvsitl's sensors and estimator start at once and are no EKF3",
+    "EKF_STATUS_REPORT flags (before a position fix)": POSITION_AT_BOOT,
+    "REQUEST_MESSAGE HOME_POSITION (before a position fix)": POSITION_AT_BOOT,
+    "REQUEST_MESSAGE GPS_GLOBAL_ORIGIN (before a position fix)": POSITION_AT_BOOT,
+    "modes accepted by DO_SET_MODE (before a position fix)": POSITION_AT_BOOT,
     # uvsitl simulates one axis and flies it with its own controller: it has the parameters of that, not ArduSub's
     # 1400 (those QGC's pages read are checked row by row)
     "PARAM_REQUEST_LIST count": "uvsitl has the parameters of its depth axis and its own controller, not all of ArduSub's",
@@ -37,12 +50,74 @@ INTENDED_DIFFERENCES: dict[str, str] = {
     "SR0_*/MAV1_* parameter names": "ArduSub 4.5's stream-rate names SR0_*, kept while uvsitl reports 4.5",
     "SYSID_THISMAV, SYSID_MYGCS / MAV_SYSID, MAV_GCS_SYSID": "ArduSub 4.5's names, kept while uvsitl reports 4.5",
     "AUTOPILOT_VERSION flight_sw_version": "uvsitl reports ArduSub 4.5.0; the binary is 4.7.0-dev",
+    "REQUEST_MESSAGE 435 AVAILABLE_MODES": "AVAILABLE_MODES came with ArduPilot 4.6; uvsitl reports 4.5 and speaks its "
+                                          "dialect (pymavlink's ardupilotmega has no AVAILABLE_MODES)",
     # the plants: each simulator has the parameters of its own physics and environment
     "VEH_*/SIM_* parameters": "the plant's and environment's parameters of each simulator (ArduPilot SITL's SIM_*, "
                               "uvsitl's VEH_* and SIM_*)",
     # the simulators' ground truth of their own plants: ArduPilot's SITL streams SIMSTATE (164), uvsitl SIM_STATE (108)
     "rate SIMSTATE": "ArduPilot SITL's ground truth of its own physics (ardupilotmega SIMSTATE)",
     "rate SIM_STATE": "uvsitl's ground truth of its plant (common SIM_STATE, docs/sitl.md 'Ground truth')",
+    # what ArduSub streams of hardware and estimators uvsitl's vehicle has not
+    "rate AHRS": "the DCM's own state (gyro drift, renormalisation): uvsitl's vehicle has no attitude to estimate",
+    "rate GIMBAL_DEVICE_ATTITUDE_STATUS": "ArduSub's SITL drives a camera mount (sub.parm MNT1_TYPE); uvsitl's vehicle "
+                                          "has none",
+    "rate MEMINFO": "a flight controller's free memory: uvsitl runs on no flight controller",
+    "rate POWER_STATUS": "a flight controller's supply rails: uvsitl runs on no flight controller",
+    "rate SCALED_IMU3": "ArduPilot's SITL simulates three IMUs; uvsitl's board reports two (RAW_IMU, SCALED_IMU2)",
+    "rate SCALED_PRESSURE3": "ArduSub sends its temperature sensor's reading there; uvsitl's vehicle has none",
+    "rate TERRAIN_REPORT": "ArduSub's terrain database; uvsitl has none (its seafloor is its rangefinder's)",
+    "rate VIBRATION": "the IMU's vibration from motors and hull; uvsitl's accelerometer has white noise, no vibration",
+    "rate NAMED_VALUE_FLOAT": "uvsitl streams its own SMC_S, THRUST_N and ENERGY_J beside ArduSub's nine (and RX_DROP): "
+                              "13 at 2 Hz to ArduSub's 9",
+}
+# Row (or row pattern) -> {item pattern -> why}: the items (list entries, dict keys) a row may differ in on purpose;
+# the rest of the row must match. An item that no longer differs anywhere is stale and fails the test.
+TEXT_OF_GUIDED = ("uvsitl says why it takes no depth goal from a GUIDED target ArduSub would not fly or would fly "
+                  "elsewhere (its rule for bad input); ArduSub says nothing")
+INTENDED_ITEMS: dict[str, dict[str, str]] = {
+    "STATUSTEXT during before a position fix": {
+        "WARNING: Flight mode change failed AUTO": POSITION_AT_BOOT + " (with it, AUTO is refused for want of a "
+                                                   "mission, as ArduSub refuses it once it has one)",
+    },
+    "STATUSTEXT *": {
+        "WARNING: Mode change failed: * requires position": POSITION_AT_BOOT,
+        "INFO: waiting for a rangefinder reading": "ArduSub's SITL rangefinder (sub.parm's analog one) reads nothing "
+                                                   "when SURFTRAK is entered; uvsitl's sonar is read when SURFTRAK flies "
+                                                   "(armed)",
+        "WARNING: FS_GCS_TIMEOUT: # outside #..#": "uvsitl refuses an out-of-range PARAM_SET, saying why",
+        "WARNING: # more requests refused in the last second": "uvsitl tells at most 5 refusals a simulated second, "
+                                                               "then their count, so a flood of bad requests cannot "
+                                                               "drown the link; the dialogue's mode sweep is one",
+        "WARNING: Guided: type_mask gives no position target": TEXT_OF_GUIDED,
+        "WARNING: Guided: target # m away, only depth flown": TEXT_OF_GUIDED,
+        "DEBUG: *": "uvsitl's own news, at DEBUG: its planner's plans, holds and arrivals, its SMC's saturation, the "
+                    "link's bad frames (ArduSub has none of them)",
+    },
+    "NAMED_VALUE_FLOAT names": {
+        "SMC_S": "the SMC's sliding variable s (m/s), uvsitl's own",
+        "THRUST_N": "the SMC's thrust U (N), uvsitl's own",
+        "ENERGY_J": "the energy drawn (J), uvsitl's own",
+        "RX_DROP": "uvsitl's count of dropped received frames",
+    },
+    "common parameters' defaults": {
+        "ARMING_CHECK": "ArduSub 4.5's default, 1 (every check), kept while uvsitl reports 4.5 (4.7 made it 448)",
+        "RNGFND1_TYPE": "uvsitl's sonar is a Ping on BlueOS, a MAVLink rangefinder (10); sub.parm gives ArduSub's SITL "
+                        "an analog one (1)",
+    },
+    "AUTOPILOT_VERSION capabilities": {
+        "SET_ATTITUDE_TARGET": "uvsitl's vehicle has no attitude to target",
+        "COMPASS_CALIBRATION": "uvsitl's vehicle has no compass",
+        "MISSION_FENCE": "uvsitl keeps no geofence (its mission protocol refuses fence items)",
+        "MISSION_RALLY": "uvsitl keeps no rally points (its mission protocol refuses them)",
+    },
+    "parameters ArduSub has not (beyond SMC_, EET_, SR0_, SYSID_, VEH_, SIM_)": {
+        "FS_DEPTH_MAX": "uvsitl's deepest goal, its own failsafe",
+        "THR_MAX": "the SMC's upper thrust bound (N), uvsitl's own",
+        "THR_MIN": "the SMC's lower thrust bound (N), uvsitl's own",
+        "RNGFND1_MAX_CM": "ArduSub 4.5's name, kept while uvsitl reports 4.5 (4.7: RNGFND1_MAX in m)",
+        "RNGFND1_MIN_CM": "ArduSub 4.5's name, kept while uvsitl reports 4.5 (4.7: RNGFND1_MIN in m)",
+    },
 }
 
 
@@ -66,14 +141,13 @@ def dialogue_with(link):
         return run_dialogue(conn, SPEEDUP, HOME)
 
 
-@pytest.mark.xfail(reason="parity not yet implemented", strict=False)
 def test_uvsitl_answers_a_ground_station_as_ardusub_does():
     binary = ardusub_binary()
     with ThreadPoolExecutor(max_workers=2) as pool:
         ardusub = pool.submit(dialogue_with, ardusub_link(binary, SPEEDUP, HOME))
         uvsitl = pool.submit(dialogue_with, uvsitl_link(SPEEDUP, HOME))
         ardusub_record, uvsitl_record = ardusub.result(), uvsitl.result()
-    rows = compare(ardusub_record, uvsitl_record, INTENDED_DIFFERENCES)
+    rows = compare(ardusub_record, uvsitl_record, INTENDED_DIFFERENCES, INTENDED_ITEMS)
     out = Path(os.environ.get(JSON_ENV) or DEFAULT_JSON)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps({"version": 1, "speedup": SPEEDUP, "home": HOME, "ardusub_binary": str(binary),
@@ -82,6 +156,18 @@ def test_uvsitl_answers_a_ground_station_as_ardusub_does():
                               indent=1, default=str) + "\n", encoding="utf-8")
     stale = sorted(set(INTENDED_DIFFERENCES) - {r["name"] for r in rows if not r["equal"]})
     assert not stale, f"intended differences that are no longer differences (remove them): {stale}"
+    used = {item for r in rows for item in r["intended_items_used"]}
+    stale_items = sorted(item for items in INTENDED_ITEMS.values() for item in items if item not in used)
+    assert not stale_items, f"intended items that no longer differ anywhere (remove them): {stale_items}"
     differing = open_rows(rows)
     assert not differing, f"{len(differing)} of {len(rows)} rows differ from ArduSub (see {out}):\n" + "\n".join(
         f"  {r['name']}: ArduSub {r['ardusub']!r} / uvsitl {r['uvsitl']!r}" for r in differing)
+
+
+def test_the_docs_table_is_the_one_generated_from_the_recorded_run():
+    """docs/sitl.md's parity section is tests/parity_table.py's for docs/parity.json (the parity test's run it
+    keeps), and that run left no difference open."""
+    report = json.loads(DOC_JSON.read_text(encoding="utf-8"))
+    doc = DOC.read_text(encoding="utf-8")
+    assert with_section(doc, report) == doc, "run `python tests/parity_table.py --update out/parity.json`"
+    assert not open_rows(report["rows"]) and len(report["rows"]) > 100
