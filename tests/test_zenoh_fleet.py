@@ -15,6 +15,7 @@ import time
 
 import pytest
 
+from uvsitl.config import load_config
 from zenoh_support import WAIT_S, free_endpoint, peer_session, query, wait_until
 
 COUNT = 3
@@ -129,8 +130,11 @@ def test_mavproxy_through_uvgcs_bridge_sets_guided_arms_and_dives_vehicle_3(flee
                           f"--state-basedir={tmp_path}"], stdin=subprocess.PIPE,
                          env={**os.environ, "HOME": str(tmp_path)})  # no ~/.mavinit.scr of the user's
         mavproxy.wait_line(lambda s: "Detected vehicle 3:1" in s, 30)
+        # ArduSub DENIES a reposition to lat/lon 0,0 (sanitize fills it in: "here"), as uvsitl now does: the goal
+        # is the vehicle's own lat/lon (every fleet vehicle starts at position.home), 6 m below home (frame 3).
+        lat, lon, *_ = load_config()["position"]["home"]
         for command, answer in (("mode GUIDED", "DO_SET_MODE: ACCEPTED"), ("arm throttle", "ARMED"),
-                                ("guided 0 0 -6", "DO_REPOSITION: ACCEPTED")):
+                                (f"guided {lat!r} {lon!r} -6", "DO_REPOSITION: ACCEPTED")):
             mavproxy.proc.stdin.write(command + "\n")
             mavproxy.proc.stdin.flush()
             mavproxy.wait_line(lambda s, a=answer: a in s, 20)
