@@ -40,7 +40,7 @@ from firmware_sim.vehicle.arming import prearm_problem
 from firmware_sim.vehicle.config import FirmwareConfig
 from firmware_sim.vehicle.failsafe import FailsafeInputs, FailsafeMonitor
 from firmware_sim.vehicle.failsafe_response import apply_failsafe, fill_inputs
-from firmware_sim.vehicle.modes import DEPTH_CONTROLLED, REQUIRES_POSITION, Mode, mode_name
+from firmware_sim.vehicle.modes import Mode, entry_problem, mode_name
 from firmware_sim.vehicle.outbox import STATUSTEXT_LEN, Outbox
 from firmware_sim.vehicle.params import FRESH_WATER_KGM3, ParamTable, param_specs
 from firmware_sim.vehicle.position import place
@@ -268,20 +268,14 @@ class Autopilot:
         st = self.state
         if mode == st.mode:
             return None
-        name = mode_name(mode)
-        problem = (f"Mode change failed: {name} requires position" if mode in REQUIRES_POSITION
-                   and not self.position_ok() else
-                   f"Mode change failed: {name} need alt estimate" if mode in DEPTH_CONTROLLED
-                   and st.mode not in DEPTH_CONTROLLED and not st.depth_healthy else
-                   f"Flight mode change failed {name}" if mode == Mode.AUTO and not self.mission.has_mission()
-                   else None)                                         # the last ModeAuto::init's, no colon
+        problem = entry_problem(mode, st.mode, self.position_ok(), st.depth_healthy, self.mission.has_mission())
         if problem is not None:
             self.outbox.refuse(problem)
             return problem
         if st.mode == Mode.AUTO:
             self.mission.leave_auto()
         self.previous_mode, st.mode = st.mode, mode
-        self.outbox.event("mode", f"Mode {name}", "INFO", mode=mode.name, reason=reason)
+        self.outbox.event("mode", f"Mode {mode_name(mode)}", "INFO", mode=mode.name, reason=reason)
         for msg in BUILDERS[mavlink2.MAVLINK_MSG_ID_HEARTBEAT](st):
             self.outbox.send(msg)
         self._enter_mode(self.outbox.now_s)

@@ -39,6 +39,20 @@ def mode_name(mode: Mode) -> str:
     return "MOTORDETECT" if mode == Mode.MOTOR_DETECT else mode.name
 
 
+def entry_problem(mode: Mode, current: Mode, position_ok: bool, depth_healthy: bool, has_mission: bool) -> str | None:
+    """Why ArduSub's Sub::set_mode refuses to enter mode from current, in its words (None: it may): the mode's
+    requires_GPS() without a position, requires_altitude() without a depth from a mode without it, AUTO without a
+    mission (ModeAuto::init's text, no colon)."""
+    name = mode_name(mode)
+    if mode in REQUIRES_POSITION and not position_ok:
+        return f"Mode change failed: {name} requires position"
+    if mode in DEPTH_CONTROLLED and current not in DEPTH_CONTROLLED and not depth_healthy:
+        return f"Mode change failed: {name} need alt estimate"
+    if mode == Mode.AUTO and not has_mission:
+        return f"Flight mode change failed {name}"
+    return None
+
+
 def base_mode(mode: Mode, armed: bool) -> int:
     """HEARTBEAT.base_mode as GCS_MAVLINK_Sub::base_mode builds it: 81, + GUIDED_ENABLED, + SAFETY_ARMED."""
     bits = _BASE
