@@ -3,7 +3,7 @@ is listed by `uvsitl presets`, and an unknown name is one error listing the know
 
 import pytest
 
-from tests.support.ground_station import Gcs
+from tests.support.ground_station import ALT_HOLD, GUIDED, Gcs, mavlink2
 from tests.support.paths import ROOT
 from uvsitl.config import ConfigError, load_config, presets
 
@@ -88,8 +88,20 @@ def test_cli_takes_presets_and_refuses_an_unknown_one(uvsitl):
                                   + ", ".join(ENVIRONMENTS) + "; `uvsitl presets`)")
 
 
-def test_uvsitl_run_flies_the_bluerov2_heavy_in_the_pool(running):
+def test_uvsitl_run_flies_the_bluerov2_heavy_in_the_pool_on_its_depth_alone(running):
+    """The BlueROV2 Heavy preset has no position source (a BlueROV2 under water has no GPS): no lat/lon, GUIDED
+    refused as ArduSub refuses it without a position, and ALT_HOLD flies a ground station's depth target."""
     with running("--vehicle", "bluerov2-heavy", "--environment", "pool", speedup=20) as sitl, Gcs(sitl) as gcs:
+        gcs.patient()
         assert gcs.read_param("FRAME_CONFIG") == 2  # 4 vertical T200s
-        gcs.dive(2.0)
+        here = gcs.wait("GLOBAL_POSITION_INT")
+        assert (here.lat, here.lon) == (0, 0) and gcs.wait("GPS_RAW_INT").fix_type == mavlink2.GPS_FIX_TYPE_NO_GPS
+        gcs.arm()
+        ack = gcs.command(mavlink2.MAV_CMD_DO_SET_MODE, mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, GUIDED)
+        assert ack.result == mavlink2.MAV_RESULT_FAILED
+        gcs.wait_text(lambda text: text == "Mode change failed: GUIDED requires position")
+        gcs.set_mode(ALT_HOLD)
+        gcs.send(mavlink2.MAVLink_set_position_target_global_int_message(     # the depth alone, as ALT_HOLD takes it
+            0, gcs.target, 1, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, 0b0000_1111_1111_1011, 0, 0, -2.0, 0, 0, 0,
+            0, 0, 0, 0, 0))
         gcs.wait_text(lambda text: text.startswith("Arrived at 2.0"), timeout=30)
