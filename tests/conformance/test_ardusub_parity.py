@@ -17,14 +17,13 @@ from pathlib import Path
 
 import pytest
 
+from tests.support.ardupilot_rig import ardusub_binary, frame_defaults
 from tests.support.parity_dialogue import HOME, compare, ardusub_link, open_rows, run_dialogue, uvsitl_link
-from tests.support.parity_table import DOC, DOC_JSON, with_section
+from tests.support.parity_table import DEFAULT_JSON, DOC, DOC_JSON, with_section
 
 pytestmark = pytest.mark.sitl  # every test here starts `uvsitl run` or ArduSub, but the doc's check
 
-ARDUSUB_ENV = "ARDUSUB_BIN"
 JSON_ENV = "UVSITL_PARITY_JSON"
-DEFAULT_JSON = Path(__file__).resolve().parents[1] / "out" / "parity.json"
 SPEEDUP = 5.0  # both vehicles; ArduSub's SITL keeps up at about 4.7x on two busy cores, lockstep either way
 
 # Row name -> why uvsitl differs from ArduSub there on purpose, in the whole row. Everything else must match.
@@ -70,8 +69,6 @@ INTENDED_DIFFERENCES: dict[str, str] = {
     "rate SCALED_PRESSURE3": "ArduSub sends its temperature sensor's reading there; uvsitl's vehicle has none",
     "rate TERRAIN_REPORT": "ArduSub's terrain database; uvsitl has none (its seafloor is its rangefinder's)",
     "rate VIBRATION": "the IMU's vibration from motors and hull; uvsitl's accelerometer has white noise, no vibration",
-    "rate NAMED_VALUE_FLOAT": "uvsitl streams its own SMC_S, THRUST_N and ENERGY_J beside ArduSub's nine (and RX_DROP): "
-                              "13 at 2 Hz to ArduSub's 9",
 }
 # Row (or row pattern) -> {item pattern -> why}: the items (list entries, dict keys) a row may differ in on purpose;
 # the rest of the row must match. An item that no longer differs anywhere is stale and fails the test.
@@ -123,28 +120,24 @@ INTENDED_ITEMS: dict[str, dict[str, str]] = {
 }
 
 
-def ardusub_binary() -> Path:
-    """$ARDUSUB_BIN as an executable path; the test is skipped, saying why, when it is unset or not one."""
-    value = os.environ.get(ARDUSUB_ENV)
-    if not value:
-        pytest.skip(f"${ARDUSUB_ENV} is not set: point it at an ArduSub SITL binary (make test sets it to "
-                    "../shared/ardupilot/ardusub when that exists)")
-    path = Path(value)
-    if not (path.is_file() and os.access(path, os.X_OK)):
-        pytest.skip(f"${ARDUSUB_ENV}={value} is not an executable file")
-    if not (path.parent / "default_params" / "sub.parm").is_file():
-        pytest.skip(f"no default_params/sub.parm beside ${ARDUSUB_ENV}={value}")
-    return path
-
-
 def dialogue_with(link):
     """The dialogue's record on the connection link (a vehicle context manager) yields."""
     with link as conn:
         return run_dialogue(conn, SPEEDUP, HOME)
 
 
+def stale_intentions(rows: list[dict]) -> list[str]:
+    """The intended differences a run did not need: rows that came out equal, items no row differed in. One run
+    under load can miss a message either vehicle sends late, so they are checked on the run the docs keep."""
+    stale = sorted(set(INTENDED_DIFFERENCES) - {r["name"] for r in rows if not r["equal"]})
+    used = {item for r in rows for item in r["intended_items_used"]}
+    stale_items = sorted(item for items in INTENDED_ITEMS.values() for item in items if item not in used)
+    return [f"row {name}" for name in stale] + [f"item {item}" for item in stale_items]
+
+
 def test_uvsitl_answers_a_ground_station_as_ardusub_does():
     binary = ardusub_binary()
+    frame_defaults(binary, "vectored")
     with ThreadPoolExecutor(max_workers=2) as pool:
         ardusub = pool.submit(dialogue_with, ardusub_link(binary, SPEEDUP, HOME))
         uvsitl = pool.submit(dialogue_with, uvsitl_link(SPEEDUP, HOME))
@@ -156,11 +149,6 @@ def test_uvsitl_answers_a_ground_station_as_ardusub_does():
                                "rows": rows,
                                "details": {"ardusub": ardusub_record.details, "uvsitl": uvsitl_record.details}},
                               indent=1, default=str) + "\n", encoding="utf-8")
-    stale = sorted(set(INTENDED_DIFFERENCES) - {r["name"] for r in rows if not r["equal"]})
-    assert not stale, f"intended differences that are no longer differences (remove them): {stale}"
-    used = {item for r in rows for item in r["intended_items_used"]}
-    stale_items = sorted(item for items in INTENDED_ITEMS.values() for item in items if item not in used)
-    assert not stale_items, f"intended items that no longer differ anywhere (remove them): {stale_items}"
     differing = open_rows(rows)
     assert not differing, f"{len(differing)} of {len(rows)} rows differ from ArduSub (see {out}):\n" + "\n".join(
         f"  {r['name']}: ArduSub {r['ardusub']!r} / uvsitl {r['uvsitl']!r}" for r in differing)
@@ -168,8 +156,10 @@ def test_uvsitl_answers_a_ground_station_as_ardusub_does():
 
 def test_the_docs_table_is_the_one_generated_from_the_recorded_run():
     """docs/sitl.md's parity section is tests/support/parity_table.py's for docs/parity.json (the parity test's run it
-    keeps), and that run left no difference open."""
+    keeps), and that run left no difference open and needed every intended one."""
     report = json.loads(DOC_JSON.read_text(encoding="utf-8"))
     doc = DOC.read_text(encoding="utf-8")
     assert with_section(doc, report) == doc, "run `python -m tests.support.parity_table --update out/parity.json`"
     assert not open_rows(report["rows"]) and len(report["rows"]) > 100
+    stale = stale_intentions(report["rows"])
+    assert not stale, f"intended differences the recorded run did not need (remove them, or record again): {stale}"

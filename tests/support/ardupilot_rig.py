@@ -31,10 +31,11 @@ from pymavlink import mavutil
 
 from gcs_tools.client.metrics import settled_at
 from gcs_tools.simulator.launcher import COMPILING_PREFIX, FIRST_COMPILE_TIMEOUT_S, READY_PREFIX, parse_ready_line
+from tests.support.paths import ROOT
+from tests.support.loopback import free_port
 from tests.support.ground_station import ALT_HOLD, GUIDED, Gcs, mavlink2
 from tests.support.zenoh_peers import Collector, peer_session, subscribe
 
-ROOT = Path(__file__).resolve().parents[2]
 PARM = ROOT / "config" / "ardupilot" / "uvsitl-json.parm"
 FRAME_DEFAULTS = {"vectored": "sub.parm", "vectored_6dof": "sub-6dof.parm"}  # ArduPilot's Tools/autotest/default_params
 HOME = "33.810313,-118.393867,0,0"  # ArduSub autotest's home, at altitude 0: the surface
@@ -47,8 +48,8 @@ def ardusub_binary() -> Path:
     """The ArduSub SITL binary ARDUSUB_BIN names; the test is skipped, saying why, without one."""
     path = os.environ.get("ARDUSUB_BIN")
     if not path:
-        pytest.skip("ARDUSUB_BIN is not set: no ArduSub SITL binary to fly uvsitl's plant "
-                    "(build one: docs/ardupilot.md)")
+        pytest.skip("ARDUSUB_BIN is not set: no ArduSub SITL binary to fly beside uvsitl (make test sets it to "
+                    "../shared/ardupilot/ardusub when that exists; to build one: docs/ardupilot.md)")
     if not os.access(path, os.X_OK):
         pytest.skip(f"ARDUSUB_BIN={path} is not an executable file")
     return Path(path)
@@ -62,12 +63,6 @@ def frame_defaults(binary: Path, frame: str) -> Path:
         pytest.skip(f"{path}: no ArduPilot default parameters for {frame} (set ARDUSUB_DEFAULTS to the folder "
                     "of sub.parm and sub-6dof.parm, ArduPilot's Tools/autotest/default_params)")
     return path
-
-
-def free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def _free(kind: int, port: int) -> bool:
@@ -157,7 +152,7 @@ def ardusub(json_port: int, gcs_port: int, frame: str = "vectored", speedup: flo
     with tempfile.TemporaryDirectory(prefix="ardusub-") as scratch:
         argv = [str(binary), "--model", "JSON:127.0.0.1", "--speedup", f"{speedup:g}",
                 "--serial0", f"udpclient:127.0.0.1:{gcs_port}", "-I", str(free_instance()),
-                "--sim-port-out", str(json_port), "--sim-port-in", str(free_udp_port()),
+                "--sim-port-out", str(json_port), "--sim-port-in", str(free_port(socket.SOCK_DGRAM)),
                 "--defaults", defaults, "--home", HOME]
         proc = subprocess.Popen(argv, cwd=scratch, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                                 stderr=subprocess.STDOUT, text=True, start_new_session=True)
@@ -245,7 +240,7 @@ def fly_guided_then_hold(physics_args: list[str], frame: str, goal_m: float, hol
     with physics("--frame", frame, *physics_args) as (ready, _), \
             peer_session(connect=[ready["zenoh"]]) as session:
         truth = subscribe(session, TRUTH_KEY)
-        json_port, gcs_port = int(ready["ardupilot_json"].rpartition(":")[2]), free_udp_port()
+        json_port, gcs_port = int(ready["ardupilot_json"].rpartition(":")[2]), free_port(socket.SOCK_DGRAM)
         conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255, source_component=190)
         with ardusub(json_port, gcs_port, frame, speedup) as ardu, Gcs(conn) as gcs:
             for stream, rate_hz in ((mavlink2.MAV_DATA_STREAM_ALL, 0), (mavlink2.MAV_DATA_STREAM_POSITION, 4)):

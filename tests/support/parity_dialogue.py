@@ -32,11 +32,14 @@ from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import all as mav  # noqa: E402  (ardupilotmega and development: AVAILABLE_MODES too)
 
 from gcs_tools.simulator.launcher import SitlProcess  # noqa: E402
+from tests.support.ardupilot_rig import frame_defaults  # noqa: E402
+from tests.support.loopback import free_port  # noqa: E402
 
 HOME = (33.810313, -118.393867, 0.0, 0.0)  # lat deg, lon deg, alt m (the water surface), yaw deg: the README's
 GCS_SYSID, GCS_COMPID = 255, mav.MAV_COMP_ID_MISSIONPLANNER
 RECEIVE_BUFFER_BYTES = 4 << 20  # a parameter download comes in one burst; a busy reader thread must not lose it
 STREAM_WINDOW_S = 5.0   # simulated s over which default stream rates are counted
+BEAT_VEHICLE_S = 0.2  # vehicle s between heartbeats: a stall of the busy machine stays well inside FS_PILOT_TIMEOUT
 FIX_WAIT_S = 60.0       # simulated s a vehicle is given to report a horizontal position (ArduSub's EKF: ~41 s)
 MODES = range(22)       # every ArduSub custom_mode number, mode.h's and the gaps between them
 MANUAL, GUIDED = 19, 4
@@ -140,8 +143,9 @@ class Received:
 
 
 class Station:
-    """A ground station on one vehicle's link: heartbeats at 10 Hz (wall) from a thread, MANUAL_CONTROL with
-    neutral sticks while `joystick` is set (as QGC with a joystick), every message from the vehicle kept."""
+    """A ground station on one vehicle's link: heartbeats every BEAT_VEHICLE_S of the vehicle's time (at most 0.1 s
+    of wall time) from a thread, MANUAL_CONTROL with neutral sticks while `joystick` is set (as QGC with a
+    joystick), every message from the vehicle kept."""
 
     def __init__(self, conn: mavutil.mavfile, speedup: float):
         self.conn = conn
@@ -179,7 +183,8 @@ class Station:
                 self._changed.notify_all()
 
     def _beat(self) -> None:
-        while not self._closing.wait(0.1):
+        period_s = min(0.1, BEAT_VEHICLE_S / self.speedup)
+        while not self._closing.wait(period_s):
             self.send(mav.MAVLink_heartbeat_message(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0,
                                                     mav.MAV_STATE_ACTIVE, 3))
             if self.joystick.is_set() and self.target:
@@ -274,13 +279,6 @@ def mavlink_link(url: str) -> mavutil.mavfile:
     return conn
 
 
-def free_udp_port() -> int:
-    """A loopback UDP port nobody holds now."""
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def home_arg(home: Sequence[float]) -> str:
     """--home's LAT,LON,ALT,YAW text, as ArduPilot's SITL takes it, every digit kept (6 significant digits would
     move the home some 10 m)."""
@@ -293,7 +291,7 @@ def ardusub_command(binary: Path, gcs_port: int, sink_port: int, rc_port: int, s
     SERIAL0 sends to our ground station's port; SERIAL1/2 (TCP servers on every interface by default) send to a
     loopback port nobody reads; RC input on a free port."""
     return [str(binary), "--model", "vectored", "--speedup", f"{speedup:g}",
-            "--defaults", str(binary.parent / "default_params" / "sub.parm"), "--home", home_arg(home),
+            "--defaults", str(frame_defaults(binary, "vectored")), "--home", home_arg(home),
             "--serial0", f"udpclient:127.0.0.1:{gcs_port}", "--serial1", f"udpclient:127.0.0.1:{sink_port}",
             "--serial2", f"udpclient:127.0.0.1:{sink_port}", "--rc-in-port", str(rc_port)]
 
@@ -307,7 +305,8 @@ def ardusub_link(binary: Path, speedup: float, home: Sequence[float] = HOME) -> 
     sink.bind(("127.0.0.1", 0))
     workdir = tempfile.mkdtemp(prefix="ardusub-parity-")
     output = Path(workdir, "ardusub.out")
-    argv = ardusub_command(binary, conn.port.getsockname()[1], sink.getsockname()[1], free_udp_port(), speedup, home)
+    argv = ardusub_command(binary, conn.port.getsockname()[1], sink.getsockname()[1], free_port(socket.SOCK_DGRAM),
+                           speedup, home)
     with output.open("wb") as out:
         proc = subprocess.Popen(argv, cwd=workdir, stdin=subprocess.DEVNULL, stdout=out, stderr=subprocess.STDOUT,
                                 start_new_session=True)
@@ -523,7 +522,7 @@ def step_streams(st: Station, rec: Record) -> None:
     rates = stream_rates(st, STREAM_WINDOW_S)
     rec.details["default stream rates (Hz)"] = rates
     for name, hz in rates.items():
-        if name not in ("STATUSTEXT", "COMMAND_ACK", "PARAM_VALUE", "TIMESYNC"):
+        if name not in ("STATUSTEXT", "COMMAND_ACK", "PARAM_VALUE", "TIMESYNC", "NAMED_VALUE_FLOAT"):
             rec.rows[f"rate {name}"] = hz
     rec.rows["internal sensors streamed (SCALED_PRESSURE, RAW_IMU, SCALED_IMU2)"] = \
         [name in rates for name in ("SCALED_PRESSURE", "RAW_IMU", "SCALED_IMU2")]
@@ -533,6 +532,8 @@ def step_streams(st: Station, rec: Record) -> None:
         names.setdefault(r.msg.name, []).append(r.msg.value)
     span_s = max((named[-1].clock_ms - named[0].clock_ms) / 1000.0, 1e-3) if named else 1.0
     rec.rows["NAMED_VALUE_FLOAT names"] = sorted(names)
+    # the rate of each name: which names stream is the row above's (uvsitl streams more of them)
+    rec.rows["rate NAMED_VALUE_FLOAT (each name)"] = round(len(named) / span_s / len(names), 2) if names else None
     rec.details["NAMED_VALUE_FLOAT (Hz, first and last value)"] = {
         n: [round(len(v) / span_s, 2), round(v[0], 4), round(v[-1], 4)] for n, v in sorted(names.items())}
     pressure = st.next("SCALED_PRESSURE", within_s=2.0)
