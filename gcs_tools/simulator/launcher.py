@@ -69,6 +69,20 @@ def summary_json_arg(argv: Sequence[str]) -> str | None:
     return None
 
 
+def stop_child(proc: subprocess.Popen, timeout_s: float = 5.0) -> int:
+    """SIGINT (a uvsitl or ArduPilot process flushes its logs on it), then SIGTERM, then SIGKILL, each given
+    timeout_s, until the child exits; its exit code."""
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+        if proc.poll() is not None:
+            break
+        proc.send_signal(sig)
+        try:
+            proc.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            continue
+    return proc.wait()
+
+
 class SitlProcess:
     """A running `uvsitl run` child process; a context manager that always stops it.
 
@@ -192,15 +206,7 @@ class SitlProcess:
         proc = self._proc
         if proc is None:
             return None
-        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
-            if proc.poll() is not None:
-                break
-            proc.send_signal(sig)
-            try:
-                proc.wait(timeout=timeout_s)
-            except subprocess.TimeoutExpired:
-                continue
-        code = proc.wait()
+        code = stop_child(proc, timeout_s)
         if self._reader is not None:
             self._reader.join(timeout=2.0)
         if proc.stdout is not None and not (self._reader and self._reader.is_alive()):

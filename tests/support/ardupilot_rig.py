@@ -12,7 +12,6 @@ from __future__ import annotations
 import os
 import queue
 import random
-import signal
 import socket
 import subprocess
 import sys
@@ -30,7 +29,8 @@ import pytest
 from pymavlink import mavutil
 
 from gcs_tools.client.metrics import settled_at
-from gcs_tools.simulator.launcher import COMPILING_PREFIX, FIRST_COMPILE_TIMEOUT_S, READY_PREFIX, parse_ready_line
+from gcs_tools.simulator.launcher import (COMPILING_PREFIX, FIRST_COMPILE_TIMEOUT_S, READY_PREFIX, parse_ready_line,
+                                         stop_child)
 from tests.support.paths import ROOT
 from tests.support.loopback import free_port
 from tests.support.ground_station import ALT_HOLD, GUIDED, Gcs, mavlink2
@@ -104,19 +104,6 @@ class Lines:
         return " | ".join(self.tail)
 
 
-def stop(proc: subprocess.Popen, timeout_s: float = 5.0) -> int:
-    """SIGINT, then SIGTERM, then SIGKILL, until the child exits; its exit code."""
-    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
-        if proc.poll() is not None:
-            break
-        proc.send_signal(sig)
-        try:
-            proc.wait(timeout=timeout_s)
-        except subprocess.TimeoutExpired:
-            continue
-    return proc.wait()
-
-
 @contextmanager
 def physics(*args: str) -> Iterator[tuple[dict[str, str], Lines]]:
     """A running `uvsitl physics` on a free UDP port, Zenoh on a free loopback port: its ready line's fields and
@@ -137,9 +124,9 @@ def physics(*args: str) -> Iterator[tuple[dict[str, str], Lines]]:
                 wait_s, began_s = FIRST_COMPILE_TIMEOUT_S, time.monotonic()
         yield parse_ready_line(line), lines
     except BaseException:
-        stop(proc)
+        stop_child(proc)
         raise
-    code = stop(proc)
+    code = stop_child(proc)
     assert code == 0, f"uvsitl physics exited with code {code}: {lines.text()}"
 
 
@@ -160,7 +147,7 @@ def ardusub(json_port: int, gcs_port: int, frame: str = "vectored", speedup: flo
         try:
             yield lines
         finally:
-            stop(proc)
+            stop_child(proc)
 
 
 def truth_samples(collector: Collector, gcs: Gcs, predicate=lambda samples: True, timeout_s: float = 10.0,
