@@ -62,6 +62,17 @@ def heartbeat_gaps(gcs: Gcs, since_s: float, for_s: float) -> list[float]:
     return [b - a for a, b in zip(beats, beats[1:])]
 
 
+def assert_paced_through(gcs: Gcs, send) -> None:
+    """send() the hostile input once the vehicle beats; its heartbeat keeps its pace for 5 s after, and it still
+    answers a parameter read."""
+    gcs.wait("HEARTBEAT", lambda m: m.get_srcSystem() == gcs.target)
+    sent_s = time.monotonic()
+    send()
+    gaps = heartbeat_gaps(gcs, sent_s, 5.0)
+    assert max(gaps) < MAX_HEARTBEAT_GAP_S, gaps
+    assert gcs.read_param("SMC_LAMBDA") > 0
+
+
 def test_json_samples_the_decoder_once_died_on_are_counted_and_the_vehicle_answers():
     hostile = [json_sample(PARAM_REQUEST, param_id=LONE_SURROGATE), json_sample(REQUEST_VERSION, param1=HUGE),
                json_sample(REQUEST_VERSION, target_system=HUGE), json_sample(REQUEST_VERSION, param1=-HUGE)]
@@ -86,12 +97,7 @@ def test_a_4_mb_raw_sample_is_dropped_unread_and_the_heartbeat_keeps_its_pace():
     try:
         with peer_session(connect=[proc.ready["zenoh"]]) as session, Gcs(proc) as gcs:
             raw_in = publisher(session, KEYS.raw_in)
-            gcs.wait("HEARTBEAT", lambda m: m.get_srcSystem() == gcs.target)
-            sent_s = time.monotonic()
-            raw_in.put(RAW_GARBAGE * (2 << 20))
-            gaps = heartbeat_gaps(gcs, sent_s, 5.0)
-            assert max(gaps) < MAX_HEARTBEAT_GAP_S, gaps
-            assert gcs.read_param("SMC_LAMBDA") > 0
+            assert_paced_through(gcs, lambda: raw_in.put(RAW_GARBAGE * (2 << 20)))
     finally:
         assert proc.stop() == 0, list(proc.output)[-5:]
     drops = proc.figures["frames"]["dropped_by_reason"]
@@ -103,13 +109,10 @@ def test_a_burst_of_64_largest_junk_datagrams_is_dropped_after_a_few_frames_each
     proc = SitlProcess(speedup=1.0).start()
     try:
         with Gcs(proc) as gcs, socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
-            gcs.wait("HEARTBEAT", lambda m: m.get_srcSystem() == gcs.target)
-            sent_s = time.monotonic()
-            for _ in range(64):
-                sock.sendto(junk, udp_address(proc.ready["mavlink"]))
-            gaps = heartbeat_gaps(gcs, sent_s, 5.0)
-            assert max(gaps) < MAX_HEARTBEAT_GAP_S, gaps
-            assert gcs.read_param("SMC_LAMBDA") > 0
+            def burst() -> None:
+                for _ in range(64):
+                    sock.sendto(junk, udp_address(proc.ready["mavlink"]))
+            assert_paced_through(gcs, burst)
     finally:
         assert proc.stop() == 0, list(proc.output)[-5:]
     drops = proc.figures["frames"]["dropped_by_reason"]
