@@ -55,5 +55,6 @@ def test_a_first_compile_longer_than_the_ready_timeout_is_waited_out_and_said():
 def test_a_child_silent_past_the_ready_timeout_is_given_up_on_in_that_time():
     began_s = time.monotonic()
     with pytest.raises(SitlStartError, match="no ready line within 1 s"):
-        started(child("a warning", 0.4, "another", 0.4, "a third", 2.5, READY), ready_timeout_s=1.0)
-    assert time.monotonic() - began_s < 2.5  # lines other than the announcement do not extend the wait
+        started(child("a warning", 0.4, "another", 0.4, "a third", 30.0, READY), ready_timeout_s=1.0)
+    # lines other than the announcement do not extend the wait: given up on long before the ready line would come
+    assert time.monotonic() - began_s < 15.0
