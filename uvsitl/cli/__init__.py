@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
@@ -21,6 +22,7 @@ COMMANDS: dict[str, str] = {
     "montecarlo": "uvsitl.cli.montecarlo",
     "sweep": "uvsitl.cli.sweep",
     "run": "uvsitl.cli.run",
+    "physics": "uvsitl.cli.physics",
     "fleet": "uvsitl.cli.fleet",
     "foxglove-layout": "uvsitl.cli.foxglove_layout",
     "presets": "uvsitl.cli.presets",
@@ -50,3 +52,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the `uvsitl` console script: errors are one line and exit code 2 (gcs_tools.cli.runner)."""
     return run_cli(argv, "uvsitl", COMMANDS, UvsitlError, __doc__, add_config_arguments, configure)
 
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -12,7 +12,9 @@ import json
 import logging
 import math
 import signal
+from collections.abc import Callable
 from pathlib import Path
+from typing import Protocol, TypeVar
 
 from firmware_sim.errors import UvsitlError
 from uvsitl.sitl import files
@@ -21,7 +23,9 @@ from gcs_tools.logs.foxglove_topics import AddressError, parse_address
 from gcs_tools.log_lines import StderrHandler
 from uvsitl.config import Config
 from uvsitl.links.mavlink_udp import Address, parse_endpoint
-from uvsitl.links.zenoh_telemetry import ZenohTelemetry, add_zenoh_arguments
+from uvsitl.links.zenoh_settings import ZenohOverrides, resolve_settings
+from uvsitl.links.zenoh_telemetry import ZenohTelemetry
+from uvsitl.sitl.options import SitlOptions
 
 LISTEN_PORT = 14551
 OUT_PORT = 14550
@@ -41,10 +45,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="stream target, repeatable, or 'none' (default udp:127.0.0.1:14550 + 10*I)")
     p.add_argument("--params-file", metavar="FILE", help="keep parameters and the mission here across restarts")
     p.add_argument("--tlog", metavar="FILE", help="write every MAVLink frame, both directions, to this .tlog")
-    p.add_argument("--foxglove", metavar="[HOST:]PORT",
-                   help="serve the dive to Foxglove (WebSocket; host default 127.0.0.1, port 0: any free port; "
-                        "docs/foxglove.md)")
-    p.add_argument("--mcap", metavar="FILE", help="record the Foxglove topics and every MAVLink frame to this MCAP file")
+    add_view_arguments(p, "record the Foxglove topics and every MAVLink frame to this MCAP file")
+    p.add_argument("--home", metavar="LAT,LON,ALT,YAW",
+                   help="where the vehicle starts, as ArduPilot's SITL takes it: degrees, degrees, the water "
+                        "surface's altitude in m above mean sea level, heading in degrees (default position.home: "
+                        "ArduPilot's ArduSub autotest home off Redondo Beach, CA; docs/sitl.md)")
     p.add_argument("--duration", metavar="S", help="stop after S simulated seconds (exit 0)")
     p.add_argument("--summary-json", metavar="FILE",
                    help="at exit, write how the run went as JSON: real-time factor, tick lateness with its "
@@ -55,7 +60,44 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_zenoh_arguments(p)
 
 
-def _int_in(text: str, name: str, low: int, high: int) -> int:
+def add_view_arguments(p: argparse.ArgumentParser, mcap_help: str) -> None:
+    """--foxglove and --mcap, the Foxglove view and its MCAP recording (`uvsitl run`, `uvsitl physics`)."""
+    p.add_argument("--foxglove", metavar="[HOST:]PORT",
+                   help="serve the dive to Foxglove (WebSocket; host default 127.0.0.1, port 0: any free port; "
+                        "docs/foxglove.md)")
+    p.add_argument("--mcap", metavar="FILE", help=mcap_help)
+
+
+def add_zenoh_arguments(parser: argparse.ArgumentParser) -> None:
+    """The Zenoh options of `uvsitl run`; unset ones fall back to the config's zenoh section."""
+    g = parser.add_argument_group("zenoh")
+    g.add_argument("--no-zenoh", action="store_true", help="do not start the Zenoh telemetry plane")
+    g.add_argument("--zenoh-mode", choices=("peer", "client"), help="zenoh session mode (default: zenoh.mode)")
+    g.add_argument("--zenoh-listen", action="append", metavar="ENDPOINT",
+                   help="endpoint to listen on, taken as given (repeatable; default: zenoh.listen + 10*instance)")
+    g.add_argument("--zenoh-connect", action="append", metavar="ENDPOINT",
+                   help="router or peer endpoint to connect to (repeatable; default: zenoh.connect)")
+    g.add_argument("--zenoh-prefix", metavar="KEYEXPR",
+                   help="key prefix, {sysid} and {instance} filled in (default: zenoh.prefix)")
+    g.add_argument("--zenoh-multicast", action=argparse.BooleanOptionalAction, default=None,
+                   help="multicast scouting (default: zenoh.multicast)")
+    g.add_argument("--zenoh-mavlink", action=argparse.BooleanOptionalAction, default=None,
+                   help="MAVLink over Zenoh both ways, in BlueOS mavlink-server's layout (default: zenoh.mavlink)")
+    g.add_argument("--zenoh-mavlink-prefix", metavar="KEYEXPR",
+                   help="namespace of the MAVLink keys, {sysid} and {instance} filled in, e.g. uvsitl/{sysid} "
+                        "for a fleet on one router (default: zenoh.mavlink_prefix, none)")
+
+
+def zenoh_overrides(args: argparse.Namespace) -> ZenohOverrides:
+    """What the --zenoh-* options ask of the session (uvsitl.links.zenoh_settings)."""
+    return ZenohOverrides(mode=args.zenoh_mode, listen=tuple(args.zenoh_listen or ()),
+                          connect=tuple(args.zenoh_connect or ()), prefix=args.zenoh_prefix,
+                          multicast=args.zenoh_multicast, mavlink=args.zenoh_mavlink,
+                          mavlink_prefix=args.zenoh_mavlink_prefix)
+
+
+def int_in(text: str, name: str, low: int, high: int) -> int:
+    """text as an integer in low..high, else a one-line UvsitlError naming the option."""
     try:
         value = int(text)
     except ValueError:
@@ -76,6 +118,21 @@ def parse_speedup(text: str) -> float | None:
     if not (math.isfinite(value) and value > 0):
         raise UvsitlError(f"--speedup {text!r}: must be a finite number > 0, or 'max'")
     return value
+
+
+def with_home(config: Config, text: str | None) -> Config:
+    """config with --home LAT,LON,ALT,YAW as position.home (unchanged without --home)."""
+    if text is None:
+        return config
+    parts = text.split(",")
+    try:
+        values = [float(part) for part in parts]
+    except ValueError:
+        values = []
+    if len(values) != 4 or not all(math.isfinite(v) for v in values):
+        raise UvsitlError(f"--home {text!r}: expected LAT,LON,ALT,YAW, four finite numbers (degrees, degrees, "
+                          "metres, degrees)")
+    return config.with_overrides([f"position.home=[{','.join(repr(v) for v in values)}]"], option=f"--home {text}")
 
 
 def parse_duration(text: str | None) -> float | None:
@@ -110,7 +167,7 @@ def resolve_endpoints(listen: str | None, outs: list[str] | None, instance: int)
     return listen_addr, tuple(dict.fromkeys(parse_endpoint(o) for o in outs))
 
 
-def _configure_logging() -> None:
+def configure_logging() -> None:
     """uvsitl's log lines on stderr as `uvsitl: LEVEL: text`, installed once per process."""
     root = logging.getLogger("uvsitl")
     if not any(isinstance(h, StderrHandler) for h in root.handlers):
@@ -122,61 +179,108 @@ def _configure_logging() -> None:
 
 def run(args: argparse.Namespace, config: Config) -> int:
     """Build the vehicle, print the ready line, run until stopped; 0 on a clean stop, 1 on a loop fault."""
-    from uvsitl.sitl.vehicle import Sitl, SitlOptions, summary_line
+    from uvsitl.sitl.summary import summary_line
 
     if args.no_zenoh and args.zenoh_mavlink:
         raise UvsitlError("--zenoh-mavlink needs the Zenoh session that --no-zenoh turns off")
-    instance = _int_in(args.instance, "--instance", 0, MAX_INSTANCE)
-    sysid = _int_in(args.sysid, "--sysid", 1, 255) if args.sysid is not None else min(instance + 1, 255)
+    config = with_home(config, args.home)
+    instance = int_in(args.instance, "--instance", 0, MAX_INSTANCE)
+    options, key_warning = sitl_options(args, config, instance)
+    configure_logging()
+    if key_warning:
+        logging.getLogger("uvsitl.sitl").warning("%s", key_warning)
+    _prepare_outputs(options.params_file, args.summary_json)
+    code, figures = _fly(config, options, zenoh_factory(config, args, instance))
+    logging.getLogger("uvsitl.sitl").info("%s", summary_line(figures))
+    return _write_summary(args.summary_json, figures, code)
+
+
+def sitl_options(args: argparse.Namespace, config: Config, instance: int) -> tuple[SitlOptions, str | None]:
+    """What the options ask of vehicle instance, after defaults, and the warning the signing key's source calls
+    for (None: none)."""
+    sysid = int_in(args.sysid, "--sysid", 1, 255) if args.sysid is not None else min(instance + 1, 255)
     speedup = parse_speedup(args.speedup) if args.speedup is not None else config["sitl"]["speedup"]
     listen, outs = resolve_endpoints(args.mavlink_listen, args.mavlink_out, instance)
     key, key_warning = signing.load_key(args.signing_key_file)
-    options = SitlOptions(sysid=sysid, speedup=speedup, listen=listen, outs=outs,
-                          params_file=Path(args.params_file) if args.params_file else None,
-                          tlog=Path(args.tlog) if args.tlog else None, duration_s=parse_duration(args.duration),
-                          signing_key=key, foxglove=_foxglove_address(args.foxglove),
-                          mcap=Path(args.mcap) if args.mcap else None)
-    _configure_logging()
-    if key_warning:
-        logging.getLogger("uvsitl.sitl").warning("%s", key_warning)
-    for option, path in (("--params-file", options.params_file), ("--summary-json", args.summary_json)):
+    return SitlOptions(sysid=sysid, speedup=speedup, listen=listen, outs=outs,
+                       params_file=Path(args.params_file) if args.params_file else None,
+                       tlog=Path(args.tlog) if args.tlog else None, duration_s=parse_duration(args.duration),
+                       signing_key=key, foxglove=foxglove_address(args.foxglove),
+                       mcap=Path(args.mcap) if args.mcap else None), key_warning
+
+
+def _prepare_outputs(params_file: Path | None, summary_json: str | None) -> None:
+    """Before anything starts: the files the run writes must be writable, and an earlier run's summary must not
+    pass for this one's if it fails, so it is removed."""
+    for option, path in (("--params-file", params_file), ("--summary-json", summary_json)):
         if path is not None:
             files.check_writable(path, option)
-    if args.summary_json is not None:  # an earlier run's summary must not pass for this one's if it fails
+    if summary_json is not None:
         try:
-            Path(args.summary_json).unlink(missing_ok=True)
+            Path(summary_json).unlink(missing_ok=True)
         except OSError as exc:
-            raise UvsitlError(f"--summary-json {args.summary_json}: cannot remove the old file "
-                              f"({exc.strerror})") from None
-    early: list[int] = []  # a signal during start-up (opening Zenoh may take seconds) stops the run at once
+            raise UvsitlError(f"--summary-json {summary_json}: cannot remove the old file ({exc.strerror})") from None
+
+
+def _fly(config: Config, options: SitlOptions, zenoh: Callable[[int], ZenohTelemetry | None]) -> tuple[int, dict]:
+    """The vehicle built, announced and run until stopped (serve); its exit code and figures."""
+    from uvsitl.sitl.vehicle import Sitl
+
+    sitl, code = serve(lambda: Sitl(config, options, zenoh))
+    return code, sitl.figures()
+
+
+class Served(Protocol):
+    """What serve() runs: a vehicle (uvsitl.sitl.vehicle.Sitl) or a physics process (uvsitl.physics.server)."""
+
+    def ready_line(self) -> str: ...
+
+    def request_stop(self, *_: object) -> None: ...
+
+    def run(self) -> int: ...
+
+
+S = TypeVar("S", bound=Served)
+
+
+def serve(build: Callable[[], S]) -> tuple[S, int]:
+    """Build the server, print its ready line and run it until SIGINT or SIGTERM; (server, its exit code).
+
+    A signal during the build (opening Zenoh may take seconds) stops the run as soon as it starts; one during
+    the run asks it to stop (a second, during the flush, only repeats the request); afterwards they are ignored,
+    even while the interpreter finalizes (it resets Python-level handlers to the default, fatal, action)."""
+    early: list[int] = []
     previous = {sig: signal.signal(sig, lambda signum, frame: early.append(signum))
                 for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        sitl = Sitl(config, options, _zenoh_factory(config, args, instance))
+        server = build()
     except BaseException:
         _restore(previous)
         raise
-    for sig in previous:  # a second signal during the flush only repeats the request
-        signal.signal(sig, sitl.request_stop)
+    for sig in previous:
+        signal.signal(sig, server.request_stop)
     if early:
-        sitl.request_stop()
-    print(sitl.ready_line(), flush=True)
-    code = sitl.run()
-    for sig in previous:  # state is saved: later signals are ignored, even while the interpreter finalizes
-        signal.signal(sig, signal.SIG_IGN)  # (it resets Python-level handlers to the default, fatal, action)
-    figures = sitl.figures()
-    logging.getLogger("uvsitl.sitl").info("%s", summary_line(figures))
-    if args.summary_json is not None:
-        try:
-            files.write_atomically(args.summary_json, json.dumps({**figures, "exit_code": code}) + "\n")
-        except OSError as exc:
-            logging.getLogger("uvsitl.sitl").error("--summary-json %s: not written: %s", args.summary_json,
-                                                   exc.strerror or exc)
-            return 1
+        server.request_stop()
+    print(server.ready_line(), flush=True)
+    code = server.run()
+    for sig in previous:
+        signal.signal(sig, signal.SIG_IGN)
+    return server, code
+
+
+def _write_summary(path: str | None, figures: dict, code: int) -> int:
+    """--summary-json written (atomically) with the exit code; the code, or 1 when the file cannot be written."""
+    if path is None:
+        return code
+    try:
+        files.write_atomically(path, json.dumps({**figures, "exit_code": code}) + "\n")
+    except OSError as exc:
+        logging.getLogger("uvsitl.sitl").error("--summary-json %s: not written: %s", path, exc.strerror or exc)
+        return 1
     return code
 
 
-def _foxglove_address(text: str | None) -> tuple[str, int] | None:
+def foxglove_address(text: str | None) -> tuple[str, int] | None:
     """--foxglove [HOST:]PORT as (host, port), loopback when no host is given."""
     if text is None:
         return None
@@ -191,6 +295,10 @@ def _restore(handlers: dict) -> None:
         signal.signal(sig, handler)
 
 
-def _zenoh_factory(config: Config, args: argparse.Namespace, instance: int):
-    """Opens the Zenoh telemetry plane once the system id is known (None with --no-zenoh)."""
-    return lambda sysid: ZenohTelemetry.from_config(config, args, instance, sysid)
+def zenoh_factory(config: Config, args: argparse.Namespace, instance: int) -> Callable[[int], ZenohTelemetry | None]:
+    """What opens the Zenoh telemetry plane once the system id is known (it gives None with --no-zenoh); a bad
+    setting is a ConfigError when it opens."""
+    if args.no_zenoh:
+        return lambda sysid: None
+    overrides = zenoh_overrides(args)
+    return lambda sysid: ZenohTelemetry(resolve_settings(config, overrides, instance, sysid))

@@ -1,5 +1,6 @@
 """The SITL's Foxglove view and MCAP log: the autopilot's snapshots, events and plans on the topics of
-gcs_tools.logs.foxglove_topics, and (MCAP only) every MAVLink frame, sent or received.
+gcs_tools.logs.foxglove_topics, and (MCAP only) every MAVLink frame, sent or received; for a physics process
+(`uvsitl physics`), the plant's truth on /vehicle/truth instead.
 
 The fixed-rate loop only hands samples to a publisher thread (uvsitl.links.handoff), which encodes them and
 logs them to the server and the file (gcs_tools.logs.foxglove_sinks); a slow client or disk never slows the
@@ -15,13 +16,14 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 from gcs_tools.logs import foxglove_topics as topics
 from gcs_tools.logs.foxglove_sinks import FoxgloveSinks, SinkError
 from uvsitl.config import ConfigError
 from uvsitl.links.handoff import Handoff
-from uvsitl.links.zenoh_telemetry import SimRate, to_json
+from uvsitl.links.publishing import SimRate, to_json
 
 log = logging.getLogger("uvsitl.foxglove")
 
@@ -39,16 +41,19 @@ def state_message(snapshot: dict, bound_fields: dict[str, float | None]) -> dict
 
 
 class FoxglovePublisher:
-    """The topics on a Foxglove server at `server` (host, port) and/or in the MCAP file `mcap`."""
+    """The topics named (a vehicle's by default) on a Foxglove server at `server` (host, port) and/or in the MCAP
+    file `mcap`."""
 
-    def __init__(self, server: tuple[str, int] | None, mcap: Path | None, rate_hz: float) -> None:
+    def __init__(self, server: tuple[str, int] | None, mcap: Path | None, rate_hz: float,
+                 names: Sequence[str] = topics.TOPICS) -> None:
         """Bind the server and create the file: ConfigError (one line) if either fails."""
         try:
-            self._sinks = FoxgloveSinks(server, mcap, name="uvsitl")
+            self._sinks = FoxgloveSinks(server, mcap, name="uvsitl", topics=names)
         except SinkError as exc:
             raise ConfigError(str(exc)) from None
         self._server = server
         self._rate = SimRate(rate_hz)
+        self._truth_rate = SimRate(rate_hz)
         self._flush_rate = SimRate(1.0 / FLUSH_PERIOD_S) if mcap is not None else None
         self._bounds = topics.bounds({})
         self._handoff = Handoff("foxglove publisher", self._deliver, log)
@@ -69,7 +74,18 @@ class FoxglovePublisher:
         is due (every FLUSH_PERIOD_S of it)."""
         if self._rate.due(snapshot["time_s"]):
             self._handoff.put(topics.STATE, (time.time_ns(), state_message(snapshot, self._bounds)))
-        if self._flush_rate is not None and self._flush_rate.due(snapshot["time_s"]):
+        self._maybe_flush(snapshot["time_s"])
+
+    def publish_truth(self, sample: dict) -> None:
+        """Queue /vehicle/truth (a physics process's plant state) when due at rate_hz of sample["time_s"], then a
+        flush of the MCAP file when one is due."""
+        if self._truth_rate.due(sample["time_s"]):
+            self._handoff.put(topics.TRUTH, (time.time_ns(), sample))
+        self._maybe_flush(sample["time_s"])
+
+    def _maybe_flush(self, time_s: float) -> None:
+        """A flush of the MCAP file behind the samples queued, when one is due at time_s (s simulated)."""
+        if self._flush_rate is not None and self._flush_rate.due(time_s):
             self._handoff.put(_FLUSH, None)
 
     def publish_events(self, events: list[dict]) -> None:

@@ -1,8 +1,8 @@
 """Many fixed-rate ticks in one compiled call: the plant between ticks, the sensors and the firmware's
 arithmetic-only fast loop (firmware_sim.flight.fast_tick), from one event of the SITL's loop to the next.
 
-The SITL's loop (uvsitl.sitl.vehicle) calls fly_quiet when the autopilot's quiet_window says the coming ticks need no
-Python: per tick it integrates the plant up to the tick under the last thrust (the zero-order hold of the
+The SITL's loop calls fly_quiet (through uvsitl.sitl.spans) when the autopilot's quiet_window says the coming ticks
+need no Python: per tick it integrates the plant up to the tick under the last thrust (the zero-order hold of the
 per-tick path, the same integrate call), reads the sensors (ideal: pressure_at and the perfect velocity; else
 the Bar30's held sample and the accelerometer, uvsitl.world.sensors' functions on the noise block the per-tick
 sensor reads) and runs fast_tick, until a tick fast_tick refuses, the window's end, the noise block's end,
@@ -23,11 +23,11 @@ from firmware_sim.flight.spans import QuietWindow
 from firmware_sim.jit import kernel
 from firmware_sim.layout import layout
 from firmware_sim.vehicle.scheduler import due_after_s
-from uvsitl.sitl.scheduler import US_PER_S, steps_until, tick_time_us
 from uvsitl.world.plant import integrate
 from uvsitl.world.propulsion import PlantState
 from uvsitl.world.sensors import (HELD, NOISE, SENSOR, DepthSensor, HeldSample, bar30_pressure, imu_accel,
                                   pressure_at, pressure_slot)
+from uvsitl.world.timeline import US_PER_S, steps_until, tick_time_us
 
 # the loop's, the sensor's and the scheduler's own functions, compiled here (the per-tick path runs them as Python)
 _tick_time_us, _steps_until, _pressure_at = kernel(tick_time_us), kernel(steps_until), kernel(pressure_at)

@@ -1,4 +1,4 @@
-"""The vertical thrusters and their battery as the plant's truth (issue 13): ArduSub's mixing, the T200's dead
+"""The vertical thrusters and their battery as the plant's truth: ArduSub's mixing, the T200's dead
 band, spin-up and voltage-dependent thrust, and a Li-ion pack that sags under the current.
 
 The firmware commands a total force with its nominal model; the plant shares it equally over the vertical
@@ -143,20 +143,52 @@ def pwm_of_share(share_n: float, q: np.ndarray) -> float:
 
 
 @kernel
+def spun_up_n(target_n: float, thrust_n: float, dt: float, spin_up_s: float) -> float:
+    """One T200's thrust (N) after a step of dt (s) from thrust_n (N) towards target_n (N): the first-order
+    spin-up of time constant spin_up_s (s; 0: at once)."""
+    keep = math.exp(-dt / spin_up_s) if spin_up_s > 0.0 else 0.0
+    return target_n + (thrust_n - target_n) * keep
+
+
+@kernel
+def battery_step(power_w: float, dt: float, x: np.ndarray, q: np.ndarray) -> None:
+    """The battery (q, PROPULSION) over a step of dt (s) under the constant load power_w (W): the current, the
+    voltage it sags to and the charge left, in the state x (PLANT_STATE), in place."""
+    resistance = q[PROPULSION.resistance_ohm]
+    open_v = open_circuit_v(x[PLANT_STATE.charge], q[PROPULSION.cells])
+    current = battery_current_a(power_w, open_v, resistance)
+    x[PLANT_STATE.current_a], x[PLANT_STATE.voltage_v] = current, open_v - current * resistance
+    x[PLANT_STATE.charge] = max(x[PLANT_STATE.charge] - current * dt / (3600.0 * q[PROPULSION.capacity_ah]), 0.0)
+
+
+@kernel
 def propulsion_step(command_n: float, dt: float, x: np.ndarray, q: np.ndarray) -> float:
     """The total thrust (N) the thrusters (q, PROPULSION) give over a step of dt (s) under the commanded total
     force command_n (N); the state x (PLANT_STATE) is advanced over the step: the spin-up towards the thrust at
     the present voltage, then the battery under the power that thrust draws."""
-    n, spin_up, resistance = q[PROPULSION.thrusters], q[PROPULSION.spin_up_s], q[PROPULSION.resistance_ohm]
+    n, each = q[PROPULSION.thrusters], PLANT_STATE.thrust_each_n
     target = t200_thrust_n(pwm_of_share(command_n / n, q), x[PLANT_STATE.voltage_v], q[PROPULSION.dead_band_us])
-    keep = math.exp(-dt / spin_up) if spin_up > 0.0 else 0.0
-    x[PLANT_STATE.thrust_each_n] = target + (x[PLANT_STATE.thrust_each_n] - target) * keep
-    power = n * t200_power_w(x[PLANT_STATE.thrust_each_n], x[PLANT_STATE.voltage_v]) + q[PROPULSION.hotel_w]
-    open_v = open_circuit_v(x[PLANT_STATE.charge], q[PROPULSION.cells])
-    current = battery_current_a(power, open_v, resistance)
-    x[PLANT_STATE.current_a], x[PLANT_STATE.voltage_v] = current, open_v - current * resistance
-    x[PLANT_STATE.charge] = max(x[PLANT_STATE.charge] - current * dt / (3600.0 * q[PROPULSION.capacity_ah]), 0.0)
-    return n * x[PLANT_STATE.thrust_each_n]
+    x[each] = spun_up_n(target, x[each], dt, q[PROPULSION.spin_up_s])
+    battery_step(n * t200_power_w(x[each], x[PLANT_STATE.voltage_v]) + q[PROPULSION.hotel_w], dt, x, q)
+    return n * x[each]
+
+
+@kernel
+def pwm_propulsion_step(pwm_us: np.ndarray, dt: float, each_n: np.ndarray, x: np.ndarray, q: np.ndarray) -> float:
+    """The total thrust (N, + down) the thrusters (q) give over a step of dt (s) when each gets its own width
+    pwm_us[i] (us, what an autopilot's motor outputs send; PWM above 1500 us pushes down), rather than a share
+    of a commanded force: each spins up towards its own thrust at the present voltage (each_n[i], N, advanced in
+    place), the battery then carries the power they draw together. The state's thrust_each_n gets their mean, so
+    the state reads as the shared path's does."""
+    power, total = q[PROPULSION.hotel_w], 0.0
+    for i in range(pwm_us.size):
+        target = t200_thrust_n(pwm_us[i], x[PLANT_STATE.voltage_v], q[PROPULSION.dead_band_us])
+        each_n[i] = spun_up_n(target, each_n[i], dt, q[PROPULSION.spin_up_s])
+        power += t200_power_w(each_n[i], x[PLANT_STATE.voltage_v])
+        total += each_n[i]
+    x[PLANT_STATE.thrust_each_n] = total / pwm_us.size
+    battery_step(power, dt, x, q)
+    return total
 
 
 def start_state(propulsion: Propulsion) -> np.ndarray:
