@@ -20,7 +20,7 @@ from firmware_sim.control.guidance import Guidance
 from firmware_sim.control.smc_watch import SmcWatch
 from firmware_sim.control.trajectory import SEGMENT
 from firmware_sim.estimation.battery import Battery
-from firmware_sim.estimation.depth_estimate import ALPHA_BETA, DepthEstimator
+from firmware_sim.estimation.depth_estimate import ALPHA_BETA, FILTER, DepthEstimator, FilterState
 from firmware_sim.flight.fast_tick import SETTINGS, SPAN, SpanSettings, SpanState
 from firmware_sim.flight.flight_modes import FlightMode
 from firmware_sim.gcs.mission_link import MissionLink
@@ -155,23 +155,25 @@ class Spans:
     def _take_state(self, row: np.ndarray, first_tick_s: Callable[[float], float], through_t: bool) -> float:
         """The firmware's state from a fast_tick row (SPAN), at the row's tick time (returned, s); not streaming,
         the stream deadlines of the ticks before it (through_t: and of it) advanced as those ticks would have."""
-        r: SpanState = SPAN.unpack(row)
-        t, estimate = r.time_s, r.estimate
+        r = row.tolist()  # read by index, not unpacked into a SpanState: this runs at every checkpoint
+        t, e = r[SPAN.time_s], SPAN.estimate
+        estimate = FilterState._make(r[e:e + FILTER.size])
         ap = self.host
         st, bat = ap.state, ap.battery
         ap.outbox.now_s = ap.last_tick_s = t
         ap.outbox.roll_second()
         ap.estimator.filter_state = estimate
-        st.time_s, st.pressure_pa = t, r.pressure_pa
+        st.time_s, st.pressure_pa = t, r[SPAN.pressure_pa]
         st.depth_m, st.velocity_mps, st.accel_mps2 = estimate.depth_m, estimate.velocity_mps, estimate.accel_mps2
         st.depth_healthy, st.leak = True, False
-        battery = r.energy_j, r.consumed_mah, r.current_a, r.voltage_v
+        battery = r[SPAN.energy_j], r[SPAN.consumed_mah], r[SPAN.current_a], r[SPAN.voltage_v]
         bat.energy_j, bat.consumed_mah, bat.current_a, bat.voltage_v = battery
         st.energy_j, st.consumed_mah, st.current_a, st.voltage_v = battery
-        st.thrust_n = ap.thrust_cmd_n = r.thrust_n
+        st.thrust_n = ap.thrust_cmd_n = r[SPAN.thrust_n]
         if st.armed:
-            st.z_d_m, st.v_d_mps, st.a_d_mps2, st.s_mps = r.z_d_m, r.v_d_mps, r.a_d_mps2, r.s_mps
-            ap.smc_integral = r.smc_integral_ms, r.smc_integral_time_s
+            st.z_d_m, st.v_d_mps = r[SPAN.z_d_m], r[SPAN.v_d_mps]
+            st.a_d_mps2, st.s_mps = r[SPAN.a_d_mps2], r[SPAN.s_mps]
+            ap.smc_integral = r[SPAN.smc_integral_ms], r[SPAN.smc_integral_time_s]
         ap.smc_watch.reset()
         streams = ap.streams
         while not ap.streaming and streams.next_due_s <= t:
