@@ -10,6 +10,7 @@ is finished as tick() finishes it and the ticks after it are void.
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Callable, Sequence
 from typing import NamedTuple, Protocol
 
@@ -34,6 +35,10 @@ from firmware_sim.vehicle.scheduler import Scheduler
 from firmware_sim.vehicle.state import VehicleState
 
 _NO_PLAN = np.zeros((1, SEGMENT.size))  # the table a disarmed quiet window hands fast_tick (never read)
+# a SPAN row's battery, reference and SMC integral, each read in one call (at every checkpoint)
+_BATTERY = operator.itemgetter(SPAN.energy_j, SPAN.consumed_mah, SPAN.current_a, SPAN.voltage_v)
+_REFERENCE = operator.itemgetter(SPAN.z_d_m, SPAN.v_d_mps, SPAN.a_d_mps2, SPAN.s_mps)
+_INTEGRAL = operator.itemgetter(SPAN.smc_integral_ms, SPAN.smc_integral_time_s)
 
 
 class QuietWindow(NamedTuple):
@@ -156,8 +161,8 @@ class Spans:
         """The firmware's state from a fast_tick row (SPAN), at the row's tick time (returned, s); not streaming,
         the stream deadlines of the ticks before it (through_t: and of it) advanced as those ticks would have."""
         r = row.tolist()  # read by index, not unpacked into a SpanState: this runs at every checkpoint
-        t, e = r[SPAN.time_s], SPAN.estimate
-        estimate = FilterState._make(r[e:e + FILTER.size])
+        t = r[SPAN.time_s]
+        estimate = FilterState._make(r[SPAN.estimate:SPAN.estimate + FILTER.size])
         ap = self.host
         st, bat = ap.state, ap.battery
         ap.outbox.now_s = ap.last_tick_s = t
@@ -166,14 +171,13 @@ class Spans:
         st.time_s, st.pressure_pa = t, r[SPAN.pressure_pa]
         st.depth_m, st.velocity_mps, st.accel_mps2 = estimate.depth_m, estimate.velocity_mps, estimate.accel_mps2
         st.depth_healthy, st.leak = True, False
-        battery = r[SPAN.energy_j], r[SPAN.consumed_mah], r[SPAN.current_a], r[SPAN.voltage_v]
+        battery = _BATTERY(r)
         bat.energy_j, bat.consumed_mah, bat.current_a, bat.voltage_v = battery
         st.energy_j, st.consumed_mah, st.current_a, st.voltage_v = battery
         st.thrust_n = ap.thrust_cmd_n = r[SPAN.thrust_n]
         if st.armed:
-            st.z_d_m, st.v_d_mps = r[SPAN.z_d_m], r[SPAN.v_d_mps]
-            st.a_d_mps2, st.s_mps = r[SPAN.a_d_mps2], r[SPAN.s_mps]
-            ap.smc_integral = r[SPAN.smc_integral_ms], r[SPAN.smc_integral_time_s]
+            st.z_d_m, st.v_d_mps, st.a_d_mps2, st.s_mps = _REFERENCE(r)
+            ap.smc_integral = _INTEGRAL(r)
         ap.smc_watch.reset()
         streams = ap.streams
         while not ap.streaming and streams.next_due_s <= t:
