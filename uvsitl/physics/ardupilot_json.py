@@ -35,8 +35,8 @@ from firmware_sim.control.energy import GRAVITY
 from firmware_sim.errors import UvsitlError
 from firmware_sim.jit import kernel
 from firmware_sim.control.thrusters import PWM_NEUTRAL_US
-from uvsitl.world.plant import PROPULSION, WAVES, PlantParams, surface_acceleration, surface_step
-from uvsitl.world.propulsion import CHARGE, CURRENT_A, VOLTAGE, pwm_propulsion_step
+from uvsitl.world.plant import PLANT, WAVES, PlantParams, surface_acceleration, surface_step
+from uvsitl.world.propulsion import PLANT_STATE, pwm_propulsion_step
 from uvsitl.world.rangefinder import Rangefinder
 
 MAGIC_16, MAGIC_32 = 18458, 29569   # SIM_JSON.h's servo_packet_16 / servo_packet_32
@@ -144,13 +144,13 @@ def fly_frame(t: float, z: float, v: float, pwm_us: np.ndarray, dt: float, steps
               x: np.ndarray, each_n: np.ndarray) -> tuple[float, float, float, float, float]:
     """(z m, v m/s, z'' m/s^2, thrust N, energy J) after `steps` surface_steps of dt (s) from time t (s), each
     thruster under its width pwm_us[i] (us) held over them: the T200s and battery of the plant row p
-    (state x, PLANT_STATE_FIELDS, and each_n, one thrust a thruster, N, advanced in place); energy is what the
+    (state x, PLANT_STATE, and each_n, one thrust a thruster, N, advanced in place); energy is what the
     battery gave over them."""
-    q = p[PROPULSION:WAVES]
+    q = p[PLANT.propulsion:WAVES]
     u = energy = 0.0
     for i in range(steps):
         u = pwm_propulsion_step(pwm_us, dt, each_n, x, q)
-        energy += x[VOLTAGE] * x[CURRENT_A] * dt
+        energy += x[PLANT_STATE.voltage_v] * x[PLANT_STATE.current_a] * dt
         z, v = surface_step(t + i * dt, z, v, u, dt, p)
     return z, v, surface_acceleration(t + steps * dt, z, v, u, p), u, energy
 
@@ -210,8 +210,8 @@ class JsonPlant:
             self.reset()
         self._fly(packet)
         self.last_count = packet.frame_count
-        self.reply = reply_line(self.time_s, self.z_m, self.v_mps, self.a_mps2, self.range_m, self.x[VOLTAGE],
-                                self.x[CURRENT_A])
+        self.reply = reply_line(self.time_s, self.z_m, self.v_mps, self.a_mps2, self.range_m,
+                                self.x[PLANT_STATE.voltage_v], self.x[PLANT_STATE.current_a])
         return self.reply
 
     def _fly(self, packet: ServoPacket) -> None:
@@ -232,9 +232,9 @@ class JsonPlant:
     def truth(self) -> dict:
         """The plant's state now, as `uvsitl physics` publishes it (Zenoh <prefix>/truth, Foxglove
         /vehicle/truth; docs/ardupilot.md): SI units, + down; range_m None without a sonar or an echo."""
-        r = self.range_m
+        r, battery = self.range_m, PLANT_STATE.unpack(self.x)
         return {"time_s": self.time_s, "depth_m": self.z_m, "velocity_mps": self.v_mps, "accel_mps2": self.a_mps2,
                 "thrust_n": self.thrust_n, "thrust_each_n": self.each_n.tolist(), "pwm_us": self.pwm_us.tolist(),
-                "battery_voltage_v": float(self.x[VOLTAGE]), "battery_current_a": float(self.x[CURRENT_A]),
-                "battery_remaining_pct": 100.0 * float(self.x[CHARGE]), "energy_j": self.energy_j,
+                "battery_voltage_v": battery.voltage_v, "battery_current_a": battery.current_a,
+                "battery_remaining_pct": 100.0 * battery.charge, "energy_j": self.energy_j,
                 "range_m": None if r is None or math.isinf(r) else r, "frame_count": self.last_count}

@@ -10,7 +10,6 @@ from __future__ import annotations
 import numpy as np
 
 from firmware_sim.autopilot import Autopilot
-from firmware_sim.flight.fast_tick import STATE_FIELDS
 from uvsitl.sitl import fast_loop
 from uvsitl.world.faults import FaultInjector
 from uvsitl.world.sensors import DepthSensor
@@ -33,7 +32,7 @@ class QuietSpans:
         self.plant_row, self.plant_state = plant_row, plant_state
         self.autopilot_hz, self.physics_hz = autopilot_hz, physics_hz
         self.retry_k = 0  # the tick before which no span is tried again (after one refused its first tick)
-        self._checkpoints = np.empty((QUIET_CHECKPOINTS, len(fast_loop.CHECKPOINT_FIELDS)))
+        self._checkpoints = np.empty((QUIET_CHECKPOINTS, fast_loop.CHECKPOINT.size))
 
     def fly(self, k: int, done_steps: int, z: float, v: float, a: float, end_us: int | None,
             until_s: float) -> tuple[int, int, float, float, float]:
@@ -44,15 +43,16 @@ class QuietSpans:
         if window is None:
             return 0, done_steps, z, v, a
         checkpoints = self._checkpoints
-        ran, done_steps, z, v, a, kept = fast_loop.fly_window(window, k, QUIET_MAX_TICKS, until_s,
-                                                              NO_END_US if end_us is None else end_us, ap_hz,
-                                                              self.physics_hz, done_steps, z, v, a, self.plant_row,
-                                                              self.plant_state, self.sensor, checkpoints)
+        ticks = fast_loop.Ticks(first=k, max_ticks=QUIET_MAX_TICKS, until_s=until_s,
+                                last_us=NO_END_US if end_us is None else end_us, ap_hz=ap_hz, phys_hz=self.physics_hz)
+        ran, (done_steps, z, v, a), kept = fast_loop.fly_window(window, ticks, fast_loop.Motion(done_steps, z, v, a),
+                                                                self.plant_row, self.plant_state, self.sensor,
+                                                                checkpoints)
         if not ran:
             self.retry_k = k + QUIET_RETRY_TICKS
             return 0, done_steps, z, v, a
         acted = autopilot.absorb_span(window, lambda time_s: first_tick_s(time_s, ap_hz),
-                                      checkpoints[:kept, :len(STATE_FIELDS)])
+                                      fast_loop.span_rows(checkpoints, kept))
         if acted is not None:
             ran, done_steps, z, v, a = self._resume(k, checkpoints[acted])
         self.faults.read(tick_time_us(k + ran - 1, ap_hz) / US_PER_S, z, v, a)  # what a fault that starts next holds
@@ -61,8 +61,7 @@ class QuietSpans:
     def _resume(self, k: int, row: np.ndarray) -> tuple[int, int, float, float, float]:
         """The span cut at the checkpoint row where the scheduled tasks acted (from tick k): the plant, the sensor's
         held sample and the steps as they were there; (ticks run, physics steps done, z, v, a)."""
-        self.sensor.held = fast_loop.held_sample(row[fast_loop.CHECKPOINT_HELD_SLOT:fast_loop.CHECKPOINT_PLANT])
-        self.plant_state[:] = row[fast_loop.CHECKPOINT_PLANT:]
-        return (int(row[fast_loop.CHECKPOINT_TICK]) - k + 1, int(row[fast_loop.CHECKPOINT_STEPS]),
-                float(row[fast_loop.CHECKPOINT_Z]), float(row[fast_loop.CHECKPOINT_V]),
-                float(row[fast_loop.CHECKPOINT_A]))
+        there: fast_loop.Checkpoint = fast_loop.CHECKPOINT.unpack(row)
+        self.sensor.held = there.held
+        self.plant_state[:] = there.plant_state
+        return (there.tick - k + 1, *there.motion)
