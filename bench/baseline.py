@@ -44,3 +44,13 @@ def run_python(python: str, code: str, cwd: Path, **env: str) -> str:
     if out.returncode != 0:
         raise RuntimeError(f"{python} failed: {out.stderr.strip()}")
     return out.stdout
+
+
+def same_source(commit: str) -> bool:
+    """True when this checkout's files outside bench/ are commit's, untracked ones included: measuring it beside
+    commit would time the same program twice."""
+    outside = ["--", ".", ":(exclude)bench"]
+    changed = subprocess.run(["git", "-C", str(REPO), "diff", "--quiet", commit, *outside], check=False).returncode
+    untracked = subprocess.run(["git", "-C", str(REPO), "ls-files", "--others", "--exclude-standard", *outside],
+                               check=True, capture_output=True, text=True).stdout.strip()
+    return changed == 0 and not untracked
