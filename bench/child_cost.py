@@ -31,8 +31,11 @@ def uvsitl_command(python: str) -> list[str]:
 
 
 def child_env(**extra: str) -> dict[str, str]:
-    """This environment with PYTHONPATH cleared (each side imports its own checkout) and extra added."""
-    return {k: v for k, v in os.environ.items() if k != "PYTHONPATH"} | extra
+    """This environment with extra added, less PYTHONPATH (each side imports its own checkout) and
+    PYTHONDONTWRITEBYTECODE: a user's Python keeps the .pyc files it compiles, and without them every start would
+    compile the program's modules again."""
+    dropped = ("PYTHONPATH", "PYTHONDONTWRITEBYTECODE")
+    return {k: v for k, v in os.environ.items() if k not in dropped} | extra
 
 
 @dataclass(frozen=True)
