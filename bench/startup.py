@@ -63,8 +63,8 @@ def _measure(command: list[str], argv: list[str], cwd: Path, **env: str) -> dict
 
 
 def importtime(command: list[str], cwd: Path) -> dict:
-    """A `run` start under PYTHONPROFILEIMPORTTIME: self time (s) summed by top-level package, the imports with
-    the largest cumulative time, and all imports' self time, up to the ready line."""
+    """A `run` start under PYTHONPROFILEIMPORTTIME, up to the ready line: every import's self time (s) in all,
+    summed by top-level package, and the imports with the largest cumulative time."""
     lines = _measure(command, RUN, cwd, PYTHONPROFILEIMPORTTIME="1")["printed"]
     rows = []
     for line in lines:
@@ -98,7 +98,7 @@ def measure(repeats: int, cold: bool) -> Result:
     profiles = {}
     with tempfile.TemporaryDirectory(prefix="uvsitl-startup-") as scratch:
         cwd = Path(scratch)
-        for name, command in commands.items():  # untimed: fills each checkout's numba cache and .pyc files
+        for command in commands.values():  # untimed: fills each checkout's numba cache and .pyc files
             for argv in (RUN, WARM["simulate_json"], WARM["plan"]):
                 _measure(command, argv, cwd)
         for _ in range(repeats):
@@ -123,6 +123,10 @@ def measure(repeats: int, cold: bool) -> Result:
     notes = [f"load average (1 min) {min(loads):.2f}-{max(loads):.2f} during the warm runs on "
              f"{os.cpu_count()} CPUs: wall times are the machine's as much as the program's; "
              "CPU times are in the details"]
+    if cold:
+        cold_loads = [r["load_avg_1min"] for by in cold_runs.values() if by for r in by.values()]
+        notes.append(f"load average (1 min) {min(cold_loads):.2f}-{max(cold_loads):.2f} at the ends of the "
+                     "empty-cache runs")
     if main_is_this:
         notes.append(f"this checkout's program is {MAIN}'s: measured once, reported for both")
     details = {"baseline": BASELINE, "main": MAIN, "repeats": repeats, "commands": {**WARM, **{
