@@ -1,5 +1,7 @@
-"""Fleet scale: what `uvsitl fleet --count N` costs as N grows: memory of its processes, RSS per added vehicle,
-CPU while idle and each vehicle's deadline misses, at --speedup 1 for a few N and for one N at --speedup 10.
+"""Fleet scale: what `uvsitl fleet --count N` costs as N grows, in memory, idle CPU and deadline misses.
+
+Its processes' memory, RSS per added vehicle, CPU while idle and each vehicle's deadline misses, at --speedup 1
+for a few N and for one N at --speedup 10.
 
 Run: .venv/bin/python -m bench.fleet_scale [--sizes 4,16,100] [--idle S] [--fast N] [-- FLEET_OPTION ...]
 

@@ -1,6 +1,7 @@
-"""Start-up cost: what a user waits for when starting a `uvsitl` command, this checkout beside the release before
-the compiled core (BASELINE) and the main it started from (MAIN), each a checkout of bench.baseline, in the same
-run, rounds interleaved.
+"""Start-up cost: what a user waits for when starting a `uvsitl` command, this checkout beside two baselines.
+
+The baselines are the release before the compiled core (BASELINE) and the main this work started from (MAIN),
+each a checkout of bench.baseline, measured in the same run, rounds interleaved.
 
 Run: .venv/bin/python -m bench.startup [--repeats N] [--no-cold]
 
