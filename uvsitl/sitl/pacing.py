@@ -27,13 +27,13 @@ class LatenessStats:
     misses: int = 0
     max_s: float = 0.0
 
-    def add(self, late_s: float, missed: bool) -> None:
-        """Record one tick's lateness (s, >= 0) and whether it missed its deadline."""
-        self.count += 1
-        self.misses += missed
+    def add(self, late_s: float, missed: bool, ticks: int = 1) -> None:
+        """Record the lateness (s, >= 0) of ticks ticks and whether they missed their deadline."""
+        self.count += ticks
+        self.misses += ticks if missed else 0
         if late_s > self.max_s:
             self.max_s = late_s
-        self.bins[min(int(late_s / self.bin_s), len(self.bins) - 1)] += 1
+        self.bins[min(int(late_s / self.bin_s), len(self.bins) - 1)] += ticks
 
     def percentile_s(self, q: float) -> float:
         """The q-th percentile (0-100) of lateness (s), to the histogram's resolution (upper bin edge)."""
@@ -63,11 +63,12 @@ class Pacer:
     miss_tolerance_s: lateness (wall s) above which a tick counts as a deadline miss;
     max_lag_s: lag beyond which the pacer stops trying to catch up (the deadlines are re-anchored, so a
     stall is not followed by a burst) and reports a Shortfall; report_interval_s: at most one report per
-    this many wall seconds.
+    this many wall seconds; start_s: when simulated time 0 falls due (clock's s; default now).
     """
 
     def __init__(self, speedup: float | None, miss_tolerance_s: float = 1e-3, max_lag_s: float = 1.0,
-                 report_interval_s: float = 5.0, clock: Callable[[], float] = time.monotonic) -> None:
+                 report_interval_s: float = 5.0, clock: Callable[[], float] = time.monotonic,
+                 start_s: float | None = None) -> None:
         self.speedup = speedup
         self.miss_tolerance_s = miss_tolerance_s
         self.max_lag_s = max_lag_s
@@ -75,7 +76,7 @@ class Pacer:
         self.clock = clock
         self.stats = LatenessStats()
         self.slips = 0
-        self._anchor_wall = clock()
+        self._anchor_wall = clock() if start_s is None else start_s
         self._anchor_sim_us = 0
         self._window_wall = self._anchor_wall
         self._window_sim_us = 0
@@ -97,12 +98,19 @@ class Pacer:
                 return
             wait(min(remaining, max_wait_s))
 
-    def record(self, sim_us: int) -> Shortfall | None:
-        """Note that the tick due at sim_us starts now; returns a Shortfall when the speedup is not being held."""
+    def due_us(self) -> int:
+        """The simulated time (us) due now: the deadline of every tick up to it has come."""
+        return self._anchor_sim_us + math.floor((self.clock() - self._anchor_wall) * US_PER_S * self.speedup)
+
+    def record(self, sim_us: int, ticks: int = 1, since_s: float = -math.inf) -> Shortfall | None:
+        """Note that the tick due at sim_us starts now (or ticks ticks, the last at sim_us, flown at once);
+        returns a Shortfall when the speedup is not being held. since_s (monotonic s): when a host (a fleet's
+        event loop) was due to look at the vehicle; a tick counts late only by how long after both its deadline
+        and since_s it ran (docs/sitl.md, Many vehicles in one process)."""
         now = self.clock()
         if self.speedup is not None:
-            late = max(now - self.deadline(sim_us), 0.0)
-            self.stats.add(late, late > self.miss_tolerance_s)
+            late = max(now - max(self.deadline(sim_us), since_s), 0.0)
+            self.stats.add(late, late > self.miss_tolerance_s, ticks)
             if late > self.max_lag_s:
                 self._anchor_wall, self._anchor_sim_us = now, sim_us
                 self.slips += 1

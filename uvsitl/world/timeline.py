@@ -30,3 +30,8 @@ def first_tick_s(time_s: float, rate_hz: int) -> float:
 def steps_until(time_us: int, rate_hz: int) -> int:
     """How many fixed steps of 1/rate_hz end at or before time_us: the physics steps run before a tick at time_us."""
     return time_us * rate_hz // US_PER_S
+
+
+def last_tick_at(time_us: int, rate_hz: int) -> int:
+    """The last tick of a task at rate_hz at or before time_us (us): the largest k with tick_time_us(k) <= time_us."""
+    return ((time_us + 1) * rate_hz - 1) // US_PER_S
