@@ -58,6 +58,13 @@ class QuietSpans:
         self.faults.read(tick_time_us(k + ran - 1, ap_hz) / US_PER_S, z, v, a)  # what a fault that starts next holds
         return ran, done_steps, z, v, a
 
+    def quiet_until_s(self, k: int) -> float:
+        """Until when (s) the ticks from k on need no Python: tick k's own time when it does, else the end of the
+        autopilot's quiet window or its scheduled tasks' next run, whichever is first (where a host looks again)."""
+        t = tick_time_us(k, self.autopilot_hz) / US_PER_S
+        window = self.autopilot.quiet_window(t) if self.faults.fault_free and k >= self.retry_k else None
+        return t if window is None else min(window.until_s, float(window.tasks_due.min()))
+
     def _resume(self, k: int, row: np.ndarray) -> tuple[int, int, float, float, float]:
         """The span cut at the checkpoint row where the scheduled tasks acted (from tick k): the plant, the sensor's
         held sample and the steps as they were there; (ticks run, physics steps done, z, v, a)."""

@@ -8,6 +8,10 @@ as they arrive instead of at the next tick. Unpaced, the ticks up to the next on
 publish due, a mode's decision, an SMC warning) run in one compiled call (uvsitl.sitl.spans), the failsafe checks
 afterwards on the checkpoints their ticks left, with the same numbers as tick by tick.
 
+A vehicle can also be flown by a host, an event loop of many (uvsitl.sitl.host, the fleet's): it is then paced
+like `uvsitl run`, but flies its quiet ticks as compiled spans too, each time the host looks at it (a tick that
+needs Python, a frame waiting), up to the tick the wall clock has reached (fly, next_look_s).
+
 The vehicle is put together from the world (uvsitl.world.build), its kernels loaded first (uvsitl.sitl.warm_up),
 the params file (uvsitl.sitl.params_file), the links (uvsitl.sitl.link_set) and the planes (uvsitl.sitl.planes);
 its run's figures are uvsitl.sitl.summary's.
@@ -17,6 +21,7 @@ from __future__ import annotations
 
 import gc
 import logging
+import math
 import time
 from collections.abc import Callable
 
@@ -40,7 +45,7 @@ from uvsitl.world.build import plant_from_config, sensors_from_config
 from uvsitl.world.faults import FaultInjector
 from uvsitl.world.ground_truth import with_truth
 from uvsitl.world.plant import integrate, with_current
-from uvsitl.world.timeline import US_PER_S, steps_until, tick_time_us
+from uvsitl.world.timeline import US_PER_S, first_tick_s, last_tick_at, steps_until, tick_time_us
 
 log = logging.getLogger("uvsitl.sitl")
 
@@ -69,11 +74,14 @@ def ready_line(sysid: int, listen: Address, outs: tuple[Address, ...], zenoh: li
 
 
 class Sitl:
-    """One simulated vehicle. Build it (binds sockets, opens files), print ready_line(), then run()."""
+    """One simulated vehicle. Build it (binds sockets, opens files), print ready_line(), then run(); or, hosted
+    (flown by a host's event loop: start(), then fly(), serve() and housekeeping() when the host looks, finish())."""
 
-    def __init__(self, config: Config, options: SitlOptions, zenoh_factory: ZenohFactory = lambda sysid: None) -> None:
+    def __init__(self, config: Config, options: SitlOptions, zenoh_factory: ZenohFactory = lambda sysid: None,
+                 hosted: bool = False) -> None:
         s = config["sitl"]
         self.options = options
+        self.hosted = hosted
         self.physics_hz: int = s["physics_hz"]
         self.autopilot_hz: int = s["autopilot_hz"]
         self._chores_interval_s, self._peer_timeout_s = s["params_save_interval_s"], s["peer_timeout_s"]
@@ -84,7 +92,7 @@ class Sitl:
         self.kept = params_file.Keeper(options.params_file)
         if self.kept.message:
             log.warning("%s", self.kept.message)
-        crash_s = crash_after_s()
+        crash_s = crash_after_s(options.sysid)
         self._quiet_spans = crash_s is None  # the injected fault is in tick(), which compiled spans skip
         self.autopilot = self._boot(config.firmware(options.sysid), crash_s)
         self.sysid: int = self.autopilot.sysid
@@ -103,15 +111,19 @@ class Sitl:
         self._bad_reported, self._next_bad_report = 0, 0.0
         self.stop_requested = False
         self.pacer: Pacer | None = None
+        self.k = 0  # the next tick to fly
+        self._done_steps = 0  # the plant's physics steps so far
         self.z_m = self.v_mps = 0.0
         self.a_mps2 = 0.0  # the plant's z'' at the last tick, what the accelerometer reads
         self.thrust_n = 0.0
         self.now_us = 0
+        self._end_us = None if options.duration_s is None else round(options.duration_s * US_PER_S)
+        self._spans_on = False  # set by start(): compiled spans fly the quiet ticks
 
     def _boot(self, firmware: FirmwareConfig, crash_s: float | None) -> Autopilot:
         """The firmware, its kernels loaded first (for the compiled spans too when unpaced), with the stored
         parameters and mission; the test-only fault wrapped round its tick when UVSITL_CRASH_AFTER_S asks."""
-        warm_up(firmware, self.sensor.model, self.plant, spans=self.options.speedup is None and self._quiet_spans)
+        warm_up(firmware, self.sensor.model, self.plant, spans=self._spans_wanted())
         stored = self.kept.stored
         autopilot = Autopilot(firmware, stored_params=stored.params, stored_mission=stored.mission or None)
         for problem in autopilot.restore_problems:
@@ -119,6 +131,10 @@ class Sitl:
                         problem)
         autopilot.tick = wrap_tick(autopilot.tick, crash_s)
         return autopilot
+
+    def _spans_wanted(self) -> bool:
+        """Compiled spans fly the quiet ticks: unpaced, or hosted, and with no injected fault."""
+        return (self.options.speedup is None or self.hosted) and self._quiet_spans
 
     def ready_line(self) -> str:
         """The ready line for this vehicle's bound endpoints."""
@@ -135,67 +151,154 @@ class Sitl:
         gc.collect()
         gc.freeze()  # the ~30k objects of the setup (pymavlink's dialect above all) leave the collector's scans
         try:
+            self.start()
             self._loop()
             return 0
         except Exception as exc:  # noqa: BLE001 - a loop fault must stop the vehicle, logged with its cause
-            log.error("fixed-rate loop failed at t=%.3f s: %s: %s", self.now_us / US_PER_S, type(exc).__name__, exc,
-                      exc_info=True)
+            self.log_fault(exc)
             return 1
         finally:
-            self._housekeeping_safely()
-            self.close()
+            self.finish()
+
+    def start(self, start_s: float | None = None) -> None:
+        """Make the loop's parts: the pacer (its clock starts at start_s, monotonic s, default now), the plant's
+        stepper and the firmware's ticker."""
+        paced = self.options.speedup is not None
+        self.pacer = Pacer(self.options.speedup, *self._pacer_args, start_s=start_s)
+        self._spans_on = self._spans_wanted()
+        self._step_plant, self._tick = self._plant_stepper(), self._ticker(paced)
+
+    def log_fault(self, exc: Exception) -> None:
+        """Log a fault of the loop with its cause and the simulated time it came at."""
+        log.error("fixed-rate loop failed at t=%.3f s: %s: %s", self.now_us / US_PER_S, type(exc).__name__, exc,
+                  exc_info=True)
+
+    def finish(self) -> None:
+        """On the way out: the queued frames sent, state saved, the tlog flushed, everything closed."""
+        self._housekeeping_safely()
+        self.close()
 
     def _loop(self) -> None:
-        """Tick after tick until stopped or past --duration: a compiled span where the ticks need no Python, else
-        pacing, the plant's steps, the links served, the firmware's tick and what it sends, its events, the
-        planes fed, and now and then the chores. What runs every tick is bound to locals first."""
-        opts, ap_hz, phys_hz = self.options, self.autopilot_hz, self.physics_hz
-        paced = opts.speedup is not None
-        pacer = self.pacer = Pacer(opts.speedup, *self._pacer_args)
-        end_us = None if opts.duration_s is None else round(opts.duration_s * US_PER_S)
-        spans, quiet, autopilot, listened = self.spans, not paced and self._quiet_spans, self.autopilot, self._listened
-        fly_span, next_due_s = spans.fly, self.planes.next_due_s
-        step_plant, tick, drain_events = self._plant_stepper(), self._ticker(paced), autopilot.drain_events
-        serve, serve_unpaced, wait = self._serve, self._serve_unpaced, self._wait
-        on_events, publish, has_planes = self._on_events, self.planes.publish, len(self.planes) > 0
+        """Tick after tick until stopped or past --duration. Paced, each tick waits for its deadline (serving the
+        links meanwhile) and the links are served just before it; unpaced, the links are served once a link
+        period of wall time, between batches of ticks. Now and then the chores."""
+        paced, ap_hz = self.options.speedup is not None, self.autopilot_hz
+        pacer, fly, serve, serve_unpaced, wait = self.pacer, self.fly, self._serve, self._serve_unpaced, self._wait
         next_chores = time.monotonic() + self._chores_interval_s
-        z, v, a, thrust = self.z_m, self.v_mps, self.a_mps2, self.thrust_n
-        k = loops = done_steps = 0
+        passes = 0
         while not self.stop_requested:
-            now_us = tick_time_us(k, ap_hz)
-            if quiet and k >= spans.retry_k:
-                autopilot.streaming = listened()
-                ran, done_steps, z, v, a = fly_span(k, done_steps, z, v, a, end_us, next_due_s())
-                if ran:
-                    k += ran
-                    thrust, now_us = self._after_span(k - 1, z, v, a), tick_time_us(k, ap_hz)
-            if end_us is not None and now_us > end_us:
-                break
             if paced:
-                pacer.wait_until(now_us, wait)
-            steps = steps_until(now_us, phys_hz) - done_steps
-            if steps:
-                z, v, a = step_plant(done_steps, steps, z, v, thrust)
-                done_steps += steps
-                self.z_m, self.v_mps, self.a_mps2 = z, v, a
-            self.now_us = now_us
-            if paced:
-                self._record_pace(pacer, now_us)
+                if self._past_end(self.k):
+                    break
+                pacer.wait_until(tick_time_us(self.k, ap_hz), wait)
                 serve()
-            elif not loops % UNPACED_CLOCK_TICKS:
+                fly(self.k, 1)
+            else:
                 serve_unpaced()
-            now_s = now_us / US_PER_S
-            thrust = self.thrust_n = tick(now_s, z, v, a)
-            events = drain_events()
-            if events:
-                on_events(events)
-            if has_planes:
-                publish(now_s, events)
-            if (paced or not loops & UNPACED_CHORES_MASK) and time.monotonic() >= next_chores:
+                if not fly(None, UNPACED_CLOCK_TICKS):
+                    break
+                passes += UNPACED_CLOCK_TICKS
+            if (paced or not passes & UNPACED_CHORES_MASK) and time.monotonic() >= next_chores:
                 self._housekeeping()
                 next_chores = time.monotonic() + self._chores_interval_s
-            k += 1
-            loops += 1
+
+    def _past_end(self, k: int) -> bool:
+        """Tick k comes after --duration."""
+        return self._end_us is not None and tick_time_us(k, self.autopilot_hz) > self._end_us
+
+    def fly(self, last_k: int | None, passes: int, since_s: float = -math.inf) -> bool:
+        """Fly the ticks from self.k through last_k (None: no end but --duration's), in at most passes passes: a
+        compiled span where the ticks need no Python and spans are on, then the tick that does (the plant's steps,
+        the firmware's tick and what it sends, its events, the planes fed). Paced, each tick's start is noted by
+        the pacer (since_s: when a host was due to look, Pacer.record). False once past --duration. What runs
+        every tick is bound to locals first; the loop's state goes back to the attributes on the way out."""
+        ap_hz, phys_hz, autopilot = self.autopilot_hz, self.physics_hz, self.autopilot
+        paced, record, end_us = self.options.speedup is not None, self._record_pace, self._end_us
+        spans, spans_on, listened = self.spans, self._spans_on, self._listened
+        fly_span, next_due_s = spans.fly, self.planes.next_due_s
+        step_plant, tick, drain_events = self._step_plant, self._tick, autopilot.drain_events
+        on_events, publish, has_planes = self._on_events, self.planes.publish, len(self.planes) > 0
+        span_end_us = end_us
+        if last_k is not None:
+            last_us = tick_time_us(last_k, ap_hz)
+            span_end_us = last_us if end_us is None else min(end_us, last_us)
+        k, done_steps = self.k, self._done_steps
+        z, v, a, thrust = self.z_m, self.v_mps, self.a_mps2, self.thrust_n
+        try:
+            while passes > 0 and (last_k is None or k <= last_k):
+                passes -= 1
+                if spans_on and k >= spans.retry_k:
+                    autopilot.streaming = listened()
+                    ran, done_steps, z, v, a = fly_span(k, done_steps, z, v, a, span_end_us, next_due_s())
+                    if ran:
+                        k += ran
+                        thrust = self._after_span(k - 1, z, v, a)
+                        if paced:
+                            record(self.now_us, ran, since_s)
+                        if last_k is not None and k > last_k:
+                            break
+                now_us = tick_time_us(k, ap_hz)
+                if end_us is not None and now_us > end_us:
+                    return False
+                if paced:
+                    record(now_us, 1, since_s)
+                steps = steps_until(now_us, phys_hz) - done_steps
+                if steps:
+                    z, v, a = step_plant(done_steps, steps, z, v, thrust)
+                    done_steps += steps
+                self.now_us = now_us
+                now_s = now_us / US_PER_S
+                thrust = tick(now_s, z, v, a)
+                events = drain_events()
+                if events:
+                    on_events(events)
+                if has_planes:
+                    publish(now_s, events)
+                k += 1
+            return True
+        finally:
+            self.k, self._done_steps = k, done_steps
+            self.z_m, self.v_mps, self.a_mps2, self.thrust_n = z, v, a, thrust
+
+    def due_k(self) -> int | None:
+        """Hosted: the last tick the wall clock has reached (None unpaced: as far as the loop gets)."""
+        pacer = self.pacer
+        return None if pacer.speedup is None else last_tick_at(pacer.due_us(), self.autopilot_hz)
+
+    def next_look_s(self) -> float:
+        """Hosted: when (monotonic s) the host must next look at this vehicle: at once with frames waiting or
+        unpaced, else the deadline of the next tick that needs Python (a stream, a publish, a scheduled task,
+        the tick after --duration); with spans off, the next tick's."""
+        if self.pacer.speedup is None or self.links.pending():
+            return -math.inf
+        k, ap_hz = self.k, self.autopilot_hz
+        if self._spans_on:
+            self.autopilot.streaming = self._listened()
+            until_s = min(self.spans.quiet_until_s(k), self.planes.next_due_s())
+            look_us = round(first_tick_s(until_s, ap_hz) * US_PER_S) if until_s < math.inf else None
+        else:
+            look_us = tick_time_us(k, ap_hz)
+        if self._end_us is not None:
+            after_end_us = tick_time_us(last_tick_at(self._end_us, ap_hz) + 1, ap_hz)
+            look_us = after_end_us if look_us is None else min(look_us, after_end_us)
+        return math.inf if look_us is None else self.pacer.deadline(look_us)
+
+    def serve(self) -> None:
+        """Hosted: the frames waiting on the links handed to the firmware (paced: answered at once; unpaced: the
+        frames held since the last link period sent first)."""
+        if self.options.speedup is None:
+            self._serve_unpaced()
+        else:
+            self._serve()
+
+    def housekeeping(self) -> None:
+        """Hosted: the slow chores (every sitl.params_save_interval_s of wall time)."""
+        self._housekeeping()
+
+    @property
+    def chores_interval_s(self) -> float:
+        """Wall s between the slow chores (sitl.params_save_interval_s)."""
+        return self._chores_interval_s
 
     def _after_span(self, last_k: int, z: float, v: float, a: float) -> float:
         """Take the state a compiled span left at its last tick last_k (the plant's z m, v m/s, z'' m/s^2); the
@@ -240,9 +343,11 @@ class Sitl:
 
         return tick
 
-    def _record_pace(self, pacer: Pacer, now_us: int) -> None:
-        """Paced, note the tick at now_us as started, and warn the operators when the speedup is not held."""
-        shortfall = pacer.record(now_us)
+    def _record_pace(self, now_us: int, ticks: int, since_s: float) -> None:
+        """Paced, note the tick at now_us (or ticks ticks, the last at now_us) as started (Pacer.record), and warn
+        the operators when the speedup is not held."""
+        pacer = self.pacer
+        shortfall = pacer.record(now_us, ticks, since_s)
         if shortfall is not None:
             text = shortfall_text(shortfall)
             log.warning("%s over the last %.1f s (wall); deadline misses so far: %d", text, shortfall.window_s,
