@@ -79,6 +79,7 @@ class ZenohMavlink:
         self._wake_rx.setblocking(False)
         self._wake_tx.setblocking(False)
         self._session = session
+        self._closed = False
         self._message_publishers: dict[str, zenoh.Publisher] = {}
         self._raw = session.declare_publisher(keys.raw_out)
         self._json = session.declare_publisher(keys.json_out, encoding=_JSON)
@@ -174,7 +175,7 @@ class ZenohMavlink:
     def send_all(self, messages: Iterable[tuple[mavlink2.MAVLink_message, int | None]]) -> None:
         """Pack (in the loop: the signing state is the loop's) and queue for publication each message meant
         for every link (None) or for this one, when anyone listens."""
-        if not (self._heard() or any(self._listening.values())):
+        if not self.listened():
             return
         encoder = self.encoder
         for msg, link in messages:
@@ -207,6 +208,15 @@ class ZenohMavlink:
             for field, value in doc["message"].items():  # "type" too, as mavlink-server does
                 self._session.put(f"{key}/{field}", mavlink_json.dumps(value), encoding=_JSON)
 
+    def listened(self) -> bool:
+        """Someone takes what this link sends: a station heard in the last HEARD_S, or a subscriber to an output."""
+        return self._heard() or any(self._listening.values())
+
+    @property
+    def pending(self) -> bool:
+        """Samples are still waiting after a poll (the poll's budget ran out): poll again at the next tick."""
+        return self._carried is not None or not self._inbox.empty()
+
     def _heard(self) -> bool:
         """A sample came in on an input in the last HEARD_S."""
         return time.monotonic() - self._last_input_s < HEARD_S
@@ -217,10 +227,17 @@ class ZenohMavlink:
         return self._handoff.dropped
 
     def close(self) -> None:
-        """Stop taking input, publish what is queued, release the wake-up sockets (before the session closes)."""
+        """Stop taking input, publish what is queued, withdraw the publishers, release the wake-up sockets (before
+        the session closes); safe to call twice."""
+        if self._closed:
+            return
+        self._closed = True
         for entity in self._subscribers + self._matching:
             entity.undeclare()
         self._subscribers, self._matching = [], []
         self._handoff.close()
+        for pub in (self._raw, self._json, *self._probes, *self._message_publishers.values()):
+            pub.undeclare()  # on a session shared by a fleet's vehicles, none outlives its vehicle
+        self._probes, self._message_publishers = [], {}
         self._wake_rx.close()
         self._wake_tx.close()

@@ -50,7 +50,10 @@ class LinkSet:
             (plane, 1.0 / config[section]["rate_hz"])
             for section, plane in (("zenoh", self.zenoh), ("foxglove", self.foxglove)) if plane is not None)
         self.record = self._recorder()
-        self._always_listened = self.record is not None or self.zenoh is not None
+        # a recorder, or Zenoh's mirror of every message, takes every stream; MAVLink over Zenoh only while someone
+        # is there (uvsitl.links.zenoh_mavlink), and UDP while a link is
+        self._always_listened = self.record is not None or (self.zenoh is not None
+                                                            and self.zenoh.settings.mavlink_mirror)
         self._wake_fds = (self.zenoh_link.fileno(),) if self.zenoh_link is not None else ()
         for text in self._exposure():
             log.warning("%s", text)
@@ -84,8 +87,18 @@ class LinkSet:
         return texts
 
     def listened(self) -> bool:
-        """Something receives the streams: a link (a --mavlink-out target or a station), a recorder or Zenoh."""
-        return self._always_listened or bool(self.transport.links)
+        """Something receives the streams: a link (a --mavlink-out target or a station), a recorder, Zenoh's mirror
+        or someone on MAVLink over Zenoh."""
+        return (self._always_listened or bool(self.transport.links)
+                or self.zenoh_link is not None and self.zenoh_link.listened())
+
+    def pending(self) -> bool:
+        """Frames wait that the last poll left for the next (MAVLink over Zenoh's budget per poll ran out)."""
+        return self.zenoh_link is not None and self.zenoh_link.pending
+
+    def wake_fds(self) -> tuple[int, ...]:
+        """The file descriptors that become readable when a frame comes (the UDP socket, Zenoh's wake-up)."""
+        return (self.transport.sock.fileno(), *self._wake_fds)
 
     def poll(self) -> list[Received]:
         """Every frame waiting on UDP, then on Zenoh's MAVLink link."""
