@@ -39,37 +39,69 @@ def stamped(body: dict, sysid: int) -> dict:
 _JSON = zenoh.Encoding.APPLICATION_JSON
 
 
-class ZenohTelemetry:
-    """One vehicle's Zenoh session: publishers, liveliness token and the state/params queryables."""
+def open_session(settings: ZenohSettings) -> zenoh.Session:
+    """A Zenoh session as settings ask (ConfigError if Zenoh refuses the endpoints or no router answers)."""
+    try:
+        return zenoh.open(zenoh_config(settings))
+    except zenoh.ZError as exc:
+        raise ConfigError(f"zenoh: cannot open a {settings.mode} session (listen {list(settings.listen)}, "
+                          f"connect {list(settings.connect)}): {zenoh_message(exc)}") from None
 
-    def __init__(self, settings: ZenohSettings):
-        """Open the session (ConfigError if Zenoh refuses the endpoints or no router answers) and declare."""
+
+class RouterWatch:
+    """Warns when the link to a router (or, in client mode, to whatever the session connects to) goes and comes
+    back: one per session. Zenoh reconnects by itself; peers coming and going (subscribers) are normal and not
+    reported."""
+
+    def __init__(self, session: zenoh.Session, settings: ZenohSettings) -> None:
+        self.settings = settings
+        self._lost_link = False
+        self.listener = session.info.declare_transport_events_listener(self._on_transport_event, history=False)
+
+    def _on_transport_event(self, event: zenoh.TransportEvent) -> None:
+        if self.settings.mode != "client" and event.transport.whatami != zenoh.WhatAmI.ROUTER:
+            return
+        if event.kind == zenoh.SampleKind.DELETE:
+            self._lost_link = True
+            log.warning("zenoh: lost the router %s; zenoh keeps reconnecting to %s", event.transport.zid,
+                        list(self.settings.connect))
+        elif self._lost_link:
+            self._lost_link = False
+            log.warning("zenoh: reconnected to %s", event.transport.zid)
+
+
+class ZenohTelemetry:
+    """One vehicle's Zenoh plane: publishers, liveliness token and the state/params queryables, on a session of
+    its own or on one shared by the vehicles of a process (uvsitl.links.zenoh_sessions)."""
+
+    def __init__(self, settings: ZenohSettings, session: zenoh.Session | None = None):
+        """Open a session (ConfigError if Zenoh refuses the endpoints or no router answers) and declare; given
+        a session (shared: its owner watches and closes it), only declare."""
         self.settings = settings
         self.keys = Keys(settings.prefix)
         self._rate = SimRate(settings.rate_hz)
         self._lock = threading.Lock()
         self._latest: dict | None = None
         self._params: dict[str, float] = {}
-        self._lost_link = False
         self._closed = False
-        try:
-            self._session = zenoh.open(zenoh_config(settings))
-        except zenoh.ZError as exc:
-            raise ConfigError(f"zenoh: cannot open a {settings.mode} session (listen {list(settings.listen)}, "
-                              f"connect {list(settings.connect)}): {zenoh_message(exc)}") from None
+        self._owns_session = session is None
+        self._session = open_session(settings) if session is None else session
         try:
             self._declare(self._session)
         except zenoh.ZError as exc:
-            self._session.close()  # an open session left behind can hang the process at exit
+            if self._owns_session:
+                self._session.close()  # an open session left behind can hang the process at exit
             raise ConfigError(f"zenoh: cannot declare under {settings.prefix!r}: {zenoh_message(exc)}") from None
-        self._endpoints = self._bound_endpoints()
+        self._endpoints = self._bound_endpoints() if self._owns_session else list(settings.listen or settings.connect)
         info = self._session.info
-        if settings.mode == "peer" and settings.connect and not info.peers_zid() and not info.routers_zid():
+        if (self._owns_session and settings.mode == "peer" and settings.connect and not info.peers_zid()
+                and not info.routers_zid()):
             log.warning("zenoh: none of %s reachable yet; zenoh keeps trying", list(settings.connect))
         self._handoff = Handoff("zenoh publisher", self._put, log)
 
     def _declare(self, s: zenoh.Session) -> None:
-        """Publishers (JSON; plans and events reliable even under congestion), queryables, the token."""
+        """Publishers (JSON; plans and events reliable even under congestion), queryables, the token, and on a
+        session of its own the router's watch."""
         block = zenoh.CongestionControl.BLOCK
         self._publishers = {
             "telemetry": s.declare_publisher(self.keys.telemetry, encoding=_JSON),
@@ -80,9 +112,10 @@ class ZenohTelemetry:
         self._declared = [
             s.declare_queryable(self.keys.state, self._answer_state),
             s.declare_queryable(self.keys.params, self._answer_params),
-            s.info.declare_transport_events_listener(self._on_transport_event, history=False),
             s.liveliness().declare_token(self.keys.prefix),
         ]
+        if self._owns_session:
+            self._declared.append(RouterWatch(s, self.settings).listener)
 
     def endpoints(self) -> list[str]:
         """Where a subscriber can reach this vehicle: the listen endpoints as bound, else the router(s)."""
@@ -144,7 +177,8 @@ class ZenohTelemetry:
         return self._handoff.dropped
 
     def close(self) -> None:
-        """Publish what is queued, then withdraw the token and close the session; safe to call twice."""
+        """Publish what is queued, then withdraw the token and close the session, or on a shared one every
+        declaration; safe to call twice."""
         with self._lock:
             if self._closed:
                 return
@@ -152,7 +186,11 @@ class ZenohTelemetry:
         self._handoff.close()
         for entity in self._declared:
             entity.undeclare()
-        self._session.close()
+        if self._owns_session:
+            self._session.close()
+            return
+        for pub in (*self._publishers.values(), *self._mavlink_publishers.values()):
+            pub.undeclare()
 
     def __enter__(self) -> ZenohTelemetry:
         return self
@@ -185,18 +223,3 @@ class ZenohTelemetry:
         with self._lock:
             params = self._params
         query.reply(self.keys.params, to_json(stamped({"params": params}, self.settings.sysid)), encoding=_JSON)
-
-    def _on_transport_event(self, event: zenoh.TransportEvent) -> None:
-        """Warn when the link to a router (or, in client mode, to whatever we connect to) goes and comes back.
-
-        Zenoh reconnects by itself; peers coming and going (subscribers) are normal and not reported.
-        """
-        if self.settings.mode != "client" and event.transport.whatami != zenoh.WhatAmI.ROUTER:
-            return
-        if event.kind == zenoh.SampleKind.DELETE:
-            self._lost_link = True
-            log.warning("zenoh: lost the router %s; zenoh keeps reconnecting to %s", event.transport.zid,
-                        list(self.settings.connect))
-        elif self._lost_link:
-            self._lost_link = False
-            log.warning("zenoh: reconnected to %s", event.transport.zid)

@@ -1,0 +1,54 @@
+"""Zenoh sessions shared by the vehicles of one process (a fleet's): one per way of reaching the network.
+
+Every vehicle's keys are under its own prefix (uvsitl/<sysid>, and MAVLink over Zenoh under its namespace), so
+vehicles that only connect (a client of the fleet's router, a peer without listen endpoints) can declare them all
+on one session: one set of Zenoh threads and one connection for the process instead of one per vehicle. A vehicle
+whose settings listen on endpoints of its own gets a session of its own, as `uvsitl run` would.
+"""
+
+from __future__ import annotations
+
+import zenoh
+
+from uvsitl.links.zenoh_settings import ZenohSettings
+from uvsitl.links.zenoh_telemetry import RouterWatch, ZenohTelemetry, open_session
+
+SessionKey = tuple  # what a session is opened from: mode, connect endpoints, scouting, config file, timeout
+
+
+def session_key(settings: ZenohSettings) -> SessionKey:
+    """The settings that make a session, apart from each vehicle's own keys."""
+    return (settings.mode, settings.connect, settings.multicast, settings.config_file, settings.connect_timeout_s)
+
+
+class SessionPool:
+    """The sessions of one process, opened on a vehicle's first need (each with its router's watch) and closed
+    together; a session adopted from the owner (the fleet's own router) is shared as well, but not closed."""
+
+    def __init__(self) -> None:
+        self._sessions: dict[SessionKey, zenoh.Session] = {}
+        self._owned: list[tuple[zenoh.Session, RouterWatch]] = []
+
+    def adopt(self, settings: ZenohSettings, session: zenoh.Session) -> None:
+        """Serve the vehicles of settings' kind from session (its owner closes it)."""
+        self._sessions[session_key(settings)] = session
+
+    def telemetry(self, settings: ZenohSettings) -> ZenohTelemetry:
+        """The Zenoh plane of one vehicle: on a shared session unless its settings listen (ConfigError as
+        ZenohTelemetry's)."""
+        if settings.listen:
+            return ZenohTelemetry(settings)
+        key = session_key(settings)
+        session = self._sessions.get(key)
+        if session is None:
+            session = self._sessions[key] = open_session(settings)
+            self._owned.append((session, RouterWatch(session, settings)))
+        return ZenohTelemetry(settings, session)
+
+    def close(self) -> None:
+        """Close the sessions this pool opened (after every vehicle closed its plane)."""
+        for session, watch in self._owned:
+            watch.listener.undeclare()
+            session.close()
+        self._owned.clear()
+        self._sessions.clear()
