@@ -1,0 +1,222 @@
+"""Many vehicles on one event loop (a fleet's process): one selector over every vehicle's links, one timed wait
+for the earliest moment any of them needs Python, and each vehicle flown, when the host looks at it, up to the tick
+the wall clock has reached.
+
+A vehicle is looked at when a frame comes for it, when its next tick that needs Python falls due (a stream, a
+publish, a scheduled task: Sitl.next_look_s) and when its chores are due; the ticks in between are flown then, as
+compiled spans, so an idle vehicle costs the host a few calls a simulated second instead of one a tick. What each
+vehicle flies is what `uvsitl run` flies, tick for tick: the same Sitl, its own pacer, its own files and links.
+A vehicle whose loop fails is logged with its cause, saved and closed, and reported to on_exit; the others fly on.
+Log lines written while the host works on a vehicle carry its key (VEHICLE), so a fleet's stderr says whose
+they are.
+"""
+
+from __future__ import annotations
+
+import contextvars
+import gc
+import heapq
+import logging
+import math
+import selectors
+import socket
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from uvsitl.sitl.vehicle import UNPACED_CLOCK_TICKS, Sitl
+
+VEHICLE: contextvars.ContextVar[int | None] = contextvars.ContextVar("uvsitl_vehicle", default=None)
+EPOLL_RESOLUTION_S = 1e-3    # the selector's timeout is in whole ms (rounded up): the rest of a wait is slept
+MAX_WAIT_S = 2.5e-3          # the longest the host waits at once: on a busy machine a process that sleeps 0.1 s
+                             # is woken ~1 ms late (median; 0.1 ms waking every 2.5 ms, as `uvsitl run` does), a
+                             # deadline miss for every tick of the span it flies then; a wake-up costs ~30 us
+LOOK_PASSES = 64             # passes (spans or Python ticks) one fly call runs before the host checks the target
+PHASE_SPREAD_SIM_S = 0.05    # simulated s over which the clocks of vehicles started together are spread: the grid
+                             # of their common deadlines (20 Hz publishing, 10 Hz streams and scheduled tasks), so
+                             # their looks come one after another instead of all at once
+
+
+class VehicleTag(logging.Filter):
+    """Adds record.vehicle_tag, "vehicle K: " while the host works on vehicle K, else "" (other threads too)."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        key = VEHICLE.get()
+        record.vehicle_tag = "" if key is None else f"vehicle {key}: "
+        return True
+
+
+@dataclass
+class _Hosted:
+    key: int
+    sitl: Sitl
+    fds: tuple[int, ...]
+    next_chores_s: float
+    seq: int = -1                          # the heap entry that stands for this vehicle (older ones are stale)
+    look_s: float = field(default=-math.inf)
+
+
+class Host:
+    """The vehicles of one process, each under an integer key. on_exit(key, sitl, code) hears of a vehicle that
+    ended by itself (--duration: 0, a loop fault: 1), after it was saved and closed."""
+
+    def __init__(self, on_exit: Callable[[int, Sitl, int], None], clock: Callable[[], float] = time.monotonic) -> None:
+        self.on_exit = on_exit
+        self.clock = clock
+        self.stop_requested = False
+        self._selector = selectors.DefaultSelector()
+        self._vehicles: dict[int, _Hosted] = {}
+        self._heap: list[tuple[float, int, int]] = []  # (look_s, seq, key)
+        self._seq = 0
+        self._running = False
+        self._wake_rx, self._wake_tx = socket.socketpair()
+        for sock in (self._wake_rx, self._wake_tx):
+            sock.setblocking(False)
+        self._selector.register(self._wake_rx, selectors.EVENT_READ, self._drain_wake)
+
+    def __len__(self) -> int:
+        return len(self._vehicles)
+
+    def __contains__(self, key: int) -> bool:
+        return key in self._vehicles
+
+    def wake_fd(self) -> int:
+        """A file descriptor whose write wakes the loop (signal.set_wakeup_fd's, so a signal is seen at once)."""
+        return self._wake_tx.fileno()
+
+    def request_stop(self, *_: object) -> None:
+        """Ask run() to return (safe from a signal handler; the wake-up fd makes it return at once)."""
+        self.stop_requested = True
+
+    def watch(self, fileobj: object, on_readable: Callable[[], None]) -> None:
+        """Call on_readable() whenever fileobj (a control channel) has something to read."""
+        self._selector.register(fileobj, selectors.EVENT_READ, on_readable)
+
+    def unwatch(self, fileobj: object) -> None:
+        self._selector.unregister(fileobj)
+
+    def add(self, key: int, sitl: Sitl) -> None:
+        """Fly sitl (built hosted) under key: its clock starts now, or, before run(), when run() starts (a fleet
+        built vehicle by vehicle starts together)."""
+        hosted = _Hosted(key, sitl, sitl.links.wake_fds(), math.inf)
+        for fd in hosted.fds:
+            self._selector.register(fd, selectors.EVENT_READ, key)
+        self._vehicles[key] = hosted
+        if self._running:
+            self._start(hosted)
+
+    def _start(self, hosted: _Hosted, delay_s: float = 0.0) -> None:
+        """Start the vehicle's clock delay_s (wall s) from now; its first look then."""
+        start_s = self.clock() + delay_s
+        token = VEHICLE.set(hosted.key)
+        try:
+            hosted.sitl.start(start_s)
+        finally:
+            VEHICLE.reset(token)
+        hosted.next_chores_s = start_s + hosted.sitl.chores_interval_s
+        self._schedule(hosted, start_s)
+
+    def remove(self, key: int) -> None:
+        """Stop vehicle key: what it queued sent, state saved, tlog flushed, everything closed."""
+        hosted = self._vehicles.pop(key)
+        self._release(hosted)
+        token = VEHICLE.set(key)
+        try:
+            hosted.sitl.finish()
+        finally:
+            VEHICLE.reset(token)
+
+    def close(self) -> None:
+        """Stop every vehicle (remove), then release the selector."""
+        for key in list(self._vehicles):
+            self.remove(key)
+        self._selector.close()
+        self._wake_rx.close()
+        self._wake_tx.close()
+
+    def run(self) -> None:
+        """Fly every vehicle until request_stop(): wait for the earliest look or a readable link, look."""
+        gc.collect()
+        gc.freeze()  # the setup's objects (pymavlink's dialect above all) leave the collector's scans
+        self._running = True
+        waiting = list(self._vehicles.values())
+        for i, hosted in enumerate(waiting):
+            speedup = hosted.sitl.options.speedup
+            self._start(hosted, 0.0 if speedup is None else i / len(waiting) * PHASE_SPREAD_SIM_S / speedup)
+        heap, select, clock = self._heap, self._selector.select, self.clock
+        while not self.stop_requested:
+            now = clock()
+            while heap and heap[0][0] <= now and not self.stop_requested:
+                look_s, seq, key = heapq.heappop(heap)
+                hosted = self._vehicles.get(key)
+                if hosted is not None and hosted.seq == seq:
+                    self._look(hosted, look_s)
+                now = clock()
+            if self.stop_requested:
+                return
+            wait_s = min(heap[0][0] - now, MAX_WAIT_S) if heap else None
+            if wait_s is not None and wait_s < EPOLL_RESOLUTION_S:
+                ready = select(0)
+                if not ready and wait_s > 0:
+                    time.sleep(wait_s)
+            else:  # whole ms, less half of one: the selector rounds up, so it never wakes late
+                ready = select(None if wait_s is None else (math.floor(wait_s * 1e3) - 0.5) * 1e-3)
+            if ready:
+                woke = clock()
+                for selector_key, _ in ready:
+                    target = selector_key.data
+                    if callable(target):
+                        target()
+                    else:
+                        hosted = self._vehicles.get(target)
+                        if hosted is not None:
+                            self._look(hosted, woke)
+
+    def _look(self, hosted: _Hosted, since_s: float) -> None:
+        """Fly the vehicle up to the tick due now, serve its links, its chores when due, and schedule its next
+        look; a fault ends it (logged, saved, reported)."""
+        sitl, token = hosted.sitl, VEHICLE.set(hosted.key)
+        try:
+            due = sitl.due_k()
+            if due is None:
+                alive = sitl.fly(None, UNPACED_CLOCK_TICKS)
+            else:
+                alive = True
+                while alive and sitl.k <= due:
+                    alive = sitl.fly(due, LOOK_PASSES, since_s)
+            if not alive:
+                self._end(hosted, 0)
+                return
+            sitl.serve()
+            now = self.clock()
+            if now >= hosted.next_chores_s:
+                sitl.housekeeping()
+                hosted.next_chores_s = now + sitl.chores_interval_s
+            self._schedule(hosted, min(sitl.next_look_s(), hosted.next_chores_s))
+        except Exception as exc:  # noqa: BLE001 - one vehicle's fault must not stop the others
+            sitl.log_fault(exc)
+            self._end(hosted, 1)
+        finally:
+            VEHICLE.reset(token)
+
+    def _schedule(self, hosted: _Hosted, look_s: float) -> None:
+        self._seq += 1
+        hosted.seq, hosted.look_s = self._seq, look_s
+        heapq.heappush(self._heap, (look_s, self._seq, hosted.key))
+
+    def _end(self, hosted: _Hosted, code: int) -> None:
+        """A vehicle that ended by itself: out of the loop, saved and closed, reported."""
+        del self._vehicles[hosted.key]
+        self._release(hosted)
+        hosted.sitl.finish()
+        self.on_exit(hosted.key, hosted.sitl, code)
+
+    def _release(self, hosted: _Hosted) -> None:
+        for fd in hosted.fds:
+            self._selector.unregister(fd)
+
+    def _drain_wake(self) -> None:
+        try:
+            self._wake_rx.recv(4096)
+        except BlockingIOError:
+            pass
