@@ -47,16 +47,21 @@ def mavlink_client_url(endpoint: str) -> str:
     return f"udpout:{address}"
 
 
+def run_options(port: int, speedup: float, args: Sequence[str] = (), tlog: str | Path | None = None,
+                zenoh: bool = False) -> list[str]:
+    """The options of a loopback-only `uvsitl run` on port: no stream to 14550, faster than real time, and no
+    Zenoh unless zenoh (then args say where it listens or connects); args last, so they win."""
+    options = ["--mavlink-listen", f"udp:127.0.0.1:{port}", "--mavlink-out", "none",
+               *([] if zenoh else ["--no-zenoh"]), "--speedup", f"{speedup:g}"]
+    if tlog is not None:
+        options += ["--tlog", str(tlog)]
+    return options + list(args)
+
+
 def sitl_command(port: int, speedup: float, args: Sequence[str] = (), tlog: str | Path | None = None,
                  zenoh: bool = False) -> list[str]:
-    """The argv of a loopback-only `uvsitl run` on port: no stream to 14550, faster than real time, and no
-    Zenoh unless zenoh (then args say where it listens or connects)."""
-    cmd = [sys.executable, "-m", "uvsitl.cli", "run",
-           "--mavlink-listen", f"udp:127.0.0.1:{port}", "--mavlink-out", "none", *([] if zenoh else ["--no-zenoh"]),
-           "--speedup", f"{speedup:g}"]
-    if tlog is not None:
-        cmd += ["--tlog", str(tlog)]
-    return cmd + list(args)
+    """The argv of that `uvsitl run` (run_options) in this interpreter."""
+    return [sys.executable, "-m", "uvsitl.cli", "run", *run_options(port, speedup, args, tlog, zenoh)]
 
 
 def summary_json_arg(argv: Sequence[str]) -> str | None:
@@ -67,6 +72,48 @@ def summary_json_arg(argv: Sequence[str]) -> str | None:
         if arg.startswith("--summary-json="):
             return arg.partition("=")[2]
     return None
+
+
+class SummaryFile:
+    """Where a run writes its --summary-json (docs/sitl.md): the file its options name, else a temporary one of
+    ours, added to them (argv) and removed once read."""
+
+    def __init__(self, options: Sequence[str]) -> None:
+        own = summary_json_arg(options)
+        self._dir: str | None = None  # the temporary directory of path, when it is ours
+        if own is None:
+            self._dir = tempfile.mkdtemp(prefix="uvsitl-summary-")
+            self.path = Path(self._dir, "summary.json")
+            self.argv = [*options, "--summary-json", str(self.path)]
+        else:
+            self.path, self.argv = Path(own), list(options)
+
+    def collect(self, read: bool = True) -> dict | None:
+        """The run's figures (None when not read, or when the run wrote none) and our temporary directory gone."""
+        figures = None
+        if read:
+            try:
+                figures = json.loads(self.path.read_text(encoding="utf-8"))
+            except (OSError, ValueError):
+                figures = None
+        if self._dir is not None:
+            shutil.rmtree(self._dir, ignore_errors=True)
+            self._dir = None
+        return figures
+
+
+def stop_in_order(proc: subprocess.Popen, timeout_s: float) -> int:
+    """Stop a child: SIGINT (so it saves and flushes), then SIGTERM, then SIGKILL, timeout_s (wall s) each; its
+    exit code."""
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+        if proc.poll() is not None:
+            break
+        proc.send_signal(sig)
+        try:
+            proc.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            continue
+    return proc.wait()
 
 
 class SitlProcess:
@@ -90,8 +137,7 @@ class SitlProcess:
         self.ready_line = ""  # the ready line as printed
         self.output: deque[str] = deque(maxlen=200)
         self.figures: dict | None = None
-        self._summary_path: Path | None = None
-        self._summary_dir: str | None = None  # the temporary directory of _summary_path, when it is ours
+        self._summary: SummaryFile | None = None
         self._lines: queue.Queue[str | None] = queue.Queue()
         self._proc: subprocess.Popen | None = None
         self._reader: threading.Thread | None = None
@@ -132,19 +178,13 @@ class SitlProcess:
             self.stop()
         self._lines, self.ready, self.figures = queue.Queue(), {}, None
         self.output.clear()
-        own = summary_json_arg(self.argv)
-        if own is None:
-            self._summary_dir = tempfile.mkdtemp(prefix="uvsitl-summary-")
-            self._summary_path = Path(self._summary_dir, "summary.json")
-            argv = [*self.argv, "--summary-json", str(self._summary_path)]
-        else:
-            self._summary_path, argv = Path(own), self.argv
+        self._summary = SummaryFile(self.argv)
         env = dict(os.environ, PYTHONUNBUFFERED="1")
         try:
-            self._proc = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+            self._proc = subprocess.Popen(self._summary.argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                                           stderr=subprocess.STDOUT, text=True, env=env, start_new_session=True)
         except OSError:
-            self._collect_figures(read=False)
+            self._summary.collect(read=False)
             raise
         self._reader = threading.Thread(target=self._read_output, name="uvsitl-output", daemon=True)
         self._reader.start()
@@ -192,34 +232,15 @@ class SitlProcess:
         proc = self._proc
         if proc is None:
             return None
-        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
-            if proc.poll() is not None:
-                break
-            proc.send_signal(sig)
-            try:
-                proc.wait(timeout=timeout_s)
-            except subprocess.TimeoutExpired:
-                continue
-        code = proc.wait()
+        code = stop_in_order(proc, timeout_s)
         if self._reader is not None:
             self._reader.join(timeout=2.0)
         if proc.stdout is not None and not (self._reader and self._reader.is_alive()):
             proc.stdout.close()
-        self._collect_figures()
+        if self._summary is not None:
+            self.figures = self._summary.collect()
+            self._summary = None
         return code
-
-    def _collect_figures(self, read: bool = True) -> None:
-        """Read the stopped run's --summary-json into figures (once, if read) and remove our temporary
-        directory."""
-        if self._summary_path is None:
-            return
-        try:
-            self.figures = json.loads(self._summary_path.read_text(encoding="utf-8")) if read else None
-        except (OSError, ValueError):
-            self.figures = None
-        if self._summary_dir is not None:
-            shutil.rmtree(self._summary_dir, ignore_errors=True)
-        self._summary_path = self._summary_dir = None
 
     def __enter__(self) -> "SitlProcess":
         return self.start()
