@@ -155,17 +155,24 @@ def run(args: argparse.Namespace, config: Config) -> int:
     """Build the vehicle, print the ready line, run until stopped; 0 on a clean stop, 1 on a loop fault."""
     from uvsitl.sitl.summary import summary_line
 
+    options, instance, key_warning = prepare(args, config)
+    _configure_logging()
+    if key_warning:
+        logging.getLogger("uvsitl.sitl").warning("%s", key_warning)
+    code, figures = _fly(config, options, zenoh_factory(config, args, instance))
+    logging.getLogger("uvsitl.sitl").info("%s", summary_line(figures))
+    return write_summary(args.summary_json, figures, code)
+
+
+def prepare(args: argparse.Namespace, config: Config) -> tuple[SitlOptions, int, str | None]:
+    """What the options ask of one vehicle, checked, with the files it writes made ready (prepare_outputs):
+    its SitlOptions, its instance and the warning its signing key's source calls for (None: none)."""
     if args.no_zenoh and args.zenoh_mavlink:
         raise UvsitlError("--zenoh-mavlink needs the Zenoh session that --no-zenoh turns off")
     instance = _int_in(args.instance, "--instance", 0, MAX_INSTANCE)
     options, key_warning = sitl_options(args, config, instance)
-    _configure_logging()
-    if key_warning:
-        logging.getLogger("uvsitl.sitl").warning("%s", key_warning)
-    _prepare_outputs(options.params_file, args.summary_json)
-    code, figures = _fly(config, options, zenoh_factory(config, args, instance))
-    logging.getLogger("uvsitl.sitl").info("%s", summary_line(figures))
-    return _write_summary(args.summary_json, figures, code)
+    prepare_outputs(options.params_file, args.summary_json)
+    return options, instance, key_warning
 
 
 def sitl_options(args: argparse.Namespace, config: Config, instance: int) -> tuple[SitlOptions, str | None]:
@@ -182,7 +189,7 @@ def sitl_options(args: argparse.Namespace, config: Config, instance: int) -> tup
                        mcap=Path(args.mcap) if args.mcap else None), key_warning
 
 
-def _prepare_outputs(params_file: Path | None, summary_json: str | None) -> None:
+def prepare_outputs(params_file: Path | None, summary_json: str | None) -> None:
     """Before anything starts: the files the run writes must be writable, and an earlier run's summary must not
     pass for this one's if it fails, so it is removed."""
     for option, path in (("--params-file", params_file), ("--summary-json", summary_json)):
@@ -219,7 +226,7 @@ def _fly(config: Config, options: SitlOptions, zenoh: Callable[[int], ZenohTelem
     return code, sitl.figures()
 
 
-def _write_summary(path: str | None, figures: dict, code: int) -> int:
+def write_summary(path: str | None, figures: dict, code: int) -> int:
     """--summary-json written (atomically) with the exit code; the code, or 1 when the file cannot be written."""
     if path is None:
         return code

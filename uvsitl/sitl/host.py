@@ -7,16 +7,14 @@ publish, a scheduled task: Sitl.next_look_s) and when its chores are due; the ti
 compiled spans, so an idle vehicle costs the host a few calls a simulated second instead of one a tick. What each
 vehicle flies is what `uvsitl run` flies, tick for tick: the same Sitl, its own pacer, its own files and links.
 A vehicle whose loop fails is logged with its cause, saved and closed, and reported to on_exit; the others fly on.
-Log lines written while the host works on a vehicle carry its key (VEHICLE), so a fleet's stderr says whose
-they are.
+Log lines written while the host works on a vehicle carry its key (uvsitl.sitl.log_tag), so a fleet's stderr
+says whose they are.
 """
 
 from __future__ import annotations
 
-import contextvars
 import gc
 import heapq
-import logging
 import math
 import selectors
 import socket
@@ -24,9 +22,9 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from uvsitl.sitl.log_tag import VEHICLE
 from uvsitl.sitl.vehicle import UNPACED_CLOCK_TICKS, Sitl
 
-VEHICLE: contextvars.ContextVar[int | None] = contextvars.ContextVar("uvsitl_vehicle", default=None)
 EPOLL_RESOLUTION_S = 1e-3    # the selector's timeout is in whole ms (rounded up): the rest of a wait is slept
 MAX_WAIT_S = 2.5e-3          # the longest the host waits at once: on a busy machine a process that sleeps 0.1 s
                              # is woken ~1 ms late (median; 0.1 ms waking every 2.5 ms, as `uvsitl run` does), a
@@ -35,15 +33,6 @@ LOOK_PASSES = 64             # passes (spans or Python ticks) one fly call runs 
 PHASE_SPREAD_SIM_S = 0.05    # simulated s over which the clocks of vehicles started together are spread: the grid
                              # of their common deadlines (20 Hz publishing, 10 Hz streams and scheduled tasks), so
                              # their looks come one after another instead of all at once
-
-
-class VehicleTag(logging.Filter):
-    """Adds record.vehicle_tag, "vehicle K: " while the host works on vehicle K, else "" (other threads too)."""
-
-    def filter(self, record: logging.LogRecord) -> bool:
-        key = VEHICLE.get()
-        record.vehicle_tag = "" if key is None else f"vehicle {key}: "
-        return True
 
 
 @dataclass
