@@ -18,16 +18,20 @@ from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2  # noqa: E402
 
 from gcs_tools.client.link import open_link  # noqa: E402
+from gcs_tools.simulator.fleet import FleetProcess, FleetVehicle  # noqa: E402
 from gcs_tools.simulator.launcher import SitlProcess, mavlink_client_url  # noqa: E402
 
 GUIDED, ALT_HOLD, AUTO, SURFACE, MANUAL, STABILIZE = 4, 2, 3, 9, 19, 0
 
 
 @contextmanager
-def running(*args: str, speedup: float = 20.0, tlog=None) -> Iterator[SitlProcess]:
-    """A started `uvsitl run` on a free loopback port, no stream target, no Zenoh; stopped afterwards
-    (SIGINT, whatever happened), and a clean exit (code 0) asserted when the block itself passed."""
-    process = SitlProcess(args=list(args), speedup=speedup, tlog=tlog).start()
+def running(*args: str, speedup: float = 20.0, tlog=None,
+            fleet: FleetProcess | None = None) -> Iterator[SitlProcess | FleetVehicle]:
+    """A started `uvsitl run` on a free loopback port, no stream target, no Zenoh, or the same vehicle taken from
+    fleet (the plugin's uvsitl_fleet); stopped afterwards (SIGINT, or the fleet's stop, whatever happened), and a
+    clean exit (code 0) asserted when the block itself passed."""
+    process = (fleet.add(list(args), speedup=speedup, tlog=tlog) if fleet is not None
+               else SitlProcess(args=list(args), speedup=speedup, tlog=tlog).start())
     try:
         yield process
     except BaseException:

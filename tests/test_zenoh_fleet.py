@@ -1,5 +1,6 @@
 """`uvsitl fleet` of 3 real vehicles through its own Zenoh router on loopback: `uvgcs dive` over Zenoh flies
-only the vehicle it names, MAVProxy flies another through `uvgcs bridge`, a vehicle that dies is reported."""
+only the vehicle it names, MAVProxy flies another through `uvgcs bridge`; spread over processes, a vehicle whose
+process dies is reported and the others fly on."""
 
 from __future__ import annotations
 
@@ -143,14 +144,28 @@ def test_mavproxy_through_uvgcs_bridge_sets_guided_arms_and_dives_vehicle_3(flee
     assert any("frames to UDP" in s for s in bridge.lines)
 
 
-def test_a_vehicle_that_dies_is_reported_and_the_rest_fly_on_then_sigint_stops_all(fleet, ground):
-    child, _, ready = fleet
-    pids = [int(line.split()[1]) for line in child.lines if line[:1].isdigit()]
-    assert len(pids) == COUNT
-    os.kill(pids[0], signal.SIGKILL)
-    child.wait_line(lambda s: "vehicle 1 exited with code -9" in s, 10)
-    assert not math.isnan(depth(ground, 2))       # the others still answer
-    assert child.stop(signal.SIGINT) == 1        # not every vehicle stopped cleanly: one was killed
+def test_the_fleets_vehicles_are_one_process_sharing_the_routers_session(fleet):
+    child, _, _ = fleet
+    pids = {int(line.split()[1]) for line in child.lines if line[:1].isdigit()}
+    assert pids == {child.proc.pid}
+
+
+def test_a_vehicle_whose_process_dies_is_reported_and_the_rest_fly_on_then_sigint_stops_all():
+    router = free_endpoint()
+    child = Child([sys.executable, "-m", "uvsitl.cli", "fleet", "--count", str(COUNT), "--processes", str(COUNT),
+                   "--speedup", f"{SPEEDUP:g}", "--zenoh-listen", router, "--set", "failsafe.gcs_timeout=60"])
+    try:
+        child.wait_line(lambda s: s.startswith("uvsitl fleet ready:"), START_TIMEOUT_S)
+        pids = [int(line.split()[1]) for line in child.lines if line[:1].isdigit()]
+        assert len(set(pids)) == COUNT
+        with peer_session(connect=[router], mode="client") as ground:
+            assert wait_until(lambda: not math.isnan(depth(ground, 2)), timeout=10)
+            os.kill(pids[0], signal.SIGKILL)
+            child.wait_line(lambda s: "vehicle 1 exited with code -9" in s, 10)
+            assert not math.isnan(depth(ground, 2))       # the others still answer
+    finally:
+        code = child.stop(signal.SIGINT)
+    assert code == 1        # not every vehicle stopped cleanly: one was killed
     for pid in pids[1:]:
         assert wait_until(lambda p=pid: not os.path.exists(f"/proc/{p}") or _zombie(p), timeout=10)
 

@@ -49,10 +49,12 @@ def mavlink_client_url(endpoint: str) -> str:
 
 def run_options(port: int, speedup: float, args: Sequence[str] = (), tlog: str | Path | None = None,
                 zenoh: bool = False) -> list[str]:
-    """The options of a loopback-only `uvsitl run` on port: no stream to 14550, faster than real time, and no
-    Zenoh unless zenoh (then args say where it listens or connects); args last, so they win."""
-    options = ["--mavlink-listen", f"udp:127.0.0.1:{port}", "--mavlink-out", "none",
-               *([] if zenoh else ["--no-zenoh"]), "--speedup", f"{speedup:g}"]
+    """The options of a loopback-only `uvsitl run` on port: no stream target unless args name one (not 14550),
+    faster than real time, and no Zenoh unless zenoh (then args say where it listens or connects); args last, so
+    they win."""
+    outs = [] if "--mavlink-out" in args else ["--mavlink-out", "none"]
+    options = ["--mavlink-listen", f"udp:127.0.0.1:{port}", *outs, *([] if zenoh else ["--no-zenoh"]),
+               "--speedup", f"{speedup:g}"]
     if tlog is not None:
         options += ["--tlog", str(tlog)]
     return options + list(args)

@@ -6,6 +6,12 @@
         uvsitl_vehicle.goto_depth(5.0)
         assert abs(uvsitl_vehicle.wait_arrival(5.0, timeout_s=60).depth_m - 5.0) <= 0.1
 
+uvsitl_process starts a `uvsitl run` for the test (uvsitl_vehicle is a ground station on it). uvsitl_fleet_sitl
+takes a fresh vehicle instead from one `uvsitl fleet` the whole session shares (uvsitl_fleet), the same vehicle
+without a process of its own to start (~1 s each); uvsitl_fleet_vehicle is a ground station on it. A new vehicle
+per test: nothing one test does reaches the next. Use the process for what only a process has: its signals, exit
+code and output, its environment variables.
+
 Options, by marker or by indirect parametrization with the same keywords:
     @pytest.mark.uvsitl("--set", "vehicle.N=4", speedup=20, tlog="dive.tlog")
     @pytest.mark.parametrize("uvsitl_process", [{"speedup": 5}], indirect=True)
@@ -21,18 +27,21 @@ from typing import TYPE_CHECKING, Any
 
 import pytest
 
+from gcs_tools.simulator.fleet import FleetProcess, FleetVehicle
 from gcs_tools.simulator.launcher import SitlProcess
 
 if TYPE_CHECKING:
     from gcs_tools.client.vehicle import Vehicle
 
 _OPTION_KEYS = ("args", "speedup", "tlog", "ready_timeout_s")
+SHARED_FLEET_ARGS = ("--count", "0", "--no-zenoh")  # `uvsitl fleet` options of the session's fleet: vehicles on request
 
 
 def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line(
         "markers", "uvsitl(*run_args, speedup=10, tlog=None, ready_timeout_s=30): options of the `uvsitl run` "
-                   "started by the uvsitl_process and uvsitl_vehicle fixtures")
+                   "started by the uvsitl_process and uvsitl_vehicle fixtures, and of the vehicle uvsitl_fleet_sitl "
+                   "and uvsitl_fleet_vehicle take from the session's fleet")
 
 
 def sitl_options(request: pytest.FixtureRequest) -> dict[str, Any]:
@@ -46,7 +55,7 @@ def sitl_options(request: pytest.FixtureRequest) -> dict[str, Any]:
     param = getattr(request, "param", None)
     if param is not None:
         if not isinstance(param, dict):
-            raise pytest.UsageError(f"uvsitl_process parameter must be a dict of {', '.join(_OPTION_KEYS)}")
+            raise pytest.UsageError(f"{request.fixturename} parameter must be a dict of {', '.join(_OPTION_KEYS)}")
         options.update(param)
     unknown = sorted(set(options) - set(_OPTION_KEYS))
     if unknown:
@@ -67,4 +76,29 @@ def uvsitl_vehicle(uvsitl_process: SitlProcess) -> Iterator["Vehicle"]:
     from gcs_tools.client.vehicle import Vehicle
 
     with Vehicle(uvsitl_process.mavlink_url) as vehicle:
+        yield vehicle
+
+
+@pytest.fixture(scope="session")
+def uvsitl_fleet() -> Iterator[FleetProcess]:
+    """One `uvsitl fleet` with a control channel for the whole test session, started at its first use: add(...)
+    (keywords as SitlProcess's) gives a fresh vehicle of it, a context manager that stops it."""
+    with FleetProcess(SHARED_FLEET_ARGS, control=True) as fleet:
+        yield fleet
+
+
+@pytest.fixture
+def uvsitl_fleet_sitl(request: pytest.FixtureRequest, uvsitl_fleet: FleetProcess) -> Iterator[FleetVehicle]:
+    """A fresh vehicle of the session's fleet with the test's uvsitl options (ready, its ready line seen);
+    stopped afterwards."""
+    with uvsitl_fleet.add(**sitl_options(request)) as vehicle:
+        yield vehicle
+
+
+@pytest.fixture
+def uvsitl_fleet_vehicle(uvsitl_fleet_sitl: FleetVehicle) -> Iterator["Vehicle"]:
+    """A Vehicle connected to uvsitl_fleet_sitl (heartbeat seen, GCS heartbeats running); closed afterwards."""
+    from gcs_tools.client.vehicle import Vehicle
+
+    with Vehicle(uvsitl_fleet_sitl.mavlink_url) as vehicle:
         yield vehicle

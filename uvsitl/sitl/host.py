@@ -30,6 +30,7 @@ MAX_WAIT_S = 2.5e-3          # the longest the host waits at once: on a busy mac
                              # is woken ~1 ms late (median; 0.1 ms waking every 2.5 ms, as `uvsitl run` does), a
                              # deadline miss for every tick of the span it flies then; a wake-up costs ~30 us
 LOOK_PASSES = 64             # passes (spans or Python ticks) one fly call runs before the host checks the target
+LOOK_CALLS = 4               # fly calls one look makes at most: a vehicle far behind catches up turn by turn
 PHASE_SPREAD_SIM_S = 0.05    # simulated s over which the clocks of vehicles started together are spread: the grid
                              # of their common deadlines (20 Hz publishing, 10 Hz streams and scheduled tasks), so
                              # their looks come one after another instead of all at once
@@ -42,7 +43,8 @@ class _Hosted:
     fds: tuple[int, ...]
     next_chores_s: float
     seq: int = -1                          # the heap entry that stands for this vehicle (older ones are stale)
-    look_s: float = field(default=-math.inf)
+    look_s: float = field(default=-math.inf)  # when the host should look next (monotonic s): what lateness is
+                                              # measured from (Pacer.record's since_s); a look behind keeps it
 
 
 class Host:
@@ -134,15 +136,15 @@ class Host:
             self._start(hosted, 0.0 if speedup is None else i / len(waiting) * PHASE_SPREAD_SIM_S / speedup)
         heap, select, clock = self._heap, self._selector.select, self.clock
         while not self.stop_requested:
-            now = clock()
+            now = clock()  # the looks due by now, then the links: a look scheduled meanwhile waits its turn
             while heap and heap[0][0] <= now and not self.stop_requested:
-                look_s, seq, key = heapq.heappop(heap)
+                _, seq, key = heapq.heappop(heap)
                 hosted = self._vehicles.get(key)
                 if hosted is not None and hosted.seq == seq:
-                    self._look(hosted, look_s)
-                now = clock()
+                    self._look(hosted, hosted.look_s)
             if self.stop_requested:
                 return
+            now = clock()
             wait_s = min(heap[0][0] - now, MAX_WAIT_S) if heap else None
             if wait_s is not None and wait_s < EPOLL_RESOLUTION_S:
                 ready = select(0)
@@ -159,7 +161,7 @@ class Host:
                     else:
                         hosted = self._vehicles.get(target)
                         if hosted is not None:
-                            self._look(hosted, woke)
+                            self._look(hosted, min(woke, hosted.look_s))
 
     def _look(self, hosted: _Hosted, since_s: float) -> None:
         """Fly the vehicle up to the tick due now, serve its links, its chores when due, and schedule its next
@@ -170,9 +172,10 @@ class Host:
             if due is None:
                 alive = sitl.fly(None, UNPACED_CLOCK_TICKS)
             else:
-                alive = True
-                while alive and sitl.k <= due:
+                alive, calls = True, 0
+                while alive and sitl.k <= due and calls < LOOK_CALLS:
                     alive = sitl.fly(due, LOOK_PASSES, since_s)
+                    calls += 1
             if not alive:
                 self._end(hosted, 0)
                 return
@@ -181,7 +184,10 @@ class Host:
             if now >= hosted.next_chores_s:
                 sitl.housekeeping()
                 hosted.next_chores_s = now + sitl.chores_interval_s
-            self._schedule(hosted, min(sitl.next_look_s(), hosted.next_chores_s))
+            if due is not None and sitl.k <= due:  # behind: the rest after the others' turn, as late as it is
+                self._schedule(hosted, since_s)
+            else:
+                self._schedule(hosted, min(sitl.next_look_s(), hosted.next_chores_s))
         except Exception as exc:  # noqa: BLE001 - one vehicle's fault must not stop the others
             sitl.log_fault(exc)
             self._end(hosted, 1)
@@ -189,9 +195,11 @@ class Host:
             VEHICLE.reset(token)
 
     def _schedule(self, hosted: _Hosted, look_s: float) -> None:
+        """The vehicle's next look at look_s; one already due (unpaced, frames waiting, behind) after the others'
+        turn: in the heap at now, not before."""
         self._seq += 1
         hosted.seq, hosted.look_s = self._seq, look_s
-        heapq.heappush(self._heap, (look_s, self._seq, hosted.key))
+        heapq.heappush(self._heap, (max(look_s, self.clock()), self._seq, hosted.key))
 
     def _end(self, hosted: _Hosted, code: int) -> None:
         """A vehicle that ended by itself: out of the loop, saved and closed, reported."""

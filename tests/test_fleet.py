@@ -1,0 +1,223 @@
+"""`uvsitl fleet`: many vehicles in one process (or a few), each flying what `uvsitl run` flies, tick for tick; one
+that fails is reported and the others fly on; SIGINT or SIGTERM stop them all with nothing lost."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+from pymavlink import mavutil
+
+from tests.sitl_process import Gcs, mavlink2
+from uvsitl.config import load_config
+from uvsitl.sitl import params_file
+from uvsitl.sitl.host import Host
+from uvsitl.sitl.options import SitlOptions
+from uvsitl.sitl.vehicle import Sitl
+
+M = mavlink2
+UVSITL = [sys.executable, "-m", "uvsitl.cli"]
+MOVING = ("--environment", "open-sea", "--set", "environment.current_n=20", "--set", "sensors.seed=7")  # waves, a
+# current pushing it down and the sensors' noise: a vehicle that moves and whose readings are its seed's
+GUST = {"SIM_CUR_GUST_N": 15.0, "SIM_CUR_GUST_T": 3.0}  # a fault from the parameters file: the ticks go by Python
+START_TIMEOUT_S = 120.0
+
+
+def frames(path: Path) -> list[tuple[str, int, int, dict]]:
+    """Every frame of a tlog: its type, system id, sequence number and fields."""
+    log = mavutil.mavlink_connection(str(path), dialect="ardupilotmega")
+    out = []
+    while (msg := log.recv_match()) is not None:
+        out.append((msg.get_type(), msg.get_srcSystem(), msg.get_seq(),
+                    {k: v for k, v in msg.to_dict().items() if k != "mavpackettype"}))
+    return out
+
+
+class Fleet:
+    """A `uvsitl fleet` child, its output lines read by a thread."""
+
+    def __init__(self, args: list[str], env: dict | None = None, cwd: Path | None = None) -> None:
+        self.proc = subprocess.Popen([*UVSITL, "fleet", *args], stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                                     stderr=subprocess.STDOUT, text=True, start_new_session=True,
+                                     env={**os.environ, "PYTHONUNBUFFERED": "1", **(env or {})}, cwd=cwd)
+        self.lines: list[str] = []
+        self._reader = threading.Thread(target=lambda: self.lines.extend(line.rstrip() for line in self.proc.stdout),
+                                        daemon=True)
+        self._reader.start()
+
+    def wait_line(self, predicate, timeout: float = START_TIMEOUT_S) -> str:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            found = next((line for line in list(self.lines) if predicate(line)), None)
+            if found is not None:
+                return found
+            if self.proc.poll() is not None and not self._reader.is_alive():
+                break
+            time.sleep(0.05)
+        raise AssertionError(f"no such line within {timeout} s; last: {self.lines[-8:]}")
+
+    def ready(self) -> dict[int, dict[str, str]]:
+        """Each vehicle's ready line fields, by system id, once the fleet is ready."""
+        self.wait_line(lambda line: line.startswith("uvsitl fleet ready:"))
+        return {int(f["sysid"]): f for f in (dict(item.partition("=")[::2] for item in line.split()[2:])
+                                             for line in self.lines if line.startswith("uvsitl ready:"))}
+
+    def stop(self, sig: int = signal.SIGINT, timeout: float = 60.0) -> int:
+        if self.proc.poll() is None:
+            self.proc.send_signal(sig)
+        try:
+            return self.proc.wait(timeout)
+        finally:
+            if self.proc.poll() is None:
+                self.proc.kill()
+            self._reader.join(5)
+
+
+def run_alone(tmp_path: Path, args: list[str], params: dict | None) -> Path:
+    """A `uvsitl run` of 10 simulated s with args and the stored params; its tlog."""
+    folder = tmp_path / "alone"
+    folder.mkdir()
+    if params is not None:
+        params_file.save(folder / "vehicle.params", params_file.Stored(params, []))
+        args = [*args, "--params-file", str(folder / "vehicle.params")]
+    out = subprocess.run([*UVSITL, "run", "--mavlink-listen", "udp:127.0.0.1:0", "--mavlink-out", "none", "--no-zenoh",
+                          "--speedup", "20", "--duration", "10", "--tlog", str(folder / "run.tlog"), *args],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-800:]
+    return folder / "run.tlog"
+
+
+@pytest.mark.parametrize("params", [None, GUST], ids=["quiet ticks", "a stored fault"])
+def test_a_fleet_vehicle_flies_the_frames_of_a_uvsitl_run_of_its_own_tick_for_tick(tmp_path, params):
+    """The same options and seed: every frame the vehicle sends, SIM_STATE's plant truth among them, is the same
+    in a fleet of two (its quiet ticks flown as compiled spans) as in `uvsitl run` (tick by tick when paced)."""
+    alone = frames(run_alone(tmp_path, list(MOVING), params))
+    tlogs, params_dir = tmp_path / "tlogs", tmp_path / "params"
+    tlogs.mkdir()
+    params_dir.mkdir()
+    if params is not None:
+        for sysid in (1, 2):
+            params_file.save(params_dir / f"vehicle-{sysid}.params", params_file.Stored(params, []))
+    out = subprocess.run([*UVSITL, "fleet", "--count", "2", "--no-zenoh", "--speedup", "20", "--duration", "10",
+                          "--tlog-dir", str(tlogs), "--params-dir", str(params_dir), *MOVING],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-800:]
+    in_fleet = frames(tlogs / "vehicle-1.tlog")
+    states = [f for t, _, _, f in alone if t == "SIM_STATE"]
+    assert len(states) == 101 and states[-1]["alt"] < -1.0  # a state a tenth of a second, 1 m and more deep
+    assert len(in_fleet) == len(alone) and in_fleet == alone
+    second = frames(tlogs / "vehicle-2.tlog")  # system id 2, the same seed: the same plant, its own frames
+    assert {sysid for _, sysid, _, _ in second} == {2}
+    assert [f for t, _, _, f in second if t == "SIM_STATE"] == states
+
+
+def moving_vehicle(hosted: bool) -> Sitl:
+    """A vehicle of MOVING's configuration at speedup 40 for 4 simulated s, flown by a host or by its own run()."""
+    config = load_config(None, ["environment.current_n=20", "sensors.seed=7"], None, "open-sea")
+    options = SitlOptions(sysid=1, speedup=40.0, listen=("127.0.0.1", 0), outs=(), duration_s=4.0)
+    return Sitl(config, options, hosted=hosted)
+
+
+def test_a_hosted_vehicle_flies_its_quiet_ticks_compiled_when_paced_and_ends_at_its_duration():
+    """Two vehicles on one host at speedup 40 for 4 simulated s: most ticks are flown compiled (the firmware's
+    tick runs in Python for a few), each ends by itself at --duration, as run() would, with the same plant."""
+    ended: dict[int, int] = {}
+    host = Host(lambda key, sitl, code: (ended.__setitem__(key, code),
+                                         host.request_stop() if len(ended) == 2 else None))
+    vehicles, python_ticks = {}, {1: 0, 2: 0}
+    for key in (1, 2):
+        sitl = vehicles[key] = moving_vehicle(hosted=True)
+        real_tick = sitl.autopilot.tick
+
+        def counted(reading, real=real_tick, key=key):
+            python_ticks[key] += 1
+            return real(reading)
+
+        sitl.autopilot.tick = counted
+        host.add(key, sitl)
+    timer = threading.Timer(60.0, host.request_stop)
+    timer.start()
+    try:
+        host.run()
+    finally:
+        timer.cancel()
+        host.close()
+    alone = moving_vehicle(hosted=False)
+    assert alone.run() == 0
+    assert ended == {1: 0, 2: 0}
+    for sitl in vehicles.values():
+        assert sitl.now_us == alone.now_us == 4_000_000
+        assert (sitl.z_m, sitl.v_mps, *sitl.plant_state) == (alone.z_m, alone.v_mps, *alone.plant_state)
+        assert sitl.pacer.stats.count == 4 * 400 + 1
+    assert all(0 < n < (4 * 400 + 1) / 4 for n in python_ticks.values())
+
+
+def test_a_vehicle_that_fails_is_reported_the_others_fly_on_and_sigterm_saves_every_one(tmp_path):
+    summaries, tlogs, params = tmp_path / "summaries", tmp_path / "tlogs", tmp_path / "params"
+    for folder in (summaries, tlogs, params):
+        folder.mkdir()
+    fleet = Fleet(["--count", "3", "--no-zenoh", "--speedup", "5", "--summary-dir", str(summaries), "--tlog-dir",
+                   str(tlogs), "--params-dir", str(params), "--set", "failsafe.gcs_timeout=60"],
+                  env={"UVSITL_CRASH_AFTER_S": "2", "UVSITL_CRASH_SYSID": "2"})
+    try:
+        ready = fleet.ready()
+        assert sorted(ready) == [1, 2, 3] and len({r["mavlink"] for r in ready.values()}) == 3
+        fleet.wait_line(lambda line: line == "uvsitl fleet: vehicle 2 exited with code 1", timeout=60)
+        assert any("vehicle 2: ERROR: fixed-rate loop failed" in line and "injected loop fault" in line
+                   for line in fleet.lines)
+        with Gcs(f"udpout:{ready[3]['mavlink'].partition(':')[2]}") as gcs:  # the others still fly
+            assert gcs.target == 3
+            assert gcs.set_param("SMC_LAMBDA", 4.0) == 4.0
+            gcs.wait("HEARTBEAT")
+    finally:
+        code = fleet.stop(signal.SIGTERM)
+    assert code == 1  # not every vehicle stopped cleanly: one failed
+    runs = {int(p.stem.rpartition("-")[2]): json.loads(p.read_text()) for p in summaries.glob("vehicle-*.json")}
+    assert {sysid: r["exit_code"] for sysid, r in runs.items()} == {1: 0, 2: 1, 3: 0}
+    assert runs[2]["simulated_s"] == pytest.approx(2.0, abs=0.01) and runs[1]["simulated_s"] > 2.0
+    assert params_file.load(params / "vehicle-3.params").stored.params == {"SMC_LAMBDA": 4.0}
+    for sysid in (1, 2, 3):
+        assert {t for t, *_ in frames(tlogs / f"vehicle-{sysid}.tlog")} >= {"HEARTBEAT", "SIM_STATE"}
+    assert any(t == "PARAM_SET" for t, *_ in frames(tlogs / "vehicle-3.tlog"))  # flushed up to the last frame
+
+
+def test_processes_spread_the_vehicles_and_one_killed_takes_only_its_own(tmp_path):
+    fleet = Fleet(["--count", "4", "--processes", "2", "--no-zenoh", "--speedup", "5", "--set",
+                   "failsafe.gcs_timeout=60"])
+    try:
+        ready = fleet.ready()
+        assert sorted(ready) == [1, 2, 3, 4]
+        pids = {int(line.split()[0]): int(line.split()[1]) for line in fleet.lines if re.match(r"\d+\s+\d+\s", line)}
+        assert pids[1] == pids[2] != pids[3] == pids[4] != fleet.proc.pid
+        os.kill(pids[3], signal.SIGKILL)
+        fleet.wait_line(lambda line: line.startswith("uvsitl fleet: vehicle 4 exited with code -9"), timeout=30)
+        fleet.wait_line(lambda line: line.startswith("uvsitl fleet: vehicle 3 exited with code -9"), timeout=30)
+        with Gcs(f"udpout:{ready[2]['mavlink'].partition(':')[2]}") as gcs:
+            assert gcs.target == 2
+    finally:
+        code = fleet.stop()
+    assert code == 1
+    assert not os.path.exists(f"/proc/{pids[1]}") or "Z" in Path(f"/proc/{pids[1]}/stat").read_text().split()[2]
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--count", "0"], "--count 0: must be in 1..255"),
+    (["--count", "2", "--processes", "3"], "--processes 3: must be in 1..2"),
+    (["--count", "0", "--control", "--processes", "2"], "--processes 2: must be in 1..1"),
+    (["--count", "3", "--first-sysid", "254"], "system ids end at 255"),
+    (["--count", "1", "--no-zenoh", "--zenoh-listen", "tcp/127.0.0.1:7447"], "no router"),
+    (["--count", "1", "--tlog-dir", "no/such/dir"], "--tlog-dir no/such/dir: not a directory"),
+    (["--count", "1", "--speedup", "fast"], "--speedup 'fast'"),
+])
+def test_bad_fleet_options_are_one_line_and_exit_2(args, message):
+    out = subprocess.run([*UVSITL, "fleet", *args], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and out.stdout == ""
+    assert out.stderr.count("\n") == 1 and message in out.stderr, out.stderr
