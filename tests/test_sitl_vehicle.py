@@ -1,4 +1,5 @@
-"""`uvsitl run` as a ground station sees it: real process, real loopback UDP, raw pymavlink."""
+"""`uvsitl run` as a ground station sees it: real loopback UDP, raw pymavlink; the vehicle from the session's fleet
+(the plugin's uvsitl_fleet, the same vehicle without a process each) where the test is not about the process."""
 
 from __future__ import annotations
 
@@ -23,9 +24,9 @@ M = mavlink2
 
 
 @pytest.fixture(scope="module")
-def sitl():
+def sitl(uvsitl_fleet):
     """One shared vehicle for the tests that leave it disarmed at the surface."""
-    with running(speedup=10) as process:
+    with running(speedup=10, fleet=uvsitl_fleet) as process:
         yield process
 
 
@@ -121,14 +122,12 @@ def test_two_ground_stations_are_both_answered_and_streamed(sitl):
             g.wait("AUTOPILOT_VERSION")
 
 
-def test_a_station_listening_on_the_out_target_gets_streams_and_answers_there():
+def test_a_station_listening_on_the_out_target_gets_streams_and_answers_there(uvsitl_fleet):
     """QGroundControl's way: listen on 14550-style port, reply from it; one link, no duplicates."""
     listener = mavutil.mavlink_connection("udpin:127.0.0.1:0", source_system=255, source_component=190,
                                           dialect="ardupilotmega")
     port = listener.port.getsockname()[1]
-    process = SitlProcess(args=[], speedup=10)
-    process.argv[process.argv.index("none")] = f"udp:127.0.0.1:{port}"
-    with process:
+    with uvsitl_fleet.add(["--mavlink-out", f"udp:127.0.0.1:{port}"], speedup=10) as process:
         assert process.ready["out"] == f"udp:127.0.0.1:{port}"
         hb = listener.recv_match(type="HEARTBEAT", blocking=True, timeout=10)
         assert hb is not None and hb.get_srcSystem() == 1
@@ -141,33 +140,33 @@ def test_a_station_listening_on_the_out_target_gets_streams_and_answers_there():
             assert seqs and all(a != b for a, b in zip(seqs, seqs[1:]))  # each frame once: target and station are one link
 
 
-def test_param_set_is_checked_and_survives_a_restart(tmp_path):
+def test_param_set_is_checked_and_survives_a_restart(tmp_path, uvsitl_fleet):
     path = tmp_path / "vehicle.params"
-    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:  # stopped by SIGINT, which saves
+    with running("--params-file", str(path), fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:  # its stop saves
         gcs.send(M.MAVLink_param_set_message(1, 1, b"SMC_LAMBDA", 4.0, M.MAV_PARAM_TYPE_REAL32))
         assert gcs.wait("PARAM_VALUE", lambda m: m.param_id == "SMC_LAMBDA").param_value == 4.0
         gcs.send(M.MAVLink_param_set_message(1, 1, b"SMC_LAMBDA", math.nan, M.MAV_PARAM_TYPE_REAL32))
         assert gcs.wait("PARAM_VALUE", lambda m: m.param_id == "SMC_LAMBDA").param_value == 4.0
-    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
+    with running("--params-file", str(path), fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         gcs.send(M.MAVLink_param_request_read_message(1, 1, b"SMC_LAMBDA", -1))
         assert gcs.wait("PARAM_VALUE", lambda m: m.param_id == "SMC_LAMBDA").param_value == 4.0
 
 
-def test_failsafe_streams_and_autopilot_settings_reach_the_firmware():
+def test_failsafe_streams_and_autopilot_settings_reach_the_firmware(uvsitl_fleet):
     overrides = {"failsafe.gcs_enable": ("FS_GCS_ENABLE", 3), "failsafe.gcs_timeout": ("FS_GCS_TIMEOUT", 42.0),
                  "streams.extra1": ("SR0_EXTRA1", 7), "autopilot.surface_depth": ("SURFACE_DEPTH", -30.0)}
     values = {"autopilot.surface_depth": 0.3}  # m in the config, cm (negative) in the parameter
     args = [arg for key, (_, value) in overrides.items() for arg in ("--set", f"{key}={values.get(key, value):g}")]
-    with running(*args) as sitl, Gcs(sitl) as gcs:
+    with running(*args, fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         for name, value in overrides.values():
             gcs.send(M.MAVLink_param_request_read_message(1, 1, name.encode(), -1))
             assert gcs.wait("PARAM_VALUE", lambda m, n=name: m.param_id == n).param_value == pytest.approx(value)
 
 
-def test_a_corrupt_params_file_is_kept_aside(tmp_path):
+def test_a_corrupt_params_file_is_kept_aside(tmp_path, uvsitl_fleet):
     path = tmp_path / "vehicle.params"
     path.write_text("{ this is not json")
-    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
+    with running("--params-file", str(path), fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         gcs.send(M.MAVLink_param_request_read_message(1, 1, b"SMC_LAMBDA", -1))
         gcs.wait("PARAM_VALUE", lambda m: m.param_id == "SMC_LAMBDA")
         assert any("kept as vehicle.params.bad" in line for line in sitl.output)
@@ -183,11 +182,11 @@ def dive(gcs: Gcs, depth_m: float, patient: bool = True):
     gcs.goto_depth(depth_m)
 
 
-def test_a_12_m_dive_at_speedup_20_arrives_on_plan_holds_and_takes_a_fraction_of_the_wall_time(config):
+def test_a_12_m_dive_at_speedup_20_arrives_on_plan_holds_and_takes_a_fraction_of_the_wall_time(config, uvsitl_fleet):
     """On the ideal thrusters, whose hold is exact (with the T200s' dead band it is off by ~2 cm:
     test_plant_thrusters)."""
     planned = planned_dive_s(config, 12.0)
-    with running("--set", "thrusters.ideal=true", speedup=20) as sitl, Gcs(sitl) as gcs:
+    with running("--set", "thrusters.ideal=true", speedup=20, fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         dive(gcs, 12.0)
         began = time.monotonic()
         start = arrival = None
@@ -207,8 +206,8 @@ def test_a_12_m_dive_at_speedup_20_arrives_on_plan_holds_and_takes_a_fraction_of
         assert len(hold) > 50 and max(abs(d - 12.0) for d in hold) < 0.02
 
 
-def test_a_new_goal_mid_dive_replans():
-    with running(speedup=20) as sitl, Gcs(sitl) as gcs:
+def test_a_new_goal_mid_dive_replans(uvsitl_fleet):
+    with running(speedup=20, fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         dive(gcs, 12.0)
         gcs.wait("GLOBAL_POSITION_INT", lambda m: m.relative_alt < -2500, timeout=30)
         gcs.goto_depth(8.0)
@@ -222,8 +221,8 @@ def test_a_new_goal_mid_dive_replans():
         gcs.wait_text(lambda text: "8.0" in text)  # the replan's, among every STATUSTEXT since connecting
 
 
-def test_gcs_loss_triggers_the_configured_failsafe():
-    with running(speedup=20) as sitl, Gcs(sitl) as gcs:
+def test_gcs_loss_triggers_the_configured_failsafe(uvsitl_fleet):
+    with running(speedup=20, fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         assert gcs.set_param("FS_GCS_ENABLE", 4) == 4
         dive(gcs, 3.0, patient=False)
         gcs.wait("GLOBAL_POSITION_INT", lambda m: m.relative_alt < -1000, timeout=30)
@@ -233,12 +232,12 @@ def test_gcs_loss_triggers_the_configured_failsafe():
         gcs.wait("GLOBAL_POSITION_INT", lambda m: m.relative_alt > -100, timeout=30)
 
 
-def test_a_mission_of_three_depths_runs_in_auto_and_survives_a_restart(tmp_path):
+def test_a_mission_of_three_depths_runs_in_auto_and_survives_a_restart(tmp_path, uvsitl_fleet):
     path = tmp_path / "vehicle.params"
     depths = [3.0, 6.0, 4.0]
-    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
+    with running("--params-file", str(path), fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         gcs.upload_mission(waypoints(depths, hold_s=1.0))
-    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
+    with running("--params-file", str(path), fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         assert gcs.mission_count() == len(depths) + 1
         stream_fast(gcs, M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 20)
         gcs.patient()
@@ -259,8 +258,8 @@ def test_a_mission_of_three_depths_runs_in_auto_and_survives_a_restart(tmp_path)
             assert abs(at - want) < 0.15
 
 
-def test_a_speedup_it_cannot_hold_is_reported():
-    with running("--set", "sitl.report_interval_s=0.5", speedup=1e6) as sitl, Gcs(sitl) as gcs:
+def test_a_speedup_it_cannot_hold_is_reported(uvsitl_fleet):
+    with running("--set", "sitl.report_interval_s=0.5", speedup=1e6, fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         gcs.wait("STATUSTEXT", lambda m: m.text.startswith("SITL slow:") and "of 1e+06x" in m.text, timeout=10)
     assert any("SITL slow:" in line for line in sitl.output)
 
