@@ -18,6 +18,7 @@ from pathlib import Path
 
 from firmware_sim.control.planner import plan
 from gcs_tools.client.link import open_link
+from gcs_tools.simulator.fleet import FleetProcess
 from tests.sitl_process import GUIDED, Gcs, running
 from tests.sitl_process import mavlink2 as M
 from uvsitl.config import load_config
@@ -200,13 +201,14 @@ def _nominal_hz(gcs: Gcs, name: str) -> float:
 
 
 def fly_dive(depth_m: float, speedup: float, stations: int = 0, rate_hz: float = 100.0, first_sysid: int = 240,
-             lead_s: float = 1.0, settle_s: float = 1.0) -> DiveRun:
+             lead_s: float = 1.0, settle_s: float = 1.0, fleet: FleetProcess | None = None) -> DiveRun:
     """A GUIDED dive from the surface to depth_m flown by a measuring client (sysid 255) on a fresh `uvsitl
-    run` at speedup, while `stations` LoadStations (sysids first_sysid...) send rate_hz requests a second
-    each, from lead_s (wall) before the goal until settle_s (simulated) after the plan's end."""
+    run` at speedup (a fresh vehicle of fleet, given one), while `stations` LoadStations (sysids first_sysid...)
+    send rate_hz requests a second each, from lead_s (wall) before the goal until settle_s (simulated) after the
+    plan's end."""
     config = load_config()
     planned_s = plan(0.0, 0.0, depth_m, config.vehicle(), config.thrust(), config.planner()).t_end
-    with running(speedup=speedup) as sitl:
+    with running(speedup=speedup, fleet=fleet) as sitl:
         gcs = Gcs(open_link(sitl.mavlink_url, MEASURER_SYSID, 190))
         loads: list[LoadStation] = []
         try:

@@ -142,9 +142,12 @@ class Dive:
         return self.arrived_s - self.departed_s
 
 
-def fly(gcs: Gcs, depth_m: float, timeout_s: float, moved_m: float = 0.005, within_m: float = 0.02) -> Dive:
-    """Follow the dive to depth_m (goal already sent) until it arrives; AssertionError after timeout_s (wall)."""
-    deadline, start, departed, deepest = time.monotonic() + timeout_s, None, None, 0.0
+def fly(gcs: Gcs, depth_m: float, timeout_s: float, moved_m: float = 0.005, within_m: float = 0.02,
+        start_m: float | None = None) -> Dive:
+    """Follow the dive to depth_m (goal already sent) from start_m (m; None: the first depth reported) until it
+    arrives; AssertionError after timeout_s (wall). A dive known to start at rest at start_m is timed from its
+    true departure, however long the goal was sent before."""
+    deadline, start, departed, deepest = time.monotonic() + timeout_s, start_m, None, 0.0
     while time.monotonic() < deadline:
         m = gcs.wait("GLOBAL_POSITION_INT", timeout=timeout_s)
         depth, t = -m.relative_alt / 1000.0, m.time_boot_ms / 1000.0

@@ -41,6 +41,15 @@ def running(*args: str, speedup: float = 20.0, tlog=None,
     assert code == 0, f"uvsitl run exited with code {code}: {list(process.output)[-5:]}"
 
 
+def listening_station() -> tuple[mavutil.mavfile, str]:
+    """A ground station listening on a free loopback port before the vehicle starts (QGroundControl's way, on
+    the vehicle's --mavlink-out), and that --mavlink-out endpoint: it gets every frame from the vehicle's first
+    tick on, the STATUSTEXTs of its boot among them. Gcs(station) talks back from it."""
+    station = mavutil.mavlink_connection("udpin:127.0.0.1:0", source_system=255, source_component=190,
+                                         dialect="ardupilotmega")
+    return station, f"udp:127.0.0.1:{station.port.getsockname()[1]}"
+
+
 def waypoints(depths_m: list[float], hold_s: float = 0.0) -> list[tuple[int, float, float, float]]:
     """Gcs.upload_mission's items for one NAV_WAYPOINT per depth (m), each held hold_s (s)."""
     return [(mavlink2.MAV_CMD_NAV_WAYPOINT, hold_s, 0.0, -d) for d in depths_m]
@@ -197,4 +206,4 @@ class Gcs:
         self.close()
 
 
-__all__ = ["Gcs", "SitlProcess", "running", "mavlink_client_url", "mavlink2"]
+__all__ = ["Gcs", "SitlProcess", "listening_station", "running", "mavlink_client_url", "mavlink2"]

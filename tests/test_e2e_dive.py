@@ -17,10 +17,10 @@ FAST = ("--speedup", "max", "--set", "failsafe.gcs_enable=0")  # flat out: a sta
     pytest.param(["--environment", "harbour"], 0.25, 0.2, 0.05, id="harbour"),   # issue 13's limits
     pytest.param(["--environment", "open-sea"], 0.25, 0.2, 0.05, id="open-sea"), # Hs 2 m Tp 8 s: e^-kz 0.47 at 12 m
 ])
-def test_a_guided_dive_arrives_on_its_plan_and_holds(args, late, overshoot_m, hold_rms_m):
+def test_a_guided_dive_arrives_on_its_plan_and_holds(args, late, overshoot_m, hold_rms_m, uvsitl_fleet):
     """Arrival within `late` of the planned travel time, overshoot under overshoot_m, hold error RMS under
     hold_rms_m over 10 s after arrival, all on the truth."""
-    with running(*FAST, *args) as sitl, Gcs(sitl) as gcs:
+    with running(*FAST, *args, fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         dive = fly_dive(gcs, GOAL_M)
     assert dive.samples > 100, dive
     assert abs(dive.ratio - 1.0) <= late, dive

@@ -83,8 +83,8 @@ def test_acro_flies_the_depth_axis_as_manual():
     assert thrusts["ACRO"][2] == Rig().config.thrust.max_n
 
 
-def test_acro_is_accepted_over_mavlink():
-    with running() as sitl, Gcs(sitl) as gcs:
+def test_acro_is_accepted_over_mavlink(uvsitl_fleet):
+    with running(fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         gcs.set_mode(ACRO)                          # COMMAND_ACK accepted and the heartbeat shows it
         gcs.arm()
         assert gcs.wait("HEARTBEAT", lambda m: m.custom_mode == ACRO).base_mode & mavlink2.MAV_MODE_FLAG_SAFETY_ARMED

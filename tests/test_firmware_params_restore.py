@@ -80,22 +80,22 @@ def test_unknown_names_are_one_problem_however_many_and_the_known_ones_are_resto
     assert table().restore({"NOPE": 1.0}) == ["Unknown parameter NOPE"]
 
 
-def test_the_readme_boost_recipe_survives_a_restart_of_the_real_sitl(tmp_path):
+def test_the_readme_boost_recipe_survives_a_restart_of_the_real_sitl(tmp_path, uvsitl_fleet):
     path = tmp_path / "sub.json"
-    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
+    with running("--params-file", str(path), fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         assert gcs.set_param("EET_U2", 11.71) == pytest.approx(11.71)
         assert gcs.set_param("EET_PLANNER", 2) == 2
     assert json.loads(path.read_text())["params"] == {"EET_PLANNER": 2.0, "EET_U2": pytest.approx(11.71)}
-    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
+    with running("--params-file", str(path), fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         assert read_param(gcs, "EET_PLANNER") == 2 and read_param(gcs, "EET_U2") == pytest.approx(11.71)
 
 
-def test_an_invalid_stored_set_is_reported_by_name_and_the_file_is_not_rewritten(tmp_path):
+def test_an_invalid_stored_set_is_reported_by_name_and_the_file_is_not_rewritten(tmp_path, uvsitl_fleet):
     path = tmp_path / "sub.json"
     path.write_text(json.dumps({"format": "uvsitl-params", "version": 1, "mission": [],
                                 "params": {"EET_PLANNER": 2, "EET_U3": 10.0, "SMC_LAMBDA": 4.0}}))
     before = path.read_bytes()
-    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
+    with running("--params-file", str(path), fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         assert read_param(gcs, "SMC_LAMBDA") == 4.0 and read_param(gcs, "EET_PLANNER") == 0
     assert any("EET_PLANNER,EET_U3 at defaults" in line for line in sitl.output)
     assert path.read_bytes() == before

@@ -20,10 +20,10 @@ from zenoh_support import wait_until
 
 
 @pytest.fixture(scope="module")
-def dive_tlog(tmp_path_factory):
+def dive_tlog(tmp_path_factory, uvsitl_fleet):
     """A tlog of a short dive to 2 m, the SITL stopped cleanly."""
     path = tmp_path_factory.mktemp("dive") / "dive.tlog"
-    with running(speedup=10.0, tlog=path) as sitl:
+    with running(speedup=10.0, tlog=path, fleet=uvsitl_fleet) as sitl:
         gcs = Gcs(sitl)
         dive(gcs, 2.0)
         gcs.wait("GLOBAL_POSITION_INT", lambda m: m.relative_alt < -1000, timeout=30.0)
@@ -74,8 +74,8 @@ def test_uvgcs_log_mcap_to_an_unwritable_place_is_one_line(dive_tlog, tmp_path, 
     assert err.startswith("uvgcs: error: ") and "cannot write the MCAP file" in err and "\n" not in err
 
 
-def test_uvgcs_monitor_serves_the_vehicle_to_foxglove():
-    with running(speedup=10.0) as sitl:
+def test_uvgcs_monitor_serves_the_vehicle_to_foxglove(uvsitl_fleet):
+    with running(speedup=10.0, fleet=uvsitl_fleet) as sitl:
         monitor = subprocess.Popen([sys.executable, "-m", "gcs_tools.cli", "monitor", "--connect", sitl.mavlink_url,
                                     "--foxglove", "0", "--interval", "1"], stdout=subprocess.DEVNULL,
                                    stderr=subprocess.PIPE, text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})

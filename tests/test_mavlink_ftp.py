@@ -19,8 +19,8 @@ MAVPROXY_TIMEOUT_S = 25.0
 
 
 @pytest.fixture(scope="module")
-def sitl():
-    with running(speedup=1) as process:
+def sitl(uvsitl_fleet):
+    with running(speedup=1, fleet=uvsitl_fleet) as process:
         yield process
 
 
@@ -73,9 +73,9 @@ def lines_of(process: subprocess.Popen) -> queue.Queue:
     return lines
 
 
-def test_mavproxy_gets_the_parameters_by_ftp_without_a_timeout_or_a_fence_message(config, tmp_path):
+def test_mavproxy_gets_the_parameters_by_ftp_without_a_timeout_or_a_fence_message(config, tmp_path, uvsitl_fleet):
     count = len(ParamTable(param_specs(config.firmware(1))))
-    with running(speedup=1) as sitl:
+    with running(speedup=1, fleet=uvsitl_fleet) as sitl:
         port = sitl.ready["mavlink"].rpartition(":")[2]
         env = {**os.environ, "HOME": str(tmp_path)}          # no ~/.mavinit.scr of the user's
         mavproxy = subprocess.Popen(

@@ -148,11 +148,11 @@ def test_integrate_with_thrusters_carries_their_state_and_the_ideal_plant_ignore
     assert integrate(0.25, z_step, v_step, 60.0, DT, 250, real.row, y)[:2] == (z, v)
 
 
-def test_a_guided_dive_over_udp_arrives_with_the_default_thrusters_on(config):
+def test_a_guided_dive_over_udp_arrives_with_the_default_thrusters_on(config, uvsitl_fleet):
     """A real `uvsitl run` with the shipped defaults (T200s, ESC dead band, spin-up, sagging battery)."""
     assert config["thrusters"]["ideal"] is False
     planned = plan(0.0, 0.0, 6.0, config.vehicle(), config.thrust(), config.planner()).t_end
-    with running(speedup=20) as sitl, Gcs(sitl) as gcs:
+    with running(speedup=20, fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         gcs.patient()
         gcs.command(mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL, mavlink2.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 2e4)
         gcs.arm()

@@ -95,8 +95,9 @@ def test_cli_takes_presets_and_refuses_an_unknown_one():
                                   + ", ".join(ENVIRONMENTS) + "; `uvsitl presets`)")
 
 
-def test_uvsitl_run_flies_the_bluerov2_heavy_in_the_pool():
-    with running("--vehicle", "bluerov2-heavy", "--environment", "pool", speedup=20) as sitl, Gcs(sitl) as gcs:
+def test_uvsitl_run_flies_the_bluerov2_heavy_in_the_pool(uvsitl_fleet):
+    with running("--vehicle", "bluerov2-heavy", "--environment", "pool", speedup=20, fleet=uvsitl_fleet) as sitl, \
+            Gcs(sitl) as gcs:
         gcs.patient()
         gcs.send(mavlink2.MAVLink_param_request_read_message(gcs.target, 1, b"FRAME_CONFIG", -1))
         assert gcs.wait("PARAM_VALUE", lambda m: m.param_id == "FRAME_CONFIG").param_value == 2  # 4 vertical T200s

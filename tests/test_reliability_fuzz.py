@@ -24,10 +24,11 @@ from uvsitl.links import rx_drops
 DEPTH_M = 8.0
 
 
-def test_fuzz_during_a_dive_changes_nothing_and_is_counted_by_reason(config):
+def test_fuzz_during_a_dive_changes_nothing_and_is_counted_by_reason(config, uvsitl_fleet):
     planned_s = plan(0.0, 0.0, DEPTH_M, config.vehicle(), config.thrust(), config.planner()).t_end
     # the ideal sensors and thrusters fly the plan's duration to well within 1 s, so a slower dive is the fuzz's
-    with running("--set", "sensors.ideal=true", "--set", "thrusters.ideal=true", speedup=5) as sitl, Gcs(sitl) as gcs:
+    with running("--set", "sensors.ideal=true", "--set", "thrusters.ideal=true", speedup=5, fleet=uvsitl_fleet) as sitl, \
+            Gcs(sitl) as gcs:
         lam = read_param(gcs, "SMC_LAMBDA")
         flood = Flood(udp_address(sitl.ready["mavlink"]),
                       hostile_datagrams(random.Random(11), 24_000, gcs.target), rate_hz=8000)
@@ -37,7 +38,7 @@ def test_fuzz_during_a_dive_changes_nothing_and_is_counted_by_reason(config):
             ack = gcs.command(M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, timeout=2.0, attempts=5)
             assert ack.result == M.MAV_RESULT_ACCEPTED
             gcs.wait("AUTOPILOT_VERSION")
-        dive = fly(gcs, DEPTH_M, timeout_s=60)
+        dive = fly(gcs, DEPTH_M, timeout_s=60, start_m=0.0)  # from rest at the surface
         flood.join(30)
         assert flood.sent > 20_000
         assert abs(dive.duration_s - planned_s) < 1.0, (dive, planned_s)

@@ -26,7 +26,7 @@ from hostile_inputs import (
     json_sample,
 )
 from tests.reliability_rig import read_param
-from tests.sitl_process import Gcs, running
+from tests.sitl_process import Gcs, listening_station, running
 from zenoh_support import WAIT_S, free_endpoint, peer_session, subscribe, wait_until
 
 KEYS = MavlinkKeys()
@@ -93,11 +93,11 @@ def lines_about(output, path) -> list[str]:
     return [line for line in output if str(path) in line]
 
 
-def test_a_params_file_with_a_400_digit_value_is_set_aside_in_one_line_and_the_vehicle_runs_on_defaults(tmp_path,
-                                                                                                        config):
+def test_a_params_file_with_a_400_digit_value_is_set_aside_in_one_line_and_the_vehicle_runs_on_defaults(
+        tmp_path, config, uvsitl_fleet):
     path = tmp_path / "vehicle.params"
     path.write_text(params_file_text(SMC_LAMBDA=HUGE))
-    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
+    with running("--params-file", str(path), fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         assert read_param(gcs, "SMC_LAMBDA") == config.controller().lam
     assert not any("Traceback" in line for line in sitl.output)
     told = lines_about(sitl.output, path)
@@ -105,12 +105,12 @@ def test_a_params_file_with_a_400_digit_value_is_set_aside_in_one_line_and_the_v
     assert (tmp_path / "vehicle.params.bad").read_text() == params_file_text(SMC_LAMBDA=HUGE)
 
 
-def test_a_read_only_params_file_is_used_said_once_and_left_alone(tmp_path):
+def test_a_read_only_params_file_is_used_said_once_and_left_alone(tmp_path, uvsitl_fleet):
     path = tmp_path / "vehicle.params"
     path.write_text(params_file_text(SMC_LAMBDA=4.0))
     path.chmod(0o444)
     before = path.read_bytes()
-    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
+    with running("--params-file", str(path), fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         assert read_param(gcs, "SMC_LAMBDA") == 4.0
         assert gcs.set_param("SMC_LAMBDA", 3.0) == 3.0
     told = lines_about(sitl.output, path)
@@ -119,17 +119,18 @@ def test_a_read_only_params_file_is_used_said_once_and_left_alone(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["vehicle.params"]
 
 
-def test_unknown_names_in_a_params_file_are_one_line_and_a_huge_file_is_set_aside_unread(tmp_path):
+def test_unknown_names_in_a_params_file_are_one_line_and_a_huge_file_is_set_aside_unread(tmp_path, uvsitl_fleet):
     path = tmp_path / "vehicle.params"
     path.write_text(params_file_text(SMC_LAMBDA=4.0, **{f"NOPE_{i:05d}": 1.0 for i in range(20_000)}))
-    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
+    station, out = listening_station()  # there from the vehicle's boot, whose STATUSTEXT tells of the names
+    with running("--params-file", str(path), "--mavlink-out", out, fleet=uvsitl_fleet) as sitl, Gcs(station) as gcs:
         assert read_param(gcs, "SMC_LAMBDA") == 4.0
         gcs.wait_text(lambda text: text.startswith("Param ignored: 20000 unknown"))
     told = lines_about(sitl.output, path)
     assert len(told) == 1 and "20000 unknown parameters: NOPE_00000, NOPE_00001, NOPE_00002, ..." in told[0], told
     huge = params_file_text(**{f"NOPE_{i:07d}": 1.0 for i in range(1_400_000)})  # 29 MB
     path.write_text(huge)
-    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
+    with running("--params-file", str(path), fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         assert read_param(gcs, "SMC_LAMBDA") > 0
     told = lines_about(sitl.output, path)
     assert len(told) == 1 and "larger than" in told[0], told

@@ -26,8 +26,9 @@ MIN_DELIVERED = 0.7  # fraction of a stream's nominal count a loaded station mus
 
 
 @pytest.fixture(scope="module")
-def dives():
-    return fly_dive(DEPTH_M, SPEEDUP), fly_dive(DEPTH_M, SPEEDUP, stations=STATIONS, rate_hz=RATE_HZ)
+def dives(uvsitl_fleet):
+    return (fly_dive(DEPTH_M, SPEEDUP, fleet=uvsitl_fleet),
+            fly_dive(DEPTH_M, SPEEDUP, stations=STATIONS, rate_hz=RATE_HZ, fleet=uvsitl_fleet))
 
 
 def test_the_dive_tracks_under_load_as_without_it(dives):

@@ -55,10 +55,10 @@ def test_the_key_comes_from_the_environment_and_bad_keys_are_one_line(tmp_path):
     assert "other users" in signing.load_key(path, {})[1]
 
 
-def test_signed_frames_are_served_unsigned_wrongly_signed_and_replayed_ones_refused(tmp_path):
+def test_signed_frames_are_served_unsigned_wrongly_signed_and_replayed_ones_refused(tmp_path, uvsitl_fleet):
     path = key_file(tmp_path, PASSPHRASE.encode())
-    with running("--signing-key-file", str(path), speedup=1) as sitl, client(sitl, KEY, link_id=1) as good, \
-            client(sitl, None) as plain, client(sitl, b"\x01" * 32, 2, False) as wrong:
+    with running("--signing-key-file", str(path), speedup=1, fleet=uvsitl_fleet) as sitl, \
+            client(sitl, KEY, link_id=1) as good, client(sitl, None) as plain, client(sitl, b"\x01" * 32, 2, False) as wrong:
         hb = good.wait("HEARTBEAT", lambda m: m.get_srcSystem() == good.target)
         assert hb.get_signed()  # outgoing frames are signed
         assert good.set_param("SMC_LAMBDA", 2.0) == 2.0
@@ -85,13 +85,14 @@ def test_signed_frames_are_served_unsigned_wrongly_signed_and_replayed_ones_refu
     assert drops.get("unsigned", 0) > 0 and drops.get("bad_signature", 0) >= 3, drops
 
 
-def test_a_forged_frame_from_the_future_does_not_lock_the_genuine_station_out(tmp_path):
+def test_a_forged_frame_from_the_future_does_not_lock_the_genuine_station_out(tmp_path, uvsitl_fleet):
     """A station without the key forges the genuine station's stream (same link id, system and component)
     with timestamps a year ahead: its frames are refused and the genuine station's still served, so the
     GCS failsafe (disarm) never trips."""
     path = key_file(tmp_path, KEY)
     a_year_ahead = signing.now_timestamp() + 365 * 86400 * 100_000
-    with running("--signing-key-file", str(path), speedup=1) as sitl, client(sitl, KEY, link_id=1) as good:
+    with running("--signing-key-file", str(path), speedup=1, fleet=uvsitl_fleet) as sitl, \
+            client(sitl, KEY, link_id=1) as good:
         assert good.set_param("FS_GCS_TIMEOUT", 2.0) == 2.0
         assert good.set_param("FS_GCS_ENABLE", 2) == 2
         good.set_mode(STABILIZE)
@@ -107,8 +108,8 @@ def test_a_forged_frame_from_the_future_does_not_lock_the_genuine_station_out(tm
     assert exit_drops(sitl.output).get("bad_signature", 0) > 0
 
 
-def test_without_a_key_unsigned_ground_stations_are_served():
-    with running() as sitl, client(sitl, None) as plain:
+def test_without_a_key_unsigned_ground_stations_are_served(uvsitl_fleet):
+    with running(fleet=uvsitl_fleet) as sitl, client(sitl, None) as plain:
         assert plain.set_param("SMC_LAMBDA", 2.0) == 2.0
         assert not plain.wait("HEARTBEAT", lambda m: m.get_srcSystem() == plain.target).get_signed()
 

@@ -32,11 +32,11 @@ def hold_3m(gcs: Gcs) -> None:
     gcs.wait_text(lambda text: text.startswith("Arrived at"), timeout=30)
 
 
-def test_sim_buoyancy_offsets_the_hold_and_smc_integral_removes_it():
+def test_sim_buoyancy_offsets_the_hold_and_smc_integral_removes_it(uvsitl_fleet):
     mismatch = -4.5                          # N up, SIM_BUOYANCY - vehicle.N: 4.5 N heavier than the SMC's N^
     buoyancy = 6.0 + mismatch                # N, SIM_BUOYANCY is the net buoyancy (SIM_Submarine.cpp)
     offset_m = 0.1 * -mismatch / (K0 * 5.0)  # phi D / (K0 lambda): 17.6 mm deeper (docs/faults.md)
-    with running(*IDEAL, speedup=20) as sitl, Gcs(sitl) as gcs:
+    with running(*IDEAL, speedup=20, fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         hold_3m(gcs)
         assert gcs.set_param("SIM_BUOYANCY", buoyancy) == buoyancy
         at_sim_time(gcs, 10 * TAU_S)
@@ -47,9 +47,9 @@ def test_sim_buoyancy_offsets_the_hold_and_smc_integral_removes_it():
         assert abs(streamed(gcs, "NAV_CONTROLLER_OUTPUT", "alt_error")) < 0.5e-3
 
 
-def test_a_payload_dropped_by_do_gripper_in_auto_lightens_the_held_thrust_by_its_weight():
+def test_a_payload_dropped_by_do_gripper_in_auto_lightens_the_held_thrust_by_its_weight(uvsitl_fleet):
     weight = 4.0
-    with running(*IDEAL, "--set", f"payload.weight={weight}", speedup=20) as sitl, Gcs(sitl) as gcs:
+    with running(*IDEAL, "--set", f"payload.weight={weight}", speedup=20, fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         gcs.patient()
         gcs.upload_mission([(M.MAV_CMD_NAV_WAYPOINT, 30.0, 0.0, -3.0),
                      (M.MAV_CMD_DO_GRIPPER, 1.0, M.GRIPPER_ACTION_RELEASE, 0.0),
@@ -66,11 +66,11 @@ def test_a_payload_dropped_by_do_gripper_in_auto_lightens_the_held_thrust_by_its
         assert abs(dropped - carried - weight) < 0.05     # lighter by the payload: it pushes down 4 N more
 
 
-def test_do_gripper_as_a_command_releases_the_payload_and_a_grab_takes_its_weight_back():
+def test_do_gripper_as_a_command_releases_the_payload_and_a_grab_takes_its_weight_back(uvsitl_fleet):
     """COMMAND_LONG MAV_CMD_DO_GRIPPER (GCS_MAVLINK::handle_command_do_gripper): release lightens the held
     thrust by payload.weight, grab restores it; an unknown action is FAILED and changes nothing."""
     weight = 4.0
-    with running(*IDEAL, "--set", f"payload.weight={weight}", speedup=20) as sitl, Gcs(sitl) as gcs:
+    with running(*IDEAL, "--set", f"payload.weight={weight}", speedup=20, fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         hold_3m(gcs)
         thrust = []
         for action, text in ((M.GRIPPER_ACTION_RELEASE, "Gripper load released"),

@@ -32,8 +32,8 @@ def hostile_datagrams(rng: random.Random, n: int):
             yield bytes(frame)
 
 
-def test_fuzz_during_a_dive_is_dropped_and_the_vehicle_still_answers():
-    with running(speedup=10) as sitl, Gcs(sitl) as gcs:
+def test_fuzz_during_a_dive_is_dropped_and_the_vehicle_still_answers(uvsitl_fleet):
+    with running(speedup=10, fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         gcs.patient()
         gcs.arm()
         gcs.set_mode(4)

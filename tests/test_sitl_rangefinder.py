@@ -60,12 +60,13 @@ def _by_time(messages: list, kind: str) -> dict:
     ([], 0.01, 0.02),   # the default, realistic sensors: within their noise (measured 3 mm, 4 mm/s at most)
 ])
 def test_during_a_dive_the_rangefinder_and_sim_state_follow_the_true_depth_at_every_stream_tick(
-        sensors, depth_tol_m, speed_tol_mps):
+        sensors, depth_tol_m, speed_tol_mps, uvsitl_fleet):
     """With the ideal sensors the vehicle's depth estimate is exact, so GLOBAL_POSITION_INT (for the sonar) and
     AHRS2 and VFR_HUD (for SIM_STATE) of the same tick are the truth: a range or SIM_STATE left over from an
     earlier tick (before a compiled span) would miss it by the distance travelled since, cm at 1 m/s. With the
     realistic ones they agree within the estimate's noise."""
-    with running(*FAST, "--set", f"environment.bottom_depth={BOTTOM_M}", *sensors) as sitl, Gcs(sitl) as gcs:
+    with running(*FAST, "--set", f"environment.bottom_depth={BOTTOM_M}", *sensors, fleet=uvsitl_fleet) as sitl, \
+            Gcs(sitl) as gcs:
         messages = _dive_telemetry(gcs, 12.0)
     position = _by_time(messages, "GLOBAL_POSITION_INT")
     sonar = [m for m in messages if m.get_type() == "DISTANCE_SENSOR"]
@@ -117,9 +118,9 @@ def _assert_zacc_is_the_true_acceleration_less_gravity(messages: list) -> None:
     assert max(abs(m.zacc + 9.80665) for _, m in dated) > 0.1   # the dive accelerates: not a constant -g
 
 
-def test_with_no_seafloor_the_rangefinder_reads_out_of_range_and_stays_healthy():
+def test_with_no_seafloor_the_rangefinder_reads_out_of_range_and_stays_healthy(uvsitl_fleet):
     """No echo reads one cm past the maximum; the sensor still has data (healthy)."""
-    with running("--set", "failsafe.gcs_enable=0") as sitl, Gcs(sitl) as gcs:
+    with running("--set", "failsafe.gcs_enable=0", fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         d = gcs.wait("DISTANCE_SENSOR")
         r = gcs.wait("RANGEFINDER")
         status = gcs.wait("SYS_STATUS")
@@ -128,8 +129,8 @@ def test_with_no_seafloor_the_rangefinder_reads_out_of_range_and_stays_healthy()
     assert status.onboard_control_sensors_health & LASER
 
 
-def test_without_a_rangefinder_nothing_is_streamed_and_sys_status_shows_none():
-    with running("--set", "rangefinder.fitted=false") as sitl, Gcs(sitl) as gcs:
+def test_without_a_rangefinder_nothing_is_streamed_and_sys_status_shows_none(uvsitl_fleet):
+    with running("--set", "rangefinder.fitted=false", fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         assert gcs.set_param("RNGFND1_TYPE", 0) == 0   # the configured default, echoed
         assert gcs.set_param("RNGFND1_TYPE", 1) == 0   # an analog one: not modelled, refused
         assert gcs.wait_text(lambda t: t.startswith("RNGFND1_TYPE")) == "RNGFND1_TYPE: 1 not modelled, only 0, 10"
@@ -143,10 +144,11 @@ def test_without_a_rangefinder_nothing_is_streamed_and_sys_status_shows_none():
 SURFTRAK = 21
 
 
-def test_surftrak_holds_the_range_it_had_and_the_pilot_moves_the_target():
+def test_surftrak_holds_the_range_it_had_and_the_pilot_moves_the_target(uvsitl_fleet):
     """mode_surftrak.cpp: the range at entry becomes the target; a climb by the pilot raises it by the depth
     climbed; the vehicle then holds that distance above the seafloor (truth: SIM_STATE)."""
-    with running("--speedup", "10", "--set", f"environment.bottom_depth={BOTTOM_M}", *IDEAL_THRUSTERS) as sitl, \
+    with running("--speedup", "10", "--set", f"environment.bottom_depth={BOTTOM_M}", *IDEAL_THRUSTERS,
+                 fleet=uvsitl_fleet) as sitl, \
             Gcs(sitl) as gcs:
         assert _surftrak_at(gcs, 12.0) == 8.0   # "rangefinder target is 8.00 meters"
         assert gcs.wait("NAMED_VALUE_FLOAT", lambda m: m.name == "RFTarget").value == pytest.approx(8.0, abs=0.01)
@@ -172,8 +174,8 @@ def test_surftrak_holds_the_range_it_had_and_the_pilot_moves_the_target():
     (["--set", f"environment.bottom_depth={BOTTOM_M}"], "descend below -0.500000 meters to hold range"),  # shallow
     ([], "waiting for a rangefinder reading"),   # the default: no seafloor, no echo
 ])
-def test_surftrak_says_why_it_cannot_hold_range_yet_and_holds_depth(bottom, says):
-    with running(*bottom) as sitl, Gcs(sitl) as gcs:
+def test_surftrak_says_why_it_cannot_hold_range_yet_and_holds_depth(bottom, says, uvsitl_fleet):
+    with running(*bottom, fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         gcs.patient()
         gcs.arm()
         gcs.set_mode(SURFTRAK)
@@ -198,13 +200,13 @@ def _surftrak_at(gcs: Gcs, depth_m: float) -> float:
     return float(gcs.wait_text(lambda text: text.startswith("rangefinder target")).split()[3])
 
 
-def test_surftrak_over_a_noisy_sonar_holds_the_range_without_replanning_or_chatter():
+def test_surftrak_over_a_noisy_sonar_holds_the_range_without_replanning_or_chatter(uvsitl_fleet):
     """1 % noise at 8 m is 8 cm a reading; SURFTRAK follows the range low-passed at RANGEFINDER_WPNAV_FILT_HZ
     (3.5 mm left), so its goal stays within RANGE_MOVE_M: no plan, no STATUSTEXT over 10 s of holding (before
     the filter, 641 plans, each announced and restarting the SMC integral), and the true distance held."""
     noisy = ("--set", "rangefinder.noise=0.01", "--set", "rangefinder.seed=7")
     with running("--speedup", "10", "--set", f"environment.bottom_depth={BOTTOM_M}", *noisy,
-                 *IDEAL_THRUSTERS) as sitl, \
+                 *IDEAL_THRUSTERS, fleet=uvsitl_fleet) as sitl, \
             Gcs(sitl) as gcs:
         target_m = _surftrak_at(gcs, 12.0)
         gcs.texts.clear()
@@ -217,11 +219,12 @@ def test_surftrak_over_a_noisy_sonar_holds_the_range_without_replanning_or_chatt
     assert all(abs(BOTTOM_M + m.alt - target_m) < 0.02 for m in [start, *held] if m.get_type() == "SIM_STATE")
 
 
-def test_surftrak_refuses_a_target_shallower_than_surftrak_depth_and_resets():
+def test_surftrak_refuses_a_target_shallower_than_surftrak_depth_and_resets(uvsitl_fleet):
     """mode_surftrak.cpp set_rangefinder_target_cm: with SURFTRAK_DEPTH at 2 m, the pilot climbs from 3 m to
     above it and lets go: no target there ("descend below ...", cut to STATUSTEXT's 50 characters), RFTarget
     back to ArduSub's invalid -0.01 m, and none taken while the vehicle holds there."""
-    with running("--speedup", "10", "--set", "environment.bottom_depth=5.0", *IDEAL_THRUSTERS) as sitl, \
+    with running("--speedup", "10", "--set", "environment.bottom_depth=5.0", *IDEAL_THRUSTERS,
+                 fleet=uvsitl_fleet) as sitl, \
             Gcs(sitl) as gcs:
         assert gcs.set_param("SURFTRAK_DEPTH", -200) == -200
         assert _surftrak_at(gcs, 3.0) == pytest.approx(2.0, abs=0.01)

@@ -13,8 +13,8 @@ def rx_drop(gcs: Gcs, cond) -> float:
     return gcs.wait("NAMED_VALUE_FLOAT", lambda m: m.name == "RX_DROP" and cond(m.value)).value
 
 
-def test_unhandled_messages_are_not_bad_frames_but_a_bad_crc_is():
-    with running(speedup=5) as sitl, Gcs(sitl) as gcs:
+def test_unhandled_messages_are_not_bad_frames_but_a_bad_crc_is(uvsitl_fleet):
+    with running(speedup=5, fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         gcs.send(M.MAVLink_gimbal_manager_set_attitude_message(1, 1, 0, 0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0))
         gcs.send(M.MAVLink_gimbal_manager_set_pitchyaw_message(1, M.MAV_COMP_ID_GIMBAL, 0, 0, 0.1, 0.2, 0.0, 0.0))
         gcs.send(M.MAVLink_gimbal_device_attitude_status_message(0, 0, 0, 0, [1.0, 0.0, 0.0, 0.0], 0, 0, 0, 0))

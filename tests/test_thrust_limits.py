@@ -75,9 +75,9 @@ def test_param_set_beyond_the_thrusters_is_refused_naming_the_limit():
     assert f"THR_MIN -100 N below the thrusters' {lo:.1f} N" in rig.texts()
 
 
-def test_param_set_thr_max_150_over_mavlink_keeps_it_within_the_thrusters():
+def test_param_set_thr_max_150_over_mavlink_keeps_it_within_the_thrusters(uvsitl_fleet):
     _, hi = thrust_limits_n(PowerModel())
-    with running() as sitl, Gcs(sitl) as gcs:
+    with running(fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         assert gcs.set_param("THR_MAX", 150.0) <= hi
         text = f"THR_MAX 150 N above the thrusters' {hi:.1f} N"
         if text not in gcs.texts:                   # it may have come before the PARAM_VALUE
