@@ -24,7 +24,7 @@ from mavsdk.plugins.telemetry import FlightMode, Telemetry
 import pytest
 from pymavlink import mavutil
 
-from tests.sitl_process import SitlProcess
+from gcs_tools.simulator.fleet import FleetProcess, FleetVehicle
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 SPEEDUP = 5.0
@@ -41,13 +41,12 @@ def free_udp_port() -> int:
 
 
 @contextmanager
-def streaming_to(port: int, speedup: float) -> Iterator[SitlProcess]:
-    """A `uvsitl run` on a free listen port that streams to 127.0.0.1:port; a clean exit asserted."""
-    sitl = SitlProcess(args=[], speedup=speedup)
-    sitl.argv[sitl.argv.index("none")] = f"udp:127.0.0.1:{port}"
-    with sitl:
+def streaming_to(port: int, speedup: float, fleet: FleetProcess) -> Iterator[FleetVehicle]:
+    """A vehicle of fleet (the plugin's uvsitl_fleet) on a free listen port that streams to 127.0.0.1:port; a
+    clean stop asserted."""
+    with fleet.add(["--mavlink-out", f"udp:127.0.0.1:{port}"], speedup=speedup) as sitl:
         yield sitl
-    assert sitl.figures is not None, list(sitl.output)[-5:]
+    assert sitl.exit_code == 0 and sitl.figures is not None, list(sitl.output)[-5:]
 
 
 def wait_until(check: Callable[[], object], timeout_s: float, what: str):
@@ -103,9 +102,9 @@ class MavsdkLog:
             return list(self.lines)
 
 
-def test_mavsdk_connects_reads_sets_flies_a_depth_and_nothing_is_refused():
+def test_mavsdk_connects_reads_sets_flies_a_depth_and_nothing_is_refused(uvsitl_fleet):
     port = free_udp_port()
-    with MavsdkLog() as log, streaming_to(port, SPEEDUP) as sitl, \
+    with MavsdkLog() as log, streaming_to(port, SPEEDUP, uvsitl_fleet) as sitl, \
             Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION)) as mavsdk:
         assert mavsdk.add_any_connection(f"udpin://127.0.0.1:{port}").name == "SUCCESS"
         sub = mavsdk.first_autopilot(10.0)
@@ -141,10 +140,10 @@ def test_mavsdk_connects_reads_sets_flies_a_depth_and_nothing_is_refused():
     assert sitl.figures["frames"]["dropped_by_reason"] == {}, list(sitl.output)[-3:]
 
 
-def test_the_readme_mavsdk_script_dives_as_pasted(tmp_path):
+def test_the_readme_mavsdk_script_dives_as_pasted(tmp_path, uvsitl_fleet):
     code = re.search(r"\*\*MAVSDK\*\*.*?```python\n(.*?)```", README.read_text(encoding="utf-8"), re.S).group(1)
     port = free_udp_port()
-    with streaming_to(port, SPEEDUP) as sitl:
+    with streaming_to(port, SPEEDUP, uvsitl_fleet) as sitl:
         listen_port = sitl.ready["mavlink"].rsplit(":", 1)[1]
         script = tmp_path / "mavsdk_dive.py"
         script.write_text(code.replace("14550", str(port)).replace("14551", listen_port), encoding="utf-8")

@@ -1,4 +1,5 @@
-"""`uvgcs` commands as a user runs them, against a real `uvsitl run` over loopback UDP."""
+"""`uvgcs` commands as a user runs them, against a real vehicle over loopback UDP (from the session's fleet, the
+plugin's uvsitl_fleet; the demo starts its own `uvsitl run`)."""
 
 from __future__ import annotations
 
@@ -13,7 +14,6 @@ from pathlib import Path
 import pytest
 
 from gcs_tools.cli import main
-from gcs_tools.simulator.launcher import SitlProcess
 
 MISSIONS = Path(__file__).resolve().parent.parent / "config" / "missions"
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -28,9 +28,9 @@ def uvgcs(*args, timeout=120) -> subprocess.CompletedProcess:
 
 
 @pytest.fixture(scope="module")
-def sitl():
+def sitl(uvsitl_fleet):
     """One SITL for the read-mostly commands of this module (each test leaves it disarmed or holding)."""
-    with SitlProcess(args=PATIENT, speedup=20) as process:
+    with uvsitl_fleet.add(PATIENT, speedup=20) as process:
         yield process
 
 
@@ -115,11 +115,11 @@ def test_monitor_once(sitl):
 
 
 @pytest.mark.parametrize("mode", ["auto", "guided"])
-def test_mission_table_and_plot(mode, tmp_path):
+def test_mission_table_and_plot(mode, tmp_path, uvsitl_fleet):
     mission = tmp_path / "short.yaml"
     mission.write_text("- depth: 3\n  hold: 2\n- depth: 1.5\n  hold: 1\n  tolerance: 0.05\n- surface: true\n")
     plot = tmp_path / f"{mode}.png"
-    with SitlProcess(args=PATIENT, speedup=20) as sitl:
+    with uvsitl_fleet.add(PATIENT, speedup=20) as sitl:
         proc = uvgcs("mission", mission, "--mode", mode, "--connect", sitl.mavlink_url, "--plot", plot)
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr
     table = [line.split() for line in proc.stdout.splitlines() if line.strip()[:1].isdigit()]
@@ -149,8 +149,8 @@ def test_a_refused_step_ends_the_mission_after_the_table_of_what_was_flown(sitl,
     assert plot.read_bytes()[:8] == PNG
 
 
-def test_lost_link_mid_dive():
-    with SitlProcess(speedup=2) as sitl:
+def test_lost_link_mid_dive(uvsitl_fleet):
+    with uvsitl_fleet.add(speedup=2) as sitl:
         dive = subprocess.Popen([sys.executable, "-m", "gcs_tools.cli", "dive", "30", "--connect", sitl.mavlink_url],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         try:
@@ -165,9 +165,9 @@ def test_lost_link_mid_dive():
     assert err.strip() == "uvgcs: error: link lost: nothing heard from the vehicle for 5 s"
 
 
-def test_sitl_tlog_read_back_by_uvgcs_log(tmp_path):
+def test_sitl_tlog_read_back_by_uvgcs_log(tmp_path, uvsitl_fleet):
     tlog, csv_path, plot = tmp_path / "run.tlog", tmp_path / "run.csv", tmp_path / "run.png"
-    with SitlProcess(args=PATIENT, speedup=20, tlog=tlog) as sitl:
+    with uvsitl_fleet.add(PATIENT, speedup=20, tlog=tlog) as sitl:
         dive = uvgcs("dive", 4, "--connect", sitl.mavlink_url, "--settle", 1)
         assert dive.returncode == 0, dive.stderr
         time.sleep(0.2)

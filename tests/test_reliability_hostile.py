@@ -1,4 +1,4 @@
-"""One bad input, on the real process: a JSON sample the decoder once died on, a 4 MB raw sample, a params
+"""One bad input, on a real vehicle (from the session's fleet; the CLIs' own processes): a JSON sample the decoder once died on, a 4 MB raw sample, a params
 file with a 400-digit value, read-only or full of unknown names, a mission or configuration with a 400-digit
 number or an alias bomb. Each is a counted drop or one line (exit 2 for the CLIs), and the vehicle goes on
 (or runs on defaults)."""
@@ -14,7 +14,7 @@ import time
 import zenoh
 
 from gcs_tools.client import mavlink_json
-from gcs_tools.simulator.launcher import SitlProcess
+from gcs_tools.simulator.fleet import FleetProcess, FleetVehicle
 from gcs_tools.client.zenoh_keys import MavlinkKeys
 from hostile_inputs import (
     HUGE,
@@ -33,8 +33,9 @@ KEYS = MavlinkKeys()
 MAX_HEARTBEAT_GAP_S = 2.0  # wall s at speedup 1: the heartbeat's 1 s period, and as long again for a loaded machine
 
 
-def zenoh_vehicle(speedup: float) -> SitlProcess:
-    return SitlProcess(args=["--zenoh-listen", free_endpoint(), "--zenoh-mavlink"], speedup=speedup, zenoh=True)
+def zenoh_vehicle(fleet: FleetProcess, speedup: float) -> FleetVehicle:
+    """A vehicle of fleet (the plugin's uvsitl_fleet) with MAVLink over Zenoh on a session of its own."""
+    return fleet.add(["--zenoh-listen", free_endpoint(), "--zenoh-mavlink"], speedup=speedup, zenoh=True)
 
 
 def publisher(session: zenoh.Session, key: str) -> zenoh.Publisher:
@@ -43,10 +44,10 @@ def publisher(session: zenoh.Session, key: str) -> zenoh.Publisher:
     return pub
 
 
-def test_json_samples_the_decoder_once_died_on_are_counted_and_the_vehicle_answers():
+def test_json_samples_the_decoder_once_died_on_are_counted_and_the_vehicle_answers(uvsitl_fleet):
     hostile = [json_sample(PARAM_REQUEST, param_id=LONE_SURROGATE), json_sample(REQUEST_VERSION, param1=HUGE),
                json_sample(REQUEST_VERSION, target_system=HUGE), json_sample(REQUEST_VERSION, param1=-HUGE)]
-    proc = zenoh_vehicle(speedup=5.0).start()
+    proc = zenoh_vehicle(uvsitl_fleet, speedup=5.0)
     try:
         with peer_session(connect=[proc.ready["zenoh"]]) as session:
             out = subscribe(session, KEYS.json_out)
@@ -62,8 +63,8 @@ def test_json_samples_the_decoder_once_died_on_are_counted_and_the_vehicle_answe
     assert proc.figures["frames"]["dropped_by_reason"]["json"] == 5 * len(hostile)
 
 
-def test_a_4_mb_raw_sample_is_dropped_unread_and_the_heartbeat_keeps_its_pace():
-    proc = zenoh_vehicle(speedup=1.0).start()
+def test_a_4_mb_raw_sample_is_dropped_unread_and_the_heartbeat_keeps_its_pace(uvsitl_fleet):
+    proc = zenoh_vehicle(uvsitl_fleet, speedup=1.0)
     try:
         with peer_session(connect=[proc.ready["zenoh"]]) as session, Gcs(proc) as gcs:
             raw_in = publisher(session, KEYS.raw_in)

@@ -14,7 +14,7 @@ from pymavlink.dialects.v20 import ardupilotmega as M
 
 from gcs_tools.client import mavlink_json
 from gcs_tools.cli import main as uvgcs_main
-from gcs_tools.simulator.launcher import SitlProcess
+from gcs_tools.simulator.fleet import FleetProcess, FleetVehicle
 from gcs_tools.client.vehicle import Vehicle
 from gcs_tools.client.zenoh_keys import MavlinkKeys
 from gcs_tools.client.zenoh_link import open_zenoh_link
@@ -33,14 +33,15 @@ REQUEST = {"header": {"system_id": 255, "component_id": 240, "sequence": 0},
                        "target_system": 1, "target_component": 1, "confirmation": 0}}
 
 
-def zenoh_vehicle(*args: str, speedup: float = 20.0) -> SitlProcess:
-    return SitlProcess(args=["--zenoh-listen", free_endpoint(), "--zenoh-mavlink",
-                             "--zenoh-mavlink-prefix", NAMESPACE, *args], speedup=speedup, zenoh=True)
+def zenoh_vehicle(fleet: FleetProcess, *args: str, speedup: float = 20.0) -> FleetVehicle:
+    """A vehicle of fleet (the plugin's uvsitl_fleet) with MAVLink over Zenoh in NAMESPACE, on a session of its own."""
+    return fleet.add(["--zenoh-listen", free_endpoint(), "--zenoh-mavlink", "--zenoh-mavlink-prefix", NAMESPACE, *args],
+                     speedup=speedup, zenoh=True)
 
 
 @pytest.fixture(scope="module")
-def sitl():
-    proc = zenoh_vehicle().start()
+def sitl(uvsitl_fleet):
+    proc = zenoh_vehicle(uvsitl_fleet)
     try:
         yield proc
     finally:
@@ -103,7 +104,7 @@ def test_a_ground_station_flies_over_the_raw_link(sitl):
         vehicle.disarm()
 
 
-def test_hostile_payloads_on_both_inputs_are_counted_and_change_nothing(tmp_path):
+def test_hostile_payloads_on_both_inputs_are_counted_and_change_nothing(tmp_path, uvsitl_fleet):
     good = mavlink_json.encode(M.MAVLink_command_long_message(1, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1,
                                                               21196, 0, 0, 0, 0, 0), 255, 190, 0)
     hostile_json = [b"", b"{", b"[" * 50_000, b"\xff\xfe\x00", json.dumps({"header": {}, "message": {}}).encode(),
@@ -115,7 +116,7 @@ def test_hostile_payloads_on_both_inputs_are_counted_and_change_nothing(tmp_path
     corrupted = bytearray(frame)
     corrupted[-1] ^= 0xFF
     hostile_raw = [b"", os.urandom(300), bytes(corrupted), frame[:-4], b"\xfd" * 1000]
-    proc = zenoh_vehicle(speedup=5.0).start()
+    proc = zenoh_vehicle(uvsitl_fleet, speedup=5.0)
     try:
         with peer_session(connect=[proc.ready["zenoh"]]) as session:
             for key, payloads in ((KEYS.json_in, hostile_json), (KEYS.raw_in, hostile_raw)):
@@ -133,11 +134,11 @@ def test_hostile_payloads_on_both_inputs_are_counted_and_change_nothing(tmp_path
     assert proc.figures["frames"]["zenoh"]["received"] > 0  # the ground station's frames, none of the hostile ones
 
 
-def test_a_signed_vehicle_refuses_unsigned_zenoh_frames_and_serves_signed_ones(tmp_path):
+def test_a_signed_vehicle_refuses_unsigned_zenoh_frames_and_serves_signed_ones(tmp_path, uvsitl_fleet):
     key_file = tmp_path / "signing.key"
     key_file.write_text(PASSPHRASE + "\n")
     key_file.chmod(0o600)
-    proc = zenoh_vehicle("--signing-key-file", str(key_file), speedup=5.0).start()
+    proc = zenoh_vehicle(uvsitl_fleet, "--signing-key-file", str(key_file), speedup=5.0)
     try:
         with peer_session(connect=[proc.ready["zenoh"]]) as session:
             acks = subscribe(session, KEYS.message(1, 1, "COMMAND_ACK"))

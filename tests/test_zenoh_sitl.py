@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 import zenoh
 
+from gcs_tools.simulator.fleet import FleetProcess, FleetVehicle
 from gcs_tools.simulator.launcher import SitlProcess
 from sitl_process import GUIDED, Gcs, mavlink2
 from zenoh_support import (
@@ -30,6 +31,11 @@ def zenoh_sitl_process(*args: str, speedup: float = SPEEDUP, listen: bool = True
     proc = SitlProcess(args=[*(["--zenoh-listen", "tcp/127.0.0.1:0"] if listen else []), *args], speedup=speedup)
     proc.argv.remove("--no-zenoh")
     return proc
+
+
+def zenoh_vehicle(fleet: FleetProcess, *args: str, speedup: float = SPEEDUP, listen: bool = True) -> FleetVehicle:
+    """A vehicle of fleet (the plugin's uvsitl_fleet) with Zenoh on, as zenoh_sitl_process's, started."""
+    return fleet.add([*(["--zenoh-listen", "tcp/127.0.0.1:0"] if listen else []), *args], speedup=speedup, zenoh=True)
 
 
 def start_all(*procs: SitlProcess) -> list[SitlProcess]:
@@ -63,8 +69,8 @@ def dive(gcs: Gcs, depth_m: float) -> None:
 
 
 @pytest.fixture(scope="module")
-def sitl():
-    proc = zenoh_sitl_process("--set", "zenoh.mavlink_mirror=true", "--set", f"zenoh.rate_hz={RATE_HZ}").start()
+def sitl(uvsitl_fleet):
+    proc = zenoh_vehicle(uvsitl_fleet, "--set", "zenoh.mavlink_mirror=true", "--set", f"zenoh.rate_hz={RATE_HZ}")
     yield proc
     assert proc.stop() == 0
 
@@ -152,12 +158,12 @@ def test_two_instances_publish_under_their_own_prefixes_and_their_tokens_go_with
 
 
 @pytest.mark.parametrize("hub_mode", ["router", "peer"])
-def test_subscribers_reach_vehicles_through_a_third_session_in_peer_and_client_mode(hub_mode):
+def test_subscribers_reach_vehicles_through_a_third_session_in_peer_and_client_mode(hub_mode, uvsitl_fleet):
     hub_ep = free_endpoint()
     with peer_session(listen=[hub_ep], mode=hub_mode):
-        peer, client = start_all(
-            zenoh_sitl_process("--instance", "0", "--zenoh-mode", "peer", "--zenoh-connect", hub_ep),
-            zenoh_sitl_process("--instance", "1", "--zenoh-mode", "client", "--zenoh-connect", hub_ep, listen=False))
+        peer = zenoh_vehicle(uvsitl_fleet, "--instance", "0", "--zenoh-mode", "peer", "--zenoh-connect", hub_ep)
+        client = zenoh_vehicle(uvsitl_fleet, "--instance", "1", "--zenoh-mode", "client", "--zenoh-connect", hub_ep,
+                               listen=False)
         try:
             assert client.ready["zenoh"] == hub_ep  # a client listens nowhere: it is reached through the hub
             with peer_session(connect=[hub_ep]) as session:

@@ -22,12 +22,14 @@ def session_key(settings: ZenohSettings) -> SessionKey:
 
 
 class SessionPool:
-    """The sessions of one process, opened on a vehicle's first need (each with its router's watch) and closed
-    together; a session adopted from the owner (the fleet's own router) is shared as well, but not closed."""
+    """The sessions of one process, each opened at a vehicle's first need (with its router's watch) and closed
+    when its last vehicle's plane closes; a session adopted from its owner (the fleet's own router) is shared as
+    well, and left to the owner to close."""
 
     def __init__(self) -> None:
         self._sessions: dict[SessionKey, zenoh.Session] = {}
-        self._owned: list[tuple[zenoh.Session, RouterWatch]] = []
+        self._owned: dict[SessionKey, RouterWatch] = {}
+        self._users: dict[SessionKey, int] = {}
 
     def adopt(self, settings: ZenohSettings, session: zenoh.Session) -> None:
         """Serve the vehicles of settings' kind from session (its owner closes it)."""
@@ -42,13 +44,26 @@ class SessionPool:
         session = self._sessions.get(key)
         if session is None:
             session = self._sessions[key] = open_session(settings)
-            self._owned.append((session, RouterWatch(session, settings)))
-        return ZenohTelemetry(settings, session)
+            self._owned[key] = RouterWatch(session, settings)
+        self._users[key] = self._users.get(key, 0) + 1
+        try:
+            return ZenohTelemetry(settings, session, released=lambda: self._release(key))
+        except BaseException:
+            self._release(key)
+            raise
+
+    def _release(self, key: SessionKey) -> None:
+        """One vehicle less on the session of key: the last one out closes a session the pool opened."""
+        self._users[key] -= 1
+        if self._users[key] == 0 and key in self._owned:
+            self._owned.pop(key).listener.undeclare()
+            self._sessions.pop(key).close()
 
     def close(self) -> None:
-        """Close the sessions this pool opened (after every vehicle closed its plane)."""
-        for session, watch in self._owned:
+        """Close the sessions this pool opened that are still open (after every vehicle closed its plane)."""
+        for key, watch in self._owned.items():
             watch.listener.undeclare()
-            session.close()
+            self._sessions[key].close()
         self._owned.clear()
         self._sessions.clear()
+        self._users.clear()

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import logging
 import threading
+from collections.abc import Callable
 from typing import Any
 
 import zenoh
@@ -74,9 +75,11 @@ class ZenohTelemetry:
     """One vehicle's Zenoh plane: publishers, liveliness token and the state/params queryables, on a session of
     its own or on one shared by the vehicles of a process (uvsitl.links.zenoh_sessions)."""
 
-    def __init__(self, settings: ZenohSettings, session: zenoh.Session | None = None):
+    def __init__(self, settings: ZenohSettings, session: zenoh.Session | None = None,
+                 released: Callable[[], None] | None = None):
         """Open a session (ConfigError if Zenoh refuses the endpoints or no router answers) and declare; given
-        a session (shared: its owner watches and closes it), only declare."""
+        a session (shared: its owner watches and closes it, told by released() when this plane is closed), only
+        declare."""
         self.settings = settings
         self.keys = Keys(settings.prefix)
         self._rate = SimRate(settings.rate_hz)
@@ -84,6 +87,7 @@ class ZenohTelemetry:
         self._latest: dict | None = None
         self._params: dict[str, float] = {}
         self._closed = False
+        self._released = released
         self._owns_session = session is None
         self._session = open_session(settings) if session is None else session
         try:
@@ -191,6 +195,8 @@ class ZenohTelemetry:
             return
         for pub in (*self._publishers.values(), *self._mavlink_publishers.values()):
             pub.undeclare()
+        if self._released is not None:
+            self._released()
 
     def __enter__(self) -> ZenohTelemetry:
         return self
