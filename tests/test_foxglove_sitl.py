@@ -21,8 +21,8 @@ from zenoh_support import wait_until
 DEPTH_TOLERANCE_M = 0.003
 
 
-def test_a_foxglove_client_sees_the_topics_and_the_depths_of_a_dive():
-    with running("--foxglove", "0", speedup=10.0) as sitl:
+def test_a_foxglove_client_sees_the_topics_and_the_depths_of_a_dive(uvsitl_fleet):
+    with running("--foxglove", "0", speedup=10.0, fleet=uvsitl_fleet) as sitl:
         assert sitl.ready["foxglove"].startswith("ws://127.0.0.1:")
         with foxglove_client(sitl.ready["foxglove"]) as client:
             assert client.ws.subprotocol in ("foxglove.sdk.v1", "foxglove.websocket.v1")

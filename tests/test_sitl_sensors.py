@@ -42,7 +42,7 @@ def test_the_shipped_sensors_are_realistic(config):
     assert not sensor.model.ideal and reading.velocity_mps is None and reading.accel_mps2 is not None
 
 
-def test_a_12_m_dive_at_speedup_max_with_the_default_sensors_reports_the_depth_the_pressure_says(config, tmp_path):
+def test_a_12_m_dive_at_speedup_max_with_the_default_sensors_reports_the_depth_the_pressure_says(config, tmp_path, uvsitl_fleet):
     """A real `uvsitl run --speedup max` on the shipped (realistic) sensors flies a GUIDED 12 m dive; its tlog
     says afterwards what the vehicle reported. While it holds, the reported depth (GLOBAL_POSITION_INT, the
     estimate) agrees with the mean of the Bar30's samples (SCALED_PRESSURE2, unbiased: the truth within
@@ -54,7 +54,7 @@ def test_a_12_m_dive_at_speedup_max_with_the_default_sensors_reports_the_depth_t
                 mavlink2.MAVLink_set_position_target_global_int_message(
                     0, 1, 1, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, 0b0000_1111_1111_1011, 0, 0, -12.0,
                     0, 0, 0, 0, 0, 0, 0, 0)]
-    with running("--speedup", "max", "--set", "failsafe.gcs_enable=0", "--duration", "3000", tlog=tlog) as sitl:
+    with running("--speedup", "max", "--set", "failsafe.gcs_enable=0", "--duration", "3000", tlog=tlog, fleet=uvsitl_fleet) as sitl:
         host, _, port = sitl.ready["mavlink"].partition(":")[2].rpartition(":")
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as station:
             for _ in range(3):
