@@ -6,6 +6,8 @@ from __future__ import annotations
 from math import inf
 from typing import Protocol
 
+from firmware_sim.vehicle.scheduler import due_after_s
+
 
 class Plane(Protocol):
     """What the loop hands a telemetry plane (uvsitl.links.zenoh_telemetry, uvsitl.links.foxglove_publisher)."""
@@ -43,7 +45,7 @@ class TelemetryPlanes:
             if now_s >= next_s[i]:
                 snapshot = snapshot or self._autopilot.snapshot()
                 plane.publish_telemetry(snapshot)
-                next_s[i] = (now_s // period_s + 1.0) * period_s
+                next_s[i] = due_after_s(now_s, period_s)  # the next multiple: 0.65 s is 13 x 0.05 s
 
     def next_due_s(self) -> float:
         """When the first plane wants its next snapshot (s; inf with no plane): a compiled span stops before."""

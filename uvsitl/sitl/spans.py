@@ -40,9 +40,10 @@ class QuietSpans:
         """Ticks k, k + 1, ... in one compiled call while they need no Python, before until_s (s) and end_us (us);
         (ticks run, physics steps done, z m, v m/s, z'' m/s^2) after them, (0, ...) unchanged when none ran."""
         autopilot, ap_hz = self.autopilot, self.autopilot_hz
-        window = autopilot.quiet_window(tick_time_us(k, ap_hz) / US_PER_S) if self.faults.fault_free else None
-        if window is None:
-            return 0, done_steps, z, v, a
+        now_us = tick_time_us(k, ap_hz)
+        window = autopilot.quiet_window(now_us / US_PER_S) if self.faults.fault_free else None
+        if window is None or now_us / US_PER_S >= until_s or end_us is not None and now_us > end_us:
+            return 0, done_steps, z, v, a  # tick k needs Python, or is where the span would end: no refusal
         checkpoints = self._checkpoints
         ran, done_steps, z, v, a, kept = fast_loop.fly_window(window, k, QUIET_MAX_TICKS, until_s,
                                                               NO_END_US if end_us is None else end_us, ap_hz,

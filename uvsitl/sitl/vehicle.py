@@ -274,7 +274,7 @@ class Sitl:
         k, ap_hz = self.k, self.autopilot_hz
         if self._spans_on:
             self.autopilot.streaming = self._listened()
-            until_s = min(self.spans.quiet_until_s(k), self.planes.next_due_s())
+            until_s = max(min(self.spans.quiet_until_s(k), self.planes.next_due_s()), tick_time_us(k, ap_hz) / US_PER_S)
             look_us = round(first_tick_s(until_s, ap_hz) * US_PER_S) if until_s < math.inf else None
         else:
             look_us = tick_time_us(k, ap_hz)
