@@ -20,7 +20,7 @@ from pathlib import Path
 from gcs_tools.logs import foxglove_topics as topics
 from gcs_tools.logs.foxglove_sinks import FoxgloveSinks, SinkError
 from uvsitl.config import ConfigError
-from uvsitl.links.handoff import Handoff
+from uvsitl.links.handoff import own_lane
 from uvsitl.links.publishing import SimRate, to_json
 
 log = logging.getLogger("uvsitl.foxglove")
@@ -51,7 +51,7 @@ class FoxglovePublisher:
         self._rate = SimRate(rate_hz)
         self._flush_rate = SimRate(1.0 / FLUSH_PERIOD_S) if mcap is not None else None
         self._bounds = topics.bounds({})
-        self._handoff = Handoff("foxglove publisher", self._deliver, log)
+        self._handoff = own_lane("foxglove publisher", self._deliver, log)
 
     def endpoint(self) -> str | None:
         """The server's ws:// URL as bound (None without a server), for the ready line."""

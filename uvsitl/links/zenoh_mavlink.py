@@ -35,7 +35,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from gcs_tools.client import mavlink_json
 from gcs_tools.client.zenoh_keys import MavlinkKeys
-from uvsitl.links.handoff import Handoff
+from uvsitl.links.handoff import Handoff, own_lane
 from uvsitl.links.mavlink_frames import Received, decode_datagram, new_parser, pack_next
 
 LINK_ID = -2                     # the firmware's link id of Zenoh (UDP's count up from 0; -1 is its strangers)
@@ -56,10 +56,11 @@ _JSON = zenoh.Encoding.APPLICATION_JSON
 
 
 class ZenohMavlink:
-    """The Zenoh MAVLink link of one vehicle, on an open session (the telemetry plane's)."""
+    """The Zenoh MAVLink link of one vehicle, on an open session (the telemetry plane's), its publisher thread its
+    own or handoff's (shared by a fleet's vehicles)."""
 
     def __init__(self, session: zenoh.Session, keys: MavlinkKeys, sysid: int,
-                 signing: mavlink2.MAVLinkSigning | None, dropped: Counter[str]) -> None:
+                 signing: mavlink2.MAVLinkSigning | None, dropped: Counter[str], handoff: Handoff | None = None) -> None:
         self.keys = keys
         self.sysid = sysid
         self.encoder = mavlink2.MAVLink(None, srcSystem=sysid, srcComponent=mavlink2.MAV_COMP_ID_AUTOPILOT1)
@@ -93,7 +94,7 @@ class ZenohMavlink:
             self._listening[name] = pub.matching_status.matching
             self._matching.append(pub.declare_matching_listener(
                 lambda status, name=name: self._listening.__setitem__(name, status.matching)))
-        self._handoff = Handoff("zenoh mavlink publisher", self._publish, log)
+        self._handoff = own_lane("zenoh mavlink publisher", self._publish, log, shared=handoff)
         self._subscribers = [session.declare_subscriber(keys.raw_in, self._on_raw),
                              session.declare_subscriber(keys.json_in, self._on_json)]
 

@@ -3,16 +3,21 @@
 Every vehicle's keys are under its own prefix (uvsitl/<sysid>, and MAVLink over Zenoh under its namespace), so
 vehicles that only connect (a client of the fleet's router, a peer without listen endpoints) can declare them all
 on one session: one set of Zenoh threads and one connection for the process instead of one per vehicle. A vehicle
-whose settings listen on endpoints of its own gets a session of its own, as `uvsitl run` would.
+whose settings listen on endpoints of its own gets a session of its own, as `uvsitl run` would. Every vehicle's
+publishers share one publisher thread (uvsitl.links.handoff).
 """
 
 from __future__ import annotations
 
+import logging
+
 import zenoh
 
+from uvsitl.links.handoff import Handoff
 from uvsitl.links.zenoh_settings import ZenohSettings
 from uvsitl.links.zenoh_telemetry import RouterWatch, ZenohTelemetry, open_session
 
+log = logging.getLogger("uvsitl.zenoh")
 SessionKey = tuple  # what a session is opened from: mode, connect endpoints, scouting, config file, timeout
 
 
@@ -30,6 +35,7 @@ class SessionPool:
         self._sessions: dict[SessionKey, zenoh.Session] = {}
         self._owned: dict[SessionKey, RouterWatch] = {}
         self._users: dict[SessionKey, int] = {}
+        self._handoff: Handoff | None = None  # the publisher thread of every vehicle's planes, from the first
 
     def adopt(self, settings: ZenohSettings, session: zenoh.Session) -> None:
         """Serve the vehicles of settings' kind from session (its owner closes it)."""
@@ -38,8 +44,10 @@ class SessionPool:
     def telemetry(self, settings: ZenohSettings) -> ZenohTelemetry:
         """The Zenoh plane of one vehicle: on a shared session unless its settings listen (ConfigError as
         ZenohTelemetry's)."""
+        if self._handoff is None:
+            self._handoff = Handoff("zenoh publisher", log)
         if settings.listen:
-            return ZenohTelemetry(settings)
+            return ZenohTelemetry(settings, handoff=self._handoff)
         key = session_key(settings)
         session = self._sessions.get(key)
         if session is None:
@@ -47,7 +55,7 @@ class SessionPool:
             self._owned[key] = RouterWatch(session, settings)
         self._users[key] = self._users.get(key, 0) + 1
         try:
-            return ZenohTelemetry(settings, session, released=lambda: self._release(key))
+            return ZenohTelemetry(settings, session, released=lambda: self._release(key), handoff=self._handoff)
         except BaseException:
             self._release(key)
             raise
@@ -60,7 +68,11 @@ class SessionPool:
             self._sessions.pop(key).close()
 
     def close(self) -> None:
-        """Close the sessions this pool opened that are still open (after every vehicle closed its plane)."""
+        """Stop the publisher thread and close the sessions this pool opened that are still open (after every
+        vehicle closed its plane)."""
+        if self._handoff is not None:
+            self._handoff.close()
+            self._handoff = None
         for key, watch in self._owned.items():
             watch.listener.undeclare()
             self._sessions[key].close()

@@ -21,7 +21,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 from gcs_tools.client.zenoh_keys import Keys, MavlinkKeys, zenoh_message
 from gcs_tools.client.zenoh_link import ZenohTarget
 from uvsitl.config import ConfigError
-from uvsitl.links.handoff import Handoff
+from uvsitl.links.handoff import Handoff, own_lane
 from uvsitl.links.publishing import SimRate, to_json
 from uvsitl.links.zenoh_mavlink import ZenohMavlink
 from uvsitl.links.zenoh_settings import ZenohSettings, any_port, zenoh_config
@@ -76,10 +76,10 @@ class ZenohTelemetry:
     its own or on one shared by the vehicles of a process (uvsitl.links.zenoh_sessions)."""
 
     def __init__(self, settings: ZenohSettings, session: zenoh.Session | None = None,
-                 released: Callable[[], None] | None = None):
+                 released: Callable[[], None] | None = None, handoff: Handoff | None = None):
         """Open a session (ConfigError if Zenoh refuses the endpoints or no router answers) and declare; given
         a session (shared: its owner watches and closes it, told by released() when this plane is closed), only
-        declare."""
+        declare. handoff: a publisher thread shared by a process's vehicles (default: one of its own)."""
         self.settings = settings
         self.keys = Keys(settings.prefix)
         self._rate = SimRate(settings.rate_hz)
@@ -88,6 +88,7 @@ class ZenohTelemetry:
         self._params: dict[str, float] = {}
         self._closed = False
         self._released = released
+        self._shared_handoff = handoff
         self._owns_session = session is None
         self._session = open_session(settings) if session is None else session
         try:
@@ -101,7 +102,7 @@ class ZenohTelemetry:
         if (self._owns_session and settings.mode == "peer" and settings.connect and not info.peers_zid()
                 and not info.routers_zid()):
             log.warning("zenoh: none of %s reachable yet; zenoh keeps trying", list(settings.connect))
-        self._handoff = Handoff("zenoh publisher", self._put, log)
+        self._handoff = own_lane("zenoh publisher", self._put, log, shared=handoff)
 
     def _declare(self, s: zenoh.Session) -> None:
         """Publishers (JSON; plans and events reliable even under congestion), queryables, the token, and on a
@@ -143,7 +144,8 @@ class ZenohTelemetry:
         if not s.mavlink:
             return None
         try:
-            return ZenohMavlink(self._session, MavlinkKeys(s.mavlink_prefix), s.sysid, signing, dropped)
+            return ZenohMavlink(self._session, MavlinkKeys(s.mavlink_prefix), s.sysid, signing, dropped,
+                                self._shared_handoff)
         except zenoh.ZError as exc:
             raise ConfigError(f"zenoh: cannot declare the MAVLink keys under {s.mavlink_prefix!r}: "
                               f"{zenoh_message(exc)}") from None

@@ -141,7 +141,7 @@ class Host:
                 _, seq, key = heapq.heappop(heap)
                 hosted = self._vehicles.get(key)
                 if hosted is not None and hosted.seq == seq:
-                    self._look(hosted, hosted.look_s)
+                    self._look(hosted, hosted.look_s, readable=False)
             if self.stop_requested:
                 return
             now = clock()
@@ -161,10 +161,11 @@ class Host:
                     else:
                         hosted = self._vehicles.get(target)
                         if hosted is not None:
-                            self._look(hosted, min(woke, hosted.look_s))
+                            self._look(hosted, min(woke, hosted.look_s), readable=True)
 
-    def _look(self, hosted: _Hosted, since_s: float) -> None:
-        """Fly the vehicle up to the tick due now, serve its links, its chores when due, and schedule its next
+    def _look(self, hosted: _Hosted, since_s: float, readable: bool) -> None:
+        """Fly the vehicle up to the tick due now, serve its links (when a frame came, or some wait from the last
+        poll, or unpaced: its held frames go out a link period apart), its chores when due, and schedule its next
         look; a fault ends it (logged, saved, reported)."""
         sitl, token = hosted.sitl, VEHICLE.set(hosted.key)
         try:
@@ -179,7 +180,8 @@ class Host:
             if not alive:
                 self._end(hosted, 0)
                 return
-            sitl.serve()
+            if readable or due is None or sitl.links.pending():
+                sitl.serve()
             now = self.clock()
             if now >= hosted.next_chores_s:
                 sitl.housekeeping()
