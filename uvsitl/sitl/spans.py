@@ -64,7 +64,7 @@ class QuietSpans:
         autopilot's quiet window or its scheduled tasks' next run, whichever is first (where a host looks again)."""
         t = tick_time_us(k, self.autopilot_hz) / US_PER_S
         window = self.autopilot.quiet_window(t) if self.faults.fault_free and k >= self.retry_k else None
-        return t if window is None else min(window.until_s, float(window.tasks_due.min()))
+        return t if window is None else min(window.until_s, self.autopilot.scheduler.next_due_s)
 
     def _resume(self, k: int, row: np.ndarray) -> tuple[int, int, float, float, float]:
         """The span cut at the checkpoint row where the scheduled tasks acted (from tick k): the plant, the sensor's
