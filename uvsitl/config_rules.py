@@ -41,6 +41,13 @@ def _endpoints(x: Any) -> bool:
     return all(isinstance(e, str) and e for e in x)
 
 
+def _home_ok(x: Any) -> bool:
+    """[lat, lon, alt, yaw]: four finite numbers, latitude and longitude on the globe."""
+    numbers = isinstance(x, list) and len(x) == 4 and all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in x)
+    return numbers and abs(x[0]) <= 90 and abs(x[1]) <= 180
+
+
 def _choices(names: tuple[str, ...]) -> str:
     """The allowed names as a message says them: a or b; one of a, b, c."""
     return " or ".join(names) if len(names) == 2 else "one of " + ", ".join(names)
@@ -108,6 +115,10 @@ RULES: dict[Key, tuple[Callable[[Any], bool], str]] = {
     ("battery", "internal_resistance_ohm"): (lambda x: 0 <= x <= 10, "in [0, 10] ohm"),
     ("battery", "charge"): (lambda x: 0 <= x <= 1, "in [0, 1]"),
     ("rangefinder", "noise"): (lambda x: 0 <= x < 1, "in [0, 1)"),
+    ("sensors", "enclosure_warming_c"): (lambda x: 0 <= x <= 100, "in [0, 100] degC"),
+    ("sensors", "enclosure_warming_s"): (_positive, "> 0 s"),
+    ("position", "home"): (_home_ok, "[lat, lon, alt, yaw]: finite numbers, lat in [-90, 90] and lon in [-180, 180] "
+                                     "deg, alt in m, yaw in deg"),
 }
 
 

@@ -31,6 +31,7 @@ from gcs_tools.log_lines import StderrHandler
 from gcs_tools.simulator.fleet import FleetProcess
 from uvsitl.config import Config
 from uvsitl.cli.run import parse_speedup
+from uvsitl.fleet.table import table
 
 DEFAULT_ROUTER = "tcp/127.0.0.1:7447"
 MAVLINK_PREFIX = "uvsitl/{sysid}"
@@ -117,16 +118,6 @@ def open_router(endpoint: str) -> zenoh.Session:
         raise UvsitlError(f"--zenoh-listen {endpoint}: cannot start the router: {zenoh_message(exc)}") from None
 
 
-def table(rows: list[tuple[int, int, dict[str, str]]]) -> str:
-    """One row per vehicle (system id, process id, its ready line's fields): system id, process id, UDP endpoint
-    and uvgcs --connect URL over Zenoh."""
-    cells = [("sysid", "pid", "mavlink", "zenoh_mavlink")] + [
-        (str(sysid), str(pid), ready.get("mavlink", "-"), ready.get("zenoh_mavlink", "-"))
-        for sysid, pid, ready in sorted(rows, key=lambda row: row[0])]
-    widths = [max(len(r[i]) for r in cells) for i in range(4)]
-    return "\n".join("  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in cells)
-
-
 def _whole(text: str, option: str, low: int, high: int) -> int:
     try:
         n = int(text)
@@ -180,7 +171,7 @@ def run(args: argparse.Namespace, config: Config) -> int:
     try:
         if fleet.processes > 1:
             return _run_children(fleet, args)
-        from uvsitl.sitl.fleet import Fleet
+        from uvsitl.fleet.process import Fleet
 
         return Fleet(fleet.router, router, args.control).run(
             [(sysid, vehicle_args(sysid, fleet.router, args)) for sysid in fleet.sysids])
@@ -191,8 +182,8 @@ def run(args: argparse.Namespace, config: Config) -> int:
 
 def _configure_logging() -> None:
     """uvsitl's log lines on stderr as `uvsitl: vehicle K: LEVEL: text` (the vehicle's key, when one is being
-    flown; uvsitl.sitl.log_tag) or `uvsitl: LEVEL: text`."""
-    from uvsitl.sitl.log_tag import VehicleTag
+    flown; uvsitl.fleet.log_tag) or `uvsitl: LEVEL: text`."""
+    from uvsitl.fleet.log_tag import VehicleTag
 
     handler = StderrHandler()
     handler.addFilter(VehicleTag())

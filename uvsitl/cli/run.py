@@ -14,6 +14,7 @@ import math
 import signal
 from collections.abc import Callable
 from pathlib import Path
+from typing import Protocol, TypeVar
 
 from firmware_sim.errors import UvsitlError
 from uvsitl.sitl import files
@@ -44,10 +45,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="stream target, repeatable, or 'none' (default udp:127.0.0.1:14550 + 10*I)")
     p.add_argument("--params-file", metavar="FILE", help="keep parameters and the mission here across restarts")
     p.add_argument("--tlog", metavar="FILE", help="write every MAVLink frame, both directions, to this .tlog")
-    p.add_argument("--foxglove", metavar="[HOST:]PORT",
-                   help="serve the dive to Foxglove (WebSocket; host default 127.0.0.1, port 0: any free port; "
-                        "docs/foxglove.md)")
-    p.add_argument("--mcap", metavar="FILE", help="record the Foxglove topics and every MAVLink frame to this MCAP file")
+    add_view_arguments(p, "record the Foxglove topics and every MAVLink frame to this MCAP file")
+    p.add_argument("--home", metavar="LAT,LON,ALT,YAW",
+                   help="where the vehicle starts, as ArduPilot's SITL takes it: degrees, degrees, the water "
+                        "surface's altitude in m above mean sea level, heading in degrees (default position.home: "
+                        "ArduPilot's ArduSub autotest home off Redondo Beach, CA; docs/sitl.md)")
     p.add_argument("--duration", metavar="S", help="stop after S simulated seconds (exit 0)")
     p.add_argument("--summary-json", metavar="FILE",
                    help="at exit, write how the run went as JSON: real-time factor, tick lateness with its "
@@ -56,6 +58,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="MAVLink 2 signing key: 32 raw bytes, 64 hex digits or a passphrase (MAVProxy's); "
                         "default $UVSITL_SIGNING_KEY, else unsigned (docs/security.md)")
     add_zenoh_arguments(p)
+
+
+def add_view_arguments(p: argparse.ArgumentParser, mcap_help: str) -> None:
+    """--foxglove and --mcap, the Foxglove view and its MCAP recording (`uvsitl run`, `uvsitl physics`)."""
+    p.add_argument("--foxglove", metavar="[HOST:]PORT",
+                   help="serve the dive to Foxglove (WebSocket; host default 127.0.0.1, port 0: any free port; "
+                        "docs/foxglove.md)")
+    p.add_argument("--mcap", metavar="FILE", help=mcap_help)
 
 
 def add_zenoh_arguments(parser: argparse.ArgumentParser) -> None:
@@ -86,7 +96,8 @@ def zenoh_overrides(args: argparse.Namespace) -> ZenohOverrides:
                           mavlink_prefix=args.zenoh_mavlink_prefix)
 
 
-def _int_in(text: str, name: str, low: int, high: int) -> int:
+def int_in(text: str, name: str, low: int, high: int) -> int:
+    """text as an integer in low..high, else a one-line UvsitlError naming the option."""
     try:
         value = int(text)
     except ValueError:
@@ -107,6 +118,21 @@ def parse_speedup(text: str) -> float | None:
     if not (math.isfinite(value) and value > 0):
         raise UvsitlError(f"--speedup {text!r}: must be a finite number > 0, or 'max'")
     return value
+
+
+def with_home(config: Config, text: str | None) -> Config:
+    """config with --home LAT,LON,ALT,YAW as position.home (unchanged without --home)."""
+    if text is None:
+        return config
+    parts = text.split(",")
+    try:
+        values = [float(part) for part in parts]
+    except ValueError:
+        values = []
+    if len(values) != 4 or not all(math.isfinite(v) for v in values):
+        raise UvsitlError(f"--home {text!r}: expected LAT,LON,ALT,YAW, four finite numbers (degrees, degrees, "
+                          "metres, degrees)")
+    return config.with_overrides([f"position.home=[{','.join(repr(v) for v in values)}]"], option=f"--home {text}")
 
 
 def parse_duration(text: str | None) -> float | None:
@@ -141,7 +167,7 @@ def resolve_endpoints(listen: str | None, outs: list[str] | None, instance: int)
     return listen_addr, tuple(dict.fromkeys(parse_endpoint(o) for o in outs))
 
 
-def _configure_logging() -> None:
+def configure_logging() -> None:
     """uvsitl's log lines on stderr as `uvsitl: LEVEL: text`, installed once per process."""
     root = logging.getLogger("uvsitl")
     if not any(isinstance(h, StderrHandler) for h in root.handlers):
@@ -155,8 +181,8 @@ def run(args: argparse.Namespace, config: Config) -> int:
     """Build the vehicle, print the ready line, run until stopped; 0 on a clean stop, 1 on a loop fault."""
     from uvsitl.sitl.summary import summary_line
 
-    options, instance, key_warning = prepare(args, config)
-    _configure_logging()
+    config, options, instance, key_warning = prepare(args, config)
+    configure_logging()
     if key_warning:
         logging.getLogger("uvsitl.sitl").warning("%s", key_warning)
     code, figures = _fly(config, options, zenoh_factory(config, args, instance))
@@ -164,28 +190,30 @@ def run(args: argparse.Namespace, config: Config) -> int:
     return write_summary(args.summary_json, figures, code)
 
 
-def prepare(args: argparse.Namespace, config: Config) -> tuple[SitlOptions, int, str | None]:
+def prepare(args: argparse.Namespace, config: Config) -> tuple[Config, SitlOptions, int, str | None]:
     """What the options ask of one vehicle, checked, with the files it writes made ready (prepare_outputs):
-    its SitlOptions, its instance and the warning its signing key's source calls for (None: none)."""
+    its configuration (with its --home), SitlOptions, instance and the warning its signing key's source calls for
+    (None: none)."""
     if args.no_zenoh and args.zenoh_mavlink:
         raise UvsitlError("--zenoh-mavlink needs the Zenoh session that --no-zenoh turns off")
-    instance = _int_in(args.instance, "--instance", 0, MAX_INSTANCE)
+    config = with_home(config, args.home)
+    instance = int_in(args.instance, "--instance", 0, MAX_INSTANCE)
     options, key_warning = sitl_options(args, config, instance)
     prepare_outputs(options.params_file, args.summary_json)
-    return options, instance, key_warning
+    return config, options, instance, key_warning
 
 
 def sitl_options(args: argparse.Namespace, config: Config, instance: int) -> tuple[SitlOptions, str | None]:
     """What the options ask of vehicle instance, after defaults, and the warning the signing key's source calls
     for (None: none)."""
-    sysid = _int_in(args.sysid, "--sysid", 1, 255) if args.sysid is not None else min(instance + 1, 255)
+    sysid = int_in(args.sysid, "--sysid", 1, 255) if args.sysid is not None else min(instance + 1, 255)
     speedup = parse_speedup(args.speedup) if args.speedup is not None else config["sitl"]["speedup"]
     listen, outs = resolve_endpoints(args.mavlink_listen, args.mavlink_out, instance)
     key, key_warning = signing.load_key(args.signing_key_file)
     return SitlOptions(sysid=sysid, speedup=speedup, listen=listen, outs=outs,
                        params_file=Path(args.params_file) if args.params_file else None,
                        tlog=Path(args.tlog) if args.tlog else None, duration_s=parse_duration(args.duration),
-                       signing_key=key, foxglove=_foxglove_address(args.foxglove),
+                       signing_key=key, foxglove=foxglove_address(args.foxglove),
                        mcap=Path(args.mcap) if args.mcap else None), key_warning
 
 
@@ -203,27 +231,49 @@ def prepare_outputs(params_file: Path | None, summary_json: str | None) -> None:
 
 
 def _fly(config: Config, options: SitlOptions, zenoh: Callable[[int], ZenohTelemetry | None]) -> tuple[int, dict]:
-    """The vehicle built, announced and run until stopped, SIGINT and SIGTERM asking it to stop (one during
-    start-up, opening Zenoh may take seconds, stops the run at once); its exit code and figures."""
+    """The vehicle built, announced and run until stopped (serve); its exit code and figures."""
     from uvsitl.sitl.vehicle import Sitl
 
+    sitl, code = serve(lambda: Sitl(config, options, zenoh))
+    return code, sitl.figures()
+
+
+class Served(Protocol):
+    """What serve() runs: a vehicle (uvsitl.sitl.vehicle.Sitl) or a physics process (uvsitl.physics.server)."""
+
+    def ready_line(self) -> str: ...
+
+    def request_stop(self, *_: object) -> None: ...
+
+    def run(self) -> int: ...
+
+
+S = TypeVar("S", bound=Served)
+
+
+def serve(build: Callable[[], S]) -> tuple[S, int]:
+    """Build the server, print its ready line and run it until SIGINT or SIGTERM; (server, its exit code).
+
+    A signal during the build (opening Zenoh may take seconds) stops the run as soon as it starts; one during
+    the run asks it to stop (a second, during the flush, only repeats the request); afterwards they are ignored,
+    even while the interpreter finalizes (it resets Python-level handlers to the default, fatal, action)."""
     early: list[int] = []
     previous = {sig: signal.signal(sig, lambda signum, frame: early.append(signum))
                 for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
-        sitl = Sitl(config, options, zenoh)
+        server = build()
     except BaseException:
         _restore(previous)
         raise
-    for sig in previous:  # a second signal during the flush only repeats the request
-        signal.signal(sig, sitl.request_stop)
+    for sig in previous:
+        signal.signal(sig, server.request_stop)
     if early:
-        sitl.request_stop()
-    print(sitl.ready_line(), flush=True)
-    code = sitl.run()
-    for sig in previous:  # state is saved: later signals are ignored, even while the interpreter finalizes
-        signal.signal(sig, signal.SIG_IGN)  # (it resets Python-level handlers to the default, fatal, action)
-    return code, sitl.figures()
+        server.request_stop()
+    print(server.ready_line(), flush=True)
+    code = server.run()
+    for sig in previous:
+        signal.signal(sig, signal.SIG_IGN)
+    return server, code
 
 
 def write_summary(path: str | None, figures: dict, code: int) -> int:
@@ -238,7 +288,7 @@ def write_summary(path: str | None, figures: dict, code: int) -> int:
     return code
 
 
-def _foxglove_address(text: str | None) -> tuple[str, int] | None:
+def foxglove_address(text: str | None) -> tuple[str, int] | None:
     """--foxglove [HOST:]PORT as (host, port), loopback when no host is given."""
     if text is None:
         return None

@@ -8,7 +8,7 @@ as they arrive instead of at the next tick. Unpaced, the ticks up to the next on
 publish due, a mode's decision, an SMC warning) run in one compiled call (uvsitl.sitl.spans), the failsafe checks
 afterwards on the checkpoints their ticks left, with the same numbers as tick by tick.
 
-A vehicle can also be flown by a host, an event loop of many (uvsitl.sitl.host, the fleet's): it is then paced
+A vehicle can also be flown by a host, an event loop of many (uvsitl.fleet.host, the fleet's): it is then paced
 like `uvsitl run`, but flies its quiet ticks as compiled spans too, each time the host looks at it (a tick that
 needs Python, a frame waiting), up to the tick the wall clock has reached (fly, next_look_s).
 
@@ -42,6 +42,7 @@ from uvsitl.sitl.spans import QuietSpans
 from uvsitl.sitl.summary import run_figures
 from uvsitl.sitl.warm_up import warm_up
 from uvsitl.world.build import plant_from_config, sensors_from_config
+from uvsitl.world.enclosure import EnclosureModel
 from uvsitl.world.faults import FaultInjector
 from uvsitl.world.ground_truth import with_truth
 from uvsitl.world.plant import integrate, with_current
@@ -89,6 +90,7 @@ class Sitl:
         self.plant = plant_from_config(config, ideal_thrusters=config["thrusters"]["ideal"])
         self.plant_state = self.plant.start_state()  # the thrusters' and battery's, beside z_m and v_mps
         self.sensor, self.rangefinder = sensors_from_config(config, self.autopilot_hz)
+        self.enclosure = EnclosureModel.from_section(config["sensors"])
         self.kept = params_file.Keeper(options.params_file)
         if self.kept.message:
             log.warning("%s", self.kept.message)
@@ -125,7 +127,8 @@ class Sitl:
         parameters and mission; the test-only fault wrapped round its tick when UVSITL_CRASH_AFTER_S asks."""
         warm_up(firmware, self.sensor.model, self.plant, spans=self._spans_wanted())
         stored = self.kept.stored
-        autopilot = Autopilot(firmware, stored_params=stored.params, stored_mission=stored.mission or None)
+        autopilot = Autopilot(firmware, stored_params=stored.params, stored_mission=stored.mission or None,
+                              board_barometer=self.enclosure.reading)
         for problem in autopilot.restore_problems:
             log.warning("%s: stored parameter ignored: %s (the file keeps its values)", self.options.params_file,
                         problem)
@@ -326,7 +329,7 @@ class Sitl:
         else held for the next link period."""
         autopilot, listened = self.autopilot, self._listened
         read, with_range = self.faults.read, self.rangefinder.with_range
-        firmware_tick, drain_outgoing, position = autopilot.tick, autopilot.drain_outgoing, autopilot.state
+        firmware_tick, drain_outgoing, home = autopilot.tick, autopilot.drain_outgoing, autopilot.config.position.home
         send_outgoing, held = self._send_outgoing, self._held
 
         def tick(now_s: float, z: float, v: float, a: float) -> float:
@@ -334,7 +337,7 @@ class Sitl:
             thrust_n = firmware_tick(with_range(read(now_s, z, v, a), z))
             outgoing = drain_outgoing()
             if outgoing:
-                outgoing = with_truth(outgoing, z, v, a, position.lat_e7, position.lon_e7)
+                outgoing = with_truth(outgoing, z, v, a, home)
                 if paced:
                     send_outgoing(outgoing)
                 else:
@@ -355,9 +358,7 @@ class Sitl:
             self._send(mavlink2.MAVLink_statustext_message(mavlink2.MAV_SEVERITY_WARNING, text.encode()), None)
 
     def _on_events(self, events: list[dict]) -> None:
-        """The SITL's part in the firmware's events: refusals counted (RX_DROP's "refused"), the payload released
-        or grabbed by the gripper."""
-        self.transport.dropped["refused"] += sum(1 for e in events if e["type"] == "refusal")
+        """The SITL's part in the firmware's events: the payload released or grabbed by the gripper."""
         for e in events:
             if e["type"] == "gripper":
                 (self.faults.drop_payload if e["action"] == "release" else self.faults.grab_payload)()
@@ -421,13 +422,14 @@ class Sitl:
             self.save_params()
 
     def _report_bad_frames(self) -> None:
-        """Tell the operators (STATUSTEXT summary, log line) what was dropped and why, when the count grows."""
+        """Tell the operators (a DEBUG STATUSTEXT summary, the log line) what was dropped and why, when the count
+        grows (uvsitl.links.rx_drops)."""
         bad, now = self.transport.rx_bad, time.monotonic()
         if bad > self._bad_reported and now >= self._next_bad_report:
             self._bad_reported, self._next_bad_report = bad, now + BAD_FRAMES_REPORT_S
             log.warning("%d received MAVLink frames dropped so far: %s", bad, rx_drops.summary(self.transport.dropped))
             for text in rx_drops.statustexts(self.transport.dropped):
-                self._send(mavlink2.MAVLink_statustext_message(mavlink2.MAV_SEVERITY_WARNING, text.encode()), None)
+                self._send(mavlink2.MAVLink_statustext_message(mavlink2.MAV_SEVERITY_DEBUG, text.encode()), None)
 
     def save_params(self) -> None:
         """Write parameters and mission to --params-file now (when one was given and may be written)."""

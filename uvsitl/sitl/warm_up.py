@@ -31,16 +31,17 @@ WARM_UP_TYPE_MASK = (mavlink2.POSITION_TARGET_TYPEMASK_X_IGNORE | mavlink2.POSIT
                      | mavlink2.POSITION_TARGET_TYPEMASK_VZ_IGNORE | mavlink2.POSITION_TARGET_TYPEMASK_AX_IGNORE
                      | mavlink2.POSITION_TARGET_TYPEMASK_AY_IGNORE | mavlink2.POSITION_TARGET_TYPEMASK_AZ_IGNORE
                      | mavlink2.POSITION_TARGET_TYPEMASK_YAW_IGNORE
-                     | mavlink2.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE)  # a depth target alone
+                     | mavlink2.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE)  # a depth target alone, as ALT_HOLD takes it
 
 
 @announcing()  # a first run's compile is reported once, with the time of all the loop's kernels
 def warm_up(firmware: FirmwareConfig, sensor_model: DepthSensorModel, plant: PlantParams,
             spans: bool = False) -> Autopilot:
     """Load every numerical kernel the loop calls before the loop runs: a throwaway autopilot is armed,
-    given a GUIDED goal and flown a few ticks over the plant, then, for a loop that runs compiled spans
+    given a depth goal and flown a few ticks over the plant, then, for a loop that runs compiled spans
     (spans: unpaced), a few more as one span. It reads a sensor of its own (of sensor_model), leaving the loop's
-    untouched. Returns the throwaway autopilot."""
+    untouched. The goal is ALT_HOLD's (a depth alone), which needs no position source, so every vehicle warms up
+    the same. Returns the throwaway autopilot."""
     ap = Autopilot(firmware)
     sensor = DepthSensor(sensor_model)
     for msg in _dive_commands(ap.sysid, firmware.planner.max_depth_m):
@@ -65,7 +66,7 @@ def _dive_commands(sysid: int, max_depth_m: float) -> tuple:
     """GUIDED, a forced arm, and a depth goal (at most 1 m, within max_depth_m): what the throwaway dive is told."""
     to = (sysid, mavlink2.MAV_COMP_ID_AUTOPILOT1)
     return (mavlink2.MAVLink_command_long_message(*to, mavlink2.MAV_CMD_DO_SET_MODE, 0,
-                                                  mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, Mode.GUIDED,
+                                                  mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, Mode.ALT_HOLD,
                                                   0, 0, 0, 0, 0),
             mavlink2.MAVLink_command_long_message(*to, mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1,
                                                   MAGIC_FORCE_ARM, 0, 0, 0, 0, 0),

@@ -1,0 +1,111 @@
+"""The compiled numerical core against its own source run as plain Python (NUMBA_DISABLE_JIT=1), and its import cost."""
+
+import json
+import re
+import time
+
+import numpy as np
+import pytest
+
+SCRIPT = """
+import json, sys
+import numpy as np
+from firmware_sim.control.planner import plan
+from uvsitl.config import load_config
+from uvsitl.offline.montecarlo import draw_plants, fly, plant_of_run
+from uvsitl.offline.simulate import simulate
+config = load_config()
+vehicle, ctrl, thrust, power = config.vehicle(), config.controller(), config.thrust(), config.power()
+traj = plan(0.0, 0.0, 2.0, vehicle, thrust, config.planner())
+plants = draw_plants(3, 9, vehicle, 0.75, 5.0)
+dive = simulate(traj, vehicle, ctrl, thrust, power, plant_of_run(plants, 4), 0.002, 3.0)
+batch = fly(traj, vehicle, ctrl, thrust, power, plants, 0.002, 3.0, 0.02)
+json.dump({"dive": [getattr(dive, n).tolist() for n in ("z", "v", "a", "z_d", "thrust", "s", "energy_j")],
+           "batch": [batch.arrival_time_s.tolist(), batch.peak_depth_error_m.tolist(), batch.peak_thrust_n.tolist(),
+                     batch.energy_j.tolist(), batch.saturated.tolist()]}, sys.stdout)
+"""
+
+
+@pytest.fixture
+def run_python(python):
+    """`python -c CODE` with the environment variables env, which must exit 0."""
+    def run(code: str, **env: str):
+        out = python("-c", code, timeout_s=600, env=env)
+        assert out.returncode == 0, out.stderr
+        return out
+
+    return run
+
+
+def test_compiled_dive_and_batch_equal_the_plain_python_reference(run_python):
+    compiled = json.loads(run_python(SCRIPT).stdout)
+    reference = json.loads(run_python(SCRIPT, NUMBA_DISABLE_JIT="1").stdout)
+    for part in ("dive", "batch"):
+        for got, want in zip(compiled[part], reference[part], strict=True):
+            assert np.allclose(np.asarray(got, dtype=float), np.asarray(want, dtype=float), rtol=1e-12, atol=1e-12,
+                               equal_nan=True), part
+    assert len(compiled["dive"][0]) == 1501
+
+
+SITL_SCRIPT = """
+import json, sys
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+from uvsitl.config import load_config
+from uvsitl.sitl.vehicle import Sitl, SitlOptions
+config = load_config()
+sitl = Sitl(config, SitlOptions(1, None, ("127.0.0.1", 0), (), duration_s=30.0))  # the shipped defaults
+gcs, decoder = mavlink2.MAVLink(None, 255, 190), mavlink2.MAVLink(None, 1, 1)
+mask = 0b0000_1101_1111_1000  # the position (its home lat/lon) used, as ArduSub flies a GUIDED target
+lat, lon = (round(v * 1e7) for v in config["position"]["home"][:2])
+for msg in (mavlink2.MAVLink_command_long_message(1, 1, mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0),
+            mavlink2.MAVLink_command_long_message(1, 1, mavlink2.MAV_CMD_DO_SET_MODE, 0, 1, 4, 0, 0, 0, 0, 0),
+            mavlink2.MAVLink_set_position_target_global_int_message(0, 1, 1, 6, mask, lat, lon, -8.0, 0, 0, 0, 0, 0, 0,
+                                                                    0, 0)):
+    sitl.autopilot.handle_message(decoder.decode(bytearray(msg.pack(gcs))), 0, 0.0)
+ticks = []
+real_absorb = sitl.autopilot.absorb_span
+sitl.autopilot.absorb_span = lambda window, *rest: ticks.append(window.state[0]) or real_absorb(window, *rest)
+assert sitl.run() == 0
+ap = sitl.autopilot
+json.dump([len(ticks), sitl.z_m, sitl.v_mps, sitl.thrust_n, ap.state.s_mps, ap.battery.energy_j,
+           *sitl.plant_state.tolist()], sys.stdout)
+"""
+
+
+def test_the_sitls_compiled_spans_equal_their_plain_python_reference(run_python):
+    """A 30 s GUIDED dive to 8 m through the SITL loop, its spans compiled and as plain Python."""
+    compiled = json.loads(run_python(SITL_SCRIPT).stdout)
+    reference = json.loads(run_python(SITL_SCRIPT, NUMBA_DISABLE_JIT="1").stdout)
+    assert compiled[0] >= 10 and compiled[1] > 7.9  # spans of up to QUIET_MAX_TICKS ticks flew most of it
+    assert np.allclose(compiled, reference, rtol=1e-12, atol=1e-12)
+
+
+def test_plan_and_help_do_not_import_numba(run_python):
+    code = """
+import contextlib, io, sys
+from uvsitl.cli import main
+for argv in (["plan", "--target", "12", "--json"], ["--help"]):
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.suppress(SystemExit):
+        main(argv)
+    assert "numba" not in sys.modules, argv
+print("ok")
+"""
+    assert run_python(code).stdout.strip() == "ok"
+
+
+def test_the_first_compile_is_announced_once_for_the_whole_warm_up_then_cached(run_python, tmp_path):
+    """A paced SITL on an empty cache compiles its loop's kernels in its warm-up: one line as it begins, one with
+    the time when all are done; run again it loads them from the cache and says nothing."""
+    code = ("import sys; from uvsitl.cli import main; sys.exit(main(['run', '--mavlink-listen', 'udp:127.0.0.1:0', "
+            "'--mavlink-out', 'none', '--no-zenoh', '--speedup', '20', '--duration', '0.5']))")
+    began_s = time.monotonic()
+    first = run_python(code, NUMBA_CACHE_DIR=str(tmp_path)).stderr.splitlines()
+    first_s = time.monotonic() - began_s
+    second = run_python(code, NUMBA_CACHE_DIR=str(tmp_path)).stderr
+    second_s = time.monotonic() - began_s - first_s
+    assert first.count("compiling the numerical core (first run only)...") == 1, first
+    said_s = [float(m[1]) for line in first if (m := re.fullmatch(r"compiled the numerical core in (\d+\.\d) s", line))]
+    assert len(said_s) == 1, first
+    assert said_s[0] > 0.5 * (first_s - second_s), (said_s, first_s, second_s)  # all of it, not one kernel
+    assert "compil" not in second, second
+    assert any(tmp_path.rglob("*.nbi"))  # numba's cache index, under the given directory
