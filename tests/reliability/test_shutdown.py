@@ -9,31 +9,15 @@ import socket
 import time
 
 import pytest
-from pymavlink import mavutil
 
 from tests.support.ground_station import Gcs, SitlProcess, waypoints
 from tests.support.ground_station import mavlink2 as M
 from tests.support.reliability_rig import Flood, hostile_datagrams, udp_address
+from tests.support.whole_logs import tlog_is_complete, tlog_messages
 from uvsitl.cli import main
 from uvsitl.sitl.crash_hook import ENV
 
 pytestmark = pytest.mark.sitl  # the tests signal, crash and restart `uvsitl run` processes
-
-
-def tlog_messages(path) -> list:
-    """Every message pymavlink reads back from a tlog (mavutil, as MAVExplorer opens it)."""
-    log = mavutil.mavlink_connection(str(path), dialect="ardupilotmega")
-    return list(iter(log.recv_msg, None))
-
-
-def tlog_is_complete(path) -> bool:
-    """True when the tlog is whole frames only: 8-byte stamp + one MAVLink frame each, up to the last byte."""
-    data, i, n = path.read_bytes(), 0, 0
-    while i < len(data):
-        magic, length = data[i + 8], data[i + 9]
-        i += 8 + (10 + length + 2 + (13 if data[i + 10] & 1 else 0) if magic == 0xFD else 6 + length + 2)
-        n += 1
-    return i == len(data) and n == len(tlog_messages(path)) and n > 0
 
 
 def stored_params(path) -> dict:

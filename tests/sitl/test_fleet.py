@@ -1,5 +1,6 @@
 """`uvsitl fleet`: many vehicles in one process (or a few), each flying what `uvsitl run` flies, tick for tick; one
-that fails is reported and the others fly on; SIGINT or SIGTERM stop them all with nothing lost."""
+that fails is reported and the others fly on; SIGINT or SIGTERM stop them all with nothing lost (tlogs, MCAP
+recordings, parameters and summaries whole)."""
 
 from __future__ import annotations
 
@@ -16,7 +17,9 @@ from pathlib import Path
 import pytest
 from pymavlink import mavutil
 
+from gcs_tools.logs.foxglove_topics import STATE
 from tests.support.ground_station import Gcs, mavlink2
+from tests.support.whole_logs import mcap_messages, tlog_is_complete, tlog_messages
 from uvsitl.config import load_config
 from uvsitl.fleet.host import Host
 from uvsitl.sitl import params_file
@@ -189,6 +192,36 @@ def test_a_vehicle_that_fails_is_reported_the_others_fly_on_and_sigterm_saves_ev
     for sysid in (1, 2, 3):
         assert {t for t, *_ in frames(tlogs / f"vehicle-{sysid}.tlog")} >= {"HEARTBEAT", "SIM_STATE"}
     assert any(t == "PARAM_SET" for t, *_ in frames(tlogs / "vehicle-3.tlog"))  # flushed up to the last frame
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_stops_every_vehicle_cleanly_with_its_tlog_and_mcap_whole_and_its_parameters_saved(tmp_path, sig):
+    """As `uvsitl run` stops: each vehicle's frames up to the last one in its tlog, its Foxglove recording closed
+    with its summary, the parameter set just before the signal saved, its summary written with exit code 0."""
+    folders = {name: tmp_path / name for name in ("summary", "tlog", "mcap", "params")}
+    for folder in folders.values():
+        folder.mkdir()
+    fleet = Fleet(["--count", "3", "--no-zenoh", "--speedup", "5", "--set", "failsafe.gcs_timeout=60",
+                   *(arg for name, folder in folders.items() for arg in (f"--{name}-dir", str(folder)))])
+    try:
+        ready = fleet.ready()
+        assert sorted(ready) == [1, 2, 3]
+        for sysid, fields in ready.items():
+            with Gcs(f"udpout:{fields['mavlink'].partition(':')[2]}") as gcs:
+                assert gcs.target == sysid and gcs.set_param("SMC_LAMBDA", 2.0 + sysid) == 2.0 + sysid
+    finally:
+        code = fleet.stop(sig)
+    assert code == 0, fleet.lines[-8:]
+    for sysid in (1, 2, 3):
+        summary = json.loads((folders["summary"] / f"vehicle-{sysid}.json").read_text())
+        assert summary["exit_code"] == 0 and summary["simulated_s"] > 0
+        tlog = folders["tlog"] / f"vehicle-{sysid}.tlog"
+        assert tlog_is_complete(tlog)
+        assert any(m.get_type() == "PARAM_SET" for m in tlog_messages(tlog))
+        topics = mcap_messages(folders["mcap"] / f"vehicle-{sysid}.mcap")
+        assert topics.get(STATE, 0) > 0, topics
+        assert params_file.load(folders["params"] / f"vehicle-{sysid}.params").stored.params == {
+            "SMC_LAMBDA": 2.0 + sysid}
 
 
 def test_processes_spread_the_vehicles_and_one_killed_takes_only_its_own(tmp_path):

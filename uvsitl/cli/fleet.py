@@ -63,6 +63,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "(uvsitl run --params-file)")
     p.add_argument("--tlog-dir", metavar="DIR",
                    help="each vehicle writes every MAVLink frame to DIR/vehicle-<sysid>.tlog (uvsitl run --tlog)")
+    p.add_argument("--mcap-dir", metavar="DIR",
+                   help="each vehicle records its Foxglove view to DIR/vehicle-<sysid>.mcap (uvsitl run --mcap)")
     p.add_argument("--signing-key-file", metavar="FILE",
                    help="MAVLink 2 signing key of every vehicle (uvsitl run --signing-key-file)")
     p.add_argument("--control", action="store_true",
@@ -96,7 +98,7 @@ def vehicle_args(sysid: int, router: str | None, args: argparse.Namespace) -> li
         if value is not None:
             extra += [option, value]
     for option, folder, suffix in (("--summary-json", args.summary_dir, "json"), ("--params-file", args.params_dir,
-                                   "params"), ("--tlog", args.tlog_dir, "tlog")):
+                                   "params"), ("--tlog", args.tlog_dir, "tlog"), ("--mcap", args.mcap_dir, "mcap")):
         if folder is not None:
             extra += [option, str(Path(folder, f"vehicle-{sysid}.{suffix}"))]
     zenoh_args = (["--no-zenoh"] if router is None else
@@ -156,7 +158,7 @@ def plan_of(args: argparse.Namespace) -> Plan:
         raise UvsitlError("--control adds vehicles to this process: it takes --processes 1")
     parse_speedup(args.speedup)  # checked here; each vehicle is given the text
     for option, folder in (("--summary-dir", args.summary_dir), ("--params-dir", args.params_dir),
-                           ("--tlog-dir", args.tlog_dir)):
+                           ("--tlog-dir", args.tlog_dir), ("--mcap-dir", args.mcap_dir)):
         if folder is not None and not Path(folder).is_dir():
             raise UvsitlError(f"{option} {folder}: not a directory")
     return Plan(tuple(range(first, first + count)), processes, _router_endpoint(args))
@@ -236,7 +238,7 @@ def _shares(sysids: tuple[int, ...], processes: int) -> list[tuple[int, ...]]:
 def _child_args(share: tuple[int, ...], router: str | None, args: argparse.Namespace) -> list[str]:
     """The `uvsitl fleet` options of one child: its share of the system ids, a client of the router."""
     extra = config_options(args)
-    for option in ("duration", "summary_dir", "params_dir", "tlog_dir", "signing_key_file"):
+    for option in ("duration", "summary_dir", "params_dir", "tlog_dir", "mcap_dir", "signing_key_file"):
         value = getattr(args, option)
         if value is not None:
             extra += ["--" + option.replace("_", "-"), value]
