@@ -118,7 +118,7 @@ def test_a_vehicle_whose_process_dies_is_reported_and_the_rest_fly_on_then_sigin
         pids = [int(line.split()[1]) for line in child.lines if line[:1].isdigit()]
         assert len(set(pids)) == COUNT
         with peer_session(connect=[router], mode="client") as ground:
-            assert wait_until(lambda: not math.isnan(depth(ground, 2)), timeout=10)
+            assert wait_until(lambda: not math.isnan(depth(ground, 2)), timeout_s=10)
             os.kill(pids[0], signal.SIGKILL)
             child.wait_line(lambda s: "vehicle 1 exited with code -9" in s, 10)
             assert not math.isnan(depth(ground, 2))       # the others still answer

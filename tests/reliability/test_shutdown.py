@@ -1,4 +1,5 @@
-"""Nothing lost: signals at any moment, a loop crash, bad params files and restarts, on the real process."""
+"""Nothing lost: signals at any moment, a loop crash, bad params files and restarts, on the real process (bad params
+files and restarts on a vehicle of the session's fleet, stopped and added again as `uvsitl run` is restarted)."""
 
 import importlib
 import json
@@ -105,11 +106,11 @@ def test_an_old_summary_json_is_removed_at_start_so_it_cannot_pass_for_a_failed_
     assert not old.exists()
 
 
-def test_a_foreign_params_file_is_kept_aside_and_defaults_used(running, tmp_path):
+def test_a_foreign_params_file_is_kept_aside_and_defaults_used(fleet_running, tmp_path):
     path = tmp_path / "vehicle.params"
     foreign = json.dumps({"format": "uvsitl-params", "version": 99, "params": {"SMC_LAMBDA": 9.0}})
     path.write_text(foreign)
-    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
+    with fleet_running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
         assert gcs.read_param("SMC_LAMBDA") != 9.0
         assert gcs.set_param("SMC_LAMBDA", 1.0) == 1.0
         assert any("version 99" in line and "kept as vehicle.params.bad" in line for line in sitl.output)
@@ -139,16 +140,17 @@ def mission_items(gcs: Gcs) -> list[tuple]:
     return items
 
 
-def test_a_restart_with_the_same_params_file_and_instance_has_the_same_parameters_and_mission(running, tmp_path):
+def test_a_restart_with_the_same_params_file_and_instance_has_the_same_parameters_and_mission(fleet_running,
+                                                                                                   tmp_path):
     path = tmp_path / "vehicle.params"
     args = ("--params-file", str(path), "--instance", "3")
-    with running(*args) as sitl, Gcs(sitl) as gcs:
+    with fleet_running(*args) as sitl, Gcs(sitl) as gcs:
         assert gcs.target == 4
         gcs.set_param("SMC_LAMBDA", 3.5)
         gcs.set_param("FS_GCS_TIMEOUT", 42.0)
         gcs.upload_mission(waypoints([2.0, 7.5], hold_s=3.0))
         before = param_table(gcs), mission_items(gcs)
-    with running(*args) as sitl, Gcs(sitl) as gcs:
+    with fleet_running(*args) as sitl, Gcs(sitl) as gcs:
         assert gcs.target == 4
         after = param_table(gcs), mission_items(gcs)
     assert after == before
@@ -170,7 +172,7 @@ def test_a_sitl_process_starts_again_after_a_stop_or_an_exit_of_its_own(tmp_path
     process = SitlProcess(args=["--duration", "1"], speedup=50)
     process.start()
     assert process._proc.wait(timeout=30) == 0  # --duration: it ended by itself
-    first_dir = process._summary_path.parent
+    first_dir = process._summary.path.parent
     process.start()  # collects the ended run (its temporary directory goes), then a fresh one
     assert process.ready and process.figures is None and not first_dir.exists()
     assert process._proc.wait(timeout=30) == 0

@@ -3,8 +3,8 @@
 Every vehicle's keys are under its own prefix (uvsitl/<sysid>, and MAVLink over Zenoh under its namespace), so
 vehicles that only connect (a client of the fleet's router, a peer without listen endpoints) can declare them all
 on one session: one set of Zenoh threads and one connection for the process instead of one per vehicle. A vehicle
-whose settings listen on endpoints of its own gets a session of its own, as `uvsitl run` would. Every vehicle's
-publishers share one publisher thread (uvsitl.links.handoff).
+whose settings listen on endpoints of its own gets a session and publisher threads of its own, as `uvsitl run`
+would; the publishers of the vehicles on shared sessions share one publisher thread (uvsitl.links.handoff).
 """
 
 from __future__ import annotations
@@ -42,12 +42,15 @@ class SessionPool:
         self._sessions[session_key(settings)] = session
 
     def telemetry(self, settings: ZenohSettings) -> ZenohTelemetry:
-        """The Zenoh plane of one vehicle: on a shared session unless its settings listen (ConfigError as
-        ZenohTelemetry's)."""
+        """The Zenoh plane of one vehicle: on a shared session and the shared publisher thread unless its settings
+        listen (ConfigError as ZenohTelemetry's). A listening vehicle's ground stations come to it alone: on a
+        thread shared with the rest of the process, the frames it owes them (every one of them, JSON-encoded, with
+        MAVLink over Zenoh) queued behind everyone's and, under load, were dropped when the queue filled, a
+        COMMAND_ACK among them."""
+        if settings.listen:
+            return ZenohTelemetry(settings)
         if self._handoff is None:
             self._handoff = Handoff("zenoh publisher", log)
-        if settings.listen:
-            return ZenohTelemetry(settings, handoff=self._handoff)
         key = session_key(settings)
         session = self._sessions.get(key)
         if session is None:

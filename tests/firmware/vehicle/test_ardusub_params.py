@@ -116,12 +116,12 @@ def test_a_voltage_under_batt_low_volt_for_its_timer_is_a_low_battery():
     assert any(t.startswith("Battery 1 is low") for t in rig.texts())
 
 
-def test_qgcs_sub_pages_find_every_parameter_they_read_with_ardusubs_defaults(running):
+def test_qgcs_sub_pages_find_every_parameter_they_read_with_ardusubs_defaults(fleet_running):
     """QGroundControl's Safety, Tuning, Motors and Joystick pages (the names tests/support/parity_dialogue.py lists from
     its source) find every parameter they read, over a real PARAM_REQUEST_LIST, which the banner precedes as
     ArduSub's does (firmware, board id, frame); the Safety page's values are ArduSub's defaults, but ARMING_CHECK
     (4.5's 1) and LEAK1_PIN (the Navigator's 27)."""
-    with running(speedup=5) as sitl, Gcs(sitl) as gcs:
+    with fleet_running(speedup=5) as sitl, Gcs(sitl) as gcs:
         gcs.send(mavlink2.MAVLink_param_request_list_message(gcs.target, 1))
         first = gcs.wait("PARAM_VALUE")
         values = {first.param_id: first.param_value}
