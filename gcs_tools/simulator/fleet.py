@@ -22,7 +22,7 @@ from pathlib import Path
 
 from gcs_tools.simulator.launcher import (COMPILED_PREFIX, COMPILING_PREFIX, FIRST_COMPILE_TIMEOUT_S, READY_PREFIX,
                                           SitlStartError, SummaryFile, mavlink_client_url, parse_ready_line,
-                                          run_options, stop_in_order)
+                                          run_options, stop_child)
 
 FLEET_READY_PREFIX = "uvsitl fleet ready:"
 ADDED = re.compile(r"uvsitl fleet added vehicle (\d+): (uvsitl ready: .*)")
@@ -221,7 +221,7 @@ class FleetProcess:
                 self._proc.stdin.close()
             except OSError:
                 pass
-        code = stop_in_order(self._proc, timeout_s)
+        code = stop_child(self._proc, timeout_s)
         for reader in self._readers:
             reader.join(timeout=2.0)
         for stream in (self._proc.stdout, self._proc.stderr):

@@ -104,9 +104,9 @@ class SummaryFile:
         return figures
 
 
-def stop_in_order(proc: subprocess.Popen, timeout_s: float) -> int:
-    """Stop a child: SIGINT (so it saves and flushes), then SIGTERM, then SIGKILL, timeout_s (wall s) each; its
-    exit code."""
+def stop_child(proc: subprocess.Popen, timeout_s: float = 5.0) -> int:
+    """SIGINT (a uvsitl or ArduPilot process flushes its logs on it), then SIGTERM, then SIGKILL, each given
+    timeout_s, until the child exits; its exit code."""
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
         if proc.poll() is not None:
             break
@@ -234,7 +234,7 @@ class SitlProcess:
         proc = self._proc
         if proc is None:
             return None
-        code = stop_in_order(proc, timeout_s)
+        code = stop_child(proc, timeout_s)
         if self._reader is not None:
             self._reader.join(timeout=2.0)
         if proc.stdout is not None and not (self._reader and self._reader.is_alive()):
