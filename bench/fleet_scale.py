@@ -192,8 +192,9 @@ def measure(sizes: tuple[int, ...], idle_s: float, fast: int, extra: list[str]) 
                               q["miss_share_worst"] * 100, "%", f"{MAIN}: {m['miss_share_worst']:.2%}",
                               f"<= {MISS_SHARE:.1%}", q["miss_share_worst"] <= MISS_SHARE))
     loads = [r["load_avg_1min"] for runs in flown.values() for r in runs] + [r["load_avg_1min"] for r in quick.values()]
-    notes.append(f"load average (1 min) {min(loads):.2f}-{max(loads):.2f} at the fleets' ends on {os.cpu_count()} "
-                 "CPUs; each vehicle's misses include the fleet's start, while the other vehicles start too")
+    if loads:
+        notes.append(f"load average (1 min) {min(loads):.2f}-{max(loads):.2f} at the fleets' ends on {os.cpu_count()} "
+                     "CPUs; each vehicle's misses include the fleet's start, while the other vehicles start too")
     details = {"main": MAIN, "idle_s": idle_s, "fleet_options": extra, "speedup_1": flown, "fast": quick,
                "main_is_this_checkout": main_is_this}
     return Result("fleet_scale", figures, details, notes, time.perf_counter() - began)
