@@ -4,6 +4,7 @@ its signature and is marked `sitl` for it (pytest -m "not sitl" is then a unit r
 hypothesis draws the same examples every run (derandomize), so a CI result is reproducible with CI=true; elsewhere
 it explores afresh each run."""
 
+import functools
 import os
 import subprocess
 from collections.abc import Callable, Iterator
@@ -11,6 +12,7 @@ from collections.abc import Callable, Iterator
 import pytest
 from hypothesis import settings
 
+from gcs_tools.simulator.fleet import FleetProcess
 from gcs_tools.simulator.launcher import SitlProcess
 from tests.support import ground_station, processes
 from uvsitl.config import Config, load_config
@@ -19,9 +21,10 @@ settings.register_profile("ci", derandomize=True)
 if os.environ.get("CI"):
     settings.load_profile("ci")
 
-# the fixtures that start a process (the last two are gcs_tools' pytest plugin's)
+# the fixtures that start a process (the last five are gcs_tools' pytest plugin's; uvsitl_fleet is the session's
+# fleet process, which fleet_running and the plugin's uvsitl_fleet_* take vehicles from)
 PROCESS_FIXTURES = frozenset({"sitl", "running", "spawn", "python", "uvsitl", "uvgcs", "uvsitl_process",
-                              "uvsitl_vehicle"})
+                              "uvsitl_vehicle", "uvsitl_fleet", "uvsitl_fleet_sitl", "uvsitl_fleet_vehicle"})
 
 
 @pytest.hookimpl(tryfirst=True)  # before -m deselects by marker
@@ -59,6 +62,14 @@ def sitl(sitl_process: SitlProcess) -> Iterator[SitlProcess]:
 def running() -> Callable:
     """ground_station.running: a `uvsitl run` of the test's own for a with block, its clean exit asserted after."""
     return ground_station.running
+
+
+@pytest.fixture(scope="session")
+def fleet_running(uvsitl_fleet: FleetProcess) -> Callable:
+    """ground_station.running with the vehicle taken from the session's fleet (the plugin's uvsitl_fleet): what a
+    `uvsitl run` of the test's own flies, without a process start; for the tests not about the process (its
+    signals, exit code, stdout, environment, first-run compile)."""
+    return functools.partial(ground_station.running, fleet=uvsitl_fleet)
 
 
 @pytest.fixture(scope="session")

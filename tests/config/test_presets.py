@@ -88,10 +88,10 @@ def test_cli_takes_presets_and_refuses_an_unknown_one(uvsitl):
                                   + ", ".join(ENVIRONMENTS) + "; `uvsitl presets`)")
 
 
-def test_uvsitl_run_flies_the_bluerov2_heavy_in_the_pool_on_its_depth_alone(running):
+def test_uvsitl_run_flies_the_bluerov2_heavy_in_the_pool_on_its_depth_alone(fleet_running):
     """The BlueROV2 Heavy preset has no position source (a BlueROV2 under water has no GPS): no lat/lon, GUIDED
     refused as ArduSub refuses it without a position, and ALT_HOLD flies a ground station's depth target."""
-    with running("--vehicle", "bluerov2-heavy", "--environment", "pool", speedup=20) as sitl, Gcs(sitl) as gcs:
+    with fleet_running("--vehicle", "bluerov2-heavy", "--environment", "pool", speedup=20) as sitl, Gcs(sitl) as gcs:
         gcs.patient()
         assert gcs.read_param("FRAME_CONFIG") == 2  # 4 vertical T200s
         here = gcs.wait("GLOBAL_POSITION_INT")

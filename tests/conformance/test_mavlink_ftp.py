@@ -5,21 +5,24 @@ from __future__ import annotations
 import os
 import signal
 import sys
+from collections.abc import Iterator
 
 import pytest
 from pymavlink.mavftp import MAVFTP, FtpError
 
 from firmware_sim.vehicle.params import ParamTable, param_specs
+from gcs_tools.simulator.fleet import FleetVehicle
 from tests.support.child import Child
-from tests.support.ground_station import Gcs, SitlProcess
+from tests.support.ground_station import Gcs
 
 MAVPROXY_TIMEOUT_S = 25.0
 
 
 @pytest.fixture(scope="module")
-def sitl_process() -> SitlProcess:
-    """The shared `sitl`, in real time."""
-    return SitlProcess(speedup=1)
+def sitl(fleet_running) -> Iterator[FleetVehicle]:
+    """The module's shared vehicle, in real time, from the session's fleet (its tests leave it as they found it)."""
+    with fleet_running(speedup=1) as process:
+        yield process
 
 
 def parm_file(path) -> dict[str, float]:
@@ -58,9 +61,9 @@ def test_pymavlink_lists_and_reads_sys_and_is_refused_writes(sitl, tmp_path):
         assert ftp.cmd_rm(["@PARAM/param.pck"]).error_code == FtpError.FailErrno
 
 
-def test_mavproxy_gets_the_parameters_by_ftp_without_a_timeout_or_a_fence_message(running, config, tmp_path):
+def test_mavproxy_gets_the_parameters_by_ftp_without_a_timeout_or_a_fence_message(fleet_running, config, tmp_path):
     count = len(ParamTable(param_specs(config.firmware(1))))
-    with running(speedup=1) as sitl:
+    with fleet_running(speedup=1) as sitl:
         port = sitl.ready["mavlink"].rpartition(":")[2]
         env = {**os.environ, "HOME": str(tmp_path)}          # no ~/.mavinit.scr of the user's
         mavproxy = Child([sys.executable, "-u", "-m", "MAVProxy.mavproxy", f"--master=udpout:127.0.0.1:{port}",

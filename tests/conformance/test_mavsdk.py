@@ -24,12 +24,12 @@ from mavsdk.plugins.telemetry import FlightMode, Telemetry
 import pytest
 from pymavlink import mavutil
 
-from tests.support.ground_station import SitlProcess
+from gcs_tools.simulator.fleet import FleetProcess, FleetVehicle
 from tests.support.loopback import free_port
 from tests.support.paths import ROOT
 from tests.support.waiting import wait_until
 
-pytestmark = pytest.mark.sitl  # every test starts a `uvsitl run` MAVSDK listens to
+pytestmark = pytest.mark.sitl  # every test flies a vehicle MAVSDK listens to
 
 README = ROOT / "README.md"
 SPEEDUP = 5.0
@@ -39,13 +39,12 @@ BAD_SEVERITIES = ("emergency", "alert", "critical", "error", "warning")
 
 
 @contextmanager
-def streaming_to(port: int, speedup: float) -> Iterator[SitlProcess]:
-    """A `uvsitl run` on a free listen port that streams to 127.0.0.1:port; a clean exit asserted."""
-    sitl = SitlProcess(args=[], speedup=speedup)
-    sitl.argv[sitl.argv.index("none")] = f"udp:127.0.0.1:{port}"
-    with sitl:
+def streaming_to(port: int, speedup: float, fleet: FleetProcess) -> Iterator[FleetVehicle]:
+    """A vehicle of fleet (the plugin's uvsitl_fleet) on a free listen port that streams to 127.0.0.1:port; a
+    clean stop asserted."""
+    with fleet.add(["--mavlink-out", f"udp:127.0.0.1:{port}"], speedup=speedup) as sitl:
         yield sitl
-    assert sitl.figures is not None, list(sitl.output)[-5:]
+    assert sitl.exit_code == 0 and sitl.figures is not None, list(sitl.output)[-5:]
 
 
 def set_guided(listen_url: str) -> None:
@@ -90,9 +89,9 @@ class MavsdkLog:
             return list(self.lines)
 
 
-def test_mavsdk_connects_reads_sets_flies_a_depth_and_nothing_is_refused():
+def test_mavsdk_connects_reads_sets_flies_a_depth_and_nothing_is_refused(uvsitl_fleet):
     port = free_port(socket.SOCK_DGRAM)  # MAVSDK must be told a port to listen on
-    with MavsdkLog() as log, streaming_to(port, SPEEDUP) as sitl, \
+    with MavsdkLog() as log, streaming_to(port, SPEEDUP, uvsitl_fleet) as sitl, \
             Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION)) as mavsdk:
         assert mavsdk.add_any_connection(f"udpin://127.0.0.1:{port}").name == "SUCCESS"
         sub = mavsdk.first_autopilot(10.0)
@@ -139,14 +138,14 @@ def mission_start(sub) -> None:
                                                    fields_json=json.dumps(fields)))
 
 
-def test_mavsdks_mission_plugin_uploads_starts_and_completes_a_three_item_mission():
+def test_mavsdks_mission_plugin_uploads_starts_and_completes_a_three_item_mission(uvsitl_fleet):
     """MAVSDK's Mission plugin uploads three waypoints where the vehicle is (in GLOBAL_RELATIVE_ALT_INT, frame 6, as
     it sends them to ArduPilot, the first standing for home, each hold a NAV_DELAY), the mission runs in AUTO, its
     progress reaches 3 of 3 and is_mission_finished holds, the vehicle at the last waypoint's depth; nothing is
     refused. (MAVSDK 4.1's download_mission refuses what ArduSub sends back, its seq 0 home in frame 0: "Waypoint
     frame 0 not supported"; uvsitl sends the same, tests/test_firmware_mission.py.)"""
     port = free_port(socket.SOCK_DGRAM)  # MAVSDK must be told a port to listen on
-    with MavsdkLog() as log, streaming_to(port, SPEEDUP) as sitl, \
+    with MavsdkLog() as log, streaming_to(port, SPEEDUP, uvsitl_fleet) as sitl, \
             Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION)) as mavsdk:
         assert mavsdk.add_any_connection(f"udpin://127.0.0.1:{port}").name == "SUCCESS"
         sub = mavsdk.first_autopilot(10.0)
@@ -171,10 +170,10 @@ def test_mavsdks_mission_plugin_uploads_starts_and_completes_a_three_item_missio
     assert sitl.figures["frames"]["dropped_by_reason"] == {}, list(sitl.output)[-3:]
 
 
-def test_the_readme_mavsdk_script_dives_as_pasted(python, tmp_path):
+def test_the_readme_mavsdk_script_dives_as_pasted(python, tmp_path, uvsitl_fleet):
     code = re.search(r"\*\*MAVSDK\*\*.*?```python\n(.*?)```", README.read_text(encoding="utf-8"), re.S).group(1)
     port = free_port(socket.SOCK_DGRAM)
-    with streaming_to(port, SPEEDUP) as sitl:
+    with streaming_to(port, SPEEDUP, uvsitl_fleet) as sitl:
         listen_port = sitl.ready["mavlink"].rsplit(":", 1)[1]
         script = tmp_path / "mavsdk_dive.py"
         script.write_text(code.replace("14550", str(port)).replace("14551", listen_port), encoding="utf-8")

@@ -1,4 +1,5 @@
-"""`uvgcs` commands as a user runs them, against a real `uvsitl run` over loopback UDP."""
+"""`uvgcs` commands as a user runs them, against a real vehicle over loopback UDP (from the session's fleet, the
+plugin's uvsitl_fleet; the demo starts its own `uvsitl run`)."""
 
 from __future__ import annotations
 
@@ -7,11 +8,12 @@ import os
 import signal
 import sys
 import time
+from collections.abc import Iterator
 
 import pytest
 
 from gcs_tools.cli import main
-from gcs_tools.simulator.launcher import SitlProcess
+from gcs_tools.simulator.fleet import FleetProcess, FleetVehicle
 from tests.support.paths import MISSIONS
 
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -21,9 +23,11 @@ PATIENT = ["--set", "failsafe.gcs_timeout=60"]
 
 
 @pytest.fixture(scope="module")
-def sitl_process() -> SitlProcess:
-    """The shared `sitl` for the read-mostly commands of this module (each test leaves it disarmed or holding)."""
-    return SitlProcess(args=PATIENT, speedup=20)
+def sitl(uvsitl_fleet: FleetProcess) -> Iterator[FleetVehicle]:
+    """The shared vehicle for the read-mostly commands of this module (each test leaves it disarmed or holding)."""
+    with uvsitl_fleet.add(PATIENT, speedup=20) as process:
+        yield process
+    assert process.exit_code == 0, list(process.output)[-5:]
 
 
 def test_dive_json_summary_and_plot(uvgcs, sitl, tmp_path):
@@ -107,11 +111,11 @@ def test_monitor_once(uvgcs, sitl):
 
 
 @pytest.mark.parametrize("mode", ["auto", "guided"])
-def test_mission_table_and_plot(uvgcs, mode, tmp_path):
+def test_mission_table_and_plot(uvgcs, mode, tmp_path, uvsitl_fleet):
     mission = tmp_path / "short.yaml"
     mission.write_text("- depth: 3\n  hold: 2\n- depth: 1.5\n  hold: 1\n  tolerance: 0.05\n- surface: true\n")
     plot = tmp_path / f"{mode}.png"
-    with SitlProcess(args=PATIENT, speedup=20) as sitl:
+    with uvsitl_fleet.add(PATIENT, speedup=20) as sitl:
         proc = uvgcs("mission", mission, "--mode", mode, "--connect", sitl.mavlink_url, "--plot", plot)
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr
     table = [line.split() for line in proc.stdout.splitlines() if line.strip()[:1].isdigit()]
@@ -141,8 +145,8 @@ def test_a_refused_step_ends_the_mission_after_the_table_of_what_was_flown(uvgcs
     assert plot.read_bytes()[:8] == PNG
 
 
-def test_lost_link_mid_dive(spawn):
-    with SitlProcess(speedup=2) as sitl:
+def test_lost_link_mid_dive(spawn, uvsitl_fleet):
+    with uvsitl_fleet.add(speedup=2) as sitl:
         dive = spawn([sys.executable, "-m", "gcs_tools.cli", "dive", "30", "--connect", sitl.mavlink_url])
         assert dive.stdout.readline().startswith("step 1 30 m [")   # diving
         sitl.stop()
@@ -151,9 +155,9 @@ def test_lost_link_mid_dive(spawn):
     assert err.strip() == "uvgcs: error: link lost: nothing heard from the vehicle for 5 s"
 
 
-def test_sitl_tlog_read_back_by_uvgcs_log(uvgcs, tmp_path):
+def test_sitl_tlog_read_back_by_uvgcs_log(uvgcs, tmp_path, uvsitl_fleet):
     tlog, csv_path, plot = tmp_path / "run.tlog", tmp_path / "run.csv", tmp_path / "run.png"
-    with SitlProcess(args=PATIENT, speedup=20, tlog=tlog) as sitl:
+    with uvsitl_fleet.add(PATIENT, speedup=20, tlog=tlog) as sitl:
         dive = uvgcs("dive", 4, "--connect", sitl.mavlink_url, "--settle", 1)
         assert dive.returncode == 0, dive.stderr
         time.sleep(0.2)

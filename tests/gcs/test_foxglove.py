@@ -18,10 +18,10 @@ from tests.support.ground_station import Gcs
 
 
 @pytest.fixture(scope="module")
-def dive_tlog(running, tmp_path_factory):
+def dive_tlog(fleet_running, tmp_path_factory):
     """A tlog of a short dive to 2 m, the SITL stopped cleanly."""
     path = tmp_path_factory.mktemp("dive") / "dive.tlog"
-    with running(speedup=10.0, tlog=path) as sitl:
+    with fleet_running(speedup=10.0, tlog=path) as sitl:
         gcs = Gcs(sitl)
         gcs.dive(2.0)
         gcs.wait("GLOBAL_POSITION_INT", lambda m: m.relative_alt < -1000, timeout=30.0)
@@ -72,8 +72,8 @@ def test_uvgcs_log_mcap_to_an_unwritable_place_is_one_line(dive_tlog, tmp_path, 
     assert err.startswith("uvgcs: error: ") and "cannot write the MCAP file" in err and "\n" not in err
 
 
-def test_uvgcs_monitor_serves_the_vehicle_to_foxglove(running, spawn):
-    with running(speedup=10.0) as sitl:
+def test_uvgcs_monitor_serves_the_vehicle_to_foxglove(fleet_running, spawn):
+    with fleet_running(speedup=10.0) as sitl:
         monitor = spawn([sys.executable, "-m", "gcs_tools.cli", "monitor", "--connect", sitl.mavlink_url, "--foxglove",
                          "0", "--interval", "1"], stdout=subprocess.DEVNULL,
                         env={**os.environ, "PYTHONUNBUFFERED": "1"})

@@ -22,8 +22,8 @@ pytestmark = pytest.mark.sitl  # every test starts a `uvsitl run`
 DEPTH_TOLERANCE_M = 0.003
 
 
-def test_a_foxglove_client_sees_the_topics_and_the_depths_of_a_dive(running):
-    with running("--foxglove", "0", speedup=10.0) as sitl:
+def test_a_foxglove_client_sees_the_topics_and_the_depths_of_a_dive(fleet_running):
+    with fleet_running("--foxglove", "0", speedup=10.0) as sitl:
         assert sitl.ready["foxglove"].startswith("ws://127.0.0.1:")
         with foxglove_client(sitl.ready["foxglove"]) as client:
             assert client.ws.subprotocol in ("foxglove.sdk.v1", "foxglove.websocket.v1")

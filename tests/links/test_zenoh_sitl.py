@@ -7,12 +7,14 @@ import os
 import signal
 import sys
 import time
+from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
 import zenoh
 
+from gcs_tools.simulator.fleet import FleetProcess, FleetVehicle
 from gcs_tools.simulator.launcher import SitlProcess
 from tests.support.ground_station import Gcs, mavlink2
 from tests.support.waiting import WAIT_S
@@ -31,6 +33,11 @@ def zenoh_sitl_process(*args: str, speedup: float = SPEEDUP, listen: bool = True
     """A `uvsitl run` with Zenoh on (on a free loopback port unless listen is False or args choose), not started."""
     return SitlProcess(args=[*(["--zenoh-listen", "tcp/127.0.0.1:0"] if listen else []), *args], speedup=speedup,
                        zenoh=True)
+
+
+def zenoh_vehicle(fleet: FleetProcess, *args: str, speedup: float = SPEEDUP, listen: bool = True) -> FleetVehicle:
+    """A vehicle of fleet (the plugin's uvsitl_fleet) with Zenoh on, as zenoh_sitl_process's, started."""
+    return fleet.add([*(["--zenoh-listen", "tcp/127.0.0.1:0"] if listen else []), *args], speedup=speedup, zenoh=True)
 
 
 def start_all(*procs: SitlProcess) -> list[SitlProcess]:
@@ -56,9 +63,12 @@ def is_arrival_at(event: dict, depth_m: float) -> bool:
 
 
 @pytest.fixture(scope="module")
-def sitl_process() -> SitlProcess:
-    """The shared `sitl`: Zenoh on, at RATE_HZ, with the MAVLink mirror."""
-    return zenoh_sitl_process("--set", "zenoh.mavlink_mirror=true", "--set", f"zenoh.rate_hz={RATE_HZ}")
+def sitl(uvsitl_fleet: FleetProcess) -> Iterator[FleetVehicle]:
+    """The shared vehicle, from the session's fleet: Zenoh on, at RATE_HZ, with the MAVLink mirror; a clean stop
+    asserted."""
+    with zenoh_vehicle(uvsitl_fleet, "--set", "zenoh.mavlink_mirror=true", "--set", f"zenoh.rate_hz={RATE_HZ}") as proc:
+        yield proc
+    assert proc.exit_code == 0, list(proc.output)[-5:]
 
 
 def test_a_dive_publishes_telemetry_at_the_rate_plan_events_and_matches_mavlink_depth(sitl, ground, config):
@@ -138,12 +148,12 @@ def test_two_instances_publish_under_their_own_prefixes_and_their_tokens_go_with
 
 
 @pytest.mark.parametrize("hub_mode", ["router", "peer"])
-def test_subscribers_reach_vehicles_through_a_third_session_in_peer_and_client_mode(hub_mode):
+def test_subscribers_reach_vehicles_through_a_third_session_in_peer_and_client_mode(hub_mode, uvsitl_fleet):
     hub_ep = free_endpoint()
     with peer_session(listen=[hub_ep], mode=hub_mode):
-        peer, client = start_all(
-            zenoh_sitl_process("--instance", "0", "--zenoh-mode", "peer", "--zenoh-connect", hub_ep),
-            zenoh_sitl_process("--instance", "1", "--zenoh-mode", "client", "--zenoh-connect", hub_ep, listen=False))
+        peer = zenoh_vehicle(uvsitl_fleet, "--instance", "0", "--zenoh-mode", "peer", "--zenoh-connect", hub_ep)
+        client = zenoh_vehicle(uvsitl_fleet, "--instance", "1", "--zenoh-mode", "client", "--zenoh-connect", hub_ep,
+                               listen=False)
         try:
             assert client.ready["zenoh"] == hub_ep  # a client listens nowhere: it is reached through the hub
             with peer_session(connect=[hub_ep]) as session:

@@ -8,8 +8,8 @@ from tests.support.ground_station import Gcs, mavlink2 as M
 from tests.support.reliability_rig import hostile_datagrams, udp_address
 
 
-def test_fuzz_during_a_dive_is_dropped_and_the_vehicle_still_answers(running):
-    with running(speedup=10) as sitl, Gcs(sitl) as gcs:
+def test_fuzz_during_a_dive_is_dropped_and_the_vehicle_still_answers(fleet_running):
+    with fleet_running(speedup=10) as sitl, Gcs(sitl) as gcs:
         gcs.dive(5.0)
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as fuzz:
             for datagram in hostile_datagrams(random.Random(7), 4000, gcs.target):

@@ -1,7 +1,7 @@
-"""One bad input, on the real process: a JSON sample the decoder once died on, a 4 MB raw sample, a params
-file with a 400-digit value, read-only or full of unknown names, a mission or configuration with a 400-digit
-number or an alias bomb. Each is a counted drop or one line (exit 2 for the CLIs), and the vehicle goes on
-(or runs on defaults)."""
+"""One bad input, on a real vehicle (from the session's fleet; the CLIs in processes of their own): a JSON sample
+the decoder once died on, a 4 MB raw sample, a burst of junk datagrams, a params file with a 400-digit value,
+read-only or full of unknown names, a mission or configuration with a 400-digit number or an alias bomb. Each is
+a counted drop or one line (exit 2 for the CLIs), and the vehicle goes on (or runs on defaults)."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ import zenoh
 
 from gcs_tools.client import mavlink_json
 from uvsitl.links.mavlink_frames import BAD_RUN_LIMIT
-from gcs_tools.simulator.launcher import SitlProcess
+from gcs_tools.simulator.fleet import FleetProcess, FleetVehicle
 from gcs_tools.client.zenoh_keys import MavlinkKeys
 from tests.support.hostile_inputs import (
     HUGE,
@@ -29,20 +29,21 @@ from tests.support.hostile_inputs import (
     billion_laughs,
     json_sample,
 )
-from tests.support.ground_station import Gcs, running
+from tests.support.ground_station import Gcs, listening_station, running
 from tests.support.reliability_rig import udp_address
 from tests.support.waiting import WAIT_S, wait_until
 from tests.support.zenoh_peers import free_endpoint, peer_session, subscribe
 
-pytestmark = pytest.mark.sitl  # every test here starts `uvsitl run` or a CLI of its own
+pytestmark = pytest.mark.sitl  # every test here flies a vehicle or starts a CLI of its own
 
 KEYS = MavlinkKeys()
 MAX_DATAGRAM = 65_507  # bytes, the largest UDP datagram over IPv4
 MAX_HEARTBEAT_GAP_S = 2.0  # wall s at speedup 1: the heartbeat's 1 s period, and as long again for a loaded machine
 
 
-def zenoh_vehicle(speedup: float) -> SitlProcess:
-    return SitlProcess(args=["--zenoh-listen", free_endpoint(), "--zenoh-mavlink"], speedup=speedup, zenoh=True)
+def zenoh_vehicle(fleet: FleetProcess, speedup: float) -> FleetVehicle:
+    """A vehicle of fleet (the plugin's uvsitl_fleet) with MAVLink over Zenoh on a session of its own."""
+    return fleet.add(["--zenoh-listen", free_endpoint(), "--zenoh-mavlink"], speedup=speedup, zenoh=True)
 
 
 def publisher(session: zenoh.Session, key: str) -> zenoh.Publisher:
@@ -73,10 +74,10 @@ def assert_paced_through(gcs: Gcs, send) -> None:
     assert gcs.read_param("SMC_LAMBDA") > 0
 
 
-def test_json_samples_the_decoder_once_died_on_are_counted_and_the_vehicle_answers():
+def test_json_samples_the_decoder_once_died_on_are_counted_and_the_vehicle_answers(uvsitl_fleet):
     hostile = [json_sample(PARAM_REQUEST, param_id=LONE_SURROGATE), json_sample(REQUEST_VERSION, param1=HUGE),
                json_sample(REQUEST_VERSION, target_system=HUGE), json_sample(REQUEST_VERSION, param1=-HUGE)]
-    proc = zenoh_vehicle(speedup=5.0).start()
+    proc = zenoh_vehicle(uvsitl_fleet, speedup=5.0)
     try:
         with peer_session(connect=[proc.ready["zenoh"]]) as session:
             out = subscribe(session, KEYS.json_out)
@@ -92,8 +93,8 @@ def test_json_samples_the_decoder_once_died_on_are_counted_and_the_vehicle_answe
     assert proc.figures["frames"]["dropped_by_reason"]["json"] == 5 * len(hostile)
 
 
-def test_a_4_mb_raw_sample_is_dropped_unread_and_the_heartbeat_keeps_its_pace():
-    proc = zenoh_vehicle(speedup=1.0).start()
+def test_a_4_mb_raw_sample_is_dropped_unread_and_the_heartbeat_keeps_its_pace(uvsitl_fleet):
+    proc = zenoh_vehicle(uvsitl_fleet, speedup=1.0)
     try:
         with peer_session(connect=[proc.ready["zenoh"]]) as session, Gcs(proc) as gcs:
             raw_in = publisher(session, KEYS.raw_in)
@@ -104,9 +105,10 @@ def test_a_4_mb_raw_sample_is_dropped_unread_and_the_heartbeat_keeps_its_pace():
     assert drops == {"oversize": 1}, drops  # not one byte of it parsed
 
 
-def test_a_burst_of_64_largest_junk_datagrams_is_dropped_after_a_few_frames_each_and_the_heartbeat_keeps_its_pace():
+def test_a_burst_of_64_largest_junk_datagrams_is_dropped_after_a_few_frames_each_and_the_heartbeat_keeps_its_pace(
+        uvsitl_fleet):
     junk = RAW_GARBAGE * (MAX_DATAGRAM // len(RAW_GARBAGE))
-    proc = SitlProcess(speedup=1.0).start()
+    proc = uvsitl_fleet.add(speedup=1.0)
     try:
         with Gcs(proc) as gcs, socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
             def burst() -> None:
@@ -127,11 +129,11 @@ def lines_about(output, path) -> list[str]:
     return [line for line in output if str(path) in line]
 
 
-def test_a_params_file_with_a_400_digit_value_is_set_aside_in_one_line_and_the_vehicle_runs_on_defaults(tmp_path,
-                                                                                                        config):
+def test_a_params_file_with_a_400_digit_value_is_set_aside_in_one_line_and_the_vehicle_runs_on_defaults(
+        tmp_path, config, uvsitl_fleet):
     path = tmp_path / "vehicle.params"
     path.write_text(params_file_text(SMC_LAMBDA=HUGE))
-    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
+    with running("--params-file", str(path), fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         assert gcs.read_param("SMC_LAMBDA") == config.controller().lam
     assert not any("Traceback" in line for line in sitl.output)
     told = lines_about(sitl.output, path)
@@ -139,12 +141,12 @@ def test_a_params_file_with_a_400_digit_value_is_set_aside_in_one_line_and_the_v
     assert (tmp_path / "vehicle.params.bad").read_text() == params_file_text(SMC_LAMBDA=HUGE)
 
 
-def test_a_read_only_params_file_is_used_said_once_and_left_alone(tmp_path):
+def test_a_read_only_params_file_is_used_said_once_and_left_alone(tmp_path, uvsitl_fleet):
     path = tmp_path / "vehicle.params"
     path.write_text(params_file_text(SMC_LAMBDA=4.0))
     path.chmod(0o444)
     before = path.read_bytes()
-    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
+    with running("--params-file", str(path), fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         assert gcs.read_param("SMC_LAMBDA") == 4.0
         assert gcs.set_param("SMC_LAMBDA", 3.0) == 3.0
     told = lines_about(sitl.output, path)
@@ -153,17 +155,18 @@ def test_a_read_only_params_file_is_used_said_once_and_left_alone(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["vehicle.params"]
 
 
-def test_unknown_names_in_a_params_file_are_one_line_and_a_huge_file_is_set_aside_unread(tmp_path):
+def test_unknown_names_in_a_params_file_are_one_line_and_a_huge_file_is_set_aside_unread(tmp_path, uvsitl_fleet):
     path = tmp_path / "vehicle.params"
     path.write_text(params_file_text(SMC_LAMBDA=4.0, **{f"NOPE_{i:05d}": 1.0 for i in range(20_000)}))
-    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
+    station, out = listening_station()  # there from the vehicle's boot, whose STATUSTEXT tells of the names
+    with running("--params-file", str(path), "--mavlink-out", out, fleet=uvsitl_fleet) as sitl, Gcs(station) as gcs:
         assert gcs.read_param("SMC_LAMBDA") == 4.0
         gcs.wait_text(lambda text: text.startswith("Param ignored: 20000 unknown"))
     told = lines_about(sitl.output, path)
     assert len(told) == 1 and "20000 unknown parameters: NOPE_00000, NOPE_00001, NOPE_00002, ..." in told[0], told
     huge = params_file_text(**{f"NOPE_{i:07d}": 1.0 for i in range(1_400_000)})  # 29 MB
     path.write_text(huge)
-    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
+    with running("--params-file", str(path), fleet=uvsitl_fleet) as sitl, Gcs(sitl) as gcs:
         assert gcs.read_param("SMC_LAMBDA") > 0
     told = lines_about(sitl.output, path)
     assert len(told) == 1 and "larger than" in told[0], told

@@ -1,4 +1,6 @@
-"""`uvsitl run` as a ground station sees it: real process, real loopback UDP, raw pymavlink."""
+"""`uvsitl run` as a ground station sees it: real loopback UDP, raw pymavlink; the vehicle from the session's fleet
+(fleet_running, the same vehicle without a process each) where the test is not about the process (its signals, exit
+code, stdout)."""
 
 from __future__ import annotations
 
@@ -7,17 +9,26 @@ import math
 import signal
 import socket
 import time
+from collections.abc import Iterator
 
 import numpy as np
 import pytest
 from pymavlink import mavutil
 
 from firmware_sim.control.planner import plan
-from tests.support.ground_station import ALT_HOLD, AUTO, GUIDED, SURFACE, Gcs, SitlProcess, mavlink2, waypoints
+from gcs_tools.simulator.fleet import FleetVehicle
+from tests.support.ground_station import ALT_HOLD, AUTO, GUIDED, SURFACE, Gcs, mavlink2, waypoints
 from uvsitl.cli import main
 from uvsitl.config import load_config
 
 M = mavlink2
+
+
+@pytest.fixture(scope="module")
+def sitl(fleet_running) -> Iterator[FleetVehicle]:
+    """The module's shared vehicle, for the tests that leave it disarmed at the surface; a clean stop asserted."""
+    with fleet_running(speedup=10) as process:
+        yield process
 
 
 @pytest.fixture
@@ -112,15 +123,12 @@ def test_two_ground_stations_are_both_answered_and_streamed(sitl):
             g.wait("AUTOPILOT_VERSION")
 
 
-@pytest.mark.sitl  # its own SitlProcess, streaming to the station
-def test_a_station_listening_on_the_out_target_gets_streams_and_answers_there():
+def test_a_station_listening_on_the_out_target_gets_streams_and_answers_there(uvsitl_fleet):
     """QGroundControl's way: listen on 14550-style port, reply from it; one link, no duplicates."""
     listener = mavutil.mavlink_connection("udpin:127.0.0.1:0", source_system=255, source_component=190,
                                           dialect="ardupilotmega")
     port = listener.port.getsockname()[1]
-    process = SitlProcess(args=[], speedup=10)
-    process.argv[process.argv.index("none")] = f"udp:127.0.0.1:{port}"
-    with process:
+    with uvsitl_fleet.add(["--mavlink-out", f"udp:127.0.0.1:{port}"], speedup=10) as process:
         assert process.ready["out"] == f"udp:127.0.0.1:{port}"
         hb = listener.recv_match(type="HEARTBEAT", blocking=True, timeout=10)
         assert hb is not None and hb.get_srcSystem() == 1
@@ -133,39 +141,39 @@ def test_a_station_listening_on_the_out_target_gets_streams_and_answers_there():
             assert seqs and all(a != b for a, b in zip(seqs, seqs[1:]))  # each frame once: target and station are one link
 
 
-def test_param_set_is_checked_and_survives_a_restart(running, tmp_path):
+def test_param_set_is_checked_and_survives_a_restart(fleet_running, tmp_path):
     path = tmp_path / "vehicle.params"
-    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:  # stopped by SIGINT, which saves
+    with fleet_running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:  # stopped by SIGINT, which saves
         assert gcs.set_param("SMC_LAMBDA", 4.0) == 4.0
         assert gcs.set_param("SMC_LAMBDA", math.nan) == 4.0
-    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
+    with fleet_running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
         assert gcs.read_param("SMC_LAMBDA") == 4.0
 
 
-def test_failsafe_streams_and_autopilot_settings_reach_the_firmware(running):
+def test_failsafe_streams_and_autopilot_settings_reach_the_firmware(fleet_running):
     overrides = {"failsafe.gcs_enable": ("FS_GCS_ENABLE", 3), "failsafe.gcs_timeout": ("FS_GCS_TIMEOUT", 42.0),
                  "streams.extra1": ("SR0_EXTRA1", 7), "autopilot.surface_depth": ("SURFACE_DEPTH", -30.0)}
     values = {"autopilot.surface_depth": 0.3}  # m in the config, cm (negative) in the parameter
     args = [arg for key, (_, value) in overrides.items() for arg in ("--set", f"{key}={values.get(key, value):g}")]
-    with running(*args) as sitl, Gcs(sitl) as gcs:
+    with fleet_running(*args) as sitl, Gcs(sitl) as gcs:
         for name, value in overrides.values():
             assert gcs.read_param(name) == pytest.approx(value)
 
 
-def test_a_corrupt_params_file_is_kept_aside(running, tmp_path):
+def test_a_corrupt_params_file_is_kept_aside(fleet_running, tmp_path):
     path = tmp_path / "vehicle.params"
     path.write_text("{ this is not json")
-    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
+    with fleet_running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
         gcs.read_param("SMC_LAMBDA")
         assert any("kept as vehicle.params.bad" in line for line in sitl.output)
     assert (tmp_path / "vehicle.params.bad").read_text() == "{ this is not json"
 
 
-def test_a_12_m_dive_at_speedup_20_arrives_on_plan_holds_and_takes_a_fraction_of_the_wall_time(running, config):
+def test_a_12_m_dive_at_speedup_20_arrives_on_plan_holds_and_takes_a_fraction_of_the_wall_time(fleet_running, config):
     """On the ideal thrusters, whose hold is exact (with the T200s' dead band it is off by ~2 cm:
     tests/world/test_propulsion.py)."""
     planned = planned_dive_s(config, 12.0)
-    with running("--set", "thrusters.ideal=true", speedup=20) as sitl, Gcs(sitl) as gcs:
+    with fleet_running("--set", "thrusters.ideal=true", speedup=20) as sitl, Gcs(sitl) as gcs:
         gcs.dive(12.0, position_hz=50.0)
         began = time.monotonic()
         start = arrival = None
@@ -185,8 +193,8 @@ def test_a_12_m_dive_at_speedup_20_arrives_on_plan_holds_and_takes_a_fraction_of
         assert len(hold) > 50 and max(abs(d - 12.0) for d in hold) < 0.02
 
 
-def test_a_new_goal_mid_dive_replans(running):
-    with running(speedup=20) as sitl, Gcs(sitl) as gcs:
+def test_a_new_goal_mid_dive_replans(fleet_running):
+    with fleet_running(speedup=20) as sitl, Gcs(sitl) as gcs:
         gcs.dive(12.0, position_hz=50.0)
         gcs.wait("GLOBAL_POSITION_INT", lambda m: m.relative_alt < -2500, timeout=30)
         gcs.goto_depth(8.0)
@@ -200,8 +208,8 @@ def test_a_new_goal_mid_dive_replans(running):
         gcs.wait_text(lambda text: "8.0" in text)  # the replan's, among every STATUSTEXT since connecting
 
 
-def test_gcs_loss_triggers_the_configured_failsafe(running):
-    with running(speedup=20) as sitl, Gcs(sitl) as gcs:
+def test_gcs_loss_triggers_the_configured_failsafe(fleet_running):
+    with fleet_running(speedup=20) as sitl, Gcs(sitl) as gcs:
         assert gcs.set_param("FS_GCS_ENABLE", 4) == 4
         gcs.dive(3.0, position_hz=50.0, patient=False)
         gcs.wait("GLOBAL_POSITION_INT", lambda m: m.relative_alt < -1000, timeout=30)
@@ -211,12 +219,12 @@ def test_gcs_loss_triggers_the_configured_failsafe(running):
         gcs.wait("GLOBAL_POSITION_INT", lambda m: m.relative_alt > -100, timeout=30)
 
 
-def test_a_mission_of_three_depths_runs_in_auto_and_survives_a_restart(running, tmp_path):
+def test_a_mission_of_three_depths_runs_in_auto_and_survives_a_restart(fleet_running, tmp_path):
     path = tmp_path / "vehicle.params"
     depths = [3.0, 6.0, 4.0]
-    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
+    with fleet_running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
         gcs.upload_mission(waypoints(depths, hold_s=1.0))
-    with running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
+    with fleet_running("--params-file", str(path)) as sitl, Gcs(sitl) as gcs:
         assert gcs.mission_count() == len(depths) + 1
         gcs.stream(M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 20)
         gcs.patient()
@@ -237,8 +245,8 @@ def test_a_mission_of_three_depths_runs_in_auto_and_survives_a_restart(running, 
             assert abs(at - want) < 0.15
 
 
-def test_a_speedup_it_cannot_hold_is_reported(running):
-    with running("--set", "sitl.report_interval_s=0.5", speedup=1e6) as sitl, Gcs(sitl) as gcs:
+def test_a_speedup_it_cannot_hold_is_reported(fleet_running):
+    with fleet_running("--set", "sitl.report_interval_s=0.5", speedup=1e6) as sitl, Gcs(sitl) as gcs:
         gcs.wait("STATUSTEXT", lambda m: m.text.startswith("SITL slow:") and "of 1e+06x" in m.text, timeout=10)
     assert any("SITL slow:" in line for line in sitl.output)
 
@@ -310,11 +318,11 @@ def test_summary_json_has_the_summary_lines_figures_and_every_ticks_lateness(uvs
     assert flat_out["lateness"] is None and flat_out["speedup"] is None and flat_out["simulated_s"] == 2.0
 
 
-def test_at_speedup_max_a_reply_never_overtakes_the_telemetry_before_it(running):
+def test_at_speedup_max_a_reply_never_overtakes_the_telemetry_before_it(fleet_running):
     """A TIMESYNC reply carries the simulated time it was handled at: nothing stamped earlier may follow it.
     The station only stores datagrams and decodes them afterwards, so it keeps up with the flood even on a
     loaded machine (a decoding station falls behind and loses datagrams, which says nothing of order)."""
-    with running("--speedup", "max", "--set", "failsafe.gcs_enable=0") as sitl:
+    with fleet_running("--speedup", "max", "--set", "failsafe.gcs_enable=0") as sitl:
         host, _, port = sitl.ready["mavlink"].partition(":")[2].rpartition(":")
         vehicle, packer = (host, int(port)), M.MAVLink(None, srcSystem=255, srcComponent=190)
         station = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)

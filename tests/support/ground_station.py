@@ -18,6 +18,7 @@ from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2  # noqa: E402
 
 from gcs_tools.client.link import open_link  # noqa: E402
+from gcs_tools.simulator.fleet import FleetProcess, FleetVehicle  # noqa: E402
 from gcs_tools.simulator.launcher import SitlProcess, mavlink_client_url  # noqa: E402
 
 GUIDED, ALT_HOLD, AUTO, SURFACE, MANUAL, STABILIZE = 4, 2, 3, 9, 19, 0
@@ -26,10 +27,13 @@ POSITION_MASK = 0b0000_1101_1111_1000
 
 
 @contextmanager
-def running(*args: str, speedup: float = 20.0, tlog=None) -> Iterator[SitlProcess]:
-    """A started `uvsitl run` on a free loopback port, no stream target, no Zenoh; stopped afterwards
-    (SIGINT, whatever happened), and a clean exit (code 0) asserted when the block itself passed."""
-    process = SitlProcess(args=list(args), speedup=speedup, tlog=tlog).start()
+def running(*args: str, speedup: float = 20.0, tlog=None,
+            fleet: FleetProcess | None = None) -> Iterator[SitlProcess | FleetVehicle]:
+    """A started `uvsitl run` on a free loopback port, no stream target, no Zenoh, or the same vehicle taken from
+    fleet (the plugin's uvsitl_fleet); stopped afterwards (SIGINT, or the fleet's stop, whatever happened), and a
+    clean exit (code 0) asserted when the block itself passed."""
+    process = (fleet.add(list(args), speedup=speedup, tlog=tlog) if fleet is not None
+               else SitlProcess(args=list(args), speedup=speedup, tlog=tlog).start())
     try:
         yield process
     except BaseException:
@@ -37,6 +41,15 @@ def running(*args: str, speedup: float = 20.0, tlog=None) -> Iterator[SitlProces
         raise
     code = process.stop()
     assert code == 0, f"uvsitl run exited with code {code}: {list(process.output)[-5:]}"
+
+
+def listening_station() -> tuple[mavutil.mavfile, str]:
+    """A ground station listening on a free loopback port before the vehicle starts (QGroundControl's way, on
+    the vehicle's --mavlink-out), and that --mavlink-out endpoint: it gets every frame from the vehicle's first
+    tick on, the STATUSTEXTs of its boot among them. Gcs(station) talks back from it."""
+    station = mavutil.mavlink_connection("udpin:127.0.0.1:0", source_system=255, source_component=190,
+                                         dialect="ardupilotmega")
+    return station, f"udp:127.0.0.1:{station.port.getsockname()[1]}"
 
 
 def waypoints(depths_m: list[float], hold_s: float = 0.0) -> list[tuple[int, float, float, float]]:
@@ -218,4 +231,4 @@ class Gcs:
         self.close()
 
 
-__all__ = ["POSITION_MASK", "Gcs", "SitlProcess", "running", "mavlink_client_url", "mavlink2"]
+__all__ = ["POSITION_MASK", "Gcs", "SitlProcess", "listening_station", "running", "mavlink_client_url", "mavlink2"]

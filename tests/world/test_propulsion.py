@@ -149,11 +149,11 @@ def test_integrate_with_thrusters_carries_their_state_and_the_ideal_plant_ignore
     assert integrate(0.25, z_step, v_step, 60.0, DT, 250, real.row, y)[:2] == (z, v)
 
 
-def test_a_guided_dive_over_udp_arrives_with_the_default_thrusters_on(running, config):
+def test_a_guided_dive_over_udp_arrives_with_the_default_thrusters_on(fleet_running, config):
     """A real `uvsitl run` with the shipped defaults (T200s, ESC dead band, spin-up, sagging battery)."""
     assert config["thrusters"]["ideal"] is False
     planned = plan(0.0, 0.0, 6.0, config.vehicle(), config.thrust(), config.planner()).t_end
-    with running(speedup=20) as sitl, Gcs(sitl) as gcs:
+    with fleet_running(speedup=20) as sitl, Gcs(sitl) as gcs:
         gcs.dive(6.0, position_hz=50.0)
         start = gcs.wait("GLOBAL_POSITION_INT").time_boot_ms / 1000.0
         arrived = gcs.wait("GLOBAL_POSITION_INT", lambda m: abs(m.relative_alt / 1000.0 + 6.0) < 0.05,

@@ -35,7 +35,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from gcs_tools.client import mavlink_json
 from gcs_tools.client.zenoh_keys import MavlinkKeys
-from uvsitl.links.handoff import Handoff
+from uvsitl.links.handoff import Handoff, own_lane
 from uvsitl.links.mavlink_frames import Received, decode_datagram, new_parser, pack_next
 
 LINK_ID = -2                     # the firmware's link id of Zenoh (UDP's count up from 0; -1 is its strangers)
@@ -56,10 +56,11 @@ _JSON = zenoh.Encoding.APPLICATION_JSON
 
 
 class ZenohMavlink:
-    """The Zenoh MAVLink link of one vehicle, on an open session (the telemetry plane's)."""
+    """The Zenoh MAVLink link of one vehicle, on an open session (the telemetry plane's), its publisher thread its
+    own or handoff's (shared by a fleet's vehicles)."""
 
     def __init__(self, session: zenoh.Session, keys: MavlinkKeys, sysid: int,
-                 signing: mavlink2.MAVLinkSigning | None, dropped: Counter[str]) -> None:
+                 signing: mavlink2.MAVLinkSigning | None, dropped: Counter[str], handoff: Handoff | None = None) -> None:
         self.keys = keys
         self.sysid = sysid
         self.encoder = mavlink2.MAVLink(None, srcSystem=sysid, srcComponent=mavlink2.MAV_COMP_ID_AUTOPILOT1)
@@ -79,6 +80,7 @@ class ZenohMavlink:
         self._wake_rx.setblocking(False)
         self._wake_tx.setblocking(False)
         self._session = session
+        self._closed = False
         self._message_publishers: dict[str, zenoh.Publisher] = {}
         self._raw = session.declare_publisher(keys.raw_out)
         self._json = session.declare_publisher(keys.json_out, encoding=_JSON)
@@ -92,7 +94,7 @@ class ZenohMavlink:
             self._listening[name] = pub.matching_status.matching
             self._matching.append(pub.declare_matching_listener(
                 lambda status, name=name: self._listening.__setitem__(name, status.matching)))
-        self._handoff = Handoff("zenoh mavlink publisher", self._publish, log)
+        self._handoff = own_lane("zenoh mavlink publisher", self._publish, log, shared=handoff)
         self._subscribers = [session.declare_subscriber(keys.raw_in, self._on_raw),
                              session.declare_subscriber(keys.json_in, self._on_json)]
 
@@ -174,7 +176,7 @@ class ZenohMavlink:
     def send_all(self, messages: Iterable[tuple[mavlink2.MAVLink_message, int | None]]) -> None:
         """Pack (in the loop: the signing state is the loop's) and queue for publication each message meant
         for every link (None) or for this one, when anyone listens."""
-        if not (self._heard() or any(self._listening.values())):
+        if not self.listened():
             return
         encoder = self.encoder
         for msg, link in messages:
@@ -207,6 +209,15 @@ class ZenohMavlink:
             for field, value in doc["message"].items():  # "type" too, as mavlink-server does
                 self._session.put(f"{key}/{field}", mavlink_json.dumps(value), encoding=_JSON)
 
+    def listened(self) -> bool:
+        """Someone takes what this link sends: a station heard in the last HEARD_S, or a subscriber to an output."""
+        return self._heard() or any(self._listening.values())
+
+    @property
+    def pending(self) -> bool:
+        """Samples are still waiting after a poll (the poll's budget ran out): poll again at the next tick."""
+        return self._carried is not None or not self._inbox.empty()
+
     def _heard(self) -> bool:
         """A sample came in on an input in the last HEARD_S."""
         return time.monotonic() - self._last_input_s < HEARD_S
@@ -217,10 +228,17 @@ class ZenohMavlink:
         return self._handoff.dropped
 
     def close(self) -> None:
-        """Stop taking input, publish what is queued, release the wake-up sockets (before the session closes)."""
+        """Stop taking input, publish what is queued, withdraw the publishers, release the wake-up sockets (before
+        the session closes); safe to call twice."""
+        if self._closed:
+            return
+        self._closed = True
         for entity in self._subscribers + self._matching:
             entity.undeclare()
         self._subscribers, self._matching = [], []
         self._handoff.close()
+        for pub in (self._raw, self._json, *self._probes, *self._message_publishers.values()):
+            pub.undeclare()  # on a session shared by a fleet's vehicles, none outlives its vehicle
+        self._probes, self._message_publishers = [], {}
         self._wake_rx.close()
         self._wake_tx.close()

@@ -39,9 +39,10 @@ class QuietSpans:
         """Ticks k, k + 1, ... in one compiled call while they need no Python, before until_s (s) and end_us (us);
         (ticks run, physics steps done, z m, v m/s, z'' m/s^2) after them, (0, ...) unchanged when none ran."""
         autopilot, ap_hz = self.autopilot, self.autopilot_hz
-        window = autopilot.quiet_window(tick_time_us(k, ap_hz) / US_PER_S) if self.faults.fault_free else None
-        if window is None:
-            return 0, done_steps, z, v, a
+        now_us = tick_time_us(k, ap_hz)
+        window = autopilot.quiet_window(now_us / US_PER_S) if self.faults.fault_free else None
+        if window is None or now_us / US_PER_S >= until_s or end_us is not None and now_us > end_us:
+            return 0, done_steps, z, v, a  # tick k needs Python, or is where the span would end: no refusal
         checkpoints = self._checkpoints
         ticks = fast_loop.Ticks(first=k, max_ticks=QUIET_MAX_TICKS, until_s=until_s,
                                 last_us=NO_END_US if end_us is None else end_us, ap_hz=ap_hz, phys_hz=self.physics_hz)
@@ -57,6 +58,13 @@ class QuietSpans:
             ran, done_steps, z, v, a = self._resume(k, checkpoints[acted])
         self.faults.read(tick_time_us(k + ran - 1, ap_hz) / US_PER_S, z, v, a)  # what a fault that starts next holds
         return ran, done_steps, z, v, a
+
+    def quiet_until_s(self, k: int) -> float:
+        """Until when (s) the ticks from k on need no Python: tick k's own time when it does, else the end of the
+        autopilot's quiet window or its scheduled tasks' next run, whichever is first (where a host looks again)."""
+        t = tick_time_us(k, self.autopilot_hz) / US_PER_S
+        window = self.autopilot.quiet_window(t) if self.faults.fault_free and k >= self.retry_k else None
+        return t if window is None else min(window.until_s, self.autopilot.scheduler.next_due_s)
 
     def _resume(self, k: int, row: np.ndarray) -> tuple[int, int, float, float, float]:
         """The span cut at the checkpoint row where the scheduled tasks acted (from tick k): the plant, the sensor's
