@@ -11,7 +11,7 @@
 Packages, imports running one way: client (the Vehicle, the MAVLink protocols it speaks, its links, missions
 and dive metrics) <- logs (tlog and MCAP reading, the Foxglove topics, plots) <- cli (`uvgcs`); simulator (the
 launcher, the pytest plugin, the demo) imports client and logs. No module imports uvsitl or firmware_sim
-(tests/test_gcs_standalone.py checks it), so the library flies a real ArduSub without the simulator, which
+(tests/gcs/test_standalone.py checks it), so the library flies a real ArduSub without the simulator, which
 the simulator package starts as a child process. The protocols both sides share are client.zenoh_keys,
 client.mavlink_json and logs.foxglove_topics.
 

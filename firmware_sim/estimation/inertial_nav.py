@@ -11,7 +11,8 @@ complementary (a true depth seen by both sensors passes exactly), with a triple 
 sensor's noise is low-passed at third order, the accelerometer's bias is estimated (its depth error dies out),
 and the estimate does not lag a ramp or step the accelerometer also sees. A complementary filter rather than a
 steady-state Kalman filter: the same structure with one tuning number, TC, whose response has the closed form
-above (tests/test_inertial_nav.py checks it), and the filter an ArduSub vehicle's depth estimate descends from.
+above (tests/firmware/estimation/test_inertial_nav.py checks it), and the filter an ArduSub vehicle's depth
+estimate descends from.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """A mission item as the ground station sends and receives it (MISSION_ITEM_INT), and the frames it uses.
 
-The vehicle side (firmware_sim.gcs.mission) keeps its own stored item; tests/test_gcs_standalone.py checks the two
+The vehicle side (firmware_sim.gcs.mission) keeps its own stored item; tests/gcs/test_standalone.py checks the two
 carry the same fields, so a mission the ground station writes is one the simulated ArduSub reads.
 """
 

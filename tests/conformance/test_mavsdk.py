@@ -143,7 +143,7 @@ def test_mavsdks_mission_plugin_uploads_starts_and_completes_a_three_item_missio
     it sends them to ArduPilot, the first standing for home, each hold a NAV_DELAY), the mission runs in AUTO, its
     progress reaches 3 of 3 and is_mission_finished holds, the vehicle at the last waypoint's depth; nothing is
     refused. (MAVSDK 4.1's download_mission refuses what ArduSub sends back, its seq 0 home in frame 0: "Waypoint
-    frame 0 not supported"; uvsitl sends the same, tests/test_firmware_mission.py.)"""
+    frame 0 not supported"; uvsitl sends the same, tests/firmware/gcs/test_mission.py.)"""
     port = free_port(socket.SOCK_DGRAM)  # MAVSDK must be told a port to listen on
     with MavsdkLog() as log, streaming_to(port, SPEEDUP, uvsitl_fleet) as sitl, \
             Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION)) as mavsdk:

@@ -5,7 +5,7 @@ library), and the plant takes seven sines a step (Eqs. 48-51). sine() reduces x 
 r = x - n pi with n = round(x / pi) and pi split in three parts (the first two of 26 bits, so n pi is exact
 for |n| < 2^27), then sums sin's Taylor series on |r| <= pi / 2 to the term r^21 (the next is below 1.3e-18)
 by Estrin's scheme, whose shorter dependency chain overlaps better than Horner's. For |x| < 4e8 rad it is
-within 4e-16 of math.sin (tests/test_sine.py), every operation a multiply, add or compare: an AVX2 core
+within 4e-16 of math.sin (tests/world/test_sine.py), every operation a multiply, add or compare: an AVX2 core
 takes four lanes at once. It is compiled as a function of its own (counted=False; it takes no arrays): numba
 would otherwise copy it into each of its thirty-odd call sites before LLVM sees any, which took the SITL's
 first compile from 26 s to 42 s; LLVM still inlines it, and the Monte-Carlo's loop still vectorises.
