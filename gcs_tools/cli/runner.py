@@ -9,19 +9,31 @@ lower layer, so the ground station needs nothing of the simulator and the simula
 from __future__ import annotations
 
 import argparse
+import ast
 import importlib
+import importlib.util
 import os
 import sys
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 
 def build_parser(prog: str, commands: dict[str, str], description: str | None = None,
-                 common: Callable[[argparse.ArgumentParser], None] | None = None) -> argparse.ArgumentParser:
-    """The argument parser with every subcommand (name -> module), each given common(parser)'s options first."""
+                 common: Callable[[argparse.ArgumentParser], None] | None = None,
+                 chosen: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser with every subcommand (name -> module), each given common(parser)'s options first.
+
+    Only the chosen subcommand's module is imported and its options added: a command pays for its own imports
+    alone; the others are names that take no options of their own. With none chosen (top-level help, a
+    mistyped command) their one-line helps are read from the modules' docstrings without running them, so
+    `--help` lists every command at the cost of reading a few files."""
     parser = argparse.ArgumentParser(prog=prog, description=description, allow_abbrev=False)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, module_name in commands.items():
+        if name != chosen:
+            sub.add_parser(name, help=None if chosen else _docstring(module_name).splitlines()[0], add_help=False)
+            continue
         module = importlib.import_module(module_name)
         p = sub.add_parser(name, help=module.__doc__.splitlines()[0], description=module.__doc__,
                            allow_abbrev=False)  # `--signing-key HEX` must not pass for --signing-key-file
@@ -32,6 +44,24 @@ def build_parser(prog: str, commands: dict[str, str], description: str | None = 
     return parser
 
 
+def _docstring(module_name: str) -> str:
+    """A module's docstring, read from its source without running it (imported when it ships without source)."""
+    spec = importlib.util.find_spec(module_name)
+    if spec is None or spec.origin is None or not spec.origin.endswith(".py"):
+        return importlib.import_module(module_name).__doc__ or ""
+    return ast.get_docstring(ast.parse(Path(spec.origin).read_bytes()), clean=False) or ""
+
+
+def parse(prog: str, commands: dict[str, str], argv: list[str], description: str | None = None,
+          common: Callable[[argparse.ArgumentParser], None] | None = None) -> argparse.Namespace:
+    """argv parsed by the parser of the subcommand it names (its first word; else the one argparse finds after
+    the top-level options, which print the help or an error and exit unless only `--` comes first)."""
+    if argv and argv[0] in commands:
+        return build_parser(prog, commands, description, common, argv[0]).parse_args(argv)
+    found, _ = build_parser(prog, commands, description, common).parse_known_args(argv)
+    return build_parser(prog, commands, description, common, found.command).parse_args(argv)
+
+
 def run_cli(argv: Sequence[str] | None, prog: str, commands: dict[str, str],
             errors: type[Exception] | tuple[type[Exception], ...], description: str | None = None,
             common: Callable[[argparse.ArgumentParser], None] | None = None,
@@ -40,8 +70,8 @@ def run_cli(argv: Sequence[str] | None, prog: str, commands: dict[str, str],
 
     errors are the user's mistakes and the vehicle's refusals: one line `prog: error: ...`, exit code 2.
     """
-    try:  # a Ctrl-C while the subcommands are imported (~0.5 s) ends quietly too
-        args = build_parser(prog, commands, description, common).parse_args(argv)
+    try:  # a Ctrl-C while the subcommand is imported ends quietly too
+        args = parse(prog, commands, sys.argv[1:] if argv is None else list(argv), description, common)
         config = configure(args) if configure is not None else None
         return int(args._module.run(args, config) or 0)
     except errors as exc:
