@@ -18,7 +18,8 @@ import sys
 import zenoh
 
 from gcs_tools.client.zenoh_keys import MavlinkKeys
-from gcs_tools.client.zenoh_link import SCHEME, open_session, parse_url
+from gcs_tools.client.zenoh_link import open_session
+from gcs_tools.client.zenoh_url import SCHEME, parse_url
 from gcs_tools.errors import GcsError
 
 POLL_S = 0.2           # the UDP wait between looks at the stop flag (wall s)

@@ -2,11 +2,11 @@
 MavlinkKeys, BlueOS mavlink-server's raw layout), so Vehicle, every uvgcs command and `uvgcs bridge` fly a
 vehicle that only a Zenoh router reaches.
 
-The URL is ``zenoh:ENDPOINT[?prefix=NAMESPACE]``, e.g. ``zenoh:tcp/192.168.2.2:7447`` (a BlueOS vehicle) or
-``zenoh:tcp/127.0.0.1:7447?prefix=uvsitl/2`` (vehicle 2 of a `uvsitl fleet`). The connection is a Zenoh
-client session: frames it writes are published on ``mavlink_raw/in``, frames on ``mavlink_raw/out`` are read.
-Zenoh's callback thread only queues the bytes and wakes the reader through a socket pair, whose end is the
-connection's file descriptor, so pymavlink's select-based waits work as on UDP.
+The URL is ``zenoh:ENDPOINT[?prefix=NAMESPACE]`` (gcs_tools.client.zenoh_url), e.g. ``zenoh:tcp/192.168.2.2:7447``
+(a BlueOS vehicle) or ``zenoh:tcp/127.0.0.1:7447?prefix=uvsitl/2`` (vehicle 2 of a `uvsitl fleet`). The
+connection is a Zenoh client session: frames it writes are published on ``mavlink_raw/in``, frames on
+``mavlink_raw/out`` are read. Zenoh's callback thread only queues the bytes and wakes the reader through a socket
+pair, whose end is the connection's file descriptor, so pymavlink's select-based waits work as on UDP.
 """
 
 from __future__ import annotations
@@ -15,59 +15,16 @@ import json
 import queue
 import socket
 import time
-from dataclasses import dataclass
 
 import zenoh
 from pymavlink import mavutil
 
-from gcs_tools.client.zenoh_keys import MavlinkKeys, check_endpoint, zenoh_message
-from gcs_tools.errors import GcsError
+from gcs_tools.client.zenoh_keys import MavlinkKeys, zenoh_message
+from gcs_tools.client.zenoh_url import ZenohLinkError, parse_url
 
-SCHEME = "zenoh:"
 CONNECT_TIMEOUT_S = 5.0     # longest the open waits for the router (or vehicle) to answer
 MATCH_TIMEOUT_S = 2.0       # longest it then waits for a vehicle's subscriber, so the first frame is not lost
 INBOX_SIZE = 100_000        # frames kept while nobody reads (as the Connection's inbox)
-
-
-class ZenohLinkError(GcsError, ValueError):
-    """A zenoh: URL that does not parse, or a session Zenoh cannot open."""
-
-
-@dataclass(frozen=True)
-class ZenohTarget:
-    """Where a zenoh: URL points: the endpoint to connect to and the MAVLink namespace under it."""
-
-    endpoint: str
-    namespace: str = ""
-
-    @property
-    def url(self) -> str:
-        return SCHEME + self.endpoint + (f"?prefix={self.namespace}" if self.namespace else "")
-
-
-def parse_url(url: str) -> ZenohTarget:
-    """The target of ``zenoh:ENDPOINT[?prefix=NAMESPACE]``; ZenohLinkError if malformed."""
-    if not url.startswith(SCHEME):
-        raise ZenohLinkError(f"{url!r}: expected zenoh:ENDPOINT[?prefix=NAMESPACE]")
-    endpoint, _, query = url[len(SCHEME):].partition("?")
-    options = dict(part.partition("=")[::2] for part in query.split("&") if part)
-    unknown = set(options) - {"prefix"}
-    if unknown:
-        raise ZenohLinkError(f"{url!r}: unknown option {sorted(unknown)[0]!r} (only prefix=NAMESPACE)")
-    try:
-        check_endpoint(endpoint)
-    except GcsError as exc:
-        raise ZenohLinkError(f"{url!r}: {exc}") from None
-    namespace = options.get("prefix", "")
-    if any(c in namespace for c in "*$?#"):
-        raise ZenohLinkError(f"{url!r}: prefix {namespace!r}: wildcards (* $*) and ? # are not allowed")
-    if namespace:
-        try:
-            zenoh.KeyExpr(namespace)
-        except zenoh.ZError as exc:
-            raise ZenohLinkError(f"{url!r}: prefix {namespace!r} is not a key expression "
-                                 f"({zenoh_message(exc)})") from None
-    return ZenohTarget(endpoint, namespace)
 
 
 def client_config(endpoints: list[str]) -> zenoh.Config:

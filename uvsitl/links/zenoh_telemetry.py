@@ -18,7 +18,7 @@ import zenoh
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from gcs_tools.client.zenoh_keys import Keys, MavlinkKeys, zenoh_message
-from gcs_tools.client.zenoh_link import ZenohTarget
+from gcs_tools.client.zenoh_url import ZenohTarget
 from uvsitl.config import ConfigError
 from uvsitl.links.handoff import Handoff
 from uvsitl.links.publishing import SimRate, to_json
