@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+PLANNERS = ("eet", "time-optimal", "eet-boost")  # PlannerConfig.kind's choices, as EET_PLANNER 0, 1, 2
+SWITCHES = ("sat", "sign")                       # ControllerConfig.switch's choices, as SMC_SWITCH 0, 1
+
 
 @dataclass(frozen=True)
 class VehicleModel:

@@ -5,7 +5,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.vehicle.config import FirmwareConfig
 from firmware_sim.control.design import optimal_cruise_thrust
-from firmware_sim.vehicle.params import PLANNERS
+from firmware_sim.model import PLANNERS
 from firmware_rig import Rig
 
 REAL32, INT32 = mavlink2.MAV_PARAM_TYPE_REAL32, mavlink2.MAV_PARAM_TYPE_INT32

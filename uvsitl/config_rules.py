@@ -15,7 +15,8 @@ from typing import Any
 
 from firmware_sim.control.energy import CURVES
 from firmware_sim.vehicle.stream_groups import GROUPS
-from firmware_sim.vehicle.params import FRESH_WATER_KGM3, PLANNERS, SWITCHES, ParamSpec
+from firmware_sim.model import PLANNERS, SWITCHES
+from firmware_sim.vehicle.params import FRESH_WATER_KGM3, ParamSpec
 
 Key = tuple[str, str]  # (section, key)
 Problem = tuple[Key, str]  # the key a check is about and why it fails
@@ -72,6 +73,7 @@ RULES: dict[Key, tuple[Callable[[Any], bool], str]] = {
     ("sitl", "max_peers"): (lambda x: x >= 1, ">= 1"),
     ("sitl", "peer_timeout_s"): (_positive, "> 0"),
     ("sitl", "params_save_interval_s"): (_positive, "> 0"),
+    ("sitl", "plain_python_max_speedup"): (lambda x: x >= 0.0, ">= 0"),
     ("sensors", "gravity"): (_positive, "> 0"),
     ("sensors", "atmosphere_pa"): (_non_negative, ">= 0"),
     ("sensors", "pressure_noise_pa"): (_non_negative, ">= 0"),

@@ -17,15 +17,13 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.vehicle.config import FirmwareConfig
-from firmware_sim.model import ControllerConfig, PlannerConfig, ThrustConfig, VehicleModel
+from firmware_sim.model import PLANNERS, SWITCHES, ControllerConfig, PlannerConfig, ThrustConfig, VehicleModel
 from firmware_sim.estimation.rangefinder import RNGFND_TYPE_MAVLINK, RNGFND_TYPE_NONE, ROTATION_PITCH_270
 from firmware_sim.vehicle.stream_groups import GROUPS
 from firmware_sim.control.thrusters import FIRST_VERTICAL_SERVO
 from firmware_sim.control.thrusters import thrust_limits_n
 
 
-PLANNERS = ("eet", "time-optimal", "eet-boost")   # EET_PLANNER 0, 1, 2
-SWITCHES = ("sat", "sign")           # SMC_SWITCH 0, 1
 NOMINAL_CELL_V = 3.7                 # V, Li-ion cell, for BATT_CAPACITY from the configured Wh
 FRESH_WATER_KGM3 = 1000.0            # kg/m^3, the density of BARO_SPEC_GRAV 1.0
 ARMING_CHECK_ALL, ARMING_CHECK_BARO, ARMING_CHECK_BATTERY = 1, 2, 256   # AP_Arming::ArmingChecks bits

@@ -11,7 +11,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import TextIO
 
-from firmware_sim.vehicle.params import PLANNERS
+from firmware_sim.model import PLANNERS
 from uvsitl.cli.options import add_step_argument, dive_config, finite_float
 from uvsitl.config import Config
 from uvsitl.offline.campaign import CHUNK_RUNS, Chunk, Engine, Flown, local_engine, run_chunks, uncertainty_bound

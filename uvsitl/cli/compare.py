@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from firmware_sim.vehicle.params import PLANNERS
+from firmware_sim.model import PLANNERS
 from firmware_sim.control.planner import plan
 from uvsitl.cli.options import finite_float, print_json
 from firmware_sim.errors import UvsitlError

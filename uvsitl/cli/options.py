@@ -7,7 +7,7 @@ import json
 import math
 import sys
 
-from firmware_sim.vehicle.params import PLANNERS
+from firmware_sim.model import PLANNERS
 from uvsitl.config import Config, ConfigError
 from uvsitl.config_rules import RULES
 
