@@ -12,6 +12,7 @@ sitl:               # `uvsitl run`: the fixed-rate loop and its MAVLink endpoint
   max_peers: 16     # ground stations answered at once; the longest-silent is forgotten first
   peer_timeout_s: 30.0  # s (wall), a ground station silent this long stops getting streams (it sends heartbeats)
   params_save_interval_s: 0.5  # s (wall), how often changed parameters and mission are written to --params-file
+  plain_python_max_speedup: 2.0  # paced at or below this speedup the kernels run as plain Python (no compiler to load); 0: always compiled
 
 sensors:            # what the firmware sees: the Bar30 depth sensor (ArduSub's SCALED_PRESSURE2) and the IMU
   ideal: false              # true: the exact pressure and the true velocity each tick (no noise, no IMU)

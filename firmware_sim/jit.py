@@ -1,12 +1,23 @@
 """The numerical core's compiler: numba's njit(cache=True), applied when a kernel is first called.
 
 Kernels are plain-float functions decorated with @kernel. Nothing here imports numba until a kernel
-runs, so commands that never fly a vehicle (`uvsitl plan`, `--help`) do not pay its import. On the
+runs compiled, so commands that never fly a vehicle (`uvsitl plan`, `--help`) do not pay its import. On the
 first call a kernel's callees are compiled first and put in place of their wrappers in its module,
 so compiled code calls compiled code. numba compiles from wheels (no C compiler on the user's
-machine); with NUMBA_DISABLE_JIT=1 the same source runs as plain Python, the reference the tests
-compare the compiled path with. Kernels compile with numpy's error model (a float divided by zero gives
-inf or NaN, as numpy does, rather than raising): a loop that could raise cannot be vectorised.
+machine). Kernels compile with numpy's error model (a float divided by zero gives inf or NaN, as numpy
+does, rather than raising): a loop that could raise cannot be vectorised.
+
+The same source also runs as plain Python: with NUMBA_DISABLE_JIT=1 (the reference the tests compare the
+compiled path with) and inside a plain_python() block, which a process uses when its kernels run too seldom
+to repay loading the compiler (a paced `uvsitl run`: numba and LLVM take ~0.5 s and ~100 MB to load). Either
+way numba is not imported.
+
+Each kernel compiles as a function of its own, which LLVM inlines into its callers where it pays: numba's
+copying of callees into their callers' IR (its inline="always") costs more, for the SITL's plant alone 9 s of
+a paced first run's 12 s of CPU. The exceptions: a kernel marked inline, so small a call costs more than its
+body, is copied into every caller; and a kernel with a forced vector width (the Monte Carlo's lanes) gets every
+counted kernel it calls copied into it, each straight into its own body (not first into another callee): LLVM
+vectorises such a loop only with every step of it in sight.
 
 Compiled code is cached on disk. numba's cache notices a change to a kernel's own file but not to a
 callee's in another file, so each kernel caches in a directory named for a hash of the source files
@@ -24,6 +35,7 @@ import os
 import sys
 import tempfile
 import time
+import types
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -31,8 +43,12 @@ from typing import Any
 
 ANNOUNCE = "compiling the numerical core (first run only)..."  # a line of its own: a launcher reading lines sees it
 COMPILED = "compiled the numerical core in {:.1f} s"
+BLAS_MODULE = "scipy.linalg.cython_blas"  # what numba imports to ask whether BLAS is there (_numba)
+_DISABLE_JIT = os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0")  # numba's own switch, read as numba reads it
 VECTOR_WIDTH = 4  # doubles in an AVX2 register: the width a kernel's vector_width usually asks for
 _announced = False
+_counted: list[Any] = []  # the dispatchers of the counted kernels made so far, which a lane kernel gets copies of
+_plain_blocks = 0  # plain_python() blocks open: kernels called inside one run as Python
 _batch_began_s: float | None = None  # inside announcing(), once a compile was announced: when it began (perf_counter s)
 _batching = False
 
@@ -54,10 +70,12 @@ def cache_root() -> Path:
 class Kernel:
     """A function compiled by numba on its first call; later calls go straight to the compiled code."""
 
-    def __init__(self, fn: Callable, parallel: bool, counted: bool, vector_width: int) -> None:
+    def __init__(self, fn: Callable, parallel: bool, counted: bool, vector_width: int, inline: bool) -> None:
         self.py_func, self.parallel, self.counted, self.vector_width = fn, parallel, counted, vector_width
+        self.inline = inline
         self._dispatcher: Any = None
         self._ready: Callable = self._first_call
+        self._plain: Callable | None = None
         self._cache_dir = Path()
         functools.update_wrapper(self, fn)
 
@@ -66,16 +84,30 @@ class Kernel:
         return [name for name in self.py_func.__code__.co_names if isinstance(g.get(name), kind)]
 
     def source_files(self) -> set[str]:
-        """The source files of this kernel and of every kernel it calls, directly or not."""
-        files = {self.py_func.__code__.co_filename}
-        for name in self._globals_named(Kernel):
-            files |= self.py_func.__globals__[name].source_files()
-        return files
+        """The source files of this kernel and of every kernel it calls, directly or not, whatever was compiled
+        before: a callee compiled for another kernel is numba's dispatcher in its module, not its Kernel, and a
+        kernel's cache directory must not depend on what the process compiled first."""
+        return _source_files(self.py_func)
+
+    def plain(self) -> Callable:
+        """The kernel's Python source as a function of its own (made once) whose callee kernels are theirs too:
+        a copy of the function over a copy of its module's globals, so the module keeps its Kernels for a later
+        compile and the Python path pays no wrapper per call. Globals are read when the copy is made, as numba
+        reads them when it compiles."""
+        if self._plain is None:
+            fn = self.py_func
+            g = dict(fn.__globals__)
+            for name in self._globals_named(Kernel):
+                g[name] = g[name].plain()
+            for name in self._globals_named(_Prange):
+                g[name] = range
+            self._plain = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
+        return self._plain
 
     def dispatcher(self) -> Any:
         """numba's dispatcher of this kernel (created once), with its callees compiled and linked in first."""
         if self._dispatcher is None:
-            import numba
+            numba = _numba()
 
             g = self.py_func.__globals__
             files = self.source_files() | {__file__}  # this file too: it holds the compile options
@@ -87,14 +119,22 @@ class Kernel:
             digest = hashlib.sha256(b"".join(Path(f).read_bytes() for f in sorted(files))).hexdigest()
             self._cache_dir = cache_root() / digest[:16]
             numba.config.CACHE_DIR = str(self._cache_dir)  # read when the dispatcher sets up its cache
-            options = {} if self.counted else {"_nrt": False}  # numba's own switch for its runtime's counts
-            self._dispatcher = numba.njit(cache=True, parallel=self.parallel, inline="always" if self.counted else
-                                          "never", error_model="numpy", **options)(self.py_func)
-            if self.vector_width and hasattr(self._dispatcher, "compile"):  # not under NUMBA_DISABLE_JIT
-                self._dispatcher.compile = _forcing_width(self._dispatcher.compile, self.vector_width)
+            # numba's own switch for its runtime's counts; no C-callable wrapper (ctypes, first-class functions),
+            # which no caller uses and each kernel would compile
+            options = {} if self.counted else {"_nrt": False}
+            self._dispatcher = numba.njit(cache=True, parallel=self.parallel, inline="always" if self.inline else
+                                          "never", error_model="numpy", no_cfunc_wrapper=True,
+                                          **options)(self.py_func)
+            if self.counted:
+                _counted.append(self._dispatcher)
+            if self.vector_width:
+                compile_ = _copying_callees(self._dispatcher.compile, self.py_func)
+                self._dispatcher.compile = _forcing_width(compile_, self.vector_width)
         return self._dispatcher
 
     def __call__(self, *args: Any) -> Any:
+        if _plain_blocks or _DISABLE_JIT:
+            return _as_compiled_returns(self.plain()(*args))
         return self._ready(*args)
 
     @property
@@ -110,10 +150,7 @@ class Kernel:
         """The dispatcher, compiled (or loaded from the cache) for args; a real compile is announced once."""
         global _announced, _batch_began_s
         fn = self.dispatcher()
-        if not hasattr(fn, "compile"):  # NUMBA_DISABLE_JIT: the plain Python function
-            return fn
-        import numba
-
+        numba = _numba()
         marker = self._cache_dir / f"{self.py_func.__module__}.{self.py_func.__qualname__}.compiled"
         signature = tuple(numba.typeof(a) for a in args)
         if marker.exists() or _announced:
@@ -134,6 +171,59 @@ class Kernel:
         return fn
 
 
+def _source_files(fn: Callable) -> set[str]:
+    """fn's file and those of the kernels it calls, directly or not: every global it names that keeps a Python
+    function as py_func (a Kernel, or numba's dispatcher put in its place)."""
+    files = {fn.__code__.co_filename}
+    for name in fn.__code__.co_names:
+        callee = fn.__globals__.get(name)
+        if hasattr(callee, "py_func"):
+            files |= _source_files(callee.py_func)
+    return files
+
+
+def _as_compiled_returns(value: Any) -> Any:
+    """A plain kernel's result with numpy's scalars as the Python floats, ints and bools compiled code returns:
+    the same values, and the caller's arithmetic on them runs at Python's float speed, not numpy scalars'."""
+    if type(value) is tuple:
+        return tuple(v.item() if hasattr(v, "dtype") and not v.shape else v for v in value)
+    return value.item() if hasattr(value, "dtype") and not value.shape else value
+
+
+@contextmanager
+def plain_python() -> Iterator[None]:
+    """A block in which every kernel call runs the kernel's Python source (Kernel.plain), the same numbers as
+    compiled (tests/test_numerical_core.py) at ~100x the time per call and none of the compiler's start-up;
+    kernels compiled before it stay compiled for calls after it."""
+    global _plain_blocks
+    _plain_blocks += 1
+    try:
+        yield
+    finally:
+        _plain_blocks -= 1
+
+
+def _numba() -> Any:
+    """numba, its CPU target's library of implementations loaded the first time without scipy.linalg.
+
+    numba loads that library (numba.np.arraymath and the rest) when it first compiles or loads a kernel, and
+    arraymath asks, once, whether scipy's BLAS is there (numba.np.linalg.ensure_blas imports
+    scipy.linalg.cython_blas: all of scipy.linalg, numpy.testing and unittest, ~0.2 s and ~12 MB). No kernel
+    calls BLAS (np.dot, @, np.linalg), so that import is made to fail at once while the library loads: numba
+    then keeps its own loops for inner products. Every later import of scipy.linalg works as usual, and numba's
+    linear algebra, if a kernel used it, checks for BLAS again when it compiles.
+    """
+    import numba
+
+    if "numba.np.arraymath" not in sys.modules and BLAS_MODULE not in sys.modules:
+        sys.modules[BLAS_MODULE] = None  # type: ignore[assignment]  # None in sys.modules: ImportError at once
+        try:
+            import numba.np.arraymath  # noqa: F401
+        finally:
+            del sys.modules[BLAS_MODULE]
+    return numba
+
+
 @contextmanager
 def announcing() -> Iterator[None]:
     """A block that loads several kernels in a row (the SITL's warm-up): a first compile announced inside it is
@@ -146,6 +236,33 @@ def announcing() -> Iterator[None]:
         if _batch_began_s is not None:
             print(COMPILED.format(time.perf_counter() - _batch_began_s), file=sys.stderr, flush=True)
         _batching, _batch_began_s = False, None
+
+
+def _copying_callees(compile_: Callable, root: Callable) -> Callable:
+    """compile_ (a vector kernel's dispatcher's compile) with every counted kernel root calls, directly or not,
+    copied into it while it runs.
+
+    numba's inline option of each counted kernel's dispatcher (but those inlined anyway) is, for the compile, a
+    cost model that says yes where the caller is root itself: each callee's body goes straight into it, its own
+    calls copied after it, and none is first copied into another callee and that copy copied again (numba's
+    inline="always", several times the front end's work). Uncounted kernels stay functions of their own, which
+    LLVM inlines (uvsitl.world.sine).
+    """
+
+    def into_root(expr: Any, caller: Any, callee: Any) -> bool:
+        return caller.func_id.func is root
+
+    def compile_copying(signature: tuple) -> Any:
+        copied = [(d, d.targetoptions["inline"]) for d in _counted if d.targetoptions["inline"] != "always"]
+        for d, _ in copied:
+            d.targetoptions["inline"] = into_root
+        try:
+            return compile_(signature)
+        finally:
+            for d, inline in copied:
+                d.targetoptions["inline"] = inline
+
+    return compile_copying
 
 
 def _forcing_width(compile_: Callable, width: int) -> Callable:
@@ -182,22 +299,26 @@ def _forcing_width(compile_: Callable, width: int) -> Callable:
 
 def set_threads(count: int | None) -> None:
     """Run parallel kernels on count of numba's threads (None: all of them, one per CPU)."""
-    import numba
-
+    if _DISABLE_JIT:
+        return
+    numba = _numba()
     most = numba.config.NUMBA_NUM_THREADS
     numba.set_num_threads(most if count is None else max(1, min(count, most)))
 
 
-def kernel(fn: Callable | None = None, *, parallel: bool = False, counted: bool = True, vector_width: int = 0) -> Any:
+def kernel(fn: Callable | None = None, *, parallel: bool = False, counted: bool = True, vector_width: int = 0,
+           inline: bool = False) -> Any:
     """Decorator: fn becomes a Kernel, compiled by numba (parallel: its prange loops on every core).
 
-    A kernel is inlined into its callers. counted=False compiles it as a function of its own without numba's
-    reference counts: every array handed down the kernels it calls costs an atomic count and a call otherwise,
-    which in a loop over vehicles is most of the time and keeps the loop from vectorising. Such a kernel may
-    not allocate (numba refuses to compile one that does); its callers allocate for it. vector_width: LLVM's
-    loop vectoriser forced to that width while the kernel compiles (0: its cost model decides; see
-    _forcing_width), for a kernel compiled apart (counted=False) whose loops sum nothing.
+    counted=False compiles it without numba's reference counts: every array handed down the kernels it calls
+    costs an atomic count otherwise, which in a loop over vehicles is most of the time and keeps the loop from
+    vectorising. Such a kernel may not allocate (numba refuses to compile one that does); its callers allocate
+    for it. vector_width: LLVM's loop vectoriser forced to that width while the kernel compiles (0: its cost
+    model decides; see _forcing_width), for a kernel without reference counts (counted=False) whose loops sum
+    nothing; every counted kernel it calls, directly or not, is copied into it (_copying_callees), so LLVM
+    optimises and vectorises its loop as one body. inline: copied into every caller, for a helper smaller than a call (a function of
+    its own called with a constant argument would compile once for each constant).
     """
     if fn is None:
-        return lambda f: Kernel(f, parallel, counted, vector_width)
-    return Kernel(fn, parallel, counted, vector_width)
+        return lambda f: Kernel(f, parallel, counted, vector_width, inline)
+    return Kernel(fn, parallel, counted, vector_width, inline)

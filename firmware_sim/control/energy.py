@@ -132,9 +132,10 @@ class PowerModel:
         none = np.empty((3, 0))
         n, law = self.thrusters, 1.0 / self.power_law_exponent
         scale_w = n * (1.0 / (n * GRAVITY * self.power_law_k)) ** law  # P = n (|U| / (n g k))^(1/exponent)
-        object.__setattr__(self, "table", (float(self.hotel_w), scale_w, law,
-                                           none if forward is None else padded(forward),
-                                           none if reverse is None else padded(reverse)))
+        pieces = tuple(none if lines is None else padded(lines) for lines in (forward, reverse))
+        for rows in pieces:  # read-only as the propulsion model's module-level tables are, which numba then
+            rows.setflags(write=False)  # types alike: electrical_power_w compiles once for both
+        object.__setattr__(self, "table", (float(self.hotel_w), scale_w, law, *pieces))
 
     def power_w(self, thrust_n: np.ndarray | float) -> np.ndarray | float:
         """Total electrical power (W): thrusters plus hotel load, for a thrust (N) or an array of them."""

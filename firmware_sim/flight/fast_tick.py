@@ -92,7 +92,8 @@ def fast_tick(t: float, pressure_pa: float, velocity_mps: float, accel_mps2: flo
     state[CORRECTION], state[SAMPLE_TIME] = correction, sample_t
     state[ENERGY], state[CONSUMED], state[CURRENT], state[VOLTAGE] = energy, consumed, current, voltage
     if keep_checkpoint:  # the sensors read; the thrust and the reference still the last tick's
-        checkpoint[:state.size] = state
+        for i in range(state.size):  # not a slice assignment: numba compiles its shape-mismatch message for one
+            checkpoint[i] = state[i]
     state[THRUST], state[Z_D], state[V_D], state[A_D], state[S] = u, z_d, v_d, a_d, s
     state[INTEGRAL], state[INTEGRAL_TIME] = integral, integral_t
     return True

@@ -13,9 +13,11 @@ import logging
 import math
 import signal
 from collections.abc import Callable
+from contextlib import nullcontext
 from pathlib import Path
 
 from firmware_sim.errors import UvsitlError
+from firmware_sim.jit import plain_python
 from uvsitl.sitl import files
 from uvsitl.links import signing
 from gcs_tools.logs.foxglove_topics import AddressError, parse_address
@@ -163,9 +165,18 @@ def run(args: argparse.Namespace, config: Config) -> int:
     if key_warning:
         logging.getLogger("uvsitl.sitl").warning("%s", key_warning)
     _prepare_outputs(options.params_file, args.summary_json)
-    code, figures = _fly(config, options, zenoh_factory(config, args, instance))
+    with plain_python() if runs_plain(options.speedup, config) else nullcontext():
+        code, figures = _fly(config, options, zenoh_factory(config, args, instance))
     logging.getLogger("uvsitl.sitl").info("%s", summary_line(figures))
     return _write_summary(args.summary_json, figures, code)
+
+
+def runs_plain(speedup: float | None, config: Config) -> bool:
+    """Whether this run's kernels run as plain Python: paced at a speedup at most sitl.plain_python_max_speedup.
+
+    There a tick's kernels cost ~0.1 ms more as Python (docs/sitl.md, Starting fast), less than loading
+    numba and LLVM (~0.5 s of CPU and ~100 MB before the ready line); faster, or unpaced, they are compiled."""
+    return speedup is not None and speedup <= config["sitl"]["plain_python_max_speedup"]
 
 
 def sitl_options(args: argparse.Namespace, config: Config, instance: int) -> tuple[SitlOptions, str | None]:

@@ -20,7 +20,7 @@ import json
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Protocol
 
 import numpy as np
 
@@ -45,23 +45,10 @@ def uncertainty_bound(config: Config) -> float:
     return config["uncertainty"]["a"] or max(vehicle.dA / vehicle.A, vehicle.dC / vehicle.C)
 
 
-def kernel_files(fn: Any) -> set[str]:
-    """The source files of a kernel and of the kernels it calls, before or after numba compiled them (a Kernel
-    and numba's dispatcher both keep the Python function as py_func; compiling puts dispatchers in place of
-    the Kernels in the module, which firmware_sim.jit.Kernel.source_files no longer sees as callees)."""
-    py = fn.py_func
-    files = {py.__code__.co_filename}
-    for name in py.__code__.co_names:
-        callee = py.__globals__.get(name)
-        if hasattr(callee, "py_func"):
-            files |= kernel_files(callee)
-    return files
-
-
 def code_digest() -> str:
     """A hash of the source that turns a chunk's inputs into its outcomes: the kernels, the planner, the building
     of the plant from the configuration, this file."""
-    files = sorted(kernel_files(fly_batch) | {firmware_sim.control.planner.__file__, uvsitl.world.build.__file__,
+    files = sorted(fly_batch.source_files() | {firmware_sim.control.planner.__file__, uvsitl.world.build.__file__,
                                               __file__})
     return hashlib.sha256(b"".join(Path(f).read_bytes() for f in files)).hexdigest()
 

@@ -93,7 +93,7 @@ LANES = 16  # vehicles fly_lanes steps together: four AVX2 vectors of four (fewe
 # that needs run-time alias checks)
 
 
-@kernel
+@kernel(inline=True)
 def at(field: int, i: int) -> int:
     """Where field (of STATE_FIELDS) of vehicle i is in fly_lanes' state array: field by field, LANES vehicles each.
     LANES is a constant, so the compiler sees that two fields never overlap and vectorises the loop over vehicles;
@@ -145,24 +145,42 @@ def fly_step(k: int, t: float, holding: float, ref: np.ndarray, dt: float, direc
 
 @kernel(counted=False, vector_width=VECTOR_WIDTH)
 def fly_lanes(ref: np.ndarray, t_start: float, dt: float, direction: float, design: np.ndarray, columns: np.ndarray,
-              power: PowerTable, z_target: float, tolerance_m: float, t_hold_s: float, thrusters: bool, runs: int,
-              states: np.ndarray, log: np.ndarray) -> None:
-    """fly_group's steps for up to LANES vehicles: vehicle i's plant is columns[:, i], its state at(field, i) of
-    states; through every row of ref, the hold figures kept from t_hold_s (s) on, direction +1 for a dive down and
-    -1 up. With no waves, T200s, log or power law, all LANES lanes are stepped (those past runs copy a real one)
-    in a loop the compiler vectorises; otherwise the first runs, one by one."""
-    plain = columns.shape[0] == WAVES and not thrusters and log.shape[0] == 0 and power[3].shape[1] > 0
+              power: PowerTable, z_target: float, tolerance_m: float, t_hold_s: float, states: np.ndarray,
+              log: np.ndarray) -> None:
+    """fly_group's steps for LANES vehicles with no waves, T200s, log (log is empty) or power law: vehicle i's plant
+    is columns[:, i], its state at(field, i) of states; through every row of ref, the hold figures kept from
+    t_hold_s (s) on, direction +1 for a dive down and -1 up. All LANES lanes are stepped (those past the group's
+    runs copy a real one) in a loop of constant length, which the compiler vectorises."""
+    plain = columns.shape[0] == WAVES and log.shape[0] == 0 and power[3].shape[1] > 0  # as fly_group sends them
     for k in range(ref.shape[0]):
         t = t_start + dt * k
         holding = 1.0 if t >= t_hold_s else 0.0
-        if plain:  # a loop of constant length with no T200s to step: LLVM vectorises this copy, not one loop for both
+        if plain:  # said here, in the loop, LLVM drops the other cases' branches from it and vectorises it
             for i in range(LANES):
                 fly_step(k, t, holding, ref, dt, direction, states, i, design, columns[:, np.uintp(i)], power,
                          z_target, tolerance_m, False, log)
-        else:
-            for i in range(runs):
-                fly_step(k, t, holding, ref, dt, direction, states, i, design, columns[:, np.uintp(i)], power,
-                         z_target, tolerance_m, thrusters, log)
+
+
+@kernel(counted=False)
+def fly_alone(ref: np.ndarray, t_start: float, dt: float, direction: float, design: np.ndarray, plant: np.ndarray,
+              power: PowerTable, z_target: float, tolerance_m: float, t_hold_s: float, thrusters: bool,
+              states: np.ndarray, i: int, log: np.ndarray) -> None:
+    """fly_lanes' steps for vehicle i of states alone, its plant row plant (T200s if thrusters), into log if it
+    has rows: one vehicle (simulate), or one whose steps no vector loop takes (waves, T200s, the power law)."""
+    for k in range(ref.shape[0]):
+        t = t_start + dt * k
+        fly_step(k, t, 1.0 if t >= t_hold_s else 0.0, ref, dt, direction, states, i, design, plant, power, z_target,
+                 tolerance_m, thrusters, log)
+
+
+@kernel
+def start_lane(states: np.ndarray, i: int, plant: np.ndarray, z0: float, v0: float) -> None:
+    """Vehicle i of states (zeroed, at(field, i)) at rest at (z0 m, v0 m/s) with plant row plant's battery."""
+    states[at(Z, i)], states[at(V, i)], states[at(LAST_OUTSIDE, i)] = z0, v0, -1.0
+    states[at(HOLD_ERROR, i)] = -1.0
+    states[at(THRUSTER_STATE + CHARGE, i)] = plant[PROPULSION + START_CHARGE]
+    states[at(THRUSTER_STATE + VOLTAGE, i)] = open_circuit_v(plant[PROPULSION + START_CHARGE],
+                                                            plant[PROPULSION + CELLS])
 
 
 @kernel
@@ -172,7 +190,8 @@ def fly_group(ref: np.ndarray, t_start: float, dt: float, z0: float, v0: float, 
     """Fly each plant row of plants from (z0 m, v0 m/s) along ref, one row (z_d, v_d, a_d) per step of dt (s).
 
     LANES vehicles at a time advance step by step together, their states and plants a column each (structure
-    of arrays), so the processor's vector unit runs four at once. The rows share their propulsion (as
+    of arrays), so the processor's vector unit runs four at once (fly_lanes); with waves, T200s, a log or the
+    power law, one after another (fly_alone). The rows share their propulsion (as
     uvsitl.offline.montecarlo.draw_plants makes them): the first row's says whether they have T200s.
     out[i] gets plant i's OUTCOMES: the first time after which |z - z_target| stays within tolerance_m
     (nan: never), max |z - z_d| (m), max |U| (N), the electrical energy (J), 1.0 if U ever reached a bound,
@@ -182,20 +201,23 @@ def fly_group(ref: np.ndarray, t_start: float, dt: float, z0: float, v0: float, 
     """
     steps, thrusters = ref.shape[0], plants[0, PROPULSION + THRUSTERS] > 0.0
     direction = 1.0 if z_target >= z0 else -1.0
+    plain = plants.shape[1] == WAVES and not thrusters and log.shape[0] == 0 and power[3].shape[1] > 0
     for lo in range(0, plants.shape[0], LANES):
         runs = min(LANES, plants.shape[0] - lo)
         columns = np.empty((plants.shape[1], LANES))
         states = np.zeros(len(STATE_FIELDS) * LANES)
         for i in range(LANES):
             row = plants[lo + min(i, runs - 1)]
-            columns[:, i] = row
-            states[at(Z, i)], states[at(V, i)], states[at(LAST_OUTSIDE, i)] = z0, v0, -1.0
-            states[at(HOLD_ERROR, i)] = -1.0
-            states[at(THRUSTER_STATE + CHARGE, i)] = row[PROPULSION + START_CHARGE]
-            states[at(THRUSTER_STATE + VOLTAGE, i)] = open_circuit_v(row[PROPULSION + START_CHARGE],
-                                                                    row[PROPULSION + CELLS])
-        fly_lanes(ref, t_start, dt, direction, design, columns, power, z_target, tolerance_m, t_hold_s, thrusters,
-                  runs, states, log)
+            for field in range(row.size):  # not columns[:, i] = row: numba compiles its shape-mismatch message
+                columns[field, i] = row[field]
+            start_lane(states, i, row, z0, v0)
+        if plain:
+            fly_lanes(ref, t_start, dt, direction, design, columns, power, z_target, tolerance_m, t_hold_s, states,
+                      log)
+        else:
+            for i in range(runs):
+                fly_alone(ref, t_start, dt, direction, design, plants[lo + i], power, z_target, tolerance_m,
+                          t_hold_s, thrusters, states, i, log)
         for i in range(runs):
             o = out[lo + i]
             after = states[at(LAST_OUTSIDE, i)] + 1.0
@@ -210,9 +232,12 @@ def fly_group(ref: np.ndarray, t_start: float, dt: float, z0: float, v0: float, 
 @kernel
 def fly_dive(table: np.ndarray, t_start: float, steps: int, dt: float, design: np.ndarray, plant: np.ndarray,
              power: PowerTable, log: np.ndarray) -> None:
-    """Fly a trajectory's table from its start state for steps steps of dt (s) with one plant row, into log."""
-    fly_group(sample_grid(table, t_start, dt, steps), t_start, dt, table[0, Z_START], table[0, V_START], design,
-              plant.reshape((1, plant.size)), power, 0.0, 0.0, math.inf, np.empty((1, len(OUTCOMES))), log)
+    """Fly a trajectory's table from its start state for steps steps of dt (s) with one plant row, into log: what
+    fly_group does for one vehicle, less the lanes (one vehicle needs none, nor their compile)."""
+    z0, states = table[0, Z_START], np.zeros(len(STATE_FIELDS) * LANES)
+    start_lane(states, 0, plant, z0, table[0, V_START])
+    fly_alone(sample_grid(table, t_start, dt, steps), t_start, dt, 1.0 if 0.0 >= z0 else -1.0, design, plant, power,
+              0.0, 0.0, math.inf, plant[PROPULSION + THRUSTERS] > 0.0, states, 0, log)
 
 
 def simulate(traj: Trajectory, vehicle: VehicleModel, ctrl: ControllerConfig, thrust: ThrustConfig,

@@ -67,12 +67,16 @@ def fly_quiet(k: int, max_ticks: int, until_s: float, last_us: int, ap_hz: int, 
         tick = k + ran
         now_us = _tick_time_us(tick, ap_hz)
         t = now_us / US_PER_S
-        due = t >= tasks_due.min()
+        first_due_s = np.inf
+        for when_s in tasks_due:  # not tasks_due.min(): numba's reduction compiles for a second
+            first_due_s = min(first_due_s, when_s)
+        due = t >= first_due_s
         if now_us > last_us or t >= until_s or due and kept == room or not ideal and tick >= noise_end:
             break
         steps = _steps_until(now_us, phys_hz) - done_steps
         z_tick, v_tick, a_tick = z, v, a
-        trial[:] = plant_state
+        for j in range(trial.size):  # element by element, as below: a slice assignment compiles numba's message
+            trial[j] = plant_state[j]  # for a shape mismatch, a second or two of a first run
         if steps:
             z_tick, v_tick, a_tick = integrate(done_steps * dt, z, v, state[THRUST], dt, steps, plant, trial)
         held_slot, held_pa, held_s = held[0], held[1], held[2]
@@ -91,12 +95,14 @@ def fly_quiet(k: int, max_ticks: int, until_s: float, last_us: int, ap_hz: int, 
             break
         z, v, a, done_steps = z_tick, v_tick, a_tick, done_steps + steps
         held[0], held[1], held[2] = held_slot, held_pa, held_s
-        plant_state[:] = trial
+        for j in range(trial.size):
+            plant_state[j] = trial[j]
         if due:
             row[CHECKPOINT_Z], row[CHECKPOINT_V], row[CHECKPOINT_A] = z, v, a
             row[CHECKPOINT_STEPS], row[CHECKPOINT_TICK] = done_steps, tick
             row[CHECKPOINT_HELD_SLOT], row[CHECKPOINT_HELD_PA], row[CHECKPOINT_HELD_TIME] = held_slot, held_pa, held_s
-            row[CHECKPOINT_PLANT:] = plant_state
+            for j in range(plant_state.size):
+                row[CHECKPOINT_PLANT + j] = plant_state[j]
             for i in range(tasks_due.size):
                 if t >= tasks_due[i]:
                     tasks_due[i] = _due_after_s(t, task_periods[i])
