@@ -24,6 +24,7 @@ COMMANDS: dict[str, str] = {
     "fleet": "uvsitl.cli.fleet",
     "foxglove-layout": "uvsitl.cli.foxglove_layout",
     "presets": "uvsitl.cli.presets",
+    "warm": "uvsitl.cli.warm",
 }
 
 

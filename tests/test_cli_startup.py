@@ -1,0 +1,90 @@
+"""What a command loads before it does its work: its own subcommand's module only, no compiler where none runs,
+and after `uvsitl warm` nothing left to compile."""
+
+import importlib
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from gcs_tools.cli import COMMANDS as UVGCS_COMMANDS
+from uvsitl.cli import COMMANDS as UVSITL_COMMANDS
+
+LOOPBACK = ["--mavlink-listen", "udp:127.0.0.1:0", "--mavlink-out", "none", "--no-zenoh"]
+COMPILE_WORDS = ("compiling the numerical core", "compiled the numerical core")
+
+# Runs a command line in a fresh interpreter and prints, as its last line, which of the named modules it loaded.
+PROBE = """
+import contextlib, io, json, sys
+from {package} import main
+argv, watched = json.loads(sys.argv[1]), json.loads(sys.argv[2])
+with contextlib.redirect_stdout(io.StringIO()), contextlib.suppress(SystemExit):
+    code = main(argv)
+print(json.dumps(sorted(m for m in sys.modules if m in watched)))
+"""
+
+
+def loaded(package: str, argv: list[str], watched: list[str], **env: str) -> set[str]:
+    """The modules of watched that `package`'s main(argv) imported (a package is there once any of it is)."""
+    out = subprocess.run([sys.executable, "-c", PROBE.format(package=package), json.dumps(argv), json.dumps(watched)],
+                         capture_output=True, text=True, timeout=300, env={**os.environ, **env})
+    assert out.returncode == 0, out.stderr
+    return set(json.loads(out.stdout.splitlines()[-1]))
+
+
+@pytest.mark.parametrize(("prog", "commands"), [("uvsitl.cli", UVSITL_COMMANDS), ("gcs_tools.cli", UVGCS_COMMANDS)])
+def test_help_lists_every_command_with_its_modules_first_docstring_line(prog, commands):
+    out = subprocess.run([sys.executable, "-m", prog, "--help"], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    words = " ".join(out.stdout.split())  # argparse wraps the helps at the terminal's width
+    for name, module in commands.items():
+        assert f" {name} {' '.join(importlib.import_module(module).__doc__.splitlines()[0].split())} " in words + " "
+
+
+@pytest.mark.parametrize(("package", "commands"), [("uvsitl.cli", UVSITL_COMMANDS), ("gcs_tools.cli", UVGCS_COMMANDS)])
+def test_help_imports_no_subcommand_numpy_or_pymavlink(package, commands):
+    assert loaded(package, ["--help"], [*commands.values(), "numpy", "pymavlink", "zenoh", "numba"]) == set()
+
+
+def test_plan_and_presets_import_their_own_module_only_and_no_compiler():
+    others = [m for name, m in UVSITL_COMMANDS.items() if name not in ("plan", "presets")]
+    heavy = ["numba", "llvmlite", "scipy", "zenoh", "foxglove", "matplotlib"]
+    assert loaded("uvsitl.cli", ["plan", "--target", "12"], [*others, *heavy, "uvsitl.cli.presets"]) == set()
+    assert loaded("uvsitl.cli", ["presets"], [*others, *heavy, "uvsitl.cli.plan"]) == set()
+
+
+def test_a_compiled_sitl_start_loads_neither_scipy_linalg_nor_mavutil():
+    """numba's check for scipy's BLAS is kept out of the start (firmware_sim.jit), as is the ground station's
+    pymavlink.mavutil; scipy.linalg stays importable after."""
+    run = ["run", *LOOPBACK, "--speedup", "max", "--duration", "0.1"]
+    got = loaded("uvsitl.cli", run, ["numba", "scipy.linalg", "pymavlink.mavutil", "ssl"])
+    assert got == {"numba"}
+    code = ("import firmware_sim.jit as jit, uvsitl.world.plant as plant, numpy as np; "
+            "plant.integrate(0.0, 0.0, 0.0, 0.0, 0.001, 1, plant.PlantParams().row, plant.PlantParams().start_state());"
+            "import scipy.linalg, sys; print(scipy.linalg.cython_blas.__name__, 'numba.np.arraymath' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["scipy.linalg.cython_blas", "True"]
+
+
+def test_warm_compiles_every_commands_kernels_once_then_nothing_compiles(tmp_path):
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+
+    def uvsitl(*argv: str) -> subprocess.CompletedProcess:
+        out = subprocess.run([sys.executable, "-m", "uvsitl.cli", *argv], capture_output=True, text=True, timeout=900,
+                             env=env)
+        assert out.returncode == 0, out.stderr
+        return out
+
+    first = uvsitl("warm")
+    steps = [line for line in first.stdout.splitlines() if line.startswith("uvsitl warm: uvsitl ")]
+    assert len(steps) == 4, first.stdout  # one line as each command's kernels are in the cache
+    assert first.stdout.splitlines()[-1].startswith("uvsitl warm: done in ")
+    assert COMPILE_WORDS[0] in first.stderr
+    for argv in (["warm"], ["run", *LOOPBACK, "--speedup", "max", "--duration", "0.5"],
+                 ["run", *LOOPBACK, "--speedup", "20", "--duration", "0.2"], ["simulate", "--target", "3", "--json"],
+                 ["montecarlo", "--target", "3", "--runs", "20", "--json"]):
+        again = uvsitl(*argv)
+        assert not any(word in again.stderr for word in COMPILE_WORDS), (argv, again.stderr)
