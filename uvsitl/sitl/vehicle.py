@@ -37,6 +37,7 @@ from uvsitl.sitl.spans import QuietSpans
 from uvsitl.sitl.summary import run_figures
 from uvsitl.sitl.warm_up import warm_up
 from uvsitl.world.build import plant_from_config, sensors_from_config
+from uvsitl.world.enclosure import EnclosureModel
 from uvsitl.world.faults import FaultInjector
 from uvsitl.world.ground_truth import with_truth
 from uvsitl.world.plant import integrate, with_current
@@ -81,6 +82,7 @@ class Sitl:
         self.plant = plant_from_config(config, ideal_thrusters=config["thrusters"]["ideal"])
         self.plant_state = self.plant.start_state()  # the thrusters' and battery's, beside z_m and v_mps
         self.sensor, self.rangefinder = sensors_from_config(config, self.autopilot_hz)
+        self.enclosure = EnclosureModel.from_section(config["sensors"])
         self.kept = params_file.Keeper(options.params_file)
         if self.kept.message:
             log.warning("%s", self.kept.message)
@@ -113,7 +115,8 @@ class Sitl:
         parameters and mission; the test-only fault wrapped round its tick when UVSITL_CRASH_AFTER_S asks."""
         warm_up(firmware, self.sensor.model, self.plant, spans=self.options.speedup is None and self._quiet_spans)
         stored = self.kept.stored
-        autopilot = Autopilot(firmware, stored_params=stored.params, stored_mission=stored.mission or None)
+        autopilot = Autopilot(firmware, stored_params=stored.params, stored_mission=stored.mission or None,
+                              board_barometer=self.enclosure.reading)
         for problem in autopilot.restore_problems:
             log.warning("%s: stored parameter ignored: %s (the file keeps its values)", self.options.params_file,
                         problem)
@@ -223,7 +226,7 @@ class Sitl:
         else held for the next link period."""
         autopilot, listened = self.autopilot, self._listened
         read, with_range = self.faults.read, self.rangefinder.with_range
-        firmware_tick, drain_outgoing, position = autopilot.tick, autopilot.drain_outgoing, autopilot.state
+        firmware_tick, drain_outgoing, home = autopilot.tick, autopilot.drain_outgoing, autopilot.config.position.home
         send_outgoing, held = self._send_outgoing, self._held
 
         def tick(now_s: float, z: float, v: float, a: float) -> float:
@@ -231,7 +234,7 @@ class Sitl:
             thrust_n = firmware_tick(with_range(read(now_s, z, v, a), z))
             outgoing = drain_outgoing()
             if outgoing:
-                outgoing = with_truth(outgoing, z, v, a, position.lat_e7, position.lon_e7)
+                outgoing = with_truth(outgoing, z, v, a, home)
                 if paced:
                     send_outgoing(outgoing)
                 else:
@@ -250,9 +253,7 @@ class Sitl:
             self._send(mavlink2.MAVLink_statustext_message(mavlink2.MAV_SEVERITY_WARNING, text.encode()), None)
 
     def _on_events(self, events: list[dict]) -> None:
-        """The SITL's part in the firmware's events: refusals counted (RX_DROP's "refused"), the payload released
-        or grabbed by the gripper."""
-        self.transport.dropped["refused"] += sum(1 for e in events if e["type"] == "refusal")
+        """The SITL's part in the firmware's events: the payload released or grabbed by the gripper."""
         for e in events:
             if e["type"] == "gripper":
                 (self.faults.drop_payload if e["action"] == "release" else self.faults.grab_payload)()
@@ -316,13 +317,14 @@ class Sitl:
             self.save_params()
 
     def _report_bad_frames(self) -> None:
-        """Tell the operators (STATUSTEXT summary, log line) what was dropped and why, when the count grows."""
+        """Tell the operators (a DEBUG STATUSTEXT summary, the log line) what was dropped and why, when the count
+        grows (uvsitl.links.rx_drops)."""
         bad, now = self.transport.rx_bad, time.monotonic()
         if bad > self._bad_reported and now >= self._next_bad_report:
             self._bad_reported, self._next_bad_report = bad, now + BAD_FRAMES_REPORT_S
             log.warning("%d received MAVLink frames dropped so far: %s", bad, rx_drops.summary(self.transport.dropped))
             for text in rx_drops.statustexts(self.transport.dropped):
-                self._send(mavlink2.MAVLink_statustext_message(mavlink2.MAV_SEVERITY_WARNING, text.encode()), None)
+                self._send(mavlink2.MAVLink_statustext_message(mavlink2.MAV_SEVERITY_DEBUG, text.encode()), None)
 
     def save_params(self) -> None:
         """Write parameters and mission to --params-file now (when one was given and may be written)."""
