@@ -3,9 +3,7 @@ and after `uvsitl warm` nothing left to compile."""
 
 import importlib
 import json
-import os
-import subprocess
-import sys
+from collections.abc import Callable
 
 import pytest
 
@@ -26,17 +24,17 @@ print(json.dumps(sorted(m for m in sys.modules if m in watched)))
 """
 
 
-def loaded(package: str, argv: list[str], watched: list[str], **env: str) -> set[str]:
-    """The modules of watched that `package`'s main(argv) imported (a package is there once any of it is)."""
-    out = subprocess.run([sys.executable, "-c", PROBE.format(package=package), json.dumps(argv), json.dumps(watched)],
-                         capture_output=True, text=True, timeout=300, env={**os.environ, **env})
+def loaded(python: Callable, package: str, argv: list[str], watched: list[str]) -> set[str]:
+    """The modules of watched that `package`'s main(argv), run in a fresh interpreter, imported (a package is there
+    once any of it is)."""
+    out = python("-c", PROBE.format(package=package), json.dumps(argv), json.dumps(watched), timeout_s=300)
     assert out.returncode == 0, out.stderr
     return set(json.loads(out.stdout.splitlines()[-1]))
 
 
 @pytest.mark.parametrize(("prog", "commands"), [("uvsitl.cli", UVSITL_COMMANDS), ("gcs_tools.cli", UVGCS_COMMANDS)])
-def test_help_lists_every_command_with_its_modules_first_docstring_line(prog, commands):
-    out = subprocess.run([sys.executable, "-m", prog, "--help"], capture_output=True, text=True, timeout=60)
+def test_help_lists_every_command_with_its_modules_first_docstring_line(python, prog, commands):
+    out = python("-m", prog, "--help")
     assert out.returncode == 0, out.stderr
     words = " ".join(out.stdout.split())  # argparse wraps the helps at the terminal's width
     for name, module in commands.items():
@@ -44,41 +42,43 @@ def test_help_lists_every_command_with_its_modules_first_docstring_line(prog, co
 
 
 @pytest.mark.parametrize(("package", "commands"), [("uvsitl.cli", UVSITL_COMMANDS), ("gcs_tools.cli", UVGCS_COMMANDS)])
-def test_help_imports_no_subcommand_numpy_or_pymavlink(package, commands):
-    assert loaded(package, ["--help"], [*commands.values(), "numpy", "pymavlink", "zenoh", "numba"]) == set()
+def test_help_imports_no_subcommand_numpy_or_pymavlink(python, package, commands):
+    assert loaded(python, package, ["--help"], [*commands.values(), "numpy", "pymavlink", "zenoh", "numba"]) == set()
 
 
-def test_plan_and_presets_import_their_own_module_only_and_no_compiler():
+def test_plan_and_presets_import_their_own_module_only_and_no_compiler(python):
     others = [m for name, m in UVSITL_COMMANDS.items() if name not in ("plan", "presets")]
     heavy = ["numba", "llvmlite", "scipy", "zenoh", "foxglove", "matplotlib"]
-    assert loaded("uvsitl.cli", ["plan", "--target", "12"], [*others, *heavy, "uvsitl.cli.presets"]) == set()
-    assert loaded("uvsitl.cli", ["presets"], [*others, *heavy, "uvsitl.cli.plan"]) == set()
+    assert loaded(python, "uvsitl.cli", ["plan", "--target", "12"], [*others, *heavy, "uvsitl.cli.presets"]) == set()
+    assert loaded(python, "uvsitl.cli", ["presets"], [*others, *heavy, "uvsitl.cli.plan"]) == set()
 
 
-def test_a_compiled_sitl_start_loads_neither_scipy_linalg_nor_mavutil():
+def test_a_paced_sitl_runs_its_kernels_as_python_without_the_compiler(python):
+    run = ["run", *LOOPBACK, "--speedup", "1", "--duration", "0.2"]
+    assert loaded(python, "uvsitl.cli", run, ["numba", "llvmlite", "scipy", "zenoh", "foxglove", "matplotlib"]) == set()
+
+
+def test_a_compiled_sitl_start_loads_neither_scipy_linalg_nor_mavutil(python):
     """numba's check for scipy's BLAS is kept out of the start (firmware_sim.jit), as is the ground station's
     pymavlink.mavutil; scipy.linalg stays importable after."""
     run = ["run", *LOOPBACK, "--speedup", "max", "--duration", "0.1"]
-    got = loaded("uvsitl.cli", run, ["numba", "scipy.linalg", "pymavlink.mavutil", "ssl"])
+    got = loaded(python, "uvsitl.cli", run, ["numba", "scipy.linalg", "pymavlink.mavutil", "ssl"])
     assert got == {"numba"}
     code = ("import firmware_sim.jit as jit, uvsitl.world.plant as plant, numpy as np; "
             "plant.integrate(0.0, 0.0, 0.0, 0.0, 0.001, 1, plant.PlantParams().row, plant.PlantParams().start_state());"
             "import scipy.linalg, sys; print(scipy.linalg.cython_blas.__name__, 'numba.np.arraymath' in sys.modules)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    out = python("-c", code, timeout_s=300)
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["scipy.linalg.cython_blas", "True"]
 
 
-def test_warm_compiles_every_commands_kernels_once_then_nothing_compiles(tmp_path):
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
-
-    def uvsitl(*argv: str) -> subprocess.CompletedProcess:
-        out = subprocess.run([sys.executable, "-m", "uvsitl.cli", *argv], capture_output=True, text=True, timeout=900,
-                             env=env)
+def test_warm_compiles_every_commands_kernels_once_then_nothing_compiles(uvsitl, tmp_path):
+    def in_cache(*argv: str):
+        out = uvsitl(*argv, timeout_s=900, env={"NUMBA_CACHE_DIR": str(tmp_path)})
         assert out.returncode == 0, out.stderr
         return out
 
-    first = uvsitl("warm")
+    first = in_cache("warm")
     steps = [line for line in first.stdout.splitlines() if line.startswith("uvsitl warm: uvsitl ")]
     assert len(steps) == 4, first.stdout  # one line as each command's kernels are in the cache
     assert first.stdout.splitlines()[-1].startswith("uvsitl warm: done in ")
@@ -86,5 +86,5 @@ def test_warm_compiles_every_commands_kernels_once_then_nothing_compiles(tmp_pat
     for argv in (["warm"], ["run", *LOOPBACK, "--speedup", "max", "--duration", "0.5"],
                  ["run", *LOOPBACK, "--speedup", "20", "--duration", "0.2"], ["simulate", "--target", "3", "--json"],
                  ["montecarlo", "--target", "3", "--runs", "20", "--json"]):
-        again = uvsitl(*argv)
+        again = in_cache(*argv)
         assert not any(word in again.stderr for word in COMPILE_WORDS), (argv, again.stderr)
