@@ -15,7 +15,7 @@ import signal
 from collections.abc import Callable
 from contextlib import nullcontext
 from pathlib import Path
-from typing import Protocol, TypeVar
+from typing import TYPE_CHECKING, Protocol, TypeVar
 
 from firmware_sim.errors import UvsitlError
 from firmware_sim.jit import plain_python
@@ -26,8 +26,10 @@ from gcs_tools.log_lines import StderrHandler
 from uvsitl.config import Config
 from uvsitl.links.mavlink_udp import Address, parse_endpoint
 from uvsitl.links.zenoh_settings import ZenohOverrides, resolve_settings
-from uvsitl.links.zenoh_telemetry import ZenohTelemetry
 from uvsitl.sitl.options import SitlOptions
+
+if TYPE_CHECKING:
+    from uvsitl.links.zenoh_telemetry import ZenohTelemetry
 
 LISTEN_PORT = 14551
 OUT_PORT = 14550
@@ -311,5 +313,7 @@ def zenoh_factory(config: Config, args: argparse.Namespace, instance: int) -> Ca
     setting is a ConfigError when it opens."""
     if args.no_zenoh:
         return lambda sysid: None
+    from uvsitl.links.zenoh_telemetry import ZenohTelemetry  # zenoh loads only for a run that opens a session
+
     overrides = zenoh_overrides(args)
     return lambda sysid: ZenohTelemetry(resolve_settings(config, overrides, instance, sysid))

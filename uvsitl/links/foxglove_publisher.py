@@ -20,7 +20,6 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from gcs_tools.logs import foxglove_topics as topics
-from gcs_tools.logs.foxglove_sinks import FoxgloveSinks, SinkError
 from uvsitl.config import ConfigError
 from uvsitl.links.handoff import Handoff
 from uvsitl.links.publishing import SimRate, to_json
@@ -47,6 +46,8 @@ class FoxglovePublisher:
     def __init__(self, server: tuple[str, int] | None, mcap: Path | None, rate_hz: float,
                  names: Sequence[str] = topics.TOPICS) -> None:
         """Bind the server and create the file: ConfigError (one line) if either fails."""
+        from gcs_tools.logs.foxglove_sinks import FoxgloveSinks, SinkError  # foxglove's library (~6 MB, ~0.05 s
+        # to load) only in a process that serves a view or writes a file
         try:
             self._sinks = FoxgloveSinks(server, mcap, name="uvsitl", topics=names)
         except SinkError as exc:

@@ -5,11 +5,13 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
-
-import zenoh
+from typing import TYPE_CHECKING
 
 from gcs_tools.client.zenoh_keys import EndpointError, parse_endpoint, zenoh_message
 from uvsitl.config import Config, ConfigError
+
+if TYPE_CHECKING:
+    import zenoh
 
 PORT_STEP = 10                   # listen port offset per instance
 
@@ -86,6 +88,8 @@ def expand_prefix(template: str, sysid: int, instance: int) -> str:
                           f"({exc})") from None
     if any(c in prefix for c in "*$?#"):
         raise ConfigError(f"zenoh prefix {prefix!r}: wildcards (* $*) and ? # are not allowed")
+    import zenoh  # here, not at the top: a run without Zenoh (--no-zenoh) never loads it
+
     try:
         zenoh.KeyExpr(prefix)
     except zenoh.ZError:
@@ -119,6 +123,8 @@ def resolve_settings(config: Config, overrides: ZenohOverrides | None, instance:
 
 def zenoh_config(s: ZenohSettings) -> zenoh.Config:
     """The zenoh.Config for the settings: the optional JSON5 file, overridden by mode, endpoints, scouting."""
+    import zenoh
+
     try:
         conf = zenoh.Config.from_file(s.config_file) if s.config_file else zenoh.Config()
     except zenoh.ZError as exc:

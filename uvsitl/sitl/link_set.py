@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 from uvsitl.config import Config
 from uvsitl.links import signing
@@ -12,15 +13,17 @@ from uvsitl.links.exposure import exposure_warnings
 from uvsitl.links.foxglove_publisher import FoxglovePublisher
 from uvsitl.links.mavlink_frames import Received
 from uvsitl.links.mavlink_udp import MavlinkUdp, format_endpoint
-from uvsitl.links.zenoh_mavlink import ZenohMavlink
-from uvsitl.links.zenoh_telemetry import ZenohTelemetry
 from uvsitl.sitl.options import SitlOptions
 from uvsitl.sitl.planes import Plane
 from uvsitl.sitl.tlog import TlogWriter
 
+if TYPE_CHECKING:  # zenoh loads only when a session opens (cli.run.zenoh_factory)
+    from uvsitl.links.zenoh_mavlink import ZenohMavlink
+    from uvsitl.links.zenoh_telemetry import ZenohTelemetry
+
 log = logging.getLogger("uvsitl.sitl")
 
-ZenohFactory = Callable[[int], ZenohTelemetry | None]  # opens the Zenoh plane for a system id (None: no Zenoh)
+ZenohFactory = Callable[[int], "ZenohTelemetry | None"]  # opens the Zenoh plane for a system id (None: no Zenoh)
 
 
 class LinkSet:

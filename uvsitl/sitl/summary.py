@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from uvsitl.links import rx_drops
 from uvsitl.links.mavlink_udp import MavlinkUdp
-from uvsitl.links.zenoh_mavlink import ZenohMavlink
 from uvsitl.sitl.pacing import LatenessStats, Pacer
 from uvsitl.world.timeline import US_PER_S
+
+if TYPE_CHECKING:  # zenoh loads only when a session opens
+    from uvsitl.links.zenoh_mavlink import ZenohMavlink
 
 SUMMARY_VERSION = 1  # of the --summary-json document
 
