@@ -246,7 +246,9 @@ def _copying_callees(compile_: Callable, root: Callable) -> Callable:
     cost model that says yes where the caller is root itself: each callee's body goes straight into it, its own
     calls copied after it, and none is first copied into another callee and that copy copied again (numba's
     inline="always", several times the front end's work). Uncounted kernels stay functions of their own, which
-    LLVM inlines (uvsitl.world.sine).
+    LLVM inlines (uvsitl.world.sine) or drops with the branch that calls them where root never takes it
+    (propulsion_step and surface_acceleration: the lanes step no T200s and keep no log), numba's front end
+    spared their copies.
     """
 
     def into_root(expr: Any, caller: Any, callee: Any) -> bool:

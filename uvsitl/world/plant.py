@@ -179,7 +179,7 @@ def surface_step(t: float, z: float, v: float, thrust_n: float, dt: float, p: np
     return z, v
 
 
-@kernel
+@kernel(counted=False)  # a call of its own in the Monte Carlo's lanes too, which keep no log
 def surface_acceleration(t: float, z: float, v: float, thrust_n: float, p: np.ndarray) -> float:
     """acceleration, but 0 for a vehicle at the surface pushed up or on the floor pushed down."""
     bottom = p[BOTTOM]

@@ -156,7 +156,7 @@ def battery_step(power_w: float, dt: float, x: np.ndarray, q: np.ndarray) -> Non
     x[CHARGE] = max(x[CHARGE] - current * dt / (3600.0 * q[CAPACITY]), 0.0)
 
 
-@kernel
+@kernel(counted=False)  # a call of its own in the Monte Carlo's lanes too, which step no T200s
 def propulsion_step(command_n: float, dt: float, x: np.ndarray, q: np.ndarray) -> float:
     """The total thrust (N) the thrusters (q, PROPULSION_FIELDS) give over a step of dt (s) under the
     commanded total force command_n (N); the state x (PLANT_STATE_FIELDS) is advanced over the step: the
