@@ -157,13 +157,15 @@ def rk4_step(t: float, z: float, v: float, thrust_n: float, dt: float, p: np.nda
     """Depth z (m) and velocity v (m/s) after one classic RK4 step of dt (s) from time t (s), thrust held.
 
     The waves' water moves as it does at the step's middle and depth z, held over the step as the thrust is
-    (their periods are seconds, a step a millisecond); calm, the water's terms are constant zeros the compiler
-    folds away, so the calm plant's numbers and speed are those it had before waves.
+    (their periods are seconds, a step a millisecond); calm, the water's terms are zeros, so the calm plant's
+    numbers are those it had before waves. One call of rk4_in_water for both: a kernel that copies its callees
+    into it (the Monte Carlo's lanes) gets one copy of the stages, not one for each sea.
     """
-    if p.size == WAVES:
-        return rk4_in_water(t, z, v, thrust_n, dt, p, 0.0, 0.0)
-    w, a_w = heave_water(t + 0.5 * dt, z, p, WAVES)
-    return rk4_in_water(t, z, v, thrust_n, dt, p, w, p[A] * a_w)
+    w = inertia_n = 0.0
+    if p.size > WAVES:
+        w, a_w = heave_water(t + 0.5 * dt, z, p, WAVES)
+        inertia_n = p[A] * a_w
+    return rk4_in_water(t, z, v, thrust_n, dt, p, w, inertia_n)
 
 
 @kernel
