@@ -17,7 +17,8 @@ copying of callees into their callers' IR (its inline="always") costs more, for 
 a paced first run's 12 s of CPU. The exceptions: a kernel marked inline, so small a call costs more than its
 body, is copied into every caller; and a kernel with a forced vector width (the Monte Carlo's lanes) gets every
 counted kernel it calls copied into it, each straight into its own body (not first into another callee): LLVM
-vectorises such a loop only with every step of it in sight.
+vectorises such a loop only with every step of it in sight. A flattened kernel (the unpaced SITL's spans) has
+LLVM inline every callee into it, which costs a fraction of numba's copying.
 
 Compiled code is cached on disk. numba's cache notices a change to a kernel's own file but not to a
 callee's in another file, so each kernel caches in a directory named for a hash of the source files
@@ -45,6 +46,8 @@ ANNOUNCE = "compiling the numerical core (first run only)..."  # a line of its o
 COMPILED = "compiled the numerical core in {:.1f} s"
 BLAS_MODULE = "scipy.linalg.cython_blas"  # what numba imports to ask whether BLAS is there (_numba)
 _DISABLE_JIT = os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0")  # numba's own switch, read as numba reads it
+OPT_INLINE_THRESHOLD = 250  # LLVM's inliner threshold at numba's default optimisation level (O3)
+FLATTEN_INLINE_THRESHOLD = 100_000  # a flattened kernel's: every callee, whatever its size
 VECTOR_WIDTH = 4  # doubles in an AVX2 register: the width a kernel's vector_width usually asks for
 _announced = False
 _counted: list[Any] = []  # the dispatchers of the counted kernels made so far, which a lane kernel gets copies of
@@ -70,9 +73,10 @@ def cache_root() -> Path:
 class Kernel:
     """A function compiled by numba on its first call; later calls go straight to the compiled code."""
 
-    def __init__(self, fn: Callable, parallel: bool, counted: bool, vector_width: int, inline: bool) -> None:
+    def __init__(self, fn: Callable, parallel: bool, counted: bool, vector_width: int, inline: bool,
+                 flatten: bool) -> None:
         self.py_func, self.parallel, self.counted, self.vector_width = fn, parallel, counted, vector_width
-        self.inline = inline
+        self.inline, self.flatten = inline, flatten
         self._dispatcher: Any = None
         self._ready: Callable = self._first_call
         self._plain: Callable | None = None
@@ -130,6 +134,8 @@ class Kernel:
             if self.vector_width:
                 compile_ = _copying_callees(self._dispatcher.compile, self.py_func)
                 self._dispatcher.compile = _forcing_width(compile_, self.vector_width)
+            elif self.flatten:
+                self._dispatcher.compile = _inlining_callees(self._dispatcher.compile)
         return self._dispatcher
 
     def __call__(self, *args: Any) -> Any:
@@ -267,6 +273,27 @@ def _copying_callees(compile_: Callable, root: Callable) -> Callable:
     return compile_copying
 
 
+def _inlining_callees(compile_: Callable) -> Callable:
+    """compile_ (a flattened kernel's dispatcher's compile) with LLVM's inliner taking in every callee while it
+    runs (its threshold raised from OPT_INLINE_THRESHOLD, O3's, to FLATTEN_INLINE_THRESHOLD).
+
+    The callees are compiled apart, and at O3's threshold LLVM leaves most of them calls in the kernel's loop:
+    the unpaced SITL's spans (uvsitl.sitl.fast_loop.fly_quiet) ran ~20 % slower so than with every callee
+    copied in by numba, which costs several times the compile; LLVM's inlining costs a fraction of a second.
+    """
+
+    def compile_inlining(signature: tuple) -> Any:
+        import llvmlite.binding as llvm
+
+        llvm.set_option("", f"-inline-threshold={FLATTEN_INLINE_THRESHOLD}")
+        try:
+            return compile_(signature)
+        finally:
+            llvm.set_option("", f"-inline-threshold={OPT_INLINE_THRESHOLD}")
+
+    return compile_inlining
+
+
 def _forcing_width(compile_: Callable, width: int) -> Callable:
     """compile_ (a numba dispatcher's compile) with LLVM's loop vectoriser forced to width while it runs.
 
@@ -309,7 +336,7 @@ def set_threads(count: int | None) -> None:
 
 
 def kernel(fn: Callable | None = None, *, parallel: bool = False, counted: bool = True, vector_width: int = 0,
-           inline: bool = False) -> Any:
+           inline: bool = False, flatten: bool = False) -> Any:
     """Decorator: fn becomes a Kernel, compiled by numba (parallel: its prange loops on every core).
 
     counted=False compiles it without numba's reference counts: every array handed down the kernels it calls
@@ -319,8 +346,9 @@ def kernel(fn: Callable | None = None, *, parallel: bool = False, counted: bool 
     model decides; see _forcing_width), for a kernel without reference counts (counted=False) whose loops sum
     nothing; every counted kernel it calls, directly or not, is copied into it (_copying_callees), so LLVM
     optimises and vectorises its loop as one body. inline: copied into every caller, for a helper smaller than a call (a function of
-    its own called with a constant argument would compile once for each constant).
+    its own called with a constant argument would compile once for each constant). flatten: LLVM inlines every
+    callee into it (_inlining_callees), for a loop that is most of a command's time.
     """
     if fn is None:
-        return lambda f: Kernel(f, parallel, counted, vector_width, inline)
-    return Kernel(fn, parallel, counted, vector_width, inline)
+        return lambda f: Kernel(f, parallel, counted, vector_width, inline, flatten)
+    return Kernel(fn, parallel, counted, vector_width, inline, flatten)

@@ -39,7 +39,7 @@ CHECKPOINT_FIELDS = (*STATE_FIELDS, "z_m", "v_mps", "a_mps2", "done_steps", "tic
  CHECKPOINT_HELD_TIME, CHECKPOINT_PLANT) = range(len(STATE_FIELDS), len(STATE_FIELDS) + 9)
 
 
-@kernel
+@kernel(flatten=True)
 def fly_quiet(k: int, max_ticks: int, until_s: float, last_us: int, ap_hz: int, phys_hz: int, done_steps: int,
               z: float, v: float, a: float, plant: np.ndarray, plant_state: np.ndarray, sensor: np.ndarray,
               held: np.ndarray,
