@@ -137,7 +137,8 @@ def fast_tick(t: float, pressure_pa: float, velocity_mps: float, accel_mps2: flo
     state[SPAN.energy_j], state[SPAN.consumed_mah] = energy, consumed
     state[SPAN.current_a], state[SPAN.voltage_v] = current, voltage
     if keep_checkpoint:  # the sensors read; the thrust and the reference still the last tick's
-        checkpoint[:state.size] = state
+        for i in range(state.size):  # not a slice assignment: numba compiles its shape-mismatch message for one
+            checkpoint[i] = state[i]
     state[SPAN.thrust_n] = u
     state[SPAN.z_d_m], state[SPAN.v_d_mps], state[SPAN.a_d_mps2], state[SPAN.s_mps] = z_d, v_d, a_d, s
     state[SPAN.smc_integral_ms], state[SPAN.smc_integral_time_s] = integral, integral_t

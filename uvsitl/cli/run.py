@@ -13,10 +13,12 @@ import logging
 import math
 import signal
 from collections.abc import Callable
+from contextlib import nullcontext
 from pathlib import Path
-from typing import Protocol, TypeVar
+from typing import TYPE_CHECKING, Protocol, TypeVar
 
 from firmware_sim.errors import UvsitlError
+from firmware_sim.jit import plain_python
 from uvsitl.sitl import files
 from uvsitl.links import signing
 from gcs_tools.logs.foxglove_topics import AddressError, parse_address
@@ -24,8 +26,10 @@ from gcs_tools.log_lines import StderrHandler
 from uvsitl.config import Config
 from uvsitl.links.mavlink_udp import Address, parse_endpoint
 from uvsitl.links.zenoh_settings import ZenohOverrides, resolve_settings
-from uvsitl.links.zenoh_telemetry import ZenohTelemetry
 from uvsitl.sitl.options import SitlOptions
+
+if TYPE_CHECKING:
+    from uvsitl.links.zenoh_telemetry import ZenohTelemetry
 
 LISTEN_PORT = 14551
 OUT_PORT = 14550
@@ -185,7 +189,8 @@ def run(args: argparse.Namespace, config: Config) -> int:
     configure_logging()
     if key_warning:
         logging.getLogger("uvsitl.sitl").warning("%s", key_warning)
-    code, figures = _fly(config, options, zenoh_factory(config, args, instance))
+    with plain_python() if runs_plain(options.speedup, config) else nullcontext():
+        code, figures = _fly(config, options, zenoh_factory(config, args, instance))
     logging.getLogger("uvsitl.sitl").info("%s", summary_line(figures))
     return write_summary(args.summary_json, figures, code)
 
@@ -201,6 +206,14 @@ def prepare(args: argparse.Namespace, config: Config) -> tuple[Config, SitlOptio
     options, key_warning = sitl_options(args, config, instance)
     prepare_outputs(options.params_file, args.summary_json)
     return config, options, instance, key_warning
+
+
+def runs_plain(speedup: float | None, config: Config) -> bool:
+    """Whether this run's kernels run as plain Python: paced at a speedup at most sitl.plain_python_max_speedup.
+
+    There a tick's kernels cost ~0.1 ms more as Python (docs/sitl.md, Starting fast), less than loading
+    numba and LLVM (~0.5 s of CPU and ~100 MB before the ready line); faster, or unpaced, they are compiled."""
+    return speedup is not None and speedup <= config["sitl"]["plain_python_max_speedup"]
 
 
 def sitl_options(args: argparse.Namespace, config: Config, instance: int) -> tuple[SitlOptions, str | None]:
@@ -308,5 +321,7 @@ def zenoh_factory(config: Config, args: argparse.Namespace, instance: int) -> Ca
     setting is a ConfigError when it opens."""
     if args.no_zenoh:
         return lambda sysid: None
+    from uvsitl.links.zenoh_telemetry import ZenohTelemetry  # zenoh loads only for a run that opens a session
+
     overrides = zenoh_overrides(args)
     return lambda sysid: ZenohTelemetry(resolve_settings(config, overrides, instance, sysid))

@@ -129,7 +129,8 @@ class Fleet:
 
     def add(self, key: int, argv: list[str]) -> Sitl:
         """Build vehicle key from RUN_OPTIONS argv, as `uvsitl run` would, and fly it (UvsitlError, OSError if it
-        cannot be built)."""
+        cannot be built). Its kernels compiled whatever its speedup: unlike a paced `uvsitl run` the fleet never
+        enters firmware_sim.jit.plain_python, where a hundred vehicles' spans would take about twice the CPU."""
         from uvsitl.cli import configure
         from uvsitl.cli.run import prepare
 

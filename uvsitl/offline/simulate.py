@@ -60,7 +60,7 @@ class Outcome(NamedTuple):
 
 LOG = layout(Step)
 OUTCOME = layout(Outcome)
-LOG_SIZE, OUTCOME_SIZE = LOG.size, OUTCOME.size  # for the kernels, which read a layout's members only
+LOG_SIZE = LOG.size  # for the kernels, which read a layout's members only
 CSV_NAMES = {"thrust": "U"}  # the CSV's column of a log field named otherwise (the paper's symbol)
 CSV_COLUMNS = tuple(CSV_NAMES.get(name, name) for name in LOG.names)
 
@@ -140,7 +140,7 @@ LANES = 16  # vehicles fly_lanes steps together: four AVX2 vectors of four (fewe
 # that needs run-time alias checks)
 
 
-@kernel
+@kernel(inline=True)
 def at(field: int, i: int) -> int:
     """Where field (of LANE) of vehicle i is in fly_lanes' state array: field by field, LANES vehicles each.
     LANES is a constant, so the compiler sees that two fields never overlap and vectorises the loop over vehicles;
@@ -193,24 +193,43 @@ def fly_step(k: int, t: float, holding: float, ref: np.ndarray, dt: float, direc
 
 @kernel(counted=False, vector_width=VECTOR_WIDTH)
 def fly_lanes(ref: np.ndarray, t_start: float, dt: float, direction: float, design: np.ndarray, columns: np.ndarray,
-              power: PowerTable, z_target: float, tolerance_m: float, t_hold_s: float, thrusters: bool, runs: int,
-              states: np.ndarray, log: np.ndarray) -> None:
-    """fly_group's steps for up to LANES vehicles: vehicle i's plant is columns[:, i], its state at(field, i) of
-    states; through every row of ref, the hold figures kept from t_hold_s (s) on, direction +1 for a dive down and
-    -1 up. With no waves, T200s, log or power law, all LANES lanes are stepped (those past runs copy a real one)
-    in a loop the compiler vectorises; otherwise the first runs, one by one."""
-    plain = columns.shape[0] == WAVES and not thrusters and log.shape[0] == 0 and tabulated(power)
+              power: PowerTable, z_target: float, tolerance_m: float, t_hold_s: float, states: np.ndarray,
+              log: np.ndarray) -> None:
+    """fly_group's steps for LANES vehicles with no waves, T200s, log (log is empty) or power law: vehicle i's plant
+    is columns[:, i], its state at(field, i) of states; through every row of ref, the hold figures kept from
+    t_hold_s (s) on, direction +1 for a dive down and -1 up. All LANES lanes are stepped (those past the group's
+    runs copy a real one) in a loop of constant length, which the compiler vectorises."""
+    plain = columns.shape[0] == WAVES and log.shape[0] == 0 and tabulated(power)  # as fly_group sends them
     for k in range(ref.shape[0]):
         t = t_start + dt * k
         holding = 1.0 if t >= t_hold_s else 0.0
-        if plain:  # a loop of constant length with no T200s to step: LLVM vectorises this copy, not one loop for both
+        if plain:  # said here, in the loop, LLVM drops the other cases' branches from it and vectorises it
             for i in range(LANES):
                 fly_step(k, t, holding, ref, dt, direction, states, i, design, columns[:, np.uintp(i)], power,
                          z_target, tolerance_m, False, log)
-        else:
-            for i in range(runs):
-                fly_step(k, t, holding, ref, dt, direction, states, i, design, columns[:, np.uintp(i)], power,
-                         z_target, tolerance_m, thrusters, log)
+
+
+@kernel(counted=False)
+def fly_alone(ref: np.ndarray, t_start: float, dt: float, direction: float, design: np.ndarray, plant: np.ndarray,
+              power: PowerTable, z_target: float, tolerance_m: float, t_hold_s: float, thrusters: bool,
+              states: np.ndarray, i: int, log: np.ndarray) -> None:
+    """fly_lanes' steps for vehicle i of states alone, its plant row plant (T200s if thrusters), into log if it
+    has rows: one vehicle (simulate), or one whose steps no vector loop takes (waves, T200s, the power law)."""
+    for k in range(ref.shape[0]):
+        t = t_start + dt * k
+        fly_step(k, t, 1.0 if t >= t_hold_s else 0.0, ref, dt, direction, states, i, design, plant, power, z_target,
+                 tolerance_m, thrusters, log)
+
+
+@kernel
+def start_lane(states: np.ndarray, i: int, plant: np.ndarray, z0: float, v0: float) -> None:
+    """Vehicle i of states (zeroed, at(field, i)) at rest at (z0 m, v0 m/s) with plant row plant's battery."""
+    q = PLANT.propulsion  # where a plant row's propulsion (PROPULSION) starts
+    states[at(LANE.z, i)], states[at(LANE.v, i)], states[at(LANE.last_outside, i)] = z0, v0, -1.0
+    states[at(LANE.hold_error_m, i)] = -1.0
+    states[at(LANE.plant_state + PLANT_STATE.charge, i)] = plant[q + PROPULSION.charge]
+    states[at(LANE.plant_state + PLANT_STATE.voltage_v, i)] = open_circuit_v(plant[q + PROPULSION.charge],
+                                                                            plant[q + PROPULSION.cells])
 
 
 @kernel
@@ -220,7 +239,8 @@ def fly_group(ref: np.ndarray, t_start: float, dt: float, z0: float, v0: float, 
     """Fly each plant row of plants from (z0 m, v0 m/s) along ref, one row (z_d, v_d, a_d) per step of dt (s).
 
     LANES vehicles at a time advance step by step together, their states and plants a column each (structure
-    of arrays), so the processor's vector unit runs four at once. The rows share their propulsion (as
+    of arrays), so the processor's vector unit runs four at once (fly_lanes); with waves, T200s, a log or the
+    power law, one after another (fly_alone). The rows share their propulsion (as
     uvsitl.offline.montecarlo.draw_plants makes them): the first row's says whether they have T200s.
     out[i] gets plant i's OUTCOME row: the first time after which |z - z_target| stays within tolerance_m
     (nan: never), max |z - z_d| (m), max |U| (N), the electrical energy (J), 1.0 if U ever reached a bound,
@@ -231,20 +251,23 @@ def fly_group(ref: np.ndarray, t_start: float, dt: float, z0: float, v0: float, 
     q = PLANT.propulsion  # where a plant row's propulsion (PROPULSION) starts
     steps, thrusters = ref.shape[0], plants[0, q + PROPULSION.thrusters] > 0.0
     direction = 1.0 if z_target >= z0 else -1.0
+    plain = plants.shape[1] == WAVES and not thrusters and log.shape[0] == 0 and tabulated(power)
     for lo in range(0, plants.shape[0], LANES):
         runs = min(LANES, plants.shape[0] - lo)
         columns = np.empty((plants.shape[1], LANES))
         states = np.zeros(LANE_SIZE * LANES)
         for i in range(LANES):
             row = plants[lo + min(i, runs - 1)]
-            columns[:, i] = row
-            states[at(LANE.z, i)], states[at(LANE.v, i)], states[at(LANE.last_outside, i)] = z0, v0, -1.0
-            states[at(LANE.hold_error_m, i)] = -1.0
-            states[at(LANE.plant_state + PLANT_STATE.charge, i)] = row[q + PROPULSION.charge]
-            states[at(LANE.plant_state + PLANT_STATE.voltage_v, i)] = open_circuit_v(row[q + PROPULSION.charge],
-                                                                                    row[q + PROPULSION.cells])
-        fly_lanes(ref, t_start, dt, direction, design, columns, power, z_target, tolerance_m, t_hold_s, thrusters,
-                  runs, states, log)
+            for field in range(row.size):  # not columns[:, i] = row: numba compiles its shape-mismatch message
+                columns[field, i] = row[field]
+            start_lane(states, i, row, z0, v0)
+        if plain:
+            fly_lanes(ref, t_start, dt, direction, design, columns, power, z_target, tolerance_m, t_hold_s, states,
+                      log)
+        else:
+            for i in range(runs):
+                fly_alone(ref, t_start, dt, direction, design, plants[lo + i], power, z_target, tolerance_m,
+                          t_hold_s, thrusters, states, i, log)
         for i in range(runs):
             o = out[lo + i]
             after = states[at(LANE.last_outside, i)] + 1.0
@@ -263,9 +286,12 @@ def fly_group(ref: np.ndarray, t_start: float, dt: float, z0: float, v0: float, 
 @kernel
 def fly_dive(table: np.ndarray, t_start: float, steps: int, dt: float, design: np.ndarray, plant: np.ndarray,
              power: PowerTable, log: np.ndarray) -> None:
-    """Fly a trajectory's table from its start state for steps steps of dt (s) with one plant row, into log."""
-    fly_group(sample_grid(table, t_start, dt, steps), t_start, dt, table[0, SEGMENT.z_start], table[0, SEGMENT.v_start],
-              design, plant.reshape((1, plant.size)), power, 0.0, 0.0, math.inf, np.empty((1, OUTCOME_SIZE)), log)
+    """Fly a trajectory's table from its start state for steps steps of dt (s) with one plant row, into log: what
+    fly_group does for one vehicle, less the lanes (one vehicle needs none, nor their compile)."""
+    z0, states = table[0, SEGMENT.z_start], np.zeros(LANE_SIZE * LANES)
+    start_lane(states, 0, plant, z0, table[0, SEGMENT.v_start])
+    fly_alone(sample_grid(table, t_start, dt, steps), t_start, dt, 1.0 if 0.0 >= z0 else -1.0, design, plant, power,
+              0.0, 0.0, math.inf, plant[PLANT.propulsion + PROPULSION.thrusters] > 0.0, states, 0, log)
 
 
 def simulate(traj: Trajectory, vehicle: VehicleModel, ctrl: ControllerConfig, thrust: ThrustConfig,

@@ -81,7 +81,7 @@ MOTION = layout(Motion)
 CHECKPOINT = layout(Checkpoint)
 
 
-@kernel
+@kernel(flatten=True)
 def fly_quiet(ticks: tuple, plant: np.ndarray, plant_state: np.ndarray, start: tuple, sensors: tuple,
               window: tuple, checkpoints: np.ndarray) -> tuple[int, tuple[int, float, float, float], int]:
     """Fly the ticks that Ticks ticks allows, none at or after the QuietWindow window's until_s either, from the
@@ -113,12 +113,16 @@ def fly_quiet(ticks: tuple, plant: np.ndarray, plant_state: np.ndarray, start: t
         tick = first + ran
         now_us = _tick_time_us(tick, ap_hz)
         t = now_us / US_PER_S
-        due = t >= tasks_due.min()
+        first_due_s = np.inf
+        for when_s in tasks_due:  # not tasks_due.min(): numba's reduction compiles for a second
+            first_due_s = min(first_due_s, when_s)
+        due = t >= first_due_s
         if now_us > last_us or t >= until_s or due and kept == room or not ideal and tick >= noise_end:
             break
         steps = _steps_until(now_us, phys_hz) - done_steps
         z_tick, v_tick, a_tick = z, v, a
-        trial[:] = plant_state
+        for j in range(trial.size):  # element by element, as below: a slice assignment compiles numba's message
+            trial[j] = plant_state[j]  # for a shape mismatch, a second or two of a first run
         if steps:
             z_tick, v_tick, a_tick = integrate(done_steps * dt, z, v, state[SPAN.thrust_n], dt, steps, plant, trial)
         held_slot, held_pa, held_s = held[HELD.slot], held[HELD.pressure_pa], held[HELD.time_s]
@@ -141,13 +145,15 @@ def fly_quiet(ticks: tuple, plant: np.ndarray, plant_state: np.ndarray, start: t
             break
         z, v, a, done_steps = z_tick, v_tick, a_tick, done_steps + steps
         held[HELD.slot], held[HELD.pressure_pa], held[HELD.time_s] = held_slot, held_pa, held_s
-        plant_state[:] = trial
+        for j in range(trial.size):
+            plant_state[j] = trial[j]
         if due:
             m, h, p = CHECKPOINT.motion, CHECKPOINT.held, CHECKPOINT.plant_state
             row[m + MOTION.done_steps], row[m + MOTION.z_m], row[m + MOTION.v_mps] = done_steps, z, v
             row[m + MOTION.a_mps2], row[CHECKPOINT.tick] = a, tick
             row[h + HELD.slot], row[h + HELD.pressure_pa], row[h + HELD.time_s] = held_slot, held_pa, held_s
-            row[p:p + plant_state.size] = plant_state
+            for j in range(plant_state.size):
+                row[p + j] = plant_state[j]
             for i in range(tasks_due.size):
                 if t >= tasks_due[i]:
                     tasks_due[i] = _due_after_s(t, task_periods[i])

@@ -161,7 +161,7 @@ def battery_step(power_w: float, dt: float, x: np.ndarray, q: np.ndarray) -> Non
     x[PLANT_STATE.charge] = max(x[PLANT_STATE.charge] - current * dt / (3600.0 * q[PROPULSION.capacity_ah]), 0.0)
 
 
-@kernel
+@kernel(counted=False)  # a call of its own in the Monte Carlo's lanes too, which step no T200s
 def propulsion_step(command_n: float, dt: float, x: np.ndarray, q: np.ndarray) -> float:
     """The total thrust (N) the thrusters (q, PROPULSION) give over a step of dt (s) under the commanded total
     force command_n (N); the state x (PLANT_STATE) is advanced over the step: the spin-up towards the thrust at
