@@ -205,7 +205,7 @@ def _as_compiled_returns(value: Any) -> Any:
 @contextmanager
 def plain_python() -> Iterator[None]:
     """A block in which every kernel call runs the kernel's Python source (Kernel.plain), the same numbers as
-    compiled (tests/test_numerical_core.py) at ~100x the time per call and none of the compiler's start-up;
+    compiled (tests/firmware/test_jit.py) at ~100x the time per call and none of the compiler's start-up;
     kernels compiled before it stay compiled for calls after it."""
     global _plain_blocks
     _plain_blocks += 1
