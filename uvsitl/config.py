@@ -14,13 +14,14 @@ import copy
 import math
 import reprlib
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from firmware_sim.control.ardusub_psc import PscParams, SpeedLimits
 from firmware_sim.vehicle.config import FirmwareConfig, firmware_settings
 from firmware_sim.control.energy import PowerModel
 from firmware_sim.errors import UvsitlError
@@ -136,6 +137,15 @@ class Config:
     def controller(self) -> ControllerConfig:
         c = self.data["controller"]
         return ControllerConfig(c["lambda"], c["phi"], c["eta"], c["switch"], c["integral"])
+
+    def psc(self) -> PscParams:
+        """ArduSub's depth controller's parameters (the psc section)."""
+        return PscParams(**{f.name: self.data["psc"][f.name] for f in fields(PscParams)})
+
+    def psc_limits(self) -> SpeedLimits:
+        """The speeds and acceleration ArduSub's GUIDED sets for the depth controller (the psc section)."""
+        p = self.data["psc"]
+        return SpeedLimits(p["speed_down"], p["speed_up"], p["accel"])
 
     def planner(self) -> PlannerConfig:
         p = self.data["planner"]

@@ -10,13 +10,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
+from firmware_sim.control.ardusub_psc import PscParams
 from firmware_sim.control.energy import CURVES
 from firmware_sim.vehicle.stream_groups import GROUPS
 from firmware_sim.vehicle.params import FRESH_WATER_KGM3, PLANNERS, SWITCHES, ParamSpec
 
+CONTROLLERS = ("smc", "ardusub")  # controller.kind: the paper's SMC, ArduSub's depth controller (the psc section)
 Key = tuple[str, str]  # (section, key)
 Problem = tuple[Key, str]  # the key a check is about and why it fails
 
@@ -59,6 +61,12 @@ UNBOUNDED: frozenset[Key] = frozenset({("environment", "bottom_depth")})
 
 # (section, key) -> (check, what the check means), for the keys that are no firmware parameter's default
 RULES: dict[Key, tuple[Callable[[Any], bool], str]] = {
+    ("controller", "kind"): (_one_of(*CONTROLLERS), _choices(CONTROLLERS)),
+    **{("psc", f.name): (_non_negative, ">= 0") for f in fields(PscParams)},
+    ("psc", "thst_hover"): (lambda x: 0 < x < 1, "in (0, 1)"),
+    ("psc", "speed_down"): (_positive, "> 0 m/s"),
+    ("psc", "speed_up"): (_positive, "> 0 m/s"),
+    ("psc", "accel"): (_positive, "> 0 m/s^2"),
     ("energy", "curve"): (_one_of(*CURVES), _choices(CURVES)),
     ("energy", "thrusters"): (lambda x: x >= 1, ">= 1"),
     ("energy", "power_law_k"): (_positive, "> 0"),

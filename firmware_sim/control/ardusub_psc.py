@@ -24,6 +24,7 @@ import numpy as np
 
 from firmware_sim.jit import kernel
 
+LOOP_HZ = 400.0              # SCHED_LOOP_RATE: ArduSub's fast loop, where the depth controller runs
 FLT_EPSILON = 1.1920929e-07  # ArduPilot's is_zero / is_positive / is_negative threshold (float's epsilon)
 GRAVITY_MSS = 9.80665        # m/s^2, AP_Math's GRAVITY_MSS
 RELAX_TC_S = 0.16            # s, POSCONTROL_RELAX_TC: the I term decays to 5 % in half a second

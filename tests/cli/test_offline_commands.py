@@ -36,6 +36,35 @@ def test_simulate_writes_csv_plot_and_json(uvsitl, tmp_path):
     assert png.stat().st_size > 10_000
 
 
+def test_simulate_flies_arduSubs_controller_when_asked(uvsitl, tmp_path):
+    png = tmp_path / "psc.png"
+    out = uvsitl("simulate", "--target", "3", "--controller", "ardusub", "--duration", "30", "--plot", str(png),
+                 "--json")
+    assert out.returncode == 0, out.stderr
+    s = json.loads(out.stdout)
+    assert s["controller"] == "ardusub" and abs(s["final_depth_m"] - 3.0) < 0.02 and png.stat().st_size > 10_000
+    text = uvsitl("simulate", "--target", "3", "--set", "controller.kind=ardusub")
+    assert text.returncode == 0 and text.stdout.startswith("ArduSub's depth controller, against plan I"), text.stdout
+
+
+def test_compare_controllers_tables_both_on_one_dive_and_plots_them(uvsitl, tmp_path):
+    png = tmp_path / "controllers.png"
+    out = uvsitl("compare", "--target", "5", "--controllers", "smc,ardusub", "--hold", "10", "--plot", str(png),
+                 "--json")
+    assert out.returncode == 0, out.stderr
+    d = json.loads(out.stdout)
+    rows = d["controllers"]
+    assert list(rows) == ["smc", "ardusub"] and png.stat().st_size > 10_000
+    for kind, row in rows.items():
+        assert row["controller"] == kind and 0.0 < row["arrival_time_s"] < d["hold_from_s"] + 10.0
+        assert 0.0 < row["energy_to_arrival_j"] < row["energy_j"] and row["hold_rms_m"] < 0.02
+        assert row["at_bounds_s"] >= 0.0 and row["overshoot_m"] >= 0.0
+    assert rows["smc"]["energy_j"] < rows["ardusub"]["energy_j"]  # the paper's claim, on this dive
+    assert rows["smc"]["overshoot_m"] < 0.02 < rows["ardusub"]["overshoot_m"]  # ArduSub's default gains, 89 kg
+    text = uvsitl("compare", "--target", "5", "--controllers", "ardusub,smc", "--plot", str(png))
+    assert text.returncode == 0 and [line.split()[0] for line in text.stdout.splitlines()[1:3]] == ["ardusub", "smc"]
+
+
 def test_compare_and_design(uvsitl, tmp_path):
     png = tmp_path / "cmp.png"
     out = uvsitl("compare", "--target", "5", "--plot", str(png), "--json")
@@ -72,6 +101,9 @@ def test_compare_and_design(uvsitl, tmp_path):
     (["simulate", "--target", "5", "--dt", "-1"], "--dt -1: 'simulate.dt' must be"),
     (["compare", "--target", "5", "--planners", "eet", "eet-boost"], "--planners eet-boost: planner.kind eet-boost"),
     (["compare", "--target", "0"], "no dive to compare"),
+    (["compare", "--target", "5", "--controllers", "smc,pid"], "--controllers: 'smc,pid': expected distinct kinds of smc, ardusub"),
+    (["compare", "--target", "5", "--controllers", "smc", "--hold", "0"], "--hold 0 must be > 0 s"),
+    (["simulate", "--target", "5", "--set", "controller.kind=pid"], "'controller.kind' must be smc or ardusub"),
 ])
 def test_bad_input_is_one_line_exit_2(uvsitl, tmp_path, args, fragment):
     written = tmp_path / "x.csv"

@@ -30,6 +30,7 @@ def test_defaults_are_the_paper_tables(config):
     ("nonsense:\n  x: 1\n", "c.yaml:1: unknown section 'nonsense'"),
     ("vehicle: [1, 2\n", "not valid YAML"),
     ("controller:\n  switch: maybe\n", "c.yaml:2: 'controller.switch' must be sat or sign (SMC_SWITCH), got 'maybe'"),
+    ("controller:\n  kind: pid\n", "c.yaml:2: 'controller.kind' must be smc or ardusub, got 'pid'"),
     ("failsafe:\n  gcs_timeout: 500\n",
      "c.yaml:2: 'failsafe.gcs_timeout' must be in [0.1, 120] s (FS_GCS_TIMEOUT), got 500.0"),
     ("streams:\n  position: 2.5\n",

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -20,9 +21,10 @@ def save_png(fig: plt.Figure, path: str | Path) -> None:
 
 
 def plot_run(result: SimResult, path: str | Path, title: str = "") -> None:
-    """Force, acceleration, velocity and depth, designed against actual, with their errors (PNG)."""
+    """Force, acceleration, velocity and depth, designed against actual, with their errors (PNG); for ArduSub's
+    controller its own shaped path is the designed one, and it has no designed thrust."""
     r = result
-    designed_u = r.trajectory.designed_thrust(r.t)
+    designed_u = r.trajectory.designed_thrust(r.t) if r.controller == "smc" else np.full_like(r.t, np.nan)
     rows = (
         ("thrust U (N)", r.thrust, designed_u, "U - U_design (N)"),
         ("acceleration (m/s²)", r.a, r.a_d, "a - a_d (mm/s²)"),
@@ -44,7 +46,8 @@ def plot_run(result: SimResult, path: str | Path, title: str = "") -> None:
     axes[3, 0].invert_yaxis()
     for ax in axes[3]:
         ax.set_xlabel("time (s)")
-    fig.suptitle(title or f"dive to {r.trajectory.z_target:g} m, plan {r.trajectory.plan}")
+    who = f"plan {r.trajectory.plan}" if r.controller == "smc" else "ArduSub's depth controller (GUIDED)"
+    fig.suptitle(title or f"dive to {r.trajectory.z_target:g} m, {who}")
     fig.tight_layout()
     save_png(fig, path)
 

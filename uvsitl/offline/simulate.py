@@ -1,9 +1,11 @@
-"""Offline closed loop: planner reference, SMC and plant at one fixed step, as in the paper's Fig. 3.
+"""Offline closed loop: planner reference, SMC and plant at one fixed step, as in the paper's Fig. 3; or, with
+controller.kind ardusub, ArduSub's depth controller (firmware_sim.control.ardusub_psc) on the same plant.
 
 The controller sees the plant's true depth and velocity (no sensor model) and runs every step; the
 plant integrates with RK4 under the thrust held over the step: the command itself (ideal thrusters) or what the
 row's T200s give for it (uvsitl.world.propulsion, their state carried in the vehicle's state row). A whole dive is one call
-of the compiled kernel fly_dive; the Monte-Carlo engine runs its fly_group on groups of its vehicles.
+of the compiled kernel fly_dive; the Monte-Carlo engine runs its fly_group on groups of its vehicles. ArduSub's
+controller runs at its own 400 Hz loop, the plant stepped within each loop at no more than simulate.dt (fly_psc).
 """
 
 from __future__ import annotations
@@ -15,6 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
+from firmware_sim.control import ardusub_psc as psc
+from firmware_sim.control.ardusub_psc import ACCEL_DESIRED, POS_DESIRED, VEL_DESIRED, guided_step
 from firmware_sim.control.energy import PowerModel, PowerTable, electrical_power_w
 from firmware_sim.errors import PlanError
 from firmware_sim.jit import VECTOR_WIDTH, kernel
@@ -24,7 +28,7 @@ from firmware_sim.control.smc import MAX_N, MIN_N, smc_design, smc_integrate, sm
 from firmware_sim.control.trajectory import V_START, Z_START, Trajectory, sample_grid
 from uvsitl.config import Config
 from uvsitl.world.build import plant_from_config
-from uvsitl.world.plant import PROPULSION, WAVES, PlantParams, surface_acceleration, surface_step
+from uvsitl.world.plant import PROPULSION, WAVES, PlantParams, integrate, surface_acceleration, surface_step
 from uvsitl.world.propulsion import (CELLS, CHARGE, PLANT_STATE_FIELDS, START_CHARGE, THRUSTERS, VOLTAGE,
                                      open_circuit_v, propulsion_step)
 
@@ -35,7 +39,9 @@ OUTCOMES = ("arrival_time_s", "peak_depth_error_m", "peak_thrust_n", "energy_j",
 
 @dataclass(frozen=True)
 class SimResult:
-    """Time series of one closed-loop run (SI units, one row per step) and its reference."""
+    """Time series of one closed-loop run (SI units, one row per step) and its reference: the EET plan the SMC
+    tracks (z_d, v_d, a_d its samples) or, controller ardusub, the plan the SMC would fly for the same dive, the
+    arrival it is judged against, while z_d, v_d, a_d are ArduSub's own shaped path and s is nan."""
 
     trajectory: Trajectory
     t: np.ndarray
@@ -48,6 +54,7 @@ class SimResult:
     thrust: np.ndarray
     s: np.ndarray
     energy_j: np.ndarray
+    controller: str = "smc"
 
     def arrival_time(self, tolerance_m: float) -> float:
         """First time (s) after which the depth stays within tolerance of the target; nan if never."""
@@ -73,7 +80,28 @@ class SimResult:
             "thrust_max_n": float(np.max(self.thrust)),
             "thrust_min_n": float(np.min(self.thrust)),
             "energy_j": float(self.energy_j[-1]),
+            "controller": self.controller,
         }
+
+    def dive_figures(self, tolerance_m: float, hold_from_s: float, min_n: float, max_n: float) -> dict:
+        """What a comparison of controllers reports (SI units): the arrival (arrival_time; nan if never) and
+        over the plan's, the overshoot past the target in the dive's direction, the electrical energy over the run
+        and up to the arrival (nan if never), the RMS |z - target| from hold_from_s on (nan if the run ends
+        before) and the time the thrust spent at a bound (within 1e-6 N of min_n or max_n)."""
+        target, dt = self.trajectory.z_target, np.diff(self.t, append=2 * self.t[-1] - self.t[-2])
+        arrival = self.arrival_time(tolerance_m)
+        direction = 1.0 if target >= self.z[0] else -1.0
+        held = self.z[self.t >= hold_from_s] - target
+        bound = (self.thrust >= max_n - 1e-6) | (self.thrust <= min_n + 1e-6)
+        return {"controller": self.controller, "arrival_time_s": arrival,
+                "arrival_over_plan": arrival / self.trajectory.t_end,
+                "overshoot_m": float(max(np.max(direction * (self.z - target)), 0.0)),
+                "energy_j": float(self.energy_j[-1]),
+                "energy_to_arrival_j": float(np.interp(arrival, self.t, self.energy_j)) if math.isfinite(arrival)
+                else math.nan,
+                "hold_rms_m": float(np.sqrt(np.mean(held ** 2))) if held.size else math.nan,
+                "at_bounds_s": float(np.sum(dt[bound])),
+                "thrust_min_n": float(np.min(self.thrust)), "thrust_max_n": float(np.max(self.thrust))}
 
     def write_csv(self, path: str | Path) -> None:
         """One row per step with the columns of CSV_COLUMNS."""
@@ -224,13 +252,56 @@ def simulate(traj: Trajectory, vehicle: VehicleModel, ctrl: ControllerConfig, th
     return SimResult(traj, *(log[:, j].copy() for j in range(len(CSV_COLUMNS))))
 
 
+@kernel
+def fly_psc(z: float, v: float, a: float, loop_dt: float, steps: int, substeps: int, q: np.ndarray, x: np.ndarray,
+            max_n: float, min_n: float, plant: np.ndarray, plant_state: np.ndarray, power: PowerTable,
+            log: np.ndarray) -> None:
+    """steps fast loops of loop_dt (s) of ArduSub's GUIDED from depth z (m), rate v (m/s) and acceleration a (m/s^2)
+    towards the goal in x, into log (CSV_COLUMNS): each loop the controller (parameter row q, state row x, engaged)
+    sees the true depth, rate and acceleration and gives the force held over the loop's substeps RK4 steps of the
+    plant row (its T200s' state plant_state); z_d, v_d, a_d are the controller's desired path (down positive), s
+    nan, the energy the power model's through the loop."""
+    energy = 0.0
+    for k in range(steps):
+        t = k * loop_dt
+        u = guided_step(z, v, a, loop_dt, max_n, min_n, q, x)
+        energy += electrical_power_w(u, power) * loop_dt
+        log[k, 0], log[k, 1], log[k, 2], log[k, 3] = t, z, v, a
+        log[k, 4], log[k, 5], log[k, 6] = -x[POS_DESIRED], -x[VEL_DESIRED], -x[ACCEL_DESIRED]
+        log[k, 7], log[k, 8], log[k, 9] = u, math.nan, energy
+        z, v, a = integrate(t, z, v, u, loop_dt / substeps, substeps, plant, plant_state)
+
+
+def simulate_psc(traj: Trajectory, params: psc.PscParams, limits: psc.SpeedLimits, thrust: ThrustConfig,
+                 power: PowerModel, plant: PlantParams, dt: float, duration: float) -> SimResult:
+    """ArduSub's depth controller flying traj's dive (its start, its target; traj stays the reference) for
+    duration s at its 400 Hz loop, the plant stepped at no more than dt s (one call of fly_psc)."""
+    loop_dt = 1.0 / psc.LOOP_HZ
+    steps, substeps = int(round(duration / loop_dt)) + 1, max(1, math.ceil(loop_dt / dt - 1e-9))
+    q = params.row()
+    x = psc.new_state(q)
+    z, v = traj.table[0, Z_START], traj.table[0, V_START]
+    a = surface_acceleration(0.0, z, v, 0.0, plant.row)
+    psc.engage(limits, z, v, a, q, x)
+    psc.set_depth_goal(traj.z_target, x)
+    log = np.empty((steps, len(CSV_COLUMNS)))
+    fly_psc(z, v, a, loop_dt, steps, substeps, q, x, thrust.max_n, thrust.min_n, plant.row, plant.start_state(),
+            power.table, log)
+    return SimResult(traj, *(log[:, j].copy() for j in range(len(CSV_COLUMNS))), controller="ardusub")
+
+
 def simulate_dive(config: Config, target_m: float, start_m: float = 0.0, start_velocity_mps: float = 0.0,
-                  duration_s: float | None = None) -> SimResult:
-    """Plan with the configured planner and fly it offline; duration defaults to arrival + settle_time."""
+                  duration_s: float | None = None, plant: PlantParams | None = None) -> SimResult:
+    """Plan with the configured planner and fly it offline with the configured controller (controller.kind);
+    duration defaults to the plan's arrival + settle_time, plant to the configuration's (ideal thrusters)."""
     traj = plan(start_m, start_velocity_mps, target_m, config.vehicle(), config.thrust(), config.planner())
     sim = config["simulate"]
     duration = traj.duration + sim["settle_time"] if duration_s is None else duration_s
     if not (math.isfinite(duration) and duration > 0.0):
         raise PlanError(f"duration must be a positive number of seconds, got {duration!r}")
-    return simulate(traj, config.vehicle(), config.controller(), config.thrust(), config.power(),
-                    plant_from_config(config), sim["dt"], duration)
+    plant = plant_from_config(config) if plant is None else plant
+    if config["controller"]["kind"] == "ardusub":
+        return simulate_psc(traj, config.psc(), config.psc_limits(), config.thrust(), config.power(), plant,
+                            sim["dt"], duration)
+    return simulate(traj, config.vehicle(), config.controller(), config.thrust(), config.power(), plant, sim["dt"],
+                    duration)

@@ -1,0 +1,58 @@
+"""ArduSub's depth controller flown offline (controller.kind ardusub): a dive that arrives and holds, its figures
+agreeing with its trace, the same plant and reference as the SMC's, and a bad kind refused with the usual error."""
+
+import math
+
+import numpy as np
+import pytest
+
+from uvsitl.config import ConfigError
+from uvsitl.offline.simulate import simulate_dive
+
+
+@pytest.fixture(scope="module")
+def ardusub(config):
+    return config.with_overrides(["controller.kind=ardusub"])
+
+
+def test_a_guided_dive_arrives_holds_and_its_figures_agree_with_its_trace(config, ardusub):
+    result = simulate_dive(ardusub, 3.0, duration_s=30.0)
+    thrust = config.thrust()
+    f = result.dive_figures(0.02, 20.0, thrust.min_n, thrust.max_n)
+    arrived = result.t >= f["arrival_time_s"]
+    assert result.controller == f["controller"] == "ardusub" and 0.0 < f["arrival_time_s"] < 20.0
+    assert np.all(np.abs(result.z[arrived] - 3.0) <= 0.02) and abs(result.z[~arrived][-1] - 3.0) > 0.02
+    assert f["overshoot_m"] == pytest.approx(max(np.max(result.z) - 3.0, 0.0))
+    assert 0.0 < f["energy_to_arrival_j"] < f["energy_j"] == pytest.approx(result.energy_j[-1])
+    assert f["hold_rms_m"] == pytest.approx(np.sqrt(np.mean((result.z[result.t >= 20.0] - 3.0) ** 2)))
+    assert f["hold_rms_m"] < 0.02 and math.isfinite(f["arrival_over_plan"])
+    assert thrust.min_n <= f["thrust_min_n"] and f["thrust_max_n"] <= thrust.max_n
+    assert np.all(np.isnan(result.s)) and abs(result.z_d[-1] - 3.0) < 1e-6  # its own path ends at the goal
+
+
+def test_it_runs_at_ardusubs_loop_on_the_smcs_plant_and_reference(config, ardusub):
+    psc, smc = simulate_dive(ardusub, 5.0, duration_s=10.0), simulate_dive(config, 5.0, duration_s=10.0)
+    assert np.diff(psc.t) == pytest.approx(1 / 400) and psc.t[-1] == pytest.approx(smc.t[-1])
+    assert psc.trajectory.plan == smc.trajectory.plan and psc.trajectory.t_end == smc.trajectory.t_end
+    assert psc.thrust[0] == 0.0 and psc.thrust[1] > 0.0  # the throttle of a loop reaches the thrusters the next
+
+
+def test_the_autotest_gains_arrive_sooner_with_less_overshoot_than_the_firmwares(config, ardusub):
+    """ArduPilot's sub.parm (what its SITL loads) against the firmware's defaults on the paper's 89 kg vehicle."""
+    thrust = config.thrust()
+    autotest = ardusub.with_overrides(["psc.accz_p=2", "psc.accz_i=4", "psc.accz_ff=0.75", "psc.jerk_z=8"])
+    firmware, tuned = (simulate_dive(c, 12.0, duration_s=40.0).dive_figures(0.1, 30.0, thrust.min_n, thrust.max_n)
+                       for c in (ardusub, autotest))
+    assert tuned["arrival_time_s"] < firmware["arrival_time_s"] and tuned["overshoot_m"] < firmware["overshoot_m"]
+
+
+@pytest.mark.parametrize("override, fragment", [
+    ("controller.kind=pid", "--set controller.kind: 'controller.kind' must be smc or ardusub, got 'pid'"),
+    ("psc.accz_p=-1", "--set psc.accz_p: 'psc.accz_p' must be >= 0, got -1.0"),
+    ("psc.thst_hover=1", "'psc.thst_hover' must be in (0, 1)"),
+    ("psc.speed_down=0", "'psc.speed_down' must be > 0 m/s"),
+])
+def test_a_bad_controller_setting_is_the_loaders_one_line_error(config, override, fragment):
+    with pytest.raises(ConfigError) as err:
+        config.with_overrides([override])
+    assert fragment in str(err.value) and "\n" not in str(err.value)
