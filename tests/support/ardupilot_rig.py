@@ -9,6 +9,7 @@ on an instance whose TCP and UDP ports are free, its SERIAL0 sent to a pymavlink
 
 from __future__ import annotations
 
+import json
 import os
 import queue
 import random
@@ -27,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from mcap.reader import make_reader
 from pymavlink import mavutil
 
 from gcs_tools.client.metrics import settled_at
@@ -198,11 +200,16 @@ def retry(action, timeout_s: float, what: str, gcs: Gcs):
             time.sleep(0.5)
 
 
-def goto_depth(gcs: Gcs, depth_m: float) -> None:
+POSITION_ONLY = 0b1101_1111_1000  # SET_POSITION_TARGET type mask: no velocity, acceleration, yaw or yaw rate
+POSITION_VELOCITY = 0b1101_1100_0000  # position and velocity (zero): ArduSub's GUIDED PosVel, the shaping of the PSC
+
+
+def goto_depth(gcs: Gcs, depth_m: float, mask: int = POSITION_ONLY) -> None:
     """A GUIDED goal depth_m below the surface at the vehicle's own latitude and longitude
-    (SET_POSITION_TARGET_GLOBAL_INT, frame 6, alt -depth): ArduSub takes the target's position whole."""
+    (SET_POSITION_TARGET_GLOBAL_INT, frame 6, alt -depth): ArduSub takes the target's position whole. Position only,
+    ArduSub flies it along AC_WPNav's S-curve; with a (zero) velocity too, straight through AC_PosControl's own
+    shaping (guided_set_destination_posvel)."""
     here = gcs.wait("GLOBAL_POSITION_INT", lambda m: m.lat != 0)
-    mask = 0b1101_1111_1000  # position only: no velocity, acceleration, yaw or yaw rate
     gcs.send(mavlink2.MAVLink_set_position_target_global_int_message(
         0, gcs.target, 1, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mask, here.lat, here.lon, -depth_m,
         0, 0, 0, 0, 0, 0, 0, 0))
@@ -236,6 +243,52 @@ class Flight:
                 f"{self.hold_mean_m:.3f} m, RMS {100 * self.hold_rms_m:.1f} cm, {100 * self.hold_spread_m:.1f} cm "
                 f"peak to peak, ArduSub's depth {100 * self.estimate_offset_m:+.1f} cm from the truth; "
                 f"lockstep at {self.speed:.1f}x real time")
+
+
+@dataclass(frozen=True)
+class Trace:
+    """The plant's truth every physics frame of a GUIDED dive and hold (MCAP /vehicle/truth), from the frame the
+    goal was sent at (sent_s, as the ground station last saw the truth) on: time_s, depth_m, velocity_mps, thrust_n;
+    speed as Flight's."""
+
+    sent_s: float
+    time_s: np.ndarray
+    depth_m: np.ndarray
+    velocity_mps: np.ndarray
+    thrust_n: np.ndarray
+    speed: float
+
+
+def fly_guided_trace(physics_args: list[str], frame: str, goal_m: float, hold_s: float, speedup: float,
+                     mcap_path: Path, mask: int = POSITION_VELOCITY) -> Trace:
+    """ArduSub on `uvsitl physics` (physics_args), its truth of every frame recorded to mcap_path: armed, GUIDED
+    to goal_m (type mask mask) and left there until hold_s (physics time) after it has been within
+    ARRIVAL_TOLERANCE_M for two seconds."""
+    with physics("--frame", frame, "--mcap", str(mcap_path), "--set", "foxglove.rate_hz=400", *physics_args) \
+            as (ready, _), peer_session(connect=[ready["zenoh"]]) as session:
+        truth = subscribe(session, TRUTH_KEY)
+        json_port, gcs_port = int(ready["ardupilot_json"].rpartition(":")[2]), free_udp_port()
+        conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255, source_component=190)
+        with ardusub(json_port, gcs_port, frame, speedup) as ardu, Gcs(conn) as gcs:
+            for stream, rate_hz in ((mavlink2.MAV_DATA_STREAM_ALL, 0), (mavlink2.MAV_DATA_STREAM_POSITION, 4)):
+                gcs.send(mavlink2.MAVLink_request_data_stream_message(gcs.target, 1, stream, rate_hz, 1))
+            assert gcs.set_param("FS_PILOT_INPUT", 0) == 0  # a ground station without a joystick: no MANUAL_CONTROL
+            gcs.patient()
+            retry(gcs.arm, 60, "arming", gcs)
+            retry(lambda: gcs.set_mode(GUIDED), 60, "GUIDED", gcs)
+            sent_s, sent_wall_s = truth_samples(truth, gcs)[-1]["time_s"], time.monotonic()
+            goto_depth(gcs, goal_m, mask)
+            there = lambda s: all(abs(x["depth_m"] - goal_m) < ARRIVAL_TOLERANCE_M  # noqa: E731
+                                  for x in s if x["time_s"] > s[-1]["time_s"] - 2.0)
+            arrived = truth_samples(truth, gcs, lambda s: s[-1]["time_s"] > sent_s + 2.0 and there(s), 120,
+                                    f"GUIDED to {goal_m} m ({ardu.text()})")[-1]["time_s"]
+            end_s = truth_samples(truth, gcs, lambda s: s[-1]["time_s"] >= arrived + hold_s, 120, "hold")[-1]["time_s"]
+            speed = (end_s - sent_s) / (time.monotonic() - sent_wall_s)
+    with open(mcap_path, "rb") as f:
+        rows = [json.loads(message.data) for _, _, message in make_reader(f).iter_messages()]
+    rows = [r for r in rows if r["time_s"] >= sent_s]
+    return Trace(sent_s, *(np.array([r[k] for r in rows]) for k in ("time_s", "depth_m", "velocity_mps", "thrust_n")),
+                 speed)
 
 
 def fly_guided_then_hold(physics_args: list[str], frame: str, goal_m: float, hold_s: float,

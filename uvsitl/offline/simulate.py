@@ -253,17 +253,17 @@ def simulate(traj: Trajectory, vehicle: VehicleModel, ctrl: ControllerConfig, th
 
 
 @kernel
-def fly_psc(z: float, v: float, a: float, loop_dt: float, steps: int, substeps: int, q: np.ndarray, x: np.ndarray,
-            max_n: float, min_n: float, plant: np.ndarray, plant_state: np.ndarray, power: PowerTable,
+def fly_psc(t_start: float, z: float, v: float, a: float, loop_dt: float, steps: int, substeps: int, q: np.ndarray,
+            x: np.ndarray, max_n: float, min_n: float, plant: np.ndarray, plant_state: np.ndarray, power: PowerTable,
             log: np.ndarray) -> None:
-    """steps fast loops of loop_dt (s) of ArduSub's GUIDED from depth z (m), rate v (m/s) and acceleration a (m/s^2)
-    towards the goal in x, into log (CSV_COLUMNS): each loop the controller (parameter row q, state row x, engaged)
+    """steps fast loops of loop_dt (s) of ArduSub's GUIDED from t_start (s, the plant's clock), depth z (m), rate
+    v (m/s) and acceleration a (m/s^2) towards the goal in x, into log (CSV_COLUMNS): each loop the controller (parameter row q, state row x, engaged)
     sees the true depth, rate and acceleration and gives the force held over the loop's substeps RK4 steps of the
     plant row (its T200s' state plant_state); z_d, v_d, a_d are the controller's desired path (down positive), s
     nan, the energy the power model's through the loop."""
     energy = 0.0
     for k in range(steps):
-        t = k * loop_dt
+        t = t_start + k * loop_dt
         u = guided_step(z, v, a, loop_dt, max_n, min_n, q, x)
         energy += electrical_power_w(u, power) * loop_dt
         log[k, 0], log[k, 1], log[k, 2], log[k, 3] = t, z, v, a
@@ -273,19 +273,20 @@ def fly_psc(z: float, v: float, a: float, loop_dt: float, steps: int, substeps: 
 
 
 def simulate_psc(traj: Trajectory, params: psc.PscParams, limits: psc.SpeedLimits, thrust: ThrustConfig,
-                 power: PowerModel, plant: PlantParams, dt: float, duration: float) -> SimResult:
+                 power: PowerModel, plant: PlantParams, dt: float, duration: float, t_start_s: float = 0.0) -> SimResult:
     """ArduSub's depth controller flying traj's dive (its start, its target; traj stays the reference) for
-    duration s at its 400 Hz loop, the plant stepped at no more than dt s (one call of fly_psc)."""
+    duration s at its 400 Hz loop, the plant stepped at no more than dt s (one call of fly_psc), from t_start_s on
+    the plant's clock (its waves and gusts; the result's t is on that clock)."""
     loop_dt = 1.0 / psc.LOOP_HZ
     steps, substeps = int(round(duration / loop_dt)) + 1, max(1, math.ceil(loop_dt / dt - 1e-9))
     q = params.row()
     x = psc.new_state(q)
     z, v = traj.table[0, Z_START], traj.table[0, V_START]
-    a = surface_acceleration(0.0, z, v, 0.0, plant.row)
+    a = surface_acceleration(t_start_s, z, v, 0.0, plant.row)
     psc.engage(limits, z, v, a, q, x)
     psc.set_depth_goal(traj.z_target, x)
     log = np.empty((steps, len(CSV_COLUMNS)))
-    fly_psc(z, v, a, loop_dt, steps, substeps, q, x, thrust.max_n, thrust.min_n, plant.row, plant.start_state(),
+    fly_psc(t_start_s, z, v, a, loop_dt, steps, substeps, q, x, thrust.max_n, thrust.min_n, plant.row, plant.start_state(),
             power.table, log)
     return SimResult(traj, *(log[:, j].copy() for j in range(len(CSV_COLUMNS))), controller="ardusub")
 

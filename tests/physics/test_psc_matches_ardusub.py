@@ -1,0 +1,155 @@
+"""ArduSub's depth controller as uvsitl emulates it (controller.kind ardusub) held to the real ArduSub SITL binary
+(ARDUSUB_BIN): the same 12 m GUIDED dive and 60 s hold on the paper's vehicle, flown by the real one over `uvsitl
+physics` and by the emulation on the same plant (its T200s, battery, waves; the same physics step and clock), with
+the gains the real one loads (ArduPilot's sub.parm and config/ardupilot/uvsitl-json.parm, read here).
+
+The goal goes as a position with a zero velocity, which ArduSub flies through AC_PosControl's own shaping
+(GUIDED PosVel), as the emulation does; a position alone would go through AC_WPNav's S-curve, not emulated. The
+real one takes the goal some frames after the ground station sent it (when, the ground station knows only to
+within its view of the truth): its start is the delay in [0, 0.5] s after sending whose emulated dive best matches
+the real one's first metre, and the emulation then flies from the real vehicle's state at that moment. Arrival is
+within 10 cm of the goal for good, timed from that start; the dive runs from it to the later arrival; the hold RMS
+is |depth - goal| over the last 60 s.
+
+Measured gaps the limits do not meet are marked xfail with their figures (the emulation sees the true depth where
+the real one sees its EKF's estimate of a noisy barometer: SIM_BARO_RND, a bias of a few cm)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from firmware_sim.control.planner import plan
+from gcs_tools.client.metrics import settled_at
+from tests.support.ardupilot_rig import ARRIVAL_TOLERANCE_M, PARM, Trace, ardusub_binary, fly_guided_trace, \
+    frame_defaults
+from uvsitl.config import Config, load_config
+from uvsitl.offline.simulate import SimResult, simulate_psc
+from uvsitl.world.build import plant_from_config
+
+pytestmark = pytest.mark.sitl
+
+GOAL_M, HOLD_S, SPEEDUP = 12.0, 60.0, 5.0
+FIT_DEPTH_M, MAX_DELAY_S, DELAY_STEP_S = 1.0, 0.5, 0.0025  # the start's fit: the first metre, delays tried
+ENVIRONMENTS = {"calm": None, "harbour": "harbour"}  # the shipped environment (no waves, no current) and the preset
+# ArduSub's parameters the emulation's psc section stands for: name -> (key, scale to the key's unit)
+PSC_KEYS = {"PSC_POSZ_P": ("posz_p", 1.0), "PSC_JERK_Z": ("jerk_z", 1.0), "MOT_THST_HOVER": ("thst_hover", 1.0),
+            **{f"PSC_VELZ_{g}": (f"velz_{g.lower()}", 1.0) for g in ("P", "I", "D", "FF")},
+            "PSC_VELZ_IMAX": ("velz_imax", 0.01), "PSC_VELZ_FLTE": ("velz_flte_hz", 1.0),
+            "PSC_VELZ_FLTD": ("velz_fltd_hz", 1.0),
+            **{f"PSC_ACCZ_{g}": (f"accz_{g.lower()}", 1.0) for g in ("P", "I", "D", "FF", "IMAX")},
+            "PSC_ACCZ_FLTT": ("accz_fltt_hz", 1.0), "PSC_ACCZ_FLTE": ("accz_flte_hz", 1.0),
+            "PSC_ACCZ_FLTD": ("accz_fltd_hz", 1.0),
+            "WPNAV_SPEED_DN": ("speed_down", 0.01), "WPNAV_SPEED_UP": ("speed_up", 0.01),
+            "WPNAV_ACCEL_Z": ("accel", 0.01)}
+
+
+def loaded_overrides(*files: Path) -> list[str]:
+    """The psc section's overrides for the parameters the files set (ArduPilot's NAME VALUE lines, the last file
+    winning), in the section's units."""
+    values = {}
+    for path in files:
+        for line in path.read_text().splitlines():
+            words = line.split("#")[0].split()
+            if len(words) == 2 and words[0] in PSC_KEYS:
+                values[words[0]] = float(words[1])
+    return [f"psc.{PSC_KEYS[name][0]}={value * PSC_KEYS[name][1]!r}" for name, value in values.items()]
+
+
+def emulation_config(environment: str | None) -> Config:
+    """ArduSub's controller with the gains the real one loads, on the physics' plant and step (no motor dead-band
+    step: ArduSub has none)."""
+    config = load_config(None, ["controller.kind=ardusub", "autopilot.motor_dead_band_us=0"], None, environment)
+    return config.with_overrides([*loaded_overrides(frame_defaults(ardusub_binary(), "vectored"), PARM),
+                                  f"simulate.dt={1.0 / config['sitl']['physics_hz']!r}"])
+
+
+def emulate(config: Config, real: Trace, start_s: float) -> SimResult:
+    """The emulated GUIDED dive from the real vehicle's depth and velocity at start_s (the plant's clock) to the end
+    of the real one's record."""
+    z0, v0 = (float(np.interp(start_s, real.time_s, x)) for x in (real.depth_m, real.velocity_mps))
+    traj = plan(z0, v0, GOAL_M, config.vehicle(), config.thrust(), config.planner())
+    return simulate_psc(traj, config.psc(), config.psc_limits(), config.thrust(), config.power(),
+                        plant_from_config(config, ideal_thrusters=False), config["simulate"]["dt"],
+                        float(real.time_s[-1] - start_s), t_start_s=start_s)
+
+
+def real_start_s(config: Config, real: Trace) -> float:
+    """When the real one took the goal: sent_s plus the delay whose emulated dive is nearest (RMS) the real one's
+    over its first FIT_DEPTH_M."""
+    first = real.time_s <= real.time_s[np.argmax(real.depth_m >= real.depth_m[0] + FIT_DEPTH_M)]
+    sim = emulate(config, real, real.sent_s)
+    delays = np.arange(0.0, MAX_DELAY_S + DELAY_STEP_S / 2, DELAY_STEP_S)
+    cost = [np.mean((real.depth_m[first] - np.interp(real.time_s[first] - d, sim.t, sim.z)) ** 2) for d in delays]
+    return real.sent_s + float(delays[int(np.argmin(cost))])
+
+
+class Dives:
+    """The real and the emulated dive from the same start (start_s, the plant's clock) and their figures."""
+
+    def __init__(self, real: Trace, emulation: SimResult, start_s: float) -> None:
+        self.real, self.emulation, self.start_s = real, emulation, start_s
+        self.real_arrival_s = self._arrival(real.time_s, real.depth_m)
+        self.emulated_arrival_s = self._arrival(emulation.t, emulation.z)
+        dive = (real.time_s >= start_s) & (real.time_s <= start_s + max(self.real_arrival_s, self.emulated_arrival_s))
+        gap = np.abs(real.depth_m[dive] - np.interp(real.time_s[dive], emulation.t, emulation.z))
+        self.gap_m, self.gap_at_s = float(np.max(gap)), float(real.time_s[dive][np.argmax(gap)] - start_s)
+        self.real_hold_rms_m = self._hold_rms(real.time_s, real.depth_m)
+        self.emulated_hold_rms_m = self._hold_rms(emulation.t, emulation.z)
+
+    def _arrival(self, t: np.ndarray, z: np.ndarray) -> float:
+        arrived = settled_at(t, z, GOAL_M, ARRIVAL_TOLERANCE_M)
+        assert arrived is not None, f"never within {ARRIVAL_TOLERANCE_M} m of {GOAL_M} m for good"
+        return arrived - self.start_s
+
+    @staticmethod
+    def _hold_rms(t: np.ndarray, z: np.ndarray) -> float:
+        return float(np.sqrt(np.mean((z[t >= t[-1] - HOLD_S] - GOAL_M) ** 2)))
+
+    def __str__(self) -> str:
+        return (f"start {self.start_s - self.real.sent_s:.4f} s after sending; arrival real {self.real_arrival_s:.3f} s,"
+                f" emulated {self.emulated_arrival_s:.3f} s; largest depth gap along the dive {100 * self.gap_m:.1f} "
+                f"cm at {self.gap_at_s:.2f} s; hold RMS real {1000 * self.real_hold_rms_m:.1f} mm, emulated "
+                f"{1000 * self.emulated_hold_rms_m:.1f} mm; lockstep at {self.real.speed:.1f}x")
+
+
+@pytest.fixture(scope="module")
+def dives(request, tmp_path_factory) -> Dives:
+    """The real and emulated dives in the environment named by the test's parameter (ENVIRONMENTS)."""
+    ardusub_binary()
+    environment = ENVIRONMENTS[request.param]
+    real = fly_guided_trace(["--environment", environment] if environment else [], "vectored", GOAL_M, HOLD_S,
+                            SPEEDUP, tmp_path_factory.mktemp("psc") / "truth.mcap")
+    config = emulation_config(environment)
+    start_s = real_start_s(config, real)
+    pair = Dives(real, emulate(config, real, start_s), start_s)
+    print(f"\n{request.param}: {pair}")
+    return pair
+
+
+def gap(reason: str) -> pytest.MarkDecorator:
+    return pytest.mark.xfail(reason=f"measured, not met: {reason}", strict=False)
+
+
+@pytest.mark.parametrize("dives", ["calm", "harbour"], indirect=True)
+def test_the_emulation_arrives_within_10_percent_of_the_real_arduSub(dives):
+    assert dives.emulated_arrival_s == pytest.approx(dives.real_arrival_s, rel=0.10), str(dives)
+
+
+@pytest.mark.parametrize("dives", ["calm", pytest.param("harbour", marks=gap(
+    "in the harbour's chop the real one leaves the surface later than the emulation (its estimate of the "
+    "wave-driven motion there; the emulation sees the truth) and stays behind: 11.5 and 23 cm at 9.3-9.7 s in "
+    "two runs"))], indirect=True)
+def test_the_emulations_depth_stays_within_5_cm_of_the_real_ones_along_the_dive(dives):
+    assert dives.gap_m <= 0.05, str(dives)
+
+
+@pytest.mark.parametrize("dives", [pytest.param(env, marks=gap(
+    "the real one holds ~2.3 cm shallow in a ~0.65 Hz limit cycle of ~1.5-1.8 cm std (27-29 mm RMS), the "
+    "emulation on the truth ~0.6 Hz, ~1 cm (9.7-10.3 mm RMS): ArduSub's depth estimate (barometer noise and "
+    "bias through its EKF) is not emulated"))
+    for env in ("calm", "harbour")], indirect=True)
+def test_the_emulations_hold_rms_is_within_30_percent_of_the_real_ones(dives):
+    assert dives.emulated_hold_rms_m == pytest.approx(dives.real_hold_rms_m, rel=0.30), str(dives)
