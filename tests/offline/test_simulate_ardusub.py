@@ -1,5 +1,6 @@
 """ArduSub's depth controller flown offline (controller.kind ardusub): a dive that arrives and holds, its figures
-agreeing with its trace, the same plant and reference as the SMC's, and a bad kind refused with the usual error."""
+agreeing with its trace, the same plant and reference as the SMC's, a Monte Carlo of it, and a bad kind refused with
+the usual error."""
 
 import math
 
@@ -7,7 +8,9 @@ import numpy as np
 import pytest
 
 from uvsitl.config import ConfigError
-from uvsitl.offline.simulate import simulate_dive
+from uvsitl.offline.campaign import Campaign, Chunk, chunks, fly_chunk
+from uvsitl.offline.montecarlo import Outcomes, plant_of_run, psc_outcomes, summarise
+from uvsitl.offline.simulate import OUTCOMES, simulate_dive, simulate_psc
 
 
 @pytest.fixture(scope="module")
@@ -56,3 +59,20 @@ def test_a_bad_controller_setting_is_the_loaders_one_line_error(config, override
     with pytest.raises(ConfigError) as err:
         config.with_overrides([override])
     assert fragment in str(err.value) and "\n" not in str(err.value)
+
+
+def test_a_monte_carlo_of_arduSubs_controller_gives_each_runs_own_dive(config):
+    """A campaign with controller.kind ardusub: each run's outcomes are its plant's offline dive's, its own chunk."""
+    wavy = config.with_overrides(["controller.kind=ardusub", "uncertainty.a=0.3", "environment.wave_height_m=0.5",
+                                  "simulate.settle_time=20.0", "simulate.arrival_tolerance=0.1"])
+    campaign = Campaign(wavy, 4.0, 0.0, 7, ideal_thrusters=False)
+    rows = fly_chunk(Chunk(campaign, 0, 3, ""))
+    assert rows.shape == (3, len(OUTCOMES)) and len({tuple(r) for r in rows}) == 3  # a plant and sea each
+    sim = wavy["simulate"]
+    again = simulate_psc(campaign.trajectory(), wavy.psc(), wavy.psc_limits(), wavy.thrust(), wavy.power(),
+                         plant_of_run(campaign.plants(0, 3), 1), sim["dt"], campaign.duration_s())
+    np.testing.assert_array_equal(rows[1], psc_outcomes(again, wavy.thrust(), sim["arrival_tolerance"]))
+    s = summarise(Outcomes.from_array(rows), campaign.trajectory().t_end)
+    assert s["not_arrived"] < 3 and 0.0 < s["energy_j"]["p50"]
+    assert s["hold_rms_m"]["p50"] < wavy["environment"]["wave_height_m"]  # it holds, in its waves
+    assert chunks(campaign, 3)[0].key != chunks(Campaign(config, 4.0, 0.0, 7, ideal_thrusters=False), 3)[0].key

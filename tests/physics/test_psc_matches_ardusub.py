@@ -59,9 +59,8 @@ def loaded_overrides(*files: Path) -> list[str]:
 
 
 def emulation_config(environment: str | None) -> Config:
-    """ArduSub's controller with the gains the real one loads, on the physics' plant and step (no motor dead-band
-    step: ArduSub has none)."""
-    config = load_config(None, ["controller.kind=ardusub", "autopilot.motor_dead_band_us=0"], None, environment)
+    """ArduSub's controller with the gains the real one loads, on the physics' plant and step."""
+    config = load_config(None, ["controller.kind=ardusub"], None, environment)
     return config.with_overrides([*loaded_overrides(frame_defaults(ardusub_binary(), "vectored"), PARM),
                                   f"simulate.dt={1.0 / config['sitl']['physics_hz']!r}"])
 

@@ -25,13 +25,14 @@ from typing import Any, Protocol
 import numpy as np
 
 import firmware_sim.control.planner
+import uvsitl.offline.montecarlo
 import uvsitl.world.build
 from firmware_sim.control.planner import plan
 from firmware_sim.control.trajectory import Trajectory
 from uvsitl.config import Config
-from uvsitl.offline.montecarlo import Outcomes, draw_plants, fly_batch, fly_rows
+from uvsitl.offline.montecarlo import Outcomes, draw_plants, fly_batch, fly_rows, psc_rows
 from uvsitl.world.plant import AMP, AMP_C, DIST, OMEGA, PHASE, WAVES, WOBBLE_PHASE
-from uvsitl.offline.simulate import OUTCOMES
+from uvsitl.offline.simulate import OUTCOMES, fly_psc
 from uvsitl.world.build import plant_from_config
 from uvsitl.world.waves import wave_components
 
@@ -61,8 +62,9 @@ def kernel_files(fn: Any) -> set[str]:
 def code_digest() -> str:
     """A hash of the source that turns a chunk's inputs into its outcomes: the kernels, the planner, the building
     of the plant from the configuration, this file."""
-    files = sorted(kernel_files(fly_batch) | {firmware_sim.control.planner.__file__, uvsitl.world.build.__file__,
-                                              __file__})
+    files = sorted(kernel_files(fly_batch) | kernel_files(fly_psc) | {
+        firmware_sim.control.planner.__file__, uvsitl.world.build.__file__, uvsitl.offline.montecarlo.__file__,
+        __file__})
     return hashlib.sha256(b"".join(Path(f).read_bytes() for f in files)).hexdigest()
 
 
@@ -140,10 +142,13 @@ def chunks(campaign: Campaign, runs: int, chunk_runs: int = CHUNK_RUNS, code: st
 def fly_chunk(chunk: Chunk, threads: int | None = None,
               progress: Callable[[float], None] | None = None) -> np.ndarray:
     """The chunk's outcomes, (runs, len(OUTCOMES)), flown by the compiled batch on `threads` of numba's threads
-    (None: all, capped by NUMBA_NUM_THREADS), progress told the fraction done; a pure function of the chunk,
-    so it may run anywhere, twice."""
+    (None: all, capped by NUMBA_NUM_THREADS), or with controller.kind ardusub by ArduSub's controller run by run,
+    progress told the fraction done; a pure function of the chunk, so it may run anywhere, twice."""
     c, traj, sim = chunk.campaign.config, chunk.campaign.trajectory(), chunk.campaign.config["simulate"]
     plants = chunk.campaign.plants(chunk.first, chunk.stop)
+    if c["controller"]["kind"] == "ardusub":
+        return psc_rows(traj, c.psc(), c.psc_limits(), c.thrust(), c.power(), plants, sim["dt"],
+                        chunk.campaign.duration_s(), sim["arrival_tolerance"], progress)
     return fly_rows(traj, c.vehicle(), c.controller(), c.thrust(), c.power(), plants, sim["dt"],
                     chunk.campaign.duration_s(), sim["arrival_tolerance"], progress, threads)
 

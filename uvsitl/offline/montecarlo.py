@@ -22,7 +22,8 @@ from firmware_sim.model import ControllerConfig, ThrustConfig, VehicleModel
 from firmware_sim.control.smc import smc_design
 from firmware_sim.control.trajectory import V_START, Z_START, Trajectory, sample_grid
 from uvsitl.world.plant import AMP, AMP_C, DIST, OMEGA, PHASE, WOBBLE_PHASE, PlantParams
-from uvsitl.offline.simulate import LANES, OUTCOMES, fly_group
+from firmware_sim.control.ardusub_psc import PscParams, SpeedLimits
+from uvsitl.offline.simulate import LANES, OUTCOMES, SimResult, fly_group, simulate_psc
 
 PERCENTILES = (("p5", 5.0), ("p50", 50.0), ("p95", 95.0))
 METRICS = ("arrival_time_s", "peak_depth_error_m", "peak_thrust_n", "energy_j", "overshoot_m", "hold_error_m")
@@ -137,6 +138,36 @@ def fly_rows(traj: Trajectory, vehicle: VehicleModel, ctrl: ControllerConfig, th
                   np.ascontiguousarray(plants[start:stop]), power.table, traj.z_target, tolerance_m, out[start:stop])
         if progress is not None:
             progress(stop / runs)
+    return out
+
+
+def psc_outcomes(result: SimResult, thrust: ThrustConfig, tolerance_m: float) -> list[float]:
+    """fly_group's OUTCOMES of a dive flown by ArduSub's controller: its own shaped path stands for z_d in the
+    peak tracking error, and the hold figures are |z - target| from the plan's arrival on (where the SMC's z_d is
+    the target)."""
+    r, target = result, result.trajectory.z_target
+    direction = 1.0 if target >= r.z[0] else -1.0
+    held = np.abs(r.z[r.t >= r.trajectory.t_end] - target)
+    saturated = np.any((r.thrust <= thrust.min_n) | (r.thrust >= thrust.max_n))
+    return [r.arrival_time(tolerance_m), float(np.max(np.abs(r.z - r.z_d))), float(np.max(np.abs(r.thrust))),
+            float(r.energy_j[-1]), float(saturated), float(max(np.max(direction * (r.z - target)), 0.0)),
+            float(np.max(held)) if held.size else math.nan,
+            float(np.sqrt(np.mean(held ** 2))) if held.size else math.nan]
+
+
+def psc_rows(traj: Trajectory, params: PscParams, limits: SpeedLimits, thrust: ThrustConfig, power: PowerModel,
+             plants: np.ndarray, dt: float, duration: float, tolerance_m: float,
+             progress: Callable[[float], None] | None = None) -> np.ndarray:
+    """fly_rows' outcomes with ArduSub's depth controller flying traj's dive on each plant row (one compiled
+    uvsitl.offline.simulate.fly_psc call a run); progress gets the fraction done after each run."""
+    if plants.shape[0] == 0:
+        raise UvsitlError("a Monte-Carlo batch needs at least one run")
+    out = np.empty((plants.shape[0], len(OUTCOMES)))
+    for i in range(plants.shape[0]):
+        result = simulate_psc(traj, params, limits, thrust, power, plant_of_run(plants, i), dt, duration)
+        out[i] = psc_outcomes(result, thrust, tolerance_m)
+        if progress is not None:
+            progress((i + 1) / plants.shape[0])
     return out
 
 

@@ -29,8 +29,8 @@ from firmware_sim.control.trajectory import V_START, Z_START, Trajectory, sample
 from uvsitl.config import Config
 from uvsitl.world.build import plant_from_config
 from uvsitl.world.plant import PROPULSION, WAVES, PlantParams, integrate, surface_acceleration, surface_step
-from uvsitl.world.propulsion import (CELLS, CHARGE, PLANT_STATE_FIELDS, START_CHARGE, THRUSTERS, VOLTAGE,
-                                     open_circuit_v, propulsion_step)
+from uvsitl.world.propulsion import (CELLS, CHARGE, MOTOR_DEAD_BAND, PLANT_STATE_FIELDS, START_CHARGE, THRUSTERS,
+                                     VOLTAGE, open_circuit_v, propulsion_step)
 
 CSV_COLUMNS = ("t", "z", "v", "a", "z_d", "v_d", "a_d", "U", "s", "energy_j")  # also the columns of fly_dive's log
 OUTCOMES = ("arrival_time_s", "peak_depth_error_m", "peak_thrust_n", "energy_j", "saturated", "overshoot_m",
@@ -276,7 +276,8 @@ def simulate_psc(traj: Trajectory, params: psc.PscParams, limits: psc.SpeedLimit
                  power: PowerModel, plant: PlantParams, dt: float, duration: float, t_start_s: float = 0.0) -> SimResult:
     """ArduSub's depth controller flying traj's dive (its start, its target; traj stays the reference) for
     duration s at its 400 Hz loop, the plant stepped at no more than dt s (one call of fly_psc), from t_start_s on
-    the plant's clock (its waves and gusts; the result's t is on that clock)."""
+    the plant's clock (its waves and gusts; the result's t is on that clock). The T200s of the plant, if any, get
+    ArduSub's PWM for the thrust exactly: no motor dead-band step (ArduSub has none)."""
     loop_dt = 1.0 / psc.LOOP_HZ
     steps, substeps = int(round(duration / loop_dt)) + 1, max(1, math.ceil(loop_dt / dt - 1e-9))
     q = params.row()
@@ -285,8 +286,10 @@ def simulate_psc(traj: Trajectory, params: psc.PscParams, limits: psc.SpeedLimit
     a = surface_acceleration(t_start_s, z, v, 0.0, plant.row)
     psc.engage(limits, z, v, a, q, x)
     psc.set_depth_goal(traj.z_target, x)
+    row = plant.row.copy()
+    row[PROPULSION + MOTOR_DEAD_BAND] = 0.0
     log = np.empty((steps, len(CSV_COLUMNS)))
-    fly_psc(t_start_s, z, v, a, loop_dt, steps, substeps, q, x, thrust.max_n, thrust.min_n, plant.row, plant.start_state(),
+    fly_psc(t_start_s, z, v, a, loop_dt, steps, substeps, q, x, thrust.max_n, thrust.min_n, row, plant.start_state(),
             power.table, log)
     return SimResult(traj, *(log[:, j].copy() for j in range(len(CSV_COLUMNS))), controller="ardusub")
 
