@@ -13,7 +13,6 @@ import json
 import os
 import queue
 import random
-import signal
 import socket
 import subprocess
 import sys
@@ -32,11 +31,13 @@ from mcap.reader import make_reader
 from pymavlink import mavutil
 
 from gcs_tools.client.metrics import settled_at
-from gcs_tools.simulator.launcher import COMPILING_PREFIX, FIRST_COMPILE_TIMEOUT_S, READY_PREFIX, parse_ready_line
+from gcs_tools.simulator.launcher import (COMPILING_PREFIX, FIRST_COMPILE_TIMEOUT_S, READY_PREFIX, parse_ready_line,
+                                         stop_child)
+from tests.support.paths import ROOT
+from tests.support.loopback import free_port
 from tests.support.ground_station import ALT_HOLD, GUIDED, Gcs, mavlink2
 from tests.support.zenoh_peers import Collector, peer_session, subscribe
 
-ROOT = Path(__file__).resolve().parents[2]
 PARM = ROOT / "config" / "ardupilot" / "uvsitl-json.parm"
 FRAME_DEFAULTS = {"vectored": "sub.parm", "vectored_6dof": "sub-6dof.parm"}  # ArduPilot's Tools/autotest/default_params
 HOME = "33.810313,-118.393867,0,0"  # ArduSub autotest's home, at altitude 0: the surface
@@ -49,8 +50,8 @@ def ardusub_binary() -> Path:
     """The ArduSub SITL binary ARDUSUB_BIN names; the test is skipped, saying why, without one."""
     path = os.environ.get("ARDUSUB_BIN")
     if not path:
-        pytest.skip("ARDUSUB_BIN is not set: no ArduSub SITL binary to fly uvsitl's plant "
-                    "(build one: docs/ardupilot.md)")
+        pytest.skip("ARDUSUB_BIN is not set: no ArduSub SITL binary to fly beside uvsitl (make test sets it to "
+                    "../shared/ardupilot/ardusub when that exists; to build one: docs/ardupilot.md)")
     if not os.access(path, os.X_OK):
         pytest.skip(f"ARDUSUB_BIN={path} is not an executable file")
     return Path(path)
@@ -64,12 +65,6 @@ def frame_defaults(binary: Path, frame: str) -> Path:
         pytest.skip(f"{path}: no ArduPilot default parameters for {frame} (set ARDUSUB_DEFAULTS to the folder "
                     "of sub.parm and sub-6dof.parm, ArduPilot's Tools/autotest/default_params)")
     return path
-
-
-def free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def _free(kind: int, port: int) -> bool:
@@ -111,19 +106,6 @@ class Lines:
         return " | ".join(self.tail)
 
 
-def stop(proc: subprocess.Popen, timeout_s: float = 5.0) -> int:
-    """SIGINT, then SIGTERM, then SIGKILL, until the child exits; its exit code."""
-    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
-        if proc.poll() is not None:
-            break
-        proc.send_signal(sig)
-        try:
-            proc.wait(timeout=timeout_s)
-        except subprocess.TimeoutExpired:
-            continue
-    return proc.wait()
-
-
 @contextmanager
 def physics(*args: str) -> Iterator[tuple[dict[str, str], Lines]]:
     """A running `uvsitl physics` on a free UDP port, Zenoh on a free loopback port: its ready line's fields and
@@ -144,9 +126,9 @@ def physics(*args: str) -> Iterator[tuple[dict[str, str], Lines]]:
                 wait_s, began_s = FIRST_COMPILE_TIMEOUT_S, time.monotonic()
         yield parse_ready_line(line), lines
     except BaseException:
-        stop(proc)
+        stop_child(proc)
         raise
-    code = stop(proc)
+    code = stop_child(proc)
     assert code == 0, f"uvsitl physics exited with code {code}: {lines.text()}"
 
 
@@ -159,7 +141,7 @@ def ardusub(json_port: int, gcs_port: int, frame: str = "vectored", speedup: flo
     with tempfile.TemporaryDirectory(prefix="ardusub-") as scratch:
         argv = [str(binary), "--model", "JSON:127.0.0.1", "--speedup", f"{speedup:g}",
                 "--serial0", f"udpclient:127.0.0.1:{gcs_port}", "-I", str(free_instance()),
-                "--sim-port-out", str(json_port), "--sim-port-in", str(free_udp_port()),
+                "--sim-port-out", str(json_port), "--sim-port-in", str(free_port(socket.SOCK_DGRAM)),
                 "--defaults", defaults, "--home", HOME]
         proc = subprocess.Popen(argv, cwd=scratch, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                                 stderr=subprocess.STDOUT, text=True, start_new_session=True)
@@ -167,7 +149,7 @@ def ardusub(json_port: int, gcs_port: int, frame: str = "vectored", speedup: flo
         try:
             yield lines
         finally:
-            stop(proc)
+            stop_child(proc)
 
 
 def truth_samples(collector: Collector, gcs: Gcs, predicate=lambda samples: True, timeout_s: float = 10.0,
@@ -298,7 +280,7 @@ def fly_guided_then_hold(physics_args: list[str], frame: str, goal_m: float, hol
     with physics("--frame", frame, *physics_args) as (ready, _), \
             peer_session(connect=[ready["zenoh"]]) as session:
         truth = subscribe(session, TRUTH_KEY)
-        json_port, gcs_port = int(ready["ardupilot_json"].rpartition(":")[2]), free_udp_port()
+        json_port, gcs_port = int(ready["ardupilot_json"].rpartition(":")[2]), free_port(socket.SOCK_DGRAM)
         conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255, source_component=190)
         with ardusub(json_port, gcs_port, frame, speedup) as ardu, Gcs(conn) as gcs:
             for stream, rate_hz in ((mavlink2.MAV_DATA_STREAM_ALL, 0), (mavlink2.MAV_DATA_STREAM_POSITION, 4)):
