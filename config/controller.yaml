@@ -3,8 +3,6 @@
 # sections of all these files) and --set section.key=value.
 
 controller:         # Table 2: sliding-mode controller, Eqs. 38-47
-  kind: smc         # smc (the paper's EET tracked by the SMC) | ardusub (ArduSub's AC_PosControl depth axis, its own
-                    # trajectory shaping, the psc section's gains): what simulate and compare fly
   lambda: 5.0       # 1/s, sliding surface slope
   phi: 0.1          # m/s, boundary layer thickness of sat(s/phi)
   eta: 0.001        # m/s^2, sliding condition margin
@@ -12,6 +10,8 @@ controller:         # Table 2: sliding-mode controller, Eqs. 38-47
   switch: sat       # sat | sign, Eq. 47 or Eq. 45
   integral: false   # true: integral surface s = e' + 2 lambda e + lambda^2 int(e) (Slotine & Li), no steady
                     # depth offset under a steady force; false: the paper's Eq. 38
+  kind: smc         # smc (the paper's EET tracked by the SMC) | ardusub (ArduSub's AC_PosControl depth axis, its own
+                    # trajectory shaping, the psc section's gains): what simulate and compare fly
 
 psc:                # ArduSub's depth controller (controller.kind ardusub) at the firmware's defaults (ArduSub 4.7.0-dev
                     # reports these); ArduPilot's autotest sub.parm, which its SITL loads, sets accz_p 2, accz_i 4,
