@@ -101,7 +101,8 @@ def test_compare_and_design(uvsitl, tmp_path):
     (["simulate", "--target", "5", "--dt", "-1"], "--dt -1: 'simulate.dt' must be"),
     (["compare", "--target", "5", "--planners", "eet", "eet-boost"], "--planners eet-boost: planner.kind eet-boost"),
     (["compare", "--target", "0"], "no dive to compare"),
-    (["compare", "--target", "5", "--controllers", "smc,pid"], "--controllers: 'smc,pid': expected distinct kinds of smc, ardusub"),
+    (["compare", "--target", "5", "--controllers", "smc,pid"],
+     "--controllers: 'smc,pid': expected distinct kinds of smc, ardusub"),
     (["compare", "--target", "5", "--controllers", "smc", "--hold", "0"], "--hold 0 must be > 0 s"),
     (["simulate", "--target", "5", "--set", "controller.kind=pid"], "'controller.kind' must be smc or ardusub"),
 ])

@@ -138,16 +138,16 @@ def test_the_emulation_arrives_within_10_percent_of_the_real_arduSub(dives):
 
 
 @pytest.mark.parametrize("dives", ["calm", pytest.param("harbour", marks=gap(
-    "in the harbour's chop the real one leaves the surface later than the emulation (its estimate of the "
-    "wave-driven motion there; the emulation sees the truth) and stays behind: 11.5 and 23 cm at 9.3-9.7 s in "
-    "two runs"))], indirect=True)
+    "in the harbour's chop the real one leaves the surface later than the emulation or not, with the wave's "
+    "phase at the start (its estimate of the wave-driven motion there; the emulation sees the truth): 11.5 and "
+    "5.0 cm in two runs, 23 cm in a trial"))], indirect=True)
 def test_the_emulations_depth_stays_within_5_cm_of_the_real_ones_along_the_dive(dives):
     assert dives.gap_m <= 0.05, str(dives)
 
 
 @pytest.mark.parametrize("dives", [pytest.param(env, marks=gap(
     "the real one holds ~2.3 cm shallow in a ~0.65 Hz limit cycle of ~1.5-1.8 cm std (27-29 mm RMS), the "
-    "emulation on the truth ~0.6 Hz, ~1 cm (9.7-10.3 mm RMS): ArduSub's depth estimate (barometer noise and "
+    "emulation on the truth ~0.6 Hz, ~1 cm (9.7-10.6 mm RMS): ArduSub's depth estimate (barometer noise and "
     "bias through its EKF) is not emulated"))
     for env in ("calm", "harbour")], indirect=True)
 def test_the_emulations_hold_rms_is_within_30_percent_of_the_real_ones(dives):

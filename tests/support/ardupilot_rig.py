@@ -227,6 +227,31 @@ class Flight:
                 f"lockstep at {self.speed:.1f}x real time")
 
 
+@contextmanager
+def armed_in_guided(physics_args: list[str], frame: str, speedup: float) -> Iterator[tuple[Collector, Gcs, Lines]]:
+    """ArduSub on `uvsitl physics` (the frame, physics_args), armed and in GUIDED: the truth's subscription over
+    Zenoh, the ground station and ArduSub's output lines."""
+    with physics("--frame", frame, *physics_args) as (ready, _), \
+            peer_session(connect=[ready["zenoh"]]) as session:
+        truth = subscribe(session, TRUTH_KEY)
+        json_port, gcs_port = int(ready["ardupilot_json"].rpartition(":")[2]), free_port(socket.SOCK_DGRAM)
+        conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255, source_component=190)
+        with ardusub(json_port, gcs_port, frame, speedup) as ardu, Gcs(conn) as gcs:
+            for stream, rate_hz in ((mavlink2.MAV_DATA_STREAM_ALL, 0), (mavlink2.MAV_DATA_STREAM_POSITION, 4)):
+                gcs.send(mavlink2.MAVLink_request_data_stream_message(gcs.target, 1, stream, rate_hz, 1))
+            assert gcs.set_param("FS_PILOT_INPUT", 0) == 0  # a ground station without a joystick: no MANUAL_CONTROL
+            gcs.patient()
+            retry(gcs.arm, 60, "arming", gcs)
+            retry(lambda: gcs.set_mode(GUIDED), 60, "GUIDED", gcs)
+            yield truth, gcs, ardu
+
+
+def there(samples: list[dict], goal_m: float) -> bool:
+    """Every truth sample of the last two seconds within ARRIVAL_TOLERANCE_M of goal_m."""
+    return all(abs(x["depth_m"] - goal_m) < ARRIVAL_TOLERANCE_M for x in samples
+               if x["time_s"] > samples[-1]["time_s"] - 2.0)
+
+
 @dataclass(frozen=True)
 class Trace:
     """The plant's truth every physics frame of a GUIDED dive and hold (MCAP /vehicle/truth), from the frame the
@@ -246,26 +271,14 @@ def fly_guided_trace(physics_args: list[str], frame: str, goal_m: float, hold_s:
     """ArduSub on `uvsitl physics` (physics_args), its truth of every frame recorded to mcap_path: armed, GUIDED
     to goal_m (type mask mask) and left there until hold_s (physics time) after it has been within
     ARRIVAL_TOLERANCE_M for two seconds."""
-    with physics("--frame", frame, "--mcap", str(mcap_path), "--set", "foxglove.rate_hz=400", *physics_args) \
-            as (ready, _), peer_session(connect=[ready["zenoh"]]) as session:
-        truth = subscribe(session, TRUTH_KEY)
-        json_port, gcs_port = int(ready["ardupilot_json"].rpartition(":")[2]), free_udp_port()
-        conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255, source_component=190)
-        with ardusub(json_port, gcs_port, frame, speedup) as ardu, Gcs(conn) as gcs:
-            for stream, rate_hz in ((mavlink2.MAV_DATA_STREAM_ALL, 0), (mavlink2.MAV_DATA_STREAM_POSITION, 4)):
-                gcs.send(mavlink2.MAVLink_request_data_stream_message(gcs.target, 1, stream, rate_hz, 1))
-            assert gcs.set_param("FS_PILOT_INPUT", 0) == 0  # a ground station without a joystick: no MANUAL_CONTROL
-            gcs.patient()
-            retry(gcs.arm, 60, "arming", gcs)
-            retry(lambda: gcs.set_mode(GUIDED), 60, "GUIDED", gcs)
-            sent_s, sent_wall_s = truth_samples(truth, gcs)[-1]["time_s"], time.monotonic()
-            goto_depth(gcs, goal_m, mask)
-            there = lambda s: all(abs(x["depth_m"] - goal_m) < ARRIVAL_TOLERANCE_M  # noqa: E731
-                                  for x in s if x["time_s"] > s[-1]["time_s"] - 2.0)
-            arrived = truth_samples(truth, gcs, lambda s: s[-1]["time_s"] > sent_s + 2.0 and there(s), 120,
-                                    f"GUIDED to {goal_m} m ({ardu.text()})")[-1]["time_s"]
-            end_s = truth_samples(truth, gcs, lambda s: s[-1]["time_s"] >= arrived + hold_s, 120, "hold")[-1]["time_s"]
-            speed = (end_s - sent_s) / (time.monotonic() - sent_wall_s)
+    with armed_in_guided(["--mcap", str(mcap_path), "--set", "foxglove.rate_hz=400", *physics_args], frame,
+                         speedup) as (truth, gcs, ardu):
+        sent_s, sent_wall_s = truth_samples(truth, gcs)[-1]["time_s"], time.monotonic()
+        goto_depth(gcs, goal_m, mask)
+        arrived = truth_samples(truth, gcs, lambda s: s[-1]["time_s"] > sent_s + 2.0 and there(s, goal_m), 120,
+                                f"GUIDED to {goal_m} m ({ardu.text()})")[-1]["time_s"]
+        end_s = truth_samples(truth, gcs, lambda s: s[-1]["time_s"] >= arrived + hold_s, 120, "hold")[-1]["time_s"]
+        speed = (end_s - sent_s) / (time.monotonic() - sent_wall_s)
     with open(mcap_path, "rb") as f:
         rows = [json.loads(message.data) for _, _, message in make_reader(f).iter_messages()]
     rows = [r for r in rows if r["time_s"] >= sent_s]
@@ -277,30 +290,17 @@ def fly_guided_then_hold(physics_args: list[str], frame: str, goal_m: float, hol
                          speedup: float) -> Flight:
     """ArduSub on `uvsitl physics` (physics_args): armed, GUIDED to goal_m until there for two seconds, then
     ALT_HOLD for hold_s (physics time), all measured on the truth over Zenoh."""
-    with physics("--frame", frame, *physics_args) as (ready, _), \
-            peer_session(connect=[ready["zenoh"]]) as session:
-        truth = subscribe(session, TRUTH_KEY)
-        json_port, gcs_port = int(ready["ardupilot_json"].rpartition(":")[2]), free_port(socket.SOCK_DGRAM)
-        conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255, source_component=190)
-        with ardusub(json_port, gcs_port, frame, speedup) as ardu, Gcs(conn) as gcs:
-            for stream, rate_hz in ((mavlink2.MAV_DATA_STREAM_ALL, 0), (mavlink2.MAV_DATA_STREAM_POSITION, 4)):
-                gcs.send(mavlink2.MAVLink_request_data_stream_message(gcs.target, 1, stream, rate_hz, 1))
-            assert gcs.set_param("FS_PILOT_INPUT", 0) == 0  # a ground station without a joystick: no MANUAL_CONTROL
-            gcs.patient()
-            retry(gcs.arm, 60, "arming", gcs)
-            retry(lambda: gcs.set_mode(GUIDED), 60, "GUIDED", gcs)
-            sent_s, sent_wall_s = truth_samples(truth, gcs)[-1]["time_s"], time.monotonic()
-            goto_depth(gcs, goal_m)
-            there = lambda s: all(abs(x["depth_m"] - goal_m) < ARRIVAL_TOLERANCE_M  # noqa: E731
-                                  for x in s if x["time_s"] > s[-1]["time_s"] - 2.0)
-            dive = truth_samples(truth, gcs, lambda s: s[-1]["time_s"] > sent_s + 2.0 and there(s), 60,
-                                 f"GUIDED to {goal_m} m ({ardu.text()})")
-            retry(lambda: gcs.set_mode(ALT_HOLD), 10, "ALT_HOLD", gcs)
-            held_from_s = truth_samples(truth, gcs)[-1]["time_s"] + 1.0
-            positions: list = []
-            held = [x for x in truth_samples(truth, gcs, lambda s: s[-1]["time_s"] >= held_from_s + hold_s, 60,
-                                             "hold", positions) if x["time_s"] >= held_from_s]
-            speed = (held[-1]["time_s"] - sent_s) / (time.monotonic() - sent_wall_s)
+    with armed_in_guided(physics_args, frame, speedup) as (truth, gcs, ardu):
+        sent_s, sent_wall_s = truth_samples(truth, gcs)[-1]["time_s"], time.monotonic()
+        goto_depth(gcs, goal_m)
+        dive = truth_samples(truth, gcs, lambda s: s[-1]["time_s"] > sent_s + 2.0 and there(s, goal_m), 60,
+                             f"GUIDED to {goal_m} m ({ardu.text()})")
+        retry(lambda: gcs.set_mode(ALT_HOLD), 10, "ALT_HOLD", gcs)
+        held_from_s = truth_samples(truth, gcs)[-1]["time_s"] + 1.0
+        positions: list = []
+        held = [x for x in truth_samples(truth, gcs, lambda s: s[-1]["time_s"] >= held_from_s + hold_s, 60,
+                                         "hold", positions) if x["time_s"] >= held_from_s]
+        speed = (held[-1]["time_s"] - sent_s) / (time.monotonic() - sent_wall_s)
     times = np.array([x["time_s"] for x in dive if x["time_s"] >= sent_s])
     depths = np.array([x["depth_m"] for x in dive if x["time_s"] >= sent_s])
     arrived_s = settled_at(times, depths, goal_m, ARRIVAL_TOLERANCE_M)
