@@ -24,6 +24,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.autopilot import Autopilot
 from firmware_sim.vehicle.config import FirmwareConfig
+from firmware_sim.errors import UvsitlError
 from uvsitl.config import Config
 from uvsitl.links import rx_drops
 from uvsitl.links.mavlink_udp import Address, format_endpoint
@@ -73,6 +74,10 @@ class Sitl:
     """One simulated vehicle. Build it (binds sockets, opens files), print ready_line(), then run()."""
 
     def __init__(self, config: Config, options: SitlOptions, zenoh_factory: ZenohFactory = lambda sysid: None) -> None:
+        if config["controller"]["kind"] != "smc":
+            raise UvsitlError(f"controller.kind {config['controller']['kind']}: the SITL's firmware flies the SMC "
+                              "only (simulate, compare and montecarlo fly ArduSub's depth controller; `uvsitl "
+                              "physics` lets the real ArduSub fly)")
         s = config["sitl"]
         self.options = options
         self.physics_hz: int = s["physics_hz"]
