@@ -11,7 +11,7 @@ import uvsitl.offline.montecarlo as mc
 from firmware_sim.control.planner import plan
 from firmware_sim.errors import UvsitlError
 from uvsitl.offline.simulate import simulate
-from uvsitl.world.plant import AMP, AMP_C, DIST, PHASE, PLANT_FIELDS, WOBBLE_PHASE, PlantParams
+from uvsitl.world.plant import PLANT, PlantParams
 
 DT = 0.002
 TOL_M = 0.02
@@ -47,7 +47,7 @@ def test_every_run_agrees_with_the_scalar_simulation(config, monkeypatch):
     saturated = set()
     for i in range(5):
         single = mc.plant_of_run(plants, i)
-        assert isinstance(single.a, float) and single.a_c == plants[i, AMP_C]
+        assert isinstance(single.a, float) and single.a_c == plants[i, PLANT.a_c]
         expected = scalar_outcome(simulate(traj, vehicle, ctrl, thrust, power, single, DT, duration), thrust)
         for name, value in expected.items():
             got = getattr(batch, name)[i]
@@ -74,12 +74,12 @@ def test_a_run_ending_before_arrival_agrees_too(config):
 
 def test_draws_stay_within_their_bounds(config):
     plants = mc.draw_plants(3, 2000, config.vehicle(), 0.3, 4.0)
-    assert plants.shape == (2000, len(PLANT_FIELDS))
-    a, a_c, disturbance = plants[:, AMP], plants[:, AMP_C], plants[:, DIST]
+    assert plants.shape == (2000, PLANT.size)
+    a, a_c, disturbance = plants[:, PLANT.a], plants[:, PLANT.a_c], plants[:, PLANT.disturbance_n]
     assert np.all((a >= 0) & (a <= 0.3)) and np.all(np.abs(a_c) <= 0.3)
     assert np.any(a_c < 0) and np.any(a_c > 0)
     assert np.all((disturbance >= 0) & (disturbance <= 4.0))
-    for phase in (plants[:, PHASE], plants[:, WOBBLE_PHASE]):
+    for phase in (plants[:, PLANT.phase], plants[:, PLANT.wobble_phase]):
         assert np.all((phase >= 0) & (phase < 2 * math.pi)) and np.ptp(phase) > 6.0
 
 
@@ -148,7 +148,7 @@ def test_the_seed_decides_the_draws(config):
         return mc.draw_plants(seed, 3000, config.vehicle(), 0.5, 5.0)
 
     same, other = draws(5), draws(6)
-    for column in (AMP, AMP_C, WOBBLE_PHASE, DIST, PHASE):
+    for column in (PLANT.a, PLANT.a_c, PLANT.wobble_phase, PLANT.disturbance_n, PLANT.phase):
         assert np.array_equal(draws(5)[:, column], same[:, column])
         assert not np.array_equal(other[:, column], same[:, column])
 

@@ -10,7 +10,7 @@ import pytest
 from uvsitl.config import ConfigError
 from uvsitl.offline.campaign import Campaign, Chunk, chunks, fly_chunk
 from uvsitl.offline.montecarlo import Outcomes, plant_of_run, psc_outcomes, summarise
-from uvsitl.offline.simulate import OUTCOMES, simulate_dive, simulate_psc
+from uvsitl.offline.simulate import OUTCOME, simulate_dive, simulate_psc
 
 
 @pytest.fixture(scope="module")
@@ -67,7 +67,7 @@ def test_a_monte_carlo_of_arduSubs_controller_gives_each_runs_own_dive(config):
                                   "simulate.settle_time=20.0", "simulate.arrival_tolerance=0.1"])
     campaign = Campaign(wavy, 4.0, 0.0, 7, ideal_thrusters=False)
     rows = fly_chunk(Chunk(campaign, 0, 3, ""))
-    assert rows.shape == (3, len(OUTCOMES)) and len({tuple(r) for r in rows}) == 3  # a plant and sea each
+    assert rows.shape == (3, OUTCOME.size) and len({tuple(r) for r in rows}) == 3  # a plant and sea each
     sim = wavy["simulate"]
     again = simulate_psc(campaign.trajectory(), wavy.psc(), wavy.psc_limits(), wavy.thrust(), wavy.power(),
                          plant_of_run(campaign.plants(0, 3), 1), sim["dt"], campaign.duration_s())

@@ -22,8 +22,8 @@ from uvsitl.physics.ardupilot_json import (FRAMES, MAGIC_16, MAGIC_32, NO_RANGE_
                                    Step, frame_for, lockstep, parse_servo_packet, reply_line, substeps,
                                    vertical_pwm_us)
 from uvsitl.config import load_config
-from uvsitl.world.plant import PROPULSION, WAVES
-from uvsitl.world.propulsion import THRUSTERS, pwm_of_share, pwm_propulsion_step, propulsion_step
+from uvsitl.world.plant import PLANT, WAVES
+from uvsitl.world.propulsion import PROPULSION, pwm_of_share, pwm_propulsion_step, propulsion_step
 from uvsitl.world.rangefinder import Rangefinder, RangefinderModel
 from uvsitl.world.build import plant_from_config
 
@@ -191,8 +191,8 @@ def test_the_6dof_frame_dives_on_its_four_vertical_motors_and_ignores_the_others
 def test_per_thruster_pwm_gives_what_the_shared_command_gives_for_the_same_widths(harbour):
     """The shared path's widths on every thruster, each its own, give its thrust, spin-up and battery."""
     plant = plant_from_config(harbour, ideal_thrusters=False)
-    q = plant.row[PROPULSION:WAVES]
-    n = int(q[THRUSTERS])
+    q = plant.row[PLANT.propulsion:WAVES]
+    n = int(q[PROPULSION.thrusters])
     shared, own, each_n = plant.start_state(), plant.start_state(), np.zeros(n)
     for command_n in (40.0, 40.0, -20.0, 0.0, 70.0):
         pwm = np.full(n, pwm_of_share(command_n / n, q))

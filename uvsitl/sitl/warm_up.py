@@ -14,7 +14,6 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.autopilot import Autopilot
 from firmware_sim.vehicle.config import FirmwareConfig
-from firmware_sim.flight.fast_tick import STATE_FIELDS
 from firmware_sim.gcs.handlers import MAGIC_FORCE_ARM
 from firmware_sim.jit import announcing
 from firmware_sim.vehicle.modes import Mode
@@ -55,10 +54,12 @@ def warm_up(firmware: FirmwareConfig, sensor_model: DepthSensorModel, plant: Pla
     window = ap.quiet_window(WARM_UP_TICKS / FAST_LOOP_HZ) if spans else None
     if window is not None:
         rate = int(FAST_LOOP_HZ)
-        checkpoints = np.empty((QUIET_CHECKPOINTS, len(fast_loop.CHECKPOINT_FIELDS)))
-        kept = fast_loop.fly_window(window, WARM_UP_TICKS, WARM_UP_TICKS, inf, NO_END_US, rate, rate, WARM_UP_TICKS,
-                                    z_m, v_mps, a_mps2, plant.row, plant_state, sensor, checkpoints)[-1]
-        ap.absorb_span(window, lambda time_s: first_tick_s(time_s, rate), checkpoints[:kept, :len(STATE_FIELDS)])
+        checkpoints = np.empty((QUIET_CHECKPOINTS, fast_loop.CHECKPOINT.size))
+        ticks = fast_loop.Ticks(first=WARM_UP_TICKS, max_ticks=WARM_UP_TICKS, until_s=inf, last_us=NO_END_US,
+                                ap_hz=rate, phys_hz=rate)
+        start = fast_loop.Motion(done_steps=WARM_UP_TICKS, z_m=z_m, v_mps=v_mps, a_mps2=a_mps2)
+        kept = fast_loop.fly_window(window, ticks, start, plant.row, plant_state, sensor, checkpoints)[-1]
+        ap.absorb_span(window, lambda time_s: first_tick_s(time_s, rate), fast_loop.span_rows(checkpoints, kept))
     return ap
 
 
