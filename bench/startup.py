@@ -31,7 +31,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from bench.baseline import REPO, checkout, python_of, same_source
+from bench.baseline import checkout, python_of, same_source
 from bench.child_cost import child_env, run_to_exit, run_to_line, uvsitl_command
 from bench.common import Figure, Result, print_figures
 

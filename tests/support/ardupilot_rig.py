@@ -9,6 +9,7 @@ on an instance whose TCP and UDP ports are free, its SERIAL0 sent to a pymavlink
 
 from __future__ import annotations
 
+import json
 import os
 import queue
 import random
@@ -26,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from mcap.reader import make_reader
 from pymavlink import mavutil
 
 from gcs_tools.client.metrics import settled_at
@@ -180,11 +182,16 @@ def retry(action, timeout_s: float, what: str, gcs: Gcs):
             time.sleep(0.5)
 
 
-def goto_depth(gcs: Gcs, depth_m: float) -> None:
+POSITION_ONLY = 0b1101_1111_1000  # SET_POSITION_TARGET type mask: no velocity, acceleration, yaw or yaw rate
+POSITION_VELOCITY = 0b1101_1100_0000  # position and velocity (zero): ArduSub's GUIDED PosVel, the shaping of the PSC
+
+
+def goto_depth(gcs: Gcs, depth_m: float, mask: int = POSITION_ONLY) -> None:
     """A GUIDED goal depth_m below the surface at the vehicle's own latitude and longitude
-    (SET_POSITION_TARGET_GLOBAL_INT, frame 6, alt -depth): ArduSub takes the target's position whole."""
+    (SET_POSITION_TARGET_GLOBAL_INT, frame 6, alt -depth): ArduSub takes the target's position whole. Position only,
+    ArduSub flies it along AC_WPNav's S-curve; with a (zero) velocity too, straight through AC_PosControl's own
+    shaping (guided_set_destination_posvel)."""
     here = gcs.wait("GLOBAL_POSITION_INT", lambda m: m.lat != 0)
-    mask = 0b1101_1111_1000  # position only: no velocity, acceleration, yaw or yaw rate
     gcs.send(mavlink2.MAVLink_set_position_target_global_int_message(
         0, gcs.target, 1, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mask, here.lat, here.lon, -depth_m,
         0, 0, 0, 0, 0, 0, 0, 0))
@@ -220,10 +227,10 @@ class Flight:
                 f"lockstep at {self.speed:.1f}x real time")
 
 
-def fly_guided_then_hold(physics_args: list[str], frame: str, goal_m: float, hold_s: float,
-                         speedup: float) -> Flight:
-    """ArduSub on `uvsitl physics` (physics_args): armed, GUIDED to goal_m until there for two seconds, then
-    ALT_HOLD for hold_s (physics time), all measured on the truth over Zenoh."""
+@contextmanager
+def armed_in_guided(physics_args: list[str], frame: str, speedup: float) -> Iterator[tuple[Collector, Gcs, Lines]]:
+    """ArduSub on `uvsitl physics` (the frame, physics_args), armed and in GUIDED: the truth's subscription over
+    Zenoh, the ground station and ArduSub's output lines."""
     with physics("--frame", frame, *physics_args) as (ready, _), \
             peer_session(connect=[ready["zenoh"]]) as session:
         truth = subscribe(session, TRUTH_KEY)
@@ -236,18 +243,64 @@ def fly_guided_then_hold(physics_args: list[str], frame: str, goal_m: float, hol
             gcs.patient()
             retry(gcs.arm, 60, "arming", gcs)
             retry(lambda: gcs.set_mode(GUIDED), 60, "GUIDED", gcs)
-            sent_s, sent_wall_s = truth_samples(truth, gcs)[-1]["time_s"], time.monotonic()
-            goto_depth(gcs, goal_m)
-            there = lambda s: all(abs(x["depth_m"] - goal_m) < ARRIVAL_TOLERANCE_M  # noqa: E731
-                                  for x in s if x["time_s"] > s[-1]["time_s"] - 2.0)
-            dive = truth_samples(truth, gcs, lambda s: s[-1]["time_s"] > sent_s + 2.0 and there(s), 60,
-                                 f"GUIDED to {goal_m} m ({ardu.text()})")
-            retry(lambda: gcs.set_mode(ALT_HOLD), 10, "ALT_HOLD", gcs)
-            held_from_s = truth_samples(truth, gcs)[-1]["time_s"] + 1.0
-            positions: list = []
-            held = [x for x in truth_samples(truth, gcs, lambda s: s[-1]["time_s"] >= held_from_s + hold_s, 60,
-                                             "hold", positions) if x["time_s"] >= held_from_s]
-            speed = (held[-1]["time_s"] - sent_s) / (time.monotonic() - sent_wall_s)
+            yield truth, gcs, ardu
+
+
+def there(samples: list[dict], goal_m: float) -> bool:
+    """Every truth sample of the last two seconds within ARRIVAL_TOLERANCE_M of goal_m."""
+    return all(abs(x["depth_m"] - goal_m) < ARRIVAL_TOLERANCE_M for x in samples
+               if x["time_s"] > samples[-1]["time_s"] - 2.0)
+
+
+@dataclass(frozen=True)
+class Trace:
+    """The plant's truth every physics frame of a GUIDED dive and hold (MCAP /vehicle/truth), from the frame the
+    goal was sent at (sent_s, as the ground station last saw the truth) on: time_s, depth_m, velocity_mps, thrust_n;
+    speed as Flight's."""
+
+    sent_s: float
+    time_s: np.ndarray
+    depth_m: np.ndarray
+    velocity_mps: np.ndarray
+    thrust_n: np.ndarray
+    speed: float
+
+
+def fly_guided_trace(physics_args: list[str], frame: str, goal_m: float, hold_s: float, speedup: float,
+                     mcap_path: Path, mask: int = POSITION_VELOCITY) -> Trace:
+    """ArduSub on `uvsitl physics` (physics_args), its truth of every frame recorded to mcap_path: armed, GUIDED
+    to goal_m (type mask mask) and left there until hold_s (physics time) after it has been within
+    ARRIVAL_TOLERANCE_M for two seconds."""
+    with armed_in_guided(["--mcap", str(mcap_path), "--set", "foxglove.rate_hz=400", *physics_args], frame,
+                         speedup) as (truth, gcs, ardu):
+        sent_s, sent_wall_s = truth_samples(truth, gcs)[-1]["time_s"], time.monotonic()
+        goto_depth(gcs, goal_m, mask)
+        arrived = truth_samples(truth, gcs, lambda s: s[-1]["time_s"] > sent_s + 2.0 and there(s, goal_m), 120,
+                                f"GUIDED to {goal_m} m ({ardu.text()})")[-1]["time_s"]
+        end_s = truth_samples(truth, gcs, lambda s: s[-1]["time_s"] >= arrived + hold_s, 120, "hold")[-1]["time_s"]
+        speed = (end_s - sent_s) / (time.monotonic() - sent_wall_s)
+    with open(mcap_path, "rb") as f:
+        rows = [json.loads(message.data) for _, _, message in make_reader(f).iter_messages()]
+    rows = [r for r in rows if r["time_s"] >= sent_s]
+    return Trace(sent_s, *(np.array([r[k] for r in rows]) for k in ("time_s", "depth_m", "velocity_mps", "thrust_n")),
+                 speed)
+
+
+def fly_guided_then_hold(physics_args: list[str], frame: str, goal_m: float, hold_s: float,
+                         speedup: float) -> Flight:
+    """ArduSub on `uvsitl physics` (physics_args): armed, GUIDED to goal_m until there for two seconds, then
+    ALT_HOLD for hold_s (physics time), all measured on the truth over Zenoh."""
+    with armed_in_guided(physics_args, frame, speedup) as (truth, gcs, ardu):
+        sent_s, sent_wall_s = truth_samples(truth, gcs)[-1]["time_s"], time.monotonic()
+        goto_depth(gcs, goal_m)
+        dive = truth_samples(truth, gcs, lambda s: s[-1]["time_s"] > sent_s + 2.0 and there(s, goal_m), 60,
+                             f"GUIDED to {goal_m} m ({ardu.text()})")
+        retry(lambda: gcs.set_mode(ALT_HOLD), 10, "ALT_HOLD", gcs)
+        held_from_s = truth_samples(truth, gcs)[-1]["time_s"] + 1.0
+        positions: list = []
+        held = [x for x in truth_samples(truth, gcs, lambda s: s[-1]["time_s"] >= held_from_s + hold_s, 60,
+                                         "hold", positions) if x["time_s"] >= held_from_s]
+        speed = (held[-1]["time_s"] - sent_s) / (time.monotonic() - sent_wall_s)
     times = np.array([x["time_s"] for x in dive if x["time_s"] >= sent_s])
     depths = np.array([x["depth_m"] for x in dive if x["time_s"] >= sent_s])
     arrived_s = settled_at(times, depths, goal_m, ARRIVAL_TOLERANCE_M)

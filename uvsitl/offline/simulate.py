@@ -1,9 +1,11 @@
-"""Offline closed loop: planner reference, SMC and plant at one fixed step, as in the paper's Fig. 3.
+"""Offline closed loop: planner reference, SMC and plant at one fixed step, as in the paper's Fig. 3; or, with
+controller.kind ardusub, ArduSub's depth controller (firmware_sim.control.ardusub_psc) on the same plant.
 
 The controller sees the plant's true depth and velocity (no sensor model) and runs every step; the
 plant integrates with RK4 under the thrust held over the step: the command itself (ideal thrusters) or what the
 row's T200s give for it (uvsitl.world.propulsion, their state carried in the vehicle's state row). A whole dive is one call
-of the compiled kernel fly_dive; the Monte-Carlo engine runs its fly_group on groups of its vehicles.
+of the compiled kernel fly_dive; the Monte-Carlo engine runs its fly_group on groups of its vehicles. ArduSub's
+controller runs at its own 400 Hz loop, the plant stepped within each loop at no more than simulate.dt (fly_psc).
 """
 
 from __future__ import annotations
@@ -16,6 +18,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from firmware_sim.control import ardusub_psc as psc
+from firmware_sim.control.ardusub_psc import STATE, guided_step
 from firmware_sim.control.energy import PowerModel, PowerTable, electrical_power_w, tabulated
 from firmware_sim.control.planner import plan
 from firmware_sim.control.smc import DESIGN, smc_design, smc_integrate, smc_law
@@ -26,7 +30,7 @@ from firmware_sim.layout import layout
 from firmware_sim.model import ControllerConfig, ThrustConfig, VehicleModel
 from uvsitl.config import Config
 from uvsitl.world.build import plant_from_config
-from uvsitl.world.plant import PLANT, WAVES, PlantParams, surface_acceleration, surface_step
+from uvsitl.world.plant import PLANT, WAVES, PlantParams, integrate, surface_acceleration, surface_step
 from uvsitl.world.propulsion import PLANT_STATE, PROPULSION, PlantState, open_circuit_v, propulsion_step
 
 
@@ -67,7 +71,9 @@ CSV_COLUMNS = tuple(CSV_NAMES.get(name, name) for name in LOG.names)
 
 @dataclass(frozen=True)
 class SimResult:
-    """Time series of one closed-loop run (SI units, one row per step, the fields of Step) and its reference."""
+    """Time series of one closed-loop run (SI units, one row per step, the fields of Step) and its reference: the
+    EET plan the SMC tracks (z_d, v_d, a_d its samples) or, controller ardusub, the plan the SMC would fly for the
+    same dive, the arrival it is judged against, while z_d, v_d, a_d are ArduSub's own shaped path and s is nan."""
 
     trajectory: Trajectory
     t: np.ndarray
@@ -80,6 +86,7 @@ class SimResult:
     thrust: np.ndarray
     s: np.ndarray
     energy_j: np.ndarray
+    controller: str = "smc"
 
     def arrival_time(self, tolerance_m: float) -> float:
         """First time (s) after which the depth stays within tolerance of the target; nan if never."""
@@ -105,7 +112,28 @@ class SimResult:
             "thrust_max_n": float(np.max(self.thrust)),
             "thrust_min_n": float(np.min(self.thrust)),
             "energy_j": float(self.energy_j[-1]),
+            "controller": self.controller,
         }
+
+    def dive_figures(self, tolerance_m: float, hold_from_s: float, min_n: float, max_n: float) -> dict:
+        """What a comparison of controllers reports (SI units): the arrival (arrival_time; nan if never) and
+        over the plan's, the overshoot past the target in the dive's direction, the electrical energy over the run
+        and up to the arrival (nan if never), the RMS |z - target| from hold_from_s on (nan if the run ends
+        before) and the time the thrust spent at a bound (within 1e-6 N of min_n or max_n)."""
+        target, dt = self.trajectory.z_target, np.diff(self.t, append=2 * self.t[-1] - self.t[-2])
+        arrival = self.arrival_time(tolerance_m)
+        direction = 1.0 if target >= self.z[0] else -1.0
+        held = self.z[self.t >= hold_from_s] - target
+        bound = (self.thrust >= max_n - 1e-6) | (self.thrust <= min_n + 1e-6)
+        return {"controller": self.controller, "arrival_time_s": arrival,
+                "arrival_over_plan": arrival / self.trajectory.t_end,
+                "overshoot_m": float(max(np.max(direction * (self.z - target)), 0.0)),
+                "energy_j": float(self.energy_j[-1]),
+                "energy_to_arrival_j": float(np.interp(arrival, self.t, self.energy_j)) if math.isfinite(arrival)
+                else math.nan,
+                "hold_rms_m": float(np.sqrt(np.mean(held ** 2))) if held.size else math.nan,
+                "at_bounds_s": float(np.sum(dt[bound])),
+                "thrust_min_n": float(np.min(self.thrust)), "thrust_max_n": float(np.max(self.thrust))}
 
     def write_csv(self, path: str | Path) -> None:
         """One row per step with the columns of CSV_COLUMNS."""
@@ -303,13 +331,61 @@ def simulate(traj: Trajectory, vehicle: VehicleModel, ctrl: ControllerConfig, th
     return SimResult(traj, **{name: log[:, j].copy() for name, j in LOG._asdict().items()})
 
 
+@kernel
+def fly_psc(t_start: float, z: float, v: float, a: float, loop_dt: float, steps: int, substeps: int, q: np.ndarray,
+            x: np.ndarray, max_n: float, min_n: float, plant: np.ndarray, plant_state: np.ndarray, power: PowerTable,
+            log: np.ndarray) -> None:
+    """steps fast loops of loop_dt (s) of ArduSub's GUIDED from t_start (s, the plant's clock), depth z (m), rate
+    v (m/s) and acceleration a (m/s^2) towards the goal in x, into log (a LOG row a loop): each loop the controller
+    (parameter row q, state row x, engaged) sees the true depth, rate and acceleration and gives the force held
+    over the loop's substeps RK4 steps of the plant row (its T200s' state plant_state); z_d, v_d, a_d are the
+    controller's desired path (down positive), s nan, the energy the power model's through the loop."""
+    energy = 0.0
+    for k in range(steps):
+        t = t_start + k * loop_dt
+        u = guided_step(z, v, a, loop_dt, max_n, min_n, q, x)
+        energy += electrical_power_w(u, power) * loop_dt
+        log[k, LOG.t], log[k, LOG.z], log[k, LOG.v], log[k, LOG.a] = t, z, v, a
+        log[k, LOG.z_d], log[k, LOG.v_d] = -x[STATE.pos_desired], -x[STATE.vel_desired]
+        log[k, LOG.a_d] = -x[STATE.accel_desired]
+        log[k, LOG.thrust], log[k, LOG.s], log[k, LOG.energy_j] = u, math.nan, energy
+        z, v, a = integrate(t, z, v, u, loop_dt / substeps, substeps, plant, plant_state)
+
+
+def simulate_psc(traj: Trajectory, params: psc.PscParams, limits: psc.SpeedLimits, thrust: ThrustConfig,
+                 power: PowerModel, plant: PlantParams, dt: float, duration: float, t_start_s: float = 0.0) -> SimResult:
+    """ArduSub's depth controller flying traj's dive (its start, its target; traj stays the reference) for
+    duration s at its 400 Hz loop, the plant stepped at no more than dt s (one call of fly_psc), from t_start_s on
+    the plant's clock (its waves and gusts; the result's t is on that clock). The T200s of the plant, if any, get
+    ArduSub's PWM for the thrust exactly: no motor dead-band step (ArduSub has none)."""
+    loop_dt = 1.0 / psc.LOOP_HZ
+    steps, substeps = int(round(duration / loop_dt)) + 1, max(1, math.ceil(loop_dt / dt - 1e-9))
+    q = params.row()
+    x = psc.new_state(q)
+    z, v = traj.table[0, SEGMENT.z_start], traj.table[0, SEGMENT.v_start]
+    a = surface_acceleration(t_start_s, z, v, 0.0, plant.row)
+    psc.engage(limits, z, v, a, q, x)
+    psc.set_depth_goal(traj.z_target, x)
+    row = plant.row.copy()
+    row[PLANT.propulsion + PROPULSION.motor_dead_band_us] = 0.0
+    log = np.empty((steps, LOG.size))
+    fly_psc(t_start_s, z, v, a, loop_dt, steps, substeps, q, x, thrust.max_n, thrust.min_n, row, plant.start_state(),
+            power.table, log)
+    return SimResult(traj, **{name: log[:, j].copy() for name, j in LOG._asdict().items()}, controller="ardusub")
+
+
 def simulate_dive(config: Config, target_m: float, start_m: float = 0.0, start_velocity_mps: float = 0.0,
-                  duration_s: float | None = None) -> SimResult:
-    """Plan with the configured planner and fly it offline; duration defaults to arrival + settle_time."""
+                  duration_s: float | None = None, plant: PlantParams | None = None) -> SimResult:
+    """Plan with the configured planner and fly it offline with the configured controller (controller.kind);
+    duration defaults to the plan's arrival + settle_time, plant to the configuration's (ideal thrusters)."""
     traj = plan(start_m, start_velocity_mps, target_m, config.vehicle(), config.thrust(), config.planner())
     sim = config["simulate"]
     duration = traj.duration + sim["settle_time"] if duration_s is None else duration_s
     if not (math.isfinite(duration) and duration > 0.0):
         raise PlanError(f"duration must be a positive number of seconds, got {duration!r}")
-    return simulate(traj, config.vehicle(), config.controller(), config.thrust(), config.power(),
-                    plant_from_config(config), sim["dt"], duration)
+    plant = plant_from_config(config) if plant is None else plant
+    if config["controller"]["kind"] == "ardusub":
+        return simulate_psc(traj, config.psc(), config.psc_limits(), config.thrust(), config.power(), plant,
+                            sim["dt"], duration)
+    return simulate(traj, config.vehicle(), config.controller(), config.thrust(), config.power(), plant, sim["dt"],
+                    duration)

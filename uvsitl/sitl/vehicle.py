@@ -29,6 +29,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.autopilot import Autopilot
 from firmware_sim.vehicle.config import FirmwareConfig
+from firmware_sim.errors import UvsitlError
 from uvsitl.config import Config
 from uvsitl.links import rx_drops
 from uvsitl.links.mavlink_udp import Address, format_endpoint
@@ -80,6 +81,10 @@ class Sitl:
 
     def __init__(self, config: Config, options: SitlOptions, zenoh_factory: ZenohFactory = lambda sysid: None,
                  hosted: bool = False) -> None:
+        if config["controller"]["kind"] != "smc":
+            raise UvsitlError(f"controller.kind {config['controller']['kind']}: the SITL's firmware flies the SMC "
+                              "only (simulate, compare and montecarlo fly ArduSub's depth controller; `uvsitl "
+                              "physics` lets the real ArduSub fly)")
         s = config["sitl"]
         self.options = options
         self.hosted = hosted
