@@ -31,8 +31,11 @@ $(STAMP_TEST): pyproject.toml | $(BIN)/python
 run: $(STAMP_RUN)
 	$(BIN)/python -m gcs_tools.simulator.demo
 
+# The suite on TEST_WORKERS processes (pytest-xdist), a test file to each at a time so that a module's shared SITL
+# starts once; most tests wait on a vehicle's clock rather than compute, so two workers fit two cores.
+TEST_WORKERS ?= 2
 test: $(STAMP_TEST)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile
 
 bench: $(STAMP_TEST)
 	$(BIN)/python -m bench
