@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import ast
 import re
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -124,3 +125,12 @@ def test_the_code_cites_no_tracker_numbers():
              for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1) if pattern.search(line)
              and path != Path(__file__).resolve()]
     assert cited == []
+
+
+def test_every_package_folder_is_one_the_wheel_installs():
+    """pyproject.toml lists the packages one by one (config/ installs as uvsitl.defaults), so a new package folder
+    left out of it works in the editable checkout and is missing from `pip install .`."""
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["tool"]["setuptools"]["packages"])
+    folders = {".".join(init.parent.relative_to(ROOT).parts) for top in PACKAGES
+               for init in (ROOT / top).rglob("__init__.py")}
+    assert folders - listed == set(), "package folders pyproject.toml does not list"
