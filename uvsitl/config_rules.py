@@ -9,6 +9,7 @@ allowed); uvsitl.config names the file and line.
 from __future__ import annotations
 
 import math
+import reprlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, fields
 from typing import Any
@@ -148,8 +149,11 @@ class ParamKey:
         """The parameter's value for the key's value."""
         if self.names:
             return float(self.names.index(value))
-        scaled = value * self.scale
-        return float(round(scaled)) if self.rounded else scaled
+        try:
+            scaled = value * self.scale
+        except OverflowError:  # an integer beyond a double's range: beyond every parameter's limits
+            return math.inf if value > 0 else -math.inf
+        return float(round(scaled)) if self.rounded and math.isfinite(scaled) else scaled
 
     def meaning(self, spec: ParamSpec | None) -> str:
         """What the parameter's limits (spec; a key of names needs none) allow, in the key's terms, naming the
@@ -224,7 +228,7 @@ def rule_problem(data: dict) -> Problem | None:
     for (section, key), (check, meaning) in RULES.items():
         value = data[section][key]
         if not check(value):
-            return (section, key), f"'{section}.{key}' must be {meaning}, got {value!r}"
+            return (section, key), f"'{section}.{key}' must be {meaning}, got {reprlib.repr(value)}"
     return None
 
 
@@ -234,7 +238,7 @@ def name_problem(data: dict) -> Problem | None:
     for (section, key), p in PARAM_KEYS.items():
         value = data[section][key]
         if p.names and value not in p.names:
-            return (section, key), f"'{section}.{key}' must be {p.meaning(None)}, got {value!r}"
+            return (section, key), f"'{section}.{key}' must be {p.meaning(None)}, got {reprlib.repr(value)}"
     return None
 
 
@@ -245,11 +249,11 @@ def param_problem(data: dict, specs: Mapping[str, ParamSpec]) -> Problem | None:
     for (section, key), p in PARAM_KEYS.items():
         value, spec = data[section][key], specs[p.param]
         v = p.param_value(value)
-        whole = not spec.integer or p.rounded or v == round(v)
+        whole = not spec.integer or p.rounded or (math.isfinite(v) and v == round(v))
         if whole and spec.min <= v <= spec.max and (not spec.choices or v in spec.choices):
             continue
         beyond = _beyond_thrusters(f"{section}.{key}", value, spec, p.unit, data["energy"]) if spec.physical else None
-        return (section, key), beyond or f"'{section}.{key}' must be {p.meaning(spec)}, got {value!r}"
+        return (section, key), beyond or f"'{section}.{key}' must be {p.meaning(spec)}, got {reprlib.repr(value)}"
     return None
 
 

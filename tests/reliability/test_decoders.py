@@ -285,6 +285,7 @@ def config_texts(draw) -> str:
        raw=st.text(max_size=40) | st.integers(-HUGE, HUGE).map(str))
 @example(f"vehicle:\n  A: {HUGE}\n", "vehicle.A", str(HUGE))
 @example(f"sitl:\n  physics_hz: {LONGER_THAN_PYTHON}\n", "sitl.physics_hz", LONGER_THAN_PYTHON)
+@example("autopilot: {}\n", "failsafe.pilot_input", str(HUGE))  # an integer parameter's default beyond a double
 @example(f"vehicle: {billion_laughs()}\n", "vehicle.A", billion_laughs())
 @example("vehicle: &v {A: 90}\nenvironment: *v\n", "controller.lambda", "&x 5")
 @example("[" * 5_000, "vehicle.A", "[" * 5_000)
