@@ -6,6 +6,7 @@ it explores afresh each run."""
 
 import functools
 import os
+import signal
 import subprocess
 from collections.abc import Callable, Iterator
 
@@ -16,6 +17,12 @@ from gcs_tools.simulator.fleet import FleetProcess
 from gcs_tools.simulator.launcher import SitlProcess
 from tests.support import ground_station, processes
 from uvsitl.config import Config, load_config
+
+# A suite started in the background of a non-interactive shell (`cmd &` in a script, as some CI runners do) inherits
+# SIGINT ignored, and so would each child it starts, which then never sees a Ctrl-C: the tests that press one on a
+# child need the default a terminal gives (a signal with a handler is reset to the default in a child).
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 settings.register_profile("ci", derandomize=True)
 if os.environ.get("CI"):
