@@ -27,7 +27,7 @@ from firmware_sim.gcs.vehicle_api import Vehicle
 from firmware_sim.vehicle.modes import Mode, mode_from_number
 from firmware_sim.vehicle.outbox import Outbox
 from firmware_sim.vehicle.params import ParamTable
-from firmware_sim.vehicle.state import VehicleState
+from firmware_sim.vehicle.state import VehicleState, boot_us
 from firmware_sim.vehicle.stream_groups import GROUPS, GROUP_BY_STREAM_ID
 
 MAGIC_FORCE_ARM = 2989
@@ -321,7 +321,7 @@ class GcsMavlink:
     def _handle_timesync(self, msg, now_s: float) -> list:
         if msg.tc1 != 0:
             return []
-        return [mavlink2.MAVLink_timesync_message(int(now_s * 1e9), msg.ts1)]
+        return [mavlink2.MAVLink_timesync_message(boot_us(now_s) * 1000, msg.ts1)]  # ns, of the tick's us
 
     def _handle_position_target_global_int(self, msg, now_s: float) -> list:
         self.guided.position_target_global_int(msg)

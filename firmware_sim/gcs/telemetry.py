@@ -129,7 +129,7 @@ def home_position(st: VehicleState) -> tuple:
     if not st.has_position:
         return ()
     return (mavlink2.MAVLink_home_position_message(st.lat_e7, st.lon_e7, round(st.home_alt_m * 1000.0), 0.0, 0.0,
-                                                   0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, int(st.time_s * 1e6)),)
+                                                   0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, st.time_boot_us),)
 
 
 def gps_global_origin(st: VehicleState) -> tuple:
@@ -137,7 +137,7 @@ def gps_global_origin(st: VehicleState) -> tuple:
     if not st.has_position:
         return ()
     return (mavlink2.MAVLink_gps_global_origin_message(st.lat_e7, st.lon_e7, round(st.home_alt_m * 1000.0),
-                                                       int(st.time_s * 1e6)),)
+                                                       st.time_boot_us),)
 
 
 def gps_raw_int(st: VehicleState) -> tuple:
@@ -145,11 +145,11 @@ def gps_raw_int(st: VehicleState) -> tuple:
     mean sea level); without a receiver fix_type NO_GPS, lat/lon/alt 0, DOPs unknown (65535), as ArduSub with
     GPS1_TYPE 0 still streams it."""
     if not st.has_position:
-        return (mavlink2.MAVLink_gps_raw_int_message(int(st.time_s * 1e6), mavlink2.GPS_FIX_TYPE_NO_GPS, 0, 0, 0,
+        return (mavlink2.MAVLink_gps_raw_int_message(st.time_boot_us, mavlink2.GPS_FIX_TYPE_NO_GPS, 0, 0, 0,
                                                      UINT16_MAX, UINT16_MAX, 0, 0, 0),)
     alt_mm = round(st.alt_msl_m * 1000.0)
     return (mavlink2.MAVLink_gps_raw_int_message(
-        int(st.time_s * 1e6), position.GPS_FIX_TYPE, st.lat_e7, st.lon_e7, alt_mm, position.GPS_EPH,
+        st.time_boot_us, position.GPS_FIX_TYPE, st.lat_e7, st.lon_e7, alt_mm, position.GPS_EPH,
         position.GPS_EPV, 0, 0, position.GPS_SATELLITES, 0, position.GPS_ACCURACY_MM, position.GPS_ACCURACY_MM),)
 
 
@@ -198,7 +198,7 @@ def _imu(st: VehicleState) -> tuple[int, int, int, int]:
 def raw_imu(st: VehicleState) -> tuple:
     """The first IMU as GCS_MAVLINK::send_raw_imu scales it; no rotation (the plant has no attitude), no compass."""
     x, y, z, temperature = _imu(st)
-    return (mavlink2.MAVLink_raw_imu_message(int(st.time_s * 1e6), x, y, z, 0, 0, 0, 0, 0, 0, 0, temperature),)
+    return (mavlink2.MAVLink_raw_imu_message(st.time_boot_us, x, y, z, 0, 0, 0, 0, 0, 0, 0, temperature),)
 
 
 def scaled_imu2(st: VehicleState) -> tuple:
@@ -222,7 +222,7 @@ def servo_output_raw(st: VehicleState) -> tuple:
     pwm = thrust_pwm(st) if st.armed else PWM_NEUTRAL
     for i in range(FIRST_VERTICAL_SERVO - 1, min(FIRST_VERTICAL_SERVO - 1 + st.thrusters, 16)):
         servos[i] = pwm
-    return (mavlink2.MAVLink_servo_output_raw_message(int(st.time_s * 1e6) & 0xFFFFFFFF, 0, *servos),)
+    return (mavlink2.MAVLink_servo_output_raw_message(st.time_boot_us & 0xFFFFFFFF, 0, *servos),)
 
 
 def rc_channels(st: VehicleState) -> tuple:

@@ -12,6 +12,14 @@ from firmware_sim.estimation.ekf_status import EkfStatus
 from firmware_sim.vehicle.modes import Mode
 
 
+def boot_us(time_s: float) -> int:
+    """The firmware's clock at time_s (s since boot) in whole us, what every stamp it sends is taken from (as
+    ArduSub's from AP_HAL::micros64: ms = us // 1000, TIMESYNC's ns = us * 1000). Rounded: the ticks fall on whole
+    us, and a float product truncated falls a unit short at some of them (265.335 s * 1e9 is 265334999999 ns), so
+    two stamps of one tick would disagree by a ms."""
+    return round(time_s * 1e6)
+
+
 @dataclass(slots=True)
 class VehicleState:
     """Latest state the streams report, updated in place every autopilot tick (SI units)."""
@@ -65,8 +73,12 @@ class VehicleState:
     range_target_m: float | None = None   # SURFTRAK's distance to hold above the seafloor (m), None: none
 
     @property
+    def time_boot_us(self) -> int:
+        return boot_us(self.time_s)
+
+    @property
     def time_boot_ms(self) -> int:
-        return int(self.time_s * 1000.0)
+        return boot_us(self.time_s) // 1000
 
     @property
     def alt_msl_m(self) -> float:

@@ -9,6 +9,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 from tests.support.firmware_rig import SUB_MODE_NUMBERS, Rig
 from firmware_sim.vehicle.config import FirmwareConfig
 from firmware_sim.vehicle.position import Home, PositionConfig
+from firmware_sim.vehicle.state import VehicleState
 
 ACCEPTED, DENIED, FAILED, UNSUPPORTED = (mavlink2.MAV_RESULT_ACCEPTED, mavlink2.MAV_RESULT_DENIED,
                                          mavlink2.MAV_RESULT_FAILED, mavlink2.MAV_RESULT_UNSUPPORTED)
@@ -313,6 +314,17 @@ def test_timesync_is_answered_with_simulated_time():
     assert len(replies) == 1 and replies[0].ts1 == 123456789
     assert replies[0].tc1 == pytest.approx(rig.t * 1e9, rel=1e-6)
     assert rig.send(mavlink2.MAVLink_timesync_message(5, 6)) == []
+
+
+def test_a_timesync_reply_and_the_telemetry_of_its_tick_carry_the_same_ms():
+    """At some tick times a float product truncated falls a unit short (265.335 s * 1e9 is 265334999999 ns): the
+    reply, stamped with its tick's time, would then seem to come before the telemetry sent just ahead of it."""
+    rig = Rig()
+    rig.run(0.1)
+    ticks_s = [k * 2500 / 1e6 for k in range(106_120, 106_150)]  # 400 Hz ticks round 265.335 s
+    for request, rig.t in enumerate(ticks_s, start=1):
+        (reply,) = rig.send(mavlink2.MAVLink_timesync_message(0, request))
+        assert reply.tc1 // 1_000_000 == VehicleState(time_s=rig.t).time_boot_ms == round(rig.t * 1e6) // 1000
 
 
 def test_time_boot_ms_is_simulated_time():
