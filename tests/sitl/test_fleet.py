@@ -25,6 +25,7 @@ from uvsitl.fleet.host import Host
 from uvsitl.sitl import params_file
 from uvsitl.sitl.options import SitlOptions
 from uvsitl.sitl.vehicle import Sitl
+from uvsitl.world.timeline import tick_time_us
 
 pytestmark = pytest.mark.sitl  # `uvsitl fleet` and `uvsitl run` processes of its own
 
@@ -163,6 +164,25 @@ def test_a_hosted_vehicle_flies_its_quiet_ticks_compiled_when_paced_and_ends_at_
         assert (sitl.z_m, sitl.v_mps, *sitl.plant_state) == (alone.z_m, alone.v_mps, *alone.plant_state)
         assert sitl.pacer.stats.count == 4 * 400 + 1
     assert all(0 < n < (4 * 400 + 1) / 4 for n in python_ticks.values())
+
+
+def test_a_hosted_vehicle_stopped_between_looks_has_flown_every_tick_the_wall_clock_reached():
+    """The host looks only when a tick needs Python: a vehicle stopped between two looks is flown through the
+    ticks due by then before it is closed, so its figures tell the simulated time `uvsitl run` would have reached."""
+    config = load_config(None, ["sensors.seed=7"], None, "open-sea")
+    sitl = Sitl(config, SitlOptions(sysid=1, speedup=20.0, listen=("127.0.0.1", 0), outs=()), hosted=True)
+    host = Host(lambda key, sitl, code: host.request_stop())
+    host.add(1, sitl)
+    timer = threading.Timer(0.3, host.request_stop)
+    timer.start()
+    try:
+        host.run()
+        stopped_s = time.monotonic()
+    finally:
+        timer.cancel()
+        host.close()
+    assert sitl.pacer.deadline(tick_time_us(sitl.k, sitl.autopilot_hz)) > stopped_s  # the next to fly was not due
+    assert sitl.figures()["simulated_s"] == tick_time_us(sitl.k - 1, sitl.autopilot_hz) / 1e6 > 0
 
 
 def test_a_vehicle_that_fails_is_reported_the_others_fly_on_and_sigterm_saves_every_one(tmp_path):

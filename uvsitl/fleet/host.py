@@ -107,15 +107,26 @@ class Host:
         hosted.next_chores_s = start_s + hosted.sitl.chores_interval_s
         self._schedule(hosted, start_s)
 
-    def remove(self, key: int) -> None:
-        """Stop vehicle key: what it queued sent, state saved, tlog flushed, everything closed."""
+    def remove(self, key: int) -> int:
+        """Stop vehicle key where `uvsitl run` would stop: first one look's flying up to the tick the wall clock has
+        reached (a host looks only when a tick needs Python, so the quiet ticks since its last look are still to
+        fly), then what it queued sent, state saved, tlog flushed, everything closed. Its exit code: 0, or 1 when
+        those ticks fault."""
         hosted = self._vehicles.pop(key)
         self._release(hosted)
-        token = VEHICLE.set(key)
+        sitl, token = hosted.sitl, VEHICLE.set(key)
+        code = 0
         try:
-            hosted.sitl.finish()
+            due = sitl.due_k() if sitl.pacer is not None else None  # unpaced, it stops where it is, as alone
+            if due is not None:
+                self._fly_due(sitl, due, hosted.look_s)
+        except Exception as exc:  # noqa: BLE001 - logged with its cause; the vehicle is still saved and closed
+            sitl.log_fault(exc)
+            code = 1
         finally:
+            sitl.finish()
             VEHICLE.reset(token)
+        return code
 
     def close(self) -> None:
         """Stop every vehicle (remove), then release the selector."""
@@ -170,14 +181,7 @@ class Host:
         sitl, token = hosted.sitl, VEHICLE.set(hosted.key)
         try:
             due = sitl.due_k()
-            if due is None:
-                alive = sitl.fly(None, UNPACED_CLOCK_TICKS)
-            else:
-                alive, calls = True, 0
-                while alive and sitl.k <= due and calls < LOOK_CALLS:
-                    alive = sitl.fly(due, LOOK_PASSES, since_s)
-                    calls += 1
-            if not alive:
+            if not self._fly_due(sitl, due, since_s):
                 self._end(hosted, 0)
                 return
             if readable or due is None or sitl.links.pending():
@@ -195,6 +199,19 @@ class Host:
             self._end(hosted, 1)
         finally:
             VEHICLE.reset(token)
+
+    @staticmethod
+    def _fly_due(sitl: Sitl, due: int | None, since_s: float) -> bool:
+        """One look's flying: paced, through tick due in at most LOOK_CALLS fly calls (a vehicle far behind, one
+        that cannot hold its speedup, stays behind: the rest at its next look); unpaced (due None), a batch of
+        ticks. False once past --duration."""
+        if due is None:
+            return sitl.fly(None, UNPACED_CLOCK_TICKS)
+        alive, calls = True, 0
+        while alive and sitl.k <= due and calls < LOOK_CALLS:
+            alive = sitl.fly(due, LOOK_PASSES, since_s)
+            calls += 1
+        return alive
 
     def _schedule(self, hosted: _Hosted, look_s: float) -> None:
         """The vehicle's next look at look_s; one already due (unpaced, frames waiting, behind) after the others'

@@ -168,8 +168,7 @@ class Fleet:
 
     def stop(self, key: int) -> int:
         """Stop vehicle key (state saved, files closed, its summary written); its exit code."""
-        self.host.remove(key)
-        return self._finish(key, 0)
+        return self._finish(key, self.host.remove(key))
 
     def _exited(self, key: int, sitl: Sitl, code: int) -> None:
         """The host's report of a vehicle that ended by itself."""
