@@ -201,12 +201,12 @@ def _surftrak_at(gcs: Gcs, depth_m: float) -> float:
     return float(gcs.wait_text(lambda text: text.startswith("rangefinder target")).split()[3])
 
 
-def test_surftrak_over_a_noisy_sonar_holds_the_range_without_replanning_or_chatter(fleet_running):
+def test_surftrak_over_a_noisy_sonar_holds_the_range_without_replanning_or_chatter(running):
     """1 % noise at 8 m is 8 cm a reading; SURFTRAK follows the range low-passed at RANGEFINDER_WPNAV_FILT_HZ
     (3.5 mm left), so its goal stays within RANGE_MOVE_M: no plan, no STATUSTEXT over 10 s of holding (before
     the filter, 641 plans, each announced and restarting the SMC integral), and the true distance held."""
     noisy = ("--set", "rangefinder.noise=0.01", "--set", "rangefinder.seed=7")
-    with fleet_running("--speedup", "10", "--set", f"environment.bottom_depth={BOTTOM_M}", *noisy,
+    with running("--speedup", "10", "--set", f"environment.bottom_depth={BOTTOM_M}", *noisy,
                  *IDEAL_THRUSTERS) as sitl, \
             Gcs(sitl) as gcs:
         target_m = _surftrak_at(gcs, 12.0)
