@@ -22,6 +22,7 @@ from firmware_sim.control.smc_watch import SmcWatch
 from firmware_sim.control.trajectory import SEGMENT
 from firmware_sim.estimation.battery import Battery
 from firmware_sim.estimation.depth_estimate import ALPHA_BETA, FILTER, DepthEstimator, FilterState
+from firmware_sim.estimation.rangefinder import in_range
 from firmware_sim.flight.fast_tick import SETTINGS, SPAN, SpanSettings, SpanState
 from firmware_sim.flight.flight_modes import FlightMode
 from firmware_sim.gcs.mission_link import MissionLink
@@ -109,6 +110,8 @@ class Spans:
         if (until <= next_tick_s or ap.last_tick_s is None or estimate.time_s is None or not ap.mission.quiet
                 or est.source == ALPHA_BETA):
             return None
+        if st.rangefinder and st.range_m is not None and in_range(st.range_m, st.range_min_m, st.range_max_m):
+            return None   # each good reading feeds the range filter SURFTRAK follows, which fast_tick does not run
         tracking = st.armed
         if tracking and (g.plan is None or not ap.flight_mode().quiet(ap)):
             return None
