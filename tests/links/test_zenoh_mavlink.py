@@ -7,7 +7,6 @@ import hashlib
 import json
 import os
 import queue
-from collections.abc import Iterator
 
 import pytest
 import zenoh
@@ -18,7 +17,7 @@ from gcs_tools.client import mavlink_json
 from gcs_tools.client.vehicle import Vehicle
 from gcs_tools.client.zenoh_keys import MavlinkKeys
 from gcs_tools.client.zenoh_link import open_zenoh_link
-from gcs_tools.simulator.fleet import FleetProcess, FleetVehicle
+from gcs_tools.simulator.launcher import SitlProcess
 from tests.support.waiting import WAIT_S, wait_until
 from tests.support.zenoh_peers import free_endpoint, peer_session, subscribe
 from uvsitl.cli import main as uvsitl_main
@@ -35,18 +34,15 @@ REQUEST = {"header": {"system_id": 255, "component_id": 240, "sequence": 0},
                        "target_system": 1, "target_component": 1, "confirmation": 0}}
 
 
-def zenoh_vehicle(fleet: FleetProcess, *args: str, speedup: float = 20.0) -> FleetVehicle:
-    """A vehicle of fleet (the plugin's uvsitl_fleet) with MAVLink over Zenoh in NAMESPACE, on a session of its own."""
-    return fleet.add(["--zenoh-listen", free_endpoint(), "--zenoh-mavlink", "--zenoh-mavlink-prefix", NAMESPACE, *args],
-                     speedup=speedup, zenoh=True)
+def zenoh_vehicle(*args: str, speedup: float = 20.0) -> SitlProcess:
+    return SitlProcess(args=["--zenoh-listen", free_endpoint(), "--zenoh-mavlink",
+                             "--zenoh-mavlink-prefix", NAMESPACE, *args], speedup=speedup, zenoh=True)
 
 
 @pytest.fixture(scope="module")
-def sitl(uvsitl_fleet: FleetProcess) -> Iterator[FleetVehicle]:
-    """The shared vehicle, with MAVLink over Zenoh, from the session's fleet; a clean stop asserted."""
-    with zenoh_vehicle(uvsitl_fleet) as proc:
-        yield proc
-    assert proc.exit_code == 0, list(proc.output)[-5:]
+def sitl_process() -> SitlProcess:
+    """The shared `sitl`: a vehicle with MAVLink over Zenoh."""
+    return zenoh_vehicle()
 
 
 def test_every_message_round_trips_through_the_mavlink2rest_form():
@@ -99,7 +95,8 @@ def test_a_ground_station_flies_over_the_raw_link(sitl):
         vehicle.disarm()
 
 
-def test_hostile_payloads_on_both_inputs_are_counted_and_change_nothing(tmp_path, uvsitl_fleet):
+@pytest.mark.sitl  # a zenoh_vehicle of its own
+def test_hostile_payloads_on_both_inputs_are_counted_and_change_nothing(tmp_path):
     good = mavlink_json.encode(M.MAVLink_command_long_message(1, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1,
                                                               21196, 0, 0, 0, 0, 0), 255, 190, 0)
     hostile_json = [b"", b"{", b"[" * 50_000, b"\xff\xfe\x00", json.dumps({"header": {}, "message": {}}).encode(),
@@ -111,7 +108,7 @@ def test_hostile_payloads_on_both_inputs_are_counted_and_change_nothing(tmp_path
     corrupted = bytearray(frame)
     corrupted[-1] ^= 0xFF
     hostile_raw = [b"", os.urandom(300), bytes(corrupted), frame[:-4], b"\xfd" * 1000]
-    proc = zenoh_vehicle(uvsitl_fleet, speedup=5.0)
+    proc = zenoh_vehicle(speedup=5.0).start()
     try:
         with peer_session(connect=[proc.ready["zenoh"]]) as session:
             for key, payloads in ((KEYS.json_in, hostile_json), (KEYS.raw_in, hostile_raw)):
@@ -129,11 +126,12 @@ def test_hostile_payloads_on_both_inputs_are_counted_and_change_nothing(tmp_path
     assert proc.figures["frames"]["zenoh"]["received"] > 0  # the ground station's frames, none of the hostile ones
 
 
-def test_a_signed_vehicle_refuses_unsigned_zenoh_frames_and_serves_signed_ones(tmp_path, uvsitl_fleet):
+@pytest.mark.sitl  # a zenoh_vehicle of its own
+def test_a_signed_vehicle_refuses_unsigned_zenoh_frames_and_serves_signed_ones(tmp_path):
     key_file = tmp_path / "signing.key"
     key_file.write_text(PASSPHRASE + "\n")
     key_file.chmod(0o600)
-    proc = zenoh_vehicle(uvsitl_fleet, "--signing-key-file", str(key_file), speedup=5.0)
+    proc = zenoh_vehicle("--signing-key-file", str(key_file), speedup=5.0).start()
     try:
         with peer_session(connect=[proc.ready["zenoh"]]) as session:
             acks = subscribe(session, KEYS.message(1, 1, "COMMAND_ACK"))
