@@ -263,6 +263,13 @@ class Station:
         return self.next("COMMAND_ACK", lambda m: m.command == command and m.result != mav.MAV_RESULT_IN_PROGRESS,
                          within_s, cursor)
 
+    def request_message(self, msg_id: int, name: str, within_s: float = 1.0):
+        """MAV_CMD_REQUEST_MESSAGE for msg_id: its COMMAND_ACK (None if none came) and the message name that came
+        within within_s simulated seconds after it (None if none)."""
+        cursor = self.mark()
+        ack = self.command_long(mav.MAV_CMD_REQUEST_MESSAGE, msg_id)
+        return ack, self.next(name, within_s=within_s, since=cursor)
+
     def custom_mode(self) -> int | None:
         """The mode of the next heartbeat."""
         hb = self.next("HEARTBEAT", within_s=2.0)
@@ -400,9 +407,7 @@ def step_before_fix(st: Station, rec: Record) -> None:
     rec.details["EKF_STATUS_REPORT (before a position fix)"] = ekf_detail(report)
     for msg_id, name in ((mav.MAVLINK_MSG_ID_HOME_POSITION, "HOME_POSITION"),
                          (mav.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN, "GPS_GLOBAL_ORIGIN")):
-        cursor = st.mark()
-        ack = st.command_long(mav.MAV_CMD_REQUEST_MESSAGE, msg_id)
-        got = st.next(name, within_s=1.0, since=cursor)
+        ack, got = st.request_message(msg_id, name)
         rec.rows[f"REQUEST_MESSAGE {name} (before a position fix)"] = {"ack": result_name(ack), "came": got is not None}
     accepted = []
     for mode in MODES:
@@ -552,9 +557,7 @@ def step_position(st: Station, rec: Record) -> None:
     rec.details["EKF_STATUS_REPORT (with a position fix)"] = ekf_detail(report)
     for msg_id, name in ((mav.MAVLINK_MSG_ID_HOME_POSITION, "HOME_POSITION"),
                          (mav.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN, "GPS_GLOBAL_ORIGIN")):
-        cursor = st.mark()
-        ack = st.command_long(mav.MAV_CMD_REQUEST_MESSAGE, msg_id)
-        got = st.next(name, within_s=1.0, since=cursor)
+        ack, got = st.request_message(msg_id, name)
         rec.rows[f"{name} lat/lon"] = None if got is None else latlon(got.latitude, got.longitude)
         rec.rows[f"{name} altitude (m, to 0.5)"] = None if got is None else half_metres(got.altitude / 1000.0)
         rec.details[f"REQUEST_MESSAGE {name} ack"] = result_name(ack)
@@ -577,9 +580,7 @@ def step_request_message(st: Station, rec: Record) -> None:
     st.phase = "REQUEST_MESSAGE"
     for msg_id in REQUESTED_IDS:
         name = message_name(msg_id)
-        cursor = st.mark()
-        ack = st.command_long(mav.MAV_CMD_REQUEST_MESSAGE, msg_id)
-        got = st.next(name, within_s=1.0, since=cursor)
+        ack, got = st.request_message(msg_id, name)
         rec.rows[f"REQUEST_MESSAGE {msg_id} {name}"] = {"ack": result_name(ack), "came": got is not None} \
             if msg_id in mav.mavlink_map else {"ack": result_name(ack)}
         if name == "AUTOPILOT_VERSION" and got is not None:
