@@ -1,4 +1,5 @@
-"""The autopilot: an ArduSub-compatible MAVLink vehicle flying the depth axis with the EET planner and the SMC.
+"""The autopilot: an ArduSub-compatible MAVLink vehicle flying the depth axis with the EET planner and the SMC, or
+with ArduSub's own depth controller (firmware_sim.flight.depth_control).
 
 Pure logic: time comes in with every call (simulated seconds), messages come in as pymavlink objects and
 go out as pymavlink objects for the transport to pack. Behaviour follows ArduSub (GCS_MAVLink_Sub.cpp,
@@ -30,6 +31,7 @@ from firmware_sim.estimation.battery import Battery
 from firmware_sim.estimation.depth_estimate import DepthEstimator, DepthSensorConfig
 from firmware_sim.estimation.ekf_status import ekf_status
 from firmware_sim.estimation.rangefinder import RNGFND_TYPE_MAVLINK, RangeFilter, filter_range, in_range
+from firmware_sim.flight.depth_control import depth_control
 from firmware_sim.flight.flight_modes import FlightMode
 from firmware_sim.flight.registry import flight_modes
 from firmware_sim.flight.spans import QuietWindow, Spans
@@ -88,6 +90,7 @@ class Autopilot:
         self.streams = self.gcs.streams
         self.guidance = Guidance()
         self.modes = flight_modes()
+        self.depth_control = depth_control(config, self.params)   # what the modes' depth goals fly through
         self.previous_mode = self.state.mode   # Sub::prev_control_mode, which MOTOR_DETECT returns to
         self.spans = Spans(self)
         self.thrust_cmd_n = 0.0
@@ -261,6 +264,7 @@ class Autopilot:
             self.streams.set_group_rate(name[4:], self.params.values[name], now_s)
         elif name == "BARO_SPEC_GRAV":
             self.estimator.cfg = self._depth_sensor()
+        self.depth_control.params_changed(self.params, self.state.mode)
 
     def set_mode(self, mode: Mode, reason: str) -> str | None:
         """Enter a mode as ArduSub's Sub::set_mode does, a refusal said as it says it (a WARNING), a change by an
@@ -342,9 +346,12 @@ class Autopilot:
     # ---- what the modes ask (firmware_sim.flight.mode_host.ModeHost) ---------------------------------------
 
     def _enter_mode(self, t: float) -> None:
-        """Initialise the mode, the integral surface afresh; disarmed nothing is flown."""
+        """Initialise the mode (its depth controller engaged first), the integral surface afresh; disarmed nothing
+        is flown."""
         self.smc_integral = (0.0, math.nan)
         if self.state.armed:
+            if self.flight_mode().controls_depth:
+                self.depth_control.engage(self, t)
             self.flight_mode().enter(self, t)
         else:
             self.clear_plan()
@@ -402,12 +409,10 @@ class Autopilot:
             self.set_mode(Mode.ALT_HOLD, "mission complete")
 
     def track(self, t: float) -> float:
-        """Thrust U (N) of the SMC (Eq. 44) on the plan's reference at t; a hold where the vehicle is when no
-        plan is flown."""
-        if self.guidance.plan is None:
-            self.plan_goal(self.hold_depth(), t, "hold")
-        z_d, v_d, a_d = self.guidance.tick_reference(t)
-        return self.smc(t, z_d, v_d, a_d)
+        return self.depth_control.track(self, t)
+
+    def climb(self, t: float, rate_mps: float) -> float:
+        return self.depth_control.climb(self, t, rate_mps)
 
     def smc(self, t: float, z_d: float, v_d: float, a_d: float) -> float:
         """Thrust U (N) of the SMC (Eq. 44) on the reference (z_d m, v_d m/s, a_d m/s^2), watched for saturation;

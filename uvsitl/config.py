@@ -14,7 +14,7 @@ import copy
 import math
 import reprlib
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -22,7 +22,7 @@ from typing import Any
 import yaml
 
 from firmware_sim.control.ardusub_psc import PscParams, SpeedLimits
-from firmware_sim.vehicle.config import FirmwareConfig, firmware_settings
+from firmware_sim.vehicle.config import FirmwareConfig, firmware_settings, motor_dead_band_us
 from firmware_sim.control.energy import PowerModel
 from firmware_sim.errors import UvsitlError
 from firmware_sim.model import ControllerConfig, PlannerConfig, ThrustConfig, VehicleModel
@@ -159,10 +159,13 @@ class Config:
     def firmware(self, sysid: int = 1) -> FirmwareConfig:
         """The firmware's configuration (its parameter defaults) for MAVLink system id sysid: the models plus the
         failsafe, streams, autopilot, sensors and rangefinder sections (the firmware converts pressure to depth
-        with the hydrostatics the sensor model uses)."""
+        with the hydrostatics the sensor model uses); with controller.kind ardusub, the psc section's depth
+        controller."""
+        ardusub = self.data["controller"]["kind"] == "ardusub"
         return FirmwareConfig(vehicle=self.vehicle(), thrust=self.thrust(), controller=self.controller(),
                               planner=self.planner(), power=self.power(), battery_wh=self.data["energy"]["battery_wh"],
-                              sysid=sysid, **firmware_settings(self.data))
+                              sysid=sysid, psc=self.psc() if ardusub else None, guided_limits=self.psc_limits(),
+                              **firmware_settings(self.data))
 
     def with_overrides(self, overrides: Iterable[str], option: str | None = None) -> Config:
         """A copy with ``section.key=value`` overrides applied and validated; errors name ``option`` when given
@@ -199,8 +202,11 @@ def _validated(data: dict, where: Callable[[tuple[str, ...]], str]) -> Config:
 
 def _param_problem(data: dict) -> Problem | None:
     """The keys that are firmware parameters' defaults judged by the parameter table the firmware would have
-    with this configuration (its thrust limits are those of its thrusters)."""
-    return param_problem(data, {spec.name: spec for spec in param_specs(Config(data).firmware())})
+    with this configuration (its thrust limits are those of its thrusters), the psc section's as ArduSub's depth
+    controller's whichever controller.kind flies."""
+    config = Config(data)
+    firmware = replace(config.firmware(), psc=config.psc())
+    return param_problem(data, {spec.name: spec for spec in param_specs(firmware)})
 
 
 PRESET_KINDS: dict[str, str] = {"vehicle": "vehicles", "environment": "environments"}  # kind -> folder in config/

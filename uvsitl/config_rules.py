@@ -18,6 +18,7 @@ from firmware_sim.control.ardusub_psc import PscParams
 from firmware_sim.control.energy import CURVES
 from firmware_sim.vehicle.stream_groups import GROUPS
 from firmware_sim.model import PLANNERS, SWITCHES
+from firmware_sim.vehicle.param_pages import CM_PER_M, PSC_PARAMS
 from firmware_sim.vehicle.params import FRESH_WATER_KGM3, ParamSpec
 
 CONTROLLERS = ("smc", "ardusub")  # controller.kind: the paper's SMC, ArduSub's depth controller (the psc section)
@@ -64,11 +65,8 @@ UNBOUNDED: frozenset[Key] = frozenset({("environment", "bottom_depth")})
 # (section, key) -> (check, what the check means), for the keys that are no firmware parameter's default
 RULES: dict[Key, tuple[Callable[[Any], bool], str]] = {
     ("controller", "kind"): (_one_of(*CONTROLLERS), _choices(CONTROLLERS)),
-    **{("psc", f.name): (_non_negative, ">= 0") for f in fields(PscParams)},
-    ("psc", "thst_hover"): (lambda x: 0 < x < 1, "in (0, 1)"),
-    ("psc", "speed_down"): (_positive, "> 0 m/s"),
-    ("psc", "speed_up"): (_positive, "> 0 m/s"),
-    ("psc", "accel"): (_positive, "> 0 m/s^2"),
+    **{("psc", f.name): (_non_negative, ">= 0") for f in fields(PscParams)
+       if f.name not in {field for field, _ in PSC_PARAMS.values()}},   # the rest are ArduSub's parameters
     ("energy", "curve"): (_one_of(*CURVES), _choices(CURVES)),
     ("energy", "thrusters"): (lambda x: x >= 1, ">= 1"),
     ("energy", "power_law_k"): (_positive, "> 0"),
@@ -204,6 +202,10 @@ PARAM_KEYS: dict[Key, ParamKey] = {
     ("sensors", "water_density"): ParamKey("BARO_SPEC_GRAV", "kg/m^3", scale=1.0 / FRESH_WATER_KGM3),
     ("rangefinder", "min_range"): ParamKey("RNGFND1_MIN_CM", "m", scale=100.0, rounded=True),
     ("rangefinder", "max_range"): ParamKey("RNGFND1_MAX_CM", "m", scale=100.0, rounded=True),
+    **{("psc", field): ParamKey(name, scale=scale) for name, (field, scale) in PSC_PARAMS.items()},
+    ("psc", "speed_down"): ParamKey("WPNAV_SPEED_DN", "m/s", scale=CM_PER_M),
+    ("psc", "speed_up"): ParamKey("WPNAV_SPEED_UP", "m/s", scale=CM_PER_M),
+    ("psc", "accel"): ParamKey("WPNAV_ACCEL_Z", "m/s^2", scale=CM_PER_M),
 }
 
 # Checks across keys: (keys it concerns, check on the whole config, message)

@@ -11,7 +11,7 @@ nothing but tracking the plan, so a compiled span may fly it (firmware_sim.fligh
 from __future__ import annotations
 
 from firmware_sim.flight.mode_host import ModeHost
-from firmware_sim.flight.pilot import climb_rate_mps, fly_pilot_rate, pilot_thrust
+from firmware_sim.flight.pilot import climb_rate_mps, pilot_thrust
 from firmware_sim.vehicle.modes import DEPTH_CONTROLLED, Mode
 
 
@@ -80,7 +80,7 @@ class ModeAltHold(DepthMode):
     def thrust(self, host: ModeHost, t: float) -> float:
         rate = climb_rate_mps(host)
         if rate != 0.0 or host.guidance.pilot is not None:
-            return fly_pilot_rate(host, t, rate)
+            return host.climb(t, rate)
         return host.track(t)
 
     def quiet(self, host: ModeHost) -> bool:

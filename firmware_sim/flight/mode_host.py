@@ -1,5 +1,5 @@
 """What a flight mode asks of the vehicle it flies: its state, guidance and mission, and the few actions a
-mode takes (plan or clear a depth goal, track it with the SMC, change mode), as ArduSub's modes reach `sub.`.
+mode takes (plan or clear a depth goal, fly it or the pilot's climb rate, change mode), as ArduSub's modes reach `sub.`.
 
 firmware_sim.autopilot.Autopilot implements it; the modes (firmware_sim.flight.flight_modes, .surftrak) and
 the pilot's throttle (firmware_sim.flight.pilot) know nothing else of it.
@@ -51,7 +51,10 @@ class ModeHost(Protocol):
         """AUTO: the mission's next command, flown or refused."""
 
     def track(self, t: float) -> float:
-        """Thrust U (N) of the SMC on the plan's reference at t (s)."""
+        """Thrust U (N) of the depth controller flying the plan's goal at t (s) (the SMC on its reference)."""
+
+    def climb(self, t: float, rate_mps: float) -> float:
+        """Thrust U (N) of the depth controller flying the pilot's climb rate rate_mps (m/s, + down) at t (s)."""
 
     def smc(self, t: float, z_d: float, v_d: float, a_d: float) -> float:
         """Thrust U (N) of the SMC on the reference (z_d m, v_d m/s, a_d m/s^2) at t (s)."""

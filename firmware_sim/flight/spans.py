@@ -23,6 +23,7 @@ from firmware_sim.control.trajectory import SEGMENT
 from firmware_sim.estimation.battery import Battery
 from firmware_sim.estimation.depth_estimate import ALPHA_BETA, FILTER, DepthEstimator, FilterState
 from firmware_sim.estimation.rangefinder import in_range
+from firmware_sim.flight.depth_control import DepthControl
 from firmware_sim.flight.fast_tick import SETTINGS, SPAN, SpanSettings, SpanState
 from firmware_sim.flight.flight_modes import FlightMode
 from firmware_sim.gcs.mission_link import MissionLink
@@ -77,6 +78,7 @@ class SpanHost(Protocol):
     last_tick_s: float | None
     thrust_cmd_n: float
     smc_integral: tuple[float, float]
+    depth_control: DepthControl
 
     def flight_mode(self) -> FlightMode:
         """The mode in force."""
@@ -100,7 +102,7 @@ class Spans:
         Such ticks come before the next stream deadline (streaming; else absorb_span catches the deadlines
         up) or refusal-count roll, with no mission upload running, disarmed or tracking a plan with nothing
         else to do (the mode's quiet: GUIDED, ALT_HOLD with the stick neutral, AUTO or SURFACE before the
-        arrival). fast_tick refuses the ticks it cannot do alone; the scheduled tasks due among them
+        arrival) by the SMC (fast_tick has no other depth controller: ArduSub's ticks run in Python). fast_tick refuses the ticks it cannot do alone; the scheduled tasks due among them
         absorb_span runs afterwards.
         """
         ap = self.host
@@ -113,7 +115,7 @@ class Spans:
         if st.rangefinder and st.range_m is not None and in_range(st.range_m, st.range_min_m, st.range_max_m):
             return None   # each good reading feeds the range filter SURFTRAK follows, which fast_tick does not run
         tracking = st.armed
-        if tracking and (g.plan is None or not ap.flight_mode().quiet(ap)):
+        if tracking and (g.plan is None or not ap.depth_control.spans or not ap.flight_mode().quiet(ap)):
             return None
         bat = ap.battery
         integral, integral_s = ap.smc_integral

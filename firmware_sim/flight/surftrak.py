@@ -10,7 +10,7 @@ from firmware_sim.estimation.rangefinder import filter_fresh, in_range
 from firmware_sim.estimation.surface_bottom import Contact, detect
 from firmware_sim.flight.flight_modes import ModeAltHold
 from firmware_sim.flight.mode_host import ModeHost
-from firmware_sim.flight.pilot import climb_rate_mps, fly_pilot_rate
+from firmware_sim.flight.pilot import climb_rate_mps
 from firmware_sim.vehicle.modes import Mode
 
 # SURFTRAK moves its goal once the seafloor's is this far (m) from it, while a plan is flown and once it has
@@ -60,7 +60,7 @@ class ModeSurftrak(ModeAltHold):
         if rate != 0.0 or host.guidance.pilot is not None:
             if st.range_target_m is not None and hold.pilot_start_m is None:
                 hold.pilot_start_m = st.depth_m
-            return fly_pilot_rate(host, t, rate)
+            return host.climb(t, rate)
         if st.range_target_m is not None and hold.pilot_start_m is not None:   # let go: the target follows
             _set_range_target(host, hold, st.range_target_m + hold.pilot_start_m - st.depth_m)
         if hold.contact.at_surface:

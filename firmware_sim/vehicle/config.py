@@ -7,6 +7,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from firmware_sim.control.ardusub_psc import GUIDED_LIMITS, PscParams, SpeedLimits
 from firmware_sim.control.energy import PowerModel
 from firmware_sim.estimation.depth_estimate import DepthSensorConfig
 from firmware_sim.estimation.rangefinder import RangefinderConfig
@@ -27,7 +28,8 @@ class FirmwareConfig:
     surface_depth_m: shallower than this is at the surface (ArduSub SURFACE_DEPTH);
     motor_dead_band_us: the ESCs' dead band (us either side of 1500) the motor output steps over
     (firmware_sim.control.thrusters.motor_pwm_us); position: home and the horizontal position source
-    (firmware_sim.vehicle.position).
+    (firmware_sim.vehicle.position); psc: ArduSub's depth controller's parameters when it flies the depth axis
+    (None: the EET and the SMC fly it), guided_limits its GUIDED and AUTO limits then (WPNAV_*).
     """
 
     vehicle: VehicleModel = field(default_factory=VehicleModel)
@@ -46,6 +48,8 @@ class FirmwareConfig:
     motor_dead_band_us: float = 0.0
     rangefinder: RangefinderConfig = field(default_factory=RangefinderConfig)
     position: PositionConfig = field(default_factory=PositionConfig)
+    psc: PscParams | None = None
+    guided_limits: SpeedLimits = GUIDED_LIMITS
 
 
 def firmware_settings(sections: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
@@ -69,7 +73,13 @@ def firmware_settings(sections: Mapping[str, Mapping[str, Any]]) -> dict[str, An
         "battery_cells": a["battery_cells"],
         "arrival_tolerance_m": a["arrival_tolerance"],
         "surface_depth_m": a["surface_depth"],
-        "motor_dead_band_us": a["motor_dead_band_us"],
+        "motor_dead_band_us": motor_dead_band_us(sections),
         "rangefinder": RangefinderConfig(r["fitted"], r["min_range"], r["max_range"]),
         "position": PositionConfig(position["gps"], Home(*map(float, position["home"]))),
     }
+
+
+def motor_dead_band_us(sections: Mapping[str, Mapping[str, Any]]) -> float:
+    """The dead band (us) the motor output steps over: autopilot.motor_dead_band_us, none when ArduSub's depth
+    controller flies (controller.kind ardusub: ArduSub's motors output the throttle's PWM as it is)."""
+    return 0.0 if sections["controller"]["kind"] == "ardusub" else sections["autopilot"]["motor_dead_band_us"]

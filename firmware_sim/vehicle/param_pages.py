@@ -4,8 +4,11 @@ joystick's, with ArduSub 4.7's defaults (measured on its SITL binary; parity-fac
 QGroundControl reports a page's missing parameter as an error (APMTuningComponentSub.qml, APMSubMotorComponent.qml,
 the joystick settings), so the vehicle has them all. What each one means here:
 
-- Tuning (ATC_*, PSC_*, WPNAV_*, LOIT_*): stored and echoed, read by nothing: the depth axis is flown by the
-  EET planner and the SMC (their own SMC_*, EET_*), and attitude and horizontal position are not simulated;
+- Tuning (ATC_*, PSC_*, WPNAV_*, LOIT_*): stored and echoed, read by nothing while the depth axis is flown by the
+  EET planner and the SMC (their own SMC_*, EET_*); attitude and horizontal position are not simulated. With
+  ArduSub's depth controller flying (controller.kind ardusub), the PSC_* and MOT_THST_HOVER it reads are flown
+  (psc_specs, defaults from the configuration's psc section) and WPNAV_SPEED_DN/UP and WPNAV_ACCEL_Z are GUIDED's
+  and AUTO's limits for it;
 - Motors (MOT_1..8_DIRECTION): read-only 1, the simulated thrusters being wired as FRAME_CONFIG says (MOTOR_DETECT,
   firmware_sim.flight.motor_detect, confirms it);
 - joystick (JS_*, BTNn_FUNCTION, BTNn_SFUNCTION): JS_GAIN_* and JS_THR_GAIN scale MANUAL_CONTROL's throttle and the
@@ -14,6 +17,7 @@ the joystick settings), so the vehicle has them all. What each one means here:
 
 from __future__ import annotations
 
+from firmware_sim.control.ardusub_psc import PscParams, SpeedLimits
 from firmware_sim.vehicle.param_spec import ParamSpec
 
 # name -> ArduSub 4.7's default (SITL binary, sub.parm); stored, not flown (the module docstring)
@@ -30,6 +34,25 @@ TUNING_DEFAULTS: dict[str, float] = {
     "LOIT_SPEED": 1250.0, "LOIT_ACC_MAX": 500.0, "LOIT_ANG_MAX": 0.0, "LOIT_BRK_ACCEL": 250.0,
     "LOIT_BRK_DELAY": 1.0, "LOIT_BRK_JERK": 500.0,
 }
+# ArduSub's depth controller's parameters: name -> (PscParams field, the parameter's value per unit of the field)
+PSC_PARAMS: dict[str, tuple[str, float]] = {
+    "PSC_POSZ_P": ("posz_p", 1.0), "PSC_JERK_Z": ("jerk_z", 1.0), "MOT_THST_HOVER": ("thst_hover", 1.0),
+    **{f"PSC_VELZ_{g}": (f"velz_{g.lower()}", 1.0) for g in ("P", "I", "D", "FF")},
+    "PSC_VELZ_IMAX": ("velz_imax", 100.0), "PSC_VELZ_FLTE": ("velz_flte_hz", 1.0),
+    "PSC_VELZ_FLTD": ("velz_fltd_hz", 1.0),
+    **{f"PSC_ACCZ_{g}": (f"accz_{g.lower()}", 1.0) for g in ("P", "I", "D", "FF", "IMAX")},
+    **{f"PSC_ACCZ_FLT{g}": (f"accz_flt{g.lower()}_hz", 1.0) for g in ("T", "E", "D")},
+}
+# GUIDED's and AUTO's limits for it: name -> SpeedLimits field, in cm/s and cm/s^2
+WPNAV_LIMITS: dict[str, str] = {"WPNAV_SPEED_DN": "down_mps", "WPNAV_SPEED_UP": "up_mps", "WPNAV_ACCEL_Z": "accel_mss"}
+CM_PER_M = 100.0
+THST_HOVER_RANGE = (0.125, 0.6875)  # AP_MotorsMulticopter's AP_MOTORS_THST_HOVER_MIN/MAX, which it constrains to
+PSC_DOCS: dict[str, str] = {
+    "PSC_POSZ_P": "1/s, depth position P (sqrt controller) of ArduSub's depth controller",
+    "PSC_JERK_Z": "m/s^3, jerk of the depth controller's shaping",
+    "MOT_THST_HOVER": "throttle (0..1) the acceleration PID works around (not learned)",
+    "PSC_VELZ_IMAX": "cm/s^2, climb-rate PID's integrator limit",
+}
 TUNING_MAX = 1e5                 # every tuning value is a gain, speed, acceleration or time: >= 0, finite
 MOTORS = 8                       # MOT_n_DIRECTION QGC's Motors page reads
 BUTTONS = 16                     # BTN0..15 (MANUAL_CONTROL's buttons)
@@ -40,12 +63,28 @@ BUTTON_DEFAULTS: dict[int, tuple[int, int]] = {1: (6, 0), 2: (8, 0), 3: (7, 0), 
                                                12: (43, 46), 13: (33, 45), 14: (32, 44)}
 
 
-def tuning_specs() -> list[ParamSpec]:
-    """ATC_*, PSC_*, WPNAV_*, LOIT_*: QGC's Tuning page, stored (the module docstring)."""
+def tuning_specs(flown: frozenset[str] = frozenset()) -> list[ParamSpec]:
+    """ATC_*, PSC_*, WPNAV_*, LOIT_*: QGC's Tuning page, stored (the module docstring), but for the flown names
+    (psc_specs' when ArduSub's depth controller flies)."""
     return [ParamSpec(name, default, 0.0, TUNING_MAX, False,
                       "ArduSub's attitude, position and waypoint tuning: stored for QGC's Tuning page, not flown "
                       "(the SMC flies the depth axis; attitude and horizontal position are not simulated)")
-            for name, default in TUNING_DEFAULTS.items()]
+            for name, default in TUNING_DEFAULTS.items() if name not in flown]
+
+
+def psc_specs(psc: PscParams, guided: SpeedLimits) -> list[ParamSpec]:
+    """ArduSub's depth controller's parameters (PSC_PARAMS, AC_PosControl's and AP_MotorsMulticopter's names) at
+    psc's values, and WPNAV_SPEED_DN/UP, WPNAV_ACCEL_Z (cm/s, cm/s^2) at guided's: gains, limits and filters
+    >= 0, MOT_THST_HOVER within what ArduPilot constrains it to."""
+    specs = []
+    for name, (field, scale) in PSC_PARAMS.items():
+        low, high = THST_HOVER_RANGE if name == "MOT_THST_HOVER" else (0.0, TUNING_MAX)
+        specs.append(ParamSpec(name, getattr(psc, field) * scale, low, high, False,
+                               PSC_DOCS.get(name, f"ArduSub's depth controller's {field} (ArduPilot's units)")))
+    specs += [ParamSpec(name, getattr(guided, field) * CM_PER_M, 1.0, TUNING_MAX, False,
+                        f"cm/s or cm/s^2, GUIDED's and AUTO's {field[:-4]} limit of ArduSub's depth controller")
+              for name, field in WPNAV_LIMITS.items()]
+    return specs
 
 
 def motor_specs() -> list[ParamSpec]:

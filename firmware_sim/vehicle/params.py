@@ -12,12 +12,14 @@ from __future__ import annotations
 import math
 import reprlib
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.vehicle.config import FirmwareConfig
-from firmware_sim.vehicle.param_pages import joystick_specs, motor_specs, tuning_specs
+from firmware_sim.control.ardusub_psc import PscParams, SpeedLimits
+from firmware_sim.vehicle.param_pages import (CM_PER_M, PSC_PARAMS, WPNAV_LIMITS, joystick_specs, motor_specs,
+                                              psc_specs, tuning_specs)
 from firmware_sim.vehicle.param_spec import ParamSpec
 from firmware_sim.model import PLANNERS, SWITCHES, ControllerConfig, PlannerConfig, ThrustConfig, VehicleModel
 from firmware_sim.estimation.rangefinder import RNGFND_TYPE_MAVLINK, RNGFND_TYPE_NONE, ROTATION_PITCH_270
@@ -121,7 +123,8 @@ def param_specs(cfg: FirmwareConfig) -> tuple[ParamSpec, ...]:
                         "output function: the vertical thrusters' motors (33 + motor - 1), 0 none; from the frame",
                         True) for n, function in servo_functions(cfg.power.thrusters).items()]
     specs += sim_specs(cfg.power.thrusters, cfg.vehicle.N)
-    specs += tuning_specs() + motor_specs() + joystick_specs()
+    flown = psc_specs(cfg.psc, cfg.guided_limits) if cfg.psc is not None else []
+    specs += flown + tuning_specs(frozenset(s.name for s in flown)) + motor_specs() + joystick_specs()
     specs += [ParamSpec("SR0_" + g.param, getattr(cfg.streams, g.param), 0, 400, True, "Hz, stream group rate")
               for g in GROUPS]
     return tuple(sorted(specs, key=lambda s: s.name))
@@ -317,6 +320,21 @@ class ParamTable:
         p = self.values
         return ControllerConfig(p["SMC_LAMBDA"], p["SMC_PHI"], p["SMC_ETA"], SWITCHES[int(p["SMC_SWITCH"])],
                                 bool(p["SMC_INTEGRAL"]))
+
+    def psc(self, base: PscParams) -> PscParams:
+        """ArduSub's depth controller's parameters from PSC_* and MOT_THST_HOVER (firmware_sim.vehicle.param_pages'
+        PSC_PARAMS), the rest (no parameter of ArduPilot's) base's."""
+        p = self.values
+        return replace(base, **{field: p[name] / scale for name, (field, scale) in PSC_PARAMS.items()})
+
+    def psc_limits(self, pilot: bool) -> SpeedLimits:
+        """The depth controller's speed and acceleration limits (m/s, m/s^2): the pilot's (PILOT_SPEED_DN, 0 meaning
+        PILOT_SPEED_UP, PILOT_ACCEL_Z: ALT_HOLD and SURFTRAK) or the waypoint navigator's (WPNAV_*: GUIDED, AUTO)."""
+        p = self.values
+        if pilot:
+            return SpeedLimits((p["PILOT_SPEED_DN"] or p["PILOT_SPEED_UP"]) / CM_PER_M, p["PILOT_SPEED_UP"] / CM_PER_M,
+                               p["PILOT_ACCEL_Z"] / CM_PER_M)
+        return SpeedLimits(**{field: p[name] / CM_PER_M for name, field in WPNAV_LIMITS.items()})
 
     def planner(self) -> PlannerConfig:
         """Planner choice and its limits from EET_* and FS_DEPTH_MAX."""

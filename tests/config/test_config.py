@@ -86,8 +86,10 @@ def test_an_infinite_bottom_is_accepted_where_the_default_is_infinite(config):
 def test_a_key_that_is_a_parameters_default_is_held_to_that_parameters_limits(config, section, key):
     """The key's value is its parameter's default in the table the firmware gets, and a value one parameter unit
     beyond the parameter's limits (a name it does not have, for a key of names) is refused naming the key, the
-    parameter and the value, or for a thrust bound, the thrusters' limit."""
+    parameter and the value, or for a thrust bound, the thrusters' limit. The psc section's keys are the defaults
+    of the table the firmware gets when ArduSub's depth controller flies (controller.kind ardusub)."""
     p = PARAM_KEYS[(section, key)]
+    config = config.with_overrides(["controller.kind=ardusub"]) if section == "psc" else config
     spec = {s.name: s for s in param_specs(config.firmware())}[p.param]
     default = config[section][key]
     assert p.param_value(default) == spec.default

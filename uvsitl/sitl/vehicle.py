@@ -81,10 +81,6 @@ class Sitl:
 
     def __init__(self, config: Config, options: SitlOptions, zenoh_factory: ZenohFactory = lambda sysid: None,
                  hosted: bool = False) -> None:
-        if config["controller"]["kind"] != "smc":
-            raise UvsitlError(f"controller.kind {config['controller']['kind']}: the SITL's firmware flies the SMC "
-                              "only (simulate, compare and montecarlo fly ArduSub's depth controller; `uvsitl "
-                              "physics` lets the real ArduSub fly)")
         s = config["sitl"]
         self.options = options
         self.hosted = hosted

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 
 from firmware_sim.control.thrusters import thrust_limits_n
+from firmware_sim.vehicle.config import motor_dead_band_us
 from uvsitl.config import Config
 from uvsitl.world.plant import PlantParams
 from uvsitl.world.propulsion import Propulsion
@@ -29,7 +30,7 @@ def plant_from_config(config: Config, ideal_thrusters: bool = True) -> PlantPara
         t, b, thrust, count = config["thrusters"], config["battery"], config.thrust(), config["energy"]["thrusters"]
         propulsion = Propulsion(count, thrust.max_n / count, thrust.min_n / count, t["dead_band_us"], t["spin_up_s"],
                                 b["cells"], b["capacity_ah"], b["internal_resistance_ohm"],
-                                config["energy"]["hotel_w"], b["charge"], config["autopilot"]["motor_dead_band_us"])
+                                config["energy"]["hotel_w"], b["charge"], motor_dead_band_us(config.data))
         thrust_min_n, thrust_max_n = -math.inf, math.inf
     waves = wave_components(env["wave_height_m"], env["wave_period_s"], env["wave_gamma"], env["wave_components"],
                             env["wave_seed"])
