@@ -264,7 +264,7 @@ class Autopilot:
             self.streams.set_group_rate(name[4:], self.params.values[name], now_s)
         elif name == "BARO_SPEC_GRAV":
             self.estimator.cfg = self._depth_sensor()
-        self.depth_control.params_changed(self.params, self.state.mode)
+        self.depth_control.params_changed(self.params)
 
     def set_mode(self, mode: Mode, reason: str) -> str | None:
         """Enter a mode as ArduSub's Sub::set_mode does, a refusal said as it says it (a WARNING), a change by an
@@ -351,7 +351,7 @@ class Autopilot:
         self.smc_integral = (0.0, math.nan)
         if self.state.armed:
             if self.flight_mode().controls_depth:
-                self.depth_control.engage(self, t)
+                self.depth_control.engage(self, t, self.flight_mode().pilot_limits)
             self.flight_mode().enter(self, t)
         else:
             self.clear_plan()

@@ -21,11 +21,9 @@ from firmware_sim.control.ardusub_psc import STATE, PscParams
 from firmware_sim.flight.mode_host import ModeHost
 from firmware_sim.flight.pilot import fly_pilot_rate
 from firmware_sim.vehicle.config import FirmwareConfig
-from firmware_sim.vehicle.modes import Mode
 from firmware_sim.vehicle.params import ParamTable
 from firmware_sim.vehicle.scheduler import FAST_LOOP_HZ
 
-PILOT_MODES = frozenset({Mode.ALT_HOLD, Mode.SURFTRAK})  # ModeAlthold::init's limits (SURFTRAK is an ALT_HOLD)
 STOPPED_MPS, STOPPED_MSS = 1e-3, 1e-2   # the shaped climb rate (m/s) and its rate (m/s^2) that count as stopped
 
 
@@ -34,8 +32,9 @@ class DepthControl(Protocol):
 
     spans: bool   # a compiled span (firmware_sim.flight.fast_tick, the SMC's arithmetic) may fly its quiet ticks
 
-    def engage(self, host: ModeHost, t: float) -> None:
-        """A depth-controlled mode entered, armed, at t (s)."""
+    def engage(self, host: ModeHost, t: float, pilot_limits: bool) -> None:
+        """A depth-controlled mode entered, armed, at t (s); pilot_limits: the mode's are the pilot's (ALT_HOLD's
+        and the modes that fly as it does), else the waypoint navigator's."""
 
     def track(self, host: ModeHost, t: float) -> float:
         """Thrust U (N, + down) flying guidance's goal at t (s); a hold where the vehicle is when there is none."""
@@ -43,8 +42,8 @@ class DepthControl(Protocol):
     def climb(self, host: ModeHost, t: float, rate_mps: float) -> float:
         """Thrust U (N) flying the pilot's climb rate rate_mps (m/s, + down; 0: stopping, then holding) at t (s)."""
 
-    def params_changed(self, params: ParamTable, mode: Mode) -> None:
-        """A parameter changed (mode: the one in force)."""
+    def params_changed(self, params: ParamTable) -> None:
+        """A parameter changed."""
 
 
 def depth_control(config: FirmwareConfig, params: ParamTable) -> DepthControl:
@@ -58,7 +57,7 @@ class SmcTracking:
 
     spans = True
 
-    def engage(self, host: ModeHost, t: float) -> None:
+    def engage(self, host: ModeHost, t: float, pilot_limits: bool) -> None:
         """Nothing of its own: the integral surface starts afresh with the mode (Autopilot._enter_mode)."""
 
     def track(self, host: ModeHost, t: float) -> float:
@@ -70,14 +69,15 @@ class SmcTracking:
     def climb(self, host: ModeHost, t: float, rate_mps: float) -> float:
         return fly_pilot_rate(host, t, rate_mps)
 
-    def params_changed(self, params: ParamTable, mode: Mode) -> None:
+    def params_changed(self, params: ParamTable) -> None:
         """Nothing of its own: the SMC's design is the autopilot's (Autopilot._rebuild_models)."""
 
 
 class PscTracking:
     """ArduSub's depth controller: guidance's goal as a position target shaped and flown as GUIDED's
     guided_posvelaccel_control_run does (ardusub_psc.guided_step), the pilot's rate as ModeAlthold::control_depth
-    does (althold_step); its limits the mode's (PILOT_* in ALT_HOLD and SURFTRAK, WPNAV_* otherwise). With the
+    does (althold_step); its limits the mode's (PILOT_* in ALT_HOLD and the modes that fly as it does, WPNAV_*
+    otherwise). With the
     stick let go the shaped climb rate stops, and where it has, the stop is held as a goal (a hold plan)."""
 
     spans = False   # fast_tick computes the SMC only: the ticks run in Python
@@ -92,12 +92,12 @@ class PscTracking:
         self.last_s = math.nan           # when the controller last ran (s)
         self.period_s = 1.0 / FAST_LOOP_HZ   # the loop's period, its dt when it runs twice at one time
 
-    def engage(self, host: ModeHost, t: float) -> None:
+    def engage(self, host: ModeHost, t: float, pilot_limits: bool) -> None:
         """init_U_controller where the estimate is, the throttle the present thrust's (no step in the motors), the
         mode's limits set."""
         st, x = host.state, self.x
         x[STATE.throttle_in] = x[STATE.throttle_filt] = throttle_of(st.thrust_n, host.thrust.max_n, host.thrust.min_n)
-        self.pilot_limits = st.mode in PILOT_MODES
+        self.pilot_limits = pilot_limits
         psc.engage(self.params.psc_limits(self.pilot_limits), st.depth_m, st.velocity_mps, st.accel_mps2, self.q, x)
         self.goal_m, self.last_s = math.nan, t
 
@@ -128,7 +128,7 @@ class PscTracking:
         self._report(host)
         return float(u)
 
-    def params_changed(self, params: ParamTable, mode: Mode) -> None:
+    def params_changed(self, params: ParamTable) -> None:
         """The gains and the limits again from the parameters (the controller's state kept, as ArduPilot's is)."""
         self.q[:] = params.psc(self.base).row()
         limits = params.psc_limits(self.pilot_limits)

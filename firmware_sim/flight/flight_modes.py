@@ -19,6 +19,7 @@ class FlightMode:
     """A mode that passes the pilot's throttle to the vertical thrusters (no depth control)."""
 
     mode: Mode
+    pilot_limits = False   # the depth controller's limits are the pilot's (ModeAlthold::init), else WPNAV_*
 
     @property
     def controls_depth(self) -> bool:
@@ -58,7 +59,8 @@ class ModeAcro(FlightMode):
 
 
 class DepthMode(FlightMode):
-    """A mode that holds or flies to a depth: an EET plan tracked by the SMC (the paper's closed loop)."""
+    """A mode that holds or flies to a depth: an EET plan tracked by the SMC (the paper's closed loop), or ArduSub's
+    depth controller flying its goal (firmware_sim.flight.depth_control)."""
 
     def enter(self, host: ModeHost, t: float) -> None:
         host.plan_goal(host.hold_depth(), t, "hold")
@@ -76,6 +78,7 @@ class ModeAltHold(DepthMode):
     follows; let go, the reference stops at PILOT_ACCEL_Z and is held there. Depth goals are flown too."""
 
     mode = Mode.ALT_HOLD
+    pilot_limits = True
 
     def thrust(self, host: ModeHost, t: float) -> float:
         rate = climb_rate_mps(host)

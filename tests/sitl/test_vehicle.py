@@ -291,12 +291,11 @@ def test_duration_runs_that_many_simulated_seconds_and_exits_0(uvsitl):
     assert "stopped at t=5.000 s" in out.stderr
 
 
-def test_a_controller_the_sitl_does_not_fly_is_refused_in_one_line_with_exit_2(uvsitl):
+def test_a_bad_value_of_ardusubs_depth_controller_is_refused_in_one_line_with_exit_2(uvsitl):
     out = uvsitl("run", "--mavlink-listen", "udp:127.0.0.1:0", "--mavlink-out", "none", "--no-zenoh", "--duration",
-                 "1", "--set", "controller.kind=ardusub", timeout_s=60)
+                 "1", "--set", "controller.kind=ardusub", "--set", "psc.posz_p=-1", timeout_s=60)
     assert out.returncode == 2 and out.stdout == "" and out.stderr.splitlines()[-1] == (  # after a first compile's
-        "uvsitl: error: controller.kind ardusub: the SITL's firmware flies the SMC only (simulate, compare and "
-        "montecarlo fly ArduSub's depth controller; `uvsitl physics` lets the real ArduSub fly)")  # note, if any
+        "uvsitl: error: --set psc.posz_p: 'psc.posz_p' must be in [0, 100000] (PSC_POSZ_P), got -1.0")  # note, if any
     assert "Traceback" not in out.stderr
 
 
