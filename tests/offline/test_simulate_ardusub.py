@@ -51,9 +51,10 @@ def test_the_autotest_gains_arrive_sooner_with_less_overshoot_than_the_firmwares
 
 @pytest.mark.parametrize("override, fragment", [
     ("controller.kind=pid", "--set controller.kind: 'controller.kind' must be smc or ardusub, got 'pid'"),
-    ("psc.accz_p=-1", "--set psc.accz_p: 'psc.accz_p' must be >= 0, got -1.0"),
-    ("psc.thst_hover=1", "'psc.thst_hover' must be in (0, 1)"),
-    ("psc.speed_down=0", "'psc.speed_down' must be > 0 m/s"),
+    ("psc.accz_p=-1", "--set psc.accz_p: 'psc.accz_p' must be in [0, 100000] (PSC_ACCZ_P), got -1.0"),
+    ("psc.thst_hover=1", "'psc.thst_hover' must be in [0.125, 0.6875] (MOT_THST_HOVER)"),   # ArduPilot's bounds
+    ("psc.speed_down=0", "'psc.speed_down' must be in [0.01, 1000] m/s (WPNAV_SPEED_DN)"),
+    ("psc.throttle_cutoff_hz=-1", "'psc.throttle_cutoff_hz' must be >= 0"),          # no parameter of ArduPilot's
 ])
 def test_a_bad_controller_setting_is_the_loaders_one_line_error(config, override, fragment):
     with pytest.raises(ConfigError) as err:

@@ -76,10 +76,11 @@ def test_alt_hold_holds_the_depth_it_is_entered_at(running):
     assert np.max(np.abs(held - entered_m)) < 0.05 and np.ptp(held) < 0.05
 
 
-def test_its_parameters_are_ardusubs_and_a_bad_value_is_refused(running):
+def test_its_parameters_are_ardusubs_and_a_bad_value_is_refused(fleet_running):
     """PSC_*, MOT_THST_HOVER and the WPNAV_* limits at ArduSub's defaults (the psc section's) in the list; a
-    PARAM_SET takes, one outside the limits is refused in one STATUSTEXT and changes nothing."""
-    with running(*ARDUSUB) as sitl, Gcs(sitl) as gcs:
+    PARAM_SET takes, one outside the limits is refused in one STATUSTEXT and changes nothing. On a fleet's
+    vehicle: the fleet flies ArduSub's controller as `uvsitl run` does."""
+    with fleet_running(*ARDUSUB) as sitl, Gcs(sitl) as gcs:
         gcs.send(mavlink2.MAVLink_param_request_list_message(gcs.target, 1))
         listed = {}
         first = gcs.wait("PARAM_VALUE")
