@@ -22,7 +22,7 @@ from typing import Any
 import yaml
 
 from firmware_sim.control.ardusub_psc import PscParams, SpeedLimits
-from firmware_sim.vehicle.config import FirmwareConfig, firmware_settings, motor_dead_band_us
+from firmware_sim.vehicle.config import FirmwareConfig, firmware_settings
 from firmware_sim.control.energy import PowerModel
 from firmware_sim.errors import UvsitlError
 from firmware_sim.model import ControllerConfig, PlannerConfig, ThrustConfig, VehicleModel

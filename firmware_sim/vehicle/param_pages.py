@@ -48,10 +48,16 @@ WPNAV_LIMITS: dict[str, str] = {"WPNAV_SPEED_DN": "down_mps", "WPNAV_SPEED_UP": 
 CM_PER_M = 100.0
 THST_HOVER_RANGE = (0.125, 0.6875)  # AP_MotorsMulticopter's AP_MOTORS_THST_HOVER_MIN/MAX, which it constrains to
 PSC_DOCS: dict[str, str] = {
-    "PSC_POSZ_P": "1/s, depth position P (sqrt controller) of ArduSub's depth controller",
-    "PSC_JERK_Z": "m/s^3, jerk of the depth controller's shaping",
-    "MOT_THST_HOVER": "throttle (0..1) the acceleration PID works around (not learned)",
-    "PSC_VELZ_IMAX": "cm/s^2, climb-rate PID's integrator limit",
+    "PSC_POSZ_P": "1/s, ArduSub's depth controller: position P (sqrt controller)",
+    "PSC_JERK_Z": "m/s^3, ArduSub's depth controller: the shaping's jerk",
+    "MOT_THST_HOVER": "ArduSub's depth controller: the throttle (0..1) the acceleration PID works around",
+    **{f"PSC_VELZ_{g}": f"ArduSub's depth controller: climb-rate PID's {what}" for g, what in (
+        ("P", "P (1/s)"), ("I", "I (1/s^2)"), ("D", "D"), ("FF", "feed-forward"), ("IMAX", "I limit (cm/s^2)"),
+        ("FLTE", "error filter (Hz)"), ("FLTD", "derivative filter (Hz)"))},
+    **{f"PSC_ACCZ_{g}": f"ArduSub's depth controller: acceleration PID's {what}" for g, what in (
+        ("P", "P (per-mille throttle per cm/s^2)"), ("I", "I"), ("D", "D"), ("FF", "feed-forward"),
+        ("IMAX", "I limit (per-mille throttle)"), ("FLTT", "target filter (Hz)"), ("FLTE", "error filter (Hz)"),
+        ("FLTD", "derivative filter (Hz)"))},
 }
 TUNING_MAX = 1e5                 # every tuning value is a gain, speed, acceleration or time: >= 0, finite
 MOTORS = 8                       # MOT_n_DIRECTION QGC's Motors page reads
@@ -79,8 +85,7 @@ def psc_specs(psc: PscParams, guided: SpeedLimits) -> list[ParamSpec]:
     specs = []
     for name, (field, scale) in PSC_PARAMS.items():
         low, high = THST_HOVER_RANGE if name == "MOT_THST_HOVER" else (0.0, TUNING_MAX)
-        specs.append(ParamSpec(name, getattr(psc, field) * scale, low, high, False,
-                               PSC_DOCS.get(name, f"ArduSub's depth controller's {field} (ArduPilot's units)")))
+        specs.append(ParamSpec(name, getattr(psc, field) * scale, low, high, False, PSC_DOCS[name]))
     specs += [ParamSpec(name, getattr(guided, field) * CM_PER_M, 1.0, TUNING_MAX, False,
                         f"cm/s or cm/s^2, GUIDED's and AUTO's {field[:-4]} limit of ArduSub's depth controller")
               for name, field in WPNAV_LIMITS.items()]

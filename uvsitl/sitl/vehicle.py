@@ -29,7 +29,6 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.autopilot import Autopilot
 from firmware_sim.vehicle.config import FirmwareConfig
-from firmware_sim.errors import UvsitlError
 from uvsitl.config import Config
 from uvsitl.links import rx_drops
 from uvsitl.links.mavlink_udp import Address, format_endpoint

@@ -12,8 +12,8 @@ from firmware_sim.control import ardusub_psc as psc
 from firmware_sim.flight.depth_control import PscTracking, SmcTracking
 from firmware_sim.flight.pilot import pilot_climb_rate_mps
 from firmware_sim.vehicle.config import FirmwareConfig
-from tests.firmware.flight.test_auto import WP, upload
 from tests.firmware.flight.test_ardusub_modes import stick
+from tests.firmware.flight.test_auto import WP, upload
 from tests.support.firmware_rig import Rig
 from uvsitl.world.plant import integrate
 
