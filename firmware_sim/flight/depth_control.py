@@ -77,8 +77,10 @@ class PscTracking:
     """ArduSub's depth controller: guidance's goal as a position target shaped and flown as GUIDED's
     guided_posvelaccel_control_run does (ardusub_psc.guided_step), the pilot's rate as ModeAlthold::control_depth
     does (althold_step); its limits the mode's (PILOT_* in ALT_HOLD and the modes that fly as it does, WPNAV_*
-    otherwise). With the
-    stick let go the shaped climb rate stops, and where it has, the stop is held as a goal (a hold plan)."""
+    otherwise). Those modes hold as ModeAlthold does, a climb rate of 0 from where they were entered (init_U_controller
+    there, the shaped path stopping), until a goal comes (a ground station's, SURFTRAK's seafloor); with the stick
+    let go the shaped climb rate stops, and where it has stopped is the hold's goal (a hold plan, for the
+    telemetry and the modes), held the same way."""
 
     spans = False   # fast_tick computes the SMC only: the ticks run in Python
 
@@ -89,6 +91,7 @@ class PscTracking:
         self.params = params
         self.pilot_limits = False        # the limits set are the pilot's
         self.goal_m = math.nan           # the goal handed to the shaping (m, down); nan: none since engaged
+        self.rate_hold = False           # holding by a climb rate of 0 (ALT_HOLD's way), not shaping to goal_m
         self.last_s = math.nan           # when the controller last ran (s)
         self.period_s = 1.0 / FAST_LOOP_HZ   # the loop's period, its dt when it runs twice at one time
 
@@ -97,7 +100,7 @@ class PscTracking:
         mode's limits set."""
         st, x = host.state, self.x
         x[STATE.throttle_in] = x[STATE.throttle_filt] = throttle_of(st.thrust_n, host.thrust.max_n, host.thrust.min_n)
-        self.pilot_limits = pilot_limits
+        self.pilot_limits = self.rate_hold = pilot_limits
         psc.engage(self.params.psc_limits(self.pilot_limits), st.depth_m, st.velocity_mps, st.accel_mps2, self.q, x)
         self.goal_m, self.last_s = math.nan, t
 
@@ -106,11 +109,14 @@ class PscTracking:
         if g.plan is None:
             host.plan_goal(host.hold_depth(), t, "hold")
         if g.target_depth_m != self.goal_m:
+            self.rate_hold = self.rate_hold and math.isnan(self.goal_m)   # the mode's own hold, or a goal now
             self.goal_m = g.target_depth_m
             psc.set_depth_goal(self.goal_m, self.x)
-        st = host.state
-        u = psc.guided_step(st.depth_m, st.velocity_mps, st.accel_mps2, self._dt(t), host.thrust.max_n,
-                            host.thrust.min_n, self.q, self.x)
+        st, dt, max_n, min_n = host.state, self._dt(t), host.thrust.max_n, host.thrust.min_n
+        if self.rate_hold:
+            u = psc.althold_step(0.0, st.depth_m, st.velocity_mps, st.accel_mps2, dt, max_n, min_n, self.q, self.x)
+        else:
+            u = psc.guided_step(st.depth_m, st.velocity_mps, st.accel_mps2, dt, max_n, min_n, self.q, self.x)
         self._report(host)
         return float(u)
 
@@ -125,6 +131,8 @@ class PscTracking:
         if rate_mps == 0.0 and abs(x[STATE.vel_desired]) < STOPPED_MPS and abs(x[STATE.accel_desired]) < STOPPED_MSS:
             g.pilot = None
             host.plan_goal(min(max(-x[STATE.pos_desired], 0.0), host.planner.max_depth_m), t, "hold")
+            self.goal_m, self.rate_hold = g.target_depth_m, True
+            psc.set_depth_goal(self.goal_m, x)
         self._report(host)
         return float(u)
 
