@@ -165,6 +165,19 @@ def test_spans_fly_the_tick_by_tick_run_bit_for_bit(config, tmp_path, name, idea
         assert late and all(m in messages for m in late)
 
 
+@pytest.mark.parametrize("name", ["guided dive then hold", "auto mission", "alt hold and the pilot's stick"])
+def test_with_ardusubs_controller_the_armed_ticks_run_in_python_and_the_run_is_the_same(config, tmp_path, name):
+    """ArduSub's depth controller has no compiled span: armed, every tick is Autopilot.tick's, and a run that flies
+    spans (its disarmed start) is the per-tick run."""
+    config = config.with_overrides(["controller.kind=ardusub"])
+    actions, duration_s, mission = SCENARIOS[name]
+    messages, events, final, python_ticks, _ = fly(config, tmp_path, actions, duration_s, mission, spans=True)
+    messages_1, events_1, final_1, all_ticks, _ = fly(config, tmp_path, actions, duration_s, mission, spans=False)
+    armed = [e["time_s"] for e in events if e["type"] in ("arm", "disarm")] + [duration_s]  # (the stick's
+    assert round((armed[1] - armed[0]) * 400) < python_ticks < all_ticks        # scenario ends in its failsafe)
+    assert final == final_1 and events == events_1 and messages == messages_1
+
+
 def test_the_scenarios_flew_what_they_say(config, tmp_path):
     """The dive arrived and held, the integral surface held the buoyancy error, the mission reached its items, the
     failsafes tripped, and through the pressure dropout the estimate went on moving."""
