@@ -12,7 +12,7 @@ import time
 from bench.common import Result, machine, print_figures, replace_readme_section
 
 BENCHMARKS = ("planner_speed", "energy_optimum", "core_speed", "montecarlo_speed", "dask_scaling", "firmware_tick",
-              "sitl_speed", "startup", "realtime_quality", "link_latency", "load", "zenoh_latency", "zenoh_loop_rate",
+              "sitl_speed", "controller_speed", "startup", "realtime_quality", "link_latency", "load", "zenoh_latency", "zenoh_loop_rate",
               "zenoh_mavlink", "fleet_scale", "foxglove_loop_rate", "robustness")
 README_START, README_END = "<!-- last-numbers -->", "<!-- /last-numbers -->"
 
