@@ -16,7 +16,7 @@ from typing import Any
 
 from firmware_sim.control.ardusub_psc import PscParams
 from firmware_sim.control.energy import CURVES
-from firmware_sim.vehicle.stream_groups import GROUPS
+from firmware_sim.vehicle.config import STREAM_GROUPS
 from firmware_sim.model import PLANNERS, SWITCHES
 from firmware_sim.vehicle.params import FRESH_WATER_KGM3, ParamSpec
 
@@ -199,7 +199,7 @@ PARAM_KEYS: dict[Key, ParamKey] = {
     ("failsafe", "batt_low_act"): ParamKey("BATT_FS_LOW_ACT"),
     ("failsafe", "batt_crt_mah"): ParamKey("BATT_CRT_MAH", "mAh"),
     ("failsafe", "batt_crt_act"): ParamKey("BATT_FS_CRT_ACT"),
-    **{("streams", g.param.lower()): ParamKey("SR0_" + g.param, "Hz") for g in GROUPS},
+    **{("streams", g.lower()): ParamKey("SR0_" + g, "Hz") for g in STREAM_GROUPS},
     ("autopilot", "surface_depth"): ParamKey("SURFACE_DEPTH", "m", scale=-100.0),
     ("sensors", "water_density"): ParamKey("BARO_SPEC_GRAV", "kg/m^3", scale=1.0 / FRESH_WATER_KGM3),
     ("rangefinder", "min_range"): ParamKey("RNGFND1_MIN_CM", "m", scale=100.0, rounded=True),

@@ -9,11 +9,11 @@ import math
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.gcs import guided_targets as guided
+from firmware_sim.gcs.frames import RELATIVE_FRAMES, depth_of_altitude
 from firmware_sim.gcs.vehicle_api import Vehicle
 from firmware_sim.vehicle.modes import Mode
 from firmware_sim.vehicle.outbox import Outbox
 from firmware_sim.vehicle.params import ParamTable
-from firmware_sim.vehicle.position import RELATIVE_FRAMES, depth_of_altitude
 from firmware_sim.vehicle.state import VehicleState
 
 

@@ -17,7 +17,8 @@ from typing import NamedTuple
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from firmware_sim.vehicle.position import depth_of_altitude, distance_m
+from firmware_sim.gcs.frames import depth_of_altitude
+from firmware_sim.vehicle.position import distance_m
 from firmware_sim.vehicle.state import VehicleState
 
 POS_IGNORE = (mavlink2.POSITION_TARGET_TYPEMASK_X_IGNORE | mavlink2.POSITION_TARGET_TYPEMASK_Y_IGNORE

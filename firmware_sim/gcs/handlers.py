@@ -28,7 +28,7 @@ from firmware_sim.vehicle.modes import Mode, mode_from_number
 from firmware_sim.vehicle.outbox import Outbox
 from firmware_sim.vehicle.params import ParamTable
 from firmware_sim.vehicle.state import VehicleState, boot_us
-from firmware_sim.vehicle.stream_groups import GROUPS, GROUP_BY_STREAM_ID
+from firmware_sim.gcs.stream_groups import GROUPS, GROUP_BY_STREAM_ID
 
 MAGIC_FORCE_ARM = 2989
 MAGIC_FORCE_ARM_DISARM = 21196
@@ -43,6 +43,12 @@ CAPABILITIES = (mavlink2.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | mavlink2.MAV_PROTOCO
                 | mavlink2.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
                 | mavlink2.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED)
 
+
+def param_value(params: ParamTable, name: str) -> mavlink2.MAVLink_param_value_message:
+    """PARAM_VALUE for name with param_count / param_index of the whole table (an integer one as INT32)."""
+    ptype = mavlink2.MAV_PARAM_TYPE_INT32 if params.specs[name].integer else mavlink2.MAV_PARAM_TYPE_REAL32
+    return mavlink2.MAVLink_param_value_message(name.encode(), params.values[name], ptype, len(params.names),
+                                                params.index_of(name))
 
 
 @dataclass(frozen=True)
@@ -117,7 +123,7 @@ class GcsMavlink:
         parameter."""
         texts = [mavlink2.MAVLink_statustext_message(mavlink2.MAV_SEVERITY_INFO, text.encode())
                  for text in banner(self.vehicle.sysid, int(self.params.values["FRAME_CONFIG"]))]
-        return texts + [self.params.value_message(name) for name in self.params.names]
+        return texts + [param_value(self.params, name) for name in self.params.names]
 
     def _handle_param_request_read(self, msg, now_s: float) -> list:
         """The value asked for; none for a name or index the vehicle has not (ArduPilot answers nothing: the
@@ -127,12 +133,12 @@ class GcsMavlink:
             if msg.param_index >= len(names):
                 self.outbox.event("refusal", f"Param index {msg.param_index} out of range", "WARNING")
                 return []
-            return [self.params.value_message(names[msg.param_index])]
+            return [param_value(self.params, names[msg.param_index])]
         name = msg.param_id
         if self.params.index_of(name) is None:
             self.outbox.event("refusal", f"Unknown parameter {name}", "WARNING", param=name)
             return []
-        return [self.params.value_message(name)]
+        return [param_value(self.params, name)]
 
     def _handle_param_set(self, msg, now_s: float) -> list:
         """Set and echo a value; an unknown name gets no reply (ArduPilot's), a value out of range or not modelled is
@@ -144,10 +150,10 @@ class GcsMavlink:
         problem = self.params.problem(name, value)
         if problem is not None:
             self.outbox.refuse(problem, param=name, value=value)      # each problem names the parameter first
-            return [self.params.value_message(name)]
+            return [param_value(self.params, name)]
         self.params.set(name, value)
         self.vehicle.param_changed(name, now_s)
-        self.outbox.send(self.params.value_message(name))
+        self.outbox.send(param_value(self.params, name))
         return []
 
     def _handle_request_data_stream(self, msg, now_s: float) -> list:

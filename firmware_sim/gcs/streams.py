@@ -13,7 +13,7 @@ import math
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from firmware_sim.vehicle.stream_groups import GROUPS, ON_REQUEST
+from firmware_sim.gcs.stream_groups import GROUPS, ON_REQUEST
 
 
 _NO_GROUP = "-"

@@ -14,7 +14,7 @@ import math
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.vehicle.scheduler import FAST_LOOP, SLOW_TASKS
-from firmware_sim.vehicle.stream_groups import GROUPS
+from firmware_sim.gcs.stream_groups import GROUPS
 from firmware_sim.gcs.streams import StreamScheduler
 
 _STREAMED = (mavlink2.MAVLINK_MSG_ID_HEARTBEAT,) + tuple(m for g in GROUPS for m in g.messages)

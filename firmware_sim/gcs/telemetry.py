@@ -149,7 +149,7 @@ def gps_raw_int(st: VehicleState) -> tuple:
                                                      UINT16_MAX, UINT16_MAX, 0, 0, 0),)
     alt_mm = round(st.alt_msl_m * 1000.0)
     return (mavlink2.MAVLink_gps_raw_int_message(
-        st.time_boot_us, position.GPS_FIX_TYPE, st.lat_e7, st.lon_e7, alt_mm, position.GPS_EPH,
+        st.time_boot_us, mavlink2.GPS_FIX_TYPE_RTK_FIXED, st.lat_e7, st.lon_e7, alt_mm, position.GPS_EPH,
         position.GPS_EPV, 0, 0, position.GPS_SATELLITES, 0, position.GPS_ACCURACY_MM, position.GPS_ACCURACY_MM),)
 
 

@@ -4,7 +4,7 @@ the parameter table takes its defaults from, and how a configuration's sections 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 from firmware_sim.control.energy import PowerModel
@@ -13,7 +13,26 @@ from firmware_sim.estimation.rangefinder import RangefinderConfig
 from firmware_sim.model import ControllerConfig, PlannerConfig, ThrustConfig, VehicleModel
 from firmware_sim.vehicle.failsafe import FailsafeConfig
 from firmware_sim.vehicle.position import Home, PositionConfig
-from firmware_sim.vehicle.stream_groups import GROUPS, StreamRates
+
+
+@dataclass(frozen=True)
+class StreamRates:
+    """Default SR0_* rates in Hz (ArduSub's defaults), one a stream group (firmware_sim.gcs.stream_groups); 0
+    switches a group off."""
+
+    RAW_SENS: float = 2.0
+    EXT_STAT: float = 2.0
+    RC_CHAN: float = 2.0
+    RAW_CTRL: float = 0.0
+    POSITION: float = 3.0
+    EXTRA1: float = 10.0
+    EXTRA2: float = 10.0
+    EXTRA3: float = 3.0
+    PARAMS: float = 0.0
+    ADSB: float = 0.0
+
+
+STREAM_GROUPS: tuple[str, ...] = tuple(f.name for f in fields(StreamRates))  # the SR0_<group> of each rate
 
 
 @dataclass(frozen=True)
@@ -62,7 +81,7 @@ def firmware_settings(sections: Mapping[str, Mapping[str, Any]]) -> dict[str, An
         "failsafe": FailsafeConfig(f["gcs_enable"], f["gcs_timeout"], f["gcs_sysid"], f["pilot_input"],
                                    f["pilot_timeout"], f["leak_enable"], f["batt_low_mah"], f["batt_low_act"],
                                    f["batt_crt_mah"], f["batt_crt_act"]),
-        "streams": StreamRates(**{g.param: sections["streams"][g.param.lower()] for g in GROUPS}),
+        "streams": StreamRates(**{g: sections["streams"][g.lower()] for g in STREAM_GROUPS}),
         "depth_sensor": DepthSensorConfig(s["water_density"], s["gravity"], s["atmosphere_pa"],
                                           a["velocity_filter_alpha"], a["accel_filter_tau"], a["inertial_nav_tc"],
                                           s["pressure_noise_pa"] / (s["water_density"] * s["gravity"])),

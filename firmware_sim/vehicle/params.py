@@ -14,14 +14,11 @@ import reprlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
-from pymavlink.dialects.v20 import ardupilotmega as mavlink2
-
-from firmware_sim.vehicle.config import FirmwareConfig
+from firmware_sim.vehicle.config import STREAM_GROUPS, FirmwareConfig
 from firmware_sim.vehicle.param_pages import joystick_specs, motor_specs, tuning_specs
 from firmware_sim.vehicle.param_spec import ParamSpec
 from firmware_sim.model import PLANNERS, SWITCHES, ControllerConfig, PlannerConfig, ThrustConfig, VehicleModel
 from firmware_sim.estimation.rangefinder import RNGFND_TYPE_MAVLINK, RNGFND_TYPE_NONE, ROTATION_PITCH_270
-from firmware_sim.vehicle.stream_groups import GROUPS
 from firmware_sim.control.thrusters import FIRST_VERTICAL_SERVO
 from firmware_sim.control.thrusters import thrust_limits_n
 
@@ -122,8 +119,8 @@ def param_specs(cfg: FirmwareConfig) -> tuple[ParamSpec, ...]:
                         True) for n, function in servo_functions(cfg.power.thrusters).items()]
     specs += sim_specs(cfg.power.thrusters, cfg.vehicle.N)
     specs += tuning_specs() + motor_specs() + joystick_specs()
-    specs += [ParamSpec("SR0_" + g.param, getattr(cfg.streams, g.param), 0, 400, True, "Hz, stream group rate")
-              for g in GROUPS]
+    specs += [ParamSpec("SR0_" + g, getattr(cfg.streams, g), 0, 400, True, "Hz, stream group rate")
+              for g in STREAM_GROUPS]
     return tuple(sorted(specs, key=lambda s: s.name))
 
 
@@ -294,13 +291,6 @@ class ParamTable:
     def index_of(self, name: str) -> int | None:
         """param_index of name, None if there is no such parameter."""
         return self._index.get(name)
-
-    def value_message(self, name: str) -> mavlink2.MAVLink_param_value_message:
-        """PARAM_VALUE for name with param_count / param_index of the whole table."""
-        spec = self.specs[name]
-        ptype = mavlink2.MAV_PARAM_TYPE_INT32 if spec.integer else mavlink2.MAV_PARAM_TYPE_REAL32
-        return mavlink2.MAVLink_param_value_message(name.encode(), self.values[name], ptype, len(self.names),
-                                                    self._index[name])
 
     def vehicle(self) -> VehicleModel:
         """The controller's model estimates and bounds from VEH_*."""

@@ -1,5 +1,4 @@
-"""Where the vehicle is and what knows it: home, the horizontal position source (ArduSub's GPS), and the
-altitudes of MAVLink's frames as depths.
+"""Where the vehicle is and what knows it: home and the horizontal position source (ArduSub's GPS).
 
 The plant is the depth axis alone, so the vehicle stays where it starts: at home, heading home's yaw. With a
 position source (a GPS, as ArduPilot's SITL simulates one; under water a USBL such as a Water Linked UGPS that
@@ -13,22 +12,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-from pymavlink.dialects.v20 import ardupilotmega as mavlink2
-
-from firmware_sim.vehicle.state import VehicleState
+if TYPE_CHECKING:
+    from firmware_sim.vehicle.state import VehicleState
 
 # ArduPilot's ArduSub autotest home (Tools/autotest: RATBEACH in locations.txt, off Redondo Beach, California)
 DEFAULT_HOME = (33.810313, -118.393867, 0.0, 185.0)
 # What the simulated receiver reports with its fix, as ArduPilot SITL's simulated u-blox does (measured on
-# ArduSub 4.7's SITL): an RTK-fixed position (it is exact), 10 satellites, HDOP 1.21, VDOP 2.0, 0.3 m accuracy
-GPS_FIX_TYPE = mavlink2.GPS_FIX_TYPE_RTK_FIXED
+# ArduSub 4.7's SITL): an RTK-fixed position (it is exact: GPS_RAW_INT's fix_type), 10 satellites, HDOP 1.21,
+# VDOP 2.0, 0.3 m accuracy
 GPS_SATELLITES = 10
 GPS_EPH, GPS_EPV = 121, 200       # HDOP and VDOP times 100
 GPS_ACCURACY_MM = 300
-RELATIVE_FRAMES = frozenset({mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT, mavlink2.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT})
-ABSOLUTE_FRAMES = frozenset({mavlink2.MAV_FRAME_GLOBAL, mavlink2.MAV_FRAME_GLOBAL_INT})
-TERRAIN_FRAMES = frozenset({mavlink2.MAV_FRAME_GLOBAL_TERRAIN_ALT, mavlink2.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT})
 EARTH_RADIUS_M = 6378100.0        # ArduPilot's RADIUS_OF_EARTH (Location::get_distance)
 
 
@@ -65,16 +61,6 @@ def place(st: VehicleState, position: PositionConfig) -> None:
     st.has_position, st.home_alt_m = position.gps, home.alt_m
     st.yaw_rad = math.remainder(math.radians(home.yaw_deg), 2.0 * math.pi)
     st.lat_e7, st.lon_e7 = (home.lat_e7, home.lon_e7) if position.gps else (0, 0)
-
-
-def depth_of_altitude(alt_m: float, frame: int, home_alt_m: float) -> float | None:
-    """The depth (m, positive down) of an altitude (m, up) in a MAVLink frame: relative to home (the surface)
-    or above mean sea level; None for a frame with no depth here (terrain: no terrain data)."""
-    if frame in RELATIVE_FRAMES:
-        return -alt_m
-    if frame in ABSOLUTE_FRAMES:
-        return home_alt_m - alt_m
-    return None
 
 
 def distance_m(lat1_e7: int, lon1_e7: int, lat2_e7: int, lon2_e7: int) -> float:

@@ -12,7 +12,7 @@ test process falling behind, so that station may miss at most as many answers as
 import pytest
 
 from firmware_sim.control.planner import plan
-from firmware_sim.vehicle.stream_groups import StreamRates
+from firmware_sim.vehicle.config import StreamRates
 from tests.support.load_rig import REQUESTS, STREAMS, fly_dive
 
 pytestmark = pytest.mark.sitl  # every test flies a dive on a `uvsitl run` of load_rig's

@@ -47,19 +47,3 @@ GROUP_BY_STREAM_ID: dict[int, StreamGroup] = {g.stream_id: g for g in GROUPS if 
 # can send (MAVSDK asks EXTENDED_SYS_STATE at connect; HOME_POSITION by Telemetry.set_rate_home).
 ON_REQUEST: tuple[int, ...] = (mavlink2.MAVLINK_MSG_ID_EXTENDED_SYS_STATE, mavlink2.MAVLINK_MSG_ID_HOME_POSITION,
                                mavlink2.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN, mavlink2.MAVLINK_MSG_ID_FLIGHT_INFORMATION)
-
-
-@dataclass(frozen=True)
-class StreamRates:
-    """Default SR0_* rates in Hz (ArduSub's defaults); 0 switches a group off."""
-
-    RAW_SENS: float = 2.0
-    EXT_STAT: float = 2.0
-    RC_CHAN: float = 2.0
-    RAW_CTRL: float = 0.0
-    POSITION: float = 3.0
-    EXTRA1: float = 10.0
-    EXTRA2: float = 10.0
-    EXTRA3: float = 3.0
-    PARAMS: float = 0.0
-    ADSB: float = 0.0
