@@ -46,9 +46,11 @@ def test_help_imports_no_subcommand_numpy_or_pymavlink(python, package, commands
     assert loaded(python, package, ["--help"], [*commands.values(), "numpy", "pymavlink", "zenoh", "numba"]) == set()
 
 
-def test_plan_and_presets_import_their_own_module_only_and_no_compiler(python):
+def test_plan_and_presets_import_their_own_module_only_and_no_compiler_or_mavlink(python):
+    """A plan reads the configuration (its parameter table among it) but speaks no MAVLink: pymavlink's dialect
+    alone is about a third of such a start."""
     others = [m for name, m in UVSITL_COMMANDS.items() if name not in ("plan", "presets")]
-    heavy = ["numba", "llvmlite", "scipy", "zenoh", "foxglove", "matplotlib"]
+    heavy = ["numba", "llvmlite", "scipy", "zenoh", "foxglove", "matplotlib", "pymavlink"]
     assert loaded(python, "uvsitl.cli", ["plan", "--target", "12"], [*others, *heavy, "uvsitl.cli.presets"]) == set()
     assert loaded(python, "uvsitl.cli", ["presets"], [*others, *heavy, "uvsitl.cli.plan"]) == set()
 
