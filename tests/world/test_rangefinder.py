@@ -227,6 +227,7 @@ def test_surftrak_refuses_a_target_shallower_than_surftrak_depth_and_resets(flee
     with fleet_running("--speedup", "10", "--set", "environment.bottom_depth=5.0", *IDEAL_THRUSTERS) as sitl, \
             Gcs(sitl) as gcs:
         assert gcs.set_param("SURFTRAK_DEPTH", -200) == -200
+        assert gcs.set_param("PILOT_SPEED_UP", 30) == 30   # a slow climb: the stick is let go near 1.6 m, not late
         assert _surftrak_at(gcs, 3.0) == pytest.approx(2.0, abs=0.01)
         gcs.texts.clear()
         climb = M.MAVLink_manual_control_message(gcs.target, 0, 0, 1000, 0, 0)
