@@ -14,16 +14,13 @@ import reprlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 
-from pymavlink.dialects.v20 import ardupilotmega as mavlink2
-
-from firmware_sim.vehicle.config import FirmwareConfig
 from firmware_sim.control.ardusub_psc import PscParams, SpeedLimits
+from firmware_sim.vehicle.config import STREAM_GROUPS, FirmwareConfig
 from firmware_sim.vehicle.param_pages import (CM_PER_M, PSC_PARAMS, WPNAV_LIMITS, joystick_specs, motor_specs,
                                               psc_specs, tuning_specs)
 from firmware_sim.vehicle.param_spec import ParamSpec
 from firmware_sim.model import PLANNERS, SWITCHES, ControllerConfig, PlannerConfig, ThrustConfig, VehicleModel
 from firmware_sim.estimation.rangefinder import RNGFND_TYPE_MAVLINK, RNGFND_TYPE_NONE, ROTATION_PITCH_270
-from firmware_sim.vehicle.stream_groups import GROUPS
 from firmware_sim.control.thrusters import FIRST_VERTICAL_SERVO
 from firmware_sim.control.thrusters import thrust_limits_n
 
@@ -125,8 +122,8 @@ def param_specs(cfg: FirmwareConfig) -> tuple[ParamSpec, ...]:
     specs += sim_specs(cfg.power.thrusters, cfg.vehicle.N)
     flown = psc_specs(cfg.psc, cfg.guided_limits) if cfg.psc is not None else []
     specs += flown + tuning_specs(frozenset(s.name for s in flown)) + motor_specs() + joystick_specs()
-    specs += [ParamSpec("SR0_" + g.param, getattr(cfg.streams, g.param), 0, 400, True, "Hz, stream group rate")
-              for g in GROUPS]
+    specs += [ParamSpec("SR0_" + g, getattr(cfg.streams, g), 0, 400, True, "Hz, stream group rate")
+              for g in STREAM_GROUPS]
     return tuple(sorted(specs, key=lambda s: s.name))
 
 
@@ -297,13 +294,6 @@ class ParamTable:
     def index_of(self, name: str) -> int | None:
         """param_index of name, None if there is no such parameter."""
         return self._index.get(name)
-
-    def value_message(self, name: str) -> mavlink2.MAVLink_param_value_message:
-        """PARAM_VALUE for name with param_count / param_index of the whole table."""
-        spec = self.specs[name]
-        ptype = mavlink2.MAV_PARAM_TYPE_INT32 if spec.integer else mavlink2.MAV_PARAM_TYPE_REAL32
-        return mavlink2.MAVLink_param_value_message(name.encode(), self.values[name], ptype, len(self.names),
-                                                    self._index[name])
 
     def vehicle(self) -> VehicleModel:
         """The controller's model estimates and bounds from VEH_*."""
