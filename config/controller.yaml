@@ -39,6 +39,14 @@ psc:                # ArduSub's depth controller (controller.kind ardusub) at th
   speed_down: 1.5   # m/s, WPNAV_SPEED_DN: GUIDED's shaping and correction limits
   speed_up: 2.5     # m/s, WPNAV_SPEED_UP
   accel: 1.0        # m/s^2, WPNAV_ACCEL_Z
+  sensing: truth    # the depth the controller sees: truth, the plant's (as the SMC does: the comparisons' default);
+                    # sitl, ArduSub's in ArduPilot's SITL (its barometer's noise and centimetres, its re-zeroing at
+                    # the surface, its estimate: firmware_sim.estimation.ardusub_depth), as the real one flies
+                    # `uvsitl physics`
+  baro_noise_m: 0.02     # m, SIM_BARO_RND (ArduPilot's sub.parm): the SITL barometer's uniform noise bound
+  baro_spec_grav: 1.024  # BARO_SPEC_GRAV (config/ardupilot/uvsitl-json.parm): ArduSub's 9800 Pa/m times this
+  estimate_tc_s: 1.5     # s, the estimate's time constant: AP_InertialNav's filter whose depth and rate errors in a
+                         # hold are EKF3's as the real ArduSub logs them (about 5 mm and 3 mm/s)
 
 planner:
   kind: eet         # eet | eet-boost (a descent boosts at boost_thrust first, then the EET) |

@@ -24,6 +24,7 @@ import yaml
 from firmware_sim.control.ardusub_psc import PscParams, SpeedLimits
 from firmware_sim.vehicle.config import FirmwareConfig, firmware_settings
 from firmware_sim.control.energy import PowerModel
+from firmware_sim.estimation.ardusub_depth import ArduSubDepth
 from firmware_sim.errors import UvsitlError
 from firmware_sim.model import ControllerConfig, PlannerConfig, ThrustConfig, VehicleModel
 from firmware_sim.vehicle.params import param_specs
@@ -146,6 +147,13 @@ class Config:
         """The speeds and acceleration ArduSub's GUIDED sets for the depth controller (the psc section)."""
         p = self.data["psc"]
         return SpeedLimits(p["speed_down"], p["speed_up"], p["accel"])
+
+    def ardusub_depth(self) -> ArduSubDepth | None:
+        """The depth ArduSub's controller sees (psc.sensing): as in ArduPilot's SITL, or None: the truth."""
+        p = self.data["psc"]
+        if p["sensing"] == "truth":
+            return None
+        return ArduSubDepth(p["baro_noise_m"], p["baro_spec_grav"], p["estimate_tc_s"])
 
     def planner(self) -> PlannerConfig:
         p = self.data["planner"]

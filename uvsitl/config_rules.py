@@ -21,6 +21,7 @@ from firmware_sim.model import PLANNERS, SWITCHES
 from firmware_sim.vehicle.params import FRESH_WATER_KGM3, ParamSpec
 
 CONTROLLERS = ("smc", "ardusub")  # controller.kind: the paper's SMC, ArduSub's depth controller (the psc section)
+SENSINGS = ("sitl", "truth")  # psc.sensing: the depth ArduSub's SITL sees, the plant's
 Key = tuple[str, str]  # (section, key)
 Problem = tuple[Key, str]  # the key a check is about and why it fails
 
@@ -66,6 +67,10 @@ RULES: dict[Key, tuple[Callable[[Any], bool], str]] = {
     ("controller", "kind"): (_one_of(*CONTROLLERS), _choices(CONTROLLERS)),
     **{("psc", f.name): (_non_negative, ">= 0") for f in fields(PscParams)},
     ("psc", "thst_hover"): (lambda x: 0 < x < 1, "in (0, 1)"),
+    ("psc", "sensing"): (_one_of(*SENSINGS), _choices(SENSINGS)),
+    ("psc", "baro_noise_m"): (_non_negative, ">= 0 m"),
+    ("psc", "baro_spec_grav"): (_positive, "> 0"),
+    ("psc", "estimate_tc_s"): (_positive, "> 0 s"),
     ("psc", "speed_down"): (_positive, "> 0 m/s"),
     ("psc", "speed_up"): (_positive, "> 0 m/s"),
     ("psc", "accel"): (_positive, "> 0 m/s^2"),

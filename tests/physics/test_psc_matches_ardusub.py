@@ -11,8 +11,11 @@ the real one's first metre, and the emulation then flies from the real vehicle's
 within 10 cm of the goal for good, timed from that start; the dive runs from it to the later arrival; the hold RMS
 is |depth - goal| over the last 60 s.
 
-Measured gaps the limits do not meet are marked xfail with their figures (the emulation sees the true depth where
-the real one sees its EKF's estimate of a noisy barometer: SIM_BARO_RND, a bias of a few cm)."""
+The emulation sees the depth as the real one does in ArduPilot's SITL (psc.sensing sitl,
+firmware_sim.estimation.ardusub_depth, with the SIM_BARO_RND and BARO_SPEC_GRAV the real one loads): a barometer
+re-zeroed at its lowest reading at the surface reads ~2.3 cm deep, so both hold ~2.3 cm shallow of the goal, and
+the noise through the estimate widens both limit cycles. Measured gaps the limits do not meet are marked xfail with
+their figures."""
 
 from __future__ import annotations
 
@@ -43,7 +46,8 @@ PSC_KEYS = {"PSC_POSZ_P": ("posz_p", 1.0), "PSC_JERK_Z": ("jerk_z", 1.0), "MOT_T
             "PSC_ACCZ_FLTT": ("accz_fltt_hz", 1.0), "PSC_ACCZ_FLTE": ("accz_flte_hz", 1.0),
             "PSC_ACCZ_FLTD": ("accz_fltd_hz", 1.0),
             "WPNAV_SPEED_DN": ("speed_down", 0.01), "WPNAV_SPEED_UP": ("speed_up", 0.01),
-            "WPNAV_ACCEL_Z": ("accel", 0.01)}
+            "WPNAV_ACCEL_Z": ("accel", 0.01), "SIM_BARO_RND": ("baro_noise_m", 1.0),
+            "BARO_SPEC_GRAV": ("baro_spec_grav", 1.0)}
 
 
 def loaded_overrides(*files: Path) -> list[str]:
@@ -59,20 +63,20 @@ def loaded_overrides(*files: Path) -> list[str]:
 
 
 def emulation_config(environment: str | None) -> Config:
-    """ArduSub's controller with the gains the real one loads, on the physics' plant and step."""
-    config = load_config(None, ["controller.kind=ardusub"], None, environment)
+    """ArduSub's controller with the gains and barometer the real one loads, on the physics' plant and step."""
+    config = load_config(None, ["controller.kind=ardusub", "psc.sensing=sitl"], None, environment)
     return config.with_overrides([*loaded_overrides(frame_defaults(ardusub_binary(), "vectored"), PARM),
                                   f"simulate.dt={1.0 / config['sitl']['physics_hz']!r}"])
 
 
 def emulate(config: Config, real: Trace, start_s: float) -> SimResult:
     """The emulated GUIDED dive from the real vehicle's depth and velocity at start_s (the plant's clock) to the end
-    of the real one's record."""
+    of the real one's record, seeing the depth as the real one does."""
     z0, v0 = (float(np.interp(start_s, real.time_s, x)) for x in (real.depth_m, real.velocity_mps))
     traj = plan(z0, v0, GOAL_M, config.vehicle(), config.thrust(), config.planner())
     return simulate_psc(traj, config.psc(), config.psc_limits(), config.thrust(), config.power(),
                         plant_from_config(config, ideal_thrusters=False), config["simulate"]["dt"],
-                        float(real.time_s[-1] - start_s), t_start_s=start_s)
+                        float(real.time_s[-1] - start_s), t_start_s=start_s, sensing=config.ardusub_depth())
 
 
 def real_start_s(config: Config, real: Trace) -> float:
@@ -139,16 +143,14 @@ def test_the_emulation_arrives_within_10_percent_of_the_real_arduSub(dives):
 
 @pytest.mark.parametrize("dives", ["calm", pytest.param("harbour", marks=gap(
     "in the harbour's chop the real one leaves the surface later than the emulation or not, with the wave's "
-    "phase at the start (its estimate of the wave-driven motion there; the emulation sees the truth): 11.5 and "
-    "5.0 cm in two runs, 23 cm in a trial"))], indirect=True)
+    "phase at the start (its estimate of the wave-driven motion there): 11.5, 5.0 and 12.4 cm in three runs, "
+    "23 cm in a trial"))], indirect=True)
 def test_the_emulations_depth_stays_within_5_cm_of_the_real_ones_along_the_dive(dives):
     assert dives.gap_m <= 0.05, str(dives)
 
 
-@pytest.mark.parametrize("dives", [pytest.param(env, marks=gap(
-    "the real one holds ~2.3 cm shallow in a ~0.65 Hz limit cycle of ~1.5-1.8 cm std (27-29 mm RMS), the "
-    "emulation on the truth ~0.6 Hz, ~1 cm (9.7-10.6 mm RMS): ArduSub's depth estimate (barometer noise and "
-    "bias through its EKF) is not emulated"))
-    for env in ("calm", "harbour")], indirect=True)
+@pytest.mark.parametrize("dives", ["calm", "harbour"], indirect=True)
 def test_the_emulations_hold_rms_is_within_30_percent_of_the_real_ones(dives):
+    """Measured: real 26.8 / 28.6 mm, emulated 26.5 / 26.6 mm (calm / harbour); on the truth the emulation held
+    9.7-10.6 mm."""
     assert dives.emulated_hold_rms_m == pytest.approx(dives.real_hold_rms_m, rel=0.30), str(dives)

@@ -135,7 +135,7 @@ def fly_chunk(chunk: Chunk, threads: int | None = None,
     plants = chunk.campaign.plants(chunk.first, chunk.stop)
     if c["controller"]["kind"] == "ardusub":
         return psc_rows(traj, c.psc(), c.psc_limits(), c.thrust(), c.power(), plants, sim["dt"],
-                        chunk.campaign.duration_s(), sim["arrival_tolerance"], progress)
+                        chunk.campaign.duration_s(), sim["arrival_tolerance"], progress, c.ardusub_depth())
     return fly_rows(traj, c.vehicle(), c.controller(), c.thrust(), c.power(), plants, sim["dt"],
                     chunk.campaign.duration_s(), sim["arrival_tolerance"], progress, threads)
 

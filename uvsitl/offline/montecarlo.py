@@ -17,6 +17,7 @@ import numpy as np
 
 from firmware_sim.control.energy import PowerModel, PowerTable
 from firmware_sim.errors import UvsitlError
+from firmware_sim.estimation.ardusub_depth import ArduSubDepth
 from firmware_sim.jit import kernel, prange, set_threads
 from firmware_sim.model import ControllerConfig, ThrustConfig, VehicleModel
 from firmware_sim.control.smc import smc_design
@@ -158,14 +159,16 @@ def psc_outcomes(result: SimResult, thrust: ThrustConfig, tolerance_m: float) ->
 
 def psc_rows(traj: Trajectory, params: PscParams, limits: SpeedLimits, thrust: ThrustConfig, power: PowerModel,
              plants: np.ndarray, dt: float, duration: float, tolerance_m: float,
-             progress: Callable[[float], None] | None = None) -> np.ndarray:
+             progress: Callable[[float], None] | None = None, sensing: ArduSubDepth | None = None) -> np.ndarray:
     """fly_rows' outcomes with ArduSub's depth controller flying traj's dive on each plant row (one compiled
-    uvsitl.offline.simulate.fly_psc call a run); progress gets the fraction done after each run."""
+    uvsitl.offline.simulate.fly_psc call a run), seeing the depth under sensing (None: the truth); progress gets
+    the fraction done after each run."""
     if plants.shape[0] == 0:
         raise UvsitlError("a Monte-Carlo batch needs at least one run")
     out = np.empty((plants.shape[0], OUTCOME.size))
     for i in range(plants.shape[0]):
-        result = simulate_psc(traj, params, limits, thrust, power, plant_of_run(plants, i), dt, duration)
+        result = simulate_psc(traj, params, limits, thrust, power, plant_of_run(plants, i), dt, duration,
+                              sensing=sensing)
         out[i] = OUTCOME.pack(psc_outcomes(result, thrust, tolerance_m))
         if progress is not None:
             progress((i + 1) / plants.shape[0])

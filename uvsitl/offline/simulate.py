@@ -1,11 +1,12 @@
 """Offline closed loop: planner reference, SMC and plant at one fixed step, as in the paper's Fig. 3; or, with
 controller.kind ardusub, ArduSub's depth controller (firmware_sim.control.ardusub_psc) on the same plant.
 
-The controller sees the plant's true depth and velocity (no sensor model) and runs every step; the
+The SMC sees the plant's true depth and velocity (no sensor model) and runs every step; the
 plant integrates with RK4 under the thrust held over the step: the command itself (ideal thrusters) or what the
 row's T200s give for it (uvsitl.world.propulsion, their state carried in the vehicle's state row). A whole dive is one call
 of the compiled kernel fly_dive; the Monte-Carlo engine runs its fly_group on groups of its vehicles. ArduSub's
-controller runs at its own 400 Hz loop, the plant stepped within each loop at no more than simulate.dt (fly_psc).
+controller runs at its own 400 Hz loop, the plant stepped within each loop at no more than simulate.dt (fly_psc),
+seeing the depth as ArduSub does in ArduPilot's SITL (firmware_sim.estimation.ardusub_depth) or the truth.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from firmware_sim.control.planner import plan
 from firmware_sim.control.smc import DESIGN, smc_design, smc_integrate, smc_law
 from firmware_sim.control.trajectory import REFERENCE, SEGMENT, Trajectory, sample_grid
 from firmware_sim.errors import PlanError
+from firmware_sim.estimation.ardusub_depth import ArduSubDepth, estimate_step, start_estimate
 from firmware_sim.jit import VECTOR_WIDTH, kernel
 from firmware_sim.layout import layout
 from firmware_sim.model import ControllerConfig, ThrustConfig, VehicleModel
@@ -334,16 +336,19 @@ def simulate(traj: Trajectory, vehicle: VehicleModel, ctrl: ControllerConfig, th
 @kernel
 def fly_psc(t_start: float, z: float, v: float, a: float, loop_dt: float, steps: int, substeps: int, q: np.ndarray,
             x: np.ndarray, max_n: float, min_n: float, plant: np.ndarray, plant_state: np.ndarray, power: PowerTable,
-            log: np.ndarray) -> None:
+            sensing: np.ndarray, estimate: np.ndarray, log: np.ndarray) -> None:
     """steps fast loops of loop_dt (s) of ArduSub's GUIDED from t_start (s, the plant's clock), depth z (m), rate
     v (m/s) and acceleration a (m/s^2) towards the goal in x, into log (a LOG row a loop): each loop the controller
-    (parameter row q, state row x, engaged) sees the true depth, rate and acceleration and gives the force held
-    over the loop's substeps RK4 steps of the plant row (its T200s' state plant_state); z_d, v_d, a_d are the
-    controller's desired path (down positive), s nan, the energy the power model's through the loop."""
+    (parameter row q, state row x, engaged) sees the true acceleration and, with an estimate row (ardusub_depth's
+    ESTIMATE, its settings row sensing), ArduSub's SITL depth and rate (the truth with an empty estimate row), and
+    gives the force held over the loop's substeps RK4 steps of the plant row (its T200s' state plant_state); z_d,
+    v_d, a_d are the controller's desired path (down positive), s nan, the energy the power model's through the
+    loop."""
     energy = 0.0
     for k in range(steps):
         t = t_start + k * loop_dt
-        u = guided_step(z, v, a, loop_dt, max_n, min_n, q, x)
+        seen_z, seen_v = (z, v) if estimate.size == 0 else estimate_step(t, z, a, sensing, estimate)
+        u = guided_step(seen_z, seen_v, a, loop_dt, max_n, min_n, q, x)
         energy += electrical_power_w(u, power) * loop_dt
         log[k, LOG.t], log[k, LOG.z], log[k, LOG.v], log[k, LOG.a] = t, z, v, a
         log[k, LOG.z_d], log[k, LOG.v_d] = -x[STATE.pos_desired], -x[STATE.vel_desired]
@@ -353,11 +358,13 @@ def fly_psc(t_start: float, z: float, v: float, a: float, loop_dt: float, steps:
 
 
 def simulate_psc(traj: Trajectory, params: psc.PscParams, limits: psc.SpeedLimits, thrust: ThrustConfig,
-                 power: PowerModel, plant: PlantParams, dt: float, duration: float, t_start_s: float = 0.0) -> SimResult:
+                 power: PowerModel, plant: PlantParams, dt: float, duration: float, t_start_s: float = 0.0,
+                 sensing: ArduSubDepth | None = None) -> SimResult:
     """ArduSub's depth controller flying traj's dive (its start, its target; traj stays the reference) for
     duration s at its 400 Hz loop, the plant stepped at no more than dt s (one call of fly_psc), from t_start_s on
-    the plant's clock (its waves and gusts; the result's t is on that clock). The T200s of the plant, if any, get
-    ArduSub's PWM for the thrust exactly: no motor dead-band step (ArduSub has none)."""
+    the plant's clock (its waves and gusts; the result's t is on that clock), seeing the depth as ArduSub's SITL
+    does under sensing (firmware_sim.estimation.ardusub_depth; None: the truth). The T200s of the plant, if any,
+    get ArduSub's PWM for the thrust exactly: no motor dead-band step (ArduSub has none)."""
     loop_dt = 1.0 / psc.LOOP_HZ
     steps, substeps = int(round(duration / loop_dt)) + 1, max(1, math.ceil(loop_dt / dt - 1e-9))
     q = params.row()
@@ -369,8 +376,10 @@ def simulate_psc(traj: Trajectory, params: psc.PscParams, limits: psc.SpeedLimit
     row = plant.row.copy()
     row[PLANT.propulsion + PROPULSION.motor_dead_band_us] = 0.0
     log = np.empty((steps, LOG.size))
+    settings, estimate = (np.empty(0), np.empty(0)) if sensing is None else \
+        (sensing.row(), start_estimate(t_start_s, z, v, sensing))
     fly_psc(t_start_s, z, v, a, loop_dt, steps, substeps, q, x, thrust.max_n, thrust.min_n, row, plant.start_state(),
-            power.table, log)
+            power.table, settings, estimate, log)
     return SimResult(traj, **{name: log[:, j].copy() for name, j in LOG._asdict().items()}, controller="ardusub")
 
 
@@ -386,6 +395,6 @@ def simulate_dive(config: Config, target_m: float, start_m: float = 0.0, start_v
     plant = plant_from_config(config) if plant is None else plant
     if config["controller"]["kind"] == "ardusub":
         return simulate_psc(traj, config.psc(), config.psc_limits(), config.thrust(), config.power(), plant,
-                            sim["dt"], duration)
+                            sim["dt"], duration, sensing=config.ardusub_depth())
     return simulate(traj, config.vehicle(), config.controller(), config.thrust(), config.power(), plant, sim["dt"],
                     duration)
