@@ -204,7 +204,8 @@ class Flight:
     until within ARRIVAL_TOLERANCE_M for good (None: never), final_error_m |truth - goal| when ALT_HOLD began;
     hold_mean_m, hold_rms_m (about the mean) and hold_spread_m (peak to peak) over hold_s from a second after
     it, and over it the mean of ArduSub's own depth (GLOBAL_POSITION_INT) less the truth at the same time;
-    speed: physics seconds per wall second from the goal on (boot and the estimator's start left out)."""
+    speed: physics seconds per wall second from the goal on (boot and the estimator's start left out); held: the
+    truth samples over the hold as Zenoh brought them."""
 
     start_m: float
     goal_m: float
@@ -217,6 +218,7 @@ class Flight:
     estimate_offset_m: float
     speed: float
     last_truth: dict
+    held: tuple[dict, ...]
 
     def __str__(self) -> str:
         travel = "never" if self.travel_s is None else f"{self.travel_s:.2f} s"
@@ -266,6 +268,13 @@ class Trace:
     speed: float
 
 
+def recorded_truth(mcap_path: Path) -> list[dict]:
+    """The truth `uvsitl physics --mcap` recorded (Foxglove's /vehicle/truth, JSON), read back with mcap's reader."""
+    with open(mcap_path, "rb") as f:
+        return [json.loads(message.data) for _, channel, message in make_reader(f).iter_messages()
+                if channel.topic == "/vehicle/truth"]
+
+
 def fly_guided_trace(physics_args: list[str], frame: str, goal_m: float, hold_s: float, speedup: float,
                      mcap_path: Path, mask: int = POSITION_VELOCITY) -> Trace:
     """ArduSub on `uvsitl physics` (physics_args), its truth of every frame recorded to mcap_path: armed, GUIDED
@@ -279,9 +288,7 @@ def fly_guided_trace(physics_args: list[str], frame: str, goal_m: float, hold_s:
                                 f"GUIDED to {goal_m} m ({ardu.text()})")[-1]["time_s"]
         end_s = truth_samples(truth, gcs, lambda s: s[-1]["time_s"] >= arrived + hold_s, 120, "hold")[-1]["time_s"]
         speed = (end_s - sent_s) / (time.monotonic() - sent_wall_s)
-    with open(mcap_path, "rb") as f:
-        rows = [json.loads(message.data) for _, _, message in make_reader(f).iter_messages()]
-    rows = [r for r in rows if r["time_s"] >= sent_s]
+    rows = [r for r in recorded_truth(mcap_path) if r["time_s"] >= sent_s]
     return Trace(sent_s, *(np.array([r[k] for r in rows]) for k in ("time_s", "depth_m", "velocity_mps", "thrust_n")),
                  speed)
 
@@ -311,4 +318,4 @@ def fly_guided_then_hold(physics_args: list[str], frame: str, goal_m: float, hol
     offset_m = float(np.mean([depth - np.interp(t, held_times, hold) for t, depth in estimates]))
     return Flight(float(depths[0]), goal_m, None if arrived_s is None else arrived_s - sent_s,
                   abs(float(depths[-1]) - goal_m), held_times[-1] - held_times[0], float(hold.mean()), float(hold.std()), float(np.ptp(hold)),
-                  offset_m, speed, held[-1])
+                  offset_m, speed, held[-1], tuple(held))
