@@ -33,6 +33,7 @@ def test_real_arduSub_dives_and_holds_in_every_preset_with_its_truth_on_zenoh_an
     print(f"\n{environment}: {flight}")
     assert flight.travel_s is not None, flight  # GUIDED: within ARRIVAL_TOLERANCE_M of the goal for two seconds
     # ALT_HOLD keeps the depth GUIDED reached: on average within the arrival's tolerance and the waves' own RMS
+    # (the storm's swell moves it decimetres to metres about its mean in a hold of half its period)
     assert abs(flight.hold_mean_m - goal) < ARRIVAL_TOLERANCE_M + flight.hold_rms_m, flight
     # its depth is the plant's within what its barometer's zeroing at the surface leaves: in waves, where the vehicle
     # is rarely still at the surface, up to ~9 cm (open sea, measured)
