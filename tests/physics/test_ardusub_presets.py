@@ -9,7 +9,12 @@ import math
 
 import pytest
 
-from tests.support.ardupilot_rig import ARRIVAL_TOLERANCE_M, ardusub_binary, fly_guided_then_hold, recorded_truth
+from tests.support.ardupilot_rig import (
+    ARRIVAL_TOLERANCE_M,
+    ardusub_binary,
+    fly_guided_then_hold,
+    recorded_truth,
+)
 from uvsitl.config import load_config, presets
 
 pytestmark = pytest.mark.sitl
