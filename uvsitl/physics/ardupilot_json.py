@@ -35,7 +35,7 @@ from firmware_sim.control.energy import GRAVITY
 from firmware_sim.errors import UvsitlError
 from firmware_sim.jit import kernel
 from firmware_sim.control.thrusters import PWM_NEUTRAL_US
-from uvsitl.world.plant import PLANT, WAVES, PlantParams, surface_acceleration, surface_step
+from uvsitl.world.plant import PLANT, WAVES, PlantParams, surface_step
 from uvsitl.world.propulsion import PLANT_STATE, pwm_propulsion_step
 from uvsitl.world.rangefinder import Rangefinder
 
@@ -145,14 +145,17 @@ def fly_frame(t: float, z: float, v: float, pwm_us: np.ndarray, dt: float, steps
     """(z m, v m/s, z'' m/s^2, thrust N, energy J) after `steps` surface_steps of dt (s) from time t (s), each
     thruster under its width pwm_us[i] (us) held over them: the T200s and battery of the plant row p
     (state x, PLANT_STATE, and each_n, one thrust a thruster, N, advanced in place); energy is what the
-    battery gave over them."""
+    battery gave over them. z'' is the frame's mean acceleration, its change of velocity over its time: what an
+    IMU's delta velocity reports, the stop of a vehicle the waves push against the surface (or the floor)
+    included, so the autopilot's estimator integrates the velocity the plant has."""
     q = p[PLANT.propulsion:WAVES]
     u = energy = 0.0
+    v0 = v
     for i in range(steps):
         u = pwm_propulsion_step(pwm_us, dt, each_n, x, q)
         energy += x[PLANT_STATE.voltage_v] * x[PLANT_STATE.current_a] * dt
         z, v = surface_step(t + i * dt, z, v, u, dt, p)
-    return z, v, surface_acceleration(t + steps * dt, z, v, u, p), u, energy
+    return z, v, (v - v0) / (steps * dt), u, energy
 
 
 def _num(x: float) -> str:
