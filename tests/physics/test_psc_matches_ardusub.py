@@ -142,15 +142,15 @@ def test_the_emulation_arrives_within_10_percent_of_the_real_arduSub(dives):
 
 
 @pytest.mark.parametrize("dives", ["calm", pytest.param("harbour", marks=gap(
-    "in the harbour's chop the real one leaves the surface later than the emulation or not, with the wave's "
-    "phase at the start (its estimate of the wave-driven motion there): 11.5, 5.0 and 12.4 cm in three runs, "
-    "23 cm in a trial"))], indirect=True)
+    "in the harbour's chop the gap depends on the wave's phase at the start: 3.8, 3.3 and 9.5 cm in three runs "
+    "since the IMU is sent the surface's stop (11.5, 5.0 and 12.4 cm before)"))], indirect=True)
 def test_the_emulations_depth_stays_within_5_cm_of_the_real_ones_along_the_dive(dives):
     assert dives.gap_m <= 0.05, str(dives)
 
 
 @pytest.mark.parametrize("dives", ["calm", "harbour"], indirect=True)
 def test_the_emulations_hold_rms_is_within_30_percent_of_the_real_ones(dives):
-    """Measured: real 26.8 / 28.6 mm, emulated 26.5 / 26.6 mm (calm / harbour); on the truth the emulation held
-    9.7-10.6 mm."""
+    """Measured: calm real 26.8-28.5 mm, emulated 26.5-26.7 mm; harbour real 35.5-36.3 mm, emulated 26.8-27.2 mm
+    (its EKF reads 1 cm deeper than its barometer after the harbour's surface, which the emulation does not
+    model); on the truth the emulation held 9.7-10.6 mm."""
     assert dives.emulated_hold_rms_m == pytest.approx(dives.real_hold_rms_m, rel=0.30), str(dives)
