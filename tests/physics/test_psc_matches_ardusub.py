@@ -13,8 +13,9 @@ is |depth - goal| over the last 60 s.
 
 The emulation sees the depth as the real one does in ArduPilot's SITL (psc.sensing sitl,
 firmware_sim.estimation.ardusub_depth, with the SIM_BARO_RND and BARO_SPEC_GRAV the real one loads): a barometer
-re-zeroed at its lowest reading at the surface reads ~2.3 cm deep, so both hold ~2.3 cm shallow of the goal, and
-the noise through the estimate widens both limit cycles. Measured gaps the limits do not meet are marked xfail with
+re-zeroed at its lowest reading at the surface reads ~2.3 cm deep, so both hold ~2.3 cm shallow of the goal (the
+real one's EKF 1 cm more in the harbour, not emulated), and the noise through the estimate widens both limit
+cycles. Measured gaps the limits do not meet are marked xfail with
 their figures."""
 
 from __future__ import annotations
