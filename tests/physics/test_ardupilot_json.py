@@ -157,6 +157,22 @@ def test_pwm_above_1500_dives_a_resent_packet_is_answered_again_and_a_restart_st
     assert plant.restarts == 1 and restarted["timestamp"] == 1 / 400 and restarted["position"] == [0, 0, 0.0]
 
 
+def test_the_imu_feels_the_velocity_change_of_every_frame_the_stop_at_the_surface_included(harbour):
+    """The specific force sent is the frame's velocity change over its time, less g: integrated, it is the
+    plant's velocity, through a climb that ends against the surface (where the plant stops the vehicle)."""
+    plant = json_plant(harbour)
+    for count in range(1200):
+        plant.answer(parse_servo_packet(packet_bytes(count, widths(1800))))  # down some metres
+    integrated, stopped = plant.v_mps, 0
+    for count in range(1200, 4000):
+        before = plant.v_mps
+        reply = json.loads(plant.answer(parse_servo_packet(packet_bytes(count, widths(1100)))))  # full up
+        integrated += (reply["imu"]["accel_body"][2] + GRAVITY) / 400
+        stopped += before < 0.0 and plant.z_m == 0.0
+    assert stopped >= 1 and plant.z_m == 0.0  # it climbed to the surface and was stopped there (the chop: again)
+    assert integrated == pytest.approx(plant.v_mps, abs=1e-9)
+
+
 def test_every_truth_field_is_in_the_schema_and_documented(harbour):
     plant = json_plant(harbour)
     plant.answer(parse_servo_packet(packet_bytes(0, widths(1600))))
