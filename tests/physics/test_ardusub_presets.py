@@ -1,7 +1,8 @@
 """The real ArduSub SITL binary (ARDUSUB_BIN) on uvsitl's plant in every environment preset: armed, GUIDED to a
 depth, then ALT_HOLD, in lockstep over `uvsitl physics --ardupilot-json`, the truth seen on Zenoh and read back
 from the MCAP the physics recorded for Foxglove (mcap's reader). Short flights at 10x real time: about 15 s of wall
-a preset, most of it ArduSub's estimator waiting for its GPS before GUIDED takes a position goal."""
+a preset, most of it ArduSub's estimator waiting for its GPS before GUIDED takes a position goal (~57 s for the
+four on 2 cores)."""
 
 from __future__ import annotations
 
@@ -9,12 +10,7 @@ import math
 
 import pytest
 
-from tests.support.ardupilot_rig import (
-    ARRIVAL_TOLERANCE_M,
-    ardusub_binary,
-    fly_guided_then_hold,
-    recorded_truth,
-)
+from tests.support.ardupilot_rig import ARRIVAL_TOLERANCE_M, ardusub_binary, fly_guided_then_hold, recorded_truth
 from uvsitl.config import load_config, presets
 
 pytestmark = pytest.mark.sitl

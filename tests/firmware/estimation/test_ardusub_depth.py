@@ -6,17 +6,9 @@ import numpy as np
 import pytest
 
 from firmware_sim.control.energy import GRAVITY
-from firmware_sim.estimation.ardusub_depth import (
-    ESTIMATE,
-    FIRMWARE_PA_PER_M,
-    READ_S,
-    SITL_SEA_DENSITY_KGM3,
-    ArduSubDepth,
-    estimate_step,
-    sitl_depth_m,
-    start_estimate,
-    uniform_noise,
-)
+from firmware_sim.estimation.ardusub_depth import (ESTIMATE, FIRMWARE_PA_PER_M, READ_S, SITL_SEA_DENSITY_KGM3,
+                                                   ArduSubDepth, estimate_step, sitl_depth_m, start_estimate,
+                                                   uniform_noise)
 from firmware_sim.jit import plain_python
 
 LOOP_S = 0.0025  # ArduSub's 400 Hz loop
