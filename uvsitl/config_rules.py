@@ -22,6 +22,7 @@ from firmware_sim.vehicle.param_pages import CM_PER_M, PSC_PARAMS
 from firmware_sim.vehicle.params import FRESH_WATER_KGM3, ParamSpec
 
 CONTROLLERS = ("smc", "ardusub")  # controller.kind: the paper's SMC, ArduSub's depth controller (the psc section)
+SENSINGS = ("sitl", "truth")  # psc.sensing: the depth ArduSub's SITL sees, the plant's
 Key = tuple[str, str]  # (section, key)
 Problem = tuple[Key, str]  # the key a check is about and why it fails
 
@@ -67,6 +68,10 @@ RULES: dict[Key, tuple[Callable[[Any], bool], str]] = {
     ("controller", "kind"): (_one_of(*CONTROLLERS), _choices(CONTROLLERS)),
     **{("psc", f.name): (_non_negative, ">= 0") for f in fields(PscParams)
        if f.name not in {field for field, _ in PSC_PARAMS.values()}},   # the rest are ArduSub's parameters
+    ("psc", "sensing"): (_one_of(*SENSINGS), _choices(SENSINGS)),
+    ("psc", "baro_noise_m"): (_non_negative, ">= 0 m"),
+    ("psc", "baro_spec_grav"): (_positive, "> 0"),
+    ("psc", "estimate_tc_s"): (_positive, "> 0 s"),
     ("energy", "curve"): (_one_of(*CURVES), _choices(CURVES)),
     ("energy", "thrusters"): (lambda x: x >= 1, ">= 1"),
     ("energy", "power_law_k"): (_positive, "> 0"),
