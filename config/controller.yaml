@@ -45,8 +45,10 @@ psc:                # ArduSub's depth controller (controller.kind ardusub) at th
                     # `uvsitl physics`
   baro_noise_m: 0.02     # m, SIM_BARO_RND (ArduPilot's sub.parm): the SITL barometer's uniform noise bound
   baro_spec_grav: 1.024  # BARO_SPEC_GRAV (config/ardupilot/uvsitl-json.parm): ArduSub's 9800 Pa/m times this
-  estimate_tc_s: 1.5     # s, the estimate's time constant: AP_InertialNav's filter whose depth and rate errors in a
-                         # hold are EKF3's as the real ArduSub logs them (about 5 mm and 3 mm/s)
+  estimate_tc_s: 2.0     # s, the estimate's time constant (AP_InertialNav's filter standing for EKF3) and how much
+  height_delay_s: 0.045  # s earlier than read it takes a reading (EKF3 stamps it EK3_HGT_DELAY + 6 ms early, the
+                         # SITL's barometer has no delay): fitted to the real ArduSub's logged EKF3 along the dive
+                         # and in the hold (firmware_sim.estimation.ardusub_depth)
 
 planner:
   kind: eet         # eet | eet-boost (a descent boosts at boost_thrust first, then the EET) |

@@ -153,7 +153,7 @@ class Config:
         p = self.data["psc"]
         if p["sensing"] == "truth":
             return None
-        return ArduSubDepth(p["baro_noise_m"], p["baro_spec_grav"], p["estimate_tc_s"])
+        return ArduSubDepth(p["baro_noise_m"], p["baro_spec_grav"], p["estimate_tc_s"], p["height_delay_s"])
 
     def planner(self) -> PlannerConfig:
         p = self.data["planner"]

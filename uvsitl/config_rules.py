@@ -16,6 +16,7 @@ from typing import Any
 
 from firmware_sim.control.ardusub_psc import PscParams
 from firmware_sim.control.energy import CURVES
+from firmware_sim.estimation.ardusub_depth import READ_S
 from firmware_sim.vehicle.config import STREAM_GROUPS
 from firmware_sim.model import PLANNERS, SWITCHES
 from firmware_sim.vehicle.param_pages import CM_PER_M, PSC_PARAMS
@@ -72,6 +73,7 @@ RULES: dict[Key, tuple[Callable[[Any], bool], str]] = {
     ("psc", "baro_noise_m"): (_non_negative, ">= 0 m"),
     ("psc", "baro_spec_grav"): (_positive, "> 0"),
     ("psc", "estimate_tc_s"): (_positive, "> 0 s"),
+    ("psc", "height_delay_s"): (lambda x: 0.0 <= x < READ_S, f"in [0, {READ_S}) s"),
     ("energy", "curve"): (_one_of(*CURVES), _choices(CURVES)),
     ("energy", "thrusters"): (lambda x: x >= 1, ">= 1"),
     ("energy", "power_law_k"): (_positive, "> 0"),

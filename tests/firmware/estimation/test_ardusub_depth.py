@@ -67,3 +67,24 @@ def test_the_compiled_kernel_is_its_python():
     with plain_python():
         plain = fly(settings, depth, 5.0)
     assert np.array_equal(compiled, plain)
+
+
+def test_the_estimate_leads_a_steady_descent_by_the_height_delay_and_not_a_hold():
+    """EKF3 fuses a reading against its state height_delay_s before the read, the SITL's barometer has no delay: at a
+    steady rate the estimate reads that much of the travel deeper (to within a 400 Hz tick), at rest no deeper."""
+    rate = 1.3
+
+    def late(delay_s: float, depth_of_t) -> np.ndarray:
+        flown = fly(ArduSubDepth(noise_m=0.0, height_delay_s=delay_s), depth_of_t, 30.0)
+        return flown[flown[:, 0] > 25.0, 1]
+
+    descent = lambda t: 2.0 + rate * t
+    lead = late(0.045, descent) - late(0.0, descent)
+    assert np.mean(lead) == pytest.approx(rate * 0.045, abs=rate * LOOP_S)
+    assert np.mean(late(0.045, lambda t: 5.0) - late(0.0, lambda t: 5.0)) == pytest.approx(0.0, abs=1e-9)
+
+
+@pytest.mark.parametrize("delay_s", [-0.01, READ_S])
+def test_a_height_delay_outside_a_reading_period_is_refused(delay_s):
+    with pytest.raises(ValueError, match="height_delay_s"):
+        ArduSubDepth(height_delay_s=delay_s)
