@@ -14,9 +14,9 @@ is |depth - goal| over the last 60 s.
 The emulation sees the depth as the real one does in ArduPilot's SITL (psc.sensing sitl,
 firmware_sim.estimation.ardusub_depth, with the SIM_BARO_RND and BARO_SPEC_GRAV the real one loads): a barometer
 re-zeroed at its lowest reading at the surface reads ~2.3 cm deep, so both hold ~2.3 cm shallow of the goal (the
-real one's EKF 1 cm more in the harbour, not emulated), and the noise through the estimate widens both limit
-cycles. Measured gaps the limits do not meet are marked xfail with
-their figures."""
+real one's EKF 1 cm more in the harbour, not emulated), the noise through the estimate widens both limit cycles,
+and the estimate leads the vehicle as EKF3's does (it fuses the barometer as older than it is). Measured gaps the
+limits do not meet are marked xfail with their figures."""
 
 from __future__ import annotations
 
@@ -143,15 +143,16 @@ def test_the_emulation_arrives_within_10_percent_of_the_real_arduSub(dives):
 
 
 @pytest.mark.parametrize("dives", ["calm", pytest.param("harbour", marks=gap(
-    "in the harbour's chop the gap depends on the wave's phase at the start: 3.8, 3.3 and 9.5 cm in three runs "
-    "since the IMU is sent the surface's stop (11.5, 5.0 and 12.4 cm before)"))], indirect=True)
+    "in the harbour 1.5, 4.4, 4.6, 8.9 and 12.7 cm in five runs: the real dive runs 4-6 cm ahead of or behind the "
+    "emulation's in the first seconds in the chop, with the wave's phase at the start, and 0.4-0.5 cm/s slower at "
+    "full thrust (its roll output takes ~0.5 N off motor 5), neither emulated"))], indirect=True)
 def test_the_emulations_depth_stays_within_5_cm_of_the_real_ones_along_the_dive(dives):
     assert dives.gap_m <= 0.05, str(dives)
 
 
 @pytest.mark.parametrize("dives", ["calm", "harbour"], indirect=True)
 def test_the_emulations_hold_rms_is_within_30_percent_of_the_real_ones(dives):
-    """Measured: calm real 26.8-28.5 mm, emulated 26.5-26.7 mm; harbour real 35.5-36.3 mm, emulated 26.8-27.2 mm
+    """Measured: calm real 26.3-29.4 mm, emulated 26.2-27.2 mm; harbour real 35.9-37.3 mm, emulated 27.2-28.9 mm
     (its EKF reads 1 cm deeper than its barometer after the harbour's surface, which the emulation does not
     model); on the truth the emulation held 9.7-10.6 mm."""
     assert dives.emulated_hold_rms_m == pytest.approx(dives.real_hold_rms_m, rel=0.30), str(dives)
