@@ -2,9 +2,10 @@
 for the earliest moment any of them needs Python, and each vehicle flown, when the host looks at it, up to the tick
 the wall clock has reached.
 
-A vehicle is looked at when a frame comes for it, when its next tick that needs Python falls due (a stream, a
-publish, a scheduled task: Sitl.next_look_s) and when its chores are due; the ticks in between are flown then, as
-compiled spans, so an idle vehicle costs the host a few calls a simulated second instead of one a tick. What each
+A vehicle is looked at when a frame comes for it and when its next tick that needs Python falls due (a stream, a
+publish, a scheduled task: Sitl.next_look); the quiet ticks before that one are flown then, as compiled spans, so
+an idle vehicle costs the host a few calls a simulated second instead of one a tick. Its chores ride on the first
+look after they fall due. What each
 vehicle flies is what `uvsitl run` flies, tick for tick: the same Sitl, its own pacer, its own files and links.
 A vehicle whose loop fails is logged with its cause, saved and closed, and reported to on_exit; the others fly on.
 Log lines written while the host works on a vehicle carry its key (uvsitl.fleet.log_tag), so a fleet's stderr
@@ -31,6 +32,8 @@ MAX_WAIT_S = 2.5e-3          # the longest the host waits at once: on a busy mac
                              # deadline miss for every tick of the span it flies then; a wake-up costs ~30 us
 LOOK_PASSES = 64             # passes (spans or Python ticks) one fly call runs before the host checks the target
 LOOK_CALLS = 4               # fly calls one look makes at most: a vehicle far behind catches up turn by turn
+CHORES_SLACK_S = 0.25        # wall s the chores (every sitl.params_save_interval_s) may wait for a look that flies
+                             # a tick, instead of a look of their own
 PHASE_SPREAD_SIM_S = 0.05    # simulated s over which the clocks of vehicles started together are spread: the grid
                              # of their common deadlines (20 Hz publishing, 10 Hz streams and scheduled tasks), so
                              # their looks come one after another instead of all at once
@@ -45,6 +48,7 @@ class _Hosted:
     seq: int = -1                          # the heap entry that stands for this vehicle (older ones are stale)
     look_s: float = field(default=-math.inf)  # when the host should look next (monotonic s): what lateness is
                                               # measured from (Pacer.record's since_s); a look behind keeps it
+    look_k: int | None = None              # the tick that look is for (None: as far as the wall clock has reached)
 
 
 class Host:
@@ -175,13 +179,16 @@ class Host:
                             self._look(hosted, min(woke, hosted.look_s), readable=True)
 
     def _look(self, hosted: _Hosted, since_s: float, readable: bool) -> None:
-        """Fly the vehicle up to the tick due now, serve its links (when a frame came, or some wait from the last
-        poll, or unpaced: its held frames go out a link period apart), its chores when due, and schedule its next
-        look; a fault ends it (logged, saved, reported)."""
+        """Fly the vehicle through the tick this look is for (a frame came: up to the tick due now, where
+        `uvsitl run` would take it in; the quiet ticks after that one wait for the next look, as they have nothing
+        to send), serve its links (when a frame came, or some wait from the last poll, or unpaced: its held frames
+        go out a link period apart), its chores when due, and schedule its next look; a fault ends it (logged,
+        saved, reported)."""
         sitl, token = hosted.sitl, VEHICLE.set(hosted.key)
         try:
             due = sitl.due_k()
-            if not self._fly_due(sitl, due, since_s):
+            last = due if readable or due is None or hosted.look_k is None else min(due, hosted.look_k)
+            if not self._fly_due(sitl, last, since_s):
                 self._end(hosted, 0)
                 return
             if readable or due is None or sitl.links.pending():
@@ -190,10 +197,12 @@ class Host:
             if now >= hosted.next_chores_s:
                 sitl.housekeeping()
                 hosted.next_chores_s = now + sitl.chores_interval_s
-            if due is not None and sitl.k <= due:  # behind: the rest after the others' turn, as late as it is
-                self._schedule(hosted, since_s)
+            if last is not None and sitl.k <= last:  # behind: the rest after the others' turn, as late as it is
+                self._schedule(hosted, since_s, hosted.look_k)
             else:
-                self._schedule(hosted, min(sitl.next_look_s(), hosted.next_chores_s))
+                look_s, look_k = sitl.next_look()
+                chores_s = hosted.next_chores_s + CHORES_SLACK_S
+                self._schedule(hosted, *((look_s, look_k) if look_s <= chores_s else (chores_s, None)))
         except Exception as exc:  # noqa: BLE001 - one vehicle's fault must not stop the others
             sitl.log_fault(exc)
             self._end(hosted, 1)
@@ -213,11 +222,11 @@ class Host:
             calls += 1
         return alive
 
-    def _schedule(self, hosted: _Hosted, look_s: float) -> None:
-        """The vehicle's next look at look_s; one already due (unpaced, frames waiting, behind) after the others'
-        turn: in the heap at now, not before."""
+    def _schedule(self, hosted: _Hosted, look_s: float, look_k: int | None = None) -> None:
+        """The vehicle's next look at look_s, for tick look_k (None: up to the tick due then); one already due
+        (unpaced, frames waiting, behind) after the others' turn: in the heap at now, not before."""
         self._seq += 1
-        hosted.seq, hosted.look_s = self._seq, look_s
+        hosted.seq, hosted.look_s, hosted.look_k = self._seq, look_s, look_k
         heapq.heappush(self._heap, (max(look_s, self.clock()), self._seq, hosted.key))
 
     def _end(self, hosted: _Hosted, code: int) -> None:

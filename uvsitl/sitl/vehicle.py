@@ -9,8 +9,8 @@ publish due, a mode's decision, an SMC warning) run in one compiled call (uvsitl
 afterwards on the checkpoints their ticks left, with the same numbers as tick by tick.
 
 A vehicle can also be flown by a host, an event loop of many (uvsitl.fleet.host, the fleet's): it is then paced
-like `uvsitl run`, but flies its quiet ticks as compiled spans too, each time the host looks at it (a tick that
-needs Python, a frame waiting), up to the tick the wall clock has reached (fly, next_look_s).
+like `uvsitl run`, but flies its quiet ticks as compiled spans too, each time the host looks at it: through the
+tick that needs Python (next_look), or, a frame waiting, up to the tick the wall clock has reached (fly).
 
 The vehicle is put together from the world (uvsitl.world.build), its kernels loaded first (uvsitl.sitl.warm_up),
 the params file (uvsitl.sitl.params_file), the links (uvsitl.sitl.link_set) and the planes (uvsitl.sitl.planes);
@@ -273,12 +273,14 @@ class Sitl:
         pacer = self.pacer
         return None if pacer.speedup is None else last_tick_at(pacer.due_us(), self.autopilot_hz)
 
-    def next_look_s(self) -> float:
-        """Hosted: when (monotonic s) the host must next look at this vehicle: at once with frames waiting or
-        unpaced, else the deadline of the next tick that needs Python (a stream, a publish, a scheduled task,
-        the tick after --duration); with spans off, the next tick's."""
+    def next_look(self) -> tuple[float, int | None]:
+        """Hosted: when (monotonic s) the host must next look at this vehicle, and the tick it is for: at once
+        (-inf, None) with frames waiting or unpaced, else the deadline of the next tick that needs Python (a
+        stream, a publish, a scheduled task, the tick after --duration; with spans off, the next tick) and that
+        tick; (inf, None) when none does. The quiet ticks before it have nothing to send: the host may fly them
+        at that look."""
         if self.pacer.speedup is None or self.links.pending():
-            return -math.inf
+            return -math.inf, None
         k, ap_hz = self.k, self.autopilot_hz
         if self._spans_on:
             self.autopilot.streaming = self._listened()
@@ -289,7 +291,9 @@ class Sitl:
         if self._end_us is not None:
             after_end_us = tick_time_us(last_tick_at(self._end_us, ap_hz) + 1, ap_hz)
             look_us = after_end_us if look_us is None else min(look_us, after_end_us)
-        return math.inf if look_us is None else self.pacer.deadline(look_us)
+        if look_us is None:
+            return math.inf, None
+        return self.pacer.deadline(look_us), last_tick_at(look_us, ap_hz)
 
     def serve(self) -> None:
         """Hosted: the frames waiting on the links handed to the firmware (paced: answered at once; unpaced: the
