@@ -33,6 +33,7 @@ from uvsitl.config import Config
 from uvsitl.fleet.host import Host
 from uvsitl.fleet.log_tag import VEHICLE
 from uvsitl.fleet.table import table
+from uvsitl.fleet.wake_slice import request as request_short_slice
 from uvsitl.links.zenoh_sessions import SessionPool
 from uvsitl.links.zenoh_settings import resolve_settings
 from uvsitl.links.zenoh_telemetry import ZenohTelemetry
@@ -115,6 +116,7 @@ class Fleet:
                 if self.control:
                     host.watch(sys.stdin, self._on_control)
                 if len(host) or self.control:
+                    request_short_slice()  # the loop thread's alone: it wakes at its deadlines (uvsitl.fleet.wake_slice)
                     host.run()
         finally:
             for key in list(self._members):
