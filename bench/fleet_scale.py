@@ -3,7 +3,8 @@
 Its processes' memory, RSS per added vehicle, CPU while idle and each vehicle's deadline misses, at --speedup 1
 for a few N and for one N at --speedup 10.
 
-Run: .venv/bin/python -m bench.fleet_scale [--sizes 4,16,100] [--idle S] [--fast N] [-- FLEET_OPTION ...]
+Run: .venv/bin/python -m bench.fleet_scale [--sizes 4,16,100] [--idle S] [--fast N] [--baseline COMMIT]
+[--baseline-max N] [-- FLEET_OPTION ...]
 
 Each fleet is the command a user starts (this checkout's `uvsitl` console script, bench.child_cost), with its
 own router on a free loopback port and --summary-dir; options after `--` go to every fleet (say `--processes
@@ -12,10 +13,13 @@ memory of the fleet's process tree (every process under it, however the fleet is
 for all) is sampled: the summed RSS (shared library pages counted once a process) and PSS (what the tree takes
 from the machine), the largest sample kept; the tree's CPU over the idle window. Then SIGINT, and each
 vehicle's deadline misses (ticks later than sitl.miss_tolerance_s) over its whole run, start included, from the
---summary-json it left. RSS per added vehicle is the slope between the two largest sizes flown. A size whose
-memory, extrapolated from the smaller ones, would take more than half the machine's available memory is left
-out (noted). MAIN (the main this checkout started from, bench.baseline) flies the sizes up to MAIN_MAX beside
-it when this checkout's program differs from MAIN's. Targets: 100 vehicles at --speedup 1 with <= 0.5 % misses
+--summary-json it left. Beside each fleet, over its idle window, a bare process that does nothing but sleep to
+a deadline every tick (2.5 ms, as a vehicle at 400 Hz) counts its wakes later than the same tolerance: the share
+the machine itself allows any paced process then, the floor under the fleet's. RSS per added vehicle is the
+slope between the two largest sizes flown. A size whose memory, extrapolated from the smaller ones, would take
+more than half the machine's available memory is left out (noted). The baseline (--baseline, default MAIN, a
+commit checked out with its own venv by bench.baseline) flies the sizes up to --baseline-max beside this
+checkout, fleet after fleet, when this checkout's program differs from the baseline's. Targets: 100 vehicles at --speedup 1 with <= 0.5 % misses
 per vehicle, <= 2 GB in all and <= 5 MB per added vehicle; the --speedup 10 fleet with <= 0.5 % misses.
 """
 
@@ -45,6 +49,23 @@ IDLE_S = 30.0
 SAMPLE_S = 2.0
 MAIN_MAX = 16
 READY = "uvsitl fleet ready:"
+SLEEPER_PERIOD_S = 0.0025  # the bare process's deadline grid: a vehicle's tick at 400 Hz
+MISS_TOLERANCE_S = 1e-3    # sitl.miss_tolerance_s's default: the lateness the vehicles count as a miss
+SLEEPER = '''
+import json, sys, time
+period, duration, tolerance = (float(a) for a in sys.argv[1:4])
+clock, late, n = time.monotonic, 0, 0
+due = clock() + period
+end = due + duration
+while due < end:
+    wait = due - clock()
+    if wait > 0:
+        time.sleep(wait)
+    late += clock() - due > tolerance
+    n += 1
+    due += period
+print(json.dumps({"wakes": n, "late": late}))
+'''
 START_TIMEOUT_S, STOP_TIMEOUT_S = 900.0, 300.0
 MISS_SHARE, TOTAL_MB, PER_VEHICLE_MB = 0.005, 2048.0, 5.0
 FIRST_GUESS_MB = 200.0  # RSS a vehicle is assumed to take before any fleet has been measured
@@ -93,10 +114,13 @@ def fly(python: str, count: int, speedup: str, idle_s: float, extra: list[str]) 
         try:
             start_s = _wait_ready(lines, printed, began)
             samples, cpu0, t0 = [], tree_cpu_s(proc.pid), time.perf_counter()
+            sleeper = subprocess.Popen([sys.executable, "-c", SLEEPER, str(SLEEPER_PERIOD_S), str(idle_s),
+                                        str(MISS_TOLERANCE_S)], stdout=subprocess.PIPE, text=True)
             while (left := t0 + idle_s - time.perf_counter()) > 0:
                 time.sleep(min(SAMPLE_S, left))
                 samples.append(tree_memory(proc.pid) | {"at_s": time.perf_counter() - t0})
             idle_cpu_s, idle_wall_s = tree_cpu_s(proc.pid) - cpu0, time.perf_counter() - t0
+            floor = json.loads(sleeper.communicate(timeout=STOP_TIMEOUT_S)[0])
             proc.send_signal(signal.SIGINT)
             code = proc.wait(STOP_TIMEOUT_S)
         finally:
@@ -118,6 +142,7 @@ def fly(python: str, count: int, speedup: str, idle_s: float, extra: list[str]) 
             "ticks_per_vehicle_min": min(r["lateness"]["ticks"] for r in runs.values()),
             "lateness_p99_ms_worst": max(r["lateness"]["p99_ms"] for r in runs.values()),
             "load_avg_1min": os.getloadavg()[0], "memory_samples": samples,
+            "machine_late_share": floor["late"] / max(1, floor["wakes"]),
             "misses": {sysid: r["lateness"]["deadline_misses"] for sysid, r in sorted(runs.items())}}
 
 
@@ -156,57 +181,71 @@ def _fits(count: int, flown: list[dict]) -> tuple[bool, float]:
     return expected <= MEMORY_SHARE * available_mb(), expected
 
 
-def sweep(python: str, sizes: tuple[int, ...], idle_s: float, extra: list[str], notes: list[str],
-          who: str) -> list[dict]:
-    """Fleets of each size at --speedup 1, smallest first, leaving out those that would not fit in memory."""
-    flown: list[dict] = []
-    for count in sorted(sizes):
-        fits, expected = _fits(count, flown)
-        if not fits:
-            notes.append(f"{who}: fleet of {count} left out: about {expected / 1024:.1f} GB expected, "
-                         f"{available_mb() / 1024:.1f} GB available")
-            continue
-        flown.append(fly(python, count, "1", idle_s, extra))
+def sweep(sides: dict[str, str], sizes: dict[str, tuple[int, ...]], idle_s: float, extra: dict[str, list[str]],
+          notes: list[str]) -> dict[str, list[dict]]:
+    """Fleets of each size at --speedup 1, smallest first, the sides (name: interpreter) taking turns at each size
+    so that they meet the same machine; a size left out of a side whose memory it would not fit."""
+    flown: dict[str, list[dict]] = {name: [] for name in sides}
+    for count in sorted({n for own in sizes.values() for n in own}):
+        for name, python in sides.items():
+            if count not in sizes[name]:
+                continue
+            fits, expected = _fits(count, flown[name])
+            if not fits:
+                notes.append(f"{name}: fleet of {count} left out: about {expected / 1024:.1f} GB expected, "
+                             f"{available_mb() / 1024:.1f} GB available")
+                continue
+            flown[name].append(fly(python, count, "1", idle_s, extra[name]))
     return flown
 
 
-def measure(sizes: tuple[int, ...], idle_s: float, fast: int, extra: list[str]) -> Result:
+def measure(sizes: tuple[int, ...], idle_s: float, fast: int, extra: list[str], base: str = MAIN,
+            base_max: int = MAIN_MAX) -> Result:
     began = time.perf_counter()
     notes: list[str] = []
     sides = {"this": sys.executable}
-    main_is_this = same_source(MAIN)
-    if not main_is_this:
-        sides[MAIN] = python_of(checkout(MAIN))
-    flown = {name: sweep(python, sizes if name == "this" else tuple(n for n in sizes if n <= MAIN_MAX), idle_s,
-                         extra if name == "this" else [], notes, name) for name, python in sides.items()}
+    base_is_this = same_source(base)
+    if not base_is_this:
+        sides[base] = python_of(checkout(base))
+    own_sizes = {"this": sizes, base: tuple(n for n in sizes if n <= base_max)}
+    flown = sweep(sides, own_sizes, idle_s, {"this": extra, base: []}, notes)
     quick = {name: fly(python, fast, FAST_SPEEDUP, idle_s, extra if name == "this" else [])
              for name, python in sides.items() if fast}
-    if main_is_this:
-        flown[MAIN], quick = flown["this"], quick | ({MAIN: quick["this"]} if quick else {})
-        notes.append(f"this checkout's program is {MAIN}'s: measured once, reported for both")
-    figures = [f for run in flown["this"] for f in _size_figures(run, flown[MAIN])]
-    figures += _slope_figures(flown)
+    if base_is_this:
+        flown[base], quick = flown["this"], quick | ({base: quick["this"]} if quick else {})
+        notes.append(f"this checkout's program is {base}'s: measured once, reported for both")
+    figures = [f for run in flown["this"] for f in _size_figures(run, flown[base], base)]
+    figures += _slope_figures(flown, base)
     if quick:
-        q, m = quick["this"], quick[MAIN]
+        q, m = quick["this"], quick[base]
         figures.append(Figure(f"fleet of {fast} at --speedup {FAST_SPEEDUP}: deadline misses, worst vehicle",
-                              q["miss_share_worst"] * 100, "%", f"{MAIN}: {m['miss_share_worst']:.2%}",
+                              q["miss_share_worst"] * 100, "%",
+                              f"mean {q['miss_share_mean']:.2%}; {base}: {m['miss_share_worst']:.2%}",
                               f"<= {MISS_SHARE:.1%}", q["miss_share_worst"] <= MISS_SHARE))
+        figures.append(_floor_figure(f"fleet of {fast} at --speedup {FAST_SPEEDUP}", q, m, base))
     loads = [r["load_avg_1min"] for runs in flown.values() for r in runs] + [r["load_avg_1min"] for r in quick.values()]
     if loads:
         notes.append(f"load average (1 min) {min(loads):.2f}-{max(loads):.2f} at the fleets' ends on {os.cpu_count()} "
                      "CPUs; each vehicle's misses include the fleet's start, while the other vehicles start too")
-    details = {"main": MAIN, "idle_s": idle_s, "fleet_options": extra, "speedup_1": flown, "fast": quick,
-               "main_is_this_checkout": main_is_this}
+    details = {"baseline": base, "idle_s": idle_s, "fleet_options": extra, "speedup_1": flown, "fast": quick,
+               "baseline_is_this_checkout": base_is_this}
     return Result("fleet_scale", figures, details, notes, time.perf_counter() - began)
 
 
-def _size_figures(run: dict, main_runs: list[dict]) -> list[Figure]:
-    """The figures of one fleet size at --speedup 1, each with its own context and MAIN's beside it."""
+def _floor_figure(what: str, run: dict, base_run: dict | None, base: str) -> Figure:
+    """The bare process's late wakes beside a fleet (and beside the baseline's): the machine's floor then."""
+    beside = f"{base}'s: {base_run['machine_late_share']:.2%}" if base_run else f"{base}: not flown"
+    return Figure(f"{what}: a bare process beside it, wakes later than {MISS_TOLERANCE_S * 1e3:g} ms",
+                  run["machine_late_share"] * 100, "%", beside, "report", None)
+
+
+def _size_figures(run: dict, base_runs: list[dict], base: str) -> list[Figure]:
+    """The figures of one fleet size at --speedup 1, each with its own context and the baseline's beside it."""
     n = run["count"]
-    same = [m for m in main_runs if m["count"] == n]
+    same = [m for m in base_runs if m["count"] == n]
 
     def beside(own: str, text) -> str:
-        return f"{own}{MAIN}: {text(same[0]) if same else 'not flown'}"
+        return f"{own}{base}: {text(same[0]) if same else 'not flown'}"
 
     share, at_100 = run["miss_share_worst"], n >= 100
     return [
@@ -214,6 +253,7 @@ def _size_figures(run: dict, main_runs: list[dict]) -> list[Figure]:
                beside(f"mean {run['miss_share_mean']:.2%}; ",
                       lambda m: f"{m['miss_share_worst']:.2%} (mean {m['miss_share_mean']:.2%})"),
                f"<= {MISS_SHARE:.1%}", share <= MISS_SHARE),
+        _floor_figure(f"fleet of {n} at --speedup 1", run, same[0] if same else None, base),
         Figure(f"fleet of {n}: RSS of its processes", run["rss_mb"] / 1024, "GB",
                beside(f"PSS {run['pss_mb'] / 1024:.2f} GB, {run['processes']} processes; ",
                       lambda m: f"{m['rss_mb'] / 1024:.2f} GB"),
@@ -227,17 +267,17 @@ def _size_figures(run: dict, main_runs: list[dict]) -> list[Figure]:
     ]
 
 
-def _slope_figures(flown: dict[str, list[dict]]) -> list[Figure]:
+def _slope_figures(flown: dict[str, list[dict]], base: str) -> list[Figure]:
     def slope(runs: list[dict]) -> tuple[float, str] | None:
         if len(runs) < 2:
             return None
         a, b = runs[-2], runs[-1]
         return (b["rss_mb"] - a["rss_mb"]) / (b["count"] - a["count"]), f"{a['count']} -> {b['count']}"
 
-    this, main = slope(flown["this"]), slope(flown[MAIN])
+    this, other = slope(flown["this"]), slope(flown[base])
     if this is None:
         return []
-    beside = f"{MAIN}: {main[0]:.1f} MB ({main[1]})" if main else f"{MAIN}: fewer than 2 sizes flown"
+    beside = f"{base}: {other[0]:.1f} MB ({other[1]})" if other else f"{base}: fewer than 2 sizes flown"
     return [Figure(f"RSS per added vehicle ({this[1]} vehicles)", this[0], "MB", beside,
                    f"<= {PER_VEHICLE_MB:g} MB", this[0] <= PER_VEHICLE_MB)]
 
@@ -258,12 +298,16 @@ def main(argv: list[str] | None = None) -> int:
                    help=f"wall s each fleet idles once ready (default {IDLE_S:g})")
     p.add_argument("--fast", type=int, default=FAST_COUNT,
                    help=f"vehicles of the --speedup {FAST_SPEEDUP} fleet, 0 for none (default {FAST_COUNT})")
+    p.add_argument("--baseline", default=MAIN,
+                   help=f"the commit flown beside this checkout, fleet after fleet (default {MAIN})")
+    p.add_argument("--baseline-max", type=int, default=MAIN_MAX,
+                   help=f"the largest fleet the baseline flies (default {MAIN_MAX})")
     args = p.parse_args(own)
     try:
         sizes = tuple(int(n) for n in args.sizes.split(","))
     except ValueError:
         p.error(f"--sizes {args.sizes!r}: expected whole numbers separated by commas")
-    result = measure(sizes, args.idle, args.fast, extra)
+    result = measure(sizes, args.idle, args.fast, extra, args.baseline, args.baseline_max)
     result.write()
     print_figures(result)
     for note in result.notes:
