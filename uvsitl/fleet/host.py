@@ -187,8 +187,11 @@ class Host:
         sitl, token = hosted.sitl, VEHICLE.set(hosted.key)
         try:
             due = sitl.due_k()
-            last = due if readable or due is None or hosted.look_k is None else min(due, hosted.look_k)
-            if not self._fly_due(sitl, last, since_s):
+            if readable or due is None or hosted.look_k is None:
+                alive, behind = self._fly_due(sitl, due, since_s), due is not None and sitl.k <= due
+            else:
+                alive, behind = self._fly_looks(sitl, hosted.look_k, due, since_s)
+            if not alive:
                 self._end(hosted, 0)
                 return
             if readable or due is None or sitl.links.pending():
@@ -197,8 +200,8 @@ class Host:
             if now >= hosted.next_chores_s:
                 sitl.housekeeping()
                 hosted.next_chores_s = now + sitl.chores_interval_s
-            if last is not None and sitl.k <= last:  # behind: the rest after the others' turn, as late as it is
-                self._schedule(hosted, since_s, hosted.look_k)
+            if behind:  # the rest after the others' turn, as late as it is, up to the tick due then
+                self._schedule(hosted, since_s)
             else:
                 look_s, look_k = sitl.next_look()
                 chores_s = hosted.next_chores_s + CHORES_SLACK_S
@@ -221,6 +224,25 @@ class Host:
             alive = sitl.fly(due, LOOK_PASSES, since_s)
             calls += 1
         return alive
+
+    @staticmethod
+    def _fly_looks(sitl: Sitl, look_k: int, due: int, since_s: float) -> tuple[bool, bool]:
+        """A look for tick look_k: through it, and, the wall clock past the next tick that needs Python too (a look
+        late, a vehicle behind), through that one, at most LOOK_CALLS such ticks (the quiet ticks after the last
+        wait for the next look: they have nothing to send). (False once past --duration, whether still behind.)"""
+        for _ in range(LOOK_CALLS):
+            last = min(due, look_k)
+            if not sitl.fly(last, LOOK_PASSES, since_s):
+                return False, False
+            if sitl.k <= last:
+                return True, True
+            if sitl.k > due:
+                return True, False
+            _, next_k = sitl.next_look()
+            if next_k is None or next_k > due:
+                return True, False
+            look_k = next_k
+        return True, True
 
     def _schedule(self, hosted: _Hosted, look_s: float, look_k: int | None = None) -> None:
         """The vehicle's next look at look_s, for tick look_k (None: up to the tick due then); one already due

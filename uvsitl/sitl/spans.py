@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from firmware_sim.autopilot import Autopilot
+from firmware_sim.flight.spans import QuietWindow
 from uvsitl.sitl import fast_loop
 from uvsitl.world.faults import FaultInjector
 from uvsitl.world.sensors import DepthSensor
@@ -32,6 +33,7 @@ class QuietSpans:
         self.plant_row, self.plant_state = plant_row, plant_state
         self.autopilot_hz, self.physics_hz = autopilot_hz, physics_hz
         self.retry_k = 0  # the tick before which no span is tried again (after one refused its first tick)
+        self._ahead: tuple[int, bool, QuietWindow | None] | None = None  # quiet_until_s's (tick, streaming, window)
         self._checkpoints = np.empty((QUIET_CHECKPOINTS, fast_loop.CHECKPOINT.size))
 
     def fly(self, k: int, done_steps: int, z: float, v: float, a: float, end_us: int | None,
@@ -40,7 +42,11 @@ class QuietSpans:
         (ticks run, physics steps done, z m, v m/s, z'' m/s^2) after them, (0, ...) unchanged when none ran."""
         autopilot, ap_hz = self.autopilot, self.autopilot_hz
         now_us = tick_time_us(k, ap_hz)
-        window = autopilot.quiet_window(now_us / US_PER_S) if self.faults.fault_free else None
+        ahead, self._ahead = self._ahead, None
+        if ahead is not None and ahead[0] == k and ahead[1] == autopilot.streaming:
+            window = ahead[2]
+        else:
+            window = autopilot.quiet_window(now_us / US_PER_S) if self.faults.fault_free else None
         if window is None or now_us / US_PER_S >= until_s or end_us is not None and now_us > end_us:
             return 0, done_steps, z, v, a  # tick k needs Python, or is where the span would end: no refusal
         checkpoints = self._checkpoints
@@ -61,10 +67,16 @@ class QuietSpans:
 
     def quiet_until_s(self, k: int) -> float:
         """Until when (s) the ticks from k on need no Python: tick k's own time when it does, else the end of the
-        autopilot's quiet window or its scheduled tasks' next run, whichever is first (where a host looks again)."""
+        autopilot's quiet window or its scheduled tasks' next run, whichever is first (where a host looks again).
+        The window is kept for a fly from tick k that comes before anything else changes the firmware (forget)."""
         t = tick_time_us(k, self.autopilot_hz) / US_PER_S
         window = self.autopilot.quiet_window(t) if self.faults.fault_free and k >= self.retry_k else None
+        self._ahead = (k, self.autopilot.streaming, window)
         return t if window is None else min(window.until_s, self.autopilot.scheduler.next_due_s)
+
+    def forget(self) -> None:
+        """The firmware is about to change other than by flying (a frame handled): the window kept is void."""
+        self._ahead = None
 
     def _resume(self, k: int, row: np.ndarray) -> tuple[int, int, float, float, float]:
         """The span cut at the checkpoint row where the scheduled tasks acted (from tick k): the plant, the sensor's

@@ -298,6 +298,7 @@ class Sitl:
     def serve(self) -> None:
         """Hosted: the frames waiting on the links handed to the firmware (paced: answered at once; unpaced: the
         frames held since the last link period sent first)."""
+        self.spans.forget()
         if self.options.speedup is None:
             self._serve_unpaced()
         else:
