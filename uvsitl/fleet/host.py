@@ -186,16 +186,17 @@ class Host:
         saved, reported)."""
         sitl, token = hosted.sitl, VEHICLE.set(hosted.key)
         try:
-            due = sitl.due_k()
+            due, ahead = sitl.due_k(), None
             if readable or due is None or hosted.look_k is None:
                 alive, behind = self._fly_due(sitl, due, since_s), due is not None and sitl.k <= due
             else:
-                alive, behind = self._fly_looks(sitl, hosted.look_k, due, since_s)
+                alive, behind, ahead = self._fly_looks(sitl, hosted.look_k, due, since_s)
             if not alive:
                 self._end(hosted, 0)
                 return
             if readable or due is None or sitl.links.pending():
                 sitl.serve()
+                ahead = None  # what it handled may change the next look
             now = self.clock()
             if now >= hosted.next_chores_s:
                 sitl.housekeeping()
@@ -203,7 +204,7 @@ class Host:
             if behind:  # the rest after the others' turn, as late as it is, up to the tick due then
                 self._schedule(hosted, since_s)
             else:
-                look_s, look_k = sitl.next_look()
+                look_s, look_k = ahead or sitl.next_look()
                 chores_s = hosted.next_chores_s + CHORES_SLACK_S
                 self._schedule(hosted, *((look_s, look_k) if look_s <= chores_s else (chores_s, None)))
         except Exception as exc:  # noqa: BLE001 - one vehicle's fault must not stop the others
@@ -226,23 +227,25 @@ class Host:
         return alive
 
     @staticmethod
-    def _fly_looks(sitl: Sitl, look_k: int, due: int, since_s: float) -> tuple[bool, bool]:
+    def _fly_looks(sitl: Sitl, look_k: int, due: int,
+                   since_s: float) -> tuple[bool, bool, tuple[float, int | None] | None]:
         """A look for tick look_k: through it, and, the wall clock past the next tick that needs Python too (a look
         late, a vehicle behind), through that one, at most LOOK_CALLS such ticks (the quiet ticks after the last
-        wait for the next look: they have nothing to send). (False once past --duration, whether still behind.)"""
+        wait for the next look: they have nothing to send). (False once past --duration, whether still behind,
+        the next look when it was asked for: Sitl.next_look's.)"""
         for _ in range(LOOK_CALLS):
             last = min(due, look_k)
             if not sitl.fly(last, LOOK_PASSES, since_s):
-                return False, False
+                return False, False, None
             if sitl.k <= last:
-                return True, True
+                return True, True, None
             if sitl.k > due:
-                return True, False
-            _, next_k = sitl.next_look()
-            if next_k is None or next_k > due:
-                return True, False
-            look_k = next_k
-        return True, True
+                return True, False, None
+            ahead = sitl.next_look()
+            if ahead[1] is None or ahead[1] > due:
+                return True, False, ahead
+            look_k = ahead[1]
+        return True, True, None
 
     def _schedule(self, hosted: _Hosted, look_s: float, look_k: int | None = None) -> None:
         """The vehicle's next look at look_s, for tick look_k (None: up to the tick due then); one already due
