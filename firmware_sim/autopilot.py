@@ -396,7 +396,7 @@ class Autopilot:
                                  depth_m=st.depth_m, target_depth_m=g.target_depth_m, planned_arrival_s=g.plan.t_end)
 
     def run_mission(self, t: float) -> None:
-        command = self.mission.update(t, self.state.depth_m, self.guidance.arrived)
+        command = self.mission.update(t, self.hold_depth(), self.guidance.arrived)  # an alt-0 item: here
         if command is None:
             return
         if command.kind in ("goto", "hold", "surface"):

@@ -300,7 +300,8 @@ class MissionExecutor:
         return True
 
     def update(self, now_s: float, depth_m: float, arrived: bool) -> MissionCommand | None:
-        """One AUTO tick (AP_Mission::update): verify, advance, and return a new goal if there is one."""
+        """One AUTO tick (AP_Mission::update): verify, advance, and return a new goal if there is one; depth_m
+        (m) is where the vehicle would hold, the goal of an item at altitude 0 (ArduPilot's "here")."""
         now_ms = _ms(now_s)
         if self._state != "running" or not self._items:
             return self._emit(depth_m)

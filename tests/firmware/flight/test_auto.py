@@ -54,6 +54,20 @@ def test_mission_persists_through_mission_items_and_stored_mission():
     assert again.set_mode("AUTO") == mavlink2.MAV_RESULT_ACCEPTED
 
 
+def test_a_waypoint_at_altitude_0_flies_from_the_surface_though_the_estimate_reads_a_hair_above_it():
+    """An item at altitude 0 is "here" (MAVSDK's first waypoint where the vehicle floats): the depth to hold,
+    the surface when the noisy estimate reads above it, not a goal above the surface refused."""
+    rig = Rig(noise_pa=30.0)
+    upload(rig, [(WP, 0.0, 1.0), (WP, -2.0, 0.0)])
+    rig.arm()
+    assert rig.run_until(lambda r: r.ap.state.depth_m < 0.0, timeout_s=5.0)
+    assert rig.ack(mavlink2.MAV_CMD_MISSION_START) == mavlink2.MAV_RESULT_ACCEPTED
+    assert rig.run_until(lambda r: len(r.received("MISSION_ITEM_REACHED")) >= 2, timeout_s=30.0)
+    goals = [e["target_depth_m"] for e in rig.events_of("plan") if e["source"] == "mission"]
+    assert goals == [0.0, 2.0]
+    assert not [t for t in rig.texts() if "refused" in t]
+
+
 def test_a_waypoint_above_the_surface_is_refused_at_run_time():
     rig = Rig()
     upload(rig, [(WP, 3.0), (WP, -2.0)])
