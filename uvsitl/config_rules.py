@@ -16,11 +16,13 @@ from typing import Any
 
 from firmware_sim.control.ardusub_psc import PscParams
 from firmware_sim.control.energy import CURVES
-from firmware_sim.vehicle.stream_groups import GROUPS
+from firmware_sim.vehicle.config import STREAM_GROUPS
 from firmware_sim.model import PLANNERS, SWITCHES
+from firmware_sim.vehicle.param_pages import CM_PER_M, PSC_PARAMS
 from firmware_sim.vehicle.params import FRESH_WATER_KGM3, ParamSpec
 
 CONTROLLERS = ("smc", "ardusub")  # controller.kind: the paper's SMC, ArduSub's depth controller (the psc section)
+SENSINGS = ("sitl", "truth")  # psc.sensing: the depth ArduSub's SITL sees, the plant's
 Key = tuple[str, str]  # (section, key)
 Problem = tuple[Key, str]  # the key a check is about and why it fails
 
@@ -64,11 +66,12 @@ UNBOUNDED: frozenset[Key] = frozenset({("environment", "bottom_depth")})
 # (section, key) -> (check, what the check means), for the keys that are no firmware parameter's default
 RULES: dict[Key, tuple[Callable[[Any], bool], str]] = {
     ("controller", "kind"): (_one_of(*CONTROLLERS), _choices(CONTROLLERS)),
-    **{("psc", f.name): (_non_negative, ">= 0") for f in fields(PscParams)},
-    ("psc", "thst_hover"): (lambda x: 0 < x < 1, "in (0, 1)"),
-    ("psc", "speed_down"): (_positive, "> 0 m/s"),
-    ("psc", "speed_up"): (_positive, "> 0 m/s"),
-    ("psc", "accel"): (_positive, "> 0 m/s^2"),
+    **{("psc", f.name): (_non_negative, ">= 0") for f in fields(PscParams)
+       if f.name not in {field for field, _ in PSC_PARAMS.values()}},   # the rest are ArduSub's parameters
+    ("psc", "sensing"): (_one_of(*SENSINGS), _choices(SENSINGS)),
+    ("psc", "baro_noise_m"): (_non_negative, ">= 0 m"),
+    ("psc", "baro_spec_grav"): (_positive, "> 0"),
+    ("psc", "estimate_tc_s"): (_positive, "> 0 s"),
     ("energy", "curve"): (_one_of(*CURVES), _choices(CURVES)),
     ("energy", "thrusters"): (lambda x: x >= 1, ">= 1"),
     ("energy", "power_law_k"): (_positive, "> 0"),
@@ -199,11 +202,15 @@ PARAM_KEYS: dict[Key, ParamKey] = {
     ("failsafe", "batt_low_act"): ParamKey("BATT_FS_LOW_ACT"),
     ("failsafe", "batt_crt_mah"): ParamKey("BATT_CRT_MAH", "mAh"),
     ("failsafe", "batt_crt_act"): ParamKey("BATT_FS_CRT_ACT"),
-    **{("streams", g.param.lower()): ParamKey("SR0_" + g.param, "Hz") for g in GROUPS},
+    **{("streams", g.lower()): ParamKey("SR0_" + g, "Hz") for g in STREAM_GROUPS},
     ("autopilot", "surface_depth"): ParamKey("SURFACE_DEPTH", "m", scale=-100.0),
     ("sensors", "water_density"): ParamKey("BARO_SPEC_GRAV", "kg/m^3", scale=1.0 / FRESH_WATER_KGM3),
     ("rangefinder", "min_range"): ParamKey("RNGFND1_MIN_CM", "m", scale=100.0, rounded=True),
     ("rangefinder", "max_range"): ParamKey("RNGFND1_MAX_CM", "m", scale=100.0, rounded=True),
+    **{("psc", field): ParamKey(name, scale=scale) for name, (field, scale) in PSC_PARAMS.items()},
+    ("psc", "speed_down"): ParamKey("WPNAV_SPEED_DN", "m/s", scale=CM_PER_M),
+    ("psc", "speed_up"): ParamKey("WPNAV_SPEED_UP", "m/s", scale=CM_PER_M),
+    ("psc", "accel"): ParamKey("WPNAV_ACCEL_Z", "m/s^2", scale=CM_PER_M),
 }
 
 # Checks across keys: (keys it concerns, check on the whole config, message)

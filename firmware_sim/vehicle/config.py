@@ -4,16 +4,36 @@ the parameter table takes its defaults from, and how a configuration's sections 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
+from firmware_sim.control.ardusub_psc import GUIDED_LIMITS, PscParams, SpeedLimits
 from firmware_sim.control.energy import PowerModel
 from firmware_sim.estimation.depth_estimate import DepthSensorConfig
 from firmware_sim.estimation.rangefinder import RangefinderConfig
 from firmware_sim.model import ControllerConfig, PlannerConfig, ThrustConfig, VehicleModel
 from firmware_sim.vehicle.failsafe import FailsafeConfig
 from firmware_sim.vehicle.position import Home, PositionConfig
-from firmware_sim.vehicle.stream_groups import GROUPS, StreamRates
+
+
+@dataclass(frozen=True)
+class StreamRates:
+    """Default SR0_* rates in Hz (ArduSub's defaults), one a stream group (firmware_sim.gcs.stream_groups); 0
+    switches a group off."""
+
+    RAW_SENS: float = 2.0
+    EXT_STAT: float = 2.0
+    RC_CHAN: float = 2.0
+    RAW_CTRL: float = 0.0
+    POSITION: float = 3.0
+    EXTRA1: float = 10.0
+    EXTRA2: float = 10.0
+    EXTRA3: float = 3.0
+    PARAMS: float = 0.0
+    ADSB: float = 0.0
+
+
+STREAM_GROUPS: tuple[str, ...] = tuple(f.name for f in fields(StreamRates))  # the SR0_<group> of each rate
 
 
 @dataclass(frozen=True)
@@ -27,7 +47,8 @@ class FirmwareConfig:
     surface_depth_m: shallower than this is at the surface (ArduSub SURFACE_DEPTH);
     motor_dead_band_us: the ESCs' dead band (us either side of 1500) the motor output steps over
     (firmware_sim.control.thrusters.motor_pwm_us); position: home and the horizontal position source
-    (firmware_sim.vehicle.position).
+    (firmware_sim.vehicle.position); psc: ArduSub's depth controller's parameters when it flies the depth axis
+    (None: the EET and the SMC fly it), guided_limits its GUIDED and AUTO limits then (WPNAV_*).
     """
 
     vehicle: VehicleModel = field(default_factory=VehicleModel)
@@ -46,6 +67,8 @@ class FirmwareConfig:
     motor_dead_band_us: float = 0.0
     rangefinder: RangefinderConfig = field(default_factory=RangefinderConfig)
     position: PositionConfig = field(default_factory=PositionConfig)
+    psc: PscParams | None = None
+    guided_limits: SpeedLimits = GUIDED_LIMITS
 
 
 def firmware_settings(sections: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
@@ -62,14 +85,20 @@ def firmware_settings(sections: Mapping[str, Mapping[str, Any]]) -> dict[str, An
         "failsafe": FailsafeConfig(f["gcs_enable"], f["gcs_timeout"], f["gcs_sysid"], f["pilot_input"],
                                    f["pilot_timeout"], f["leak_enable"], f["batt_low_mah"], f["batt_low_act"],
                                    f["batt_crt_mah"], f["batt_crt_act"]),
-        "streams": StreamRates(**{g.param: sections["streams"][g.param.lower()] for g in GROUPS}),
+        "streams": StreamRates(**{g: sections["streams"][g.lower()] for g in STREAM_GROUPS}),
         "depth_sensor": DepthSensorConfig(s["water_density"], s["gravity"], s["atmosphere_pa"],
                                           a["velocity_filter_alpha"], a["accel_filter_tau"], a["inertial_nav_tc"],
                                           s["pressure_noise_pa"] / (s["water_density"] * s["gravity"])),
         "battery_cells": a["battery_cells"],
         "arrival_tolerance_m": a["arrival_tolerance"],
         "surface_depth_m": a["surface_depth"],
-        "motor_dead_band_us": a["motor_dead_band_us"],
+        "motor_dead_band_us": motor_dead_band_us(sections),
         "rangefinder": RangefinderConfig(r["fitted"], r["min_range"], r["max_range"]),
         "position": PositionConfig(position["gps"], Home(*map(float, position["home"]))),
     }
+
+
+def motor_dead_band_us(sections: Mapping[str, Mapping[str, Any]]) -> float:
+    """The dead band (us) the motor output steps over: autopilot.motor_dead_band_us, none when ArduSub's depth
+    controller flies (controller.kind ardusub: ArduSub's motors output the throttle's PWM as it is)."""
+    return 0.0 if sections["controller"]["kind"] == "ardusub" else sections["autopilot"]["motor_dead_band_us"]
