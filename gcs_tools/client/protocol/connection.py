@@ -19,7 +19,7 @@ from gcs_tools.client.link import open_link
 from gcs_tools.client.protocol.ardusub import is_armed, is_vehicle_heartbeat
 from gcs_tools.client.protocol.clock import TimeScale, heartbeat_hz
 from gcs_tools.client.protocol.errors import LinkLost, VehicleError, VehicleTimeout
-from gcs_tools.client.protocol.statustext import StatusText, append_statustext, said, said_near
+from gcs_tools.client.protocol.statustext import StatusText, append_statustext, reasons, said, said_near
 
 INBOX_SIZE = 100_000  # queued messages kept while nobody waits (tens of seconds of a fast SITL)
 DISARM_REASON_WINDOW_S = 3.0  # vehicle s of STATUSTEXTs before a disarm that may say why (a failsafe's)
@@ -198,8 +198,10 @@ class Connection:
                       what=what)
 
     def reason_since(self, index: int, wait_s: float = 0.5) -> str:
-        """What the vehicle said since statustexts[index], waiting briefly for a STATUSTEXT that lags the ack."""
+        """Why the vehicle refused: what it said since statustexts[index] at WARNING or worse, waiting up to wait_s
+        for such a STATUSTEXT, which ArduPilot queues behind the ack it sends at once; without one, all it said
+        (a mode change's plan and arrival lines may come first and are no reason)."""
         deadline = time.monotonic() + wait_s
-        while len(self.statustexts) <= index and time.monotonic() < deadline:
+        while not reasons(self.statustexts[index:]) and time.monotonic() < deadline:
             self.poll(deadline - time.monotonic())
-        return said(self.statustexts[index:])
+        return said(reasons(self.statustexts[index:]) or self.statustexts[index:])

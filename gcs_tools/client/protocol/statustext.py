@@ -32,6 +32,11 @@ def append_statustext(texts: list[StatusText], msg, time_s: float | None) -> Non
         texts.append(StatusText(time_s, msg.severity, text))
 
 
+def reasons(texts: Sequence[StatusText]) -> list[StatusText]:
+    """The texts that give a reason: severity WARNING or worse (a refusal's, a failsafe's)."""
+    return [t for t in texts if t.severity <= mavlink2.MAV_SEVERITY_WARNING]
+
+
 def said(texts: Sequence[StatusText]) -> str:
     """The texts as one reason, "; " between them."""
     return "; ".join(t.text for t in texts)
