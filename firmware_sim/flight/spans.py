@@ -149,20 +149,21 @@ class Spans:
         ap = self.host
         st, g, out = ap.state, ap.guidance, ap.outbox
         for j, row in enumerate(checkpoints):
-            t = self._take_state(row, first_tick_s, through_t=False)
+            t = self._take_state(row)
             before = (len(out.events), len(out.messages), st.armed, st.mode, g.plan, st.pilot_z, g.pilot)
             ap.scheduler.run_due(t)
             if (len(out.events), len(out.messages), st.armed, st.mode, g.plan, st.pilot_z, g.pilot) != before:
+                self._catch_up_streams(t, first_tick_s, through_t=False)  # that tick's own: its stream task's
                 reading = SensorReading(t, st.pressure_pa, st.temperature_c, st.velocity_mps)
                 for task in ap.after_scheduled():
                     task(reading)
                 return j
-        self._take_state(window.state, first_tick_s, through_t=True)
+        self._catch_up_streams(self._take_state(window.state), first_tick_s, through_t=True)
         return None
 
-    def _take_state(self, row: np.ndarray, first_tick_s: Callable[[float], float], through_t: bool) -> float:
-        """The firmware's state from a fast_tick row (SPAN), at the row's tick time (returned, s); not streaming,
-        the stream deadlines of the ticks before it (through_t: and of it) advanced as those ticks would have."""
+    def _take_state(self, row: np.ndarray) -> float:
+        """The firmware's state from a fast_tick row (SPAN), at the row's tick time (returned, s); the stream
+        deadlines are _catch_up_streams' (the scheduled tasks run on the row do not read them)."""
         r = row.tolist()  # read by index, not unpacked into a SpanState: this runs at every checkpoint
         t = r[SPAN.time_s]
         estimate = FilterState._make(r[SPAN.estimate:SPAN.estimate + FILTER.size])
@@ -182,10 +183,10 @@ class Spans:
             st.z_d_m, st.v_d_mps, st.a_d_mps2, st.s_mps = _REFERENCE(r)
             ap.smc_integral = _INTEGRAL(r)
         ap.smc_watch.reset()
-        streams = ap.streams
-        while not ap.streaming and streams.next_due_s <= t:
-            tick_s = first_tick_s(streams.next_due_s)
-            if tick_s == t and not through_t:
-                break
-            streams.due(tick_s)
         return t
+
+    def _catch_up_streams(self, t: float, first_tick_s: Callable[[float], float], through_t: bool) -> None:
+        """Not streaming, the stream deadlines of the ticks flown before t (s; through_t: and at t) advanced as
+        those ticks would have (StreamScheduler.catch_up); streaming, the span ended before the next of them."""
+        if not self.host.streaming:
+            self.host.streams.catch_up(t, first_tick_s, through_t)

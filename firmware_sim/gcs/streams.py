@@ -10,6 +10,7 @@ all of them get.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
@@ -95,3 +96,32 @@ class StreamScheduler:
                 nxt[msg_id] = t if t > now_s else now_s + step
         self._next_any = min(nxt.values())
         return out
+
+    def catch_up(self, until_s: float, tick_at: Callable[[float], float], through: bool) -> None:
+        """The deadlines advanced as due() at every tick before until_s (s; through: and at until_s) would have
+        advanced them, nothing built: a span of ticks flown without the streams (not streaming). tick_at(t) is
+        the first tick at or after t (s), where due() would have found a deadline t. Each deadline is advanced on
+        its own, which is the same (due() at a tick advances every deadline that tick is the first at or after),
+        and the streams of one deadline and interval (a group's) together."""
+        if until_s < self._next_any:
+            return
+        nxt, interval = self._next, self._interval
+        advanced: dict[tuple[float, float], float] = {}
+        for msg_id, t in nxt.items():
+            key = (t, interval[msg_id])
+            if key not in advanced:
+                advanced[key] = _advanced(t, key[1], until_s, tick_at, through)
+            nxt[msg_id] = advanced[key]
+        self._next_any = min(nxt.values())
+
+
+def _advanced(t: float, step: float, until_s: float, tick_at: Callable[[float], float], through: bool) -> float:
+    """A deadline t (s) of interval step (s) as due() leaves it after the ticks before until_s (through: and at it)."""
+    while t <= until_s:
+        tick_s = tick_at(t)
+        if tick_s == until_s and not through:
+            break
+        t += step
+        if t <= tick_s:
+            t = tick_s + step
+    return t
