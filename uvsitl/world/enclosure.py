@@ -36,11 +36,8 @@ class EnclosureModel:
         """The air's temperature (degC) at time_s (s) since boot."""
         return self.water_c + self.warming_c * (1.0 - math.exp(-max(time_s, 0.0) / self.warming_s))
 
-    def pressure_pa(self, time_s: float) -> float:
-        """The air's pressure (Pa) at time_s (s): the sealed pressure times the temperature's ratio (K)."""
-        return self.sealed_pa * (self.temperature_c(time_s) + KELVIN) / (self.water_c + KELVIN)
-
     def reading(self, time_s: float) -> tuple[float, float]:
-        """The board barometer's reading at time_s (s): pressure (Pa), temperature (degC) (the firmware's
-        BoardBarometer)."""
-        return self.pressure_pa(time_s), self.temperature_c(time_s)
+        """The board barometer's reading at time_s (s) (the firmware's BoardBarometer): the air's pressure (Pa), the
+        sealed pressure times the temperature's ratio (K), and its temperature (degC)."""
+        temperature_c = self.temperature_c(time_s)
+        return self.sealed_pa * (temperature_c + KELVIN) / (self.water_c + KELVIN), temperature_c
