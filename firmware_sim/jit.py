@@ -21,12 +21,12 @@ vectorises such a loop only with every step of it in sight. A flattened kernel (
 LLVM inline every callee into it, which costs a fraction of numba's copying.
 
 Compiled code is cached on disk. numba's cache notices a change to a kernel's own file but not to a
-callee's in another file, nor to a row's layout (firmware_sim.layout) whose indices it compiles in, so each
-kernel caches in a directory named for a hash of the source files of it, its callees and the rows they read,
-under NUMBA_CACHE_DIR or the user's cache directory (writable even when the
-package is installed read-only). The first compile of a process is announced once on stderr, a line as it
-begins and one with its time when done; inside an announcing() block that time covers every compile up to the
-block's end.
+callee's in another file, nor to a row's layout (firmware_sim.layout) whose indices it compiles in, nor to a
+NamedTuple's fields it makes of a plain tuple, so each kernel caches in a directory named for a hash of the source
+files of it, its callees, the rows they read and the NamedTuples they make, under NUMBA_CACHE_DIR or the user's
+cache directory (writable even when the package is installed read-only). The first compile of a process is
+announced once on stderr, a line as it begins and one with its time when done; inside an announcing() block that
+time covers every compile up to the block's end.
 """
 
 from __future__ import annotations
@@ -182,13 +182,16 @@ class Kernel:
 
 def _source_files(fn: Callable) -> set[str]:
     """fn's file, those of the kernels it calls, directly or not (every global it names that keeps a Python
-    function as py_func: a Kernel, or numba's dispatcher put in its place), and those of the rows (Layouts) they
-    read."""
+    function as py_func: a Kernel, or numba's dispatcher put in its place), those of the rows (Layouts) they
+    read and those declaring the NamedTuples they make (a bundle handed in as a plain tuple and made again inside,
+    whose fields' order the kernel compiles in)."""
     files = {fn.__code__.co_filename}
     for name in fn.__code__.co_names:
         named = fn.__globals__.get(name)
         if isinstance(named, Layout):
             files |= named.source_files()
+        elif isinstance(named, type) and issubclass(named, tuple) and hasattr(named, "_fields"):
+            files.add(sys.modules[named.__module__].__file__)
         elif hasattr(named, "py_func"):
             files |= _source_files(named.py_func)
     return files

@@ -11,10 +11,11 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.control.smc import DESIGN, smc_design, smc_law
+import firmware_sim.flight.spans
 from firmware_sim.flight.fast_tick import SETTINGS, SPAN
 from tests.support.ground_station import POSITION_MASK
 from uvsitl.config import load_config
-from uvsitl.sitl import params_file
+from uvsitl.sitl import fast_loop, params_file
 from uvsitl.sitl.vehicle import Sitl, SitlOptions
 
 VEHICLE_N = load_config().vehicle().N  # N, SIM_BUOYANCY's default: the net buoyancy (4 N less: heavier)
@@ -202,3 +203,9 @@ def test_the_window_rows_match_the_kernels_fields(config, tmp_path):
     window = sitl.autopilot.quiet_window(sitl.now_us / 1e6 + 0.0025)
     assert window is not None and window.state.shape == (SPAN.size,)
     assert window.settings.shape == (SETTINGS.size,)
+
+
+def test_the_spans_kernel_depends_on_the_file_declaring_its_window():
+    """numba's cache sees fly_quiet's own file only; it makes a QuietWindow of a plain tuple, by position, so a
+    reordered declaration there must change its cache's key too."""
+    assert firmware_sim.flight.spans.__file__ in fast_loop.fly_quiet.source_files()
