@@ -38,7 +38,8 @@ def diving_autopilot() -> tuple[Autopilot, list[SensorReading]]:
     ap = Autopilot(FirmwareConfig())
     _command(ap, mavlink2.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     _command(ap, mavlink2.MAV_CMD_DO_SET_MODE, mavlink2.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4)
-    _command(ap, mavlink2.MAV_CMD_DO_REPOSITION, -1, 0, 0, 0, 0, 0, -DIVE_M)
+    home = ap.config.position.home  # a reposition where the vehicle is: lat/lon 0,0 would be refused (ArduSub's)
+    _command(ap, mavlink2.MAV_CMD_DO_REPOSITION, -1, 0, 0, 0, home.lat_deg, home.lon_deg, -DIVE_M)
     traj = ap.active_plan
     n = int((traj.t_end + 5.0) * AUTOPILOT_HZ)
     times = [k / AUTOPILOT_HZ for k in range(n)]
