@@ -10,8 +10,8 @@ and with the ideal sensor.
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from firmware_sim.control.smc import DESIGN, smc_design, smc_law
 import firmware_sim.flight.spans
+from firmware_sim.control.smc import DESIGN, smc_design, smc_law
 from firmware_sim.flight.fast_tick import SETTINGS, SPAN
 from tests.support.ground_station import POSITION_MASK
 from uvsitl.config import load_config
