@@ -50,6 +50,7 @@ from firmware_sim.vehicle.state import VehicleState
 
 SAME_GOAL_M = 1e-3               # a goal this close to the current one is the same goal
 _CONFIG_PREFIXES = ("SMC_", "EET_", "THR_", "VEH_", "FS_DEPTH_MAX", "RNGFND1_")
+_BATTERY_FAILSAFES = frozenset({"battery_low", "battery_critical"})
 
 
 class Autopilot:
@@ -429,17 +430,17 @@ class Autopilot:
         """Sub's failsafe checks: the estimator's status (EKF_STATUS_REPORT, which FS_EKF_* watches) and the board's
         barometer read first, then every failsafe (firmware_sim.vehicle.failsafe) and its action."""
         self._read_board(t)
-        st, est = self.state, self.estimator
+        st, est, p, active = self.state, self.estimator, self.params.values, self.failsafes.active
         st.ekf = ekf_status(est.initialised, est.residual_m(st.pressure_pa), est.cfg.noise_m, est.unfused_s(t),
                             st.has_position)
-        fill_inputs(self._fs_inputs, t, st, self.params.values, self.battery)
-        trips = self.failsafes.check(self._fs_inputs, self.params.values)
-        st.critical = bool(self.failsafes.active)     # before the actions: their heartbeat is CRITICAL already
+        fill_inputs(self._fs_inputs, t, st, p, self.battery)
+        trips = self.failsafes.check(self._fs_inputs, p)
+        st.critical = bool(active)     # before the actions: their heartbeat is CRITICAL already
         for trip in trips:
             apply_failsafe(self, trip)
-        st.critical = bool(self.failsafes.active)
-        st.battery_failsafe = bool({"battery_low", "battery_critical"} & self.failsafes.active)
-        st.remaining_pct = self.battery.remaining_pct(self.params.values["BATT_CAPACITY"])
+        st.critical = bool(active)
+        st.battery_failsafe = not _BATTERY_FAILSAFES.isdisjoint(active)
+        st.remaining_pct = self.battery.remaining_pct(p["BATT_CAPACITY"])
 
     def _one_hz_loop(self, t: float) -> None:
         st = self.state

@@ -27,8 +27,10 @@ DEAD_RECKONING_S = 10.0
 HEIGHT_GATE_SIGMAS = 5.0
 MIN_NOISE_M = 1e-3      # m, the sigma of a sensor said to have no noise (the ideal one): a Bar30's 10 Pa step
 _ALWAYS = mavlink2.EKF_ATTITUDE | mavlink2.EKF_VELOCITY_HORIZ
-_HORIZONTAL = (mavlink2.EKF_POS_HORIZ_REL | mavlink2.EKF_POS_HORIZ_ABS | mavlink2.EKF_PRED_POS_HORIZ_REL
-               | mavlink2.EKF_PRED_POS_HORIZ_ABS)
+_WITH_POSITION = _ALWAYS | (mavlink2.EKF_POS_HORIZ_REL | mavlink2.EKF_POS_HORIZ_ABS | mavlink2.EKF_PRED_POS_HORIZ_REL
+                            | mavlink2.EKF_PRED_POS_HORIZ_ABS)
+_WITHOUT_POSITION = _ALWAYS | mavlink2.EKF_CONST_POS_MODE
+_VELOCITY_VERT, _POS_VERT_ABS = mavlink2.EKF_VELOCITY_VERT, mavlink2.EKF_POS_VERT_ABS
 
 
 class EkfStatus(NamedTuple):
@@ -49,9 +51,9 @@ def ekf_status(initialised: bool, residual_m: float, noise_m: float, unfused_s: 
         return EkfStatus()
     velocity = max(unfused_s, 0.0) / DEAD_RECKONING_S
     pos_vert = max(abs(residual_m) / (HEIGHT_GATE_SIGMAS * max(noise_m, MIN_NOISE_M)), velocity)
-    flags = _ALWAYS | (_HORIZONTAL if has_position else mavlink2.EKF_CONST_POS_MODE)
+    flags = _WITH_POSITION if has_position else _WITHOUT_POSITION
     if velocity < 1.0:
-        flags |= mavlink2.EKF_VELOCITY_VERT
+        flags |= _VELOCITY_VERT
     if pos_vert < 1.0:
-        flags |= mavlink2.EKF_POS_VERT_ABS
+        flags |= _POS_VERT_ABS
     return EkfStatus(flags, velocity, 0.0, pos_vert, 0.0)
