@@ -131,6 +131,10 @@ class Autopilot:
         """Structured events since the last call (mode, arm, disarm, plan, arrival, refusal, failsafe, ...)."""
         return self.outbox.drain_events()
 
+    def has_queued(self) -> bool:
+        """Messages or events wait for drain_outgoing or drain_events."""
+        return bool(self.outbox.messages or self.outbox.events)
+
     def snapshot(self) -> dict:
         """The latest telemetry as plain values (SI units, mode by ArduSub name)."""
         st = self.state

@@ -217,14 +217,17 @@ class Sitl:
     def fly(self, last_k: int | None, passes: int, since_s: float = -math.inf) -> bool:
         """Fly the ticks from self.k through last_k (None: no end but --duration's), in at most passes passes: a
         compiled span where the ticks need no Python and spans are on, then the tick that does (the plant's steps,
-        the firmware's tick and what it sends, its events, the planes fed). Paced, each tick's start is noted by
+        the firmware's tick and what it sends, its events, the planes fed); a span that left nothing queued (it
+        stopped at its length cap or a noise block's end, say) is a pass of its own, the next one trying a span
+        first. Paced, each tick's start is noted by
         the pacer (since_s: when a host was due to look, Pacer.record). False once past --duration. What runs
         every tick is bound to locals first; the loop's state goes back to the attributes on the way out."""
         ap_hz, phys_hz, autopilot = self.autopilot_hz, self.physics_hz, self.autopilot
         paced, record, end_us = self.options.speedup is not None, self._record_pace, self._end_us
         spans, spans_on, listened = self.spans, self._spans_on, self._listened
         fly_span, next_due_s = spans.fly, self.planes.next_due_s
-        step_plant, tick, drain_events = self._step_plant, self._tick, autopilot.drain_events
+        step_plant, tick, drain_events, has_queued = (self._step_plant, self._tick, autopilot.drain_events,
+                                                      autopilot.has_queued)
         on_events, publish, has_planes = self._on_events, self.planes.publish, len(self.planes) > 0
         span_end_us = end_us
         if last_k is not None:
@@ -245,6 +248,8 @@ class Sitl:
                             record(self.now_us, ran, since_s)
                         if last_k is not None and k > last_k:
                             break
+                        if not has_queued():  # a span stops short of a tick needing Python too (at its length
+                            continue          # cap, a noise block's end): the next pass tries a span there first
                 now_us = tick_time_us(k, ap_hz)
                 if end_us is not None and now_us > end_us:
                     return False
