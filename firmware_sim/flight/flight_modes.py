@@ -11,7 +11,7 @@ nothing but tracking the plan, so a compiled span may fly it (firmware_sim.fligh
 from __future__ import annotations
 
 from firmware_sim.flight.mode_host import ModeHost
-from firmware_sim.flight.pilot import climb_rate_mps, fly_pilot_rate, pilot_thrust
+from firmware_sim.flight.pilot import climb_rate_mps, pilot_thrust
 from firmware_sim.vehicle.modes import DEPTH_CONTROLLED, Mode
 
 
@@ -19,6 +19,7 @@ class FlightMode:
     """A mode that passes the pilot's throttle to the vertical thrusters (no depth control)."""
 
     mode: Mode
+    pilot_limits = False   # the depth controller's limits are the pilot's (ModeAlthold::init), else WPNAV_*
 
     @property
     def controls_depth(self) -> bool:
@@ -58,7 +59,8 @@ class ModeAcro(FlightMode):
 
 
 class DepthMode(FlightMode):
-    """A mode that holds or flies to a depth: an EET plan tracked by the SMC (the paper's closed loop)."""
+    """A mode that holds or flies to a depth: an EET plan tracked by the SMC (the paper's closed loop), or ArduSub's
+    depth controller flying its goal (firmware_sim.flight.depth_control)."""
 
     def enter(self, host: ModeHost, t: float) -> None:
         host.plan_goal(host.hold_depth(), t, "hold")
@@ -76,11 +78,12 @@ class ModeAltHold(DepthMode):
     follows; let go, the reference stops at PILOT_ACCEL_Z and is held there. Depth goals are flown too."""
 
     mode = Mode.ALT_HOLD
+    pilot_limits = True
 
     def thrust(self, host: ModeHost, t: float) -> float:
         rate = climb_rate_mps(host)
         if rate != 0.0 or host.guidance.pilot is not None:
-            return fly_pilot_rate(host, t, rate)
+            return host.climb(t, rate)
         return host.track(t)
 
     def quiet(self, host: ModeHost) -> bool:
