@@ -52,6 +52,7 @@ from firmware_sim.vehicle.state import VehicleState
 
 SAME_GOAL_M = 1e-3               # a goal this close to the current one is the same goal
 _CONFIG_PREFIXES = ("SMC_", "EET_", "THR_", "VEH_", "FS_DEPTH_MAX", "RNGFND1_")
+_BATTERY_FAILSAFES = frozenset({"battery_low", "battery_critical"})
 
 
 class Autopilot:
@@ -132,6 +133,10 @@ class Autopilot:
     def drain_events(self) -> list[dict]:
         """Structured events since the last call (mode, arm, disarm, plan, arrival, refusal, failsafe, ...)."""
         return self.outbox.drain_events()
+
+    def has_queued(self) -> bool:
+        """Messages or events wait for drain_outgoing or drain_events."""
+        return bool(self.outbox.messages or self.outbox.events)
 
     def snapshot(self) -> dict:
         """The latest telemetry as plain values (SI units, mode by ArduSub name)."""
@@ -396,7 +401,7 @@ class Autopilot:
                                  depth_m=st.depth_m, target_depth_m=g.target_depth_m, planned_arrival_s=g.plan.t_end)
 
     def run_mission(self, t: float) -> None:
-        command = self.mission.update(t, self.state.depth_m, self.guidance.arrived)
+        command = self.mission.update(t, self.hold_depth(), self.guidance.arrived)  # an alt-0 item: here
         if command is None:
             return
         if command.kind in ("goto", "hold", "surface"):
@@ -434,17 +439,17 @@ class Autopilot:
         """Sub's failsafe checks: the estimator's status (EKF_STATUS_REPORT, which FS_EKF_* watches) and the board's
         barometer read first, then every failsafe (firmware_sim.vehicle.failsafe) and its action."""
         self._read_board(t)
-        st, est = self.state, self.estimator
+        st, est, p, active = self.state, self.estimator, self.params.values, self.failsafes.active
         st.ekf = ekf_status(est.initialised, est.residual_m(st.pressure_pa), est.cfg.noise_m, est.unfused_s(t),
                             st.has_position)
-        fill_inputs(self._fs_inputs, t, st, self.params.values, self.battery)
-        trips = self.failsafes.check(self._fs_inputs, self.params.values)
-        st.critical = bool(self.failsafes.active)     # before the actions: their heartbeat is CRITICAL already
+        fill_inputs(self._fs_inputs, t, st, p, self.battery)
+        trips = self.failsafes.check(self._fs_inputs, p)
+        st.critical = bool(active)     # before the actions: their heartbeat is CRITICAL already
         for trip in trips:
             apply_failsafe(self, trip)
-        st.critical = bool(self.failsafes.active)
-        st.battery_failsafe = bool({"battery_low", "battery_critical"} & self.failsafes.active)
-        st.remaining_pct = self.battery.remaining_pct(self.params.values["BATT_CAPACITY"])
+        st.critical = bool(active)
+        st.battery_failsafe = not _BATTERY_FAILSAFES.isdisjoint(active)
+        st.remaining_pct = self.battery.remaining_pct(p["BATT_CAPACITY"])
 
     def _one_hz_loop(self, t: float) -> None:
         st = self.state

@@ -9,8 +9,8 @@ publish due, a mode's decision, an SMC warning) run in one compiled call (uvsitl
 afterwards on the checkpoints their ticks left, with the same numbers as tick by tick.
 
 A vehicle can also be flown by a host, an event loop of many (uvsitl.fleet.host, the fleet's): it is then paced
-like `uvsitl run`, but flies its quiet ticks as compiled spans too, each time the host looks at it (a tick that
-needs Python, a frame waiting), up to the tick the wall clock has reached (fly, next_look_s).
+like `uvsitl run`, but flies its quiet ticks as compiled spans too, each time the host looks at it: through the
+tick that needs Python (next_look), or, a frame waiting, up to the tick the wall clock has reached (fly).
 
 The vehicle is put together from the world (uvsitl.world.build), its kernels loaded first (uvsitl.sitl.warm_up),
 the params file (uvsitl.sitl.params_file), the links (uvsitl.sitl.link_set) and the planes (uvsitl.sitl.planes);
@@ -212,14 +212,17 @@ class Sitl:
     def fly(self, last_k: int | None, passes: int, since_s: float = -math.inf) -> bool:
         """Fly the ticks from self.k through last_k (None: no end but --duration's), in at most passes passes: a
         compiled span where the ticks need no Python and spans are on, then the tick that does (the plant's steps,
-        the firmware's tick and what it sends, its events, the planes fed). Paced, each tick's start is noted by
+        the firmware's tick and what it sends, its events, the planes fed); a span that left nothing queued (it
+        stopped at its length cap or a noise block's end, say) is a pass of its own, the next one trying a span
+        first. Paced, each tick's start is noted by
         the pacer (since_s: when a host was due to look, Pacer.record). False once past --duration. What runs
         every tick is bound to locals first; the loop's state goes back to the attributes on the way out."""
         ap_hz, phys_hz, autopilot = self.autopilot_hz, self.physics_hz, self.autopilot
         paced, record, end_us = self.options.speedup is not None, self._record_pace, self._end_us
         spans, spans_on, listened = self.spans, self._spans_on, self._listened
         fly_span, next_due_s = spans.fly, self.planes.next_due_s
-        step_plant, tick, drain_events = self._step_plant, self._tick, autopilot.drain_events
+        step_plant, tick, drain_events, has_queued = (self._step_plant, self._tick, autopilot.drain_events,
+                                                      autopilot.has_queued)
         on_events, publish, has_planes = self._on_events, self.planes.publish, len(self.planes) > 0
         span_end_us = end_us
         if last_k is not None:
@@ -240,6 +243,8 @@ class Sitl:
                             record(self.now_us, ran, since_s)
                         if last_k is not None and k > last_k:
                             break
+                        if not has_queued():  # a span stops short of a tick needing Python too (at its length
+                            continue          # cap, a noise block's end): the next pass tries a span there first
                 now_us = tick_time_us(k, ap_hz)
                 if end_us is not None and now_us > end_us:
                     return False
@@ -268,12 +273,14 @@ class Sitl:
         pacer = self.pacer
         return None if pacer.speedup is None else last_tick_at(pacer.due_us(), self.autopilot_hz)
 
-    def next_look_s(self) -> float:
-        """Hosted: when (monotonic s) the host must next look at this vehicle: at once with frames waiting or
-        unpaced, else the deadline of the next tick that needs Python (a stream, a publish, a scheduled task,
-        the tick after --duration); with spans off, the next tick's."""
+    def next_look(self) -> tuple[float, int | None]:
+        """Hosted: when (monotonic s) the host must next look at this vehicle, and the tick it is for: at once
+        (-inf, None) with frames waiting or unpaced, else the deadline of the next tick that needs Python (a
+        stream, a publish, a scheduled task, the tick after --duration; with spans off, the next tick) and that
+        tick; (inf, None) when none does. The quiet ticks before it have nothing to send: the host may fly them
+        at that look."""
         if self.pacer.speedup is None or self.links.pending():
-            return -math.inf
+            return -math.inf, None
         k, ap_hz = self.k, self.autopilot_hz
         if self._spans_on:
             self.autopilot.streaming = self._listened()
@@ -284,11 +291,14 @@ class Sitl:
         if self._end_us is not None:
             after_end_us = tick_time_us(last_tick_at(self._end_us, ap_hz) + 1, ap_hz)
             look_us = after_end_us if look_us is None else min(look_us, after_end_us)
-        return math.inf if look_us is None else self.pacer.deadline(look_us)
+        if look_us is None:
+            return math.inf, None
+        return self.pacer.deadline(look_us), last_tick_at(look_us, ap_hz)
 
     def serve(self) -> None:
         """Hosted: the frames waiting on the links handed to the firmware (paced: answered at once; unpaced: the
         frames held since the last link period sent first)."""
+        self.spans.forget()
         if self.options.speedup is None:
             self._serve_unpaced()
         else:
