@@ -1,7 +1,10 @@
 """ArduSub's depth controller as uvsitl emulates it (controller.kind ardusub) held to the real ArduSub SITL binary
 (ARDUSUB_BIN): the same 12 m GUIDED dive and 60 s hold on the paper's vehicle, flown by the real one over `uvsitl
 physics` and by the emulation on the same plant (its T200s, battery, waves; the same physics step and clock), with
-the gains the real one loads (ArduPilot's sub.parm and config/ardupilot/uvsitl-json.parm, read here).
+the gains the real one loads (ArduPilot's sub.parm and config/ardupilot/uvsitl-json.parm, read here). That parm
+zeroes the real one's attitude rate integrators (ATC_RAT_RLL_I, _PIT_I, _YAW_I): on this plant, level and never
+rotating, they would wind up all flight on EKF3's 0.1-0.25 degree tilt (ArduPilot's simulated gyro drift) and
+the roll output would take ~0.5 N off one vertical thruster at full thrust; the emulation has no attitude loops.
 
 The goal goes as a position with a zero velocity, which ArduSub flies through AC_PosControl's own shaping
 (GUIDED PosVel), as the emulation does; a position alone would go through AC_WPNav's S-curve, not emulated. The
