@@ -146,16 +146,16 @@ def test_the_emulation_arrives_within_10_percent_of_the_real_arduSub(dives):
 
 
 @pytest.mark.parametrize("dives", ["calm", pytest.param("harbour", marks=gap(
-    "in the harbour 1.5, 4.4, 4.6, 8.9 and 12.7 cm in five runs: the real dive runs 4-6 cm ahead of or behind the "
-    "emulation's in the first seconds in the chop, with the wave's phase at the start, and 0.4-0.5 cm/s slower at "
-    "full thrust (its roll output takes ~0.5 N off motor 5), neither emulated"))], indirect=True)
+    "in the harbour 2.7-4.2 cm in nine runs of ten, 7.4 cm in one (and 5.6 in a further flight): the real dive "
+    "runs up to 4-6 cm ahead of or behind the emulation's in the first seconds in the chop, with the wave's phase at "
+    "the start, not emulated; calm water 0.8-2.2 cm"))], indirect=True)
 def test_the_emulations_depth_stays_within_5_cm_of_the_real_ones_along_the_dive(dives):
     assert dives.gap_m <= 0.05, str(dives)
 
 
 @pytest.mark.parametrize("dives", ["calm", "harbour"], indirect=True)
 def test_the_emulations_hold_rms_is_within_30_percent_of_the_real_ones(dives):
-    """Measured: calm real 26.3-29.4 mm, emulated 26.2-27.2 mm; harbour real 35.9-37.3 mm, emulated 27.2-28.9 mm
+    """Measured: calm real 27.0-29.0 mm, emulated 26.7-28.6 mm; harbour real 36.1-37.9 mm, emulated 27.8-29.0 mm
     (its EKF reads 1 cm deeper than its barometer after the harbour's surface, which the emulation does not
     model); on the truth the emulation held 9.7-10.6 mm."""
     assert dives.emulated_hold_rms_m == pytest.approx(dives.real_hold_rms_m, rel=0.30), str(dives)
