@@ -1,8 +1,8 @@
 """The unpaced SITL's speed with each depth controller: `uvsitl run --speedup max`'s loop in-process with no link
-(sitl_speed's idle run), armed in GUIDED, diving 12 m then holding, with controller.kind smc (its quiet ticks
-flown as compiled spans) and ardusub (ArduSub's depth controller, which has no compiled span: every armed tick
-is Autopilot.tick's), in the same run, rounds interleaved, best of each. Reported, no target: what flying
-ArduSub's controller costs a run or a fleet vehicle, as the SMC's real-time factor over its.
+(sitl_speed's idle run), armed in GUIDED, diving 12 m then holding, with controller.kind smc and ardusub
+(ArduSub's depth controller), each with its quiet ticks flown as compiled spans, in the same run, rounds
+interleaved, best of each. Reported, no target: what flying ArduSub's controller costs a run or a fleet vehicle,
+as the SMC's real-time factor over its.
 """
 
 from __future__ import annotations

@@ -49,7 +49,7 @@ class Layout:
 
     def pack(self, values: Any, **overrides: Any) -> np.ndarray:
         """The row of values (the declaration's instance or any object with its fields as attributes), overrides
-        replacing fields by name (a sub-row's value packed by its layout)."""
+        replacing fields by name (a sub-row's value packed by its layout, or its row already: an array)."""
         return np.array(self._numbers(values, overrides), dtype=float)
 
     def unpack(self, row: np.ndarray | Sequence[float], **extra: Any) -> Any:
@@ -78,8 +78,16 @@ class Layout:
             items = [overrides[f.name] if f.name in overrides else getattr(values, f.name) for f in self.parts]
         for position, f in self._special:
             if f.sub is not None:
-                items[position:position + 1] = f.sub._numbers(items[position], {})
+                items[position:position + 1] = f.sub._sub_numbers(items[position])
         return items
+
+    def _sub_numbers(self, value: Any) -> list[float]:
+        """A sub-row's numbers: value packed, or value's own if it is the row already (an array of this size)."""
+        if not isinstance(value, np.ndarray):
+            return self._numbers(value, {})
+        if value.shape != (self.size,):
+            raise ValueError(f"a row of shape {value.shape}, not {self.declaration.__name__}'s ({self.size},)")
+        return value.tolist()
 
     def _made(self, numbers: list[float], start: int, extra: dict[str, Any]) -> Any:
         items = numbers[start:start + self.size]

@@ -12,12 +12,12 @@ back into ArduSub's PWM).
 from __future__ import annotations
 
 import math
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
 from firmware_sim.control import ardusub_psc as psc
-from firmware_sim.control.ardusub_psc import STATE, PscParams
+from firmware_sim.control.ardusub_psc import PSC, STATE, PscParams
 from firmware_sim.flight.mode_host import ModeHost
 from firmware_sim.flight.pilot import fly_pilot_rate
 from firmware_sim.vehicle.config import FirmwareConfig
@@ -28,9 +28,8 @@ STOPPED_MPS, STOPPED_MSS = 1e-3, 1e-2   # the shaped climb rate (m/s) and its ra
 
 
 class DepthControl(Protocol):
-    """What flies the depth axis for the modes (firmware_sim.flight.flight_modes, .surftrak)."""
-
-    spans: bool   # a compiled span (firmware_sim.flight.fast_tick, the SMC's arithmetic) may fly its quiet ticks
+    """What flies the depth axis for the modes (firmware_sim.flight.flight_modes, .surftrak), and its part of a
+    compiled span (firmware_sim.flight.fast_tick), which flies its quiet ticks."""
 
     def engage(self, host: ModeHost, t: float, pilot_limits: bool) -> None:
         """A depth-controlled mode entered, armed, at t (s); pilot_limits: the mode's are the pilot's (ALT_HOLD's
@@ -45,6 +44,28 @@ class DepthControl(Protocol):
     def params_changed(self, params: ParamTable) -> None:
         """A parameter changed."""
 
+    def quiet(self, host: ModeHost) -> bool:
+        """Tracking guidance's goal at the next tick is nothing but the arithmetic fast_tick computes."""
+
+    def span_state(self) -> SpanPart:
+        """What fast_tick carries of this controller from tick to tick, and what it reads."""
+
+    def absorb_span(self, last_s: float, period_s: float, x: np.ndarray) -> None:
+        """The state a span's tick left (SpanPart's last_s, period_s and x, a STATE row)."""
+
+
+class SpanPart(NamedTuple):
+    """A depth controller's part of fast_tick's rows: ArduSub's controller's (flies: it flies, else the SMC)
+    state row x (STATE) and parameters q (PSC), when it last ran and its step dt (s), whether it holds by a climb
+    rate of 0 (althold_step) rather than flying to its goal (guided_step)."""
+
+    flies: bool
+    holds: bool
+    last_s: float
+    period_s: float
+    x: np.ndarray
+    q: np.ndarray
+
 
 def depth_control(config: FirmwareConfig, params: ParamTable) -> DepthControl:
     """The SMC tracker, or ArduSub's depth controller when config has its parameters (config.psc)."""
@@ -54,8 +75,6 @@ def depth_control(config: FirmwareConfig, params: ParamTable) -> DepthControl:
 class SmcTracking:
     """The EET plan's reference tracked by the SMC (Eq. 44; Autopilot.smc); the pilot's rate moves the reference
     (firmware_sim.flight.pilot)."""
-
-    spans = True
 
     def engage(self, host: ModeHost, t: float, pilot_limits: bool) -> None:
         """Nothing of its own: the integral surface starts afresh with the mode (Autopilot._enter_mode)."""
@@ -72,6 +91,17 @@ class SmcTracking:
     def params_changed(self, params: ParamTable) -> None:
         """Nothing of its own: the SMC's design is the autopilot's (Autopilot._rebuild_models)."""
 
+    def quiet(self, host: ModeHost) -> bool:
+        """Always: the span's SMC refuses the ticks the per-tick path must watch (at a bound, |s| beyond phi)."""
+        return True
+
+    def span_state(self) -> SpanPart:
+        """Nothing of its own: the SMC's integral and design are the autopilot's."""
+        return _SMC_PART
+
+    def absorb_span(self, last_s: float, period_s: float, x: np.ndarray) -> None:
+        """Nothing of its own."""
+
 
 class PscTracking:
     """ArduSub's depth controller: guidance's goal as a position target shaped and flown as GUIDED's
@@ -81,8 +111,6 @@ class PscTracking:
     there, the shaped path stopping), until a goal comes (a ground station's, SURFTRAK's seafloor); with the stick
     let go the shaped climb rate stops, and where it has stopped is the hold's goal (a hold plan, for the
     telemetry and the modes), held the same way."""
-
-    spans = False   # fast_tick computes the SMC only: the ticks run in Python
 
     def __init__(self, base: PscParams, params: ParamTable) -> None:
         self.base = base                 # the parameters that are no parameter of ArduPilot's (throttle_cutoff_hz)
@@ -142,6 +170,18 @@ class PscTracking:
         limits = params.psc_limits(self.pilot_limits)
         psc.set_limits(limits.down_mps, limits.up_mps, limits.accel_mss, self.q, self.x)
 
+    def quiet(self, host: ModeHost) -> bool:
+        """The goal handed to the shaping is guidance's (a new one is set by track, in Python)."""
+        return host.guidance.target_depth_m == self.goal_m
+
+    def span_state(self) -> SpanPart:
+        return SpanPart(flies=True, holds=self.rate_hold, last_s=self.last_s, period_s=self.period_s, x=self.x,
+                        q=self.q)
+
+    def absorb_span(self, last_s: float, period_s: float, x: np.ndarray) -> None:
+        self.last_s, self.period_s = last_s, period_s
+        self.x[:] = x
+
     def _dt(self, t: float) -> float:
         """The controller's step (s): the time since it last ran, or the loop's period when it runs again at once."""
         if t > self.last_s:
@@ -154,6 +194,10 @@ class PscTracking:
         st, x = host.state, self.x
         st.z_d_m, st.v_d_mps, st.a_d_mps2 = -x[STATE.pos_desired], -x[STATE.vel_desired], -x[STATE.accel_desired]
         st.s_mps = 0.0
+
+
+_SMC_PART = SpanPart(flies=False, holds=False, last_s=math.nan, period_s=0.0, x=np.zeros(STATE.size),
+                     q=np.zeros(PSC.size))   # what an SMC's span carries of ArduSub's controller: never read
 
 
 def throttle_of(thrust_n: float, max_n: float, min_n: float) -> float:

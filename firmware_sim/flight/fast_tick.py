@@ -5,11 +5,12 @@ Autopilot.quiet_window says when the next ticks are such ticks and hands out the
 as SPAN) and settings (SpanSettings, SETTINGS) with the plan's, the SMC's and the power model's rows (a
 firmware_sim.flight.spans.QuietWindow); a shell runs fast_tick on each (uvsitl.sitl.fast_loop, with the plant
 between) and gives the row back to Autopilot.absorb_span. fast_tick calls the kernels the per-tick path calls (the
-estimator's follow_reading or, for readings with an accelerometer, inertial_update, the battery's drain, the
-plan's reference, the SMC's smc_law) in its order, so the two give the same numbers bit for bit. It refuses
-a tick, leaving the row as it was, whenever the per-tick path would do more than that arithmetic: an
-unhealthy reading, the arrival at the goal, the SMC output at a thrust bound or |s| beyond phi (SmcWatch's
-conditions), a non-finite thrust.
+estimator's follow_reading or, for readings with an accelerometer, inertial_update, the battery's drain, then
+the depth controller: the plan's reference and the SMC's smc_law, or ArduSub's controller's guided_step or
+althold_step on its state row, carried in the span's) in its order, so the two give the same numbers bit for
+bit. It refuses a tick, leaving the row as it was, whenever the per-tick path would do more than that
+arithmetic: an unhealthy reading, the arrival at the goal, the SMC output at a thrust bound or |s| beyond phi
+(SmcWatch's conditions), a non-finite SMC thrust.
 
 A tick at which the scheduled tasks are due is run too, its row after the sensors (what those tasks read)
 kept as a checkpoint: Autopilot.absorb_span runs the tasks there afterwards and, should one act (a failsafe),
@@ -23,6 +24,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from firmware_sim.control.ardusub_psc import PSC, STATE, PscRow, PscState, althold_step, guided_step
 from firmware_sim.control.energy import PowerTable
 from firmware_sim.control.smc import DESIGN, smc_integrate, smc_law
 from firmware_sim.control.trajectory import reference
@@ -51,6 +53,9 @@ class SpanState(NamedTuple):
     pressure_pa: float           # the last reading's
     smc_integral_ms: float       # the SMC's int(e) and when it last grew (Autopilot.smc_integral)
     smc_integral_time_s: float
+    psc_last_s: float            # ArduSub's controller: when it last ran and its step dt (s) (PscTracking's)
+    psc_period_s: float
+    psc: PscState                # its state row (STATE; the SMC's spans carry it untouched)
 
 
 class SpanSettings(NamedTuple):
@@ -64,10 +69,16 @@ class SpanSettings(NamedTuple):
     target_m: float              # the goal's depth and how near counts as there (m)
     tolerance_m: float
     watch_phi_mps: float         # SmcWatch's |s| bound (inf: none)
+    psc_flies: bool              # ArduSub's controller flies the depth, not the SMC
+    psc_holds: bool              # it holds by a climb rate of 0 (althold_step), else flies to its goal (guided_step)
+    psc_params: PscRow           # its parameters (PSC)
 
 
 SPAN = layout(SpanState)
 SETTINGS = layout(SpanSettings)
+# where ArduSub's controller's rows are in them (numba reads a global tuple's ints as constants, not a layout's size)
+_PSC_STATE = (SPAN.psc, SPAN.psc + STATE.size)
+_PSC_PARAMS = (SETTINGS.psc_params, SETTINGS.psc_params + PSC.size)
 
 
 # the estimator's, compiled
@@ -85,9 +96,10 @@ def fast_tick(t: float, pressure_pa: float, velocity_mps: float, accel_mps2: flo
     kernel costs their reference counts, every tick).
 
     Battery drain of the last thrust since the last tick, the estimate, then, tracking, the reference of
-    table at t and the SMC (Eq. 44, design a smc_design row) or, disarmed, no thrust. True when done (state
-    updated, and with keep_checkpoint the row after the sensors in checkpoint's first SPAN.size); False, state
-    untouched, when the tick needs the per-tick path (see the module docstring).
+    table at t and the SMC (Eq. 44, design a smc_design row), or ArduSub's controller's step within design's
+    thrust bounds, or, disarmed, no thrust. True when done (state updated, and with keep_checkpoint the row after
+    the sensors in checkpoint's first SPAN.size); False, state untouched, when the tick needs the per-tick path
+    (see the module docstring).
     """
     e, f = SPAN.estimate, SETTINGS.filter  # where the estimator's filters (FILTER) and constants start
     g = f + FILTER_SETTINGS.gains
@@ -119,16 +131,19 @@ def fast_tick(t: float, pressure_pa: float, velocity_mps: float, accel_mps2: flo
     u = 0.0
     z_d, v_d, a_d, s = state[SPAN.z_d_m], state[SPAN.v_d_mps], state[SPAN.a_d_mps2], state[SPAN.s_mps]
     integral, integral_t = state[SPAN.smc_integral_ms], state[SPAN.smc_integral_time_s]
-    if settings[SETTINGS.tracking] == 1.0:
+    tracking, psc_flies = settings[SETTINGS.tracking] == 1.0, settings[SETTINGS.psc_flies] == 1.0
+    if tracking:
         if t >= settings[SETTINGS.arrive_from_s] and abs(depth - settings[SETTINGS.target_m]) <= \
                 settings[SETTINGS.tolerance_m]:
             return False
-        z_d, v_d, a_d = reference(table, t)
-        integral = smc_integrate(integral, depth - z_d, 0.0 if math.isnan(integral_t) else t - integral_t, design)
-        integral_t = t
-        u, s, _ = smc_law(depth, velocity, z_d, v_d, a_d, integral, design)
-        if not (design[DESIGN.min_n] < u < design[DESIGN.max_n]) or abs(s) > settings[SETTINGS.watch_phi_mps]:
-            return False
+        if not psc_flies:
+            z_d, v_d, a_d = reference(table, t)
+            integral = smc_integrate(integral, depth - z_d, 0.0 if math.isnan(integral_t) else t - integral_t,
+                                     design)
+            integral_t = t
+            u, s, _ = smc_law(depth, velocity, z_d, v_d, a_d, integral, design)
+            if not (design[DESIGN.min_n] < u < design[DESIGN.max_n]) or abs(s) > settings[SETTINGS.watch_phi_mps]:
+                return False
     state[SPAN.time_s], state[SPAN.pressure_pa] = t, pressure_pa
     state[e + FILTER.depth_m], state[e + FILTER.velocity_mps], state[e + FILTER.accel_mps2] = depth, velocity, accel
     state[e + FILTER.time_s], state[e + FILTER.smoothing_dt_s], state[e + FILTER.smoothing] = (est_t, smoothing_dt,
@@ -136,10 +151,31 @@ def fast_tick(t: float, pressure_pa: float, velocity_mps: float, accel_mps2: flo
     state[e + FILTER.correction_mps2], state[e + FILTER.sample_time_s] = correction, sample_t
     state[SPAN.energy_j], state[SPAN.consumed_mah] = energy, consumed
     state[SPAN.current_a], state[SPAN.voltage_v] = current, voltage
-    if keep_checkpoint:  # the sensors read; the thrust and the reference still the last tick's
+    if keep_checkpoint:  # the sensors read; the thrust, the reference and ArduSub's controller still the last tick's
         for i in range(state.size):  # not a slice assignment: numba compiles its shape-mismatch message for one
             checkpoint[i] = state[i]
+    if tracking and psc_flies:
+        u, z_d, v_d, a_d = _psc_step(t, depth, velocity, accel, state, settings, design)
+        s = 0.0
     state[SPAN.thrust_n] = u
     state[SPAN.z_d_m], state[SPAN.v_d_mps], state[SPAN.a_d_mps2], state[SPAN.s_mps] = z_d, v_d, a_d, s
     state[SPAN.smc_integral_ms], state[SPAN.smc_integral_time_s] = integral, integral_t
     return True
+
+
+@kernel
+def _psc_step(t: float, depth: float, velocity: float, accel: float, state: np.ndarray, settings: np.ndarray,
+              design: np.ndarray) -> tuple[float, float, float, float]:
+    """ArduSub's controller's tick at t (s) as PscTracking.track flies it, on the estimate (depth m, velocity m/s,
+    accel m/s^2, down positive) and its state row in state (SPAN.psc, updated with its step's time): its thrust
+    (N, + down) and the shaped path (m, m/s, m/s^2, down positive) the telemetry reports as the reference."""
+    if t > state[SPAN.psc_last_s]:  # its step: the time since it last ran, or the last step when it runs again
+        state[SPAN.psc_period_s] = t - state[SPAN.psc_last_s]
+    state[SPAN.psc_last_s] = t
+    dt, max_n, min_n = state[SPAN.psc_period_s], design[DESIGN.max_n], design[DESIGN.min_n]
+    x, q = state[_PSC_STATE[0]:_PSC_STATE[1]], settings[_PSC_PARAMS[0]:_PSC_PARAMS[1]]
+    if settings[SETTINGS.psc_holds] == 1.0:
+        u = althold_step(0.0, depth, velocity, accel, dt, max_n, min_n, q, x)
+    else:
+        u = guided_step(depth, velocity, accel, dt, max_n, min_n, q, x)
+    return u, -x[STATE.pos_desired], -x[STATE.vel_desired], -x[STATE.accel_desired]

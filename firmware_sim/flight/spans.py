@@ -16,6 +16,7 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
+from firmware_sim.control.ardusub_psc import STATE
 from firmware_sim.control.energy import PowerTable
 from firmware_sim.control.guidance import Guidance
 from firmware_sim.control.smc_watch import SmcWatch
@@ -41,6 +42,7 @@ _NO_PLAN = np.zeros((1, SEGMENT.size))  # the table a disarmed quiet window hand
 _BATTERY = operator.itemgetter(SPAN.energy_j, SPAN.consumed_mah, SPAN.current_a, SPAN.voltage_v)
 _REFERENCE = operator.itemgetter(SPAN.z_d_m, SPAN.v_d_mps, SPAN.a_d_mps2, SPAN.s_mps)
 _INTEGRAL = operator.itemgetter(SPAN.smc_integral_ms, SPAN.smc_integral_time_s)
+_PSC = slice(SPAN.psc, SPAN.psc + STATE.size)   # ArduSub's controller's state row in a SPAN row
 
 
 class QuietWindow(NamedTuple):
@@ -102,8 +104,8 @@ class Spans:
         Such ticks come before the next stream deadline (streaming; else absorb_span catches the deadlines
         up) or refusal-count roll, with no mission upload running, disarmed or tracking a plan with nothing
         else to do (the mode's quiet: GUIDED, ALT_HOLD with the stick neutral, AUTO or SURFACE before the
-        arrival) by the SMC (fast_tick has no other depth controller: ArduSub's ticks run in Python). fast_tick refuses the ticks it cannot do alone; the scheduled tasks due among them
-        absorb_span runs afterwards.
+        arrival) by the SMC or ArduSub's controller (the depth controller's quiet: its goal set). fast_tick
+        refuses the ticks it cannot do alone; the scheduled tasks due among them absorb_span runs afterwards.
         """
         ap = self.host
         st, g, est = ap.state, ap.guidance, ap.estimator
@@ -114,24 +116,27 @@ class Spans:
             return None
         if st.rangefinder and st.range_m is not None and in_range(st.range_m, st.range_min_m, st.range_max_m):
             return None   # each good reading feeds the range filter SURFTRAK follows, which fast_tick does not run
-        tracking = st.armed
-        if tracking and (g.plan is None or not ap.depth_control.spans or not ap.flight_mode().quiet(ap)):
+        tracking, control = st.armed, ap.depth_control
+        if tracking and (g.plan is None or not ap.flight_mode().quiet(ap) or not control.quiet(ap)):
             return None
         bat = ap.battery
         integral, integral_s = ap.smc_integral
+        part = control.span_state()
         state = SPAN.pack(SpanState(
             time_s=ap.last_tick_s, thrust_n=st.thrust_n, estimate=estimate, energy_j=bat.energy_j,
             consumed_mah=bat.consumed_mah, current_a=bat.current_a, voltage_v=bat.voltage_v, z_d_m=st.z_d_m,
             v_d_mps=st.v_d_mps, a_d_mps2=st.a_d_mps2, s_mps=st.s_mps, pressure_pa=st.pressure_pa,
-            smc_integral_ms=integral, smc_integral_time_s=integral_s))
-        key = (ap.params.version, g.plan, g.arrived, tracking, est.source)
+            smc_integral_ms=integral, smc_integral_time_s=integral_s, psc_last_s=part.last_s,
+            psc_period_s=part.period_s, psc=part.x))
+        key = (ap.params.version, g.plan, g.arrived, tracking, est.source, part.holds)
         if self._settings[0] != key:
             ctrl = ap.controller
             settings = SETTINGS.pack(SpanSettings(
                 filter=est.filter_settings(), capacity_mah=ap.params.values["BATT_CAPACITY"], cells=bat.cells,
                 tracking=tracking, arrive_from_s=g.plan.t_end if tracking and not g.arrived else math.inf,
                 target_m=g.target_depth_m, tolerance_m=ap.config.arrival_tolerance_m,
-                watch_phi_mps=ctrl.phi if ctrl.switch == "sat" else math.inf))
+                watch_phi_mps=ctrl.phi if ctrl.switch == "sat" else math.inf, psc_flies=part.flies,
+                psc_holds=part.holds, psc_params=part.q))
             self._settings = key, settings
         tasks_due, task_periods = ap.scheduler.deadlines()
         return QuietWindow(until_s=until, state=state, settings=self._settings[1],
@@ -182,7 +187,9 @@ class Spans:
         st.thrust_n = ap.thrust_cmd_n = r[SPAN.thrust_n]
         if st.armed:
             st.z_d_m, st.v_d_mps, st.a_d_mps2, st.s_mps = _REFERENCE(r)
-            ap.smc_integral = _INTEGRAL(r)
+            if not math.isnan(r[SPAN.smc_integral_time_s]):   # else no SMC tick grew it (ArduSub's controller flew)
+                ap.smc_integral = _INTEGRAL(r)
+            ap.depth_control.absorb_span(r[SPAN.psc_last_s], r[SPAN.psc_period_s], row[_PSC])
         ap.smc_watch.reset()
         streams = ap.streams
         while not ap.streaming and streams.next_due_s <= t:

@@ -88,9 +88,18 @@ def test_pack_takes_any_object_with_the_fields_and_overrides_by_name():
         == [1.0, 1.0, 1.0]
 
 
+def test_a_sub_row_packs_from_its_row_as_well_as_from_its_declaration():
+    start = np.array([1.5, 7.0, 1.0])
+    assert TRACK.pack(Track(0.5, start, Point(-2.0, 0, False), 3.25)).tolist() == \
+        TRACK.pack(Track(0.5, Point(1.5, 7, True), Point(-2.0, 0, False), 3.25)).tolist()
+    assert TRACK.pack(TRACK.unpack(np.zeros(TRACK.size)), end=start)[TRACK.end:TRACK.end + 3].tolist() == start.tolist()
+
+
 def test_a_row_of_the_wrong_size_is_refused():
     with pytest.raises(ValueError, match="not Track's 8"):
         TRACK.unpack(np.zeros(TRACK.size - 1))
+    with pytest.raises(ValueError, match=r"not Point's \(3,\)"):
+        TRACK.pack(Track(0.5, np.zeros(2), Point(-2.0, 0, False), 3.25))
 
 
 def test_a_field_named_as_a_layout_attribute_is_refused():

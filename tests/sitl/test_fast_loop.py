@@ -4,9 +4,10 @@ Each scenario runs the real Sitl loop in-process twice, with spans and without (
 Autopilot.tick), with the same commands delivered at the same simulated ticks, and compares everything
 that leaves the vehicle (every message, every event) and its final state with ==, not a tolerance: with the
 realistic sensors of the defaults (the Bar30's noise and the accelerometer's, drawn in blocks the spans cross)
-and with the ideal sensor.
+and with the ideal sensor, the depth flown by the SMC and by ArduSub's depth controller.
 """
 
+import numpy as np
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
@@ -143,14 +144,23 @@ def fly(config, tmp_path, actions, duration_s, mission, spans):
     final = {"plant": (sitl.z_m, sitl.v_mps, sitl.thrust_n, sitl.now_us, *sitl.plant_state),
              "state": {f: getattr(ap.state, f) for f in ap.state.__slots__},
              "estimate": ap.estimator.filter_state, "snapshot": ap.snapshot(), "smc_integral": ap.smc_integral,
-             "battery": (ap.battery.energy_j, ap.battery.consumed_mah, ap.battery.current_a, ap.battery.voltage_v)}
+             "battery": (ap.battery.energy_j, ap.battery.consumed_mah, ap.battery.current_a, ap.battery.voltage_v),
+             "depth control": controller_state(ap.depth_control)}
     return messages, events, final, len(ticks), len(acted)
 
 
+def controller_state(control) -> dict:
+    """The depth controller's own state: ArduSub's controller's rows as lists, its other fields but the parameter
+    table (the vehicle's own object); nothing for the SMC, whose state is the autopilot's."""
+    return {name: value.tolist() if isinstance(value, np.ndarray) else value
+            for name, value in vars(control).items() if name != "params"}
+
+
+@pytest.mark.parametrize("kind", ["smc", "ardusub"], ids=["SMC", "ArduSub's controller"])
 @pytest.mark.parametrize("ideal", [False, True], ids=["realistic sensors", "ideal sensor"])
 @pytest.mark.parametrize("name", SCENARIOS)
-def test_spans_fly_the_tick_by_tick_run_bit_for_bit(config, tmp_path, name, ideal):
-    config = config.with_overrides([f"sensors.ideal={str(ideal).lower()}"])
+def test_spans_fly_the_tick_by_tick_run_bit_for_bit(config, tmp_path, name, ideal, kind):
+    config = config.with_overrides([f"sensors.ideal={str(ideal).lower()}", f"controller.kind={kind}"])
     actions, duration_s, mission = SCENARIOS[name]
     messages, events, final, python_ticks, acted = fly(config, tmp_path, actions, duration_s, mission, spans=True)
     messages_1, events_1, final_1, all_ticks, _ = fly(config, tmp_path, actions, duration_s, mission, spans=False)
@@ -163,19 +173,6 @@ def test_spans_fly_the_tick_by_tick_run_bit_for_bit(config, tmp_path, name, idea
         always, *_ = fly(config, tmp_path, SCENARIOS["guided dive then hold"][0], duration_s, mission, spans=False)
         late = [m for m in always if m[0].get("time_boot_ms", 0) > 37300]
         assert late and all(m in messages for m in late)
-
-
-@pytest.mark.parametrize("name", ["guided dive then hold", "auto mission", "alt hold and the pilot's stick"])
-def test_with_ardusubs_controller_the_armed_ticks_run_in_python_and_the_run_is_the_same(config, tmp_path, name):
-    """ArduSub's depth controller has no compiled span: armed, every tick is Autopilot.tick's, and a run that flies
-    spans (its disarmed start) is the per-tick run."""
-    config = config.with_overrides(["controller.kind=ardusub"])
-    actions, duration_s, mission = SCENARIOS[name]
-    messages, events, final, python_ticks, _ = fly(config, tmp_path, actions, duration_s, mission, spans=True)
-    messages_1, events_1, final_1, all_ticks, _ = fly(config, tmp_path, actions, duration_s, mission, spans=False)
-    armed = [e["time_s"] for e in events if e["type"] in ("arm", "disarm")] + [duration_s]  # (the stick's
-    assert round((armed[1] - armed[0]) * 400) < python_ticks < all_ticks        # scenario ends in its failsafe)
-    assert final == final_1 and events == events_1 and messages == messages_1
 
 
 def test_the_scenarios_flew_what_they_say(config, tmp_path):

@@ -40,8 +40,9 @@ def warm_up(firmware: FirmwareConfig, sensor_model: DepthSensorModel, plant: Pla
     given a depth goal and flown a few ticks over the plant, then, for a loop that runs compiled spans
     (spans: unpaced), a few more as one span. It reads a sensor of its own (of sensor_model), leaving the loop's
     untouched. The goal is ALT_HOLD's (a depth alone), which needs no position source, so every vehicle warms up
-    the same; with ArduSub's depth controller, the pilot's climb rate too, and the span disarmed. Returns the
-    throwaway autopilot."""
+    the same; with ArduSub's depth controller, the pilot's climb rate too, and the span disarmed (the stick still
+    held, no tick is quiet; a span's kernel and its argument types are the same armed or not, whichever controller
+    flies). Returns the throwaway autopilot."""
     ap = Autopilot(firmware)
     sensor = DepthSensor(sensor_model)
     for msg in _dive_commands(ap.sysid, firmware.planner.max_depth_m):
@@ -57,7 +58,7 @@ def warm_up(firmware: FirmwareConfig, sensor_model: DepthSensorModel, plant: Pla
         thrust_n = ap.tick(sensor.read(t_s, z_m, v_mps, a_mps2))
         z_m, v_mps, a_mps2 = integrate(t_s, z_m, v_mps, thrust_n, 1.0 / FAST_LOOP_HZ, 1, plant.row, plant_state)
     if firmware.psc is not None:
-        ap.disarm("warm-up")   # it flies no compiled span: those of a disarmed vehicle are loaded
+        ap.disarm("warm-up")   # flying the pilot's rate it has no quiet tick: the disarmed span loads the kernel
     window = ap.quiet_window(WARM_UP_TICKS / FAST_LOOP_HZ) if spans else None
     if window is not None:
         rate = int(FAST_LOOP_HZ)

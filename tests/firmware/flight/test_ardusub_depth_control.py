@@ -10,6 +10,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.control import ardusub_psc as psc
 from firmware_sim.flight.depth_control import PscTracking, SmcTracking
+from firmware_sim.flight.fast_tick import SETTINGS
 from firmware_sim.flight.pilot import pilot_climb_rate_mps
 from firmware_sim.vehicle.config import FirmwareConfig
 from tests.firmware.flight.test_ardusub_modes import stick
@@ -30,20 +31,22 @@ def guided(rig: Rig, depth_m: float, seconds: float) -> None:
 
 def test_the_smc_stays_the_default_and_its_tuning_page_is_stored_not_flown():
     rig = Rig()
-    assert isinstance(rig.ap.depth_control, SmcTracking) and rig.ap.depth_control.spans
+    assert isinstance(rig.ap.depth_control, SmcTracking)
     assert "PSC_JERK_Z" not in rig.ap.param_values() and rig.ap.param_values()["PSC_ACCZ_P"] == 2.0   # sub.parm's
 
 
 def test_a_guided_goal_is_flown_as_the_offline_emulation_flies_it():
     """The firmware's controller on its estimate of an ideal plant arrives where ardusub_psc's kernels on the truth
     do (fly_psc's loop, simulate_psc), within a few loops, and holds the goal; its shaped path is the reference the
-    telemetry reports; the ticks are Python's (no compiled span)."""
+    telemetry reports; holding it, its quiet ticks may fly as a compiled span, as the SMC's do."""
     rig, smc = Rig(ARDUSUB, autopilot_hz=HZ), Rig(autopilot_hz=HZ)
     assert isinstance(rig.ap.depth_control, PscTracking)
     for vehicle in (rig, smc):
         guided(vehicle, 6.0, 25.0)
         vehicle.ap.streaming = False      # no stream deadline ends a window
-    assert rig.ap.quiet_window(rig.t) is None and smc.ap.quiet_window(smc.t) is not None
+    window = rig.ap.quiet_window(rig.t)
+    assert window is not None and window.settings[SETTINGS.psc_flies] == 1.0
+    assert smc.ap.quiet_window(smc.t).settings[SETTINGS.psc_flies] == 0.0
     t, z = np.array(rig.trace)[:, 0], np.array(rig.trace)[:, 1]
     q = psc.PscParams().row()
     x = psc.new_state(q)
