@@ -36,7 +36,7 @@ class FlightMode:
         return pilot_thrust(host.state.pilot_z, host.thrust)
 
     def quiet(self, host: ModeHost) -> bool:
-        """This tick is the plan's reference tracked by the SMC and nothing else (armed, with a plan)."""
+        """This tick is the goal flown by the depth controller and nothing else (armed, with a plan)."""
         return False
 
 
