@@ -89,11 +89,13 @@ def test_warm_compiles_every_commands_kernels_once_then_nothing_compiles(uvsitl,
 
     first = in_cache("warm")
     steps = [line for line in first.stdout.splitlines() if line.startswith("uvsitl warm: uvsitl ")]
-    assert len(steps) == 4, first.stdout  # one line as each command's kernels are in the cache
+    assert len(steps) == 5, first.stdout  # one line as each command's kernels are in the cache
     assert first.stdout.splitlines()[-1].startswith("uvsitl warm: done in ")
     assert COMPILE_WORDS[0] in first.stderr
     for argv in (["warm"], ["run", *LOOPBACK, "--speedup", "max", "--duration", "0.5"],
-                 ["run", *LOOPBACK, "--speedup", "20", "--duration", "0.2"], ["simulate", "--target", "3", "--json"],
+                 ["run", *LOOPBACK, "--speedup", "20", "--duration", "0.2"],
+                 ["run", *LOOPBACK, "--speedup", "max", "--duration", "0.2", "--set", "controller.kind=ardusub"],
+                 ["simulate", "--target", "3", "--json"],
                  ["montecarlo", "--target", "3", "--runs", "20", "--json"]):
         again = in_cache(*argv)
         assert not any(word in again.stderr for word in COMPILE_WORDS), (argv, again.stderr)

@@ -1,8 +1,8 @@
 """Compile the numerical core once, into the cache (NUMBA_CACHE_DIR): an image build or a CI job's first step.
 
-Loads every kernel `uvsitl run` (paced and --speedup max), `simulate` and `montecarlo` call, with the argument
-types they call them with, a line for each as it is done; a later start loads them and compiles nothing. Run
-again, it only loads them (a few seconds). docs/sitl.md, Starting fast, says how a CI pipeline keeps the cache.
+Loads every kernel `uvsitl run` (paced and --speedup max, with either depth controller), `simulate` and
+`montecarlo` call, with the argument types they call them with, a line for each as it is done; a later start
+loads them and compiles nothing. Run again, it only loads them (a few seconds). docs/sitl.md, Starting fast, says how a CI pipeline keeps the cache.
 """
 
 from __future__ import annotations
@@ -44,7 +44,9 @@ def steps(config: Config) -> list[tuple[str, Callable[[], object]]]:
     sensor = sensors_from_config(config, config["sitl"]["autopilot_hz"])[0].model
     plant = plant_from_config(config, ideal_thrusters=config["thrusters"]["ideal"])  # as uvsitl.sitl.vehicle's
     campaign = Campaign(config, 1.0, 0.0, 0)
+    ardusub = config.with_overrides(["controller.kind=ardusub"]).firmware(1)
     return [("uvsitl run (paced)", lambda: warm_up(firmware, sensor, plant)),
             ("uvsitl run --speedup max (compiled spans)", lambda: warm_up(firmware, sensor, plant, spans=True)),
+            ("uvsitl run, ArduSub's depth controller", lambda: warm_up(ardusub, sensor, plant, spans=True)),
             ("uvsitl simulate, compare", lambda: simulate_dive(config, 1.0, duration_s=0.01)),
             ("uvsitl montecarlo, sweep", lambda: fly_chunk(Chunk(campaign, 0, 2, ""), 1))]

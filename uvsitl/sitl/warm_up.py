@@ -25,6 +25,7 @@ from uvsitl.world.sensors import DepthSensor, DepthSensorModel
 from uvsitl.world.timeline import first_tick_s
 
 WARM_UP_TICKS = 8             # autopilot ticks of the throwaway dive that loads the kernels
+GOAL_TICK = 2                 # the tick its depth goal is given at: the ticks before hold where the mode began
 WARM_UP_TYPE_MASK = (mavlink2.POSITION_TARGET_TYPEMASK_X_IGNORE | mavlink2.POSITION_TARGET_TYPEMASK_Y_IGNORE
                      | mavlink2.POSITION_TARGET_TYPEMASK_VX_IGNORE | mavlink2.POSITION_TARGET_TYPEMASK_VY_IGNORE
                      | mavlink2.POSITION_TARGET_TYPEMASK_VZ_IGNORE | mavlink2.POSITION_TARGET_TYPEMASK_AX_IGNORE
@@ -37,7 +38,8 @@ WARM_UP_TYPE_MASK = (mavlink2.POSITION_TARGET_TYPEMASK_X_IGNORE | mavlink2.POSIT
 def warm_up(firmware: FirmwareConfig, sensor_model: DepthSensorModel, plant: PlantParams,
             spans: bool = False) -> Autopilot:
     """Load every numerical kernel the loop calls before the loop runs: a throwaway autopilot is armed,
-    given a depth goal and flown a few ticks over the plant, then, for a loop that runs compiled spans
+    flown a few ticks over the plant holding where it began, then given a depth goal (ArduSub's controller: its
+    hold by a climb rate of 0, then its shaping to a goal), then, for a loop that runs compiled spans
     (spans: unpaced), a few more as one span. It reads a sensor of its own (of sensor_model), leaving the loop's
     untouched. The goal is ALT_HOLD's (a depth alone), which needs no position source, so every vehicle warms up
     the same; with ArduSub's depth controller, the pilot's climb rate too, and the span disarmed (the stick still
@@ -45,12 +47,15 @@ def warm_up(firmware: FirmwareConfig, sensor_model: DepthSensorModel, plant: Pla
     flies). Returns the throwaway autopilot."""
     ap = Autopilot(firmware)
     sensor = DepthSensor(sensor_model)
-    for msg in _dive_commands(ap.sysid, firmware.planner.max_depth_m):
+    *engage, goal = _dive_commands(ap.sysid, firmware.planner.max_depth_m)
+    for msg in engage:
         ap.handle_message(msg, 0, 0.0)
     z_m = v_mps = a_mps2 = 0.0
     plant_state = plant.start_state()
     for k in range(WARM_UP_TICKS):
         t_s = k / FAST_LOOP_HZ
+        if k == GOAL_TICK:   # after the mode's own hold has flown (ArduSub's controller: its hold, then its goal)
+            ap.handle_message(goal, 0, t_s)
         if k == WARM_UP_TICKS // 2 and firmware.psc is not None:   # ArduSub's controller: the pilot's rate too
             stick = mavlink2.MAVLink_manual_control_message(ap.sysid, 0, 0, 0, 0, 0)   # full down
             stick.pack(mavlink2.MAVLink(None, firmware.failsafe.gcs_sysid, 0))        # from the pilot's station
