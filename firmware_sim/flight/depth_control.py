@@ -119,6 +119,7 @@ class PscTracking:
         self.params = params
         self.pilot_limits = False        # the limits set are the pilot's
         self.goal_m = math.nan           # the goal handed to the shaping (m, down); nan: none since engaged
+        self.entry_m = math.nan          # where the mode began holding when engaged (m, down): its own hold's goal
         self.rate_hold = False           # holding by a climb rate of 0 (ALT_HOLD's way), not shaping to goal_m
         self.last_s = math.nan           # when the controller last ran (s)
         self.period_s = 1.0 / FAST_LOOP_HZ   # the loop's period, its dt when it runs twice at one time
@@ -130,14 +131,15 @@ class PscTracking:
         x[STATE.throttle_in] = x[STATE.throttle_filt] = throttle_of(st.thrust_n, host.thrust.max_n, host.thrust.min_n)
         self.pilot_limits = self.rate_hold = pilot_limits
         psc.engage(self.params.psc_limits(self.pilot_limits), st.depth_m, st.velocity_mps, st.accel_mps2, self.q, x)
-        self.goal_m, self.last_s = math.nan, t
+        self.goal_m, self.entry_m, self.last_s = math.nan, host.hold_depth(), t
 
     def track(self, host: ModeHost, t: float) -> float:
         g = host.guidance
         if g.plan is None:
             host.plan_goal(host.hold_depth(), t, "hold")
         if g.target_depth_m != self.goal_m:
-            self.rate_hold = self.rate_hold and math.isnan(self.goal_m)   # the mode's own hold, or a goal now
+            # the mode's own hold, or a goal now (a goal given with the mode, before its first tick, too)
+            self.rate_hold = self.rate_hold and math.isnan(self.goal_m) and g.target_depth_m == self.entry_m
             self.goal_m = g.target_depth_m
             psc.set_depth_goal(self.goal_m, self.x)
         st, dt, max_n, min_n = host.state, self._dt(t), host.thrust.max_n, host.thrust.min_n

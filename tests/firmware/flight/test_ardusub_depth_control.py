@@ -29,6 +29,21 @@ def guided(rig: Rig, depth_m: float, seconds: float) -> None:
     rig.run(seconds)
 
 
+@pytest.mark.parametrize("ticks_between", [0, 1])
+def test_a_goal_sent_with_alt_hold_is_flown_whether_or_not_a_tick_came_between(ticks_between):
+    """A station that sets ALT_HOLD and sends a depth target at once: the goal is flown, not taken for the mode's
+    own hold (a climb rate of 0 where it began)."""
+    rig = Rig(config=ARDUSUB, autopilot_hz=HZ)
+    rig.arm()
+    rig.run(0.5)
+    rig.set_mode("ALT_HOLD")
+    for _ in range(ticks_between):
+        rig.step()
+    rig.goal_global(3.0)
+    rig.run(20.0)
+    assert abs(rig.z - 3.0) < 0.05
+
+
 def test_the_smc_stays_the_default_and_its_tuning_page_is_stored_not_flown():
     rig = Rig()
     assert isinstance(rig.ap.depth_control, SmcTracking)
