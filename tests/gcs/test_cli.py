@@ -63,8 +63,11 @@ def test_dive_refusal_is_one_line_with_the_vehicles_reason(uvgcs, sitl):
     assert "5000" in lines[0]                      # the STATUSTEXT the vehicle sent with the ack
 
 
-def test_dive_timeout(uvgcs, sitl):
-    proc = uvgcs("dive", 15, "--connect", sitl.mavlink_url, "--timeout", 0.3)
+def test_dive_timeout(uvgcs, uvsitl_fleet):
+    """On a vehicle of its own: the dive it gives up on goes on to 15 m, which the module's shared vehicle must not
+    be left flying."""
+    with uvsitl_fleet.add() as sitl:
+        proc = uvgcs("dive", 15, "--connect", sitl.mavlink_url, "--timeout", 0.3)
     assert proc.returncode == 2
     assert "timed out after 0.3 s waiting for arrival at 15 m" in proc.stderr
 
