@@ -96,7 +96,7 @@ class GcsMavlink:
     def update_send(self, now_s: float, streaming: bool) -> None:
         """GCS::update_send: the stream messages due at now_s (s), built only while something receives them
         (their deadlines run regardless, so a station gets them in phase), and the mission protocol's."""
-        due = self.streams.due(now_s)
+        due = self.streams.due(now_s) if now_s >= self.streams.next_due_s else ()   # most ticks: none due
         if due and streaming:
             self.refresh_mission_state()
             st, send = self.state, self.outbox.send

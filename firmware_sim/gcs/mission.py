@@ -191,10 +191,10 @@ class MissionExecutor:
         self._items = items
         self.max_depth_m = max_depth_m
         self._state = "stopped"
-        self._out: list = []
+        self.messages: list = []         # MISSION_ITEM_REACHED and STATUSTEXT until drain_messages
         self._pending: tuple[str, float | None, float] | None = None
         self._goal_depth_m: float | None = None
-        self._actions: list[str] = []
+        self.actions: list[str] = []     # gripper actions until drain_actions
         self._reset()
 
     def _reset(self) -> None:
@@ -229,12 +229,12 @@ class MissionExecutor:
 
     def drain_messages(self) -> list:
         """MISSION_ITEM_REACHED and STATUSTEXT produced since the last call (for every link)."""
-        out, self._out = self._out, []
+        out, self.messages = self.messages, []
         return out
 
     def drain_actions(self) -> list[str]:
         """The gripper actions ("release", "grab") of the DO_GRIPPER commands started since the last call."""
-        out, self._actions = self._actions, []
+        out, self.actions = self.actions, []
         return out
 
     def start(self, now_s: float) -> None:
@@ -334,7 +334,7 @@ class MissionExecutor:
         return MissionCommand(kind, 0.0, 0.0)
 
     def _reached(self, seq: int) -> None:
-        self._out.append(mavlink2.MAVLink_mission_item_reached_message(seq))
+        self.messages.append(mavlink2.MAVLink_mission_item_reached_message(seq))
 
     def _complete(self) -> None:
         self._state = "complete"
@@ -377,19 +377,19 @@ class MissionExecutor:
         self._do_start_ms = now_ms
         self._do_delay_ms = int(item.param1 * 1000.0) if item.command == mavlink2.MAV_CMD_CONDITION_DELAY else 0
         if item.command == mavlink2.MAV_CMD_DO_GRIPPER:
-            self._actions.append(GRIPPER_ACTIONS[int(item.param2)])
+            self.actions.append(GRIPPER_ACTIONS[int(item.param2)])
 
     def _start_nav(self, seq: int, item: MissionItem, now_ms: int) -> bool:
         """Sub::start_command: refuse what cannot run underwater, else set the goal and its timers."""
         if item.command in LOCATION_COMMANDS:
             if item.alt_cm > 0:
-                self._out.append(_text(WARNING, f"BAD NAV ALT {item.alt_cm:.2f}"))
+                self.messages.append(_text(WARNING, f"BAD NAV ALT {item.alt_cm:.2f}"))
                 return False
             if item.frame != RELATIVE:
-                self._out.append(_text(WARNING, f"BAD NAV AltFrame {ALT_FRAME[item.frame]}"))
+                self.messages.append(_text(WARNING, f"BAD NAV AltFrame {ALT_FRAME[item.frame]}"))
                 return False
             if -item.alt_cm / 100.0 > self.max_depth_m:
-                self._out.append(_text(WARNING, _depth_limit_text(seq, -item.alt_cm / 100.0,
+                self.messages.append(_text(WARNING, _depth_limit_text(seq, -item.alt_cm / 100.0,
                                                                   self.max_depth_m)))
                 return False
         self._arrival_ms = None
@@ -399,7 +399,7 @@ class MissionExecutor:
         elif item.command == mavlink2.MAV_CMD_NAV_DELAY:
             self._nav_start_ms = now_ms
             self._nav_delay_ms = int(item.param1 * 1000.0) if item.param1 > 0 else 0
-            self._out.append(_text(INFO, f"Delaying {self._nav_delay_ms // 1000} sec"))
+            self.messages.append(_text(INFO, f"Delaying {self._nav_delay_ms // 1000} sec"))
             self._pending = ("hold", self._goal_depth_m, self._nav_delay_ms / 1000.0)
         else:
             self._pending = ("surface", 0.0, 0.0)
@@ -419,7 +419,7 @@ class MissionExecutor:
         if (now_ms - self._arrival_ms) // 1000 < item.param1:
             return False
         if item.command == mavlink2.MAV_CMD_NAV_WAYPOINT:
-            self._out.append(_text(INFO, f"Reached command #{seq}"))
+            self.messages.append(_text(INFO, f"Reached command #{seq}"))
         return True
 
 

@@ -67,8 +67,10 @@ class MissionLink:
         """Upload retries for their link, and the executor's reports (with their events) for every link, a
         DO_GRIPPER's action among them (gripper)."""
         out: list[tuple[object, int | None]] = list(self.store.tick(now_s))
-        out.extend(self.gripper(action) for action in self.store.executor.drain_actions())
-        for msg in self.store.executor.drain_messages():
+        executor = self.store.executor
+        if executor.actions:            # most ticks have none: nothing to drain, and that costs no call
+            out.extend(self.gripper(action) for action in executor.drain_actions())
+        for msg in executor.drain_messages() if executor.messages else ():
             out.append((msg, None))
             if msg.get_type() == "STATUSTEXT":
                 self._event("mission", msg.text, _SEVERITY_NAMES.get(msg.severity, "INFO"))

@@ -34,7 +34,7 @@ class StreamScheduler:
         self._override_s: dict[int, float] = {}
         self._interval: dict[int, float] = {}
         self._next: dict[int, float] = {}
-        self._next_any = math.inf
+        self.next_due_s = math.inf   # when (s) the next message falls due (math.inf: none streamed)
         for group, hz in group_rates_hz.items():
             self._group_hz[group] = hz
         for msg_id in self._group_of:
@@ -75,16 +75,11 @@ class StreamScheduler:
             self._next.pop(msg_id, None)
         else:
             self._next[msg_id] = now_s
-        self._next_any = min(self._next.values(), default=math.inf)
-
-    @property
-    def next_due_s(self) -> float:
-        """The simulated time (s) at which the next message falls due (math.inf: none streamed)."""
-        return self._next_any
+        self.next_due_s = min(self._next.values(), default=math.inf)
 
     def due(self, now_s: float) -> list[int]:
         """Message ids due at now_s, advancing their deadlines (an empty list costs one comparison)."""
-        if now_s < self._next_any:
+        if now_s < self.next_due_s:
             return []
         out = []
         nxt = self._next
@@ -94,7 +89,7 @@ class StreamScheduler:
                 step = self._interval[msg_id]
                 t += step
                 nxt[msg_id] = t if t > now_s else now_s + step
-        self._next_any = min(nxt.values())
+        self.next_due_s = min(nxt.values())
         return out
 
     def catch_up(self, until_s: float, tick_at: Callable[[float], float], through: bool) -> None:
@@ -103,7 +98,7 @@ class StreamScheduler:
         the first tick at or after t (s), where due() would have found a deadline t. Each deadline is advanced on
         its own, which is the same (due() at a tick advances every deadline that tick is the first at or after),
         and the streams of one deadline and interval (a group's) together."""
-        if until_s < self._next_any:
+        if until_s < self.next_due_s:
             return
         nxt, interval = self._next, self._interval
         advanced: dict[tuple[float, float], float] = {}
@@ -112,7 +107,7 @@ class StreamScheduler:
             if key not in advanced:
                 advanced[key] = _advanced(t, key[1], until_s, tick_at, through)
             nxt[msg_id] = advanced[key]
-        self._next_any = min(nxt.values())
+        self.next_due_s = min(nxt.values())
 
 
 def _advanced(t: float, step: float, until_s: float, tick_at: Callable[[float], float], through: bool) -> float:
