@@ -1,7 +1,10 @@
 """ArduSub's depth controller as uvsitl emulates it (controller.kind ardusub) held to the real ArduSub SITL binary
 (ARDUSUB_BIN): the same 12 m GUIDED dive and 60 s hold on the paper's vehicle, flown by the real one over `uvsitl
 physics` and by the emulation on the same plant (its T200s, battery, waves; the same physics step and clock), with
-the gains the real one loads (ArduPilot's sub.parm and config/ardupilot/uvsitl-json.parm, read here).
+the gains the real one loads (ArduPilot's sub.parm and config/ardupilot/uvsitl-json.parm, read here). That parm
+zeroes the real one's attitude rate integrators (ATC_RAT_RLL_I, _PIT_I, _YAW_I): on this plant, level and never
+rotating, they would wind up all flight on EKF3's 0.1-0.25 degree tilt (ArduPilot's simulated gyro drift) and
+the roll output would take ~0.5 N off one vertical thruster at full thrust; the emulation has no attitude loops.
 
 The goal goes as a position with a zero velocity, which ArduSub flies through AC_PosControl's own shaping
 (GUIDED PosVel), as the emulation does; a position alone would go through AC_WPNav's S-curve, not emulated. The
@@ -143,16 +146,16 @@ def test_the_emulation_arrives_within_10_percent_of_the_real_arduSub(dives):
 
 
 @pytest.mark.parametrize("dives", ["calm", pytest.param("harbour", marks=gap(
-    "in the harbour 1.5, 4.4, 4.6, 8.9 and 12.7 cm in five runs: the real dive runs 4-6 cm ahead of or behind the "
-    "emulation's in the first seconds in the chop, with the wave's phase at the start, and 0.4-0.5 cm/s slower at "
-    "full thrust (its roll output takes ~0.5 N off motor 5), neither emulated"))], indirect=True)
+    "in the harbour 2.7-4.2 cm in nine runs of ten, 7.4 cm in one (and 5.6 in a further flight): the real dive "
+    "runs up to 4-6 cm ahead of or behind the emulation's in the first seconds in the chop, with the wave's phase at "
+    "the start, not emulated; calm water 0.8-2.2 cm"))], indirect=True)
 def test_the_emulations_depth_stays_within_5_cm_of_the_real_ones_along_the_dive(dives):
     assert dives.gap_m <= 0.05, str(dives)
 
 
 @pytest.mark.parametrize("dives", ["calm", "harbour"], indirect=True)
 def test_the_emulations_hold_rms_is_within_30_percent_of_the_real_ones(dives):
-    """Measured: calm real 26.3-29.4 mm, emulated 26.2-27.2 mm; harbour real 35.9-37.3 mm, emulated 27.2-28.9 mm
+    """Measured: calm real 27.0-29.0 mm, emulated 26.7-28.6 mm; harbour real 36.1-37.9 mm, emulated 27.8-29.0 mm
     (its EKF reads 1 cm deeper than its barometer after the harbour's surface, which the emulation does not
     model); on the truth the emulation held 9.7-10.6 mm."""
     assert dives.emulated_hold_rms_m == pytest.approx(dives.real_hold_rms_m, rel=0.30), str(dives)
