@@ -17,7 +17,7 @@ copying of callees into their callers' IR (its inline="always") costs more, for 
 a paced first run's 12 s of CPU. The exceptions: a kernel marked inline, so small a call costs more than its
 body, is copied into every caller; and a kernel with a forced vector width (the Monte Carlo's lanes) gets every
 counted kernel it calls copied into it, each straight into its own body (not first into another callee): LLVM
-vectorises such a loop only with every step of it in sight. A flattened kernel (the unpaced SITL's spans) has
+vectorises such a loop only with every step of it in sight. A flattened kernel (the unpaced SITL's spans, simulate's dive) has
 LLVM inline every callee into it, which costs a fraction of numba's copying.
 
 Compiled code is cached on disk. numba's cache notices a change to a kernel's own file but not to a

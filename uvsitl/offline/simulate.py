@@ -239,7 +239,7 @@ def fly_lanes(ref: np.ndarray, t_start: float, dt: float, direction: float, desi
                          z_target, tolerance_m, False, log)
 
 
-@kernel(counted=False)
+@kernel(counted=False, flatten=True)
 def fly_alone(ref: np.ndarray, t_start: float, dt: float, direction: float, design: np.ndarray, plant: np.ndarray,
               power: PowerTable, z_target: float, tolerance_m: float, t_hold_s: float, thrusters: bool,
               states: np.ndarray, i: int, log: np.ndarray) -> None:
