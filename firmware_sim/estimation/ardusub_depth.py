@@ -26,7 +26,7 @@ from typing import NamedTuple
 import numpy as np
 
 from firmware_sim.control.energy import GRAVITY
-from firmware_sim.estimation.inertial_nav import inertial_gains, inertial_update
+from firmware_sim.estimation.inertial_nav import compiled_inertial_update, inertial_gains
 from firmware_sim.jit import kernel
 from firmware_sim.layout import layout
 
@@ -37,7 +37,6 @@ SITL_SEA_DENSITY_KGM3 = 1024.0  # AP_Baro::SimpleUnderWaterAtmosphere's water ne
 FIRMWARE_PA_PER_M = 9800.0      # AP_Baro's water barometer, times BARO_SPEC_GRAV
 RNG_MODULUS = 2 ** 31           # the noise's linear congruential generator (glibc's random_r TYPE_0 constants)
 RNG_MULTIPLIER, RNG_INCREMENT = 1103515245, 12345
-_inertial_update = kernel(inertial_update)
 
 
 @dataclass(frozen=True)
@@ -155,7 +154,7 @@ def estimate_step(time_s: float, depth_m: float, accel_mps2: float, s: np.ndarra
         x[ESTIMATE.read_s] = time_s
         x[ESTIMATE.next_read_s] += READ_S
     (x[ESTIMATE.depth_m], x[ESTIMATE.velocity_mps], x[ESTIMATE.accel_mps2], x[ESTIMATE.correction_mps2],
-     x[ESTIMATE.last_s], x[ESTIMATE.fused_s]) = _inertial_update(
+     x[ESTIMATE.last_s], x[ESTIMATE.fused_s]) = compiled_inertial_update(
         x[ESTIMATE.depth_m], x[ESTIMATE.velocity_mps], x[ESTIMATE.accel_mps2], x[ESTIMATE.correction_mps2],
         x[ESTIMATE.last_s], x[ESTIMATE.fused_s], time_s, accel_mps2, x[ESTIMATE.reading_m], x[ESTIMATE.read_s],
         s[SENSING.k1], s[SENSING.k2], s[SENSING.k3])

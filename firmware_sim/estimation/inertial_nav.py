@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
+from firmware_sim.jit import kernel
 from firmware_sim.layout import layout
 
 MAX_FUSE_GAP_S = 0.1  # s: a sample after a longer gap (the sensor back from a dropout) corrects as one after this
@@ -67,3 +68,7 @@ def inertial_update(depth_m: float, velocity_mps: float, accel_mps2: float, corr
         correction_mps2 += k3 * error * gap
         sample_s = pressure_time_s
     return depth_m, velocity_mps, accel, correction_mps2, time_s, sample_s
+
+
+# inertial_update for the compiled callers (firmware_sim.flight.fast_tick, .estimation.ardusub_depth): one to compile
+compiled_inertial_update = kernel(inertial_update)

@@ -31,7 +31,7 @@ from firmware_sim.control.trajectory import reference
 from firmware_sim.estimation.battery import drain
 from firmware_sim.estimation.depth_estimate import (FILTER, FILTER_SETTINGS, FilterSettings, FilterState,
                                                     follow_reading, pressure_depth_m)
-from firmware_sim.estimation.inertial_nav import GAINS, inertial_update
+from firmware_sim.estimation.inertial_nav import GAINS, compiled_inertial_update
 from firmware_sim.jit import kernel
 from firmware_sim.layout import layout
 
@@ -82,8 +82,7 @@ _PSC_PARAMS = (SETTINGS.psc_params, SETTINGS.psc_params + PSC.size)
 
 
 # the estimator's, compiled
-_pressure_depth_m, _follow_reading, _inertial_update = (kernel(pressure_depth_m), kernel(follow_reading),
-                                                        kernel(inertial_update))
+_pressure_depth_m, _follow_reading = kernel(pressure_depth_m), kernel(follow_reading)
 
 
 @kernel
@@ -111,7 +110,7 @@ def fast_tick(t: float, pressure_pa: float, velocity_mps: float, accel_mps2: flo
     smoothing_dt, smoothing = state[e + FILTER.smoothing_dt_s], state[e + FILTER.smoothing]
     correction = state[e + FILTER.correction_mps2]
     if inertial:
-        depth, velocity, accel, correction, est_t, sample_t = _inertial_update(
+        depth, velocity, accel, correction, est_t, sample_t = compiled_inertial_update(
             state[e + FILTER.depth_m], state[e + FILTER.velocity_mps], state[e + FILTER.accel_mps2], correction,
             state[e + FILTER.time_s], state[e + FILTER.sample_time_s], t, accel_mps2, measured, pressure_time_s,
             settings[g + GAINS.k1], settings[g + GAINS.k2], settings[g + GAINS.k3])
