@@ -1,4 +1,4 @@
-"""The numerical core's compiler: numba's njit(cache=True), applied when a kernel is first called.
+"""The numerical core's compiler: numba's njit with its disk cache, applied when a kernel is first called.
 
 Kernels are plain-float functions decorated with @kernel. Nothing here imports numba until a kernel
 runs compiled, so commands that never fly a vehicle (`uvsitl plan`, `--help`) do not pay its import. On the
@@ -47,7 +47,7 @@ from firmware_sim.layout import Layout
 
 ANNOUNCE = "compiling the numerical core (first run only)..."  # a line of its own: a launcher reading lines sees it
 COMPILED = "compiled the numerical core in {:.1f} s"
-BLAS_MODULE = "scipy.linalg.cython_blas"  # what numba imports to ask whether BLAS is there (_numba)
+BLAS_MODULE = "scipy.linalg.cython_blas"  # what numba imports to ask whether BLAS is there (_load_implementations)
 _DISABLE_JIT = os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0")  # numba's own switch, read as numba reads it
 OPT_INLINE_THRESHOLD = 250  # LLVM's inliner threshold at numba's default optimisation level (O3)
 FLATTEN_INLINE_THRESHOLD = 100_000  # a flattened kernel's: every callee, whatever its size
@@ -57,6 +57,7 @@ _counted: list[Any] = []  # the dispatchers of the counted kernels made so far, 
 _plain_blocks = 0  # plain_python() blocks open: kernels called inside one run as Python
 _batch_began_s: float | None = None  # inside announcing(), once a compile was announced: when it began (perf_counter s)
 _batching = False
+_CodeCache: Any = None  # numba's FunctionCache made to load without refreshing its target (_code_cache)
 
 
 class _Prange:
@@ -114,7 +115,7 @@ class Kernel:
     def dispatcher(self) -> Any:
         """numba's dispatcher of this kernel (created once), with its callees compiled and linked in first."""
         if self._dispatcher is None:
-            numba = _numba()
+            import numba
 
             g = self.py_func.__globals__
             files = self.source_files() | {__file__}  # this file too: it holds the compile options
@@ -129,9 +130,10 @@ class Kernel:
             # numba's own switch for its runtime's counts; no C-callable wrapper (ctypes, first-class functions),
             # which no caller uses and each kernel would compile
             options = {} if self.counted else {"_nrt": False}
-            self._dispatcher = numba.njit(cache=True, parallel=self.parallel, inline="always" if self.inline else
+            self._dispatcher = numba.njit(parallel=self.parallel, inline="always" if self.inline else
                                           "never", error_model="numpy", no_cfunc_wrapper=True,
                                           **options)(self.py_func)
+            self._dispatcher._cache = _code_cache(self.py_func)  # numba's cache=True, loading lighter
             if self.counted:
                 _counted.append(self._dispatcher)
             if self.vector_width:
@@ -158,11 +160,15 @@ class Kernel:
     def _prepare(self, args: tuple) -> Callable:
         """The dispatcher, compiled (or loaded from the cache) for args; a real compile is announced once."""
         global _announced, _batch_began_s
+        import numba
+
         fn = self.dispatcher()
-        numba = _numba()
         marker = self._cache_dir / f"{self.py_func.__module__}.{self.py_func.__qualname__}.compiled"
         signature = tuple(numba.typeof(a) for a in args)
-        if marker.exists() or _announced:
+        cached = marker.exists()  # compiled in an earlier run: loads from the cache (a stale entry compiles anyway)
+        if not cached:
+            _load_implementations()
+        if cached or _announced:
             fn.compile(signature)
         else:
             _announced = True
@@ -218,25 +224,46 @@ def plain_python() -> Iterator[None]:
         _plain_blocks -= 1
 
 
-def _numba() -> Any:
-    """numba, its CPU target's library of implementations loaded the first time without scipy.linalg.
+def _load_implementations() -> None:
+    """numba's CPU library of implementations (numba.np.arraymath and the rest), loaded once before a kernel's
+    first compile without scipy.linalg.
 
-    numba loads that library (numba.np.arraymath and the rest) when it first compiles or loads a kernel, and
-    arraymath asks, once, whether scipy's BLAS is there (numba.np.linalg.ensure_blas imports
-    scipy.linalg.cython_blas: all of scipy.linalg, numpy.testing and unittest, ~0.2 s and ~12 MB). No kernel
-    calls BLAS (np.dot, @, np.linalg), so that import is made to fail at once while the library loads: numba
-    then keeps its own loops for inner products. Every later import of scipy.linalg works as usual, and numba's
-    linear algebra, if a kernel used it, checks for BLAS again when it compiles.
+    A compile loads that library, and arraymath asks, once, whether scipy's BLAS is there
+    (numba.np.linalg.ensure_blas imports scipy.linalg.cython_blas: all of scipy.linalg, numpy.testing and
+    unittest, ~0.2 s and ~12 MB). No kernel calls BLAS (np.dot, @, np.linalg), so that import is made to fail at
+    once while the library loads: numba then keeps its own loops for inner products. Every later import of
+    scipy.linalg works as usual, and numba's linear algebra, if a kernel used it, checks for BLAS again when it
+    compiles. A kernel loaded from the cache needs none of it (_code_cache).
     """
-    import numba
-
     if "numba.np.arraymath" not in sys.modules and BLAS_MODULE not in sys.modules:
         sys.modules[BLAS_MODULE] = None  # type: ignore[assignment]  # None in sys.modules: ImportError at once
         try:
             import numba.np.arraymath  # noqa: F401
         finally:
             del sys.modules[BLAS_MODULE]
-    return numba
+
+
+def _code_cache(py_func: Callable) -> Any:
+    """numba's on-disk cache of py_func's compiled code, whose load sets up only numba's runtime (NRT), the one
+    part of the CPU target that cached machine code links against.
+
+    numba's own load first refreshes the whole target (imports and installs every registry of implementations
+    and typing templates: ~0.1 s of each warm start, the most of numba's start after its import), which only a
+    compile uses; a compile still refreshes it itself, so a kernel missing from the cache compiles as before.
+    """
+    global _CodeCache
+    if _CodeCache is None:
+        from numba.core.caching import FunctionCache
+        from numba.core.runtime import rtsys
+
+        class CodeCache(FunctionCache):
+            def load_overload(self, sig: Any, target_context: Any) -> Any:
+                rtsys.initialize(target_context)
+                with self._guard_against_spurious_io_errors():
+                    return self._load_overload(sig, target_context)
+
+        _CodeCache = CodeCache
+    return _CodeCache(py_func)
 
 
 @contextmanager
@@ -339,7 +366,8 @@ def set_threads(count: int | None) -> None:
     """Run parallel kernels on count of numba's threads (None: all of them, one per CPU)."""
     if _DISABLE_JIT:
         return
-    numba = _numba()
+    import numba
+
     most = numba.config.NUMBA_NUM_THREADS
     numba.set_num_threads(most if count is None else max(1, min(count, most)))
 

@@ -69,16 +69,19 @@ def test_a_paced_fleet_flies_its_kernels_compiled(python):
 
 def test_a_compiled_sitl_start_loads_neither_scipy_linalg_nor_mavutil(python):
     """numba's check for scipy's BLAS is kept out of the start (firmware_sim.jit), as is the ground station's
-    pymavlink.mavutil; scipy.linalg stays importable after."""
+    pymavlink.mavutil; scipy.linalg stays importable after. A kernel loaded from the cache loads none of numba's
+    library of implementations (numba.np.arraymath and the rest), which only a compile uses."""
     run = ["run", *LOOPBACK, "--speedup", "max", "--duration", "0.1"]
     got = loaded(python, "uvsitl.cli", run, ["numba", "scipy.linalg", "pymavlink.mavutil", "ssl"])
     assert got == {"numba"}
-    code = ("import firmware_sim.jit as jit, uvsitl.world.plant as plant, numpy as np; "
+    code = ("import uvsitl.world.plant as plant, sys; "
             "plant.integrate(0.0, 0.0, 0.0, 0.0, 0.001, 1, plant.PlantParams().row, plant.PlantParams().start_state());"
-            "import scipy.linalg, sys; print(scipy.linalg.cython_blas.__name__, 'numba.np.arraymath' in sys.modules)")
-    out = python("-c", code, timeout_s=300)
-    assert out.returncode == 0, out.stderr
-    assert out.stdout.split() == ["scipy.linalg.cython_blas", "True"]
+            "loaded = 'numba.np.arraymath' in sys.modules; import scipy.linalg; "
+            "print(scipy.linalg.cython_blas.__name__, loaded)")
+    outs = [python("-c", code, timeout_s=300) for _ in range(2)]  # the first may compile, the second loads
+    assert all(out.returncode == 0 for out in outs), [out.stderr for out in outs]
+    assert outs[0].stdout.split()[0] == "scipy.linalg.cython_blas"
+    assert outs[1].stdout.split() == ["scipy.linalg.cython_blas", "False"]
 
 
 def test_warm_compiles_every_commands_kernels_once_then_nothing_compiles(uvsitl, tmp_path):
