@@ -14,15 +14,23 @@ the real one's first metre, and the emulation then flies from the real vehicle's
 within 10 cm of the goal for good, timed from that start; the dive runs from it to the later arrival; the hold RMS
 is |depth - goal| over the last 60 s.
 
+The emulated figures are the emulation's expectation over its barometer's noise: it flies once for each of
+NOISE_SEEDS draws of the noise, the depth trace is their mean (arrival, start and gap are read off it) and the
+hold RMS the mean of theirs. The real one's noise is ArduPilot's own draw, which no seed reproduces, and a
+single emulated draw adds its own: in the harbour's chop two draws of the emulation alone part by up to ~5 cm in
+the first seconds of the dive (the velocity loop's response to the noise while the thrust leaves its bound), so
+one draw against the real one measured 1.8-8.0 cm for the same real dive; the mean of eight, 2.2-4.5 cm over
+eleven real dives.
+
 The emulation sees the depth as the real one does in ArduPilot's SITL (psc.sensing sitl,
 firmware_sim.estimation.ardusub_depth, with the SIM_BARO_RND and BARO_SPEC_GRAV the real one loads): a barometer
 re-zeroed at its lowest reading at the surface reads ~2.3 cm deep, so both hold ~2.3 cm shallow of the goal (the
 real one's EKF 1 cm more in the harbour, not emulated), the noise through the estimate widens both limit cycles,
-and the estimate leads the vehicle as EKF3's does (it fuses the barometer as older than it is). Measured gaps the
-limits do not meet are marked xfail with their figures."""
+and the estimate leads the vehicle as EKF3's does (it fuses the barometer as older than it is)."""
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -40,6 +48,7 @@ pytestmark = pytest.mark.sitl
 
 GOAL_M, HOLD_S, SPEEDUP = 12.0, 60.0, 5.0
 FIT_DEPTH_M, MAX_DELAY_S, DELAY_STEP_S = 1.0, 0.5, 0.0025  # the start's fit: the first metre, delays tried
+NOISE_SEEDS = 8  # draws of the emulated barometer's noise the emulated figures are the mean of
 ENVIRONMENTS = {"calm": None, "harbour": "harbour"}  # the shipped environment (no waves, no current) and the preset
 # ArduSub's parameters the emulation's psc section stands for: name -> (key, scale to the key's unit)
 PSC_KEYS = {"PSC_POSZ_P": ("posz_p", 1.0), "PSC_JERK_Z": ("jerk_z", 1.0), "MOT_THST_HOVER": ("thst_hover", 1.0),
@@ -73,38 +82,48 @@ def emulation_config(environment: str | None) -> Config:
                                   f"simulate.dt={1.0 / config['sitl']['physics_hz']!r}"])
 
 
-def emulate(config: Config, real: Trace, start_s: float) -> SimResult:
+def emulate(config: Config, real: Trace, start_s: float) -> list[SimResult]:
     """The emulated GUIDED dive from the real vehicle's depth and velocity at start_s (the plant's clock) to the end
-    of the real one's record, seeing the depth as the real one does."""
+    of the real one's record, seeing the depth as the real one does: once for each of NOISE_SEEDS noise draws."""
     z0, v0 = (float(np.interp(start_s, real.time_s, x)) for x in (real.depth_m, real.velocity_mps))
     traj = plan(z0, v0, GOAL_M, config.vehicle(), config.thrust(), config.planner())
-    return simulate_psc(traj, config.psc(), config.psc_limits(), config.thrust(), config.power(),
-                        plant_from_config(config, ideal_thrusters=False), config["simulate"]["dt"],
-                        float(real.time_s[-1] - start_s), t_start_s=start_s, sensing=config.ardusub_depth())
+    sensing = config.ardusub_depth()
+    return [simulate_psc(traj, config.psc(), config.psc_limits(), config.thrust(), config.power(),
+                         plant_from_config(config, ideal_thrusters=False), config["simulate"]["dt"],
+                         float(real.time_s[-1] - start_s), t_start_s=start_s,
+                         sensing=dataclasses.replace(sensing, seed=seed)) for seed in range(1, NOISE_SEEDS + 1)]
+
+
+def mean_depth_m(runs: list[SimResult]) -> np.ndarray:
+    """The runs' mean depth at each of their (common) times."""
+    return np.mean([run.z for run in runs], axis=0)
 
 
 def real_start_s(config: Config, real: Trace) -> float:
-    """When the real one took the goal: sent_s plus the delay whose emulated dive is nearest (RMS) the real one's
-    over its first FIT_DEPTH_M."""
+    """When the real one took the goal: sent_s plus the delay whose emulated dive (the mean of the draws) is nearest
+    (RMS) the real one's over its first FIT_DEPTH_M."""
     first = real.time_s <= real.time_s[np.argmax(real.depth_m >= real.depth_m[0] + FIT_DEPTH_M)]
-    sim = emulate(config, real, real.sent_s)
+    runs = emulate(config, real, real.sent_s)
+    t, z = runs[0].t, mean_depth_m(runs)
     delays = np.arange(0.0, MAX_DELAY_S + DELAY_STEP_S / 2, DELAY_STEP_S)
-    cost = [np.mean((real.depth_m[first] - np.interp(real.time_s[first] - d, sim.t, sim.z)) ** 2) for d in delays]
+    cost = [np.mean((real.depth_m[first] - np.interp(real.time_s[first] - d, t, z)) ** 2) for d in delays]
     return real.sent_s + float(delays[int(np.argmin(cost))])
 
 
 class Dives:
-    """The real and the emulated dive from the same start (start_s, the plant's clock) and their figures."""
+    """The real and the emulated dive (the runs of its noise draws) from the same start (start_s, the plant's
+    clock) and their figures."""
 
-    def __init__(self, real: Trace, emulation: SimResult, start_s: float) -> None:
-        self.real, self.emulation, self.start_s = real, emulation, start_s
+    def __init__(self, real: Trace, runs: list[SimResult], start_s: float) -> None:
+        self.real, self.start_s = real, start_s
+        t, z = runs[0].t, mean_depth_m(runs)
         self.real_arrival_s = self._arrival(real.time_s, real.depth_m)
-        self.emulated_arrival_s = self._arrival(emulation.t, emulation.z)
+        self.emulated_arrival_s = self._arrival(t, z)
         dive = (real.time_s >= start_s) & (real.time_s <= start_s + max(self.real_arrival_s, self.emulated_arrival_s))
-        gap = np.abs(real.depth_m[dive] - np.interp(real.time_s[dive], emulation.t, emulation.z))
+        gap = np.abs(real.depth_m[dive] - np.interp(real.time_s[dive], t, z))
         self.gap_m, self.gap_at_s = float(np.max(gap)), float(real.time_s[dive][np.argmax(gap)] - start_s)
         self.real_hold_rms_m = self._hold_rms(real.time_s, real.depth_m)
-        self.emulated_hold_rms_m = self._hold_rms(emulation.t, emulation.z)
+        self.emulated_hold_rms_m = float(np.mean([self._hold_rms(run.t, run.z) for run in runs]))
 
     def _arrival(self, t: np.ndarray, z: np.ndarray) -> float:
         arrived = settled_at(t, z, GOAL_M, ARRIVAL_TOLERANCE_M)
@@ -136,26 +155,21 @@ def dives(request, tmp_path_factory) -> Dives:
     return pair
 
 
-def gap(reason: str) -> pytest.MarkDecorator:
-    return pytest.mark.xfail(reason=f"measured, not met: {reason}", strict=False)
-
-
 @pytest.mark.parametrize("dives", ["calm", "harbour"], indirect=True)
 def test_the_emulation_arrives_within_10_percent_of_the_real_arduSub(dives):
     assert dives.emulated_arrival_s == pytest.approx(dives.real_arrival_s, rel=0.10), str(dives)
 
 
-@pytest.mark.parametrize("dives", ["calm", pytest.param("harbour", marks=gap(
-    "in the harbour 2.7-4.2 cm in nine runs of ten, 7.4 cm in one (and 5.6 in a further flight): the real dive "
-    "runs up to 4-6 cm ahead of or behind the emulation's in the first seconds in the chop, with the wave's phase at "
-    "the start, not emulated; calm water 0.8-2.2 cm"))], indirect=True)
+@pytest.mark.parametrize("dives", ["calm", "harbour"], indirect=True)
 def test_the_emulations_depth_stays_within_5_cm_of_the_real_ones_along_the_dive(dives):
+    """Measured (the mean of the draws): calm 1.2-1.6 cm in six runs, harbour 2.2-4.5 cm in eleven; with one draw
+    calm 0.8-2.2 cm and harbour 2.7-4.2 cm in nine runs of ten, 7.4 cm in one."""
     assert dives.gap_m <= 0.05, str(dives)
 
 
 @pytest.mark.parametrize("dives", ["calm", "harbour"], indirect=True)
 def test_the_emulations_hold_rms_is_within_30_percent_of_the_real_ones(dives):
-    """Measured: calm real 27.0-29.0 mm, emulated 26.7-28.6 mm; harbour real 36.1-37.9 mm, emulated 27.8-29.0 mm
+    """Measured: calm real 27.8-29.2 mm, emulated 27.9-28.2 mm; harbour real 36.4-37.0 mm, emulated 28.5-29.0 mm
     (its EKF reads 1 cm deeper than its barometer after the harbour's surface, which the emulation does not
     model); on the truth the emulation held 9.7-10.6 mm."""
     assert dives.emulated_hold_rms_m == pytest.approx(dives.real_hold_rms_m, rel=0.30), str(dives)
