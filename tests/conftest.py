@@ -15,7 +15,7 @@ from hypothesis import settings
 
 from gcs_tools.simulator.fleet import FleetProcess
 from gcs_tools.simulator.launcher import SitlProcess
-from tests.support import ground_station, processes
+from tests.support import ground_station, processes, warm_cache
 from uvsitl.config import Config, load_config
 
 # A suite started in the background of a non-interactive shell (`cmd &` in a script, as some CI runners do) inherits
@@ -27,6 +27,18 @@ if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
 settings.register_profile("ci", derandomize=True)
 if os.environ.get("CI"):
     settings.load_profile("ci")
+
+
+def pytest_xdist_setupnodes(config: pytest.Config) -> None:
+    """warm_cache.warm_if_empty before xdist's workers start (they inherit what it sets): `make test`'s runs."""
+    warm_cache.warm_if_empty(config.get_terminal_writer().line)
+
+
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    """warm_cache.forget, by the controller that warmed."""
+    if not hasattr(session.config, "workerinput"):
+        warm_cache.forget()
+
 
 # the fixtures that start a process (the last five are gcs_tools' pytest plugin's; uvsitl_fleet is the session's
 # fleet process, which fleet_running and the plugin's uvsitl_fleet_* take vehicles from)

@@ -8,6 +8,7 @@ from collections.abc import Callable
 import pytest
 
 from gcs_tools.cli import COMMANDS as UVGCS_COMMANDS
+from tests.support import warm_cache
 from uvsitl.cli import COMMANDS as UVSITL_COMMANDS
 
 LOOPBACK = ["--mavlink-listen", "udp:127.0.0.1:0", "--mavlink-out", "none", "--no-zenoh"]
@@ -85,12 +86,18 @@ def test_a_compiled_sitl_start_loads_neither_scipy_linalg_nor_mavutil(python):
 
 
 def test_warm_compiles_every_commands_kernels_once_then_nothing_compiles(uvsitl, tmp_path):
+    """On an empty cache of its own, or the session's when the session began on an empty one and warmed it
+    (tests/support/warm_cache.py: what that warm printed is read back)."""
+    session_warm = warm_cache.recorded()
+    cache = {} if session_warm else {"NUMBA_CACHE_DIR": str(tmp_path)}
+
     def in_cache(*argv: str):
-        out = uvsitl(*argv, timeout_s=900, env={"NUMBA_CACHE_DIR": str(tmp_path)})
+        out = uvsitl(*argv, timeout_s=900, env=cache)
         assert out.returncode == 0, out.stderr
         return out
 
-    first = in_cache("warm")
+    first = session_warm or in_cache("warm")
+    assert first.returncode == 0, first.stderr
     steps = [line for line in first.stdout.splitlines() if line.startswith("uvsitl warm: uvsitl ")]
     assert len(steps) == 5, first.stdout  # one line as each command's kernels are in the cache
     assert first.stdout.splitlines()[-1].startswith("uvsitl warm: done in ")
