@@ -269,8 +269,12 @@ def _code_cache(py_func: Callable) -> Any:
 @contextmanager
 def announcing() -> Iterator[None]:
     """A block that loads several kernels in a row (the SITL's warm-up): a first compile announced inside it is
-    reported with the time of every compile up to the block's end, the wait the user actually sees."""
+    reported with the time of every compile up to the block's end, the wait the user actually sees. Inside
+    another such block it adds nothing: the outer one reports."""
     global _batching, _batch_began_s
+    if _batching:
+        yield
+        return
     _batching, _batch_began_s = True, None
     try:
         yield

@@ -9,6 +9,7 @@ import pytest
 
 from gcs_tools.cli import COMMANDS as UVGCS_COMMANDS
 from tests.support import warm_cache
+from tests.support.ardupilot_rig import physics
 from uvsitl.cli import COMMANDS as UVSITL_COMMANDS
 
 LOOPBACK = ["--mavlink-listen", "udp:127.0.0.1:0", "--mavlink-out", "none", "--no-zenoh"]
@@ -99,7 +100,7 @@ def test_warm_compiles_every_commands_kernels_once_then_nothing_compiles(uvsitl,
     first = session_warm or in_cache("warm")
     assert first.returncode == 0, first.stderr
     steps = [line for line in first.stdout.splitlines() if line.startswith("uvsitl warm: uvsitl ")]
-    assert len(steps) == 5, first.stdout  # one line as each command's kernels are in the cache
+    assert len(steps) == 6, first.stdout  # one line as each command's kernels are in the cache
     assert first.stdout.splitlines()[-1].startswith("uvsitl warm: done in ")
     assert COMPILE_WORDS[0] in first.stderr
     for argv in (["warm"], ["run", *LOOPBACK, "--speedup", "max", "--duration", "0.5"],
@@ -109,3 +110,6 @@ def test_warm_compiles_every_commands_kernels_once_then_nothing_compiles(uvsitl,
                  ["montecarlo", "--target", "3", "--runs", "20", "--json"]):
         again = in_cache(*argv)
         assert not any(word in again.stderr for word in COMPILE_WORDS), (argv, again.stderr)
+    with physics(env=cache) as (_, output):
+        pass
+    assert not any(word in output.text() for word in COMPILE_WORDS), output.text()

@@ -107,13 +107,14 @@ class Lines:
 
 
 @contextmanager
-def physics(*args: str) -> Iterator[tuple[dict[str, str], Lines]]:
-    """A running `uvsitl physics` on a free UDP port, Zenoh on a free loopback port: its ready line's fields and
-    its output. Stopped with SIGINT afterwards, its clean exit (code 0) asserted when the block passed."""
+def physics(*args: str, env: dict[str, str] | None = None) -> Iterator[tuple[dict[str, str], Lines]]:
+    """A running `uvsitl physics` on a free UDP port, Zenoh on a free loopback port (env added to this process's
+    environment): its ready line's fields and its output. Stopped with SIGINT afterwards, its clean exit (code
+    0) asserted when the block passed."""
     argv = [sys.executable, "-m", "uvsitl.cli", "physics", "--ardupilot-json", "127.0.0.1:0",
             "--zenoh-listen", "tcp/127.0.0.1:0", *args]
     proc = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True, env=dict(os.environ, PYTHONUNBUFFERED="1"), start_new_session=True)
+                            text=True, env=dict(os.environ, PYTHONUNBUFFERED="1", **(env or {})), start_new_session=True)
     lines = Lines(proc.stdout)
     try:
         wait_s, began_s = READY_TIMEOUT_S, time.monotonic()
