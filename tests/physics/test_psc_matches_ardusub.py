@@ -19,8 +19,13 @@ NOISE_SEEDS draws of the noise, the depth trace is their mean (arrival, start an
 hold RMS the mean of theirs. The real one's noise is ArduPilot's own draw, which no seed reproduces, and a
 single emulated draw adds its own: in the harbour's chop two draws of the emulation alone part by up to ~5 cm in
 the first seconds of the dive (the velocity loop's response to the noise while the thrust leaves its bound), so
-one draw against the real one measured 1.8-8.0 cm for the same real dive; the mean of eight, 2.2-4.5 cm over
-eleven real dives.
+one draw against the real one measured 1.8-8.0 cm for the same real dive; the mean of eight, 2.1-4.5 cm over
+fifteen real dives.
+
+The goal goes as GUIDED engages (the rig arms, sets GUIDED and sends it at once), so both controllers start
+fresh at the goal. Sent 0.5-2.5 s after GUIDED's entry, in the harbour, the real one has by then been holding
+at the surface against the chop (+-70 N) and dives from a state the emulation does not reach: 15-35 cm of gap
+in three such dives (docs/ardupilot.md); not what these tests fly.
 
 The emulation sees the depth as the real one does in ArduPilot's SITL (psc.sensing sitl,
 firmware_sim.estimation.ardusub_depth, with the SIM_BARO_RND and BARO_SPEC_GRAV the real one loads): a barometer
@@ -162,7 +167,7 @@ def test_the_emulation_arrives_within_10_percent_of_the_real_arduSub(dives):
 
 @pytest.mark.parametrize("dives", ["calm", "harbour"], indirect=True)
 def test_the_emulations_depth_stays_within_5_cm_of_the_real_ones_along_the_dive(dives):
-    """Measured (the mean of the draws): calm 1.2-1.6 cm in six runs, harbour 2.2-4.5 cm in eleven; with one draw
+    """Measured (the mean of the draws): calm 1.2-1.6 cm in six runs, harbour 2.1-4.5 cm in fifteen; with one draw
     calm 0.8-2.2 cm and harbour 2.7-4.2 cm in nine runs of ten, 7.4 cm in one."""
     assert dives.gap_m <= 0.05, str(dives)
 
