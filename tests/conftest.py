@@ -29,6 +29,7 @@ if os.environ.get("CI"):
     settings.load_profile("ci")
 
 
+@pytest.hookimpl(optionalhook=True)  # xdist's hook: a run without xdist (-p no:xdist) does not know it
 def pytest_xdist_setupnodes(config: pytest.Config) -> None:
     """warm_cache.warm_if_empty before xdist's workers start (they inherit what it sets): `make test`'s runs."""
     warm_cache.warm_if_empty(config.get_terminal_writer().line)

@@ -30,7 +30,6 @@ def warm_if_empty(say: Callable[[str], object]) -> None:
     if root.is_dir() and any(root.iterdir()):
         return
     say(f"empty numba cache ({root}): uvsitl warm first")
-    record = Path(tempfile.mkdtemp(prefix="uvsitl-warm-")) / "warm.json"
     with tempfile.TemporaryFile("w+") as stderr:
         child = subprocess.Popen([sys.executable, "-m", "uvsitl.cli", "warm"], stdout=subprocess.PIPE,
                                  stderr=stderr, text=True)
@@ -40,6 +39,7 @@ def warm_if_empty(say: Callable[[str], object]) -> None:
             say(line.rstrip())
         code = child.wait()
         stderr.seek(0)
+        record = Path(tempfile.mkdtemp(prefix="uvsitl-warm-")) / "warm.json"
         record.write_text(json.dumps({"returncode": code, "stdout": "".join(stdout), "stderr": stderr.read()}))
     os.environ[RECORD] = str(record)
 
