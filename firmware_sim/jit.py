@@ -165,10 +165,7 @@ class Kernel:
         fn = self.dispatcher()
         marker = self._cache_dir / f"{self.py_func.__module__}.{self.py_func.__qualname__}.compiled"
         signature = tuple(numba.typeof(a) for a in args)
-        cached = marker.exists()  # compiled in an earlier run: loads from the cache (a stale entry compiles anyway)
-        if not cached:
-            _load_implementations()
-        if cached or _announced:
+        if marker.exists() or _announced:
             fn.compile(signature)
         else:
             _announced = True
@@ -225,8 +222,8 @@ def plain_python() -> Iterator[None]:
 
 
 def _load_implementations() -> None:
-    """numba's CPU library of implementations (numba.np.arraymath and the rest), loaded once before a kernel's
-    first compile without scipy.linalg.
+    """numba's CPU library of implementations (numba.np.arraymath and the rest), loaded once before a compile
+    without scipy.linalg.
 
     A compile loads that library, and arraymath asks, once, whether scipy's BLAS is there
     (numba.np.linalg.ensure_blas imports scipy.linalg.cython_blas: all of scipy.linalg, numpy.testing and
@@ -244,8 +241,9 @@ def _load_implementations() -> None:
 
 
 def _code_cache(py_func: Callable) -> Any:
-    """numba's on-disk cache of py_func's compiled code, whose load sets up only numba's runtime (NRT), the one
-    part of the CPU target that cached machine code links against.
+    """numba's on-disk cache of py_func's compiled code, whose load sets up numba's runtime (NRT) and no more
+    of the CPU target before it (the rest a load needs, numba's C helpers and parallel threads, is set up at the
+    target's creation and by the entry itself); on a miss, _load_implementations before the compile.
 
     numba's own load first refreshes the whole target (imports and installs every registry of implementations
     and typing templates: ~0.1 s of each warm start, the most of numba's start after its import), which only a
@@ -260,7 +258,10 @@ def _code_cache(py_func: Callable) -> Any:
             def load_overload(self, sig: Any, target_context: Any) -> Any:
                 rtsys.initialize(target_context)
                 with self._guard_against_spurious_io_errors():
-                    return self._load_overload(sig, target_context)
+                    loaded = self._load_overload(sig, target_context)
+                if loaded is None:  # a compile follows
+                    _load_implementations()
+                return loaded
 
         _CodeCache = CodeCache
     return _CodeCache(py_func)
