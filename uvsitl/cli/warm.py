@@ -1,8 +1,10 @@
 """Compile the numerical core once, into the cache (NUMBA_CACHE_DIR): an image build or a CI job's first step.
 
 Loads every kernel `uvsitl run` (paced and --speedup max, with either depth controller), `simulate`,
-`montecarlo` and `physics` call, with the argument types they call them with, a line for each as it is done; a later start
-loads them and compiles nothing. Run again, it only loads them (a few seconds). docs/sitl.md, Starting fast, says how a CI pipeline keeps the cache.
+`montecarlo` and `physics` (for a vehicle with an ArduSub frame's count of vertical thrusters) call, with the
+argument types they call them with, a line for each as it is done; a later start loads them and compiles
+nothing. Run again, it only loads them (a few seconds). docs/sitl.md, Starting fast, says how a CI pipeline
+keeps the cache.
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ def steps(config: Config) -> list[tuple[str, Callable[[], object]]]:
     throwaway vehicle or a dive of a few steps, so the kernels get the commands' own signatures."""
     from uvsitl.offline.campaign import Campaign, Chunk, fly_chunk
     from uvsitl.offline.simulate import simulate_dive
-    from uvsitl.physics.ardupilot_json import frame_for
+    from uvsitl.physics.ardupilot_json import FRAMES
     from uvsitl.physics.server import warm_up as physics_warm_up
     from uvsitl.sitl.warm_up import warm_up
     from uvsitl.world.build import plant_from_config, sensors_from_config
@@ -47,11 +49,11 @@ def steps(config: Config) -> list[tuple[str, Callable[[], object]]]:
     plant = plant_from_config(config, ideal_thrusters=config["thrusters"]["ideal"])  # as uvsitl.sitl.vehicle's
     campaign = Campaign(config, 1.0, 0.0, 0)
     ardusub = config.with_overrides(["controller.kind=ardusub"]).firmware(1)
+    frames = [f for f in FRAMES.values() if len(f.channels) == config["energy"]["thrusters"]]
+    physics = [("uvsitl physics", lambda: physics_warm_up(plant_from_config(config, ideal_thrusters=False),
+                                                          frames[0], config["sitl"]["physics_hz"]))] if frames else []
     return [("uvsitl run (paced)", lambda: warm_up(firmware, sensor, plant)),
             ("uvsitl run --speedup max (compiled spans)", lambda: warm_up(firmware, sensor, plant, spans=True)),
             ("uvsitl run, ArduSub's depth controller", lambda: warm_up(ardusub, sensor, plant, spans=True)),
             ("uvsitl simulate, compare", lambda: simulate_dive(config, 1.0, duration_s=0.01)),
-            ("uvsitl montecarlo, sweep", lambda: fly_chunk(Chunk(campaign, 0, 2, ""), 1)),
-            ("uvsitl physics", lambda: physics_warm_up(plant_from_config(config, ideal_thrusters=False),
-                                                       frame_for(None, config["energy"]["thrusters"]),
-                                                       config["sitl"]["physics_hz"]))]
+            ("uvsitl montecarlo, sweep", lambda: fly_chunk(Chunk(campaign, 0, 2, ""), 1)), *physics]
