@@ -23,7 +23,7 @@ one draw against the real one measured 1.8-8.0 cm for the same real dive; the me
 fifteen real dives.
 
 The goal goes as GUIDED engages (the rig arms, sets GUIDED and sends it at once), so both controllers start
-fresh at the goal. Sent 0.5-2.5 s after GUIDED's entry, in the harbour, the real one has by then been holding
+fresh at the goal. Sent 0.5-1.5 s after GUIDED's entry, in the harbour, the real one has by then been holding
 at the surface against the chop (+-70 N) and dives from a state the emulation does not reach: 15-35 cm of gap
 in three such dives (docs/ardupilot.md); not what these tests fly.
 
