@@ -24,7 +24,8 @@ Compiled code is cached on disk. numba's cache notices a change to a kernel's ow
 callee's in another file, nor to a row's layout (firmware_sim.layout) whose indices it compiles in, nor to a
 NamedTuple's fields it makes of a plain tuple, so each kernel caches in a directory named for a hash of the source
 files of it, its callees, the rows they read and the NamedTuples they make, under NUMBA_CACHE_DIR or the user's
-cache directory (writable even when the package is installed read-only). The first compile of a process is
+cache directory (writable even when the package is installed read-only); a save there holds a lock, which
+numba's own does not, so processes compiling at once cannot mix their entries. The first compile of a process is
 announced once on stderr, a line as it begins and one with its time when done; inside an announcing() block that
 time covers every compile up to the block's end.
 """
@@ -52,6 +53,7 @@ _DISABLE_JIT = os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0")  # numb
 OPT_INLINE_THRESHOLD = 250  # LLVM's inliner threshold at numba's default optimisation level (O3)
 FLATTEN_INLINE_THRESHOLD = 100_000  # a flattened kernel's: every callee, whatever its size
 VECTOR_WIDTH = 4  # doubles in an AVX2 register: the width a kernel's vector_width usually asks for
+INDEX_LOCK = "index.lock"  # in a kernel's numba cache directory: held while its index is saved (_index_lock)
 _announced = False
 _counted: list[Any] = []  # the dispatchers of the counted kernels made so far, which a lane kernel gets copies of
 _plain_blocks = 0  # plain_python() blocks open: kernels called inside one run as Python
@@ -240,6 +242,26 @@ def _load_implementations() -> None:
             del sys.modules[BLAS_MODULE]
 
 
+@contextmanager
+def _index_lock(directory: Path) -> Iterator[None]:
+    """directory's INDEX_LOCK file locked (flock, exclusive) for the block: numba reads, changes and rewrites a
+    kernel's index without a lock, so two processes saving two signatures of one kernel at once (two commands
+    compiling on a cold cache) could each name its entry's data file the same, leaving the index's entry for one
+    signature with the other's code. Where there is no fcntl (not POSIX), numba's own unlocked save."""
+    try:
+        import fcntl
+    except ImportError:
+        yield
+        return
+    directory.mkdir(parents=True, exist_ok=True)
+    with open(directory / INDEX_LOCK, "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
+
+
 def _code_cache(py_func: Callable) -> Any:
     """numba's on-disk cache of py_func's compiled code, whose load sets up numba's runtime (NRT) and no more
     of the CPU target before it (the rest a load needs, numba's C helpers and parallel threads, is set up at the
@@ -247,7 +269,8 @@ def _code_cache(py_func: Callable) -> Any:
 
     numba's own load first refreshes the whole target (imports and installs every registry of implementations
     and typing templates: ~0.1 s of each warm start, the most of numba's start after its import), which only a
-    compile uses; a compile still refreshes it itself, so a kernel missing from the cache compiles as before.
+    compile uses; a compile still refreshes it itself, so a kernel missing from the cache compiles as before. A
+    save holds _index_lock.
     """
     global _CodeCache
     if _CodeCache is None:
@@ -262,6 +285,10 @@ def _code_cache(py_func: Callable) -> Any:
                 if loaded is None:  # a compile follows
                     _load_implementations()
                 return loaded
+
+            def save_overload(self, sig: Any, data: Any) -> None:
+                with _index_lock(Path(self.cache_path)):
+                    super().save_overload(sig, data)
 
         _CodeCache = CodeCache
     return _CodeCache(py_func)

@@ -109,3 +109,34 @@ def test_the_first_compile_is_announced_once_for_the_whole_warm_up_then_cached(r
     assert said_s[0] > 0.5 * (first_s - second_s), (said_s, first_s, second_s)  # all of it, not one kernel
     assert "compil" not in second, second
     assert any(tmp_path.rglob("*.nbi"))  # numba's cache index, under the given directory
+
+
+LOCK_PROBE = """
+import fcntl, pathlib, sys, threading
+sys.path.insert(0, sys.argv[1])
+import lockprobe
+from firmware_sim import jit
+cache = pathlib.Path(lockprobe.twice.dispatcher()._cache.cache_path)
+cache.mkdir(parents=True, exist_ok=True)
+with open(cache / jit.INDEX_LOCK, "a") as held:
+    fcntl.flock(held, fcntl.LOCK_EX)
+    compiling = threading.Thread(target=lockprobe.twice, args=(1.5,))
+    compiling.start()
+    compiling.join(5.0)
+    waited = compiling.is_alive() and not list(cache.glob("*.nbi"))
+    fcntl.flock(held, fcntl.LOCK_UN)
+compiling.join()
+print(waited, len(list(cache.glob("*.nbi"))))
+"""
+
+
+def test_a_kernels_cache_index_is_saved_under_its_lock(python, tmp_path):
+    """While another process holds a kernel cache directory's lock, a compile there waits to save its index (a
+    tiny kernel's compile takes a second or two; five are given), and saves it once the lock is let go: two
+    processes compiling at once cannot interleave their read-change-write of numba's index."""
+    pytest.importorskip("fcntl")
+    (tmp_path / "lockprobe.py").write_text("from firmware_sim.jit import kernel\n\n\n@kernel\n"
+                                           "def twice(x: float) -> float:\n    return 2.0 * x\n")
+    out = python("-c", LOCK_PROBE, tmp_path, timeout_s=300, env={"NUMBA_CACHE_DIR": str(tmp_path / "cache")})
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["True", "1"]
