@@ -92,10 +92,9 @@ def emulate(config: Config, real: Trace, start_s: float) -> list[SimResult]:
     of the real one's record, seeing the depth as the real one does: once for each of NOISE_SEEDS noise draws."""
     z0, v0 = (float(np.interp(start_s, real.time_s, x)) for x in (real.depth_m, real.velocity_mps))
     traj = plan(z0, v0, GOAL_M, config.vehicle(), config.thrust(), config.planner())
-    sensing = config.ardusub_depth()
-    return [simulate_psc(traj, config.psc(), config.psc_limits(), config.thrust(), config.power(),
-                         plant_from_config(config, ideal_thrusters=False), config["simulate"]["dt"],
-                         float(real.time_s[-1] - start_s), t_start_s=start_s,
+    sensing, plant = config.ardusub_depth(), plant_from_config(config, ideal_thrusters=False)
+    return [simulate_psc(traj, config.psc(), config.psc_limits(), config.thrust(), config.power(), plant,
+                         config["simulate"]["dt"], float(real.time_s[-1] - start_s), t_start_s=start_s,
                          sensing=dataclasses.replace(sensing, seed=seed)) for seed in range(1, NOISE_SEEDS + 1)]
 
 

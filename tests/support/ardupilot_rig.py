@@ -114,7 +114,8 @@ def physics(*args: str, env: dict[str, str] | None = None) -> Iterator[tuple[dic
     argv = [sys.executable, "-m", "uvsitl.cli", "physics", "--ardupilot-json", "127.0.0.1:0",
             "--zenoh-listen", "tcp/127.0.0.1:0", *args]
     proc = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True, env=dict(os.environ, PYTHONUNBUFFERED="1", **(env or {})), start_new_session=True)
+                            text=True, env=dict(os.environ, PYTHONUNBUFFERED="1", **(env or {})),
+                            start_new_session=True)
     lines = Lines(proc.stdout)
     try:
         wait_s, began_s = READY_TIMEOUT_S, time.monotonic()

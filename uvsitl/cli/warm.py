@@ -39,7 +39,8 @@ def steps(config: Config) -> list[tuple[str, Callable[[], object]]]:
     throwaway vehicle or a dive of a few steps, so the kernels get the commands' own signatures."""
     from uvsitl.offline.campaign import Campaign, Chunk, fly_chunk
     from uvsitl.offline.simulate import simulate_dive
-    from uvsitl.physics.ardupilot_json import FRAMES
+    from firmware_sim.errors import UvsitlError
+    from uvsitl.physics.ardupilot_json import frame_for
     from uvsitl.physics.server import warm_up as physics_warm_up
     from uvsitl.sitl.warm_up import warm_up
     from uvsitl.world.build import plant_from_config, sensors_from_config
@@ -49,9 +50,12 @@ def steps(config: Config) -> list[tuple[str, Callable[[], object]]]:
     plant = plant_from_config(config, ideal_thrusters=config["thrusters"]["ideal"])  # as uvsitl.sitl.vehicle's
     campaign = Campaign(config, 1.0, 0.0, 0)
     ardusub = config.with_overrides(["controller.kind=ardusub"]).firmware(1)
-    frames = [f for f in FRAMES.values() if len(f.channels) == config["energy"]["thrusters"]]
-    physics = [("uvsitl physics", lambda: physics_warm_up(plant_from_config(config, ideal_thrusters=False),
-                                                          frames[0], config["sitl"]["physics_hz"]))] if frames else []
+    try:
+        frame = frame_for(None, config["energy"]["thrusters"])
+        physics = [("uvsitl physics", lambda: physics_warm_up(plant_from_config(config, ideal_thrusters=False),
+                                                              frame, config["sitl"]["physics_hz"]))]
+    except UvsitlError:  # no ArduSub frame has the vehicle's count of vertical thrusters: no physics to serve
+        physics = []
     return [("uvsitl run (paced)", lambda: warm_up(firmware, sensor, plant)),
             ("uvsitl run --speedup max (compiled spans)", lambda: warm_up(firmware, sensor, plant, spans=True)),
             ("uvsitl run, ArduSub's depth controller", lambda: warm_up(ardusub, sensor, plant, spans=True)),
