@@ -43,12 +43,14 @@ class QuietSpans:
         autopilot, ap_hz = self.autopilot, self.autopilot_hz
         now_us = tick_time_us(k, ap_hz)
         ahead, self._ahead = self._ahead, None
+        if now_us / US_PER_S >= until_s or end_us is not None and now_us > end_us:
+            return 0, done_steps, z, v, a  # tick k is where the span would end: no window asked, no refusal
         if ahead is not None and ahead[0] == k and ahead[1] == autopilot.streaming:
             window = ahead[2]
         else:
             window = autopilot.quiet_window(now_us / US_PER_S) if self.faults.fault_free else None
-        if window is None or now_us / US_PER_S >= until_s or end_us is not None and now_us > end_us:
-            return 0, done_steps, z, v, a  # tick k needs Python, or is where the span would end: no refusal
+        if window is None:
+            return 0, done_steps, z, v, a  # tick k needs Python: no refusal
         checkpoints = self._checkpoints
         ticks = fast_loop.Ticks(first=k, max_ticks=QUIET_MAX_TICKS, until_s=until_s,
                                 last_us=NO_END_US if end_us is None else end_us, ap_hz=ap_hz, phys_hz=self.physics_hz)
