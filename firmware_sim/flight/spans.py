@@ -16,7 +16,6 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
-from firmware_sim.control.ardusub_psc import STATE
 from firmware_sim.control.energy import PowerTable
 from firmware_sim.control.guidance import Guidance
 from firmware_sim.control.smc_watch import SmcWatch
@@ -25,7 +24,7 @@ from firmware_sim.estimation.battery import Battery
 from firmware_sim.estimation.depth_estimate import ALPHA_BETA, FILTER, DepthEstimator, FilterState
 from firmware_sim.estimation.rangefinder import in_range
 from firmware_sim.flight.depth_control import DepthControl
-from firmware_sim.flight.fast_tick import SETTINGS, SPAN, SpanSettings, SpanState
+from firmware_sim.flight.fast_tick import _PSC_STATE, SETTINGS, SPAN, SpanSettings, SpanState
 from firmware_sim.flight.flight_modes import FlightMode
 from firmware_sim.gcs.mission_link import MissionLink
 from firmware_sim.gcs.streams import StreamScheduler
@@ -42,7 +41,7 @@ _NO_PLAN = np.zeros((1, SEGMENT.size))  # the table a disarmed quiet window hand
 _BATTERY = operator.itemgetter(SPAN.energy_j, SPAN.consumed_mah, SPAN.current_a, SPAN.voltage_v)
 _REFERENCE = operator.itemgetter(SPAN.z_d_m, SPAN.v_d_mps, SPAN.a_d_mps2, SPAN.s_mps)
 _INTEGRAL = operator.itemgetter(SPAN.smc_integral_ms, SPAN.smc_integral_time_s)
-_PSC = slice(SPAN.psc, SPAN.psc + STATE.size)   # ArduSub's controller's state row in a SPAN row
+_PSC = slice(*_PSC_STATE)   # ArduSub's controller's state row in a SPAN row
 
 
 class QuietWindow(NamedTuple):

@@ -37,9 +37,9 @@ def run(args: argparse.Namespace, config: Config) -> int:
 def steps(config: Config) -> list[tuple[str, Callable[[], object]]]:
     """What each command compiles, as (what, a call that loads it): the calls those commands make, on a
     throwaway vehicle or a dive of a few steps, so the kernels get the commands' own signatures."""
+    from firmware_sim.errors import UvsitlError
     from uvsitl.offline.campaign import Campaign, Chunk, fly_chunk
     from uvsitl.offline.simulate import simulate_dive
-    from firmware_sim.errors import UvsitlError
     from uvsitl.physics.ardupilot_json import frame_for
     from uvsitl.physics.server import warm_up as physics_warm_up
     from uvsitl.sitl.warm_up import warm_up

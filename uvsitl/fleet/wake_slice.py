@@ -28,12 +28,12 @@ class _SchedAttr(ctypes.Structure):
                 ("sched_period", ctypes.c_uint64)]
 
 
-def request(slice_s: float = SLICE_S) -> bool:
-    """Ask for slice_s (s) as the calling thread's slice, its policy (SCHED_OTHER only) and nice value kept;
+def request() -> bool:
+    """Ask for SLICE_S (s) as the calling thread's slice, its policy (SCHED_OTHER only) and nice value kept;
     whether the kernel took the request (True also where it accepts and ignores the field)."""
     number = SCHED_SETATTR.get(os.uname().machine) if sys.platform == "linux" else None
     if number is None or os.sched_getscheduler(0) != os.SCHED_OTHER:
         return False
     attr = _SchedAttr(size=ctypes.sizeof(_SchedAttr), sched_policy=os.SCHED_OTHER, sched_nice=os.nice(0),
-                      sched_runtime=round(slice_s * 1e9))
+                      sched_runtime=round(SLICE_S * 1e9))
     return ctypes.CDLL(None, use_errno=True).syscall(number, 0, ctypes.byref(attr), 0) == 0
