@@ -3,17 +3,24 @@
 Loads every kernel `uvsitl run` (paced and --speedup max, with either depth controller), `simulate`,
 `montecarlo` and `physics` (for a vehicle with an ArduSub frame's count of vertical thrusters) call, with the
 argument types they call them with, a line for each as it is done; a later start loads them and compiles
-nothing. Run again, it only loads them (a few seconds). docs/sitl.md, Starting fast, says how a CI pipeline
-keeps the cache.
+nothing. Run again, it only loads them (a few seconds). On two or more CPUs the Monte Carlo's lanes, about 40 %
+of a first run's compile and sharing little with the rest (their callees are copied into them), compile in a
+second process beside the others; the cache's index is saved under a lock (firmware_sim.jit), so the two may
+save signatures of one kernel at once. docs/sitl.md, Starting fast, says how a CI pipeline keeps the cache.
 """
 
 from __future__ import annotations
 
 import argparse
+import multiprocessing
+import os
 import time
 from collections.abc import Callable
+from concurrent.futures import Future, ProcessPoolExecutor
 
 from uvsitl.config import Config
+
+APART = "uvsitl montecarlo, sweep"  # the step compiled in a process of its own when there is a second CPU
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -21,17 +28,32 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace, config: Config) -> int:
-    from firmware_sim.jit import announcing, cache_root
+    from firmware_sim.jit import cache_root
 
     print(f"uvsitl warm: compiling the numerical core into {cache_root()}", flush=True)
     began = time.perf_counter()
-    with announcing():
-        for label, load in steps(config):
-            started = time.perf_counter()
-            load()
-            print(f"uvsitl warm: {label}: {time.perf_counter() - started:.1f} s", flush=True)
+    labels = [label for label, _ in steps(config)]
+    if len(os.sched_getaffinity(0)) > 1:
+        with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
+            apart: Future = pool.submit(load, config, [APART])
+            load(config, [label for label in labels if label != APART])
+            apart.result()
+    else:
+        load(config, labels)
     print(f"uvsitl warm: done in {time.perf_counter() - began:.1f} s", flush=True)
     return 0
+
+
+def load(config: Config, labels: list[str]) -> None:
+    """The steps named, in this process, a line as each is done (a first compile announced once for them all)."""
+    from firmware_sim.jit import announcing
+
+    with announcing():
+        for label, call in steps(config):
+            if label in labels:
+                started = time.perf_counter()
+                call()
+                print(f"uvsitl warm: {label}: {time.perf_counter() - started:.1f} s", flush=True)
 
 
 def steps(config: Config) -> list[tuple[str, Callable[[], object]]]:
