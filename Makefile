@@ -32,8 +32,9 @@ run: $(STAMP_RUN)
 	$(BIN)/python -m gcs_tools.simulator.demo
 
 # The suite on TEST_WORKERS processes (pytest-xdist), a test file to each at a time so that a module's shared SITL
-# starts once; most tests wait on a vehicle's clock rather than compute, so two workers fit two cores.
-TEST_WORKERS ?= 2
+# starts once. Many tests wait on a vehicle's clock (a paced SITL, the real ArduSub in lockstep) rather than
+# compute, so a third worker fills the two cores' idle time: a fresh clone's pytest 324 s against 356 s on two.
+TEST_WORKERS ?= 3
 test: $(STAMP_TEST)
 	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile
 
