@@ -9,8 +9,10 @@ the roll output would take ~0.5 N off one vertical thruster at full thrust; the 
 The goal goes as a position with a zero velocity, which ArduSub flies through AC_PosControl's own shaping
 (GUIDED PosVel), as the emulation does; a position alone would go through AC_WPNav's S-curve, not emulated. The
 real one takes the goal some frames after the ground station sent it (when, the ground station knows only to
-within its view of the truth): its start is the delay in [0, 0.5] s after sending whose emulated dive best matches
-the real one's first metre, and the emulation then flies from the real vehicle's state at that moment. Arrival is
+within its view of the truth, which lags further on a busy machine: 0.02-0.23 s of physics time usually, ~1.2 s
+in one run beside two other workers): its start is the delay in [0, MAX_DELAY_S] after sending whose emulated
+dive best matches the real one's first metre, and the emulation then flies from the real vehicle's state at that
+moment. Arrival is
 within 10 cm of the goal for good, timed from that start; the dive runs from it to the later arrival; the hold RMS
 is |depth - goal| over the last 60 s.
 
@@ -57,7 +59,7 @@ pytestmark = pytest.mark.sitl
 
 GOAL_M, HOLD_S, SPEEDUP = 12.0, 60.0, 5.0
 GUIDED_AT_S = 45.6  # physics time GUIDED is asked for at, the goal as it engages: the harbour's wave phase (below)
-FIT_DEPTH_M, MAX_DELAY_S, DELAY_STEP_S = 1.0, 0.5, 0.0025  # the start's fit: the first metre, delays tried
+FIT_DEPTH_M, MAX_DELAY_S, DELAY_STEP_S = 1.0, 1.5, 0.0025  # the start's fit: the first metre, delays tried
 NOISE_SEEDS = 8  # draws of the emulated barometer's noise the emulated figures are the mean of
 ENVIRONMENTS = {"calm": None, "harbour": "harbour"}  # the shipped environment (no waves, no current) and the preset
 # ArduSub's parameters the emulation's psc section stands for: name -> (key, scale to the key's unit)

@@ -41,9 +41,6 @@ from tests.support.zenoh_peers import Collector, peer_session, subscribe
 PARM = ROOT / "config" / "ardupilot" / "uvsitl-json.parm"
 FRAME_DEFAULTS = {"vectored": "sub.parm", "vectored_6dof": "sub-6dof.parm"}  # ArduPilot's Tools/autotest/default_params
 HOME = "33.810313,-118.393867,0,0"  # ArduSub autotest's home, at altitude 0: the surface
-# ArduSub's speedup until its estimator has a position (tens of simulated seconds after its start), as fast as
-# the machine allows; then the flight's own (SIM_SPEEDUP) before GUIDED and the goal
-BOOT_SPEEDUP = 20.0
 READY_TIMEOUT_S = 60.0
 TRUTH_KEY = "uvsitl/1/truth"  # ArduSub's default SYSID_THISMAV 1
 ARRIVAL_TOLERANCE_M = 0.1
@@ -235,35 +232,22 @@ class Flight:
 
 
 @contextmanager
-def wait_for_position(gcs: Gcs, timeout_s: float = 60.0) -> None:
-    """Until ArduSub's estimator has the absolute position GUIDED requires (EKF_STATUS_REPORT's flags, asked for
-    with SET_MESSAGE_INTERVAL while waiting)."""
-    ekf_status = mavlink2.MAVLINK_MSG_ID_EKF_STATUS_REPORT
-    gcs.command(mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL, ekf_status, 200_000)
-    gcs.wait("EKF_STATUS_REPORT", lambda m: m.flags & mavlink2.EKF_POS_HORIZ_ABS
-             and not m.flags & mavlink2.EKF_CONST_POS_MODE, timeout_s)
-    gcs.command(mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL, ekf_status, -1)
-
-
-@contextmanager
 def armed_in_guided(physics_args: list[str], frame: str, speedup: float,
                     guided_at_s: float | None = None) -> Iterator[tuple[Collector, Gcs, Lines]]:
     """ArduSub on `uvsitl physics` (the frame, physics_args), armed and in GUIDED: the truth's subscription over
-    Zenoh, the ground station and ArduSub's output lines. It boots at BOOT_SPEEDUP until its estimator has a
-    position, then flies at speedup; GUIDED is asked for once the physics time is guided_at_s (s; None: at once)."""
+    Zenoh, the ground station and ArduSub's output lines; GUIDED is asked for once the physics time is guided_at_s
+    (s; None: as soon as ArduSub takes it, once its estimator has a position)."""
     with physics("--frame", frame, *physics_args) as (ready, _), \
             peer_session(connect=[ready["zenoh"]]) as session:
         truth = subscribe(session, TRUTH_KEY)
         json_port, gcs_port = int(ready["ardupilot_json"].rpartition(":")[2]), free_port(socket.SOCK_DGRAM)
         conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255, source_component=190)
-        with ardusub(json_port, gcs_port, frame, max(speedup, BOOT_SPEEDUP)) as ardu, Gcs(conn) as gcs:
+        with ardusub(json_port, gcs_port, frame, speedup) as ardu, Gcs(conn) as gcs:
             for stream, rate_hz in ((mavlink2.MAV_DATA_STREAM_ALL, 0), (mavlink2.MAV_DATA_STREAM_POSITION, 4)):
                 gcs.send(mavlink2.MAVLink_request_data_stream_message(gcs.target, 1, stream, rate_hz, 1))
             assert gcs.set_param("FS_PILOT_INPUT", 0) == 0  # a ground station without a joystick: no MANUAL_CONTROL
             gcs.patient()
             retry(gcs.arm, 60, "arming", gcs)
-            wait_for_position(gcs)
-            assert gcs.set_param("SIM_SPEEDUP", speedup) == speedup
             if guided_at_s is not None:
                 truth_samples(truth, gcs, lambda s: s[-1]["time_s"] >= guided_at_s, 60, f"physics time {guided_at_s} s")
             retry(lambda: gcs.set_mode(GUIDED), 60, "GUIDED", gcs)
