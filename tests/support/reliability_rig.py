@@ -156,4 +156,4 @@ def exit_drops(lines) -> dict[str, int]:
         m = re.search(r"bad frames dropped (\d+) \(([^)]*)\)", line)
         if m:
             return {k: int(v) for k, v in re.findall(r"(\w+)=(\d+)", m.group(2))}
-    raise AssertionError("no drop summary in the output")
+    raise AssertionError(f"no drop summary in the output; its last lines: {list(lines)[-3:]}")
