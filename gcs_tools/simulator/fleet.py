@@ -30,7 +30,9 @@ STOPPED = re.compile(r"uvsitl fleet stopped vehicle (\d+): code=(-?\d+)")
 EXITED = re.compile(r"uvsitl fleet exited vehicle (\d+): code=(-?\d+)")
 ERROR_PREFIX = "uvsitl fleet error: "
 VEHICLE_LOG = re.compile(r"uvsitl: vehicle (\d+): (.*)")  # a log line the fleet wrote while flying vehicle K
+SUMMARY_PREFIX = "uvsitl: INFO: stopped at t="  # a vehicle's last log line, its summary, written before its reply
 STOP_TIMEOUT_S = 30.0        # wall s a vehicle's stop may take: its files flushed on a busy machine
+SUMMARY_WAIT_S = 5.0         # wall s the summary line may come after the reply (stderr and stdout read apart)
 
 
 class FleetError(SitlStartError):
@@ -51,6 +53,7 @@ class FleetVehicle:
         self.exit_code: int | None = None
         self._summary: SummaryFile | None = summary
         self._exited = threading.Event()
+        self._summarised = threading.Event()  # its summary line is in output
 
     @property
     def mavlink_url(self) -> str:
@@ -68,9 +71,12 @@ class FleetVehicle:
         return not self._exited.is_set() and self.fleet.running
 
     def wait(self, timeout_s: float | None = None) -> int | None:
-        """Wait until the vehicle ends by itself (a `--duration` run); its exit code, None if still flying after
-        timeout_s (wall s)."""
-        return self.exit_code if self._exited.wait(timeout_s) else None
+        """Wait until the vehicle ends by itself (a `--duration` run), its log lines read to its summary; its
+        exit code, None if still flying after timeout_s (wall s)."""
+        if not self._exited.wait(timeout_s):
+            return None
+        self._read_to_summary()
+        return self.exit_code
 
     def stop(self, timeout_s: float = STOP_TIMEOUT_S) -> int | None:
         """Stop the vehicle (state saved, tlog flushed, its summary written) and read its figures; its exit code
@@ -81,6 +87,7 @@ class FleetVehicle:
             if stopped is None:
                 raise FleetError(f"the fleet did not stop vehicle {self.key}: {reply}")
             self.ended(int(stopped.group(2)))
+            self._read_to_summary()
         if self._summary is not None:
             self.figures = self._summary.collect(read=self._exited.is_set())
             self._summary = None
@@ -90,6 +97,17 @@ class FleetVehicle:
         """The fleet says the vehicle stopped or ended, with exit code."""
         self.exit_code = code
         self._exited.set()
+
+    def logged(self, text: str) -> None:
+        """One of its log lines, read from the fleet's stderr."""
+        self.output.append(text)
+        if text.startswith(SUMMARY_PREFIX):
+            self._summarised.set()
+
+    def _read_to_summary(self) -> None:
+        """Wait (SUMMARY_WAIT_S at most) for its summary line: the fleet writes it to stderr before its reply on
+        stdout, but the two are read by threads of their own, so the reply can be read first."""
+        self._summarised.wait(SUMMARY_WAIT_S if self.fleet.running else 0.0)
 
     def __enter__(self) -> FleetVehicle:
         return self
@@ -291,7 +309,7 @@ class FleetProcess:
                 with self._output_lock:
                     vehicle = self._vehicles.get(key)
                     if vehicle is not None:
-                        vehicle.output.append(text)
+                        vehicle.logged(text)
                     else:
                         self._early.setdefault(key, []).append(text)
             if line.startswith((COMPILING_PREFIX, COMPILED_PREFIX)):

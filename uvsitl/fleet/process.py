@@ -8,6 +8,9 @@ The control channel takes one command a line and answers each with one line on s
     stop K            ->  uvsitl fleet stopped vehicle K: code=C     (saved, closed, its summary written)
     (a mistake)       ->  uvsitl fleet error: ONE LINE
 
+A vehicle's last log line, its summary (`stopped at t=...`, as `uvsitl run` ends with), is on stderr before the
+reply to its stop, or the notice of its end below.
+
 RUN_OPTIONS are `uvsitl run`'s, split as a shell would; the vehicle is configured from them alone (--vehicle,
 --environment, --config and --set included), as `uvsitl run RUN_OPTIONS` would be. A vehicle that ends by itself
 (--duration, a fault) is told of, unasked, as `uvsitl fleet exited vehicle K: code=C`. The end of stdin stops the
