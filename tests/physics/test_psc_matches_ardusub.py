@@ -12,9 +12,8 @@ real one takes the goal some frames after the ground station sent it (when, the 
 within its view of the truth, which lags further on a busy machine: 0.02-0.23 s of physics time usually, ~1.2 s
 in one run beside two other workers): its start is the delay in [0, MAX_DELAY_S] after sending whose emulated
 dive best matches the real one's first metre, and the emulation then flies from the real vehicle's state at that
-moment. Arrival is
-within 10 cm of the goal for good, timed from that start; the dive runs from it to the later arrival; the hold RMS
-is |depth - goal| over the last 60 s.
+moment. Arrival is within 10 cm of the goal for good, timed from that start; the dive runs from it to the later
+arrival; the hold RMS is |depth - goal| over the last 60 s.
 
 The emulated figures are the emulation's expectation over its barometer's noise: it flies once for each of
 NOISE_SEEDS draws of the noise, the depth trace is their mean (arrival, start and gap are read off it) and the
@@ -22,7 +21,7 @@ hold RMS the mean of theirs. The real one's noise is ArduPilot's own draw, which
 single emulated draw adds its own: in the harbour's chop two draws of the emulation alone part by up to ~5 cm in
 the first seconds of the dive (the velocity loop's response to the noise while the thrust leaves its bound), so
 one draw against the real one measured 1.8-8.0 cm for the same real dive; the mean of eight, 2.1-4.5 cm over
-fifteen real dives.
+fifteen real dives (their goals at 45.7-45.9 s).
 
 The goal goes as GUIDED engages (the rig arms, sets GUIDED at GUIDED_AT_S of physics time and sends it at once),
 so both controllers start fresh at the goal. In the harbour the gap depends on the wave phase at that moment:

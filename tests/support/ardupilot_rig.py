@@ -249,7 +249,8 @@ def armed_in_guided(physics_args: list[str], frame: str, speedup: float,
             gcs.patient()
             retry(gcs.arm, 60, "arming", gcs)
             if guided_at_s is not None:
-                truth_samples(truth, gcs, lambda s: s[-1]["time_s"] >= guided_at_s, 60, f"physics time {guided_at_s} s")
+                truth_samples(truth, gcs, lambda s: s[-1]["time_s"] >= guided_at_s, 60,
+                              f"physics time {guided_at_s} s")
             retry(lambda: gcs.set_mode(GUIDED), 60, "GUIDED", gcs)
             yield truth, gcs, ardu
 
