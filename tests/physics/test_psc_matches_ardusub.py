@@ -24,10 +24,10 @@ one draw against the real one measured 1.8-8.0 cm for the same real dive; the me
 fifteen real dives (their goals at 45.7-45.9 s).
 
 The goal goes as GUIDED engages (the rig arms, sets GUIDED at GUIDED_AT_S of physics time and sends it at once),
-so both controllers start fresh at the goal. In the harbour the gap depends on the wave phase at that moment:
-2.1-4.8 cm for a goal at 45.75-45.95 s, 5-13 cm at four other times within 44-49.2 s (HARBOUR_GAP), the real
-one's first two seconds in the chop accelerating later than the emulation's; so the harbour's gap is an expected
-failure, and GUIDED_AT_S keeps the dive at the phase the figures were measured at. Sent 0.5-1.5 s after
+so both controllers start fresh at the goal. In the harbour the gap depends on the vehicle's motion in the waves
+at that moment: within 5 cm for goals at eight times within 45.1-53.65 s, 8.2 cm at 44.5 s (HARBOUR_GAP), the
+real one's first two seconds in the chop accelerating later than the emulation's; so the harbour's gap is an
+expected failure, and GUIDED_AT_S keeps the dive at the time most figures were measured at. Sent 0.5-1.5 s after
 GUIDED's entry, in the harbour, the real one has by then been holding at the surface against the chop (+-70 N)
 and dives from a state the emulation does not reach: 15-35 cm of gap in three such dives (docs/ardupilot.md);
 not what these tests fly.
@@ -57,7 +57,7 @@ from uvsitl.world.build import plant_from_config
 pytestmark = pytest.mark.sitl
 
 GOAL_M, HOLD_S, SPEEDUP = 12.0, 60.0, 5.0
-GUIDED_AT_S = 45.6  # physics time GUIDED is asked for at, the goal as it engages: the harbour's wave phase (below)
+GUIDED_AT_S = 45.6  # physics time GUIDED is asked for at, the goal as it engages: the harbour's start (below)
 FIT_DEPTH_M, MAX_DELAY_S, DELAY_STEP_S = 1.0, 1.5, 0.0025  # the start's fit: the first metre, delays tried
 NOISE_SEEDS = 8  # draws of the emulated barometer's noise the emulated figures are the mean of
 ENVIRONMENTS = {"calm": None, "harbour": "harbour"}  # the shipped environment (no waves, no current) and the preset
@@ -171,15 +171,16 @@ def test_the_emulation_arrives_within_10_percent_of_the_real_arduSub(dives):
 
 
 HARBOUR_GAP = pytest.mark.xfail(strict=False, reason=(
-    "measured, not met at every wave phase: with the goal at 45.75-45.95 s of physics time 2.1-4.8 cm (seventeen "
-    "dives), at 45.55 s 5.3-5.6 cm, at 44.1, 46.6 and 49.2 s 6.9, 12.9 and 8.0 cm; built in the first 2 s in the "
-    "chop, where the real one accelerates later than the emulation (not found); calm water 1.2-1.6 cm"))
+    "measured, not met at every start: with the goal at 45.75-45.95 s of physics time 2.1-4.8 cm (seventeen dives), "
+    "at 45.1, 46.8, 47.8, 49.2, 49.45, 51.15 and 53.65 s 1.2-4.5 cm, at 44.5 s 8.2 cm (the vehicle rising on a wave); "
+    "built in the first 2 s in the chop, where the real one accelerates later than the emulation (not found); calm "
+    "water 1.2-1.6 cm"))
 
 
 @pytest.mark.parametrize("dives", ["calm", pytest.param("harbour", marks=HARBOUR_GAP)], indirect=True)
 def test_the_emulations_depth_stays_within_5_cm_of_the_real_ones_along_the_dive(dives):
-    """Measured (the mean of the draws): calm 1.2-1.6 cm in eight runs; the harbour's depends on the wave phase
-    the dive starts at (HARBOUR_GAP). With one draw calm 0.8-2.2 cm."""
+    """Measured (the mean of the draws): calm 1.2-1.6 cm in eight runs; the harbour's depends on the vehicle's
+    motion in the waves as the dive starts (HARBOUR_GAP). With one draw calm 0.8-2.2 cm."""
     assert dives.gap_m <= 0.05, str(dives)
 
 
