@@ -32,6 +32,8 @@ GRAVITY_MSS = 9.80665        # m/s^2, AP_Math's GRAVITY_MSS
 RELAX_TC_S = 0.16            # s, POSCONTROL_RELAX_TC: the I term decays to 5 % in half a second
 OVERSPEED_GAIN = 2.0         # POSCONTROL_OVERSPEED_GAIN_U
 ACCEL_CAP_MSS = 7.5          # m/s^2, the 750 cm/s^2 cap on the shaping's deceleration (input_*_U_cm)
+STOP_UP_MAX_M, STOP_DOWN_MAX_M = 3.0, 2.0  # POSCONTROL_STOPPING_DIST_UP_MAX / _DOWN_MAX: a stopping point's reach
+MANUAL_THROTTLE_IN = 0.0     # the attitude controller's throttle after MANUAL, which drives the motors around it
 PWM_NEUTRAL_US, PWM_RANGE_US = 1500.0, 400.0  # AP_Motors6DOF::calc_thrust_to_pwm at MOT_PWM_MIN/MAX 1100/1900
 
 
@@ -530,6 +532,25 @@ def engage(limits: SpeedLimits, z: float, v: float, a: float, q: np.ndarray, x: 
     and the controller initialised there (ModeAlthold::init, guided_posvelaccel_control_start)."""
     set_limits(limits.down_mps, limits.up_mps, limits.accel_mss, q, x)
     init_controller(-z, -v, -a, q, x)
+
+
+def stopping_point(z: float, v: float, q: np.ndarray, x: np.ndarray) -> float:
+    """get_stopping_point_U_cm of a controller not yet running, at depth z (m) and rate v (m/s), down positive:
+    the height (m, up) where braking at the limits' acceleration (set_limits) would stop it, within the reach."""
+    reach = inv_sqrt_controller(-v, q[PSC.posz_p], x[STATE.accel_max])
+    return -z + clamp(reach, -STOP_DOWN_MAX_M, STOP_UP_MAX_M)
+
+
+@kernel
+def wpnav_hold_step(stop: float, z: float, v: float, a: float, dt: float, max_n: float, min_n: float,
+                    q: np.ndarray, x: np.ndarray) -> float:
+    """One fast loop in GUIDED before a goal: AC_WPNav holding the stopping point stop (m, up) it was given on
+    entry (guided_pos_control_start), the desired path set there at rest (set_pos_vel_accel, no shaping); else as
+    guided_step."""
+    u = thrust_command_n(motors_output(dt, q, x), max_n, min_n)
+    x[STATE.pos_desired], x[STATE.vel_desired], x[STATE.accel_desired] = stop, 0.0, 0.0
+    update_controller(-z, -v, -a, dt, q, x)
+    return u
 
 
 def set_depth_goal(depth_m: float, x: np.ndarray) -> None:

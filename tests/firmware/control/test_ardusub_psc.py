@@ -213,3 +213,40 @@ def test_alt_hold_holds_its_depth_against_a_steady_current():
                     plant, z=5.0)
     assert np.max(np.abs(depths - 5.0)) < 1.0
     assert np.max(np.abs(depths[-round(10.0 / DT):] - 5.0)) < 0.02  # the acceleration integrator took the force
+
+
+@settings(deadline=None)
+@given(st.floats(-3.0, 3.0), GAINS)
+def test_the_stopping_point_is_where_braking_at_the_limits_stops_within_its_reach(v, p):
+    q, x = psc.PscParams(posz_p=p).row(), psc.new_state(psc.PscParams().row())
+    psc.set_limits(1.5, 2.5, 1.0, q, x)
+    stop = psc.stopping_point(4.0, v, q, x)  # m up, from 4 m deep at v m/s down
+    assert -4.0 - psc.STOP_DOWN_MAX_M <= stop <= -4.0 + psc.STOP_UP_MAX_M
+    rising, reach = -v, stop + 4.0
+    assert reach * rising > 0.0 or abs(rising) < 1e-6  # ahead of where it is, the way it moves
+    if abs(reach) < min(psc.STOP_UP_MAX_M, psc.STOP_DOWN_MAX_M):
+        assert psc.sqrt_controller(reach, p, 1.0, 0.0) == pytest.approx(rising, rel=1e-9, abs=1e-12)
+
+
+def test_guided_entered_from_manual_holds_its_stopping_point_pushing_down_until_its_integrator_unwinds():
+    """MANUAL drives the motors around the attitude controller, so GUIDED's entry initialises the acceleration
+    integrator from a throttle of 0: at its first IMAX (0.1 throttle) towards a dive, which the hold then unwinds
+    while the vehicle, at rest at the surface, stays near its stopping point."""
+    q = psc.PscParams(accz_p=2.0, accz_i=4.0, accz_ff=0.75, jerk_z=8.0).row()
+    x = psc.new_state(q)
+    plant, state = PlantParams(), PlantParams().start_state()
+    x[psc.STATE.throttle_in] = psc.MANUAL_THROTTLE_IN
+    psc.engage(psc.GUIDED_LIMITS, 0.5, 0.0, 0.0, q, x)
+    x[psc.STATE.throttle_in] = 0.5  # the motors still at MANUAL's neutral
+    integrator = psc.STATE.accz + psc.PID_STATE.integrator
+    assert x[integrator] == pytest.approx(-q[psc.PSC.accz + psc.PID.imax])
+    stop = psc.stopping_point(0.5, 0.0, q, x)
+    assert stop == -0.5
+    z, v, a, pushes = 0.5, 0.0, 0.0, []
+    for k in range(int(4.0 / DT)):
+        u = psc.wpnav_hold_step(stop, z, v, a, DT, THRUST.max_n, THRUST.min_n, q, x)
+        pushes.append(u)
+        z, v, a = integrate(k * DT, z, v, u, DT / 4, 4, plant.row, state)
+    assert max(pushes[:40]) > 5.0  # N, down: the integrator's push in the first 0.1 s
+    assert abs(z - 0.5) < 0.05 and abs(np.mean(pushes[-400:]) - pushes[-1]) < 1.0  # held, and settled
+    assert abs(x[integrator]) < q[psc.PSC.accz + psc.PID.imax]
