@@ -1,6 +1,6 @@
 """ArduSub's depth controller flown offline (controller.kind ardusub): a dive that arrives and holds, its figures
-agreeing with its trace, the same plant and reference as the SMC's, a Monte Carlo of it, and a bad kind refused with
-the usual error."""
+agreeing with its trace, the same plant and reference as the SMC's, a goal that comes after GUIDED has held its
+stopping point, a Monte Carlo of it, and a bad kind refused with the usual error."""
 
 import math
 
@@ -10,7 +10,9 @@ import pytest
 from uvsitl.config import ConfigError
 from uvsitl.offline.campaign import Campaign, Chunk, chunks, fly_chunk
 from uvsitl.offline.montecarlo import Outcomes, plant_of_run, psc_outcomes, summarise
-from uvsitl.offline.simulate import OUTCOME, simulate_dive, simulate_psc
+from firmware_sim.control.planner import plan
+from uvsitl.offline.simulate import OUTCOME, GuidedEntry, simulate_dive, simulate_psc
+from uvsitl.world.build import plant_from_config
 
 
 @pytest.fixture(scope="module")
@@ -77,3 +79,20 @@ def test_a_monte_carlo_of_arduSubs_controller_gives_each_runs_own_dive(config):
     assert s["not_arrived"] < 3 and 0.0 < s["energy_j"]["p50"]
     assert s["hold_rms_m"]["p50"] < wavy["environment"]["wave_height_m"]  # it holds, in its waves
     assert chunks(campaign, 3)[0].key != chunks(Campaign(config, 4.0, 0.0, 7, ideal_thrusters=False), 3)[0].key
+
+
+def test_a_goal_after_guided_held_its_stopping_point_flies_from_that_hold(ardusub):
+    """An entry held for no time with the throttle the controller starts from anyway is the dive without an entry,
+    bit for bit; held 1 s after MANUAL (its integrator's push down at the surface), the dive starts at the goal from
+    where that hold left the vehicle, and arrives as late at the most."""
+    traj = plan(0.0, 0.0, 4.0, ardusub.vehicle(), ardusub.thrust(), ardusub.planner())
+    args = (ardusub.psc(), ardusub.psc_limits(), ardusub.thrust(), ardusub.power(), plant_from_config(ardusub),
+            ardusub["simulate"]["dt"], 20.0)
+    fresh = simulate_psc(traj, *args, t_start_s=5.0)
+    same = simulate_psc(traj, *args, t_start_s=5.0, entry=GuidedEntry(0.0, 0.0, 0.0, 0.5))
+    assert np.array_equal(fresh.z, same.z) and np.array_equal(fresh.thrust, same.thrust)
+    held = simulate_psc(traj, *args, t_start_s=5.0, entry=GuidedEntry(0.0, 0.0, 1.0))
+    assert held.t[0] == 5.0 and len(held.t) == len(fresh.t)
+    assert held.thrust[0] > 1.0  # N down: the hold's last throttle, the integrator still pushing
+    arrival = [r.t[np.argmax(np.abs(r.z - 4.0) < 0.05)] for r in (fresh, held)]
+    assert arrival[1] <= arrival[0] + 0.05 and abs(held.z[-1] - 4.0) < 0.05

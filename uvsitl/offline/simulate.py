@@ -20,7 +20,7 @@ from typing import NamedTuple
 import numpy as np
 
 from firmware_sim.control import ardusub_psc as psc
-from firmware_sim.control.ardusub_psc import STATE, guided_step
+from firmware_sim.control.ardusub_psc import MANUAL_THROTTLE_IN, STATE, guided_step, wpnav_hold_step
 from firmware_sim.control.energy import PowerModel, PowerTable, electrical_power_w, tabulated
 from firmware_sim.control.planner import plan
 from firmware_sim.control.smc import DESIGN, smc_design, smc_integrate, smc_law
@@ -357,30 +357,92 @@ def fly_psc(t_start: float, z: float, v: float, a: float, loop_dt: float, steps:
         z, v, a = integrate(t, z, v, u, loop_dt / substeps, substeps, plant, plant_state)
 
 
+@kernel
+def hold_psc(t_start: float, z: float, v: float, a: float, stop: float, loop_dt: float, steps: int, substeps: int,
+             q: np.ndarray, x: np.ndarray, max_n: float, min_n: float, plant: np.ndarray, plant_state: np.ndarray,
+             sensing: np.ndarray, estimate: np.ndarray) -> tuple[float, float, float]:
+    """steps fast loops of GUIDED before its goal, holding the stopping point stop (m, up; wpnav_hold_step), from
+    t_start as fly_psc flies them; the plant's (z m, v m/s, z'' m/s^2) after them."""
+    for k in range(steps):
+        t = t_start + k * loop_dt
+        seen_z, seen_v = (z, v) if estimate.size == 0 else estimate_step(t, z, a, sensing, estimate)
+        u = wpnav_hold_step(stop, seen_z, seen_v, a, loop_dt, max_n, min_n, q, x)
+        z, v, a = integrate(t, z, v, u, loop_dt / substeps, substeps, plant, plant_state)
+    return z, v, a
+
+
+@dataclass(frozen=True)
+class GuidedEntry:
+    """GUIDED entered held_s (s) before its goal, the vehicle then at depth_m (m, down) and velocity_mps (m/s), from
+    a mode that left the attitude controller's throttle at throttle_in (0..1; MANUAL's 0, the motors driven around
+    it): ArduSub initialises its controller there, holds the stopping point (AC_WPNav) until the goal, and the goal
+    initialises it again from that hold (guided_posvel_control_start)."""
+
+    depth_m: float
+    velocity_mps: float
+    held_s: float
+    throttle_in: float = MANUAL_THROTTLE_IN
+
+
 def simulate_psc(traj: Trajectory, params: psc.PscParams, limits: psc.SpeedLimits, thrust: ThrustConfig,
                  power: PowerModel, plant: PlantParams, dt: float, duration: float, t_start_s: float = 0.0,
-                 sensing: ArduSubDepth | None = None) -> SimResult:
+                 sensing: ArduSubDepth | None = None, entry: GuidedEntry | None = None) -> SimResult:
     """ArduSub's depth controller flying traj's dive (its start, its target; traj stays the reference) for
     duration s at its 400 Hz loop, the plant stepped at no more than dt s (one call of fly_psc), from t_start_s on
     the plant's clock (its waves and gusts; the result's t is on that clock), seeing the depth as ArduSub's SITL
-    does under sensing (firmware_sim.estimation.ardusub_depth; None: the truth). The T200s of the plant, if any,
-    get ArduSub's PWM for the thrust exactly: no motor dead-band step (ArduSub has none)."""
+    does under sensing (firmware_sim.estimation.ardusub_depth; None: the truth). With entry, the plant starts at
+    GUIDED's entry, before t_start_s, and the goal comes at t_start_s (GuidedEntry); the result starts at the goal.
+    The T200s of the plant, if any, get ArduSub's PWM for the thrust exactly: no motor dead-band step (ArduSub has
+    none)."""
     loop_dt = 1.0 / psc.LOOP_HZ
     steps, substeps = int(round(duration / loop_dt)) + 1, max(1, math.ceil(loop_dt / dt - 1e-9))
     q = params.row()
     x = psc.new_state(q)
-    z, v = traj.table[0, SEGMENT.z_start], traj.table[0, SEGMENT.v_start]
-    a = surface_acceleration(t_start_s, z, v, 0.0, plant.row)
-    psc.engage(limits, z, v, a, q, x)
-    psc.set_depth_goal(traj.z_target, x)
     row = plant.row.copy()
     row[PLANT.propulsion + PROPULSION.motor_dead_band_us] = 0.0
+    plant_state = plant.start_state()
+    settings = np.empty(0) if sensing is None else sensing.row()
+    if entry is None:
+        z, v = traj.table[0, SEGMENT.z_start], traj.table[0, SEGMENT.v_start]
+        a = surface_acceleration(t_start_s, z, v, 0.0, plant.row)
+        psc.engage(limits, z, v, a, q, x)
+        estimate = np.empty(0) if sensing is None else start_estimate(t_start_s, z, v, sensing)
+    else:
+        z, v, a, estimate = _hold_from_entry(entry, t_start_s, loop_dt, substeps, limits, thrust, row, plant_state,
+                                             sensing, settings, q, x)
+    psc.set_depth_goal(traj.z_target, x)
     log = np.empty((steps, LOG.size))
-    settings, estimate = (np.empty(0), np.empty(0)) if sensing is None else \
-        (sensing.row(), start_estimate(t_start_s, z, v, sensing))
-    fly_psc(t_start_s, z, v, a, loop_dt, steps, substeps, q, x, thrust.max_n, thrust.min_n, row, plant.start_state(),
+    fly_psc(t_start_s, z, v, a, loop_dt, steps, substeps, q, x, thrust.max_n, thrust.min_n, row, plant_state,
             power.table, settings, estimate, log)
     return SimResult(traj, **{name: log[:, j].copy() for name, j in LOG._asdict().items()}, controller="ardusub")
+
+
+def _hold_from_entry(entry: GuidedEntry, goal_s: float, loop_dt: float, substeps: int, limits: psc.SpeedLimits,
+                     thrust: ThrustConfig, row: np.ndarray, plant_state: np.ndarray, sensing: ArduSubDepth | None,
+                     settings: np.ndarray, q: np.ndarray, x: np.ndarray) -> tuple[float, float, float, np.ndarray]:
+    """simulate_psc's GUIDED from entry's entry until goal_s (whole loops): the controller initialised on what
+    ArduSub sees there with entry's throttle, the stopping point held, then initialised again on what it sees at
+    goal_s; the plant's (z, v, z'') and the estimate row (empty without sensing) at goal_s."""
+    holds = int(round(entry.held_s / loop_dt))
+    entered_s = goal_s - holds * loop_dt
+    z, v = entry.depth_m, entry.velocity_mps
+    a = surface_acceleration(entered_s, z, v, 0.0, row)
+    estimate = np.empty(0) if sensing is None else start_estimate(entered_s, z, v, sensing)
+
+    def seen(t: float) -> tuple[float, float]:
+        return (z, v) if sensing is None else estimate_step(t, z, a, settings, estimate)
+
+    motors_throttle = x[STATE.throttle_in]  # the motors' (the mode before's neutral), not the attitude controller's
+    x[STATE.throttle_in] = entry.throttle_in
+    seen_z, seen_v = seen(entered_s)
+    psc.engage(limits, seen_z, seen_v, a, q, x)
+    x[STATE.throttle_in] = motors_throttle
+    stop = psc.stopping_point(seen_z, seen_v, q, x)
+    z, v, a = hold_psc(entered_s, z, v, a, stop, loop_dt, holds, substeps, q, x, thrust.max_n, thrust.min_n, row,
+                       plant_state, settings, estimate)
+    seen_z, seen_v = seen(goal_s)
+    psc.engage(limits, seen_z, seen_v, a, q, x)
+    return z, v, a, estimate
 
 
 def simulate_dive(config: Config, target_m: float, start_m: float = 0.0, start_velocity_mps: float = 0.0,
