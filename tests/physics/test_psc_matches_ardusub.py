@@ -8,29 +8,22 @@ the roll output would take ~0.5 N off one vertical thruster at full thrust; the 
 
 The goal goes as a position with a zero velocity, which ArduSub flies through AC_PosControl's own shaping
 (GUIDED PosVel), as the emulation does; a position alone would go through AC_WPNav's S-curve, not emulated. The
-real one takes the goal some frames after the ground station sent it (when, the ground station knows only to
-within its view of the truth, which lags further on a busy machine: 0.02-0.23 s of physics time usually, ~1.2 s
-in one run beside two other workers): its start is the delay in [0, MAX_DELAY_S] after sending whose emulated
-dive best matches the real one's first metre, and the emulation then flies from the real vehicle's state at that
-moment. Arrival is within 10 cm of the goal for good, timed from that start; the dive runs from it to the later
-arrival; the hold RMS is |depth - goal| over the last 60 s.
+emulation flies what the real one did from GUIDED's entry, both times read from the real one's dataflash log
+(ardupilot_rig.guided_times): GUIDED entered from MANUAL (its controller initialised on a throttle of 0, MANUAL
+driving the motors around the attitude controller, so its acceleration integrator starts at -PSC_ACCZ_IMAX),
+AC_WPNav holding the stopping point until the goal came, 0.1-0.2 s later, then the controller initialised again
+from that hold and the dive shaped to the goal (uvsitl.offline.simulate.GuidedEntry). Arrival is within 10 cm of
+the goal for good, timed from the goal; the dive runs from it to the later arrival; the hold RMS is
+|depth - goal| over the last 60 s. Started fresh at the goal instead (the last version of this test, which fitted
+the start to the real dive's first metre), the harbour's gap depended on the vehicle's motion in the waves as the
+goal came: 8.2 cm at one start of nine, and 15-35 cm for goals sent 0.5-1.5 s after GUIDED; flown from the entry,
+1.2-2.7 cm at seven starts and 1.7 and 5.1 cm for goals 0.8 and 1.8 s after GUIDED.
 
 The emulated figures are the emulation's expectation over its barometer's noise: it flies once for each of
-NOISE_SEEDS draws of the noise, the depth trace is their mean (arrival, start and gap are read off it) and the
-hold RMS the mean of theirs. The real one's noise is ArduPilot's own draw, which no seed reproduces, and a
-single emulated draw adds its own: in the harbour's chop two draws of the emulation alone part by up to ~5 cm in
-the first seconds of the dive (the velocity loop's response to the noise while the thrust leaves its bound), so
-one draw against the real one measured 1.8-8.0 cm for the same real dive; the mean of eight, 2.1-4.5 cm over
-fifteen real dives (their goals at 45.7-45.9 s).
-
-The goal goes as GUIDED engages (the rig arms, sets GUIDED at GUIDED_AT_S of physics time and sends it at once),
-so both controllers start fresh at the goal. In the harbour the gap depends on the vehicle's motion in the waves
-at that moment: within 5 cm for goals at eight times within 45.1-53.65 s, 8.2 cm at 44.5 s (HARBOUR_GAP), the
-real one's first two seconds in the chop accelerating later than the emulation's; so the harbour's gap is an
-expected failure, and GUIDED_AT_S keeps the dive at the time most figures were measured at. Sent 0.5-1.5 s after
-GUIDED's entry, in the harbour, the real one has by then been holding at the surface against the chop (+-70 N)
-and dives from a state the emulation does not reach: 15-35 cm of gap in three such dives (docs/ardupilot.md);
-not what these tests fly.
+NOISE_SEEDS draws of the noise, the depth trace is their mean (arrival and gap are read off it) and the hold RMS
+the mean of theirs. The real one's noise is ArduPilot's own draw, which no seed reproduces, and a single emulated
+draw adds its own: in the harbour's chop two draws of the emulation alone part by up to ~5 cm in the first
+seconds of the dive (the velocity loop's response to the noise while the thrust leaves its bound).
 
 The emulation sees the depth as the real one does in ArduPilot's SITL (psc.sensing sitl,
 firmware_sim.estimation.ardusub_depth, with the SIM_BARO_RND and BARO_SPEC_GRAV the real one loads): a barometer
@@ -51,14 +44,12 @@ from gcs_tools.client.metrics import settled_at
 from tests.support.ardupilot_rig import ARRIVAL_TOLERANCE_M, PARM, Trace, ardusub_binary, fly_guided_trace, \
     frame_defaults
 from uvsitl.config import Config, load_config
-from uvsitl.offline.simulate import SimResult, simulate_psc
+from uvsitl.offline.simulate import GuidedEntry, SimResult, simulate_psc
 from uvsitl.world.build import plant_from_config
 
 pytestmark = pytest.mark.sitl
 
 GOAL_M, HOLD_S, SPEEDUP = 12.0, 60.0, 5.0
-GUIDED_AT_S = 45.6  # physics time GUIDED is asked for at, the goal as it engages: the harbour's start (below)
-FIT_DEPTH_M, MAX_DELAY_S, DELAY_STEP_S = 1.0, 1.5, 0.0025  # the start's fit: the first metre, delays tried
 NOISE_SEEDS = 8  # draws of the emulated barometer's noise the emulated figures are the mean of
 ENVIRONMENTS = {"calm": None, "harbour": "harbour"}  # the shipped environment (no waves, no current) and the preset
 # ArduSub's parameters the emulation's psc section stands for: name -> (key, scale to the key's unit)
@@ -93,31 +84,25 @@ def emulation_config(environment: str | None) -> Config:
                                   f"simulate.dt={1.0 / config['sitl']['physics_hz']!r}"])
 
 
-def emulate(config: Config, real: Trace, start_s: float) -> list[SimResult]:
-    """The emulated GUIDED dive from the real vehicle's depth and velocity at start_s (the plant's clock) to the end
-    of the real one's record, seeing the depth as the real one does: once for each of NOISE_SEEDS noise draws."""
-    z0, v0 = (float(np.interp(start_s, real.time_s, x)) for x in (real.depth_m, real.velocity_mps))
-    traj = plan(z0, v0, GOAL_M, config.vehicle(), config.thrust(), config.planner())
+def emulate(config: Config, real: Trace) -> list[SimResult]:
+    """The emulated GUIDED dive as the real one flew it: from the real vehicle's depth and velocity at GUIDED's entry
+    (entered from MANUAL), holding its stopping point until the goal at goal_s, then to the end of the real one's
+    record, seeing the depth as the real one does; once for each of NOISE_SEEDS noise draws."""
+    def state(t: float) -> tuple[float, float]:
+        return float(np.interp(t, real.time_s, real.depth_m)), float(np.interp(t, real.time_s, real.velocity_mps))
+
+    entry = GuidedEntry(*state(real.entry_s), real.goal_s - real.entry_s)
+    traj = plan(*state(real.goal_s), GOAL_M, config.vehicle(), config.thrust(), config.planner())
     sensing, plant = config.ardusub_depth(), plant_from_config(config, ideal_thrusters=False)
     return [simulate_psc(traj, config.psc(), config.psc_limits(), config.thrust(), config.power(), plant,
-                         config["simulate"]["dt"], float(real.time_s[-1] - start_s), t_start_s=start_s,
-                         sensing=dataclasses.replace(sensing, seed=seed)) for seed in range(1, NOISE_SEEDS + 1)]
+                         config["simulate"]["dt"], float(real.time_s[-1] - real.goal_s), t_start_s=real.goal_s,
+                         sensing=dataclasses.replace(sensing, seed=seed), entry=entry)
+            for seed in range(1, NOISE_SEEDS + 1)]
 
 
 def mean_depth_m(runs: list[SimResult]) -> np.ndarray:
     """The runs' mean depth at each of their (common) times."""
     return np.mean([run.z for run in runs], axis=0)
-
-
-def real_start_s(config: Config, real: Trace) -> float:
-    """When the real one took the goal: sent_s plus the delay whose emulated dive (the mean of the draws) is nearest
-    (RMS) the real one's over its first FIT_DEPTH_M."""
-    first = real.time_s <= real.time_s[np.argmax(real.depth_m >= real.depth_m[0] + FIT_DEPTH_M)]
-    runs = emulate(config, real, real.sent_s)
-    t, z = runs[0].t, mean_depth_m(runs)
-    delays = np.arange(0.0, MAX_DELAY_S + DELAY_STEP_S / 2, DELAY_STEP_S)
-    cost = [np.mean((real.depth_m[first] - np.interp(real.time_s[first] - d, t, z)) ** 2) for d in delays]
-    return real.sent_s + float(delays[int(np.argmin(cost))])
 
 
 class Dives:
@@ -145,7 +130,8 @@ class Dives:
         return float(np.sqrt(np.mean((z[t >= t[-1] - HOLD_S] - GOAL_M) ** 2)))
 
     def __str__(self) -> str:
-        return (f"start {self.start_s - self.real.sent_s:.4f} s after sending; arrival real {self.real_arrival_s:.3f} s,"
+        return (f"goal taken {self.start_s - self.real.sent_s:.4f} s after sending; arrival real "
+                f"{self.real_arrival_s:.3f} s,"
                 f" emulated {self.emulated_arrival_s:.3f} s; largest depth gap along the dive {100 * self.gap_m:.1f} "
                 f"cm at {self.gap_at_s:.2f} s; hold RMS real {1000 * self.real_hold_rms_m:.1f} mm, emulated "
                 f"{1000 * self.emulated_hold_rms_m:.1f} mm; lockstep at {self.real.speed:.1f}x")
@@ -157,11 +143,9 @@ def dives(request, tmp_path_factory) -> Dives:
     ardusub_binary()
     environment = ENVIRONMENTS[request.param]
     real = fly_guided_trace(["--environment", environment] if environment else [], "vectored", GOAL_M, HOLD_S,
-                            SPEEDUP, tmp_path_factory.mktemp("psc") / "truth.mcap", GUIDED_AT_S)
-    config = emulation_config(environment)
-    start_s = real_start_s(config, real)
-    pair = Dives(real, emulate(config, real, start_s), start_s)
-    print(f"\n{request.param}: sent at {real.sent_s:.2f} s, {pair}")
+                            SPEEDUP, tmp_path_factory.mktemp("psc") / "truth.mcap")
+    pair = Dives(real, emulate(emulation_config(environment), real), real.goal_s)
+    print(f"\n{request.param}: GUIDED at {real.entry_s:.3f} s, the goal at {real.goal_s:.3f} s, {pair}")
     return pair
 
 
@@ -170,17 +154,10 @@ def test_the_emulation_arrives_within_10_percent_of_the_real_arduSub(dives):
     assert dives.emulated_arrival_s == pytest.approx(dives.real_arrival_s, rel=0.10), str(dives)
 
 
-HARBOUR_GAP = pytest.mark.xfail(strict=False, reason=(
-    "measured, not met at every start: with the goal at 45.75-45.95 s of physics time 2.1-4.8 cm (seventeen dives), "
-    "at 45.1, 46.8, 47.8, 49.2, 49.45, 51.15 and 53.65 s 1.2-4.5 cm, at 44.5 s 8.2 cm (the vehicle rising on a wave); "
-    "built in the first 2 s in the chop, where the real one accelerates later than the emulation (not found); calm "
-    "water 1.2-1.6 cm"))
-
-
-@pytest.mark.parametrize("dives", ["calm", pytest.param("harbour", marks=HARBOUR_GAP)], indirect=True)
+@pytest.mark.parametrize("dives", ["calm", "harbour"], indirect=True)
 def test_the_emulations_depth_stays_within_5_cm_of_the_real_ones_along_the_dive(dives):
-    """Measured (the mean of the draws): calm 1.2-1.6 cm in eight runs; the harbour's depends on the vehicle's
-    motion in the waves as the dive starts (HARBOUR_GAP). With one draw calm 0.8-2.2 cm."""
+    """Measured (the mean of the draws, flown from GUIDED's entry): calm 0.6-1.2 cm in three dives, harbour 1.2-2.7 cm
+    at seven starts within 44.7-49.6 s of physics time (docs/ardupilot.md)."""
     assert dives.gap_m <= 0.05, str(dives)
 
 

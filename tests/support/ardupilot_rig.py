@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from mcap.reader import make_reader
-from pymavlink import mavutil
+from pymavlink import DFReader, mavutil
 
 from gcs_tools.client.metrics import settled_at
 from gcs_tools.simulator.launcher import (COMPILING_PREFIX, FIRST_COMPILE_TIMEOUT_S, READY_PREFIX, parse_ready_line,
@@ -41,6 +41,7 @@ from tests.support.zenoh_peers import Collector, peer_session, subscribe
 PARM = ROOT / "config" / "ardupilot" / "uvsitl-json.parm"
 FRAME_DEFAULTS = {"vectored": "sub.parm", "vectored_6dof": "sub-6dof.parm"}  # ArduPilot's Tools/autotest/default_params
 HOME = "33.810313,-118.393867,0,0"  # ArduSub autotest's home, at altitude 0: the surface
+LOG_CLOCK_SPAN_S = 0.3  # s: how far apart ArduSub's log clock and the physics' are looked for
 READY_TIMEOUT_S = 60.0
 TRUTH_KEY = "uvsitl/1/truth"  # ArduSub's default SYSID_THISMAV 1
 ARRIVAL_TOLERANCE_M = 0.1
@@ -135,12 +136,25 @@ def physics(*args: str, env: dict[str, str] | None = None) -> Iterator[tuple[dic
 
 
 @contextmanager
-def ardusub(json_port: int, gcs_port: int, frame: str = "vectored", speedup: float = 10.0) -> Iterator[Lines]:
-    """The ArduSub binary flying the physics on json_port (--model JSON), its MAVLink sent to 127.0.0.1:gcs_port;
-    its output lines. Stopped (SIGINT, harder if need be) afterwards."""
+def _workdir(path: Path | None) -> Iterator[str]:
+    """path, made if need be, or a temporary directory removed afterwards."""
+    if path is None:
+        with tempfile.TemporaryDirectory(prefix="ardusub-") as scratch:
+            yield scratch
+    else:
+        path.mkdir(parents=True, exist_ok=True)
+        yield str(path)
+
+
+@contextmanager
+def ardusub(json_port: int, gcs_port: int, frame: str = "vectored", speedup: float = 10.0,
+            workdir: Path | None = None) -> Iterator[Lines]:
+    """The ArduSub binary flying the physics on json_port (--model JSON), its MAVLink sent to 127.0.0.1:gcs_port,
+    in workdir (its eeprom.bin and logs/; None: a temporary directory); its output lines. Stopped (SIGINT, harder
+    if need be) afterwards."""
     binary = ardusub_binary()
     defaults = f"{frame_defaults(binary, frame)},{PARM}"
-    with tempfile.TemporaryDirectory(prefix="ardusub-") as scratch:
+    with _workdir(workdir) as scratch:
         argv = [str(binary), "--model", "JSON:127.0.0.1", "--speedup", f"{speedup:g}",
                 "--serial0", f"udpclient:127.0.0.1:{gcs_port}", "-I", str(free_instance()),
                 "--sim-port-out", str(json_port), "--sim-port-in", str(free_port(socket.SOCK_DGRAM)),
@@ -233,24 +247,20 @@ class Flight:
 
 @contextmanager
 def armed_in_guided(physics_args: list[str], frame: str, speedup: float,
-                    guided_at_s: float | None = None) -> Iterator[tuple[Collector, Gcs, Lines]]:
-    """ArduSub on `uvsitl physics` (the frame, physics_args), armed and in GUIDED: the truth's subscription over
-    Zenoh, the ground station and ArduSub's output lines; GUIDED is asked for once the physics time is guided_at_s
-    (s; None: as soon as ArduSub takes it, once its estimator has a position)."""
+                    workdir: Path | None = None) -> Iterator[tuple[Collector, Gcs, Lines]]:
+    """ArduSub on `uvsitl physics` (the frame, physics_args; ArduSub in workdir, ardusub's), armed and in GUIDED:
+    the truth's subscription over Zenoh, the ground station and ArduSub's output lines."""
     with physics("--frame", frame, *physics_args) as (ready, _), \
             peer_session(connect=[ready["zenoh"]]) as session:
         truth = subscribe(session, TRUTH_KEY)
         json_port, gcs_port = int(ready["ardupilot_json"].rpartition(":")[2]), free_port(socket.SOCK_DGRAM)
         conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", source_system=255, source_component=190)
-        with ardusub(json_port, gcs_port, frame, speedup) as ardu, Gcs(conn) as gcs:
+        with ardusub(json_port, gcs_port, frame, speedup, workdir) as ardu, Gcs(conn) as gcs:
             for stream, rate_hz in ((mavlink2.MAV_DATA_STREAM_ALL, 0), (mavlink2.MAV_DATA_STREAM_POSITION, 4)):
                 gcs.send(mavlink2.MAVLink_request_data_stream_message(gcs.target, 1, stream, rate_hz, 1))
             assert gcs.set_param("FS_PILOT_INPUT", 0) == 0  # a ground station without a joystick: no MANUAL_CONTROL
             gcs.patient()
             retry(gcs.arm, 60, "arming", gcs)
-            if guided_at_s is not None:
-                truth_samples(truth, gcs, lambda s: s[-1]["time_s"] >= guided_at_s, 60,
-                              f"physics time {guided_at_s} s")
             retry(lambda: gcs.set_mode(GUIDED), 60, "GUIDED", gcs)
             yield truth, gcs, ardu
 
@@ -263,11 +273,13 @@ def there(samples: list[dict], goal_m: float) -> bool:
 
 @dataclass(frozen=True)
 class Trace:
-    """The plant's truth every physics frame of a GUIDED dive and hold (MCAP /vehicle/truth), from the frame the
-    goal was sent at (sent_s, as the ground station last saw the truth) on: time_s, depth_m, velocity_mps, thrust_n;
-    speed as Flight's."""
+    """The plant's truth every physics frame of a GUIDED dive and hold (MCAP /vehicle/truth), from GUIDED's entry
+    on: time_s, depth_m, velocity_mps, thrust_n; sent_s when the goal was sent (as the ground station last saw the
+    truth), entry_s and goal_s when ArduSub entered GUIDED and took the goal (guided_times); speed as Flight's."""
 
     sent_s: float
+    entry_s: float
+    goal_s: float
     time_s: np.ndarray
     depth_m: np.ndarray
     velocity_mps: np.ndarray
@@ -283,21 +295,51 @@ def recorded_truth(mcap_path: Path) -> list[dict]:
 
 
 def fly_guided_trace(physics_args: list[str], frame: str, goal_m: float, hold_s: float, speedup: float,
-                     mcap_path: Path, guided_at_s: float | None = None, mask: int = POSITION_VELOCITY) -> Trace:
-    """ArduSub on `uvsitl physics` (physics_args), its truth of every frame recorded to mcap_path: armed, GUIDED
-    (at physics time guided_at_s, armed_in_guided's) to goal_m (type mask mask) and left there until hold_s
-    (physics time) after it has been within ARRIVAL_TOLERANCE_M for two seconds."""
+                     mcap_path: Path, mask: int = POSITION_VELOCITY) -> Trace:
+    """ArduSub on `uvsitl physics` (physics_args), its truth of every frame recorded to mcap_path and its dataflash
+    log beside it (ardusub/logs): armed, GUIDED to goal_m (type mask mask) and left there until hold_s (physics
+    time) after it has been within ARRIVAL_TOLERANCE_M for two seconds."""
+    workdir = mcap_path.parent / "ardusub"
     with armed_in_guided(["--mcap", str(mcap_path), "--set", "foxglove.rate_hz=400", *physics_args], frame,
-                         speedup, guided_at_s) as (truth, gcs, ardu):
+                         speedup, workdir) as (truth, gcs, ardu):
         sent_s, sent_wall_s = truth_samples(truth, gcs)[-1]["time_s"], time.monotonic()
         goto_depth(gcs, goal_m, mask)
         arrived = truth_samples(truth, gcs, lambda s: s[-1]["time_s"] > sent_s + 2.0 and there(s, goal_m), 120,
                                 f"GUIDED to {goal_m} m ({ardu.text()})")[-1]["time_s"]
         end_s = truth_samples(truth, gcs, lambda s: s[-1]["time_s"] >= arrived + hold_s, 120, "hold")[-1]["time_s"]
         speed = (end_s - sent_s) / (time.monotonic() - sent_wall_s)
-    rows = [r for r in recorded_truth(mcap_path) if r["time_s"] >= sent_s]
-    return Trace(sent_s, *(np.array([r[k] for r in rows]) for k in ("time_s", "depth_m", "velocity_mps", "thrust_n")),
-                 speed)
+    rows = recorded_truth(mcap_path)
+    columns = {k: np.array([r[k] for r in rows]) for k in ("time_s", "depth_m", "velocity_mps", "thrust_n")}
+    entry_s, goal_s = guided_times(max((workdir / "logs").glob("*.BIN")), columns["time_s"], columns["depth_m"],
+                                   sent_s)
+    kept = columns["time_s"] >= min(entry_s, sent_s)
+    return Trace(sent_s, entry_s, goal_s, *(columns[k][kept] for k in ("time_s", "depth_m", "velocity_mps",
+                                                                        "thrust_n")), speed)
+
+
+def guided_times(log: Path, time_s: np.ndarray, depth_m: np.ndarray, sent_s: float) -> tuple[float, float]:
+    """When ArduSub entered GUIDED (its dataflash log's MODE record) and took the goal (its first GUIP record), on
+    the physics clock (time_s, the truth's, with its depth_m): the log's clock moved by the offset, in whole
+    physics frames within LOG_CLOCK_SPAN_S, that lays the log's SIM2 depth best (least squares) on the truth over
+    the 3 s from sent_s."""
+    reader, sim, entry, goal = DFReader.DFReader_binary(str(log)), [], None, None
+    while (m := reader.recv_msg()) is not None:
+        kind = m.get_type()
+        if kind == "SIM2":
+            sim.append((m.TimeUS * 1e-6, m.PD))
+        elif kind == "MODE" and m.Mode == GUIDED and entry is None:
+            entry = m.TimeUS * 1e-6
+        elif kind == "GUIP" and goal is None:
+            goal = m.TimeUS * 1e-6
+    assert entry is not None and goal is not None, f"no GUIDED entry or goal in ArduSub's log {log}"
+    log_t, log_depth = np.array(sim).T
+    frame_s = float(np.median(np.diff(time_s)))
+    window = np.linspace(sent_s, sent_s + 3.0, 600)
+    truth = np.interp(window, time_s, depth_m)
+    offsets = np.arange(-LOG_CLOCK_SPAN_S, LOG_CLOCK_SPAN_S + frame_s / 2, frame_s)
+    offset = offsets[int(np.argmin([np.mean((np.interp(window + o, log_t, log_depth) - truth) ** 2)
+                                    for o in offsets]))]
+    return entry - offset, goal - offset
 
 
 def fly_guided_then_hold(physics_args: list[str], frame: str, goal_m: float, hold_s: float,
