@@ -3,8 +3,9 @@ the flight the tests judge: a GUIDED dive then an ALT_HOLD hold, measured on the
 
 The binary's defaults are ArduPilot's own for the frame (from ARDUSUB_DEFAULTS, else the default_params/ folder
 beside the binary) followed by the shipped config/ardupilot/uvsitl-json.parm, as docs/ardupilot.md's recipe has
-them. Each ArduSub runs in its own temporary directory (its eeprom.bin and logs)
-on an instance whose TCP and UDP ports are free, its SERIAL0 sent to a pymavlink ground station over UDP.
+them. Each ArduSub runs in its own directory (its eeprom.bin and logs; a temporary one, or beside the MCAP of a
+fly_guided_trace, whose dataflash log times GUIDED's entry and goal) on an instance whose TCP and UDP ports are
+free, its SERIAL0 sent to a pymavlink ground station over UDP.
 """
 
 from __future__ import annotations
