@@ -30,7 +30,7 @@ STOPPED = re.compile(r"uvsitl fleet stopped vehicle (\d+): code=(-?\d+)")
 EXITED = re.compile(r"uvsitl fleet exited vehicle (\d+): code=(-?\d+)")
 ERROR_PREFIX = "uvsitl fleet error: "
 VEHICLE_LOG = re.compile(r"uvsitl: vehicle (\d+): (.*)")  # a log line the fleet wrote while flying vehicle K
-SUMMARY_PREFIX = "uvsitl: INFO: stopped at t="  # a vehicle's last log line, its summary, written before its reply
+SUMMARY_PREFIX = "uvsitl: INFO: stopped at t="  # a vehicle's summary line, written before its stop's reply
 STOP_TIMEOUT_S = 30.0        # wall s a vehicle's stop may take: its files flushed on a busy machine
 SUMMARY_WAIT_S = 5.0         # wall s the summary line may come after the reply (stderr and stdout read apart)
 
@@ -87,6 +87,7 @@ class FleetVehicle:
             if stopped is None:
                 raise FleetError(f"the fleet did not stop vehicle {self.key}: {reply}")
             self.ended(int(stopped.group(2)))
+        if self._exited.is_set():
             self._read_to_summary()
         if self._summary is not None:
             self.figures = self._summary.collect(read=self._exited.is_set())
@@ -194,7 +195,8 @@ class FleetProcess:
             raise
         vehicle = FleetVehicle(self, int(added.group(1)), added.group(2), summary, speedup)
         with self._output_lock:
-            vehicle.output.extend(self._early.pop(vehicle.key, ()))
+            for text in self._early.pop(vehicle.key, ()):
+                vehicle.logged(text)
             self._vehicles[vehicle.key] = vehicle
         return vehicle
 

@@ -82,15 +82,20 @@ def test_a_monte_carlo_of_arduSubs_controller_gives_each_runs_own_dive(config):
 
 
 def test_a_goal_after_guided_held_its_stopping_point_flies_from_that_hold(ardusub):
-    """An entry held for no time with the throttle the controller starts from anyway is the dive without an entry,
-    bit for bit; held 1 s after MANUAL (its integrator's push down at the surface), the dive starts at the goal from
-    where that hold left the vehicle, and arrives as late at the most."""
+    """On the truth (no sensing), an entry held for no time with the throttle the controller starts from anyway is
+    the dive without an entry, bit for bit, and after MANUAL (its throttle 0) the goal's integrator pushes down
+    from the start; held 1 s after MANUAL, the dive starts at the goal from where that hold left the vehicle, and
+    arrives as late at the most."""
     traj = plan(0.0, 0.0, 4.0, ardusub.vehicle(), ardusub.thrust(), ardusub.planner())
     args = (ardusub.psc(), ardusub.psc_limits(), ardusub.thrust(), ardusub.power(), plant_from_config(ardusub),
             ardusub["simulate"]["dt"], 20.0)
     fresh = simulate_psc(traj, *args, t_start_s=5.0)
     same = simulate_psc(traj, *args, t_start_s=5.0, entry=GuidedEntry(0.0, 0.0, 0.0, 0.5))
     assert np.array_equal(fresh.z, same.z) and np.array_equal(fresh.thrust, same.thrust)
+    after_manual = simulate_psc(traj, *args, t_start_s=5.0, entry=GuidedEntry(0.0, 0.0, 0.0))
+    assert after_manual.thrust[40] > fresh.thrust[40] + 5.0  # N down, 0.1 s in (the throttle filter between)
+    with pytest.raises(ValueError, match="held_s"):
+        GuidedEntry(0.0, 0.0, -1.0)
     held = simulate_psc(traj, *args, t_start_s=5.0, entry=GuidedEntry(0.0, 0.0, 1.0))
     assert held.t[0] == 5.0 and len(held.t) == len(fresh.t)
     assert held.thrust[0] > 1.0  # N down: the hold's last throttle, the integrator still pushing

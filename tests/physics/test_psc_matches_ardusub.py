@@ -17,7 +17,7 @@ the goal for good, timed from the goal; the dive runs from it to the later arriv
 |depth - goal| over the last 60 s. Started fresh at the goal instead (the last version of this test, which fitted
 the start to the real dive's first metre), the harbour's gap depended on the vehicle's motion in the waves as the
 goal came: 8.2 cm at one start of nine, and 15-35 cm for goals sent 0.5-1.5 s after GUIDED; flown from the entry,
-1.2-2.7 cm at seven starts and 1.7 and 5.1 cm for goals 0.8 and 1.8 s after GUIDED.
+1.2-2.7 cm at seven starts and 1.7 and 5.1 cm (just over the limit) for goals 0.8 and 1.8 s after GUIDED.
 
 The emulated figures are the emulation's expectation over its barometer's noise: it flies once for each of
 NOISE_SEEDS draws of the noise, the depth trace is their mean (arrival and gap are read off it) and the hold RMS
@@ -163,7 +163,7 @@ def test_the_emulations_depth_stays_within_5_cm_of_the_real_ones_along_the_dive(
 
 @pytest.mark.parametrize("dives", ["calm", "harbour"], indirect=True)
 def test_the_emulations_hold_rms_is_within_30_percent_of_the_real_ones(dives):
-    """Measured: calm real 27.8-29.2 mm, emulated 27.9-28.2 mm; harbour real 36.4-37.0 mm, emulated 28.5-29.0 mm
+    """Measured: calm real 27.6-28.7 mm, emulated 28.2-28.5 mm; harbour real 36.3-36.7 mm, emulated 28.6 mm
     (its EKF reads 1 cm deeper than its barometer after the harbour's surface, which the emulation does not
     model); on the truth the emulation held 9.7-10.6 mm."""
     assert dives.emulated_hold_rms_m == pytest.approx(dives.real_hold_rms_m, rel=0.30), str(dives)

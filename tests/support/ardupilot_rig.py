@@ -43,6 +43,7 @@ PARM = ROOT / "config" / "ardupilot" / "uvsitl-json.parm"
 FRAME_DEFAULTS = {"vectored": "sub.parm", "vectored_6dof": "sub-6dof.parm"}  # ArduPilot's Tools/autotest/default_params
 HOME = "33.810313,-118.393867,0,0"  # ArduSub autotest's home, at altitude 0: the surface
 LOG_CLOCK_SPAN_S = 0.3  # s: how far apart ArduSub's log clock and the physics' are looked for
+LOG_DEPTH_RMS_M = 0.005  # m: its SIM2 depth on the truth at the best offset (0.35-0.6 mm measured, -7.5 ms)
 READY_TIMEOUT_S = 60.0
 TRUTH_KEY = "uvsitl/1/truth"  # ArduSub's default SYSID_THISMAV 1
 ARRIVAL_TOLERANCE_M = 0.1
@@ -338,8 +339,11 @@ def guided_times(log: Path, time_s: np.ndarray, depth_m: np.ndarray, sent_s: flo
     window = np.linspace(sent_s, sent_s + 3.0, 600)
     truth = np.interp(window, time_s, depth_m)
     offsets = np.arange(-LOG_CLOCK_SPAN_S, LOG_CLOCK_SPAN_S + frame_s / 2, frame_s)
-    offset = offsets[int(np.argmin([np.mean((np.interp(window + o, log_t, log_depth) - truth) ** 2)
-                                    for o in offsets]))]
+    squares = [np.mean((np.interp(window + o, log_t, log_depth) - truth) ** 2) for o in offsets]
+    best = int(np.argmin(squares))
+    offset, rms_m = offsets[best], float(np.sqrt(squares[best]))
+    assert 0 < best < len(offsets) - 1 and rms_m < LOG_DEPTH_RMS_M, \
+        f"ArduSub's log does not lie on the truth: {offset:+.4f} s off at best, {1000 * rms_m:.1f} mm RMS ({log})"
     return entry - offset, goal - offset
 
 

@@ -8,8 +8,8 @@ The control channel takes one command a line and answers each with one line on s
     stop K            ->  uvsitl fleet stopped vehicle K: code=C     (saved, closed, its summary written)
     (a mistake)       ->  uvsitl fleet error: ONE LINE
 
-A vehicle's last log line, its summary (`stopped at t=...`, as `uvsitl run` ends with), is on stderr before the
-reply to its stop, or the notice of its end below.
+A vehicle's summary line (`stopped at t=...`, as `uvsitl run` logs at its end) is on stderr before the reply to
+its stop, or the notice of its end below.
 
 RUN_OPTIONS are `uvsitl run`'s, split as a shell would; the vehicle is configured from them alone (--vehicle,
 --environment, --config and --set included), as `uvsitl run RUN_OPTIONS` would be. A vehicle that ends by itself

@@ -383,6 +383,10 @@ class GuidedEntry:
     held_s: float
     throttle_in: float = MANUAL_THROTTLE_IN
 
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.held_s) and self.held_s >= 0.0):
+            raise ValueError(f"held_s must be a finite number of seconds >= 0, got {self.held_s!r}")
+
 
 def simulate_psc(traj: Trajectory, params: psc.PscParams, limits: psc.SpeedLimits, thrust: ThrustConfig,
                  power: PowerModel, plant: PlantParams, dt: float, duration: float, t_start_s: float = 0.0,
@@ -422,7 +426,8 @@ def _hold_from_entry(entry: GuidedEntry, goal_s: float, loop_dt: float, substeps
                      settings: np.ndarray, q: np.ndarray, x: np.ndarray) -> tuple[float, float, float, np.ndarray]:
     """simulate_psc's GUIDED from entry's entry until goal_s (whole loops): the controller initialised on what
     ArduSub sees there with entry's throttle, the stopping point held, then initialised again on what it sees at
-    goal_s; the plant's (z, v, z'') and the estimate row (empty without sensing) at goal_s."""
+    goal_s with the hold's throttle (entry's, when the goal came before a loop of the hold); the plant's (z, v, z'')
+    and the estimate row (empty without sensing) at goal_s."""
     holds = int(round(entry.held_s / loop_dt))
     entered_s = goal_s - holds * loop_dt
     z, v = entry.depth_m, entry.velocity_mps
@@ -432,17 +437,27 @@ def _hold_from_entry(entry: GuidedEntry, goal_s: float, loop_dt: float, substeps
     def seen(t: float) -> tuple[float, float]:
         return (z, v) if sensing is None else estimate_step(t, z, a, settings, estimate)
 
-    motors_throttle = x[STATE.throttle_in]  # the motors' (the mode before's neutral), not the attitude controller's
-    x[STATE.throttle_in] = entry.throttle_in
-    seen_z, seen_v = seen(entered_s)
-    psc.engage(limits, seen_z, seen_v, a, q, x)
-    x[STATE.throttle_in] = motors_throttle
-    stop = psc.stopping_point(seen_z, seen_v, q, x)
-    z, v, a = hold_psc(entered_s, z, v, a, stop, loop_dt, holds, substeps, q, x, thrust.max_n, thrust.min_n, row,
-                       plant_state, settings, estimate)
+    throttle = entry.throttle_in
+    if holds:
+        seen_z, seen_v = seen(entered_s)
+        _engage_from(throttle, limits, seen_z, seen_v, a, q, x)
+        stop = psc.stopping_point(seen_z, seen_v, q, x)
+        z, v, a = hold_psc(entered_s, z, v, a, stop, loop_dt, holds, substeps, q, x, thrust.max_n, thrust.min_n,
+                           row, plant_state, settings, estimate)
+        throttle = x[STATE.throttle_in]  # the hold's, which the attitude controller and the motors now share
     seen_z, seen_v = seen(goal_s)
-    psc.engage(limits, seen_z, seen_v, a, q, x)
+    _engage_from(throttle, limits, seen_z, seen_v, a, q, x)
     return z, v, a, estimate
+
+
+def _engage_from(throttle: float, limits: psc.SpeedLimits, z: float, v: float, a: float, q: np.ndarray,
+                 x: np.ndarray) -> None:
+    """psc.engage with the attitude controller's throttle at throttle (0..1, the integrator's start), the motors'
+    (x's) kept: after MANUAL the two differ, the motors at its neutral."""
+    motors = x[STATE.throttle_in]
+    x[STATE.throttle_in] = throttle
+    psc.engage(limits, z, v, a, q, x)
+    x[STATE.throttle_in] = motors
 
 
 def simulate_dive(config: Config, target_m: float, start_m: float = 0.0, start_velocity_mps: float = 0.0,
