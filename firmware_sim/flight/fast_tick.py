@@ -77,7 +77,7 @@ class SpanSettings(NamedTuple):
 SPAN = layout(SpanState)
 SETTINGS = layout(SpanSettings)
 # where ArduSub's controller's rows are in them (numba reads a global tuple's ints as constants, not a layout's size)
-_PSC_STATE = (SPAN.psc, SPAN.psc + STATE.size)
+PSC_STATE = (SPAN.psc, SPAN.psc + STATE.size)
 _PSC_PARAMS = (SETTINGS.psc_params, SETTINGS.psc_params + PSC.size)
 
 
@@ -172,7 +172,7 @@ def _psc_step(t: float, depth: float, velocity: float, accel: float, state: np.n
         state[SPAN.psc_period_s] = t - state[SPAN.psc_last_s]
     state[SPAN.psc_last_s] = t
     dt, max_n, min_n = state[SPAN.psc_period_s], design[DESIGN.max_n], design[DESIGN.min_n]
-    x, q = state[_PSC_STATE[0]:_PSC_STATE[1]], settings[_PSC_PARAMS[0]:_PSC_PARAMS[1]]
+    x, q = state[PSC_STATE[0]:PSC_STATE[1]], settings[_PSC_PARAMS[0]:_PSC_PARAMS[1]]
     if settings[SETTINGS.psc_holds] == 1.0:
         u = althold_step(0.0, depth, velocity, accel, dt, max_n, min_n, q, x)
     else:

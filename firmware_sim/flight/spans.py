@@ -24,7 +24,7 @@ from firmware_sim.estimation.battery import Battery
 from firmware_sim.estimation.depth_estimate import ALPHA_BETA, FILTER, DepthEstimator, FilterState
 from firmware_sim.estimation.rangefinder import in_range
 from firmware_sim.flight.depth_control import DepthControl
-from firmware_sim.flight.fast_tick import _PSC_STATE, SETTINGS, SPAN, SpanSettings, SpanState
+from firmware_sim.flight.fast_tick import PSC_STATE, SETTINGS, SPAN, SpanSettings, SpanState
 from firmware_sim.flight.flight_modes import FlightMode
 from firmware_sim.gcs.mission_link import MissionLink
 from firmware_sim.gcs.streams import StreamScheduler
@@ -41,7 +41,7 @@ _NO_PLAN = np.zeros((1, SEGMENT.size))  # the table a disarmed quiet window hand
 _BATTERY = operator.itemgetter(SPAN.energy_j, SPAN.consumed_mah, SPAN.current_a, SPAN.voltage_v)
 _REFERENCE = operator.itemgetter(SPAN.z_d_m, SPAN.v_d_mps, SPAN.a_d_mps2, SPAN.s_mps)
 _INTEGRAL = operator.itemgetter(SPAN.smc_integral_ms, SPAN.smc_integral_time_s)
-_PSC = slice(*_PSC_STATE)   # ArduSub's controller's state row in a SPAN row
+_PSC = slice(*PSC_STATE)   # ArduSub's controller's state row in a SPAN row
 
 
 class QuietWindow(NamedTuple):

@@ -33,7 +33,7 @@ def run(args: argparse.Namespace, config: Config) -> int:
     print(f"uvsitl warm: compiling the numerical core into {cache_root()}", flush=True)
     began = time.perf_counter()
     labels = [label for label, _ in steps(config)]
-    if len(os.sched_getaffinity(0)) > 1:
+    if (os.cpu_count() or 1) > 1:
         with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
             apart: Future = pool.submit(load, config, [APART])
             load(config, [label for label in labels if label != APART])
