@@ -41,6 +41,11 @@ RECEIVE_BUFFER_BYTES = 4 << 20  # a parameter download comes in one burst; a bus
 STREAM_WINDOW_S = 5.0   # simulated s over which default stream rates are counted
 BEAT_VEHICLE_S = 0.2  # vehicle s between heartbeats: a stall of the busy machine stays well inside FS_PILOT_TIMEOUT
 FIX_WAIT_S = 60.0       # simulated s a vehicle is given to report a horizontal position (ArduSub's EKF: ~41 s)
+# simulated s a vehicle is given for a reply it always sends (an ack, a known parameter, a mission step): a busy
+# machine can starve the thread that answers for a second of wall time while the vehicle's clock runs on, and a
+# reply that comes after its wait is taken for the next request's
+REPLY_S = 10.0
+NO_REPLY_S = 2.0        # simulated s a reply that should not come (an unknown parameter's) is watched for
 MODES = range(22)       # every ArduSub custom_mode number, mode.h's and the gaps between them
 MANUAL, GUIDED = 19, 4
 DIVE_GOAL_M = 5.0       # m, the GUIDED depth goal
@@ -247,7 +252,7 @@ class Station:
         with self._changed:
             return [r for r in self.log[cursor:] if types is None or r.msg.get_type() in types]
 
-    def command_long(self, command: int, *params: float, within_s: float = 3.0):
+    def command_long(self, command: int, *params: float, within_s: float = REPLY_S):
         """COMMAND_LONG and its final COMMAND_ACK (IN_PROGRESS skipped), None if none came."""
         cursor = self.mark()
         p = [*params, *[0.0] * (7 - len(params))]
@@ -256,7 +261,7 @@ class Station:
                          within_s, cursor)
 
     def command_int(self, command: int, frame: int, params: Sequence[float], x: int, y: int, z: float,
-                    within_s: float = 3.0):
+                    within_s: float = REPLY_S):
         cursor = self.mark()
         p = [*params, *[0.0] * (4 - len(params))]
         self.send(mav.MAVLink_command_int_message(self.target, 1, frame, command, 0, 0, *p, x, y, z))
@@ -450,26 +455,26 @@ def param_download(st: Station) -> tuple[int | None, dict[str, float]]:
     return count, {name: value for name, value in by_index.values()}
 
 
-def param_reply(st: Station, name: str, send) -> dict[str, Any] | None:
-    """The PARAM_VALUE of name a request brings (its value, index), None if none comes within 2 s (ArduSub answers
-    reads from its parameter thread, a moment later)."""
+def param_reply(st: Station, name: str, send, within_s: float) -> dict[str, Any] | None:
+    """The PARAM_VALUE of name a request brings (its value, index), None if none comes within within_s simulated
+    seconds (ArduSub answers reads from its parameter thread, a moment later)."""
     cursor = st.mark()
     send()
-    msg = st.next("PARAM_VALUE", lambda m: m.param_id == name, within_s=2.0, since=cursor)
+    msg = st.next("PARAM_VALUE", lambda m: m.param_id == name, within_s=within_s, since=cursor)
     return None if msg is None else {"value": round(msg.param_value, 4),
                                      "param_index": msg.param_index if msg.param_index < msg.param_count else -1}
 
 
-def param_read(st: Station, name: str):
+def param_read(st: Station, name: str, within_s: float = REPLY_S):
     """PARAM_REQUEST_READ by name and its reply."""
     return param_reply(st, name, lambda: st.send(mav.MAVLink_param_request_read_message(st.target, 1, name.encode(),
-                                                                                        -1)))
+                                                                                        -1)), within_s)
 
 
-def param_set(st: Station, name: str, value: float):
+def param_set(st: Station, name: str, value: float, within_s: float = REPLY_S):
     """PARAM_SET and the PARAM_VALUE echoed."""
     return param_reply(st, name, lambda: st.send(mav.MAVLink_param_set_message(st.target, 1, name.encode(), value,
-                                                                               mav.MAV_PARAM_TYPE_REAL32)))
+                                                                               mav.MAV_PARAM_TYPE_REAL32)), within_s)
 
 
 def step_parameters(st: Station, rec: Record) -> None:
@@ -490,13 +495,13 @@ def step_parameters(st: Station, rec: Record) -> None:
     rec.rows["VEH_*/SIM_* parameters"] = sorted(n for n in params if n.startswith(("VEH_", "SIM_")))
     read = param_read(st, "FS_GCS_TIMEOUT")
     rec.rows["PARAM_REQUEST_READ by name (FS_GCS_TIMEOUT)"] = None if read is None else read["value"]
-    rec.rows["PARAM_REQUEST_READ unknown name"] = param_read(st, "NO_SUCH_PARAM")
+    rec.rows["PARAM_REQUEST_READ unknown name"] = param_read(st, "NO_SUCH_PARAM", NO_REPLY_S)
     timeout = params.get("FS_GCS_TIMEOUT", 5.0)
     for label, value in (("in range (FS_GCS_TIMEOUT 7)", 7.0), ("out of range (FS_GCS_TIMEOUT 1000)", 1000.0)):
         reply = param_set(st, "FS_GCS_TIMEOUT", value)
         rec.rows[f"PARAM_SET {label}"] = None if reply is None else reply["value"]
     param_set(st, "FS_GCS_TIMEOUT", timeout)
-    rec.rows["PARAM_SET unknown name"] = param_set(st, "NO_SUCH_PARAM", 1.0)
+    rec.rows["PARAM_SET unknown name"] = param_set(st, "NO_SUCH_PARAM", 1.0, NO_REPLY_S)
 
 
 def step_wait_fix(st: Station, rec: Record) -> None:
@@ -600,7 +605,7 @@ def get_interval(st: Station, msg_id: int) -> dict[str, Any]:
     """MAV_CMD_GET_MESSAGE_INTERVAL's ack and the MESSAGE_INTERVAL it brings (us; -1 not streamed)."""
     cursor = st.mark()
     ack = st.command_long(mav.MAV_CMD_GET_MESSAGE_INTERVAL, msg_id)
-    reply = st.next("MESSAGE_INTERVAL", lambda m: m.message_id == msg_id, within_s=1.0, since=cursor)
+    reply = st.next("MESSAGE_INTERVAL", lambda m: m.message_id == msg_id, within_s=REPLY_S, since=cursor)
     return {"ack": result_name(ack), "interval_us": None if reply is None else reply.interval_us}
 
 
@@ -642,7 +647,8 @@ def mission_upload(st: Station, frame: int, items) -> dict[str, Any]:
     st.send(mav.MAVLink_mission_count_message(st.target, 1, len(items), mav.MAV_MISSION_TYPE_MISSION))
     asked, requests = None, set()
     while True:
-        msg, cursor = st.scan(["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], within_s=3.0, since=cursor)
+        msg, cursor = st.scan(["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], within_s=REPLY_S,
+                              since=cursor)
         if msg is None:
             return {"ack": None, "last_seq_asked": asked, "asked_with": sorted(requests)}
         if msg.get_type() == "MISSION_ACK":
@@ -659,14 +665,14 @@ def mission_download(st: Station) -> list[Any] | None:
     """MISSION_REQUEST_LIST, each item by MISSION_REQUEST_INT, the closing ACK: [frame, command, lat, lon, alt]s."""
     cursor = st.mark()
     st.send(mav.MAVLink_mission_request_list_message(st.target, 1, mav.MAV_MISSION_TYPE_MISSION))
-    count = st.next("MISSION_COUNT", within_s=2.0, since=cursor)
+    count = st.next("MISSION_COUNT", within_s=REPLY_S, since=cursor)
     if count is None:
         return None
     items = []
     for seq in range(count.count):
         cursor = st.mark()
         st.send(mav.MAVLink_mission_request_int_message(st.target, 1, seq, mav.MAV_MISSION_TYPE_MISSION))
-        item = st.next(["MISSION_ITEM_INT", "MISSION_ITEM"], lambda m: m.seq == seq, within_s=2.0, since=cursor)
+        item = st.next(["MISSION_ITEM_INT", "MISSION_ITEM"], lambda m: m.seq == seq, within_s=REPLY_S, since=cursor)
         if item is None:
             items.append(None)
             continue
@@ -687,7 +693,7 @@ def step_missions(st: Station, rec: Record, lat: float, lon: float) -> None:
     st.phase = "MISSION_CLEAR_ALL"
     cursor = st.mark()
     st.send(mav.MAVLink_mission_clear_all_message(st.target, 1, mav.MAV_MISSION_TYPE_MISSION))
-    ack = st.next("MISSION_ACK", within_s=2.0, since=cursor)
+    ack = st.next("MISSION_ACK", within_s=REPLY_S, since=cursor)
     rec.rows["MISSION_CLEAR_ALL"] = {"ack": None if ack is None else mission_result_name(ack.type),
                                      "items after": mission_download(st)}
 
