@@ -10,6 +10,7 @@ free, its SERIAL0 sent to a pymavlink ground station over UDP.
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import queue
@@ -269,8 +270,9 @@ def armed_in_guided(physics_args: list[str], frame: str, speedup: float,
 
 def there(samples: list[dict], goal_m: float) -> bool:
     """Every truth sample of the last two seconds within ARRIVAL_TOLERANCE_M of goal_m."""
-    return all(abs(x["depth_m"] - goal_m) < ARRIVAL_TOLERANCE_M for x in samples
-               if x["time_s"] > samples[-1]["time_s"] - 2.0)
+    since_s = samples[-1]["time_s"] - 2.0
+    recent = itertools.takewhile(lambda x: x["time_s"] > since_s, reversed(samples))  # the truth comes in time order
+    return all(abs(x["depth_m"] - goal_m) < ARRIVAL_TOLERANCE_M for x in recent)
 
 
 @dataclass(frozen=True)
@@ -292,8 +294,8 @@ class Trace:
 def recorded_truth(mcap_path: Path) -> list[dict]:
     """The truth `uvsitl physics --mcap` recorded (Foxglove's /vehicle/truth, JSON), read back with mcap's reader."""
     with open(mcap_path, "rb") as f:
-        return [json.loads(message.data) for _, channel, message in make_reader(f).iter_messages()
-                if channel.topic == "/vehicle/truth"]
+        return [json.loads(message.data) for _, _, message in
+                make_reader(f).iter_messages(topics=["/vehicle/truth"], log_time_order=False)]  # written in time order
 
 
 def fly_guided_trace(physics_args: list[str], frame: str, goal_m: float, hold_s: float, speedup: float,
@@ -325,7 +327,7 @@ def guided_times(log: Path, time_s: np.ndarray, depth_m: np.ndarray, sent_s: flo
     physics frames within LOG_CLOCK_SPAN_S, that lays the log's SIM2 depth best (least squares) on the truth over
     the 3 s from sent_s."""
     reader, sim, entry, goal = DFReader.DFReader_binary(str(log)), [], None, None
-    while (m := reader.recv_msg()) is not None:
+    while (m := reader.recv_match(type=["SIM2", "MODE", "GUIP"])) is not None:  # by the log's index of each type
         kind = m.get_type()
         if kind == "SIM2":
             sim.append((m.TimeUS * 1e-6, m.PD))

@@ -43,6 +43,7 @@ class Collector:
     def __init__(self) -> None:
         self.samples: list[tuple[str, str, str, zenoh.SampleKind]] = []  # key, encoding, payload, kind
         self._cond = threading.Condition()
+        self._decoded: dict[str, tuple[int, list[dict]]] = {}  # key -> (samples read so far, their JSON payloads)
 
     def __call__(self, sample: zenoh.Sample) -> None:
         with self._cond:
@@ -59,9 +60,13 @@ class Collector:
             return list(self.samples)
 
     def payloads(self, key: str) -> list[dict]:
-        """The JSON payloads received on exactly key."""
+        """The JSON payloads received on exactly key, each decoded once: a test polling a long flight's truth
+        would otherwise decode every sample again on each call."""
         with self._cond:
-            return [json.loads(p) for k, _, p, _ in self.samples if k == key]
+            read, decoded = self._decoded.get(key, (0, []))
+            decoded.extend(json.loads(p) for k, _, p, _ in self.samples[read:] if k == key)
+            self._decoded[key] = (len(self.samples), decoded)
+            return list(decoded)
 
 
 def subscribe(session: zenoh.Session, keyexpr: str) -> Collector:
