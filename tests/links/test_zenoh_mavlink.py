@@ -87,12 +87,22 @@ def test_the_vehicle_publishes_raw_and_json_and_answers_a_json_command_on_mavlin
     assert json.loads(vehicle_type.wait_for(bool)[0][2]) == {"type": "MAV_TYPE_SUBMARINE"}
 
 
-def test_a_ground_station_flies_over_the_raw_link(sitl):
-    with Vehicle(sitl.ready["zenoh_mavlink"], heartbeat_timeout_s=WAIT_S) as vehicle:
-        vehicle.set_mode("GUIDED")
-        vehicle.arm()
-        assert vehicle.armed and vehicle.mode == "GUIDED"
-        vehicle.disarm()
+@pytest.mark.sitl  # a zenoh_vehicle of its own, whose exit figures count what its publisher dropped
+def test_a_ground_station_flies_over_the_raw_link_and_no_frame_is_dropped():
+    """A raw station is answered in raw frames alone, so the publisher keeps up at speedup 20 (answered in every
+    form, each field on its key, it fell behind and its full queue dropped the station's acks)."""
+    proc = zenoh_vehicle().start()
+    try:
+        with Vehicle(proc.ready["zenoh_mavlink"], heartbeat_timeout_s=WAIT_S) as vehicle:
+            vehicle.set_mode("GUIDED")
+            vehicle.arm()
+            assert vehicle.armed and vehicle.mode == "GUIDED"
+            vehicle.disarm()
+            assert not vehicle.armed
+    finally:
+        assert proc.stop() == 0
+    zenoh_frames = proc.figures["frames"]["zenoh"]
+    assert zenoh_frames["publisher_dropped"] == 0 and zenoh_frames["received"] > 0, zenoh_frames
 
 
 @pytest.mark.sitl  # a zenoh_vehicle of its own

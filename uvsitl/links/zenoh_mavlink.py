@@ -18,7 +18,10 @@ in poll(), at most MAX_BYTES_PER_POLL of them a tick, and hands what it sends to
 Nobody listening costs nothing: Zenoh's matching listeners say whether any subscriber wants the raw frames,
 mavlink/out, a message's own key or a field's, and frames are packed only for someone, JSON built only for
 a JSON subscriber (a vehicle of an idle fleet runs as fast as one without the link). A ground station heard from
-in the last HEARD_S is answered in every form, whatever Zenoh has told of its subscriptions so far.
+in the last HEARD_S is answered in the forms it speaks, whatever Zenoh has told of its subscriptions so far: one
+on mavlink_raw/in gets the raw frames, one on mavlink/in mavlink/out and the message's own key. The per-field keys
+(a put for each field of each message) go only to their subscribers: published for every raw station at a
+speedup of 20 they outran the publisher thread, whose full queue then dropped the station's replies.
 """
 
 from __future__ import annotations
@@ -86,7 +89,7 @@ class ZenohMavlink:
         self._json = session.declare_publisher(keys.json_out, encoding=_JSON)
         self._probes = [session.declare_publisher(keys.messages),  # never put on: their matching covers
                         session.declare_publisher(keys.fields)]    # message() and its fields
-        self._last_input_s = -HEARD_S
+        self._last_input_s = {"raw": -HEARD_S, "json": -HEARD_S}  # when each input last brought a sample (wall s)
         self._listening: dict[str, bool] = {}
         self._matching = []
         for name, pub in (("raw", self._raw), ("json", self._json), ("messages", self._probes[0]),
@@ -119,7 +122,7 @@ class ZenohMavlink:
                 self.rx_overflow += 1
                 return
             self._inbox.put((kind, sample.payload.to_bytes()))
-            self._last_input_s = time.monotonic()
+            self._last_input_s[kind] = time.monotonic()
             self._wake_tx.send(b"\0")
         except BlockingIOError:  # the wake-up pipe is full: the loop has plenty to read already
             pass
@@ -188,11 +191,11 @@ class ZenohMavlink:
     def _publish(self, _kind: str, item: tuple[bytes, mavlink2.MAVLink_message, int]) -> None:
         """Publisher thread: the frame raw, then its JSON on mavlink/out and on the message's own key."""
         frame, msg, seq = item
-        heard, listening = self._heard(), self._listening
-        if heard or listening["raw"]:
+        listening, heard_json = self._listening, self._heard("json")
+        if listening["raw"] or self._heard("raw"):
             self._raw.put(frame)
-        to_json, to_key = heard or listening["json"], heard or listening["messages"]
-        to_fields = heard or listening["fields"]
+        to_json, to_key, to_fields = heard_json or listening["json"], heard_json or listening["messages"], \
+            listening["fields"]
         if not (to_json or to_key or to_fields):
             return
         doc = mavlink_json.message_document(msg, self.sysid, mavlink2.MAV_COMP_ID_AUTOPILOT1, seq)
@@ -211,16 +214,16 @@ class ZenohMavlink:
 
     def listened(self) -> bool:
         """Someone takes what this link sends: a station heard in the last HEARD_S, or a subscriber to an output."""
-        return self._heard() or any(self._listening.values())
+        return self._heard("raw") or self._heard("json") or any(self._listening.values())
 
     @property
     def pending(self) -> bool:
         """Samples are still waiting after a poll (the poll's budget ran out): poll again at the next tick."""
         return self._carried is not None or not self._inbox.empty()
 
-    def _heard(self) -> bool:
-        """A sample came in on an input in the last HEARD_S."""
-        return time.monotonic() - self._last_input_s < HEARD_S
+    def _heard(self, kind: str) -> bool:
+        """A sample came in on the input of kind ("raw" or "json") in the last HEARD_S."""
+        return time.monotonic() - self._last_input_s[kind] < HEARD_S
 
     @property
     def tx_dropped(self) -> int:
