@@ -20,6 +20,9 @@ PNG = b"\x89PNG\r\n\x1a\n"
 # A 60 s GCS failsafe timeout: at speedup 20 the default 5 s is 0.25 s of wall time, which a busy host
 # can stall a ground-station process for; the failsafe itself is tested in tests/sitl/test_vehicle.py.
 PATIENT = ["--set", "failsafe.gcs_timeout=60"]
+# The speedup of the vehicles that take a mission upload: its 8 s timeout between items (ArduPilot's) is 0.8 s of
+# wall time at 10, and at 20 a busy host stalled the ground station past it ("Mission upload timeout").
+MISSION_SPEEDUP = 10
 
 
 @pytest.fixture(scope="module")
@@ -118,7 +121,7 @@ def test_mission_table_and_plot(uvgcs, mode, tmp_path, uvsitl_fleet):
     mission = tmp_path / "short.yaml"
     mission.write_text("- depth: 3\n  hold: 2\n- depth: 1.5\n  hold: 1\n  tolerance: 0.05\n- surface: true\n")
     plot = tmp_path / f"{mode}.png"
-    with uvsitl_fleet.add(PATIENT, speedup=20) as sitl:
+    with uvsitl_fleet.add(PATIENT, speedup=MISSION_SPEEDUP if mode == "auto" else 20) as sitl:
         proc = uvgcs("mission", mission, "--mode", mode, "--connect", sitl.mavlink_url, "--plot", plot)
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr
     table = [line.split() for line in proc.stdout.splitlines() if line.strip()[:1].isdigit()]
@@ -127,8 +130,9 @@ def test_mission_table_and_plot(uvgcs, mode, tmp_path, uvsitl_fleet):
     assert plot.read_bytes()[:8] == PNG
 
 
-def test_mission_json_of_the_shipped_demo(uvgcs, sitl):
-    proc = uvgcs("mission", MISSIONS / "demo.yaml", "--connect", sitl.mavlink_url, "--json")
+def test_mission_json_of_the_shipped_demo(uvgcs, uvsitl_fleet):
+    with uvsitl_fleet.add(PATIENT, speedup=MISSION_SPEEDUP) as sitl:
+        proc = uvgcs("mission", MISSIONS / "demo.yaml", "--connect", sitl.mavlink_url, "--json")
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr
     report = json.loads(proc.stdout)
     assert report["mode"] == "auto"
