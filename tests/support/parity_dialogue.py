@@ -757,8 +757,12 @@ def at_goal(depths: dict[str, Any]) -> bool:
 
 
 def step_armed(st: Station, rec: Record) -> None:
-    """Arm in MANUAL with the joystick streaming, GUIDED dives with three kinds of target, disarm."""
+    """Arm in MANUAL with the joystick streaming, GUIDED dives with three kinds of target, disarm. The pilot-input
+    failsafe is off for it (FS_PILOT_INPUT 0, its default recorded before): a loaded machine can hold the joystick's
+    thread past FS_PILOT_TIMEOUT, 3 simulated s (0.6 s of wall time at speedup 5), and the vehicle then disarms
+    mid-dive ("Lost manual control"), which says nothing of how it answers."""
     st.phase = "arming"
+    param_set(st, "FS_PILOT_INPUT", 0)
     st.joystick.set()
     st.command_long(mav.MAV_CMD_DO_SET_MODE, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MANUAL)
     arm = None
