@@ -106,27 +106,6 @@ def test_a_ground_station_flies_over_the_raw_link_and_no_frame_is_dropped():
 
 
 @pytest.mark.sitl  # a zenoh_vehicle of its own
-def test_a_subscriber_of_every_field_costs_streams_never_a_stations_replies():
-    """Every field of every frame on its own key outruns the publisher at speedup 20 (a dozen puts a frame): the
-    streams it cannot keep up with are dropped and counted, the raw station's acks still come."""
-    proc = zenoh_vehicle().start()
-    try:
-        with peer_session(connect=[proc.ready["zenoh"]]) as session:
-            fields = subscribe(session, KEYS.fields)
-            with Vehicle(proc.ready["zenoh_mavlink"], heartbeat_timeout_s=WAIT_S) as vehicle:
-                for _ in range(3):
-                    vehicle.set_mode("GUIDED")
-                    vehicle.arm()
-                    assert vehicle.armed and vehicle.mode == "GUIDED"
-                    vehicle.disarm()
-                    vehicle.set_mode("MANUAL")
-                    assert not vehicle.armed and vehicle.mode == "MANUAL"
-            assert fields.samples
-    finally:
-        assert proc.stop() == 0
-
-
-@pytest.mark.sitl  # a zenoh_vehicle of its own
 def test_hostile_payloads_on_both_inputs_are_counted_and_change_nothing(tmp_path):
     good = mavlink_json.encode(M.MAVLink_command_long_message(1, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1,
                                                               21196, 0, 0, 0, 0, 0), 255, 190, 0)

@@ -1,8 +1,7 @@
 """The fixed-rate loop's hand-off to a publisher thread: the loop only enqueues, the thread does the slow I/O.
 
 A bounded queue (a sample finding it full is dropped and counted) and one daemon thread that hands every entry,
-in order, to the lane that queued it; an urgent entry (a reply a ground station waits for) goes ahead of those
-queued before it. After draining the queue the thread pauses DRAIN_PAUSE_S, so at high sample
+in order, to the lane that queued it. After draining the queue the thread pauses DRAIN_PAUSE_S, so at high sample
 rates (speedup max) it takes the GIL from the loop a few hundred times a second instead of once a sample; a sample
 arriving after a quiet spell (the normal case at speedup 1) goes out at once. Zenoh telemetry and the Foxglove view
 of a vehicle each have one (own_lane); the vehicles of a fleet's process share one, each publisher on a lane of
@@ -23,7 +22,6 @@ CLOSE_TIMEOUT_S = 5.0            # longest a close waits for the queue to drain
 DRAIN_PAUSE_S = 0.005            # publisher thread's pause after emptying the queue
 
 _STOP = object()
-_URGENT = object()  # in the queue: an urgent entry waits (the thread delivers every urgent one first)
 
 
 class Lane:
@@ -37,12 +35,11 @@ class Lane:
         self._lock = threading.Lock()
         self.dropped = 0  # samples dropped because the queue was full
 
-    def put(self, kind: str, item: Any, urgent: bool = False, limit: int = QUEUE_SIZE) -> None:
-        """Queue one sample (from the loop: never blocks), an urgent one ahead of the rest, unless limit samples
-        (at most QUEUE_SIZE) already wait; nothing after close()."""
+    def put(self, kind: str, item: Any) -> None:
+        """Queue one sample (from the loop: never blocks); nothing after close()."""
         if self._closed:
             return
-        if not self._handoff.offer((self, kind, item), urgent, limit):
+        if not self._handoff.offer((self, kind, item)):
             self.dropped += 1
 
     def deliver(self, kind: str, item: Any) -> None:
@@ -75,7 +72,6 @@ class Handoff:
         self._closed = False
         self._lock = threading.Lock()
         self._queue: queue.SimpleQueue = queue.SimpleQueue()  # C-level put: the cheapest hand-off
-        self._urgent: queue.SimpleQueue = queue.SimpleQueue()  # urgent entries, each announced by an _URGENT
         self._worker = threading.Thread(target=self._run, name=name, daemon=True)
         self._worker.start()
 
@@ -83,14 +79,10 @@ class Handoff:
         """A publisher's lane on this shared hand-off (its owner closes the hand-off)."""
         return Lane(self, name, deliver, log, owned=False)
 
-    def offer(self, entry: tuple, urgent: bool = False, limit: int = QUEUE_SIZE) -> bool:
-        """Queue entry (urgent: ahead of the entries waiting) unless limit entries (at most QUEUE_SIZE) wait or
-        the hand-off is closed; whether it was queued."""
-        if self._closed or self._queue.qsize() >= min(limit, QUEUE_SIZE):
+    def offer(self, entry: tuple) -> bool:
+        """Queue entry unless the queue is full or closed; whether it was queued."""
+        if self._closed or self._queue.qsize() >= QUEUE_SIZE:
             return False
-        if urgent:
-            self._urgent.put(entry)
-            entry = _URGENT
         self._queue.put(entry)
         return True
 
@@ -114,16 +106,13 @@ class Handoff:
             self._log.warning("%s: thread did not finish within %.0f s; closing anyway", self._name, CLOSE_TIMEOUT_S)
 
     def _run(self) -> None:
-        q, urgent = self._queue, self._urgent
+        q = self._queue
         while True:
             entry = q.get()
             while entry is not _STOP:
-                while not urgent.empty():
-                    lane, kind, item = urgent.get_nowait()
-                    lane.deliver(kind, item)
                 if isinstance(entry, threading.Event):
                     entry.set()
-                elif entry is not _URGENT:
+                else:
                     lane, kind, item = entry
                     lane.deliver(kind, item)
                 try:

@@ -52,12 +52,7 @@ MAX_SAMPLE_BYTES = 65_507
 # Sample bytes decoded per poll: one largest sample (~70 ms of CPU for garbage), or many small ones; the rest
 # waits a tick, so queued garbage leaves every tick time for the UDP link and the firmware.
 MAX_BYTES_PER_POLL = MAX_SAMPLE_BYTES
-HEARD_S = 5.0                    # wall s a sample on an input keeps its forms of output published
-# Stream frames (those for every link) waiting for the publisher at most; more are dropped and counted, as
-# ArduPilot sends a stream message only when its channel has room: a publisher behind its subscribers then
-# delivers fresh streams (a heartbeat a station waits for among them) at most this many frames late, not a
-# full queue's seconds. Replies to this link's stations are never dropped for them and go first.
-STREAM_BACKLOG = 250
+HEARD_S = 5.0                    # wall s a sample on an input keeps every output published
 
 log = logging.getLogger("uvsitl.zenoh")
 _JSON = zenoh.Encoding.APPLICATION_JSON
@@ -183,19 +178,14 @@ class ZenohMavlink:
 
     def send_all(self, messages: Iterable[tuple[mavlink2.MAVLink_message, int | None]]) -> None:
         """Pack (in the loop: the signing state is the loop's) and queue for publication each message meant
-        for every link (None; dropped while STREAM_BACKLOG wait) or for this one, when anyone listens: a reply to
-        this link's stations ahead of the streams queued before it, so a publisher behind its subscribers delays
-        and drops streams, not replies."""
+        for every link (None) or for this one, when anyone listens."""
         if not self.listened():
             return
         encoder = self.encoder
         for msg, link in messages:
             if link is None or link == LINK_ID:
                 seq = encoder.seq
-                if link is None:
-                    self._handoff.put("frame", (pack_next(encoder, msg), msg, seq), limit=STREAM_BACKLOG)
-                else:
-                    self._handoff.put("frame", (pack_next(encoder, msg), msg, seq), urgent=True)
+                self._handoff.put("frame", (pack_next(encoder, msg), msg, seq))
                 self.tx_frames += 1
 
     def _publish(self, _kind: str, item: tuple[bytes, mavlink2.MAVLink_message, int]) -> None:
