@@ -6,9 +6,9 @@ it explores afresh each run."""
 
 import functools
 import os
-from collections import Counter
 import signal
 import subprocess
+from collections import Counter
 from collections.abc import Callable, Iterator
 
 import pytest

@@ -39,7 +39,7 @@ HOME = (33.810313, -118.393867, 0.0, 0.0)  # lat deg, lon deg, alt m (the water 
 GCS_SYSID, GCS_COMPID = 255, mav.MAV_COMP_ID_MISSIONPLANNER
 RECEIVE_BUFFER_BYTES = 4 << 20  # a parameter download comes in one burst; a busy reader thread must not lose it
 STREAM_WINDOW_S = 5.0   # simulated s over which default stream rates are counted
-BEAT_VEHICLE_S = 0.2  # vehicle s between heartbeats: a stall of the busy machine stays well inside FS_PILOT_TIMEOUT
+BEAT_VEHICLE_S = 0.2  # vehicle s between heartbeats (and joystick frames): a short stall stays inside the failsafes
 FIX_WAIT_S = 60.0       # simulated s a vehicle is given to report a horizontal position (ArduSub's EKF: ~41 s)
 # simulated s a vehicle is given for a reply it always sends (an ack, a known parameter, a mission step): a busy
 # machine can starve the thread that answers for a second of wall time while the vehicle's clock runs on, and a
