@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import signal
 import socket
 import time
@@ -176,18 +177,21 @@ def test_a_12_m_dive_at_speedup_20_arrives_on_plan_holds_and_takes_a_fraction_of
     with fleet_running("--set", "thrusters.ideal=true", speedup=20) as sitl, Gcs(sitl) as gcs:
         gcs.dive(12.0, position_hz=50.0)
         began = time.monotonic()
-        start = arrival = None
+        arrival = None
         while arrival is None:
             m = gcs.wait("GLOBAL_POSITION_INT")
-            depth, t = -m.relative_alt / 1000.0, m.time_boot_ms / 1000.0
-            if depth < 0.001:
-                start = t
-            elif abs(depth - 12.0) < 0.02:
-                arrival = t
+            if abs(-m.relative_alt / 1000.0 - 12.0) < 0.02:
+                arrival = m.time_boot_ms / 1000.0
             assert time.monotonic() - began < planned, "no arrival within the planned time in wall seconds"
         wall = time.monotonic() - began
-        assert start is not None
-        assert planned - 1.0 < arrival - start < planned + 1.0
+        # the plan's start from the vehicle's own words, not the last surface sample read: a host that stalls the
+        # ground station between arming and the goal lets the vehicle leave the surface before any is read
+        plans = [p for p in (re.fullmatch(r"Plan 12\.00 m: arrive in ([\d.]+) s at t=([\d.]+)", text)
+                             for text in gcs.texts) if p]
+        assert plans, gcs.texts
+        duration_s, end_s = (float(x) for x in plans[-1].groups())
+        assert planned - 1.0 < duration_s < planned + 1.0
+        assert planned - 1.0 < arrival - (end_s - duration_s) < planned + 1.0
         assert wall < planned / 3
         hold = [-m.relative_alt / 1000.0 for m in gcs.collect(0.5, ["GLOBAL_POSITION_INT"])]
         assert len(hold) > 50 and max(abs(d - 12.0) for d in hold) < 0.02
