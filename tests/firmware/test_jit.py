@@ -7,8 +7,6 @@ import time
 import numpy as np
 import pytest
 
-pytestmark = pytest.mark.long
-
 SCRIPT = """
 import json, sys
 import numpy as np
