@@ -8,7 +8,6 @@ import functools
 import os
 import signal
 import subprocess
-from collections import Counter
 from collections.abc import Callable, Iterator
 
 import pytest
