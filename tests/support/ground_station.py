@@ -115,6 +115,15 @@ class Gcs:
                 last = msg
         raise AssertionError(f"no {types} meeting the condition within {timeout} s; last seen: {last}")
 
+    def latest(self, type_: str, timeout: float = 10.0):
+        """The newest message of type_ already received (the socket drained of what waits), else the next one: a
+        value to act on at once, which a loaded host's backlog would otherwise hand over stale."""
+        newest = None
+        while (msg := self._recv(0.0)) is not None:
+            if msg.get_type() == type_:
+                newest = msg
+        return newest if newest is not None else self.wait(type_, timeout=timeout)
+
     def wait_text(self, cond: Callable[[str], bool], timeout: float = 10.0) -> str:
         """The first STATUSTEXT since connecting for which cond holds, waiting up to timeout for it if none has
         come yet; AssertionError on timeout, with the last text seen."""

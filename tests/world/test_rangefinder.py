@@ -150,9 +150,9 @@ def test_surftrak_holds_the_range_it_had_and_the_pilot_moves_the_target(fleet_ru
         assert gcs.wait("NAMED_VALUE_FLOAT", lambda m: m.name == "RFTarget").value == pytest.approx(8.0, abs=0.01)
         gcs.texts.clear()
         climb, depth_m = M.MAVLink_manual_control_message(gcs.target, 0, 0, 1000, 0, 0), 12.0
-        while depth_m > 10.5:   # full climb, the stick resent well within FS_PILOT_TIMEOUT
+        while depth_m > 10.5:   # full climb, the stick resent well within FS_PILOT_TIMEOUT, let go on a fresh depth
             gcs.send(climb)
-            depth_m = -gcs.wait("SIM_STATE").alt
+            depth_m = -gcs.latest("SIM_STATE").alt
         neutral = M.MAVLink_manual_control_message(gcs.target, 0, 0, 500, 0, 0)
         gcs.send(neutral)
         text = gcs.wait_text(lambda text: text.startswith("rangefinder target"), 30.0)
