@@ -106,10 +106,11 @@ def mean_depth_m(runs: list[SimResult]) -> np.ndarray:
 
 
 class Dives:
-    """The real and the emulated dive (the runs of its noise draws) from the same start (start_s, the plant's
-    clock) and their figures."""
+    """The real and the emulated dive (the runs of its noise draws) from the same start, the real one's goal
+    (start_s, the plant's clock), and their figures."""
 
-    def __init__(self, real: Trace, runs: list[SimResult], start_s: float) -> None:
+    def __init__(self, real: Trace, runs: list[SimResult]) -> None:
+        start_s = real.goal_s
         self.real, self.start_s = real, start_s
         t, z = runs[0].t, mean_depth_m(runs)
         self.real_arrival_s = self._arrival(real.time_s, real.depth_m)
@@ -144,7 +145,7 @@ def dives(request, tmp_path_factory) -> Dives:
     environment = ENVIRONMENTS[request.param]
     real = fly_guided_trace(["--environment", environment] if environment else [], "vectored", GOAL_M, HOLD_S,
                             SPEEDUP, tmp_path_factory.mktemp("psc") / "truth.mcap")
-    pair = Dives(real, emulate(emulation_config(environment), real), real.goal_s)
+    pair = Dives(real, emulate(emulation_config(environment), real))
     print(f"\n{request.param}: GUIDED at {real.entry_s:.3f} s, the goal at {real.goal_s:.3f} s, {pair}")
     return pair
 

@@ -64,7 +64,7 @@ class Collector:
         would otherwise decode every sample again on each call."""
         with self._cond:
             read, decoded = self._decoded.get(key, (0, []))
-            decoded = decoded + [json.loads(p) for k, _, p, _ in self.samples[read:] if k == key]  # all or none
+            decoded.extend([json.loads(p) for k, _, p, _ in self.samples[read:] if k == key])  # all decoded first
             self._decoded[key] = (len(self.samples), decoded)
             return list(decoded)
 

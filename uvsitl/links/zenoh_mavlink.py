@@ -194,8 +194,8 @@ class ZenohMavlink:
         listening, heard_json = self._listening, self._heard("json")
         if listening["raw"] or self._heard("raw"):
             self._raw.put(frame)
-        to_json, to_key, to_fields = heard_json or listening["json"], heard_json or listening["messages"], \
-            listening["fields"]
+        to_json, to_key = heard_json or listening["json"], heard_json or listening["messages"]
+        to_fields = listening["fields"]
         if not (to_json or to_key or to_fields):
             return
         doc = mavlink_json.message_document(msg, self.sysid, mavlink2.MAV_COMP_ID_AUTOPILOT1, seq)
@@ -214,7 +214,7 @@ class ZenohMavlink:
 
     def listened(self) -> bool:
         """Someone takes what this link sends: a station heard in the last HEARD_S, or a subscriber to an output."""
-        return self._heard("raw") or self._heard("json") or any(self._listening.values())
+        return time.monotonic() - max(self._last_input_s.values()) < HEARD_S or any(self._listening.values())
 
     @property
     def pending(self) -> bool:
