@@ -334,39 +334,31 @@ def simulate(traj: Trajectory, vehicle: VehicleModel, ctrl: ControllerConfig, th
 
 
 @kernel
-def fly_psc(t_start: float, z: float, v: float, a: float, loop_dt: float, steps: int, substeps: int, q: np.ndarray,
-            x: np.ndarray, max_n: float, min_n: float, plant: np.ndarray, plant_state: np.ndarray, power: PowerTable,
-            sensing: np.ndarray, estimate: np.ndarray, log: np.ndarray) -> None:
+def fly_psc(t_start: float, z: float, v: float, a: float, stop: float, loop_dt: float, steps: int, substeps: int,
+            q: np.ndarray, x: np.ndarray, max_n: float, min_n: float, plant: np.ndarray, plant_state: np.ndarray,
+            power: PowerTable, sensing: np.ndarray, estimate: np.ndarray,
+            log: np.ndarray) -> tuple[float, float, float]:
     """steps fast loops of loop_dt (s) of ArduSub's GUIDED from t_start (s, the plant's clock), depth z (m), rate
-    v (m/s) and acceleration a (m/s^2) towards the goal in x, into log (a LOG row a loop): each loop the controller
-    (parameter row q, state row x, engaged) sees the true acceleration and, with an estimate row (ardusub_depth's
-    ESTIMATE, its settings row sensing), ArduSub's SITL depth and rate (the truth with an empty estimate row), and
-    gives the force held over the loop's substeps RK4 steps of the plant row (its T200s' state plant_state); z_d,
-    v_d, a_d are the controller's desired path (down positive), s nan, the energy the power model's through the
-    loop."""
-    energy = 0.0
+    v (m/s) and acceleration a (m/s^2): towards the goal in x, or, with stop a depth (m, up; nan: none), holding
+    that stopping point before a goal comes (wpnav_hold_step); into log (a LOG row a loop). Each loop the
+    controller (parameter row q, state row x, engaged) sees the true acceleration and, with an estimate row
+    (ardusub_depth's ESTIMATE, its settings row sensing), ArduSub's SITL depth and rate (the truth with an empty
+    estimate row), and gives the force held over the loop's substeps RK4 steps of the plant row (its T200s' state
+    plant_state); z_d, v_d, a_d are the controller's desired path (down positive), s nan, the energy the power
+    model's through the loop. The plant's (z m, v m/s, z'' m/s^2) after them."""
+    energy, holding = 0.0, not math.isnan(stop)
     for k in range(steps):
         t = t_start + k * loop_dt
         seen_z, seen_v = (z, v) if estimate.size == 0 else estimate_step(t, z, a, sensing, estimate)
-        u = guided_step(seen_z, seen_v, a, loop_dt, max_n, min_n, q, x)
+        if holding:
+            u = wpnav_hold_step(stop, seen_z, seen_v, a, loop_dt, max_n, min_n, q, x)
+        else:
+            u = guided_step(seen_z, seen_v, a, loop_dt, max_n, min_n, q, x)
         energy += electrical_power_w(u, power) * loop_dt
         log[k, LOG.t], log[k, LOG.z], log[k, LOG.v], log[k, LOG.a] = t, z, v, a
         log[k, LOG.z_d], log[k, LOG.v_d] = -x[STATE.pos_desired], -x[STATE.vel_desired]
         log[k, LOG.a_d] = -x[STATE.accel_desired]
         log[k, LOG.thrust], log[k, LOG.s], log[k, LOG.energy_j] = u, math.nan, energy
-        z, v, a = integrate(t, z, v, u, loop_dt / substeps, substeps, plant, plant_state)
-
-
-@kernel
-def hold_psc(t_start: float, z: float, v: float, a: float, stop: float, loop_dt: float, steps: int, substeps: int,
-             q: np.ndarray, x: np.ndarray, max_n: float, min_n: float, plant: np.ndarray, plant_state: np.ndarray,
-             sensing: np.ndarray, estimate: np.ndarray) -> tuple[float, float, float]:
-    """steps fast loops of GUIDED before its goal, holding the stopping point stop (m, up; wpnav_hold_step), from
-    t_start as fly_psc flies them; the plant's (z m, v m/s, z'' m/s^2) after them."""
-    for k in range(steps):
-        t = t_start + k * loop_dt
-        seen_z, seen_v = (z, v) if estimate.size == 0 else estimate_step(t, z, a, sensing, estimate)
-        u = wpnav_hold_step(stop, seen_z, seen_v, a, loop_dt, max_n, min_n, q, x)
         z, v, a = integrate(t, z, v, u, loop_dt / substeps, substeps, plant, plant_state)
     return z, v, a
 
@@ -412,18 +404,19 @@ def simulate_psc(traj: Trajectory, params: psc.PscParams, limits: psc.SpeedLimit
         psc.engage(limits, z, v, a, q, x)
         estimate = np.empty(0) if sensing is None else start_estimate(t_start_s, z, v, sensing)
     else:
-        z, v, a, estimate = _hold_from_entry(entry, t_start_s, loop_dt, substeps, limits, thrust, row, plant_state,
-                                             sensing, settings, q, x)
+        z, v, a, estimate = _hold_from_entry(entry, t_start_s, loop_dt, substeps, limits, thrust, power, row,
+                                             plant_state, sensing, settings, q, x)
     psc.set_depth_goal(traj.z_target, x)
     log = np.empty((steps, LOG.size))
-    fly_psc(t_start_s, z, v, a, loop_dt, steps, substeps, q, x, thrust.max_n, thrust.min_n, row, plant_state,
-            power.table, settings, estimate, log)
+    fly_psc(t_start_s, z, v, a, math.nan, loop_dt, steps, substeps, q, x, thrust.max_n, thrust.min_n, row,
+            plant_state, power.table, settings, estimate, log)
     return SimResult(traj, **{name: log[:, j].copy() for name, j in LOG._asdict().items()}, controller="ardusub")
 
 
 def _hold_from_entry(entry: GuidedEntry, goal_s: float, loop_dt: float, substeps: int, limits: psc.SpeedLimits,
-                     thrust: ThrustConfig, row: np.ndarray, plant_state: np.ndarray, sensing: ArduSubDepth | None,
-                     settings: np.ndarray, q: np.ndarray, x: np.ndarray) -> tuple[float, float, float, np.ndarray]:
+                     thrust: ThrustConfig, power: PowerModel, row: np.ndarray, plant_state: np.ndarray,
+                     sensing: ArduSubDepth | None, settings: np.ndarray, q: np.ndarray,
+                     x: np.ndarray) -> tuple[float, float, float, np.ndarray]:
     """simulate_psc's GUIDED from entry's entry until goal_s (whole loops): the controller initialised on what
     ArduSub sees there with entry's throttle, the stopping point held, then initialised again on what it sees at
     goal_s with the hold's throttle (entry's, when the goal came before a loop of the hold); the plant's (z, v, z'')
@@ -442,8 +435,8 @@ def _hold_from_entry(entry: GuidedEntry, goal_s: float, loop_dt: float, substeps
         seen_z, seen_v = seen(entered_s)
         _engage_from(throttle, limits, seen_z, seen_v, a, q, x)
         stop = psc.stopping_point(seen_z, seen_v, q, x)
-        z, v, a = hold_psc(entered_s, z, v, a, stop, loop_dt, holds, substeps, q, x, thrust.max_n, thrust.min_n,
-                           row, plant_state, settings, estimate)
+        z, v, a = fly_psc(entered_s, z, v, a, stop, loop_dt, holds, substeps, q, x, thrust.max_n, thrust.min_n, row,
+                          plant_state, power.table, settings, estimate, np.empty((holds, LOG.size)))
         throttle = x[STATE.throttle_in]  # the hold's, which the attitude controller and the motors now share
     seen_z, seen_v = seen(goal_s)
     _engage_from(throttle, limits, seen_z, seen_v, a, q, x)
