@@ -32,14 +32,15 @@ run: $(STAMP_RUN)
 	$(BIN)/python -m gcs_tools.simulator.demo
 
 # The suite on TEST_WORKERS processes (pytest-xdist), a test file to each at a time so that a module's shared SITL
-# starts once. Many tests wait on a vehicle's clock (a paced SITL, the real ArduSub in lockstep) rather than
-# compute, so a third worker fills the two cores' idle time: a fresh clone's pytest 324 s against 356 s on two.
+# starts once, in the order tests/conftest.py gives them (the long modules first). Many tests wait on a vehicle's
+# clock (a paced SITL, the real ArduSub in lockstep) rather than compute, so a third worker fills the two cores'
+# idle time: a fresh clone's pytest 324 s against 356 s on two.
 # Bytecode is written (PYTHONDONTWRITEBYTECODE emptied, for the suite alone): it starts hundreds of interpreters,
 # each of which would otherwise compile the project's sources again (~0.1 s of CPU apiece), and each worker
 # would rewrite and compile every test module (its collection 8.7 s of CPU instead of 3.5 s).
 TEST_WORKERS ?= 3
 test: $(STAMP_TEST)
-	PYTHONDONTWRITEBYTECODE= $(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile
+	PYTHONDONTWRITEBYTECODE= $(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder
 
 bench: $(STAMP_TEST)
 	$(BIN)/python -m bench

@@ -8,6 +8,7 @@ import functools
 import os
 import signal
 import subprocess
+from collections import Counter
 from collections.abc import Callable, Iterator
 
 import pytest
@@ -50,10 +51,18 @@ PROCESS_FIXTURES = frozenset({"sitl", "running", "spawn", "python", "uvsitl", "u
 @pytest.hookimpl(tryfirst=True)  # before -m deselects by marker
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     """Mark `sitl` each test that uses one of PROCESS_FIXTURES, itself or through another fixture. A module that
-    starts processes by other means (a rig's own SitlProcess, make, MAVSDK) marks itself with pytestmark."""
+    starts processes by other means (a rig's own SitlProcess, make, MAVSDK) marks itself with pytestmark.
+
+    Then the modules marked `long` first, the rest by their count of tests (most first), each module's tests in
+    their own order: xdist's workers take modules in this order (`make test` keeps it, --no-loadscope-reorder),
+    so none ends the run alone with a long module of a few tests, which xdist's own order (by count) left last."""
     for item in items:
         if PROCESS_FIXTURES.intersection(getattr(item, "fixturenames", ())):
             item.add_marker(pytest.mark.sitl)
+    module = {item: item.nodeid.split("::", 1)[0] for item in items}
+    counts = Counter(module.values())
+    long = {module[item] for item in items if item.get_closest_marker("long")}
+    items.sort(key=lambda item: (module[item] not in long, -counts[module[item]]))
 
 
 @pytest.fixture(scope="session")

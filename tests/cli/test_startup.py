@@ -12,6 +12,8 @@ from tests.support import warm_cache
 from tests.support.ardupilot_rig import physics
 from uvsitl.cli import COMMANDS as UVSITL_COMMANDS
 
+pytestmark = pytest.mark.long
+
 LOOPBACK = ["--mavlink-listen", "udp:127.0.0.1:0", "--mavlink-out", "none", "--no-zenoh"]
 COMPILE_WORDS = ("compiling the numerical core", "compiled the numerical core")
 

@@ -21,7 +21,7 @@ from tests.support.ardupilot_rig import ardusub_binary, frame_defaults
 from tests.support.parity_dialogue import HOME, compare, ardusub_link, open_rows, run_dialogue, uvsitl_link
 from tests.support.parity_table import DEFAULT_JSON, DOC, DOC_JSON, with_section
 
-pytestmark = pytest.mark.sitl  # every test here starts `uvsitl run` or ArduSub, but the doc's check
+pytestmark = [pytest.mark.sitl, pytest.mark.long]  # every test here starts `uvsitl run` or ArduSub, but the doc's check
 
 JSON_ENV = "UVSITL_PARITY_JSON"
 SPEEDUP = 5.0  # both vehicles; ArduSub's SITL keeps up at about 4.7x on two busy cores, lockstep either way

@@ -7,6 +7,8 @@ import time
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.long
+
 SCRIPT = """
 import json, sys
 import numpy as np

@@ -13,7 +13,7 @@ import pytest
 from tests.support.ardupilot_rig import ARRIVAL_TOLERANCE_M, ardusub_binary, fly_guided_then_hold, recorded_truth
 from uvsitl.config import load_config, presets
 
-pytestmark = pytest.mark.sitl
+pytestmark = [pytest.mark.sitl, pytest.mark.long]
 
 GOAL_M, FLOOR_CLEARANCE_M, HOLD_S, SPEEDUP = 5.0, 1.0, 5.0, 10.0
 ESTIMATE_OFFSET_M = 0.15

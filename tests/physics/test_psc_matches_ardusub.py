@@ -47,7 +47,7 @@ from uvsitl.config import Config, load_config
 from uvsitl.offline.simulate import GuidedEntry, SimResult, simulate_psc
 from uvsitl.world.build import plant_from_config
 
-pytestmark = pytest.mark.sitl
+pytestmark = [pytest.mark.sitl, pytest.mark.long]
 
 GOAL_M, HOLD_S, SPEEDUP = 12.0, 60.0, 5.0
 NOISE_SEEDS = 8  # draws of the emulated barometer's noise the emulated figures are the mean of

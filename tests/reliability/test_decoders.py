@@ -43,6 +43,8 @@ from uvsitl.links.zenoh_mavlink import MAX_SAMPLE_BYTES, ZenohMavlink
 from tests.support.waiting import WAIT_S, wait_until
 from tests.support.zenoh_peers import peer_session
 
+pytestmark = pytest.mark.long
+
 FUZZ = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                                         HealthCheck.data_too_large])
 CLASSES = sorted(M.mavlink_map.values(), key=lambda cls: cls.msgname)
