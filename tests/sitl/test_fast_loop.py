@@ -17,6 +17,7 @@ from firmware_sim.flight.fast_tick import SETTINGS, SPAN
 from tests.support.ground_station import POSITION_MASK
 from uvsitl.config import load_config
 from uvsitl.sitl import fast_loop, params_file
+from uvsitl.sitl.planes import TelemetryPlanes
 from uvsitl.sitl.vehicle import Sitl, SitlOptions
 
 VEHICLE_N = load_config().vehicle().N  # N, SIM_BUOYANCY's default: the net buoyancy (4 N less: heavier)
@@ -94,15 +95,34 @@ SCENARIOS = {
 }
 
 
-def fly(config, tmp_path, actions, duration_s, mission, spans):
+class Plane:
+    """A telemetry plane that keeps what it is handed, in order (the events, the snapshots)."""
+
+    def __init__(self):
+        self.got = []
+
+    def publish_events(self, events):
+        self.got.append(("events", events))
+
+    def publish_telemetry(self, snapshot):
+        self.got.append(("telemetry", snapshot))
+
+    def set_params(self, params):
+        pass
+
+
+def fly(config, tmp_path, actions, duration_s, mission, spans, plane=None):
     """A run's messages (as the firmware queued them, with their link), events, final state and the number of
-    ticks Autopilot.tick ran."""
+    ticks Autopilot.tick ran; plane (a Plane) is fed at Zenoh's 20 Hz, the spans then flying through its
+    publishing ticks."""
     path = tmp_path / f"p{spans}.json"
     if mission is not None:
         params_file.save(path, params_file.Stored({}, mission))
     sitl = Sitl(config, SitlOptions(sysid=1, speedup=None, listen=("127.0.0.1", 0), outs=(), params_file=path,
                                     duration_s=duration_s))
     sitl._quiet_spans = spans
+    if plane is not None:
+        sitl.planes = TelemetryPlanes(((plane, 0.05),), sitl.autopilot, sitl.autopilot_hz)
     ap, sent, events, pending, listening = sitl.autopilot, [], [], list(actions), [True]
     real_tick, real_window, real_outgoing, real_events = ap.tick, ap.quiet_window, ap.drain_outgoing, ap.drain_events
     ticks = []
@@ -161,15 +181,22 @@ def controller_state(control) -> dict:
 @pytest.mark.parametrize("ideal", [False, True], ids=["realistic sensors", "ideal sensor"])
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_spans_fly_the_tick_by_tick_run_bit_for_bit(config, tmp_path, name, ideal, kind):
+    """With realistic sensors a telemetry plane is fed too (a fleet's vehicle: spans cut at its 20 Hz, each
+    publishing at its end); with the ideal sensor none, the spans as long as the firmware lets them be."""
     config = config.with_overrides([f"sensors.ideal={str(ideal).lower()}", f"controller.kind={kind}"])
     actions, duration_s, mission = SCENARIOS[name]
-    messages, events, final, python_ticks, acted = fly(config, tmp_path, actions, duration_s, mission, spans=True)
-    messages_1, events_1, final_1, all_ticks, _ = fly(config, tmp_path, actions, duration_s, mission, spans=False)
+    plane, plane_1 = (None, None) if ideal else (Plane(), Plane())
+    messages, events, final, python_ticks, acted = fly(config, tmp_path, actions, duration_s, mission, spans=True,
+                                                       plane=plane)
+    messages_1, events_1, final_1, all_ticks, _ = fly(config, tmp_path, actions, duration_s, mission, spans=False,
+                                                      plane=plane_1)
     assert all_ticks == round(duration_s * 400) + 1
     assert python_ticks < all_ticks / 4  # most ticks ran compiled: the comparison is not of two per-tick runs
     assert final == final_1
     assert events == events_1
     assert len(messages) == len(messages_1) and messages == messages_1
+    if plane is not None:
+        assert len(plane.got) > duration_s * 20 and plane.got == plane_1.got
     if name.startswith("nobody"):  # the streams a late station gets are those of a run that built them all along
         always, *_ = fly(config, tmp_path, SCENARIOS["guided dive then hold"][0], duration_s, mission, spans=False)
         late = [m for m in always if m[0].get("time_boot_ms", 0) > 37300]

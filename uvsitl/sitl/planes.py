@@ -7,6 +7,7 @@ from math import inf
 from typing import Protocol
 
 from firmware_sim.vehicle.scheduler import due_after_s
+from uvsitl.world.timeline import US_PER_S, first_tick, tick_time_us
 
 
 class Plane(Protocol):
@@ -26,12 +27,15 @@ class Snapshots(Protocol):
 
 
 class TelemetryPlanes:
-    """planes: (plane, period s of simulated time) pairs; a snapshot is taken only when one is due, once for all."""
+    """planes: (plane, period s of simulated time) pairs fed by a loop ticking at tick_hz (Hz); a snapshot is taken
+    only when one is due, once for all."""
 
-    def __init__(self, planes: tuple[tuple[Plane, float], ...], autopilot: Snapshots) -> None:
+    def __init__(self, planes: tuple[tuple[Plane, float], ...], autopilot: Snapshots, tick_hz: int) -> None:
         self._planes = planes
         self._autopilot = autopilot
+        self._tick_hz = tick_hz
         self._next_s = [0.0] * len(planes)  # when each plane's next snapshot is due (s)
+        self.span_until_s = self._span_until_s()
 
     def __len__(self) -> int:
         return len(self._planes)
@@ -46,10 +50,18 @@ class TelemetryPlanes:
                 snapshot = snapshot or self._autopilot.snapshot()
                 plane.publish_telemetry(snapshot)
                 next_s[i] = due_after_s(now_s, period_s)  # the next multiple: 0.65 s is 13 x 0.05 s
+        if snapshot is not None:
+            self.span_until_s = self._span_until_s()
 
     def next_due_s(self) -> float:
-        """When the first plane wants its next snapshot (s; inf with no plane): a compiled span stops before."""
+        """When the first plane wants its next snapshot (s; inf with no plane)."""
         return min(self._next_s, default=inf)
+
+    def _span_until_s(self) -> float:
+        """The time (s) of the tick after the one at which the next snapshot is due (inf with no plane): a compiled
+        span may fly through that tick, its end publishing as a tick's does, and stops before the next."""
+        due_s = self.next_due_s()
+        return inf if due_s == inf else tick_time_us(first_tick(due_s, self._tick_hz) + 1, self._tick_hz) / US_PER_S
 
     def set_params(self, params: dict[str, float]) -> None:
         """Give every plane the parameter table as it is now."""

@@ -105,7 +105,7 @@ class Sitl:
         self.links = LinkSet(config, options, self.sysid, zenoh_factory)
         self.transport = self.links.transport
         self._listened: Callable[[], bool] = self.links.listened  # a station, recorder or Zenoh takes the streams
-        self.planes = TelemetryPlanes(self.links.planes, self.autopilot)
+        self.planes = TelemetryPlanes(self.links.planes, self.autopilot, self.autopilot_hz)
         self.planes.set_params(self.autopilot.param_values())
         self.kept.watch(self.autopilot.mission_items())
         self._held: list = []  # frames an unpaced loop queued for the next link period
@@ -169,7 +169,7 @@ class Sitl:
         paced = self.options.speedup is not None
         self.pacer = Pacer(self.options.speedup, *self._pacer_args, start_s=start_s)
         self._spans_on = self._spans_wanted()
-        self._step_plant, self._tick = self._plant_stepper(), self._ticker(paced)
+        self._step_plant, self._tick, self._end_tick = self._plant_stepper(), self._ticker(), self._tick_ender(paced)
 
     def log_fault(self, exc: Exception) -> None:
         """Log a fault of the loop with its cause and the simulated time it came at."""
@@ -212,18 +212,16 @@ class Sitl:
     def fly(self, last_k: int | None, passes: int, since_s: float = -math.inf) -> bool:
         """Fly the ticks from self.k through last_k (None: no end but --duration's), in at most passes passes: a
         compiled span where the ticks need no Python and spans are on, then the tick that does (the plant's steps,
-        the firmware's tick and what it sends, its events, the planes fed); a span that left nothing queued (it
-        stopped at its length cap or a noise block's end, say) is a pass of its own, the next one trying a span
-        first. Paced, each tick's start is noted by
-        the pacer (since_s: when a host was due to look, Pacer.record). False once past --duration. What runs
-        every tick is bound to locals first; the loop's state goes back to the attributes on the way out."""
-        ap_hz, phys_hz, autopilot = self.autopilot_hz, self.physics_hz, self.autopilot
+        the firmware's tick); either's last tick ends as a tick does (what it queued sent, its events and the
+        planes fed: _tick_ender), so a span flies through a publishing tick. A span is a pass of its own, the next
+        one trying a span first (it may have stopped at its length cap or a noise block's end). Paced, each
+        tick's start is noted by the pacer (since_s: when a host was due to look, Pacer.record). False once past
+        --duration. What runs every tick is bound to locals first; the loop's state goes back to the attributes
+        on the way out."""
+        ap_hz, phys_hz, autopilot, planes = self.autopilot_hz, self.physics_hz, self.autopilot, self.planes
         paced, record, end_us = self.options.speedup is not None, self._record_pace, self._end_us
         spans, spans_on, listened = self.spans, self._spans_on, self._listened
-        fly_span, next_due_s = spans.fly, self.planes.next_due_s
-        step_plant, tick, drain_events, has_queued = (self._step_plant, self._tick, autopilot.drain_events,
-                                                      autopilot.has_queued)
-        on_events, publish, has_planes = self._on_events, self.planes.publish, len(self.planes) > 0
+        fly_span, step_plant, tick, end_tick = spans.fly, self._step_plant, self._tick, self._end_tick
         span_end_us = end_us
         if last_k is not None:
             last_us = tick_time_us(last_k, ap_hz)
@@ -235,16 +233,14 @@ class Sitl:
                 passes -= 1
                 if spans_on and k >= spans.retry_k:
                     autopilot.streaming = listened()
-                    ran, done_steps, z, v, a = fly_span(k, done_steps, z, v, a, span_end_us, next_due_s())
+                    ran, done_steps, z, v, a = fly_span(k, done_steps, z, v, a, span_end_us, planes.span_until_s)
                     if ran:
                         k += ran
                         thrust = self._after_span(k - 1, z, v, a)
                         if paced:
                             record(self.now_us, ran, since_s)
-                        if last_k is not None and k > last_k:
-                            break
-                        if not has_queued():  # a span stops short of a tick needing Python too (at its length
-                            continue          # cap, a noise block's end): the next pass tries a span there first
+                        end_tick(self.now_us / US_PER_S, z, v, a)
+                        continue
                 now_us = tick_time_us(k, ap_hz)
                 if end_us is not None and now_us > end_us:
                     return False
@@ -257,11 +253,7 @@ class Sitl:
                 self.now_us = now_us
                 now_s = now_us / US_PER_S
                 thrust = tick(now_s, z, v, a)
-                events = drain_events()
-                if events:
-                    on_events(events)
-                if has_planes:
-                    publish(now_s, events)
+                end_tick(now_s, z, v, a)
                 k += 1
             return True
         finally:
@@ -333,18 +325,28 @@ class Sitl:
 
         return step
 
-    def _ticker(self, paced: bool) -> Callable[[float, float, float, float], float]:
+    def _ticker(self) -> Callable[[float, float, float, float], float]:
         """tick(now_s, z, v, a): the firmware's tick at now_s (s) on what the sensors read of the plant (z m, v m/s,
-        z'' m/s^2), its thrust (N) returned; what it queued goes out with the plant's truth, sent now when paced,
-        else held for the next link period."""
+        z'' m/s^2), its thrust (N) returned; what it queued is _tick_ender's."""
         autopilot, listened = self.autopilot, self._listened
-        read, with_range = self.faults.read, self.rangefinder.with_range
-        firmware_tick, drain_outgoing, home = autopilot.tick, autopilot.drain_outgoing, autopilot.config.position.home
-        send_outgoing, held = self._send_outgoing, self._held
+        read, with_range, firmware_tick = self.faults.read, self.rangefinder.with_range, autopilot.tick
 
         def tick(now_s: float, z: float, v: float, a: float) -> float:
             autopilot.streaming = listened()
-            thrust_n = firmware_tick(with_range(read(now_s, z, v, a), z))
+            return firmware_tick(with_range(read(now_s, z, v, a), z))
+
+        return tick
+
+    def _tick_ender(self, paced: bool) -> Callable[[float, float, float, float], None]:
+        """end(now_s, z, v, a): the end of the tick at now_s (s), a Python tick's or a compiled span's last: what the
+        firmware queued goes out with the plant's truth (z m, v m/s, z'' m/s^2), sent now when paced, else held
+        for the next link period; then its events to the SITL's part and the planes, with the snapshot when due."""
+        autopilot, home = self.autopilot, self.autopilot.config.position.home
+        drain_outgoing, drain_events = autopilot.drain_outgoing, autopilot.drain_events
+        send_outgoing, held, on_events = self._send_outgoing, self._held, self._on_events
+        publish, has_planes = self.planes.publish, len(self.planes) > 0
+
+        def end(now_s: float, z: float, v: float, a: float) -> None:
             outgoing = drain_outgoing()
             if outgoing:
                 outgoing = with_truth(outgoing, z, v, a, home)
@@ -352,9 +354,13 @@ class Sitl:
                     send_outgoing(outgoing)
                 else:
                     held.extend(outgoing)
-            return thrust_n
+            events = drain_events()
+            if events:
+                on_events(events)
+            if has_planes:
+                publish(now_s, events)
 
-        return tick
+        return end
 
     def _record_pace(self, now_us: int, ticks: int, since_s: float) -> None:
         """Paced, note the tick at now_us (or ticks ticks, the last at now_us) as started (Pacer.record), and warn

@@ -17,14 +17,19 @@ def tick_time_us(k: int, rate_hz: int) -> int:
     return k * US_PER_S // rate_hz
 
 
-def first_tick_s(time_s: float, rate_hz: int) -> float:
-    """The time (s) of the first tick of a task at rate_hz at or after time_s (s)."""
+def first_tick(time_s: float, rate_hz: int) -> int:
+    """The first tick of a task at rate_hz at or after time_s (s)."""
     k = max(math.ceil(time_s * rate_hz), 0)
     while k > 0 and tick_time_us(k - 1, rate_hz) / US_PER_S >= time_s:
         k -= 1
     while tick_time_us(k, rate_hz) / US_PER_S < time_s:
         k += 1
-    return tick_time_us(k, rate_hz) / US_PER_S
+    return k
+
+
+def first_tick_s(time_s: float, rate_hz: int) -> float:
+    """The time (s) of the first tick of a task at rate_hz at or after time_s (s)."""
+    return tick_time_us(first_tick(time_s, rate_hz), rate_hz) / US_PER_S
 
 
 def steps_until(time_us: int, rate_hz: int) -> int:
