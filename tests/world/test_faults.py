@@ -110,3 +110,19 @@ def test_a_freeze_holds_the_last_delivered_reading_until_released():
     assert stuck == [before.pressure_pa] * 4
     source.values["SIM_BARO_FREEZE"], source.version = 0, 2
     assert math.isclose(injector.read(1.0, 7.0, 0.0).pressure_pa, 101325.0 + PA_PER_M * 7.0)
+
+
+@pytest.mark.parametrize("ideal", [True, False], ids=["ideal sensor", "realistic sensor"])
+def test_a_freeze_after_a_compiled_span_holds_the_spans_last_reading(ideal):
+    """A span's last tick is not read by the injector (hold_after_span): a freeze that starts at the next read
+    holds what that read would have given, the read made then; a span before it that no fault followed is
+    never read."""
+    model = DepthSensorModel(ideal=ideal)
+    source, sensor = CountingParams(), DepthSensor(model)
+    injector = FaultInjector(sensor, source, 2, VEHICLE_N)
+    injector.read(0.0, 2.0, 0.0)
+    injector.hold_after_span(0.5, 2.5, 0.1, 0.02)  # a span the next one made void (no read in between)
+    injector.hold_after_span(1.0, 3.0, 0.2, 0.05)
+    expected = DepthSensor(model).read(1.0, 3.0, 0.2, 0.05).pressure_pa
+    source.values["SIM_BARO_FREEZE"], source.version = 1, 1
+    assert [injector.read(1.0 + 0.0025 * k, 3.0 + k, 0.2).pressure_pa for k in range(1, 4)] == [expected] * 3

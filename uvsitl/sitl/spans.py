@@ -64,7 +64,7 @@ class QuietSpans:
                                       fast_loop.span_rows(checkpoints, kept))
         if acted is not None:
             ran, done_steps, z, v, a = self._resume(k, checkpoints[acted])
-        self.faults.read(tick_time_us(k + ran - 1, ap_hz) / US_PER_S, z, v, a)  # what a fault that starts next holds
+        self.faults.hold_after_span(tick_time_us(k + ran - 1, ap_hz) / US_PER_S, z, v, a)
         return ran, done_steps, z, v, a
 
     def quiet_until_s(self, k: int) -> float:

@@ -137,6 +137,7 @@ class FaultInjector:
         self._rng = random.Random(sensor.model.seed + 1)
         self._pa_per_m = sensor.model.water_density_kgm3 * sensor.model.gravity_mps2
         self._held: SensorReading | None = None
+        self._held_after_span: tuple[float, float, float, float] | None = None  # hold_after_span's, not yet read
         self._settings = FaultSettings()
         self._touches_sensor = self._moves_plant = False
 
@@ -178,6 +179,10 @@ class FaultInjector:
         The loop reads once a tick, after serving the link, so this is where a changed SIM_* parameter is picked up.
         """
         f = self.settings
+        if self._held_after_span is not None:
+            if self._touches_sensor:  # a fault starts here: it holds the span's last reading
+                self._held = self._sensor.read(*self._held_after_span)
+            self._held_after_span = None
         true = self._sensor.read(time_s, depth_m, velocity_mps, accel_mps2)
         if not self._touches_sensor:
             self._held = true
@@ -188,6 +193,12 @@ class FaultInjector:
         if not stuck:
             self._held = out
         return out
+
+    def hold_after_span(self, time_s: float, depth_m: float, velocity_mps: float, accel_mps2: float) -> None:
+        """A compiled span (fault-free) ended at time_s (s) on the true depth (m), velocity (m/s) and acceleration
+        (m/s^2): its reading is what a fault starting at the next read holds, and is read then, only if one does
+        (the span left the sensor's held sample as that read would find it)."""
+        self._held_after_span = (time_s, depth_m, velocity_mps, accel_mps2)
 
     def plant_inputs(self, thrust_n: float, t_s: float) -> tuple[float, float]:
         """(thrust the thrusters are asked for, external force) (N, + down) for the commanded thrust at t_s (s),
