@@ -103,6 +103,8 @@ class StreamScheduler:
         nxt, interval = self._next, self._interval
         advanced: dict[tuple[float, float], float] = {}
         for msg_id, t in nxt.items():
+            if t > until_s:  # not passed: _advanced would leave it as it is
+                continue
             key = (t, interval[msg_id])
             if key not in advanced:
                 advanced[key] = _advanced(t, key[1], until_s, tick_at, through)
