@@ -109,12 +109,14 @@ class Autopilot:
 
     def tick(self, reading: SensorReading) -> float:
         """One autopilot cycle at reading.time_s: the fast loop of scheduler.FAST_LOOP; returns thrust U (N)."""
+        self.spans.forget()
         for task in self._fast_loop:
             task(reading)
         return self.state.thrust_n
 
     def handle_message(self, msg, link: int, now_s: float) -> list:
         """Handle one received message at now_s (s); returns the replies for the link it came from."""
+        self.spans.forget()
         return self.gcs.handle_message(msg, link, now_s)
 
     def quiet_window(self, next_tick_s: float) -> QuietWindow | None:

@@ -89,12 +89,19 @@ class SpanHost(Protocol):
 
 
 class Spans:
-    """quiet_window and absorb_span for one autopilot, with the settings row cached while what makes it stands."""
+    """quiet_window and absorb_span for one autopilot, with the settings row cached while what makes it stands,
+    and the state row a span left while nothing but spans has run since (forget)."""
 
     def __init__(self, host: SpanHost) -> None:
         self.host = host
         # the settings row, with what it was made of (remade when that changes)
         self._settings: tuple[tuple, np.ndarray | None] = ((), None)
+        # the state row absorb_span took whole: the firmware's numbers, as quiet_window would pack them again
+        self._absorbed: np.ndarray | None = None
+
+    def forget(self) -> None:
+        """The firmware is about to change other than by a span (a tick, a message): the state row kept is void."""
+        self._absorbed = None
 
     def quiet_window(self, next_tick_s: float) -> QuietWindow | None:
         """The ticks from next_tick_s (s) on that fast_tick may run instead of tick(), for readings as the last's
@@ -121,7 +128,7 @@ class Spans:
         bat = ap.battery
         integral, integral_s = ap.smc_integral
         part = control.span_state()
-        state = SPAN.pack(SpanState(
+        state = self._absorbed.copy() if self._absorbed is not None else SPAN.pack(SpanState(
             time_s=ap.last_tick_s, thrust_n=st.thrust_n, estimate=estimate, energy_j=bat.energy_j,
             consumed_mah=bat.consumed_mah, current_a=bat.current_a, voltage_v=bat.voltage_v, z_d_m=st.z_d_m,
             v_d_mps=st.v_d_mps, a_d_mps2=st.a_d_mps2, s_mps=st.s_mps, pressure_pa=st.pressure_pa,
@@ -154,6 +161,7 @@ class Spans:
         after it are void. None: the whole span stands."""
         ap = self.host
         st, g, out = ap.state, ap.guidance, ap.outbox
+        self._absorbed = None
         for j, row in enumerate(checkpoints):
             t = self._take_state(row)
             before = (len(out.events), len(out.messages), st.armed, st.mode, g.plan, st.pilot_z, g.pilot)
@@ -165,6 +173,7 @@ class Spans:
                     task(reading)
                 return j
         self._catch_up_streams(self._take_state(window.state), first_tick_s, through_t=True)
+        self._absorbed = window.state
         return None
 
     def _take_state(self, row: np.ndarray) -> float:
