@@ -46,7 +46,7 @@ from uvsitl.world.enclosure import EnclosureModel
 from uvsitl.world.faults import FaultInjector
 from uvsitl.world.ground_truth import with_truth
 from uvsitl.world.plant import integrate, with_current
-from uvsitl.world.timeline import US_PER_S, first_tick_s, last_tick_at, steps_until, tick_time_us
+from uvsitl.world.timeline import US_PER_S, first_tick, last_tick_at, steps_until, tick_time_us
 
 log = logging.getLogger("uvsitl.sitl")
 
@@ -120,6 +120,8 @@ class Sitl:
         self.thrust_n = 0.0
         self.now_us = 0
         self._end_us = None if options.duration_s is None else round(options.duration_s * US_PER_S)
+        # the first tick after --duration (inf: none), where a host looks to end the run
+        self._after_end_k = math.inf if self._end_us is None else last_tick_at(self._end_us, self.autopilot_hz) + 1
         self._spans_on = False  # set by start(): compiled spans fly the quiet ticks
 
     def _boot(self, firmware: FirmwareConfig, crash_s: float | None) -> Autopilot:
@@ -276,16 +278,14 @@ class Sitl:
         k, ap_hz = self.k, self.autopilot_hz
         if self._spans_on:
             self.autopilot.streaming = self._listened()
-            until_s = max(min(self.spans.quiet_until_s(k), self.planes.next_due_s()), tick_time_us(k, ap_hz) / US_PER_S)
-            look_us = round(first_tick_s(until_s, ap_hz) * US_PER_S) if until_s < math.inf else None
+            until_s = min(self.spans.quiet_until_s(k), self.planes.next_due_s())
+            look_k = max(first_tick(until_s, ap_hz), k) if until_s < math.inf else math.inf
         else:
-            look_us = tick_time_us(k, ap_hz)
-        if self._end_us is not None:
-            after_end_us = tick_time_us(last_tick_at(self._end_us, ap_hz) + 1, ap_hz)
-            look_us = after_end_us if look_us is None else min(look_us, after_end_us)
-        if look_us is None:
+            look_k = k
+        look_k = min(look_k, self._after_end_k)
+        if look_k == math.inf:
             return math.inf, None
-        return self.pacer.deadline(look_us), last_tick_at(look_us, ap_hz)
+        return self.pacer.deadline(tick_time_us(look_k, ap_hz)), look_k
 
     def serve(self) -> None:
         """Hosted: the frames waiting on the links handed to the firmware (paced: answered at once; unpaced: the
