@@ -153,6 +153,25 @@ def test_telemetry_arrives_as_json_at_the_simulated_time_rate(vehicle, ground):
     assert np.diff(times) == pytest.approx(1.0 / rate_hz, abs=step_s)
 
 
+def test_telemetry_is_put_only_while_a_subscriber_takes_it(monkeypatch, vehicle, ground):
+    """No subscriber: the due snapshots are kept for the state queryable but not handed to the publisher thread;
+    once one is matched, the next due snapshot goes out, on the same simulated-time grid."""
+    queued = []
+    real_put = vehicle._handoff.put
+    monkeypatch.setattr(vehicle._handoff, "put",
+                        lambda kind, item: (queued.append(item["time_s"]), real_put(kind, item)))
+    for t in (0.0, 0.05, 0.1):
+        vehicle.publish_telemetry(snapshot(t))
+    assert queued == [] and query(ground, f"uvsitl/{SYSID}/state")[0]["time_s"] == 0.1
+    got = subscribe(ground, f"uvsitl/{SYSID}/telemetry")
+    wait_matched(vehicle)
+    for t in (0.12, 0.15, 0.2):
+        vehicle.publish_telemetry(snapshot(t))
+    assert queued == [0.15, 0.2]
+    got.wait_for(lambda s: len(s) >= 2)
+    assert [p["time_s"] for p in got.payloads(f"uvsitl/{SYSID}/telemetry")] == [0.15, 0.2]
+
+
 def test_plans_and_events_go_to_their_own_keys_in_order(vehicle, ground):
     got = subscribe(ground, "uvsitl/**")
     wait_matched(vehicle)

@@ -101,8 +101,10 @@ def make(*overrides: str, cli: ZenohOverrides | None = None, instance: int = 0) 
 
 
 def wait_matched(zt: ZenohTelemetry, kind: str = "telemetry") -> None:
-    """Wait until the subscriber's declaration reached the vehicle, so no sample is published into the void."""
-    assert wait_until(lambda: zt._publishers[kind].matching_status.matching)
+    """Wait until the subscriber's declaration reached the vehicle (for telemetry, its matching listener too: no
+    snapshot is put before it tells), so no sample is published into the void."""
+    assert wait_until(lambda: zt._publishers[kind].matching_status.matching
+                      and (kind != "telemetry" or zt._telemetry_wanted))
 
 
 DOC = DOCS / "zenoh.md"

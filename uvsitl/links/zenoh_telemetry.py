@@ -115,10 +115,13 @@ class ZenohTelemetry:
             "event": s.declare_publisher(self.keys.event, encoding=_JSON, congestion_control=block),
         }
         self._mavlink_publishers: dict[str, zenoh.Publisher] = {}
+        telemetry = self._publishers["telemetry"]
+        self._telemetry_wanted = telemetry.matching_status.matching  # a subscriber takes the snapshots
         self._declared = [
             s.declare_queryable(self.keys.state, self._answer_state),
             s.declare_queryable(self.keys.params, self._answer_params),
             s.liveliness().declare_token(self.keys.prefix),
+            telemetry.declare_matching_listener(self._on_telemetry_matching),
         ]
         if self._owns_session:
             self._declared.append(RouterWatch(s, self.settings).listener)
@@ -157,11 +160,17 @@ class ZenohTelemetry:
         return ZenohTarget(self._endpoints[0], self.settings.mavlink_prefix).url if self._endpoints else None
 
     def publish_telemetry(self, snapshot: dict) -> None:
-        """Keep snapshot for <prefix>/state and publish it when due at rate_hz of snapshot["time_s"]."""
+        """Keep snapshot for <prefix>/state and publish it when due at rate_hz of snapshot["time_s"], if a
+        subscriber takes <prefix>/telemetry (Zenoh's matching listener says so): a put nobody receives costs the
+        publisher thread its JSON and Zenoh's routing, at every look of an idle fleet's vehicles."""
         with self._lock:
             self._latest = snapshot
-        if self._rate.due(snapshot["time_s"]):
+        if self._rate.due(snapshot["time_s"]) and self._telemetry_wanted:
             self._handoff.put("telemetry", snapshot)
+
+    def _on_telemetry_matching(self, status: zenoh.MatchingStatus) -> None:
+        """Zenoh's callback: a subscriber to <prefix>/telemetry came, or the last one went."""
+        self._telemetry_wanted = status.matching
 
     def publish_truth(self, sample: dict) -> None:
         """Publish a physics process's plant state to <prefix>/truth when due at rate_hz of sample["time_s"]
