@@ -4,9 +4,10 @@ Each autopilot tick: integrate the plant up to the tick under the last thrust (z
 sensors (depth, and the sonar's range from the true depth), serve the ground stations, run Autopilot.tick, send
 what the firmware queued (with SIM_STATE, the plant's truth, after each ATTITUDE) and hand its snapshot and events
 to Zenoh and Foxglove (the telemetry planes). Between ticks the loop waits on the links, so commands are answered
-as they arrive instead of at the next tick. Unpaced, the ticks up to the next one that needs Python (a stream or a
-publish due, a mode's decision, an SMC warning) run in one compiled call (uvsitl.sitl.spans), the failsafe checks
-afterwards on the checkpoints their ticks left, with the same numbers as tick by tick.
+as they arrive instead of at the next tick. Unpaced, the ticks up to the next one that needs Python (a stream due,
+a mode's decision, an SMC warning) run in one compiled call (uvsitl.sitl.spans), through a publishing tick at most
+(the span's end publishes), the failsafe checks afterwards on the checkpoints their ticks left, with the same
+numbers as tick by tick.
 
 A vehicle can also be flown by a host, an event loop of many (uvsitl.fleet.host, the fleet's): it is then paced
 like `uvsitl run`, but flies its quiet ticks as compiled spans too, each time the host looks at it: through the
