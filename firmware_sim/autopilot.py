@@ -109,7 +109,6 @@ class Autopilot:
 
     def tick(self, reading: SensorReading) -> float:
         """One autopilot cycle at reading.time_s: the fast loop of scheduler.FAST_LOOP; returns thrust U (N)."""
-        self.spans.forget()
         for task in self._fast_loop:
             task(reading)
         return self.state.thrust_n
@@ -197,7 +196,6 @@ class Autopilot:
             est.hold(t, a if accel_ok else None)
         st.time_s, st.depth_m, st.velocity_mps, st.accel_mps2 = t, est.depth_m, est.velocity_mps, est.accel_mps2
         st.temperature_c, st.depth_healthy, st.leak = reading.temperature_c, healthy, reading.leak
-
         if reading.range_m is not None:
             st.range_m = reading.range_m
             if st.rangefinder and in_range(st.range_m, st.range_min_m, st.range_max_m):

@@ -90,7 +90,8 @@ class SpanHost(Protocol):
 
 class Spans:
     """quiet_window and absorb_span for one autopilot, with the settings row cached while what makes it stands,
-    and the state row a span left while nothing but spans has run since (forget)."""
+    and the state row a span left while nothing but spans has run since: a tick moves the last tick's time off
+    the row's, a message calls forget."""
 
     def __init__(self, host: SpanHost) -> None:
         self.host = host
@@ -100,7 +101,7 @@ class Spans:
         self._absorbed: np.ndarray | None = None
 
     def forget(self) -> None:
-        """The firmware is about to change other than by a span (a tick, a message): the state row kept is void."""
+        """A message is about to change the firmware: the state row kept is void."""
         self._absorbed = None
 
     def quiet_window(self, next_tick_s: float) -> QuietWindow | None:
@@ -128,7 +129,9 @@ class Spans:
         bat = ap.battery
         integral, integral_s = ap.smc_integral
         part = control.span_state()
-        state = self._absorbed.copy() if self._absorbed is not None else SPAN.pack(SpanState(
+        kept = self._absorbed
+        fresh = kept is not None and kept[SPAN.time_s] == ap.last_tick_s  # no tick since the span that left it
+        state = kept.copy() if fresh else SPAN.pack(SpanState(
             time_s=ap.last_tick_s, thrust_n=st.thrust_n, estimate=estimate, energy_j=bat.energy_j,
             consumed_mah=bat.consumed_mah, current_a=bat.current_a, voltage_v=bat.voltage_v, z_d_m=st.z_d_m,
             v_d_mps=st.v_d_mps, a_d_mps2=st.a_d_mps2, s_mps=st.s_mps, pressure_pa=st.pressure_pa,
