@@ -135,10 +135,6 @@ class Autopilot:
         """Structured events since the last call (mode, arm, disarm, plan, arrival, refusal, failsafe, ...)."""
         return self.outbox.drain_events()
 
-    def has_queued(self) -> bool:
-        """Messages or events wait for drain_outgoing or drain_events."""
-        return bool(self.outbox.messages or self.outbox.events)
-
     def snapshot(self) -> dict:
         """The latest telemetry as plain values (SI units, mode by ArduSub name)."""
         st = self.state
@@ -196,6 +192,7 @@ class Autopilot:
             est.hold(t, a if accel_ok else None)
         st.time_s, st.depth_m, st.velocity_mps, st.accel_mps2 = t, est.depth_m, est.velocity_mps, est.accel_mps2
         st.temperature_c, st.depth_healthy, st.leak = reading.temperature_c, healthy, reading.leak
+
         if reading.range_m is not None:
             st.range_m = reading.range_m
             if st.rangefinder and in_range(st.range_m, st.range_min_m, st.range_max_m):

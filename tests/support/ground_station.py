@@ -94,10 +94,11 @@ class Gcs:
         with self.lock:
             self.conn.mav.send(msg)
 
-    def _recv(self, timeout: float | None):
-        """The next message, waited for up to timeout s (None: only one already received; pymavlink's timeout of 0
-        returns before reading any); every STATUSTEXT is also kept in self.texts, whatever the caller waits for."""
-        msg = self.conn.recv_match(blocking=timeout is not None, timeout=timeout)
+    def _recv(self, timeout: float):
+        """The next message, waited for up to timeout s (0: only one already received, read without blocking:
+        pymavlink's timeout of 0 returns before reading any); every STATUSTEXT is also kept in self.texts,
+        whatever the caller waits for."""
+        msg = self.conn.recv_match(blocking=True, timeout=timeout) if timeout > 0 else self.conn.recv_match()
         if msg is not None and msg.get_type() == "STATUSTEXT":
             self.texts.append(msg.text)
         return msg
@@ -117,10 +118,11 @@ class Gcs:
         raise AssertionError(f"no {types} meeting the condition within {timeout} s; last seen: {last}")
 
     def latest(self, type_: str, timeout: float = 10.0):
-        """The newest message of type_ already received (the socket drained of what waits), else the next one: a
-        value to act on at once, which a loaded host's backlog would otherwise hand over stale."""
+        """The newest message of type_ already received (the socket drained of what waits: the other types read
+        meanwhile are dropped, but for the STATUSTEXTs kept in self.texts), else the next one: a value to act on at
+        once, which a loaded host's backlog would otherwise hand over stale."""
         newest = None
-        while (msg := self._recv(None)) is not None:
+        while (msg := self._recv(0.0)) is not None:
             if msg.get_type() == type_:
                 newest = msg
         return newest if newest is not None else self.wait(type_, timeout=timeout)

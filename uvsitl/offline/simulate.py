@@ -334,24 +334,24 @@ def simulate(traj: Trajectory, vehicle: VehicleModel, ctrl: ControllerConfig, th
 
 
 @kernel
-def fly_psc(t_start: float, z: float, v: float, a: float, stop: float, loop_dt: float, steps: int, substeps: int,
+def fly_psc(t_start: float, z: float, v: float, a: float, stop_m: float, loop_dt: float, steps: int, substeps: int,
             q: np.ndarray, x: np.ndarray, max_n: float, min_n: float, plant: np.ndarray, plant_state: np.ndarray,
             power: PowerTable, sensing: np.ndarray, estimate: np.ndarray,
             log: np.ndarray) -> tuple[float, float, float]:
     """steps fast loops of loop_dt (s) of ArduSub's GUIDED from t_start (s, the plant's clock), depth z (m), rate
-    v (m/s) and acceleration a (m/s^2): towards the goal in x, or, with stop a depth (m, up; nan: none), holding
-    that stopping point before a goal comes (wpnav_hold_step); into log (a LOG row a loop). Each loop the
-    controller (parameter row q, state row x, engaged) sees the true acceleration and, with an estimate row
-    (ardusub_depth's ESTIMATE, its settings row sensing), ArduSub's SITL depth and rate (the truth with an empty
-    estimate row), and gives the force held over the loop's substeps RK4 steps of the plant row (its T200s' state
-    plant_state); z_d, v_d, a_d are the controller's desired path (down positive), s nan, the energy the power
-    model's through the loop. The plant's (z m, v m/s, z'' m/s^2) after them."""
-    energy, holding = 0.0, not math.isnan(stop)
+    v (m/s) and acceleration a (m/s^2): towards the goal in x, or, with stop_m the stopping point's z (m, up
+    positive; nan: fly to the goal), holding it before a goal comes (wpnav_hold_step); into log (a LOG row a loop).
+    Each loop the controller (parameter row q, state row x, engaged) sees the true acceleration and, with an
+    estimate row (ardusub_depth's ESTIMATE, its settings row sensing), ArduSub's SITL depth and rate (the truth
+    with an empty estimate row), and gives the force held over the loop's substeps RK4 steps of the plant row (its
+    T200s' state plant_state); z_d, v_d, a_d are the controller's desired path (down positive), s nan, the energy
+    the power model's through the loop. The plant's (z m, v m/s, z'' m/s^2) after them."""
+    energy, holding = 0.0, not math.isnan(stop_m)
     for k in range(steps):
         t = t_start + k * loop_dt
         seen_z, seen_v = (z, v) if estimate.size == 0 else estimate_step(t, z, a, sensing, estimate)
         if holding:
-            u = wpnav_hold_step(stop, seen_z, seen_v, a, loop_dt, max_n, min_n, q, x)
+            u = wpnav_hold_step(stop_m, seen_z, seen_v, a, loop_dt, max_n, min_n, q, x)
         else:
             u = guided_step(seen_z, seen_v, a, loop_dt, max_n, min_n, q, x)
         energy += electrical_power_w(u, power) * loop_dt
@@ -434,8 +434,8 @@ def _hold_from_entry(entry: GuidedEntry, goal_s: float, loop_dt: float, substeps
     if holds:
         seen_z, seen_v = seen(entered_s)
         _engage_from(throttle, limits, seen_z, seen_v, a, q, x)
-        stop = psc.stopping_point(seen_z, seen_v, q, x)
-        z, v, a = fly_psc(entered_s, z, v, a, stop, loop_dt, holds, substeps, q, x, thrust.max_n, thrust.min_n, row,
+        stop_m = psc.stopping_point(seen_z, seen_v, q, x)
+        z, v, a = fly_psc(entered_s, z, v, a, stop_m, loop_dt, holds, substeps, q, x, thrust.max_n, thrust.min_n, row,
                           plant_state, power.table, settings, estimate, np.empty((holds, LOG.size)))
         throttle = x[STATE.throttle_in]  # the hold's, which the attitude controller and the motors now share
     seen_z, seen_v = seen(goal_s)

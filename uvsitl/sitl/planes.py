@@ -59,7 +59,7 @@ class TelemetryPlanes:
 
     def _span_until_s(self) -> float:
         """The time (s) of the tick after the one at which the next snapshot is due (inf with no plane): a compiled
-        span may fly through that tick, its end publishing as a tick's does, and stops before the next."""
+        span may fly through the due tick (its end publishing as a tick's does) and stops before this one."""
         due_s = self.next_due_s()
         return inf if due_s == inf else tick_time_us(first_tick(due_s, self._tick_hz) + 1, self._tick_hz) / US_PER_S
 
