@@ -157,9 +157,9 @@ def test_the_emulation_arrives_within_10_percent_of_the_real_arduSub(dives):
 
 HARBOUR_GAP = pytest.mark.xfail(strict=False, reason=(
     "measured, not met in every run: 5.6, 5.9 and 9.4 cm in three of six clean-clone CI runs on a loaded machine, "
-    "the worst built in the dive's first 2 s, where the real one accelerated ~70 ms later than the emulation's mean "
-    "(one real noise draw against the mean of eight; two emulated draws alone part by up to ~5 cm there); 1.2-2.7 "
-    "cm at seven starts on a quiet machine"))
+    "6.4 cm with the goal sent with GUIDED beside two busy loops, 1.2-2.7 cm at seven starts on a quiet machine; "
+    "the real one arrives 35-90 ms after the emulation, more under load, with the lockstep frames exact: what the "
+    "load moves is inside the real SITL (docs/ardupilot.md)"))
 
 
 @pytest.mark.parametrize("dives", ["calm", pytest.param("harbour", marks=HARBOUR_GAP)], indirect=True)
