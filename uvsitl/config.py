@@ -42,12 +42,18 @@ class ConfigError(UvsitlError):
 
 
 def _defaults() -> dict:
-    """Merge every shipped config/*.yaml; a section may be defined in one file only."""
+    """Merge every shipped config/*.yaml; a section may be defined in one file only.
+
+    They are the project's own files, read on every command's start: with libyaml's parser where PyYAML has it
+    (a tenth of the pure-Python loader's ~20 ms), without the line numbers and alias checks a user's file gets."""
     merged: dict = {}
     files = sorted((f for f in resources.files("uvsitl.defaults").iterdir() if f.name.endswith(".yaml")),
                    key=lambda f: f.name)
     for f in files:
-        data, _ = _load_with_lines(f.read_text(encoding="utf-8"), f.name)
+        try:
+            data = yaml.load(f.read_text(encoding="utf-8"), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+        except yaml.YAMLError as exc:
+            raise ConfigError(f"{f.name}: not valid YAML ({exc})") from None
         for section, values in data.items():
             if section in merged:
                 raise ConfigError(f"{f.name}: section '{section}' is already defined by another shipped file")

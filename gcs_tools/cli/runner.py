@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import gc
 import importlib
 import importlib.util
 import os
@@ -69,11 +70,27 @@ def run_cli(argv: Sequence[str] | None, prog: str, commands: dict[str, str],
     """Parse argv, make the subcommand's config with configure(args) (None without) and run the subcommand.
 
     errors are the user's mistakes and the vehicle's refusals: one line `prog: error: ...`, exit code 2.
+
+    With argv None the process is this command's, and the garbage collector keeps out of its start and exit,
+    whose objects (modules; numba's compiler once a kernel loads) live as long as the process: it is off while the
+    subcommand imports, and what each step left alive is frozen (gc.freeze) after it, so neither the command's
+    collections nor the interpreter's last ones at exit scan it (~0.1 s of a warm `uvsitl simulate`'s ~0.6 s went
+    to those last ones). A command closes its own files; none is left to that exit. A caller passing argv (a
+    test, a script) keeps its collector as it was.
     """
+    whole_process = argv is None
     try:  # a Ctrl-C while the subcommand is imported ends quietly too
-        args = parse(prog, commands, sys.argv[1:] if argv is None else list(argv), description, common)
+        if whole_process:
+            gc.disable()
+        try:
+            args = parse(prog, commands, sys.argv[1:] if argv is None else list(argv), description, common)
+        finally:
+            _freeze(whole_process)
         config = configure(args) if configure is not None else None
-        return int(args._module.run(args, config) or 0)
+        try:
+            return int(args._module.run(args, config) or 0)
+        finally:
+            _freeze(whole_process)
     except errors as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
@@ -82,3 +99,11 @@ def run_cli(argv: Sequence[str] | None, prog: str, commands: dict[str, str],
     except BrokenPipeError:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141
+
+
+def _freeze(whole_process: bool) -> None:
+    """In a process that is one command's, every object alive moved out of the collector's scans, and the
+    collector on (it was off while the subcommand imported)."""
+    if whole_process:
+        gc.freeze()
+        gc.enable()

@@ -59,6 +59,26 @@ def test_plan_and_presets_import_their_own_module_only_and_no_compiler_or_mavlin
     assert loaded(python, "uvsitl.cli", ["presets"], [*others, *heavy, "uvsitl.cli.plan"]) == set()
 
 
+# The collector's state after a command: on or off, and whether anything was frozen out of its scans.
+COLLECTOR_PROBE = """
+import contextlib, gc, io, json, sys
+from uvsitl.cli import main
+sys.argv = ["uvsitl", *json.loads(sys.argv[1])]
+with contextlib.redirect_stdout(io.StringIO()):
+    main({argv})
+print(json.dumps([gc.isenabled(), gc.get_freeze_count() > 0]))
+"""
+
+
+@pytest.mark.parametrize(("argv", "frozen"), [("", True), ("sys.argv[1:]", False)])
+def test_a_command_keeps_the_collector_on_freezing_only_a_process_of_its_own(python, argv, frozen):
+    """Run as the process's command (no argv), the start's and the command's objects leave the collector's
+    scans and the collector is on again after the imports; a caller's own collector (argv given) is left alone."""
+    out = python("-c", COLLECTOR_PROBE.format(argv=argv), json.dumps(["plan", "--target", "12", "--json"]))
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout.splitlines()[-1]) == [True, frozen]
+
+
 def test_a_paced_sitl_runs_its_kernels_as_python_without_the_compiler(python):
     run = ["run", *LOOPBACK, "--speedup", "1", "--duration", "0.2"]
     assert loaded(python, "uvsitl.cli", run, ["numba", "llvmlite", "scipy", "zenoh", "foxglove", "matplotlib"]) == set()
