@@ -4,7 +4,8 @@ anchors and aliases refused, and every failure a yaml.YAMLError.
 Those files have no use for aliases, and an alias is how a few hundred bytes become gigabytes (a "billion
 laughs": each alias of a list of aliases multiplies the document): refused as the document is composed, a
 file's values can be no larger than the file. Input Python itself cannot build (an integer of more digits
-than int() converts, nesting deeper than the recursion limit) is a YAMLError too, so a caller's one except
+than int() converts, nesting deeper than the recursion limit) is a YAMLError too, as is [ or { nested more than
+MAX_FLOW_DEPTH deep (refused as it is read, before PyYAML's scanner slows with every level), so a caller's one except
 clause covers all bad input; the errors carry PyYAML's problem and problem_mark (the line) where known.
 """
 
@@ -17,12 +18,16 @@ from typing import Any
 import yaml
 from yaml.composer import ComposerError
 from yaml.constructor import ConstructorError
+from yaml.scanner import ScannerError
 
 _TOO_DEEP = "nested too deeply"
+MAX_FLOW_DEPTH = 100  # [ or { a document may nest: the project's files have a few, and PyYAML's scanner reads up to
+                      # 1,024 characters ahead for a key at every level open, so 5,000 '[' took ~1 s to be refused
 
 
 class NoAliasLoader(yaml.SafeLoader):
-    """SafeLoader that stops at the first anchor (&name) or alias (*name)."""
+    """SafeLoader that stops at the first anchor (&name) or alias (*name), and at a flow collection ([ or {)
+    nested more than MAX_FLOW_DEPTH deep."""
 
     def compose_node(self, parent: yaml.Node | None, index: object) -> yaml.Node:
         event = self.peek_event()
@@ -30,6 +35,12 @@ class NoAliasLoader(yaml.SafeLoader):
             raise ComposerError(None, None, "anchors and aliases (&name, *name) are not allowed here",
                                 event.start_mark)
         return super().compose_node(parent, index)
+
+    def fetch_flow_collection_start(self, token_class: type) -> None:
+        if self.flow_level >= MAX_FLOW_DEPTH:
+            raise ScannerError(None, None, f"{_TOO_DEEP} (more than {MAX_FLOW_DEPTH} levels of [ or {{)",
+                               self.get_mark())
+        super().fetch_flow_collection_start(token_class)
 
     def construct_yaml_int(self, node: yaml.ScalarNode) -> int:
         """An integer; a ConstructorError where Python refuses to convert it (more than 4300 digits)."""

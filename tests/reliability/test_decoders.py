@@ -26,6 +26,7 @@ from firmware_sim.vehicle.params import ParamTable, param_specs
 from gcs_tools.client import mavlink_json
 from gcs_tools.client.mission_file import STEP_KEYS, MissionFileError, parse_mission
 from gcs_tools.client.zenoh_keys import MavlinkKeys
+from gcs_tools.yaml_loader import MAX_FLOW_DEPTH, load
 from tests.support.hostile_inputs import (
     HUGE,
     LONE_SURROGATE,
@@ -267,6 +268,18 @@ def test_the_mission_loader_raises_nothing_but_a_one_line_error_naming_the_file(
         assert one_line(str(exc)) and str(exc).startswith("dives/m.yaml")
         return
     assert steps and all(math.isfinite(s.depth_m) and s.depth_m >= 0 and s.tolerance_m > 0 for s in steps)
+
+
+def test_flow_collections_nest_to_the_limit_and_one_level_more_is_refused_where_it_opens():
+    value, depth = load("[" * MAX_FLOW_DEPTH + "]" * MAX_FLOW_DEPTH), 0
+    while isinstance(value, list):
+        value, depth = (value[0] if value else None), depth + 1
+    assert depth == MAX_FLOW_DEPTH
+    for text, opening in (("[" * (MAX_FLOW_DEPTH + 1), MAX_FLOW_DEPTH), ("[" * 50_000, MAX_FLOW_DEPTH),
+                          ("a: " + "{b: " * (MAX_FLOW_DEPTH + 1), 3 + 4 * MAX_FLOW_DEPTH)):
+        with pytest.raises(yaml.YAMLError, match="nested too deeply") as refused:
+            load(text)
+        assert (refused.value.problem_mark.line, refused.value.problem_mark.column) == (0, opening)
 
 
 DEFAULTS = load_config().data
