@@ -295,12 +295,13 @@ def config_texts(draw) -> str:
     return yaml.safe_dump({section: values}, allow_unicode=draw(st.booleans()))
 
 
-@settings(FUZZ, max_examples=50)  # each load_config parses the shipped files again: ~0.1 s
+@FUZZ
 @given(source=config_texts() | st.text(max_size=200), override=st.sampled_from(SETTABLE),
        raw=st.text(max_size=40) | st.integers(-HUGE, HUGE).map(str))
 @example(f"vehicle:\n  A: {HUGE}\n", "vehicle.A", str(HUGE))
 @example(f"sitl:\n  physics_hz: {LONGER_THAN_PYTHON}\n", "sitl.physics_hz", LONGER_THAN_PYTHON)
 @example("autopilot: {}\n", "failsafe.pilot_input", str(HUGE))  # an integer parameter's default beyond a double
+@example("autopilot: {}\n", "energy.thrusters", str(HUGE))  # a count a parameter's bitmask is made of
 @example(f"vehicle: {billion_laughs()}\n", "vehicle.A", billion_laughs())
 @example("vehicle: &v {A: 90}\nenvironment: *v\n", "controller.lambda", "&x 5")
 @example("[" * 5_000, "vehicle.A", "[" * 5_000)
