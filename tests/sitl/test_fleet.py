@@ -185,6 +185,36 @@ def test_a_hosted_vehicle_stopped_between_looks_has_flown_every_tick_the_wall_cl
     assert sitl.figures()["simulated_s"] == tick_time_us(sitl.k - 1, sitl.autopilot_hz) / 1e6 > 0
 
 
+def test_a_fleet_stops_every_vehicle_at_the_same_moment_however_long_one_takes_to_save():
+    """Stopping the host flies every vehicle through the tick due then before any is saved: a first vehicle whose
+    saving takes 0.2 s of wall time leaves the others at the stop, not flown on through it."""
+    config = load_config(None, ["sensors.seed=7"], None, "open-sea")
+    host = Host(lambda key, sitl, code: host.request_stop())
+    vehicles = [Sitl(config, SitlOptions(sysid=key, speedup=10.0, listen=("127.0.0.1", 0), outs=()), hosted=True)
+                for key in (1, 2, 3)]
+    for key, sitl in enumerate(vehicles, start=1):
+        host.add(key, sitl)
+    real_finish = vehicles[0].finish
+
+    def slow_finish() -> None:
+        time.sleep(0.2)
+        real_finish()
+
+    vehicles[0].finish = slow_finish
+    timer = threading.Timer(0.5, host.request_stop)
+    timer.start()
+    try:
+        host.run()
+        stopped_s = time.monotonic()
+    finally:
+        timer.cancel()
+        codes = host.close()
+    assert codes == {1: 0, 2: 0, 3: 0}
+    for sitl in vehicles:
+        last_flown_s = sitl.pacer.deadline(tick_time_us(sitl.k - 1, sitl.autopilot_hz))
+        assert stopped_s - 0.1 < last_flown_s < stopped_s + 0.1
+
+
 def test_a_vehicle_that_fails_is_reported_the_others_fly_on_and_sigterm_saves_every_one(tmp_path):
     summaries, tlogs, params = tmp_path / "summaries", tmp_path / "tlogs", tmp_path / "params"
     for folder in (summaries, tlogs, params):

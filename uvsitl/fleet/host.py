@@ -112,33 +112,52 @@ class Host:
         self._schedule(hosted, start_s)
 
     def remove(self, key: int) -> int:
-        """Stop vehicle key where `uvsitl run` would stop: first one look's flying up to the tick the wall clock has
-        reached (a host looks only when a tick needs Python, so the quiet ticks since its last look are still to
-        fly), then what it queued sent, state saved, tlog flushed, everything closed. Its exit code: 0, or 1 when
-        those ticks fault."""
-        hosted = self._vehicles.pop(key)
-        self._release(hosted)
-        sitl, token = hosted.sitl, VEHICLE.set(key)
-        code = 0
+        """Stop vehicle key as `uvsitl run` would stop (remove_all of it alone); its exit code."""
+        return self.remove_all([key])[key]
+
+    def remove_all(self, keys: list[int]) -> dict[int, int]:
+        """Stop the vehicles keys where `uvsitl run` would stop, all at this moment: each first flown through the
+        tick the wall clock has reached (a host looks only when a tick needs Python, so the quiet ticks since its
+        last look are still to fly), and only then each saved and closed (what it queued sent, state saved, tlog
+        flushed): a vehicle's saving takes ~2 ms, which every vehicle still to fly would fly late through, the
+        hundredth of a fleet ~0.2 s. Their exit codes: 0, or 1 when those ticks fault."""
+        stopping = [self._vehicles.pop(key) for key in keys]
+        codes: dict[int, int] = {}
         try:
-            due = sitl.due_k() if sitl.pacer is not None else None  # unpaced, it stops where it is, as alone
+            for hosted in stopping:
+                self._release(hosted)
+                codes[hosted.key] = self._fly_last(hosted)
+        finally:
+            for hosted in stopping:
+                token = VEHICLE.set(hosted.key)
+                try:
+                    hosted.sitl.finish()
+                finally:
+                    VEHICLE.reset(token)
+        return codes
+
+    def _fly_last(self, hosted: _Hosted) -> int:
+        """A stopping vehicle's last flight, through the tick due now (unpaced, it stops where it is, as alone): 0,
+        or 1 when it faults (logged with its cause; the vehicle is still saved and closed)."""
+        sitl, token = hosted.sitl, VEHICLE.set(hosted.key)
+        try:
+            due = sitl.due_k() if sitl.pacer is not None else None
             if due is not None:
                 self._fly_due(sitl, due, hosted.look_s)
+            return 0
         except Exception as exc:  # noqa: BLE001 - logged with its cause; the vehicle is still saved and closed
             sitl.log_fault(exc)
-            code = 1
+            return 1
         finally:
-            sitl.finish()
             VEHICLE.reset(token)
-        return code
 
-    def close(self) -> None:
-        """Stop every vehicle (remove), then release the selector."""
-        for key in list(self._vehicles):
-            self.remove(key)
+    def close(self) -> dict[int, int]:
+        """Stop every vehicle (remove_all), then release the selector; their exit codes."""
+        codes = self.remove_all(list(self._vehicles))
         self._selector.close()
         self._wake_rx.close()
         self._wake_tx.close()
+        return codes
 
     def run(self) -> None:
         """Fly every vehicle until request_stop(): wait for the earliest look or a readable link, look."""

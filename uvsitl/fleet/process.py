@@ -122,9 +122,8 @@ class Fleet:
                     request_short_slice()  # the loop thread's alone: it wakes at its deadlines (uvsitl.fleet.wake_slice)
                     host.run()
         finally:
-            for key in list(self._members):
-                self.stop(key)
-            host.close()
+            for key, code in host.close().items():
+                self._finish(key, code)
             self.pool.close()
             signal.set_wakeup_fd(previous_wakeup)
             for sig, handler in previous.items():
