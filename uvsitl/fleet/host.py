@@ -34,6 +34,10 @@ LOOK_PASSES = 64             # passes (spans or Python ticks) one fly call runs 
 LOOK_CALLS = 4               # fly calls one look makes at most: a vehicle far behind catches up turn by turn
 CHORES_SLACK_S = 0.25        # wall s the chores (every sitl.params_save_interval_s) may wait for a look that flies
                              # a tick, instead of a look of their own
+WARM_UP_S = 1.0              # wall s after a vehicle's start by which what its first looks made (caches, the
+                             # first frames' objects) has settled: frozen out of the collector's scans then, as
+                             # one collection of a hundred vehicles' of it took ~9 ms inside a look, late looks
+                             # for the vehicles after it
 PHASE_SPREAD_SIM_S = 0.05    # simulated s over which the clocks of vehicles started together are spread: the grid
                              # of their common deadlines (20 Hz publishing, 10 Hz streams and scheduled tasks), so
                              # their looks come one after another instead of all at once
@@ -64,6 +68,7 @@ class Host:
         self._heap: list[tuple[float, int, int]] = []  # (look_s, seq, key)
         self._seq = 0
         self._running = False
+        self._freeze_s = math.inf  # when the vehicles started last have warmed up (WARM_UP_S; monotonic s)
         self._wake_rx, self._wake_tx = socket.socketpair()
         for sock in (self._wake_rx, self._wake_tx):
             sock.setblocking(False)
@@ -109,6 +114,7 @@ class Host:
         finally:
             VEHICLE.reset(token)
         hosted.next_chores_s = start_s + hosted.sitl.chores_interval_s
+        self._freeze_s = start_s + WARM_UP_S
         self._schedule(hosted, start_s)
 
     def remove(self, key: int) -> int:
@@ -179,6 +185,9 @@ class Host:
             if self.stop_requested:
                 return
             now = clock()
+            if now >= self._freeze_s:
+                gc.freeze()
+                self._freeze_s = math.inf
             wait_s = min(heap[0][0] - now, MAX_WAIT_S) if heap else None
             if wait_s is not None and wait_s < EPOLL_RESOLUTION_S:
                 ready = select(0)
