@@ -21,7 +21,7 @@ from gcs_tools.logs.foxglove_topics import STATE
 from tests.support.ground_station import Gcs, mavlink2
 from tests.support.whole_logs import mcap_messages, tlog_is_complete, tlog_messages
 from uvsitl.config import load_config
-from uvsitl.fleet.host import Host
+from uvsitl.fleet.host import GRID_PERIODS_SIM_S, Host, phase_offset_sim_s
 from uvsitl.sitl import params_file
 from uvsitl.sitl.options import SitlOptions
 from uvsitl.sitl.vehicle import Sitl
@@ -183,6 +183,23 @@ def test_a_hosted_vehicle_stopped_between_looks_has_flown_every_tick_the_wall_cl
         host.close()
     assert sitl.pacer.deadline(tick_time_us(sitl.k, sitl.autopilot_hz)) > stopped_s  # the next to fly was not due
     assert sitl.figures()["simulated_s"] == tick_time_us(sitl.k - 1, sitl.autopilot_hz) / 1e6 > 0
+
+
+@pytest.mark.parametrize("count", [1, 2, 3, 16, 100, 255])
+def test_vehicles_started_together_take_turns_on_every_grid_of_their_looks(count):
+    """20 Hz publishing, 10 Hz tasks, 1 Hz heartbeats: on the finest grid the clocks are evenly apart, on the
+    10 Hz grid within half an even step of it, on every grid no two together; all start within a second."""
+    offsets = [phase_offset_sim_s(i, count) for i in range(count)]
+    assert offsets[0] == 0.0 and max(offsets) < GRID_PERIODS_SIM_S[-1]
+    for period in GRID_PERIODS_SIM_S:
+        phases = sorted(offset % period for offset in offsets)
+        gaps = [b - a for a, b in zip(phases, phases[1:])] + [phases[0] + period - phases[-1]]
+        even = period / count
+        assert min(gaps) > 1e-9
+        if period == GRID_PERIODS_SIM_S[0]:
+            assert max(gaps) - min(gaps) < 1e-9
+        elif period == GRID_PERIODS_SIM_S[1]:
+            assert 0.5 * even - 1e-9 <= min(gaps) and max(gaps) <= 1.5 * even + 1e-9
 
 
 def test_a_fleet_stops_every_vehicle_at_the_same_moment_however_long_one_takes_to_save():

@@ -38,9 +38,21 @@ WARM_UP_S = 1.0              # wall s after a vehicle's start by which what its 
                              # first frames' objects) has settled: frozen out of the collector's scans then, as
                              # one collection of a hundred vehicles' of it took ~9 ms inside a look, late looks
                              # for the vehicles after it
-PHASE_SPREAD_SIM_S = 0.05    # simulated s over which the clocks of vehicles started together are spread: the grid
-                             # of their common deadlines (20 Hz publishing, 10 Hz streams and scheduled tasks), so
-                             # their looks come one after another instead of all at once
+GRID_PERIODS_SIM_S = (0.05, 0.1, 1.0)  # simulated s: the periods of a vehicle's ticks that need Python (20 Hz
+                                       # publishing, 10 Hz streams and scheduled tasks, 1 Hz heartbeats), each a
+                                       # whole multiple of the one before
+
+
+def phase_offset_sim_s(i: int, count: int) -> float:
+    """Where vehicle i of count started together starts its clock (simulated s after the first), so that the
+    vehicles' looks for each grid of GRID_PERIODS_SIM_S come one after another instead of all at once: evenly
+    spread within the finest period, and within each coarser one by i's digits in the mixed radix of the periods'
+    ratios (the finest place first), all vehicles apart on every grid. The last starts within the coarsest period."""
+    offset, place = i / count * GRID_PERIODS_SIM_S[0], i
+    for period, coarser in zip(GRID_PERIODS_SIM_S, GRID_PERIODS_SIM_S[1:]):
+        slots = round(coarser / period)
+        offset, place = offset + place % slots * period, place // slots
+    return offset
 
 
 @dataclass
@@ -173,7 +185,7 @@ class Host:
         waiting = list(self._vehicles.values())
         for i, hosted in enumerate(waiting):
             speedup = hosted.sitl.options.speedup
-            self._start(hosted, 0.0 if speedup is None else i / len(waiting) * PHASE_SPREAD_SIM_S / speedup)
+            self._start(hosted, 0.0 if speedup is None else phase_offset_sim_s(i, len(waiting)) / speedup)
         heap, select, clock = self._heap, self._selector.select, self.clock
         while not self.stop_requested:
             now = clock()  # the looks due by now, then the links: a look scheduled meanwhile waits its turn
