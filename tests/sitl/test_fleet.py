@@ -166,6 +166,20 @@ def test_a_hosted_vehicle_flies_its_quiet_ticks_compiled_when_paced_and_ends_at_
     assert all(0 < n < (4 * 400 + 1) / 4 for n in python_ticks.values())
 
 
+def fly_then_stop(host: Host, after_s: float) -> tuple[float, dict[int, int]]:
+    """Run host until a stop asked after_s wall s from now, then close it: when its loop returned (monotonic s)
+    and the exit codes of the vehicles it stopped."""
+    timer = threading.Timer(after_s, host.request_stop)
+    timer.start()
+    try:
+        host.run()
+        stopped_s = time.monotonic()
+    finally:
+        timer.cancel()
+        codes = host.close()
+    return stopped_s, codes
+
+
 def test_a_hosted_vehicle_stopped_between_looks_has_flown_every_tick_the_wall_clock_reached():
     """The host looks only when a tick needs Python: a vehicle stopped between two looks is flown through the
     ticks due by then before it is closed, so its figures tell the simulated time `uvsitl run` would have reached."""
@@ -173,14 +187,7 @@ def test_a_hosted_vehicle_stopped_between_looks_has_flown_every_tick_the_wall_cl
     sitl = Sitl(config, SitlOptions(sysid=1, speedup=20.0, listen=("127.0.0.1", 0), outs=()), hosted=True)
     host = Host(lambda key, sitl, code: host.request_stop())
     host.add(1, sitl)
-    timer = threading.Timer(0.3, host.request_stop)
-    timer.start()
-    try:
-        host.run()
-        stopped_s = time.monotonic()
-    finally:
-        timer.cancel()
-        host.close()
+    stopped_s, _ = fly_then_stop(host, 0.3)
     assert sitl.pacer.deadline(tick_time_us(sitl.k, sitl.autopilot_hz)) > stopped_s  # the next to fly was not due
     assert sitl.figures()["simulated_s"] == tick_time_us(sitl.k - 1, sitl.autopilot_hz) / 1e6 > 0
 
@@ -218,14 +225,7 @@ def test_a_fleet_stops_every_vehicle_at_the_same_moment_however_long_one_takes_t
         real_finish()
 
     vehicles[0].finish = slow_finish
-    timer = threading.Timer(0.5, host.request_stop)
-    timer.start()
-    try:
-        host.run()
-        stopped_s = time.monotonic()
-    finally:
-        timer.cancel()
-        codes = host.close()
+    stopped_s, codes = fly_then_stop(host, 0.5)
     assert codes == {1: 0, 2: 0, 3: 0}
     for sitl in vehicles:
         last_flown_s = sitl.pacer.deadline(tick_time_us(sitl.k - 1, sitl.autopilot_hz))
