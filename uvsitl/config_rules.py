@@ -20,11 +20,10 @@ from firmware_sim.estimation.ardusub_depth import READ_S
 from firmware_sim.vehicle.config import STREAM_GROUPS
 from firmware_sim.model import PLANNERS, SWITCHES
 from firmware_sim.vehicle.param_pages import CM_PER_M, PSC_PARAMS
-from firmware_sim.vehicle.params import FRESH_WATER_KGM3, ParamSpec
+from firmware_sim.vehicle.params import FRESH_WATER_KGM3, MAX_THRUSTERS, ParamSpec
 
 CONTROLLERS = ("smc", "ardusub")  # controller.kind: the paper's SMC, ArduSub's depth controller (the psc section)
 SENSINGS = ("sitl", "truth")  # psc.sensing: the depth ArduSub's SITL sees, the plant's
-MAX_THRUSTERS = 32  # energy.thrusters: the most motors ArduPilot drives (AP_MOTORS_MAX_NUM_MOTORS), and SIM_ENGINE_FAIL's bits
 Key = tuple[str, str]  # (section, key)
 Problem = tuple[Key, str]  # the key a check is about and why it fails
 
@@ -76,7 +75,7 @@ RULES: dict[Key, tuple[Callable[[Any], bool], str]] = {
     ("psc", "estimate_tc_s"): (_positive, "> 0 s"),
     ("psc", "height_delay_s"): (lambda x: 0.0 <= x < READ_S, f"in [0, {READ_S}) s"),
     ("energy", "curve"): (_one_of(*CURVES), _choices(CURVES)),
-    ("energy", "thrusters"): (lambda x: 1 <= x <= MAX_THRUSTERS, f"in [1, {MAX_THRUSTERS}] (ArduPilot's most motors)"),
+    ("energy", "thrusters"): (lambda x: 1 <= x <= MAX_THRUSTERS, f"in [1, {MAX_THRUSTERS}] (outputs 5..14)"),
     ("energy", "power_law_k"): (_positive, "> 0"),
     ("energy", "power_law_exponent"): (_positive, "> 0"),
     ("energy", "hotel_w"): (_non_negative, ">= 0"),

@@ -33,6 +33,7 @@ BATT_MONITOR_ANALOG = 4              # AP_BattMonitor type: analog voltage and c
 LEAK_PIN_DEFAULT = 27                # ArduSub's LEAK1_PIN on the Navigator board BlueOS runs on
 MOTOR1_FUNCTION = 33                 # SRV_Channel::k_motor1
 LAST_GCS_SERVO = 14                  # QGroundControl's Sub lights page reads SERVO5..14_FUNCTION
+MAX_THRUSTERS = LAST_GCS_SERVO - FIRST_VERTICAL_SERVO + 1  # vertical thrusters: one on each output 5..14
 UNKNOWN_NAMES_SHOWN = 3              # a restore's unknown names are one problem naming this many of them
 PARAM_ID_LEN = 16                    # characters of a MAVLink param_id
 

@@ -47,6 +47,8 @@ def test_defaults_are_the_paper_tables(config):
     ("rangefinder:\n  min_range: 40\n", "rangefinder.min_range must be below rangefinder.max_range"),
     ("vehicle:\n  A: 1" + "0" * 399 + "\n", "c.yaml:2: 'vehicle.A' must be finite, got 10000"),
     ("vehicle: &v\n  A: 80\nenvironment: *v\n", "c.yaml:1: not valid YAML (anchors and aliases"),
+    ("energy:\n  thrusters: 11\n", "c.yaml:2: 'energy.thrusters' must be in [1, 10] (outputs 5..14), got 11"),
+    ("energy:\n  thrusters: 0\n", "c.yaml:2: 'energy.thrusters' must be in [1, 10] (outputs 5..14), got 0"),
 ])
 def test_bad_files(tmp_path, text, fragment):
     with pytest.raises(ConfigError) as err:
@@ -103,3 +105,11 @@ def test_a_key_that_is_a_parameters_default_is_held_to_that_parameters_limits(co
     message = str(err.value)
     assert message.startswith(f"--set {section}.{key}: ") and "\n" not in message
     assert (spec.physical and "thrusters'" in message) or (p.param in message and f"got {bad!r}" in message)
+
+
+def test_ten_vertical_thrusters_each_have_their_output_and_a_bit_of_the_engine_fault_mask(tmp_path):
+    config = load_config(write(tmp_path, "energy:\n  thrusters: 10\n"))
+    specs = {spec.name: spec for spec in param_specs(config.firmware())}
+    assert specs["SIM_ENGINE_FAIL"].max == 2**10 - 1
+    assert [n for n in range(5, 15) if specs[f"SERVO{n}_FUNCTION"].default == 33 + n - 1] == list(range(5, 15))
+
