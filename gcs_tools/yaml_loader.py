@@ -21,8 +21,8 @@ from yaml.constructor import ConstructorError
 from yaml.scanner import ScannerError
 
 _TOO_DEEP = "nested too deeply"
-MAX_FLOW_DEPTH = 100  # [ or { a document may nest: the project's files have a few, and PyYAML's scanner reads up to
-                      # 1,024 characters ahead for a key at every level open, so 5,000 '[' took ~1 s to be refused
+MAX_FLOW_DEPTH = 100  # [ or { a document may nest: the project's files have a few, and PyYAML's scanner keeps a
+                      # possible key for every level open and checks them all at every token, so 5,000 '[' took ~1 s
 
 
 class NoAliasLoader(yaml.SafeLoader):
@@ -37,6 +37,7 @@ class NoAliasLoader(yaml.SafeLoader):
         return super().compose_node(parent, index)
 
     def fetch_flow_collection_start(self, token_class: type) -> None:
+        """A [ or { opening; a ScannerError where it would open level MAX_FLOW_DEPTH + 1."""
         if self.flow_level >= MAX_FLOW_DEPTH:
             raise ScannerError(None, None, f"{_TOO_DEEP} (more than {MAX_FLOW_DEPTH} levels of [ or {{)",
                                self.get_mark())

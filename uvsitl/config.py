@@ -50,10 +50,13 @@ def _defaults() -> dict:
     files = sorted((f for f in resources.files("uvsitl.defaults").iterdir() if f.name.endswith(".yaml")),
                    key=lambda f: f.name)
     for f in files:
+        text = f.read_text(encoding="utf-8")
         try:
-            data = yaml.load(f.read_text(encoding="utf-8"), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
-        except yaml.YAMLError as exc:
-            raise ConfigError(f"{f.name}: not valid YAML ({exc})") from None
+            data = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+        except yaml.YAMLError:
+            data = None
+        if not isinstance(data, dict):  # read again as a user's file is, for its one-line error (or {} when empty)
+            data, _ = _load_with_lines(text, f.name)
         for section, values in data.items():
             if section in merged:
                 raise ConfigError(f"{f.name}: section '{section}' is already defined by another shipped file")

@@ -1,8 +1,12 @@
 """Configuration: every bad key, type or value is one clear error naming file, line and key."""
 
+from importlib import resources
+
 import pytest
+import yaml
 
 from firmware_sim.vehicle.params import param_specs
+from gcs_tools import yaml_loader
 from uvsitl.config import ConfigError, load_config
 from uvsitl.config_rules import PARAM_KEYS
 
@@ -113,3 +117,11 @@ def test_ten_vertical_thrusters_each_have_their_output_and_a_bit_of_the_engine_f
     assert specs["SIM_ENGINE_FAIL"].max == 2**10 - 1
     assert [n for n in range(5, 15) if specs[f"SERVO{n}_FUNCTION"].default == 33 + n - 1] == list(range(5, 15))
 
+
+def test_the_shipped_files_read_by_libyaml_give_what_the_project_loader_gives():
+    """The defaults are read with libyaml's parser for speed; a user's file goes through gcs_tools.yaml_loader."""
+    for f in resources.files("uvsitl.defaults").iterdir():
+        if f.name.endswith(".yaml"):
+            text = f.read_text(encoding="utf-8")
+            fast, project = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader)), yaml_loader.load(text)
+            assert repr(fast) == repr(project), f.name
