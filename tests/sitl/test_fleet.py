@@ -4,6 +4,7 @@ recordings, parameters and summaries whole)."""
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import re
@@ -125,6 +126,20 @@ def test_a_fleet_vehicle_flies_the_frames_of_a_uvsitl_run_of_its_own_tick_for_ti
     assert [f for t, _, _, f in second if t == "SIM_STATE"] == states
 
 
+def fly_then_stop(host: Host, after_s: float) -> tuple[float, dict[int, int]]:
+    """Run host until a stop asked after_s wall s from now, then close it: when its loop returned (monotonic s)
+    and the exit codes of the vehicles it stopped."""
+    timer = threading.Timer(after_s, host.request_stop)
+    timer.start()
+    try:
+        host.run()
+        stopped_s = time.monotonic()
+    finally:
+        timer.cancel()
+        codes = host.close()
+    return stopped_s, codes
+
+
 def moving_vehicle(hosted: bool) -> Sitl:
     """A vehicle of MOVING's configuration at speedup 40 for 4 simulated s, flown by a host or by its own run()."""
     config = load_config(None, ["environment.current_n=20", "sensors.seed=7"], None, "open-sea")
@@ -149,13 +164,7 @@ def test_a_hosted_vehicle_flies_its_quiet_ticks_compiled_when_paced_and_ends_at_
 
         sitl.autopilot.tick = counted
         host.add(key, sitl)
-    timer = threading.Timer(60.0, host.request_stop)
-    timer.start()
-    try:
-        host.run()
-    finally:
-        timer.cancel()
-        host.close()
+    fly_then_stop(host, 60.0)
     alone = moving_vehicle(hosted=False)
     assert alone.run() == 0
     assert ended == {1: 0, 2: 0}
@@ -164,20 +173,6 @@ def test_a_hosted_vehicle_flies_its_quiet_ticks_compiled_when_paced_and_ends_at_
         assert (sitl.z_m, sitl.v_mps, *sitl.plant_state) == (alone.z_m, alone.v_mps, *alone.plant_state)
         assert sitl.pacer.stats.count == 4 * 400 + 1
     assert all(0 < n < (4 * 400 + 1) / 4 for n in python_ticks.values())
-
-
-def fly_then_stop(host: Host, after_s: float) -> tuple[float, dict[int, int]]:
-    """Run host until a stop asked after_s wall s from now, then close it: when its loop returned (monotonic s)
-    and the exit codes of the vehicles it stopped."""
-    timer = threading.Timer(after_s, host.request_stop)
-    timer.start()
-    try:
-        host.run()
-        stopped_s = time.monotonic()
-    finally:
-        timer.cancel()
-        codes = host.close()
-    return stopped_s, codes
 
 
 def test_a_hosted_vehicle_stopped_between_looks_has_flown_every_tick_the_wall_clock_reached():
@@ -194,13 +189,13 @@ def test_a_hosted_vehicle_stopped_between_looks_has_flown_every_tick_the_wall_cl
 
 @pytest.mark.parametrize("count", [1, 2, 3, 16, 100, 255])
 def test_vehicles_started_together_take_turns_on_every_grid_of_their_looks(count):
-    """20 Hz publishing, 10 Hz tasks, 1 Hz heartbeats: on the finest grid the clocks are evenly apart, on the
-    10 Hz grid within half an even step of it, on every grid no two together; all start within a second."""
+    """20 Hz publishing, 10 Hz tasks: on the 20 Hz grid the clocks are evenly apart, on the 10 Hz grid within half
+    an even step of that, no two together; all start within 0.1 simulated s."""
     offsets = [phase_offset_sim_s(i, count) for i in range(count)]
     assert offsets[0] == 0.0 and max(offsets) < GRID_PERIODS_SIM_S[-1]
     for period in GRID_PERIODS_SIM_S:
         phases = sorted(offset % period for offset in offsets)
-        gaps = [b - a for a, b in zip(phases, phases[1:])] + [phases[0] + period - phases[-1]]
+        gaps = [b - a for a, b in itertools.pairwise(phases)] + [phases[0] + period - phases[-1]]
         even = period / count
         assert min(gaps) > 1e-9
         if period == GRID_PERIODS_SIM_S[0]:
@@ -230,6 +225,26 @@ def test_a_fleet_stops_every_vehicle_at_the_same_moment_however_long_one_takes_t
     for sitl in vehicles:
         last_flown_s = sitl.pacer.deadline(tick_time_us(sitl.k - 1, sitl.autopilot_hz))
         assert stopped_s - 0.1 < last_flown_s < stopped_s + 0.1
+
+
+def test_a_vehicle_whose_saving_fails_exits_1_and_the_others_are_saved_all_the_same():
+    config = load_config(None, ["sensors.seed=7"], None, "open-sea")
+    host = Host(lambda key, sitl, code: host.request_stop())
+    vehicles = [Sitl(config, SitlOptions(sysid=key, speedup=10.0, listen=("127.0.0.1", 0), outs=()), hosted=True)
+                for key in (1, 2, 3)]
+    saved = []
+    for key, sitl in enumerate(vehicles, start=1):
+        host.add(key, sitl)
+
+        def finish(sitl: Sitl = sitl, real=sitl.finish) -> None:
+            if sitl is vehicles[0]:
+                raise OSError(28, "No space left on device")
+            real()
+            saved.append(sitl.sysid)
+
+        sitl.finish = finish
+    _, codes = fly_then_stop(host, 0.3)
+    assert codes == {1: 1, 2: 0, 3: 0} and saved == [2, 3]
 
 
 def test_a_vehicle_that_fails_is_reported_the_others_fly_on_and_sigterm_saves_every_one(tmp_path):

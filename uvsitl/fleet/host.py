@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import gc
 import heapq
+import itertools
 import math
 import selectors
 import socket
@@ -34,22 +35,18 @@ LOOK_PASSES = 64             # passes (spans or Python ticks) one fly call runs 
 LOOK_CALLS = 4               # fly calls one look makes at most: a vehicle far behind catches up turn by turn
 CHORES_SLACK_S = 0.25        # wall s the chores (every sitl.params_save_interval_s) may wait for a look that flies
                              # a tick, instead of a look of their own
-WARM_UP_S = 1.0              # wall s after a vehicle's start by which what its first looks made (caches, the
-                             # first frames' objects) has settled: frozen out of the collector's scans then, as
-                             # one collection of a hundred vehicles' of it took ~9 ms inside a look, late looks
-                             # for the vehicles after it
-GRID_PERIODS_SIM_S = (0.05, 0.1, 1.0)  # simulated s: the periods of a vehicle's ticks that need Python (20 Hz
-                                       # publishing, 10 Hz streams and scheduled tasks, 1 Hz heartbeats), each a
-                                       # whole multiple of the one before
+WARM_UP_S = 1.0              # wall s after the last start of the vehicles a run began with: what their first looks
+                             # made is frozen out of the collector's scans then (its collection took ~9 ms of a look)
+GRID_PERIODS_SIM_S = (0.05, 0.1)  # simulated s: the periods of the ticks that need Python (20 Hz publishing, 10 Hz
+                                  # streams and scheduled tasks), each a whole multiple of the one before
 
 
 def phase_offset_sim_s(i: int, count: int) -> float:
-    """Where vehicle i of count started together starts its clock (simulated s after the first), so that the
-    vehicles' looks for each grid of GRID_PERIODS_SIM_S come one after another instead of all at once: evenly
-    spread within the finest period, and within each coarser one by i's digits in the mixed radix of the periods'
-    ratios (the finest place first), all vehicles apart on every grid. The last starts within the coarsest period."""
+    """Where vehicle i of count started together starts its clock (simulated s after the first): evenly spread
+    within the finest period of GRID_PERIODS_SIM_S, and within each coarser one by i's digits in the mixed radix of
+    the periods' ratios, so the vehicles' looks on each grid come one after another, not all at once."""
     offset, place = i / count * GRID_PERIODS_SIM_S[0], i
-    for period, coarser in zip(GRID_PERIODS_SIM_S, GRID_PERIODS_SIM_S[1:]):
+    for period, coarser in itertools.pairwise(GRID_PERIODS_SIM_S):
         slots = round(coarser / period)
         offset, place = offset + place % slots * period, place // slots
     return offset
@@ -80,7 +77,7 @@ class Host:
         self._heap: list[tuple[float, int, int]] = []  # (look_s, seq, key)
         self._seq = 0
         self._running = False
-        self._freeze_s = math.inf  # when the vehicles started last have warmed up (WARM_UP_S; monotonic s)
+        self._freeze_s = math.inf  # when the vehicles run() started have warmed up (WARM_UP_S; monotonic s)
         self._wake_rx, self._wake_tx = socket.socketpair()
         for sock in (self._wake_rx, self._wake_tx):
             sock.setblocking(False)
@@ -126,7 +123,6 @@ class Host:
         finally:
             VEHICLE.reset(token)
         hosted.next_chores_s = start_s + hosted.sitl.chores_interval_s
-        self._freeze_s = start_s + WARM_UP_S
         self._schedule(hosted, start_s)
 
     def remove(self, key: int) -> int:
@@ -134,40 +130,38 @@ class Host:
         return self.remove_all([key])[key]
 
     def remove_all(self, keys: list[int]) -> dict[int, int]:
-        """Stop the vehicles keys where `uvsitl run` would stop, all at this moment: each first flown through the
-        tick the wall clock has reached (a host looks only when a tick needs Python, so the quiet ticks since its
-        last look are still to fly), and only then each saved and closed (what it queued sent, state saved, tlog
-        flushed): a vehicle's saving takes ~2 ms, which every vehicle still to fly would fly late through, the
-        hundredth of a fleet ~0.2 s. Their exit codes: 0, or 1 when those ticks fault."""
-        stopping = [self._vehicles.pop(key) for key in keys]
+        """Stop the vehicles keys where `uvsitl run` would stop, each flown through the tick due now before any is
+        saved (~2 ms a vehicle, which the ones still to fly would otherwise fly late through). Their exit codes: 0,
+        or 1 when the last ticks or the saving fault (logged with the cause; the other vehicles are saved still)."""
         codes: dict[int, int] = {}
-        try:
-            for hosted in stopping:
-                self._release(hosted)
-                codes[hosted.key] = self._fly_last(hosted)
-        finally:
-            for hosted in stopping:
-                token = VEHICLE.set(hosted.key)
-                try:
-                    hosted.sitl.finish()
-                finally:
-                    VEHICLE.reset(token)
+        stopping = []
+        for key in keys:
+            hosted = self._vehicles.pop(key)
+            self._release(hosted)
+            stopping.append(hosted)
+            codes[key] = self._guarded(hosted, self._fly_last, hosted.look_s)
+        for hosted in stopping:
+            codes[hosted.key] = max(codes[hosted.key], self._guarded(hosted, lambda sitl: sitl.finish()))
         return codes
 
-    def _fly_last(self, hosted: _Hosted) -> int:
-        """A stopping vehicle's last flight, through the tick due now (unpaced, it stops where it is, as alone): 0,
-        or 1 when it faults (logged with its cause; the vehicle is still saved and closed)."""
+    @staticmethod
+    def _guarded(hosted: _Hosted, step: Callable[..., object], *args: object) -> int:
+        """step(the vehicle's Sitl, *args) under its log tag: 0, or 1 when it raises (logged with the cause)."""
         sitl, token = hosted.sitl, VEHICLE.set(hosted.key)
         try:
-            due = sitl.due_k() if sitl.pacer is not None else None
-            if due is not None:
-                self._fly_due(sitl, due, hosted.look_s)
+            step(sitl, *args)
             return 0
-        except Exception as exc:  # noqa: BLE001 - logged with its cause; the vehicle is still saved and closed
+        except Exception as exc:  # noqa: BLE001 - one vehicle's fault must not keep the others from being saved
             sitl.log_fault(exc)
             return 1
         finally:
             VEHICLE.reset(token)
+
+    def _fly_last(self, sitl: Sitl, since_s: float) -> None:
+        """A stopping vehicle's last flight, through the tick due now (unpaced, it stops where it is, as alone)."""
+        due = sitl.due_k() if sitl.pacer is not None else None
+        if due is not None:
+            self._fly_due(sitl, due, since_s)
 
     def close(self) -> dict[int, int]:
         """Stop every vehicle (remove_all), then release the selector; their exit codes."""
@@ -183,9 +177,11 @@ class Host:
         gc.freeze()  # the setup's objects (pymavlink's dialect above all) leave the collector's scans
         self._running = True
         waiting = list(self._vehicles.values())
-        for i, hosted in enumerate(waiting):
-            speedup = hosted.sitl.options.speedup
-            self._start(hosted, 0.0 if speedup is None else phase_offset_sim_s(i, len(waiting)) / speedup)
+        speedups = [hosted.sitl.options.speedup for hosted in waiting]
+        delays_s = [0.0 if x is None else phase_offset_sim_s(i, len(waiting)) / x for i, x in enumerate(speedups)]
+        for hosted, delay_s in zip(waiting, delays_s):
+            self._start(hosted, delay_s)
+        self._freeze_s = self.clock() + max(delays_s, default=0.0) + WARM_UP_S
         heap, select, clock = self._heap, self._selector.select, self.clock
         while not self.stop_requested:
             now = clock()  # the looks due by now, then the links: a look scheduled meanwhile waits its turn

@@ -148,9 +148,9 @@ class Fleet:
             sitl = Sitl(config, options, self._zenoh(config, args, instance), hosted=True)
         finally:
             VEHICLE.reset(token)
+        self.host.add(key, sitl)
         self._members[key] = _Member(sitl, args.summary_json)
         self._next_key = max(self._next_key, key + 1)
-        self.host.add(key, sitl)
         return sitl
 
     def _zenoh(self, config: Config, args: argparse.Namespace, instance: int) -> Callable[[int], ZenohTelemetry | None]:
