@@ -21,6 +21,7 @@ import math
 import selectors
 import socket
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -35,6 +36,9 @@ LOOK_PASSES = 64             # passes (spans or Python ticks) one fly call runs 
 LOOK_CALLS = 4               # fly calls one look makes at most: a vehicle far behind catches up turn by turn
 CHORES_SLACK_S = 0.25        # wall s the chores (every sitl.params_save_interval_s) may wait for a look that flies
                              # a tick, instead of a look of their own
+ENDED_SLACK_S = 3e-3         # wall s to the next look that a vehicle ended by itself waits for before it is saved
+                             # (~2 ms), so the vehicles still flying are not late for it
+ENDED_WAIT_MAX_S = 1.0       # wall s it waits for such a gap at most
 WARM_UP_S = 1.0              # wall s after the last start of the vehicles a run began with: what their first looks
                              # made is frozen out of the collector's scans then (its collection took ~9 ms of a look)
 GRID_PERIODS_SIM_S = (0.05, 0.1)  # simulated s: the periods of the ticks that need Python (20 Hz publishing, 10 Hz
@@ -78,16 +82,18 @@ class Host:
         self._seq = 0
         self._running = False
         self._freeze_s = math.inf  # when the vehicles run() started have warmed up (WARM_UP_S; monotonic s)
+        self._ended: deque[tuple[_Hosted, int, float]] = deque()  # ended by themselves, to save: (hosted, code,
+                                                                  # when it ended, monotonic s)
         self._wake_rx, self._wake_tx = socket.socketpair()
         for sock in (self._wake_rx, self._wake_tx):
             sock.setblocking(False)
         self._selector.register(self._wake_rx, selectors.EVENT_READ, self._drain_wake)
 
     def __len__(self) -> int:
-        return len(self._vehicles)
+        return len(self._vehicles) + len(self._ended)
 
     def __contains__(self, key: int) -> bool:
-        return key in self._vehicles
+        return key in self._vehicles or any(hosted.key == key for hosted, _, _ in self._ended)
 
     def wake_fd(self) -> int:
         """A file descriptor whose write wakes the loop (signal.set_wakeup_fd's, so a signal is seen at once)."""
@@ -136,10 +142,14 @@ class Host:
         codes: dict[int, int] = {}
         stopping = []
         for key in keys:
-            hosted = self._vehicles.pop(key)
-            self._release(hosted)
+            if key in self._vehicles:
+                hosted = self._vehicles.pop(key)
+                self._release(hosted)
+                codes[key] = self._guarded(hosted, self._fly_last, hosted.look_s)
+            else:  # it ended by itself and waits to be saved
+                hosted, codes[key], _ = next(entry for entry in self._ended if entry[0].key == key)
+                self._ended = deque(entry for entry in self._ended if entry[0].key != key)
             stopping.append(hosted)
-            codes[key] = self._guarded(hosted, self._fly_last, hosted.look_s)
         for hosted in stopping:
             codes[hosted.key] = max(codes[hosted.key], self._guarded(hosted, lambda sitl: sitl.finish()))
         return codes
@@ -164,7 +174,9 @@ class Host:
             self._fly_due(sitl, due, since_s)
 
     def close(self) -> dict[int, int]:
-        """Stop every vehicle (remove_all), then release the selector; their exit codes."""
+        """Save and report the vehicles that ended by themselves, stop the others (remove_all), then release the
+        selector; the exit codes of the others."""
+        self._save_ended(everyone=True)
         codes = self.remove_all(list(self._vehicles))
         self._selector.close()
         self._wake_rx.close()
@@ -190,6 +202,7 @@ class Host:
                 hosted = self._vehicles.get(key)
                 if hosted is not None and hosted.seq == seq:
                     self._look(hosted, hosted.look_s, readable=False)
+            self._save_ended()  # a report may stop the fleet
             if self.stop_requested:
                 return
             now = clock()
@@ -291,11 +304,24 @@ class Host:
         heapq.heappush(self._heap, (max(look_s, self.clock()), self._seq, hosted.key))
 
     def _end(self, hosted: _Hosted, code: int) -> None:
-        """A vehicle that ended by itself: out of the loop, saved and closed, reported."""
+        """A vehicle that ended by itself: out of the loop, to be saved, closed and reported (_save_ended)."""
         del self._vehicles[hosted.key]
         self._release(hosted)
-        hosted.sitl.finish()
-        self.on_exit(hosted.key, hosted.sitl, code)
+        self._ended.append((hosted, code, self.clock()))
+
+    def _save_ended(self, everyone: bool = False) -> None:
+        """Save, close and report (on_exit) the vehicles that ended by themselves, oldest first, each once the next
+        look is ENDED_SLACK_S away or it has waited ENDED_WAIT_MAX_S (everyone: all now). A fleet whose vehicles end
+        at their --duration together saves them as the others' looks leave room, not ~2 ms apiece in their way."""
+        while self._ended:
+            hosted, code, ended_s = self._ended[0]
+            now = self.clock()
+            room = not self._heap or self._heap[0][0] - now >= ENDED_SLACK_S
+            if not (everyone or room or now - ended_s >= ENDED_WAIT_MAX_S):
+                return
+            self._ended.popleft()
+            code = max(code, self._guarded(hosted, lambda sitl: sitl.finish()))
+            self.on_exit(hosted.key, hosted.sitl, code)
 
     def _release(self, hosted: _Hosted) -> None:
         for fd in hosted.fds:
