@@ -74,7 +74,7 @@ def run_cli(argv: Sequence[str] | None, prog: str, commands: dict[str, str],
     With argv None the process is this command's, and the garbage collector keeps out of its start and exit,
     whose objects (modules; numba's compiler once a kernel loads) live as long as the process: it is off while the
     subcommand imports, and what each step left alive is frozen (gc.freeze) after it, so neither the command's
-    collections nor the interpreter's last ones at exit scan it (~0.1 s of a warm `uvsitl simulate`'s ~0.6 s went
+    collections nor the interpreter's last ones at exit scan it (~0.14 s of a warm `uvsitl simulate`'s ~0.7 s went
     to those last ones). A command closes its own files; none is left to that exit. A caller passing argv (a
     test, a script) keeps its collector as it was.
     """
