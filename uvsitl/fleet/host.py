@@ -17,6 +17,7 @@ from __future__ import annotations
 import gc
 import heapq
 import itertools
+import logging
 import math
 import selectors
 import socket
@@ -27,6 +28,8 @@ from dataclasses import dataclass, field
 
 from uvsitl.fleet.log_tag import VEHICLE
 from uvsitl.sitl.vehicle import UNPACED_CLOCK_TICKS, Sitl
+
+log = logging.getLogger("uvsitl.sitl")
 
 EPOLL_RESOLUTION_S = 1e-3    # the selector's timeout is in whole ms (rounded up): the rest of a wait is slept
 MAX_WAIT_S = 2.5e-3          # the longest the host waits at once: on a busy machine a process that sleeps 0.1 s
@@ -139,20 +142,29 @@ class Host:
         """Stop the vehicles keys where `uvsitl run` would stop, each flown through the tick due now before any is
         saved (~2 ms a vehicle, which the ones still to fly would otherwise fly late through). Their exit codes: 0,
         or 1 when the last ticks or the saving fault (logged with the cause; the other vehicles are saved still)."""
-        codes: dict[int, int] = {}
-        stopping = []
+        return self._save(self._fly_last_all(keys))
+
+    def _fly_last_all(self, keys: list[int]) -> dict[int, tuple[_Hosted, int]]:
+        """Each vehicle of keys out of the loop and flown through the tick due now (one that ended by itself and
+        waits to be saved: as it is), with its exit code so far."""
+        stopping: dict[int, tuple[_Hosted, int]] = {}
         for key in keys:
             if key in self._vehicles:
                 hosted = self._vehicles.pop(key)
                 self._release(hosted)
-                codes[key] = self._guarded(hosted, self._fly_last, hosted.look_s)
-            else:  # it ended by itself and waits to be saved
-                hosted, codes[key], _ = next(entry for entry in self._ended if entry[0].key == key)
-                self._ended = deque(entry for entry in self._ended if entry[0].key != key)
-            stopping.append(hosted)
-        for hosted in stopping:
-            codes[hosted.key] = max(codes[hosted.key], self._guarded(hosted, lambda sitl: sitl.finish()))
-        return codes
+                stopping[key] = hosted, self._guarded(hosted, self._fly_last, hosted.look_s)
+                continue
+            entry = next((e for e in self._ended if e[0].key == key), None)
+            if entry is None:
+                raise KeyError(key)
+            self._ended.remove(entry)
+            stopping[key] = entry[:2]
+        return stopping
+
+    def _save(self, stopping: dict[int, tuple[_Hosted, int]]) -> dict[int, int]:
+        """Each stopping vehicle saved and closed; the exit codes, 1 where the saving faults."""
+        return {key: max(code, self._guarded(hosted, lambda sitl: sitl.finish()))
+                for key, (hosted, code) in stopping.items()}
 
     @staticmethod
     def _guarded(hosted: _Hosted, step: Callable[..., object], *args: object) -> int:
@@ -169,18 +181,25 @@ class Host:
 
     def _fly_last(self, sitl: Sitl, since_s: float) -> None:
         """A stopping vehicle's last flight, through the tick due now (unpaced, it stops where it is, as alone)."""
-        due = sitl.due_k() if sitl.pacer is not None else None
+        if sitl.pacer is None:
+            return
+        due = sitl.due_k()
         if due is not None:
             self._fly_due(sitl, due, since_s)
+        sitl.pacer.stop()
 
     def close(self) -> dict[int, int]:
-        """Save and report the vehicles that ended by themselves, stop the others (remove_all), then release the
-        selector; the exit codes of the others."""
-        self._save_ended(everyone=True)
-        codes = self.remove_all(list(self._vehicles))
-        self._selector.close()
-        self._wake_rx.close()
-        self._wake_tx.close()
+        """Stop every vehicle: those still flying flown through the tick due now, then those that ended by
+        themselves saved and reported, then the others saved; then the selector released. The exit codes of those
+        that were still flying."""
+        stopping = self._fly_last_all(list(self._vehicles))
+        try:
+            self._save_ended(everyone=True)
+        finally:
+            codes = self._save(stopping)
+            self._selector.close()
+            self._wake_rx.close()
+            self._wake_tx.close()
         return codes
 
     def run(self) -> None:
@@ -307,6 +326,8 @@ class Host:
         """A vehicle that ended by itself: out of the loop, to be saved, closed and reported (_save_ended)."""
         del self._vehicles[hosted.key]
         self._release(hosted)
+        if hosted.sitl.pacer is not None:
+            hosted.sitl.pacer.stop()
         self._ended.append((hosted, code, self.clock()))
 
     def _save_ended(self, everyone: bool = False) -> None:
@@ -321,7 +342,13 @@ class Host:
                 return
             self._ended.popleft()
             code = max(code, self._guarded(hosted, lambda sitl: sitl.finish()))
-            self.on_exit(hosted.key, hosted.sitl, code)
+            token = VEHICLE.set(hosted.key)
+            try:
+                self.on_exit(hosted.key, hosted.sitl, code)
+            except Exception:  # noqa: BLE001 - a report that fails (its stdout closed) must not stop the others'
+                log.exception("reporting the vehicle's exit (code %d) failed", code)
+            finally:
+                VEHICLE.reset(token)
 
     def _release(self, hosted: _Hosted) -> None:
         for fd in hosted.fds:

@@ -82,6 +82,7 @@ class Pacer:
         self._window_sim_us = 0
         self._short_in_window = False
         self._start_wall = self._anchor_wall
+        self._stop_wall: float | None = None
 
     def deadline(self, sim_us: int) -> float:
         """Wall time (monotonic s) at which simulated time sim_us (us) is due."""
@@ -124,7 +125,12 @@ class Pacer:
         self._window_wall, self._window_sim_us, self._short_in_window = now, sim_us, False
         return report
 
+    def stop(self) -> None:
+        """The vehicle flies no more: real_time_factor's wall clock stops now, however long its saving waits."""
+        if self._stop_wall is None:
+            self._stop_wall = self.clock()
+
     def real_time_factor(self, sim_us: int) -> float:
-        """Simulated seconds per wall second since the pacer started."""
-        elapsed = self.clock() - self._start_wall
+        """Simulated seconds per wall second since the pacer started (until stop(), if it was called)."""
+        elapsed = (self.clock() if self._stop_wall is None else self._stop_wall) - self._start_wall
         return sim_us / US_PER_S / elapsed if elapsed > 0 else 0.0
