@@ -65,6 +65,16 @@ def test_pacer_reports_a_shortfall_and_re_anchors_instead_of_bursting():
     assert report is not None and report.promised == 100.0 and report.achieved < 1.0
 
 
+def test_the_real_time_factor_stops_when_the_vehicle_stops_flying():
+    clock = FakeClock()
+    pacer = Pacer(10.0, clock=clock)
+    clock.t += 1.0
+    pacer.stop()
+    clock.t += 1.0  # its saving waits a second: not flight
+    pacer.stop()  # a second stop keeps the first
+    assert pacer.real_time_factor(10_000_000) == pytest.approx(10.0)
+
+
 def test_pacer_flat_out_never_waits():
     pacer = Pacer(None)
     pacer.wait_until(10**12, lambda t: pytest.fail("waited"))
