@@ -341,7 +341,7 @@ class Host:
             if not (everyone or room or now - ended_s >= ENDED_WAIT_MAX_S):
                 return
             self._ended.popleft()
-            code = max(code, self._guarded(hosted, lambda sitl: sitl.finish()))
+            code = self._save({hosted.key: (hosted, code)})[hosted.key]
             token = VEHICLE.set(hosted.key)
             try:
                 self.on_exit(hosted.key, hosted.sitl, code)
