@@ -117,13 +117,11 @@ def sample_into(table: np.ndarray, times: np.ndarray, out: np.ndarray) -> None:
 
 
 @kernel
-def sample_grid(table: np.ndarray, t_start: float, dt: float, steps: int) -> np.ndarray:
-    """(steps, REFERENCE.size) array of the Reference at t = t_start + k dt, k = 0 .. steps - 1 (the fixed-step loops'
-    reference)."""
-    out = np.empty((steps, REFERENCE_SIZE))
-    for k in range(steps):
+def sample_grid(table: np.ndarray, t_start: float, dt: float, out: np.ndarray) -> None:
+    """out[k] = the Reference (REFERENCE) at t = t_start + k dt (s) for each row k of out (the fixed-step loops'
+    reference): the caller allocates, so a kernel calling it need not load numba's array constructors."""
+    for k in range(out.shape[0]):
         out[k, REFERENCE.z_d], out[k, REFERENCE.v_d], out[k, REFERENCE.a_d] = reference(table, t_start + dt * k)
-    return out
 
 
 def _sample(table: np.ndarray, t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -21,7 +21,7 @@ from firmware_sim.estimation.ardusub_depth import ArduSubDepth
 from firmware_sim.jit import kernel, prange, set_threads
 from firmware_sim.model import ControllerConfig, ThrustConfig, VehicleModel
 from firmware_sim.control.smc import smc_design
-from firmware_sim.control.trajectory import SEGMENT, Trajectory, sample_grid
+from firmware_sim.control.trajectory import REFERENCE_SIZE, SEGMENT, Trajectory, sample_grid
 from uvsitl.world.plant import PLANT, PlantParams
 from firmware_sim.control.ardusub_psc import PscParams, SpeedLimits
 from uvsitl.offline.simulate import LANES, LOG_SIZE, OUTCOME, Outcome, SimResult, fly_group, simulate_psc
@@ -101,7 +101,8 @@ def fly_batch(table: np.ndarray, t_start: float, t_end: float, steps: int, dt: f
               plants: np.ndarray, power: PowerTable, z_target: float, tolerance_m: float, out: np.ndarray) -> None:
     """out[i] = uvsitl.offline.simulate.fly_group's OUTCOME row for plant row plants[i], the trajectory's table sampled
     once for all; groups of GROUP_RUNS runs are shared by numba's threads."""
-    ref = sample_grid(table, t_start, dt, steps)
+    ref = np.empty((steps, REFERENCE_SIZE))
+    sample_grid(table, t_start, dt, ref)
     no_log = np.empty((0, LOG_SIZE))
     groups = -(-plants.shape[0] // GROUP_RUNS)
     for g in prange(groups):

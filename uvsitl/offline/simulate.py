@@ -314,14 +314,17 @@ def fly_group(ref: np.ndarray, t_start: float, dt: float, z0: float, v0: float, 
 
 
 @kernel
-def fly_dive(table: np.ndarray, t_start: float, steps: int, dt: float, design: np.ndarray, plant: np.ndarray,
-             power: PowerTable, log: np.ndarray) -> None:
-    """Fly a trajectory's table from its start state for steps steps of dt (s) with one plant row, into log: what
-    fly_group does for one vehicle, less the lanes (one vehicle needs none, nor their compile)."""
-    z0, states = table[0, SEGMENT.z_start], np.zeros(LANE_SIZE * LANES)
+def fly_dive(table: np.ndarray, t_start: float, dt: float, design: np.ndarray, plant: np.ndarray, power: PowerTable,
+             ref: np.ndarray, states: np.ndarray, log: np.ndarray) -> None:
+    """Fly a trajectory's table from its start state for a step of dt (s) per row of log with one plant row, into
+    log: what fly_group does for one vehicle, less the lanes (one vehicle needs none, nor their compile). ref (a
+    REFERENCE row a step) and states (zeros, LANE_SIZE * LANES) are the caller's to fill: a kernel that allocates
+    loads numba's array constructors with it (~35 ms of every start of `uvsitl simulate`)."""
+    z0 = table[0, SEGMENT.z_start]
+    sample_grid(table, t_start, dt, ref)
     start_lane(states, 0, plant, z0, table[0, SEGMENT.v_start])
-    fly_alone(sample_grid(table, t_start, dt, steps), t_start, dt, 1.0 if 0.0 >= z0 else -1.0, design, plant, power,
-              0.0, 0.0, math.inf, plant[PLANT.propulsion + PROPULSION.thrusters] > 0.0, states, 0, log)
+    fly_alone(ref, t_start, dt, 1.0 if 0.0 >= z0 else -1.0, design, plant, power, 0.0, 0.0, math.inf,
+              plant[PLANT.propulsion + PROPULSION.thrusters] > 0.0, states, 0, log)
 
 
 def simulate(traj: Trajectory, vehicle: VehicleModel, ctrl: ControllerConfig, thrust: ThrustConfig,
@@ -329,7 +332,8 @@ def simulate(traj: Trajectory, vehicle: VehicleModel, ctrl: ControllerConfig, th
     """Fly traj from its start state for duration s of simulated time at step dt s (one call of fly_dive)."""
     steps = int(round(duration / dt)) + 1
     log = np.empty((steps, LOG.size))
-    fly_dive(traj.table, traj.t_start, steps, dt, smc_design(vehicle, ctrl, thrust), plant.row, power.table, log)
+    fly_dive(traj.table, traj.t_start, dt, smc_design(vehicle, ctrl, thrust), plant.row, power.table,
+             np.empty((steps, REFERENCE.size)), np.zeros(LANE_SIZE * LANES), log)
     return SimResult(traj, **{name: log[:, j].copy() for name, j in LOG._asdict().items()})
 
 
