@@ -28,6 +28,10 @@ cache directory (writable even when the package is installed read-only); a save 
 numba's own does not, so processes compiling at once cannot mix their entries. The first compile of a process is
 announced once on stderr, a line as it begins and one with its time when done; inside an announcing() block that
 time covers every compile up to the block's end.
+
+A warm start loads what its kernels run and no more: numba imported without scipy (_numba), arguments typed
+without numpy.ma (_arg_type), the cached kernels loaded without refreshing numba's target (_code_cache), and
+numba's runtime, which numba compiles at every start, loaded from the same cache (_start_runtime).
 """
 
 from __future__ import annotations
@@ -35,12 +39,13 @@ from __future__ import annotations
 import functools
 import hashlib
 import os
+import pickle
 import sys
 import tempfile
 import time
 import types
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from pathlib import Path
 from typing import Any
 
@@ -53,12 +58,14 @@ _DISABLE_JIT = os.environ.get("NUMBA_DISABLE_JIT", "0") not in ("", "0")  # numb
 OPT_INLINE_THRESHOLD = 250  # LLVM's inliner threshold at numba's default optimisation level (O3)
 FLATTEN_INLINE_THRESHOLD = 100_000  # a flattened kernel's: every callee, whatever its size
 VECTOR_WIDTH = 4  # doubles in an AVX2 register: the width a kernel's vector_width usually asks for
+RUNTIME_CACHE = "numba-runtime"  # the start of the cache file of numba's runtime's compiled functions
 INDEX_LOCK = "index.lock"  # in a kernel's numba cache directory: held while its index is saved (_index_lock)
 _announced = False
 _counted: list[Any] = []  # the dispatchers of the counted kernels made so far, which a lane kernel gets copies of
 _plain_blocks = 0  # plain_python() blocks open: kernels called inside one run as Python
 _batch_began_s: float | None = None  # inside announcing(), once a compile was announced: when it began (perf_counter s)
 _batching = False
+_kept_types: set[Any] = set()  # the argument types _typing_arrays made, kept alive for numba's C dispatcher
 _CodeCache: Any = None  # numba's FunctionCache made to load without refreshing its target (_code_cache)
 
 
@@ -117,7 +124,7 @@ class Kernel:
     def dispatcher(self) -> Any:
         """numba's dispatcher of this kernel (created once), with its callees compiled and linked in first."""
         if self._dispatcher is None:
-            import numba
+            numba = _numba()
 
             g = self.py_func.__globals__
             files = self.source_files() | {__file__}  # this file too: it holds the compile options
@@ -136,6 +143,7 @@ class Kernel:
                                           "never", error_model="numpy", no_cfunc_wrapper=True,
                                           **options)(self.py_func)
             self._dispatcher._cache = _code_cache(self.py_func)  # numba's cache=True, loading lighter
+            self._dispatcher.typeof_pyval = _typing_arrays(self._dispatcher.typeof_pyval)
             if self.counted:
                 _counted.append(self._dispatcher)
             if self.vector_width:
@@ -162,11 +170,11 @@ class Kernel:
     def _prepare(self, args: tuple) -> Callable:
         """The dispatcher, compiled (or loaded from the cache) for args; a real compile is announced once."""
         global _announced, _batch_began_s
-        import numba
+        numba = _numba()
 
         fn = self.dispatcher()
         marker = self._cache_dir / f"{self.py_func.__module__}.{self.py_func.__qualname__}.compiled"
-        signature = tuple(numba.typeof(a) for a in args)
+        signature = tuple(_arg_type(a) for a in args)
         if marker.exists() or _announced:
             fn.compile(signature)
         else:
@@ -183,6 +191,57 @@ class Kernel:
         except OSError:  # an unwritable cache: numba compiles every run and warns about it itself
             pass
         return fn
+
+
+def _numba() -> types.ModuleType:
+    """numba, imported (once) without scipy where scipy is not imported yet: numba's import imports scipy only to
+    check its version (>= 1.0; pyproject asks more), ~20 ms of every start that loads a kernel. A later import of
+    scipy works as usual."""
+    if "numba" not in sys.modules and "scipy" not in sys.modules:
+        sys.modules["scipy"] = None  # type: ignore[assignment]  # None in sys.modules: ImportError at once
+        try:
+            import numba
+        finally:
+            del sys.modules["scipy"]
+    import numba
+
+    return numba
+
+
+def _arg_type(value: Any) -> Any:
+    """numba's type of a kernel's argument, numba.typeof's; that of a plain ndarray, or of a tuple (a NamedTuple
+    too) holding one, made as numba.typeof makes it but without its check for numpy.ma's masked arrays (a
+    subclass, which goes to numba.typeof), whose import is ~15 ms of a start that loads a kernel from the cache."""
+    import numba
+    import numpy as np
+
+    if isinstance(value, tuple):
+        return numba.types.BaseTuple.from_types([_arg_type(v) for v in value], type(value))
+    if type(value) is not np.ndarray:
+        return numba.typeof(value)
+    from numba.np.numpy_support import from_dtype, map_layout
+
+    readonly = not value.flags.writeable
+    return numba.types.Array(from_dtype(value.dtype), value.ndim, map_layout(value), readonly=readonly)
+
+
+def _typing_arrays(typeof_pyval: Callable) -> Callable:
+    """A dispatcher's typeof_pyval (what numba's dispatcher calls for an argument its C code cannot type: a
+    tuple, the first time one of its kind comes, or a read-only array) with tuples and plain ndarrays typed by
+    _arg_type; the types are kept alive, as the dispatcher keeps them while a call lasts."""
+    import numpy as np
+
+    def typing_arrays(value: Any) -> Any:
+        if not isinstance(value, tuple) and type(value) is not np.ndarray:
+            return typeof_pyval(value)
+        try:
+            typed = _arg_type(value)
+        except ValueError:  # what numba cannot type: its own answer (the Python object type)
+            return typeof_pyval(value)
+        _kept_types.add(typed)
+        return typed
+
+    return typing_arrays
 
 
 def _source_files(fn: Callable) -> set[str]:
@@ -275,11 +334,10 @@ def _code_cache(py_func: Callable) -> Any:
     global _CodeCache
     if _CodeCache is None:
         from numba.core.caching import FunctionCache
-        from numba.core.runtime import rtsys
 
         class CodeCache(FunctionCache):
             def load_overload(self, sig: Any, target_context: Any) -> Any:
-                rtsys.initialize(target_context)
+                _start_runtime(target_context)
                 with self._guard_against_spurious_io_errors():
                     loaded = self._load_overload(sig, target_context)
                 if loaded is None:  # a compile follows
@@ -292,6 +350,50 @@ def _code_cache(py_func: Callable) -> Any:
 
         _CodeCache = CodeCache
     return _CodeCache(py_func)
+
+
+def _start_runtime(ctx: Any) -> None:
+    """numba's runtime (NRT) started for target context ctx, once a process, as numba's rtsys.initialize starts
+    it, but with its compiled functions (reference counts and their atomics) loaded from the disk cache: numba
+    compiles them through LLVM at every start, ~30 ms of each command that loads a kernel, where a load takes ~5."""
+    from numba.core.runtime import nrtdynmod, rtsys
+
+    compile_ = nrtdynmod.compile_nrt_functions
+    nrtdynmod.compile_nrt_functions = _cached_runtime_functions  # what rtsys.initialize calls to compile them
+    try:
+        rtsys.initialize(ctx)
+    finally:
+        nrtdynmod.compile_nrt_functions = compile_
+
+
+def _cached_runtime_functions(ctx: Any) -> Any:
+    """numba's library of its runtime's compiled functions for ctx: from the cache (a file named for numba's and
+    llvmlite's versions and the processor the code is for, the key numba's cache gives a kernel), else compiled
+    as numba compiles it and saved there, written whole or not at all."""
+    import llvmlite
+    import numba
+    from numba.core.runtime import nrtdynmod
+
+    codegen = ctx.codegen()
+    key = repr((numba.__version__, llvmlite.__version__, codegen.magic_tuple())).encode()
+    path = cache_root() / f"{RUNTIME_CACHE}-{hashlib.sha256(key).hexdigest()[:16]}.pickle"
+    try:
+        return codegen.unserialize_library(pickle.loads(path.read_bytes()))
+    except (OSError, EOFError, pickle.UnpicklingError, ValueError, TypeError):  # none yet, or unreadable
+        pass
+    module, library = nrtdynmod.create_nrt_module(ctx)
+    library.enable_object_caching()  # so its object code can be saved
+    library.add_ir_module(module)
+    library.finalize()
+    part = path.with_name(f"{path.name}.{os.getpid()}")  # renamed into place once whole
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        part.write_bytes(pickle.dumps(library.serialize_using_object_code()))
+        os.replace(part, path)
+    except OSError:  # an unwritable (or full) cache: compiled again next time
+        with suppress(OSError):
+            part.unlink(missing_ok=True)
+    return library
 
 
 @contextmanager
@@ -398,7 +500,7 @@ def set_threads(count: int | None) -> None:
     """Run parallel kernels on count of numba's threads (None: all of them, one per CPU)."""
     if _DISABLE_JIT:
         return
-    import numba
+    numba = _numba()
 
     most = numba.config.NUMBA_NUM_THREADS
     numba.set_num_threads(most if count is None else max(1, min(count, most)))

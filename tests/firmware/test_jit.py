@@ -1,5 +1,6 @@
 """The compiled numerical core against its own source run as plain Python (NUMBA_DISABLE_JIT=1), and its import cost."""
 
+import collections
 import json
 import re
 import time
@@ -142,3 +143,75 @@ def test_a_kernels_cache_index_is_saved_under_its_lock(python, tmp_path):
     out = python("-c", LOCK_PROBE, tmp_path, timeout_s=300, env={"NUMBA_CACHE_DIR": str(tmp_path / "cache")})
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["True", "1"]
+
+
+RUNTIME_PROBE = """
+import sys
+sys.path.insert(0, sys.argv[1])
+if sys.argv[2] == "cached":  # the runtime's functions must come from the cache: compiling them fails
+    from numba.core.runtime import nrtdynmod
+    nrtdynmod.create_nrt_module = None
+import ramp
+print(ramp.ramp(5).tolist())
+"""
+
+
+def test_numbas_runtime_is_compiled_once_then_loaded_from_the_cache(python, tmp_path):
+    """A kernel that allocates (its arrays counted by numba's runtime) runs on an empty cache, which keeps the
+    runtime's compiled functions; the next process loads them and compiles none; a cache file that cannot be
+    read is compiled again and replaced."""
+    (tmp_path / "ramp.py").write_text("import numpy as np\nfrom firmware_sim.jit import kernel\n\n\n@kernel\n"
+                                      "def ramp(n: int) -> np.ndarray:\n    out = np.empty(n)\n"
+                                      "    for i in range(n):\n        out[i] = 2.0 * i\n    return out\n")
+    env = {"NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+
+    def ramp(how: str) -> list[float]:
+        out = python("-c", RUNTIME_PROBE, tmp_path, how, timeout_s=300, env=env)
+        assert out.returncode == 0, out.stderr
+        return json.loads(out.stdout)
+
+    assert ramp("compiled") == [0.0, 2.0, 4.0, 6.0, 8.0]
+    saved = list((tmp_path / "cache").rglob("numba-runtime-*.pickle"))
+    assert len(saved) == 1
+    assert ramp("cached") == [0.0, 2.0, 4.0, 6.0, 8.0]
+    saved[0].write_bytes(b"not a pickle")
+    assert ramp("compiled") == [0.0, 2.0, 4.0, 6.0, 8.0]
+    assert saved[0].stat().st_size > 1000
+    assert ramp("cached") == [0.0, 2.0, 4.0, 6.0, 8.0]
+
+
+def test_a_warm_simulate_loads_no_more_than_its_kernel_needs(run_python):
+    """`uvsitl simulate` on a warm cache: its kernel loaded without numba's array constructors (the dive's arrays
+    come from its caller), numpy.ma (numba's check of an argument for a masked array) or scipy (numba's check of
+    its version at import); scipy still imports afterwards."""
+    code = """
+import contextlib, io, json, sys
+from uvsitl.cli import main
+for _ in range(2):  # the first may compile on an empty cache
+    with contextlib.redirect_stdout(io.StringIO()) as out:
+        assert main(["simulate", "--target", "12", "--json"]) == 0
+print(json.dumps([json.loads(out.getvalue())["final_depth_m"],
+                  [m for m in ("numba", "numba.np.arrayobj", "numpy.ma", "scipy") if m in sys.modules]]))
+import scipy.linalg
+"""
+    depth, loaded = json.loads(run_python(code).stdout)
+    assert abs(depth - 12.0) < 0.01
+    assert loaded == ["numba"]
+
+
+@pytest.mark.parametrize("value", [
+    np.zeros(3), np.zeros((2, 3)), np.zeros((2, 3), order="F"), np.zeros((4, 4))[::2, ::2], np.arange(3),
+    np.zeros(2, dtype=np.float32), (1.0, np.zeros(2)), (np.zeros(2), (np.zeros((1, 1)), 3)), 2.5, 7, True])
+def test_a_kernels_argument_types_are_numbas(value):
+    """jit's typing of a kernel's arguments (plain arrays, tuples of them) gives numba.typeof's types, read-only
+    arrays and NamedTuples too."""
+    numba = pytest.importorskip("numba")
+    from firmware_sim import jit
+
+    assert jit._arg_type(value) == numba.typeof(value)
+    if isinstance(value, np.ndarray):
+        value = value.copy()
+        value.flags.writeable = False
+        assert jit._arg_type(value) == numba.typeof(value)
+    pair = collections.namedtuple("Pair", "first second")(value, np.zeros(2))
+    assert jit._arg_type(pair) == numba.typeof(pair)
