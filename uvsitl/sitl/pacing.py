@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import time
+from array import array
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -18,11 +19,14 @@ from uvsitl.world.timeline import US_PER_S
 class LatenessStats:
     """Distribution of how late each autopilot tick started against its wall deadline (s).
 
-    A fixed histogram (10 us bins up to 100 ms, then an overflow bin) keeps memory bounded on long runs.
+    A fixed histogram (10 us bins up to 100 ms, then an overflow bin) keeps memory bounded on long runs; its
+    counts are an array of machine integers, which the garbage collector does not visit one by one (a list's
+    10,001 are visited at each collection while it is young: ~1 ms for twenty of a fleet's vehicles started
+    together).
     """
 
     bin_s: float = 10e-6
-    bins: list[int] = field(default_factory=lambda: [0] * 10_001)
+    bins: array = field(default_factory=lambda: array("q", [0]) * 10_001)
     count: int = 0
     misses: int = 0
     max_s: float = 0.0
