@@ -22,7 +22,7 @@ from gcs_tools.logs.foxglove_topics import STATE
 from tests.support.ground_station import Gcs, mavlink2
 from tests.support.whole_logs import mcap_messages, tlog_is_complete, tlog_messages
 from uvsitl.config import load_config
-from uvsitl.fleet.host import GRID_PERIODS_SIM_S, Host, phase_offset_sim_s
+from uvsitl.fleet.host import GRID_PERIODS_SIM_S, START_LEAD_S, Host, phase_offset_sim_s
 from uvsitl.sitl import params_file
 from uvsitl.sitl.options import SitlOptions
 from uvsitl.sitl.vehicle import Sitl
@@ -202,6 +202,21 @@ def test_vehicles_started_together_take_turns_on_every_grid_of_their_looks(count
             assert max(gaps) - min(gaps) < 1e-9
         elif period == GRID_PERIODS_SIM_S[1]:
             assert 0.5 * even - 1e-9 <= min(gaps) and max(gaps) <= 1.5 * even + 1e-9
+
+
+def test_the_vehicles_a_fleet_begins_with_fall_due_only_after_the_lead_their_starts_are_given():
+    """run() starts each vehicle's clock START_LEAD_S a vehicle ahead of its phase offset, so the first is not
+    due before the last has been started (each start takes ~0.08 ms): nor are their first looks late."""
+    config = load_config(None, ["sensors.seed=7"], None, "open-sea")
+    host = Host(lambda key, sitl, code: host.request_stop())
+    vehicles = [Sitl(config, SitlOptions(sysid=key, speedup=1.0, listen=("127.0.0.1", 0), outs=()), hosted=True)
+                for key in range(1, 9)]
+    for key, sitl in enumerate(vehicles, start=1):
+        host.add(key, sitl)
+    began_s = time.monotonic()
+    fly_then_stop(host, 0.2)
+    for i, sitl in enumerate(vehicles):
+        assert sitl.pacer.deadline(0) - began_s >= START_LEAD_S * len(vehicles) + phase_offset_sim_s(i, 8) - 1e-9
 
 
 def test_a_fleet_stops_every_vehicle_at_the_same_moment_however_long_one_takes_to_save():

@@ -42,6 +42,9 @@ CHORES_SLACK_S = 0.25        # wall s the chores (every sitl.params_save_interva
 ENDED_SLACK_S = 3e-3         # wall s to the next look that a vehicle ended by itself waits for before it is saved
                              # (~2 ms), so the vehicles still flying are not late for it
 ENDED_WAIT_MAX_S = 1.0       # wall s it waits for such a gap at most
+START_LEAD_S = 0.3e-3        # wall s a vehicle that run() begins with adds to the time before the first clock falls
+                             # due: starting one takes ~0.08 ms, and a clock due before the last start would have
+                             # its first looks late
 WARM_UP_S = 1.0              # wall s after the last start of the vehicles a run began with: what their first looks
                              # made is frozen out of the collector's scans then (its collection took ~9 ms of a look)
 GRID_PERIODS_SIM_S = (0.05, 0.1)  # simulated s: the periods of the ticks that need Python (20 Hz publishing, 10 Hz
@@ -209,7 +212,9 @@ class Host:
         self._running = True
         waiting = list(self._vehicles.values())
         speedups = [hosted.sitl.options.speedup for hosted in waiting]
-        delays_s = [0.0 if x is None else phase_offset_sim_s(i, len(waiting)) / x for i, x in enumerate(speedups)]
+        lead_s = START_LEAD_S * len(waiting)  # the last clock is started before the first falls due
+        delays_s = [0.0 if x is None else lead_s + phase_offset_sim_s(i, len(waiting)) / x
+                    for i, x in enumerate(speedups)]
         for hosted, delay_s in zip(waiting, delays_s):
             self._start(hosted, delay_s)
         self._freeze_s = self.clock() + max(delays_s, default=0.0) + WARM_UP_S
