@@ -42,6 +42,7 @@ import os
 import pickle
 import sys
 import tempfile
+import threading
 import time
 import types
 from collections.abc import Callable, Iterator
@@ -66,6 +67,7 @@ _plain_blocks = 0  # plain_python() blocks open: kernels called inside one run a
 _batch_began_s: float | None = None  # inside announcing(), once a compile was announced: when it began (perf_counter s)
 _batching = False
 _kept_types: set[Any] = set()  # the argument types _typing_arrays made, kept alive for numba's C dispatcher
+_ABSENT_LOCK = threading.Lock()  # held by an _absent() block
 _CodeCache: Any = None  # numba's FunctionCache made to load without refreshing its target (_code_cache)
 
 
@@ -193,16 +195,29 @@ class Kernel:
         return fn
 
 
+@contextmanager
+def _absent(module: str) -> Iterator[None]:
+    """A block in which importing module (not imported yet) fails at once (None in sys.modules: ImportError),
+    for a library that imports it only to ask whether it is there; once the block ends it imports as usual. One
+    block at a time (_ABSENT_LOCK), so two threads cannot undo each other's."""
+    with _ABSENT_LOCK:
+        if module in sys.modules:
+            yield
+            return
+        sys.modules[module] = None  # type: ignore[assignment]
+        try:
+            yield
+        finally:
+            if sys.modules.get(module, False) is None:
+                del sys.modules[module]
+
+
 def _numba() -> types.ModuleType:
     """numba, imported (once) without scipy where scipy is not imported yet: numba's import imports scipy only to
-    check its version (>= 1.0; pyproject asks more), ~20 ms of every start that loads a kernel. A later import of
-    scipy works as usual."""
-    if "numba" not in sys.modules and "scipy" not in sys.modules:
-        sys.modules["scipy"] = None  # type: ignore[assignment]  # None in sys.modules: ImportError at once
-        try:
+    check its version (>= 1.0; pyproject asks more), ~20 ms of every start that loads a kernel."""
+    if "numba" not in sys.modules:
+        with _absent("scipy"):
             import numba
-        finally:
-            del sys.modules["scipy"]
     import numba
 
     return numba
@@ -229,6 +244,7 @@ def _typing_arrays(typeof_pyval: Callable) -> Callable:
     """A dispatcher's typeof_pyval (what numba's dispatcher calls for an argument its C code cannot type: a
     tuple, the first time one of its kind comes, or a read-only array) with tuples and plain ndarrays typed by
     _arg_type; the types are kept alive, as the dispatcher keeps them while a call lasts."""
+    import numba
     import numpy as np
 
     def typing_arrays(value: Any) -> Any:
@@ -236,7 +252,9 @@ def _typing_arrays(typeof_pyval: Callable) -> Callable:
             return typeof_pyval(value)
         try:
             typed = _arg_type(value)
-        except ValueError:  # what numba cannot type: its own answer (the Python object type)
+        except (ValueError, numba.core.errors.NumbaError):  # what numba cannot type: its own answer
+            typed = None
+        if typed is None:  # (the Python object type)
             return typeof_pyval(value)
         _kept_types.add(typed)
         return typed
@@ -293,12 +311,9 @@ def _load_implementations() -> None:
     scipy.linalg works as usual, and numba's linear algebra, if a kernel used it, checks for BLAS again when it
     compiles. A kernel loaded from the cache needs none of it (_code_cache).
     """
-    if "numba.np.arraymath" not in sys.modules and BLAS_MODULE not in sys.modules:
-        sys.modules[BLAS_MODULE] = None  # type: ignore[assignment]  # None in sys.modules: ImportError at once
-        try:
+    if "numba.np.arraymath" not in sys.modules:
+        with _absent(BLAS_MODULE):
             import numba.np.arraymath  # noqa: F401
-        finally:
-            del sys.modules[BLAS_MODULE]
 
 
 @contextmanager
@@ -355,44 +370,55 @@ def _code_cache(py_func: Callable) -> Any:
 def _start_runtime(ctx: Any) -> None:
     """numba's runtime (NRT) started for target context ctx, once a process, as numba's rtsys.initialize starts
     it, but with its compiled functions (reference counts and their atomics) loaded from the disk cache: numba
-    compiles them through LLVM at every start, ~30 ms of each command that loads a kernel, where a load takes ~5."""
+    compiles them through LLVM at every start, ~30 ms of each command that loads a kernel, where a load takes ~5.
+    Under numba's compiler lock, which rtsys.initialize takes too, so no other thread starts it meanwhile."""
+    from numba.core.compiler_lock import global_compiler_lock
     from numba.core.runtime import nrtdynmod, rtsys
 
-    compile_ = nrtdynmod.compile_nrt_functions
-    nrtdynmod.compile_nrt_functions = _cached_runtime_functions  # what rtsys.initialize calls to compile them
-    try:
-        rtsys.initialize(ctx)
-    finally:
-        nrtdynmod.compile_nrt_functions = compile_
+    with global_compiler_lock:
+        compile_ = nrtdynmod.compile_nrt_functions
+        nrtdynmod.compile_nrt_functions = _cached_runtime_functions  # what rtsys.initialize calls to compile them
+        try:
+            rtsys.initialize(ctx)
+        finally:
+            nrtdynmod.compile_nrt_functions = compile_
 
 
 def _cached_runtime_functions(ctx: Any) -> Any:
-    """numba's library of its runtime's compiled functions for ctx: from the cache (a file named for numba's and
-    llvmlite's versions and the processor the code is for, the key numba's cache gives a kernel), else compiled
-    as numba compiles it and saved there, written whole or not at all."""
+    """numba's library of its runtime's compiled functions for ctx: from the cache (a file named for what the
+    code depends on: numba's and llvmlite's versions, the processor it is for, numba's optimisation level and
+    its runtime's debugging switches; holding the code's SHA-256 before it), else compiled as numba's
+    nrtdynmod.compile_nrt_functions compiles it and saved there, written whole or not at all. A file that does not
+    load (absent, damaged, of another layout) is compiled again and replaced."""
     import llvmlite
     import numba
+    from numba.core import config
     from numba.core.runtime import nrtdynmod
 
     codegen = ctx.codegen()
-    key = repr((numba.__version__, llvmlite.__version__, codegen.magic_tuple())).encode()
+    key = repr((numba.__version__, llvmlite.__version__, codegen.magic_tuple(), str(config.OPT), config.DEBUG_NRT,
+                config.DEBUG_NRT_STACK_LIMIT)).encode()
     path = cache_root() / f"{RUNTIME_CACHE}-{hashlib.sha256(key).hexdigest()[:16]}.pickle"
-    try:
-        return codegen.unserialize_library(pickle.loads(path.read_bytes()))
-    except (OSError, EOFError, pickle.UnpicklingError, ValueError, TypeError):  # none yet, or unreadable
-        pass
+    with suppress(Exception):  # whatever the file holds, a compile below replaces it
+        saved = path.read_bytes()
+        digest, code = saved[:32], saved[32:]
+        if hashlib.sha256(code).digest() == digest:
+            return codegen.unserialize_library(pickle.loads(code))
     module, library = nrtdynmod.create_nrt_module(ctx)
     library.enable_object_caching()  # so its object code can be saved
     library.add_ir_module(module)
     library.finalize()
-    part = path.with_name(f"{path.name}.{os.getpid()}")  # renamed into place once whole
+    code = pickle.dumps(library.serialize_using_object_code())
+    part = None
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        part.write_bytes(pickle.dumps(library.serialize_using_object_code()))
-        os.replace(part, path)
+        with tempfile.NamedTemporaryFile(dir=path.parent, prefix=f"{path.name}.", delete=False) as part:
+            part.write(hashlib.sha256(code).digest() + code)
+        os.replace(part.name, path)
     except OSError:  # an unwritable (or full) cache: compiled again next time
-        with suppress(OSError):
-            part.unlink(missing_ok=True)
+        if part is not None:
+            with suppress(OSError):
+                os.unlink(part.name)
     return library
 
 

@@ -158,8 +158,8 @@ print(ramp.ramp(5).tolist())
 
 def test_numbas_runtime_is_compiled_once_then_loaded_from_the_cache(python, tmp_path):
     """A kernel that allocates (its arrays counted by numba's runtime) runs on an empty cache, which keeps the
-    runtime's compiled functions; the next process loads them and compiles none; a cache file that cannot be
-    read is compiled again and replaced."""
+    runtime's compiled functions; the next process loads them and compiles none; a cache file that is not
+    numba's (cut short, a bit flipped in the code) is compiled again and replaced."""
     (tmp_path / "ramp.py").write_text("import numpy as np\nfrom firmware_sim.jit import kernel\n\n\n@kernel\n"
                                       "def ramp(n: int) -> np.ndarray:\n    out = np.empty(n)\n"
                                       "    for i in range(n):\n        out[i] = 2.0 * i\n    return out\n")
@@ -174,44 +174,52 @@ def test_numbas_runtime_is_compiled_once_then_loaded_from_the_cache(python, tmp_
     saved = list((tmp_path / "cache").rglob("numba-runtime-*.pickle"))
     assert len(saved) == 1
     assert ramp("cached") == [0.0, 2.0, 4.0, 6.0, 8.0]
-    saved[0].write_bytes(b"not a pickle")
-    assert ramp("compiled") == [0.0, 2.0, 4.0, 6.0, 8.0]
-    assert saved[0].stat().st_size > 1000
-    assert ramp("cached") == [0.0, 2.0, 4.0, 6.0, 8.0]
+    whole = saved[0].read_bytes()
+    for damaged in (b"not a pickle", whole[:-100], whole[:40] + bytes([whole[40] ^ 1]) + whole[41:]):
+        saved[0].write_bytes(damaged)
+        assert ramp("compiled") == [0.0, 2.0, 4.0, 6.0, 8.0]
+        assert ramp("cached") == [0.0, 2.0, 4.0, 6.0, 8.0]  # the damaged file was replaced
+    assert list((tmp_path / "cache").rglob("numba-runtime-*")) == saved  # no part-written file left
 
 
 def test_a_warm_simulate_loads_no_more_than_its_kernel_needs(run_python):
-    """`uvsitl simulate` on a warm cache: its kernel loaded without numba's array constructors (the dive's arrays
-    come from its caller), numpy.ma (numba's check of an argument for a masked array) or scipy (numba's check of
-    its version at import); scipy still imports afterwards."""
+    """`uvsitl simulate` on a warm cache (a process before it filled it): its kernel loaded without numba's array
+    constructors (the dive's arrays come from its caller), numpy.ma (numba's check of an argument for a masked
+    array) or scipy (numba's check of its version at import); scipy still imports afterwards."""
     code = """
 import contextlib, io, json, sys
 from uvsitl.cli import main
-for _ in range(2):  # the first may compile on an empty cache
-    with contextlib.redirect_stdout(io.StringIO()) as out:
-        assert main(["simulate", "--target", "12", "--json"]) == 0
+with contextlib.redirect_stdout(io.StringIO()) as out:
+    assert main(["simulate", "--target", "12", "--json"]) == 0
 print(json.dumps([json.loads(out.getvalue())["final_depth_m"],
                   [m for m in ("numba", "numba.np.arrayobj", "numpy.ma", "scipy") if m in sys.modules]]))
 import scipy.linalg
 """
+    run_python(code)  # fills the cache, if it was not
     depth, loaded = json.loads(run_python(code).stdout)
     assert abs(depth - 12.0) < 0.01
     assert loaded == ["numba"]
 
 
+def read_only(array: np.ndarray) -> np.ndarray:
+    """A read-only view of array (its layout kept)."""
+    view = array.view()
+    view.flags.writeable = False
+    return view
+
+
 @pytest.mark.parametrize("value", [
     np.zeros(3), np.zeros((2, 3)), np.zeros((2, 3), order="F"), np.zeros((4, 4))[::2, ::2], np.arange(3),
-    np.zeros(2, dtype=np.float32), (1.0, np.zeros(2)), (np.zeros(2), (np.zeros((1, 1)), 3)), 2.5, 7, True])
+    np.zeros(2, dtype=np.float32), np.array(1.5), (1.0, np.zeros(2)), (np.zeros(2), (np.zeros((1, 1)), 3)),
+    (1.0, 2.0, 3.0, read_only(np.zeros(4)), read_only(np.zeros(4))), 2.5, 7, True, np.float64(2.5)])
 def test_a_kernels_argument_types_are_numbas(value):
-    """jit's typing of a kernel's arguments (plain arrays, tuples of them) gives numba.typeof's types, read-only
-    arrays and NamedTuples too."""
+    """jit's typing of a kernel's arguments (plain arrays, tuples of them, as the power table is) gives
+    numba.typeof's types, read-only arrays of every layout and NamedTuples too."""
     numba = pytest.importorskip("numba")
     from firmware_sim import jit
 
     assert jit._arg_type(value) == numba.typeof(value)
     if isinstance(value, np.ndarray):
-        value = value.copy()
-        value.flags.writeable = False
-        assert jit._arg_type(value) == numba.typeof(value)
+        assert jit._arg_type(read_only(value)) == numba.typeof(read_only(value))
     pair = collections.namedtuple("Pair", "first second")(value, np.zeros(2))
     assert jit._arg_type(pair) == numba.typeof(pair)

@@ -204,19 +204,27 @@ def test_vehicles_started_together_take_turns_on_every_grid_of_their_looks(count
             assert 0.5 * even - 1e-9 <= min(gaps) and max(gaps) <= 1.5 * even + 1e-9
 
 
-def test_the_vehicles_a_fleet_begins_with_fall_due_only_after_the_lead_their_starts_are_given():
-    """run() starts each vehicle's clock START_LEAD_S a vehicle ahead of its phase offset, so the first is not
-    due before the last has been started (each start takes ~0.08 ms): nor are their first looks late."""
+def test_the_vehicles_a_fleet_begins_with_fall_due_after_a_lead_each_at_its_phase_from_one_base():
+    """run() reads the clock once: every vehicle's clock falls due START_LEAD_S a vehicle after it (the last is
+    started before the first is due: a start takes ~0.08 ms) plus its phase offset, however long the starts before
+    it took (read again each start, the phases of the last of 100 vehicles would drift by ~8 ms); an unpaced one
+    starts at once."""
     config = load_config(None, ["sensors.seed=7"], None, "open-sea")
-    host = Host(lambda key, sitl, code: host.request_stop())
-    vehicles = [Sitl(config, SitlOptions(sysid=key, speedup=1.0, listen=("127.0.0.1", 0), outs=()), hosted=True)
-                for key in range(1, 9)]
+    now_s = time.monotonic()
+    ticking = itertools.count()
+    host = Host(lambda key, sitl, code: None, clock=lambda: now_s + 1e-3 * next(ticking))  # 1 ms a reading
+    vehicles = [Sitl(config, SitlOptions(sysid=key, speedup=speedup, listen=("127.0.0.1", 0), outs=()), hosted=True)
+                for key, speedup in ((1, 1.0), (2, 10.0), (3, None), (4, 1.0))]
     for key, sitl in enumerate(vehicles, start=1):
         host.add(key, sitl)
-    began_s = time.monotonic()
-    fly_then_stop(host, 0.2)
-    for i, sitl in enumerate(vehicles):
-        assert sitl.pacer.deadline(0) - began_s >= START_LEAD_S * len(vehicles) + phase_offset_sim_s(i, 8) - 1e-9
+    host.request_stop()  # run() starts the clocks, then returns at once
+    host.run()
+    host.close()
+    base_s = vehicles[0].pacer.deadline(0)
+    assert base_s >= now_s + START_LEAD_S * len(vehicles)
+    for i, speedup in ((1, 10.0), (3, 1.0)):
+        assert vehicles[i].pacer.deadline(0) - base_s == pytest.approx(phase_offset_sim_s(i, 4) / speedup, abs=1e-9)
+    assert vehicles[2].pacer.speedup is None
 
 
 def test_a_fleet_stops_every_vehicle_at_the_same_moment_however_long_one_takes_to_save():

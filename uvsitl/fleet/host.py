@@ -43,8 +43,8 @@ ENDED_SLACK_S = 3e-3         # wall s to the next look that a vehicle ended by i
                              # (~2 ms), so the vehicles still flying are not late for it
 ENDED_WAIT_MAX_S = 1.0       # wall s it waits for such a gap at most
 START_LEAD_S = 0.3e-3        # wall s a vehicle that run() begins with adds to the time before the first clock falls
-                             # due: starting one takes ~0.08 ms, and a clock due before the last start would have
-                             # its first looks late
+                             # due: starting one takes ~0.08 ms, and a clock due before the last is started has its
+                             # first looks late
 WARM_UP_S = 1.0              # wall s after the last start of the vehicles a run began with: what their first looks
                              # made is frozen out of the collector's scans then (its collection took ~9 ms of a look)
 GRID_PERIODS_SIM_S = (0.05, 0.1)  # simulated s: the periods of the ticks that need Python (20 Hz publishing, 10 Hz
@@ -126,9 +126,9 @@ class Host:
         if self._running:
             self._start(hosted)
 
-    def _start(self, hosted: _Hosted, delay_s: float = 0.0) -> None:
-        """Start the vehicle's clock delay_s (wall s) from now; its first look then."""
-        start_s = self.clock() + delay_s
+    def _start(self, hosted: _Hosted, start_s: float | None = None) -> None:
+        """Start the vehicle's clock at start_s (monotonic s; None: now); its first look then."""
+        start_s = self.clock() if start_s is None else start_s
         token = VEHICLE.set(hosted.key)
         try:
             hosted.sitl.start(start_s)
@@ -212,12 +212,12 @@ class Host:
         self._running = True
         waiting = list(self._vehicles.values())
         speedups = [hosted.sitl.options.speedup for hosted in waiting]
-        lead_s = START_LEAD_S * len(waiting)  # the last clock is started before the first falls due
-        delays_s = [0.0 if x is None else lead_s + phase_offset_sim_s(i, len(waiting)) / x
+        base_s = self.clock() + START_LEAD_S * len(waiting)  # one base, so the phases stay as phase_offset_sim_s's
+        starts_s = [None if x is None else base_s + phase_offset_sim_s(i, len(waiting)) / x
                     for i, x in enumerate(speedups)]
-        for hosted, delay_s in zip(waiting, delays_s):
-            self._start(hosted, delay_s)
-        self._freeze_s = self.clock() + max(delays_s, default=0.0) + WARM_UP_S
+        for hosted, start_s in zip(waiting, starts_s):
+            self._start(hosted, start_s)
+        self._freeze_s = max((t for t in starts_s if t is not None), default=self.clock()) + WARM_UP_S
         heap, select, clock = self._heap, self._selector.select, self.clock
         while not self.stop_requested:
             now = clock()  # the looks due by now, then the links: a look scheduled meanwhile waits its turn

@@ -316,10 +316,10 @@ def fly_group(ref: np.ndarray, t_start: float, dt: float, z0: float, v0: float, 
 @kernel
 def fly_dive(table: np.ndarray, t_start: float, dt: float, design: np.ndarray, plant: np.ndarray, power: PowerTable,
              ref: np.ndarray, states: np.ndarray, log: np.ndarray) -> None:
-    """Fly a trajectory's table from its start state for a step of dt (s) per row of log with one plant row, into
-    log: what fly_group does for one vehicle, less the lanes (one vehicle needs none, nor their compile). ref (a
-    REFERENCE row a step) and states (zeros, LANE_SIZE * LANES) are the caller's to fill: a kernel that allocates
-    loads numba's array constructors with it (~35 ms of every start of `uvsitl simulate`)."""
+    """Fly a trajectory's table from its start state for a step of dt (s) per row of ref with one plant row, into
+    log (as many rows): what fly_group does for one vehicle, less the lanes (one vehicle needs none, nor their
+    compile). The caller allocates ref (filled here with a REFERENCE row a step) and states (zeros, LANE_SIZE *
+    LANES): a kernel that allocates loads numba's array constructors with it (~35 ms of every `uvsitl simulate`)."""
     z0 = table[0, SEGMENT.z_start]
     sample_grid(table, t_start, dt, ref)
     start_lane(states, 0, plant, z0, table[0, SEGMENT.v_start])
