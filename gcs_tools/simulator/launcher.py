@@ -24,6 +24,7 @@ from gcs_tools.errors import GcsError
 READY_PREFIX = "uvsitl ready:"
 COMPILING_PREFIX = "compiling the numerical core"  # a first run's line before it compiles (docs/sitl.md)
 COMPILED_PREFIX = "compiled the numerical core"  # ... and after, with the time it took
+PARENT_FD_ENV = "UVSITL_PARENT_FD"  # names the pipe a `uvsitl run` child stops at the end of (uvsitl.sitl.parent_watch)
 FIRST_COMPILE_TIMEOUT_S = 600.0  # wall s the ready line may take once that line is out: tens of s on 2 cores
 
 
@@ -125,7 +126,8 @@ class SitlProcess:
     kept (last lines) for error messages. ``figures`` is None until stop(), then the run's --summary-json
     document (docs/sitl.md; a temporary file unless args name one; None if the child was killed before
     writing it). The child runs in its own session so a Ctrl-C in the terminal reaches only us, and we
-    stop it in order (SIGINT, then SIGTERM, then SIGKILL). A stopped process can be started again.
+    stop it in order (SIGINT, then SIGTERM, then SIGKILL); it watches a pipe of ours, so it stops by itself (as
+    SIGTERM stops it) when this process is gone without stopping it. A stopped process can be started again.
     """
 
     def __init__(self, args: Sequence[str] = (), speedup: float = 10.0, tlog: str | Path | None = None,
@@ -143,6 +145,7 @@ class SitlProcess:
         self._lines: queue.Queue[str | None] = queue.Queue()
         self._proc: subprocess.Popen | None = None
         self._reader: threading.Thread | None = None
+        self._lifeline: int | None = None  # the write end of the pipe the child watches (PARENT_FD_ENV)
 
     @property
     def mavlink_url(self) -> str:
@@ -181,13 +184,18 @@ class SitlProcess:
         self._lines, self.ready, self.figures = queue.Queue(), {}, None
         self.output.clear()
         self._summary = SummaryFile(self.argv)
-        env = dict(os.environ, PYTHONUNBUFFERED="1")
+        watched, self._lifeline = os.pipe()  # its end, when this process is gone however it ended, stops the child
+        env = dict(os.environ, PYTHONUNBUFFERED="1", **{PARENT_FD_ENV: str(watched)})
         try:
             self._proc = subprocess.Popen(self._summary.argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                                          stderr=subprocess.STDOUT, text=True, env=env, start_new_session=True)
+                                          stderr=subprocess.STDOUT, text=True, env=env, start_new_session=True,
+                                          pass_fds=(watched,))
         except OSError:
             self._summary.collect(read=False)
+            self._close_lifeline()
             raise
+        finally:
+            os.close(watched)
         self._reader = threading.Thread(target=self._read_output, name="uvsitl-output", daemon=True)
         self._reader.start()
         try:
@@ -235,6 +243,7 @@ class SitlProcess:
         if proc is None:
             return None
         code = stop_child(proc, timeout_s)
+        self._close_lifeline()
         if self._reader is not None:
             self._reader.join(timeout=2.0)
         if proc.stdout is not None and not (self._reader and self._reader.is_alive()):
@@ -243,6 +252,12 @@ class SitlProcess:
             self.figures = self._summary.collect()
             self._summary = None
         return code
+
+    def _close_lifeline(self) -> None:
+        """The write end of the child's pipe closed (the child has exited, or was never started)."""
+        if self._lifeline is not None:
+            os.close(self._lifeline)
+            self._lifeline = None
 
     def __enter__(self) -> "SitlProcess":
         return self.start()

@@ -1,8 +1,13 @@
 """A first run on a fresh machine compiles the numerical core for tens of seconds before the ready line: the
-launcher (gcs_tools.simulator.launcher) waits that out once the child says so, and still gives up on a silent one."""
+launcher (gcs_tools.simulator.launcher) waits that out once the child says so, and still gives up on a silent one.
+A launcher gone without stopping its child leaves no vehicle flying."""
 
 from __future__ import annotations
 
+import contextlib
+import json
+import os
+import signal
 import sys
 import time
 
@@ -12,10 +17,12 @@ from firmware_sim.jit import ANNOUNCE, COMPILED
 from gcs_tools.simulator.launcher import (
     COMPILED_PREFIX,
     COMPILING_PREFIX,
+    PARENT_FD_ENV,
     READY_PREFIX,
     SitlProcess,
     SitlStartError,
 )
+from uvsitl.sitl import parent_watch
 
 pytestmark = pytest.mark.sitl  # the launcher's tests start stand-in children
 
@@ -58,3 +65,49 @@ def test_a_child_silent_past_the_ready_timeout_is_given_up_on_in_that_time():
         started(child("a warning", 0.4, "another", 0.4, "a third", 30.0, READY), ready_timeout_s=1.0)
     # lines other than the announcement do not extend the wait: given up on long before the ready line would come
     assert time.monotonic() - began_s < 15.0
+
+
+LAUNCHER = """
+import sys, time
+from gcs_tools.simulator.launcher import SitlProcess
+sitl = SitlProcess(["--summary-json", sys.argv[1]], speedup=1.0, tlog=sys.argv[2], ready_timeout_s=60.0).start()
+print(sitl.pid, flush=True)
+time.sleep(120)
+"""
+
+
+def test_the_launcher_and_its_child_name_the_same_pipe():
+    assert PARENT_FD_ENV == parent_watch.PARENT_FD_ENV
+
+
+def test_a_sitl_whose_launcher_was_killed_stops_by_itself_with_its_state_saved(tmp_path, spawn):
+    """A launcher SIGKILLed (a test runner killed without its clean-up) cannot stop its `uvsitl run`, which flies
+    in a session of its own; the pipe the launcher held ends with it, and the SITL stops as SIGTERM stops it:
+    its summary says exit code 0 and its tlog is on disk."""
+    summary, tlog = tmp_path / "summary.json", tmp_path / "flight.tlog"
+    launcher = spawn([sys.executable, "-c", LAUNCHER, summary, tlog])
+    sitl_pid = int(launcher.stdout.readline())
+    try:
+        time.sleep(0.5)
+        assert not summary.exists()  # flying
+        launcher.kill()
+        launcher.wait()
+        deadline = time.monotonic() + 30.0
+        while not summary.exists() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert json.loads(summary.read_text())["exit_code"] == 0
+        assert tlog.stat().st_size > 0
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(sitl_pid, signal.SIGKILL)
+
+
+@pytest.mark.parametrize("value", ["not a number", "987654"])
+def test_a_parent_pipe_that_is_not_one_is_said_and_ignored(monkeypatch, caplog, value):
+    """A UVSITL_PARENT_FD that names no open descriptor (a copied environment) is logged and watched no more;
+    the variable is taken out, so no process started from this one watches it either."""
+    monkeypatch.setenv(PARENT_FD_ENV, value)
+    with caplog.at_level("WARNING", logger="uvsitl.sitl"):
+        assert parent_watch.watch_parent() is None
+    assert PARENT_FD_ENV not in os.environ
+    assert "not an open file descriptor" in caplog.text

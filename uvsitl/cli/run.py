@@ -27,6 +27,7 @@ from uvsitl.config import Config
 from uvsitl.links.mavlink_udp import Address, parse_endpoint
 from uvsitl.links.zenoh_settings import ZenohOverrides, resolve_settings
 from uvsitl.sitl.options import SitlOptions
+from uvsitl.sitl.parent_watch import watch_parent
 
 if TYPE_CHECKING:
     from uvsitl.links.zenoh_telemetry import ZenohTelemetry
@@ -269,10 +270,12 @@ def serve(build: Callable[[], S]) -> tuple[S, int]:
 
     A signal during the build (opening Zenoh may take seconds) stops the run as soon as it starts; one during
     the run asks it to stop (a second, during the flush, only repeats the request); afterwards they are ignored,
-    even while the interpreter finalizes (it resets Python-level handlers to the default, fatal, action)."""
+    even while the interpreter finalizes (it resets Python-level handlers to the default, fatal, action). Started
+    by a launcher that hands it a pipe (uvsitl.sitl.parent_watch), the pipe's end is a SIGTERM."""
     early: list[int] = []
     previous = {sig: signal.signal(sig, lambda signum, frame: early.append(signum))
                 for sig in (signal.SIGINT, signal.SIGTERM)}
+    watch_parent()  # a launcher's child stops with it (its end SIGTERMs this process)
     try:
         server = build()
     except BaseException:
