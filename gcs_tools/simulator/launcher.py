@@ -5,6 +5,7 @@ Shared by the pytest fixtures and the demo so both drive the same process a user
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import queue
@@ -15,6 +16,7 @@ import sys
 import tempfile
 import threading
 import time
+import weakref
 from collections import deque
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -24,7 +26,7 @@ from gcs_tools.errors import GcsError
 READY_PREFIX = "uvsitl ready:"
 COMPILING_PREFIX = "compiling the numerical core"  # a first run's line before it compiles (docs/sitl.md)
 COMPILED_PREFIX = "compiled the numerical core"  # ... and after, with the time it took
-PARENT_FD_ENV = "UVSITL_PARENT_FD"  # names the pipe a `uvsitl run` child stops at the end of (uvsitl.sitl.parent_watch)
+PARENT_FD_ENV = "UVSITL_PARENT_FD"  # "FD:PID": the pipe whose end stops a `uvsitl run` child (uvsitl.sitl.parent_watch)
 FIRST_COMPILE_TIMEOUT_S = 600.0  # wall s the ready line may take once that line is out: tens of s on 2 cores
 
 
@@ -184,13 +186,15 @@ class SitlProcess:
         self._lines, self.ready, self.figures = queue.Queue(), {}, None
         self.output.clear()
         self._summary = SummaryFile(self.argv)
+        self._close_lifeline()
         watched, self._lifeline = os.pipe()  # its end, when this process is gone however it ended, stops the child
-        env = dict(os.environ, PYTHONUNBUFFERED="1", **{PARENT_FD_ENV: str(watched)})
+        _lifelines.add(self)
+        env = dict(os.environ, PYTHONUNBUFFERED="1", **{PARENT_FD_ENV: f"{watched}:{os.getpid()}"})
         try:
             self._proc = subprocess.Popen(self._summary.argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                                           stderr=subprocess.STDOUT, text=True, env=env, start_new_session=True,
                                           pass_fds=(watched,))
-        except OSError:
+        except BaseException:
             self._summary.collect(read=False)
             self._close_lifeline()
             raise
@@ -254,13 +258,29 @@ class SitlProcess:
         return code
 
     def _close_lifeline(self) -> None:
-        """The write end of the child's pipe closed (the child has exited, or was never started)."""
-        if self._lifeline is not None:
-            os.close(self._lifeline)
-            self._lifeline = None
+        """The write end of the child's pipe closed (the child has exited, or was never started; in a forked copy
+        of this process, which must not keep the child flying)."""
+        fd, self._lifeline = self._lifeline, None
+        if fd is not None:
+            with contextlib.suppress(OSError):
+                os.close(fd)
 
     def __enter__(self) -> "SitlProcess":
         return self.start()
 
     def __exit__(self, *exc) -> None:
         self.stop()
+
+
+_lifelines: weakref.WeakSet[SitlProcess] = weakref.WeakSet()  # those that have held a child's pipe
+
+
+def _drop_lifelines_in_child() -> None:
+    """In a process forked from this one (multiprocessing's fork), every child's pipe closed: only the launcher
+    holds its write end, so its children stop when it is gone whatever it forked."""
+    for process in list(_lifelines):
+        process._close_lifeline()
+
+
+if hasattr(os, "register_at_fork"):  # POSIX
+    os.register_at_fork(after_in_child=_drop_lifelines_in_child)

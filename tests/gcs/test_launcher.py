@@ -4,12 +4,14 @@ A launcher gone without stopping its child leaves no vehicle flying."""
 
 from __future__ import annotations
 
-import contextlib
+import io
 import json
 import os
+import select
 import signal
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -22,6 +24,7 @@ from gcs_tools.simulator.launcher import (
     SitlProcess,
     SitlStartError,
 )
+from uvsitl.cli.run import serve
 from uvsitl.sitl import parent_watch
 
 pytestmark = pytest.mark.sitl  # the launcher's tests start stand-in children
@@ -83,31 +86,85 @@ def test_the_launcher_and_its_child_name_the_same_pipe():
 def test_a_sitl_whose_launcher_was_killed_stops_by_itself_with_its_state_saved(tmp_path, spawn):
     """A launcher SIGKILLed (a test runner killed without its clean-up) cannot stop its `uvsitl run`, which flies
     in a session of its own; the pipe the launcher held ends with it, and the SITL stops as SIGTERM stops it:
-    its summary says exit code 0 and its tlog is on disk."""
+    its summary says exit code 0, its tlog is on disk, and the process is gone."""
     summary, tlog = tmp_path / "summary.json", tmp_path / "flight.tlog"
     launcher = spawn([sys.executable, "-c", LAUNCHER, summary, tlog])
-    sitl_pid = int(launcher.stdout.readline())
+    readable, _, _ = select.select([launcher.stdout], [], [], 90.0)
+    line = launcher.stdout.readline() if readable else ""
+    assert line.strip().isdigit(), (line, launcher.poll())
+    sitl_pid = int(line)
     try:
         time.sleep(0.5)
         assert not summary.exists()  # flying
         launcher.kill()
         launcher.wait()
         deadline = time.monotonic() + 30.0
-        while not summary.exists() and time.monotonic() < deadline:
+        while gone(sitl_pid) is False and time.monotonic() < deadline:
             time.sleep(0.05)
+        assert gone(sitl_pid)
         assert json.loads(summary.read_text())["exit_code"] == 0
         assert tlog.stat().st_size > 0
     finally:
-        with contextlib.suppress(ProcessLookupError):
+        if not gone(sitl_pid):
             os.kill(sitl_pid, signal.SIGKILL)
 
 
-@pytest.mark.parametrize("value", ["not a number", "987654"])
-def test_a_parent_pipe_that_is_not_one_is_said_and_ignored(monkeypatch, caplog, value):
-    """A UVSITL_PARENT_FD that names no open descriptor (a copied environment) is logged and watched no more;
-    the variable is taken out, so no process started from this one watches it either."""
-    monkeypatch.setenv(PARENT_FD_ENV, value)
-    with caplog.at_level("WARNING", logger="uvsitl.sitl"):
-        assert parent_watch.watch_parent() is None
-    assert PARENT_FD_ENV not in os.environ
-    assert "not an open file descriptor" in caplog.text
+def gone(pid: int) -> bool:
+    """The process has exited (a zombie no one has reaped yet counts as exited)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rpartition(")")[2].split()[0] == "Z"
+    except OSError:
+        return True
+
+
+def test_a_parent_pipe_that_is_not_ones_launchers_is_said_and_ignored(monkeypatch, caplog):
+    """A UVSITL_PARENT_FD that is not a pipe handed down by this process's parent (a variable another program
+    set, a number past any descriptor) is logged and not watched, its descriptor left open; the variable is taken
+    out, so no process started from this one reads it either."""
+    read_end, write_end = os.pipe()
+    try:
+        for value in ("not a number", "99999999999999999999:1", f"0:{os.getppid()}", f"{read_end}:{os.getpid()}",
+                      f"{write_end}:{os.getppid()}"):
+            monkeypatch.setenv(PARENT_FD_ENV, value)
+            caplog.clear()
+            with caplog.at_level("WARNING", logger="uvsitl.sitl"):
+                assert parent_watch.watch_parent() is None, value
+            assert PARENT_FD_ENV not in os.environ
+            assert "not a pipe from this process's launcher" in caplog.text
+        os.fstat(read_end)  # still open
+    finally:
+        os.close(read_end)
+        os.close(write_end)
+
+
+def test_a_ready_line_nobody_reads_stops_the_run_at_once_which_still_finishes(monkeypatch):
+    """A launcher gone while the vehicle was built leaves its stdout a broken pipe: the ready line cannot be
+    printed, and the run is asked to stop before it starts, then run (its clean-up saves its state)."""
+
+    class Broken(io.StringIO):
+        def write(self, text: str) -> int:
+            raise BrokenPipeError(32, "Broken pipe")
+
+    class Server:
+        stopped, ran = False, False
+
+        def ready_line(self) -> str:
+            return "uvsitl ready: test"
+
+        def request_stop(self, *_: object) -> None:
+            Server.stopped = True
+
+        def run(self) -> int:
+            Server.ran = Server.stopped  # asked to stop before it ran
+            return 0
+
+    monkeypatch.setattr(sys, "stdout", Broken())
+    handlers = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        server, code = serve(Server)
+    finally:  # serve() leaves both ignored, and the processes this one starts would inherit that
+        for sig, handler in handlers.items():
+            signal.signal(sig, handler)
+    assert (code, Server.ran) == (0, True)
+    assert sys.stdout.write("fine") == 4  # the rest of the process writes to nowhere
+    sys.stdout.close()

@@ -11,7 +11,9 @@ import argparse
 import json
 import logging
 import math
+import os
 import signal
+import sys
 from collections.abc import Callable
 from contextlib import nullcontext
 from pathlib import Path
@@ -271,7 +273,8 @@ def serve(build: Callable[[], S]) -> tuple[S, int]:
     A signal during the build (opening Zenoh may take seconds) stops the run as soon as it starts; one during
     the run asks it to stop (a second, during the flush, only repeats the request); afterwards they are ignored,
     even while the interpreter finalizes (it resets Python-level handlers to the default, fatal, action). Started
-    by a launcher that hands it a pipe (uvsitl.sitl.parent_watch), the pipe's end is a SIGTERM."""
+    by a launcher that hands it a pipe (uvsitl.sitl.parent_watch), the pipe's end is a SIGTERM; a ready line
+    nobody reads any more (that launcher gone during the build) stops the run at once, its state saved."""
     early: list[int] = []
     previous = {sig: signal.signal(sig, lambda signum, frame: early.append(signum))
                 for sig in (signal.SIGINT, signal.SIGTERM)}
@@ -285,7 +288,11 @@ def serve(build: Callable[[], S]) -> tuple[S, int]:
         signal.signal(sig, server.request_stop)
     if early:
         server.request_stop()
-    print(server.ready_line(), flush=True)
+    try:
+        print(server.ready_line(), flush=True)
+    except BrokenPipeError:  # whoever reads our stdout is gone (a launcher killed while this one was built)
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - for the rest of the process
+        server.request_stop()
     code = server.run()
     for sig in previous:
         signal.signal(sig, signal.SIG_IGN)
