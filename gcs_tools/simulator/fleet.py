@@ -21,8 +21,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from gcs_tools.simulator.launcher import (COMPILED_PREFIX, COMPILING_PREFIX, FIRST_COMPILE_TIMEOUT_S, READY_PREFIX,
-                                          SitlStartError, SummaryFile, mavlink_client_url, parse_ready_line,
-                                          run_options, stop_child)
+                                          Lifeline, SitlStartError, SummaryFile, mavlink_client_url,
+                                          parse_ready_line, run_options, stop_child)
 
 FLEET_READY_PREFIX = "uvsitl fleet ready:"
 ADDED = re.compile(r"uvsitl fleet added vehicle (\d+): (uvsitl ready: .*)")
@@ -146,6 +146,7 @@ class FleetProcess:
         self._command_lock = threading.Lock()
         self._compile_seen_s = -float("inf")  # when a first-run compile line last came (monotonic s)
         self._readers: list[threading.Thread] = []
+        self._lifeline = Lifeline()  # the pipe the fleet stops at the end of, whether or not it has control
 
     @property
     def pid(self) -> int | None:
@@ -163,10 +164,11 @@ class FleetProcess:
         """Spawn the fleet and block until its ready line (SitlStartError on exit or timeout); once only."""
         if self._proc is not None:
             return self
-        env = dict(os.environ, PYTHONUNBUFFERED="1")
-        self._proc = subprocess.Popen(self.argv, stdin=subprocess.PIPE if self.control else subprocess.DEVNULL,
-                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
-                                      start_new_session=True)
+        with self._lifeline.handed() as (watch_env, watched):
+            self._proc = subprocess.Popen(self.argv, stdin=subprocess.PIPE if self.control else subprocess.DEVNULL,
+                                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                          env=dict(os.environ, PYTHONUNBUFFERED="1", **watch_env),
+                                          start_new_session=True, pass_fds=watched)
         self._readers = [threading.Thread(target=self._read_stdout, name="uvsitl-fleet-stdout", daemon=True),
                          threading.Thread(target=self._read_stderr, name="uvsitl-fleet-stderr", daemon=True)]
         for reader in self._readers:
@@ -242,6 +244,7 @@ class FleetProcess:
             except OSError:
                 pass
         code = stop_child(self._proc, timeout_s)
+        self._lifeline.close()
         for reader in self._readers:
             reader.join(timeout=2.0)
         for stream in (self._proc.stdout, self._proc.stderr):

@@ -18,7 +18,8 @@ import threading
 import time
 import weakref
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 
 from gcs_tools.errors import GcsError
@@ -147,7 +148,7 @@ class SitlProcess:
         self._lines: queue.Queue[str | None] = queue.Queue()
         self._proc: subprocess.Popen | None = None
         self._reader: threading.Thread | None = None
-        self._lifeline: int | None = None  # the write end of the pipe the child watches (PARENT_FD_ENV)
+        self._lifeline = Lifeline()  # the pipe the child stops at the end of
 
     @property
     def mavlink_url(self) -> str:
@@ -186,20 +187,15 @@ class SitlProcess:
         self._lines, self.ready, self.figures = queue.Queue(), {}, None
         self.output.clear()
         self._summary = SummaryFile(self.argv)
-        self._close_lifeline()
-        watched, self._lifeline = os.pipe()  # its end, when this process is gone however it ended, stops the child
-        _lifelines.add(self)
-        env = dict(os.environ, PYTHONUNBUFFERED="1", **{PARENT_FD_ENV: f"{watched}:{os.getpid()}"})
         try:
-            self._proc = subprocess.Popen(self._summary.argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                                          stderr=subprocess.STDOUT, text=True, env=env, start_new_session=True,
-                                          pass_fds=(watched,))
+            with self._lifeline.handed() as (watch_env, watched):
+                self._proc = subprocess.Popen(self._summary.argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                                              stderr=subprocess.STDOUT, text=True, start_new_session=True,
+                                              env=dict(os.environ, PYTHONUNBUFFERED="1", **watch_env),
+                                              pass_fds=watched)
         except BaseException:
             self._summary.collect(read=False)
-            self._close_lifeline()
             raise
-        finally:
-            os.close(watched)
         self._reader = threading.Thread(target=self._read_output, name="uvsitl-output", daemon=True)
         self._reader.start()
         try:
@@ -247,7 +243,7 @@ class SitlProcess:
         if proc is None:
             return None
         code = stop_child(proc, timeout_s)
-        self._close_lifeline()
+        self._lifeline.close()
         if self._reader is not None:
             self._reader.join(timeout=2.0)
         if proc.stdout is not None and not (self._reader and self._reader.is_alive()):
@@ -257,14 +253,6 @@ class SitlProcess:
             self._summary = None
         return code
 
-    def _close_lifeline(self) -> None:
-        """The write end of the child's pipe closed (the child has exited, or was never started; in a forked copy
-        of this process, which must not keep the child flying)."""
-        fd, self._lifeline = self._lifeline, None
-        if fd is not None:
-            with contextlib.suppress(OSError):
-                os.close(fd)
-
     def __enter__(self) -> "SitlProcess":
         return self.start()
 
@@ -272,14 +260,46 @@ class SitlProcess:
         self.stop()
 
 
-_lifelines: weakref.WeakSet[SitlProcess] = weakref.WeakSet()  # those that have held a child's pipe
+class Lifeline:
+    """The pipe a launched `uvsitl` child stops at the end of (uvsitl.sitl.parent_watch): its write end held here
+    until close() (once the child has exited) and in no process this one forks, so the pipe ends when this
+    process is gone, however it ended, and no later than that."""
+
+    def __init__(self) -> None:
+        self._fd: int | None = None  # the write end
+
+    @contextmanager
+    def handed(self) -> Iterator[tuple[dict[str, str], tuple[int, ...]]]:
+        """A new pipe (an earlier one closed) for the child spawned inside the block: the environment entry that
+        names it and the descriptors to pass (Popen's pass_fds). The read end is closed here after the block;
+        the write end too when the spawn fails."""
+        self.close()
+        read_end, self._fd = os.pipe()
+        _lifelines.add(self)
+        try:
+            yield {PARENT_FD_ENV: f"{read_end}:{os.getpid()}"}, (read_end,)
+        except BaseException:
+            self.close()
+            raise
+        finally:
+            os.close(read_end)
+
+    def close(self) -> None:
+        """The write end closed, if open: the child stops (if it still runs) as on SIGTERM."""
+        fd, self._fd = self._fd, None
+        if fd is not None:
+            with contextlib.suppress(OSError):
+                os.close(fd)
+
+
+_lifelines: weakref.WeakSet[Lifeline] = weakref.WeakSet()  # every pipe handed out, for _drop_lifelines_in_child
 
 
 def _drop_lifelines_in_child() -> None:
     """In a process forked from this one (multiprocessing's fork), every child's pipe closed: only the launcher
-    holds its write end, so its children stop when it is gone whatever it forked."""
-    for process in list(_lifelines):
-        process._close_lifeline()
+    holds a write end, so its children stop when it is gone, whatever it forked."""
+    for lifeline in list(_lifelines):
+        lifeline.close()
 
 
 if hasattr(os, "register_at_fork"):  # POSIX

@@ -70,25 +70,37 @@ def test_a_child_silent_past_the_ready_timeout_is_given_up_on_in_that_time():
     assert time.monotonic() - began_s < 15.0
 
 
-LAUNCHER = """
+LAUNCHERS = {  # a launcher of each kind: it starts its child, prints the child's pid, and idles until killed
+    "SitlProcess": """
 import sys, time
 from gcs_tools.simulator.launcher import SitlProcess
-sitl = SitlProcess(["--summary-json", sys.argv[1]], speedup=1.0, tlog=sys.argv[2], ready_timeout_s=60.0).start()
+sitl = SitlProcess(["--summary-json", sys.argv[1] + "/vehicle-1.json"], speedup=1.0, tlog=sys.argv[1] + "/flight.tlog",
+                   ready_timeout_s=60.0).start()
 print(sitl.pid, flush=True)
 time.sleep(120)
-"""
+""",
+    "FleetProcess": """
+import sys, time
+from gcs_tools.simulator.fleet import FleetProcess
+fleet = FleetProcess(["--count", "1", "--speedup", "1", "--no-zenoh", "--summary-dir", sys.argv[1], "--tlog-dir",
+                      sys.argv[1]]).start()
+print(fleet.pid, flush=True)
+time.sleep(120)
+"""}
 
 
 def test_the_launcher_and_its_child_name_the_same_pipe():
     assert PARENT_FD_ENV == parent_watch.PARENT_FD_ENV
 
 
-def test_a_sitl_whose_launcher_was_killed_stops_by_itself_with_its_state_saved(tmp_path, spawn):
-    """A launcher SIGKILLed (a test runner killed without its clean-up) cannot stop its `uvsitl run`, which flies
-    in a session of its own; the pipe the launcher held ends with it, and the SITL stops as SIGTERM stops it:
-    its summary says exit code 0, its tlog is on disk, and the process is gone."""
-    summary, tlog = tmp_path / "summary.json", tmp_path / "flight.tlog"
-    launcher = spawn([sys.executable, "-c", LAUNCHER, summary, tlog])
+@pytest.mark.parametrize("kind", sorted(LAUNCHERS))
+def test_a_sitl_whose_launcher_was_killed_stops_by_itself_with_its_state_saved(tmp_path, spawn, kind):
+    """A launcher SIGKILLed (a test runner killed without its clean-up) cannot stop its `uvsitl run` or `uvsitl
+    fleet` (without a control channel), which flies in a session of its own; the pipe the launcher held ends
+    with it, and the child stops as SIGTERM stops it: its summary says exit code 0, its tlog is on disk, and the
+    process is gone."""
+    summary = tmp_path / "vehicle-1.json"
+    launcher = spawn([sys.executable, "-c", LAUNCHERS[kind], tmp_path])
     readable, _, _ = select.select([launcher.stdout], [], [], 90.0)
     line = launcher.stdout.readline() if readable else ""
     assert line.strip().isdigit(), (line, launcher.poll())
@@ -103,7 +115,7 @@ def test_a_sitl_whose_launcher_was_killed_stops_by_itself_with_its_state_saved(t
             time.sleep(0.05)
         assert gone(sitl_pid)
         assert json.loads(summary.read_text())["exit_code"] == 0
-        assert tlog.stat().st_size > 0
+        assert [tlog.stat().st_size > 0 for tlog in tmp_path.glob("*.tlog")] == [True]
     finally:
         if not gone(sitl_pid):
             os.kill(sitl_pid, signal.SIGKILL)

@@ -40,6 +40,7 @@ from uvsitl.fleet.wake_slice import request as request_short_slice
 from uvsitl.links.zenoh_sessions import SessionPool
 from uvsitl.links.zenoh_settings import resolve_settings
 from uvsitl.links.zenoh_telemetry import ZenohTelemetry
+from uvsitl.sitl.parent_watch import watch_parent
 from uvsitl.sitl.summary import summary_line
 from uvsitl.sitl.vehicle import Sitl
 
@@ -101,6 +102,7 @@ class Fleet:
         host = self.host
         previous = {sig: signal.signal(sig, host.request_stop) for sig in (signal.SIGINT, signal.SIGTERM)}
         previous_wakeup = signal.set_wakeup_fd(host.wake_fd(), warn_on_full_buffer=False)
+        watch_parent()  # a launcher's fleet stops with it (its end SIGTERMs this process)
         try:
             rows = []
             for key, argv in start:

@@ -1,6 +1,7 @@
-"""Stop when the process that started this one is gone: a launcher hands its child the read end of a pipe whose
-write end only it holds; the pipe's end (read gives nothing) means the launcher has exited, however it ended
-(SIGKILL, a crash), and the child stops as SIGTERM would stop it, its state and logs saved.
+"""Stop when the process that started this one is gone: a launcher (gcs_tools.simulator's SitlProcess and FleetProcess)
+hands its `uvsitl run` or `uvsitl fleet` child the read end of a pipe whose write end only it holds; the pipe's end
+(read gives nothing) means the launcher has exited, however it ended (SIGKILL, a crash), and the child stops as
+SIGTERM would stop it, its state and logs saved.
 
 A child in its own session (so a Ctrl-C reaches only the launcher, which stops it in order) would otherwise fly on
 after a launcher killed without its clean-up, a test runner's SIGTERM among them.
@@ -8,7 +9,6 @@ after a launcher killed without its clean-up, a test runner's SIGTERM among them
 
 from __future__ import annotations
 
-import fcntl
 import logging
 import os
 import signal
@@ -27,6 +27,10 @@ def watch_parent() -> threading.Thread | None:
     variable set by something else) is logged and ignored, its descriptor left alone."""
     text = os.environ.pop(PARENT_FD_ENV, None)
     if text is None:
+        return None
+    try:
+        import fcntl  # POSIX, as a launcher that passes a pipe is
+    except ImportError:
         return None
     try:
         fd_text, _, pid_text = text.partition(":")
