@@ -31,6 +31,8 @@ from firmware_sim.vehicle.params import param_specs
 from uvsitl.config_rules import UNBOUNDED, Problem, cross_problem, name_problem, param_problem, rule_problem
 from gcs_tools import yaml_loader
 
+SHIPPED_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # the shipped files' parser: libyaml's, if PyYAML has it
+
 
 class ConfigError(UvsitlError):
     """A configuration file or override that is missing, malformed, unknown or non-physical; reason is the
@@ -52,7 +54,7 @@ def _defaults() -> dict:
     for f in files:
         text = f.read_text(encoding="utf-8")
         try:
-            data = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+            data = yaml.load(text, Loader=SHIPPED_LOADER)
         except yaml.YAMLError:
             data = None
         if not isinstance(data, dict):  # read again as a user's file is, for its one-line error (or {} when empty)

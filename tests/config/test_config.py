@@ -7,7 +7,7 @@ import yaml
 
 from firmware_sim.vehicle.params import param_specs
 from gcs_tools import yaml_loader
-from uvsitl.config import ConfigError, load_config
+from uvsitl.config import SHIPPED_LOADER, ConfigError, load_config
 from uvsitl.config_rules import PARAM_KEYS
 
 
@@ -123,5 +123,5 @@ def test_the_shipped_files_read_by_libyaml_give_what_the_project_loader_gives():
     for f in resources.files("uvsitl.defaults").iterdir():
         if f.name.endswith(".yaml"):
             text = f.read_text(encoding="utf-8")
-            fast, project = yaml.load(text, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader)), yaml_loader.load(text)
+            fast, project = yaml.load(text, Loader=SHIPPED_LOADER), yaml_loader.load(text)
             assert repr(fast) == repr(project), f.name

@@ -147,6 +147,16 @@ def moving_vehicle(hosted: bool) -> Sitl:
     return Sitl(config, options, hosted=hosted)
 
 
+def hosted_vehicles(host: Host, speedups: list[float | None]) -> list[Sitl]:
+    """Vehicles of the open-sea preset (seed 7) at speedups, added to host under keys 1, 2, ... (sysid = key)."""
+    config = load_config(None, ["sensors.seed=7"], None, "open-sea")
+    vehicles = [Sitl(config, SitlOptions(sysid=key, speedup=speedup, listen=("127.0.0.1", 0), outs=()), hosted=True)
+                for key, speedup in enumerate(speedups, start=1)]
+    for key, sitl in enumerate(vehicles, start=1):
+        host.add(key, sitl)
+    return vehicles
+
+
 def test_a_hosted_vehicle_flies_its_quiet_ticks_compiled_when_paced_and_ends_at_its_duration():
     """Two vehicles on one host at speedup 40 for 4 simulated s: most ticks are flown compiled (the firmware's
     tick runs in Python for a few), each ends by itself at --duration, as run() would, with the same plant."""
@@ -178,10 +188,8 @@ def test_a_hosted_vehicle_flies_its_quiet_ticks_compiled_when_paced_and_ends_at_
 def test_a_hosted_vehicle_stopped_between_looks_has_flown_every_tick_the_wall_clock_reached():
     """The host looks only when a tick needs Python: a vehicle stopped between two looks is flown through the
     ticks due by then before it is closed, so its figures tell the simulated time `uvsitl run` would have reached."""
-    config = load_config(None, ["sensors.seed=7"], None, "open-sea")
-    sitl = Sitl(config, SitlOptions(sysid=1, speedup=20.0, listen=("127.0.0.1", 0), outs=()), hosted=True)
     host = Host(lambda key, sitl, code: host.request_stop())
-    host.add(1, sitl)
+    [sitl] = hosted_vehicles(host, [20.0])
     stopped_s, _ = fly_then_stop(host, 0.3)
     assert sitl.pacer.deadline(tick_time_us(sitl.k, sitl.autopilot_hz)) > stopped_s  # the next to fly was not due
     assert sitl.figures()["simulated_s"] == tick_time_us(sitl.k - 1, sitl.autopilot_hz) / 1e6 > 0
@@ -209,14 +217,10 @@ def test_the_vehicles_a_fleet_begins_with_fall_due_after_a_lead_each_at_its_phas
     started before the first is due: a start takes ~0.08 ms) plus its phase offset, however long the starts before
     it took (read again each start, the phases of the last of 100 vehicles would drift by ~8 ms); an unpaced one
     starts at once."""
-    config = load_config(None, ["sensors.seed=7"], None, "open-sea")
     now_s = time.monotonic()
     ticking = itertools.count()
     host = Host(lambda key, sitl, code: None, clock=lambda: now_s + 1e-3 * next(ticking))  # 1 ms a reading
-    vehicles = [Sitl(config, SitlOptions(sysid=key, speedup=speedup, listen=("127.0.0.1", 0), outs=()), hosted=True)
-                for key, speedup in ((1, 1.0), (2, 10.0), (3, None), (4, 1.0))]
-    for key, sitl in enumerate(vehicles, start=1):
-        host.add(key, sitl)
+    vehicles = hosted_vehicles(host, [1.0, 10.0, None, 1.0])
     host.request_stop()  # run() starts the clocks, then returns at once
     host.run()
     host.close()
@@ -230,12 +234,8 @@ def test_the_vehicles_a_fleet_begins_with_fall_due_after_a_lead_each_at_its_phas
 def test_a_fleet_stops_every_vehicle_at_the_same_moment_however_long_one_takes_to_save():
     """Stopping the host flies every vehicle through the tick due then before any is saved: a first vehicle whose
     saving takes 0.2 s of wall time leaves the others at the stop, not flown on through it."""
-    config = load_config(None, ["sensors.seed=7"], None, "open-sea")
     host = Host(lambda key, sitl, code: host.request_stop())
-    vehicles = [Sitl(config, SitlOptions(sysid=key, speedup=10.0, listen=("127.0.0.1", 0), outs=()), hosted=True)
-                for key in (1, 2, 3)]
-    for key, sitl in enumerate(vehicles, start=1):
-        host.add(key, sitl)
+    vehicles = hosted_vehicles(host, [10.0, 10.0, 10.0])
     real_finish = vehicles[0].finish
 
     def slow_finish() -> None:
@@ -251,14 +251,10 @@ def test_a_fleet_stops_every_vehicle_at_the_same_moment_however_long_one_takes_t
 
 
 def test_a_vehicle_whose_saving_fails_exits_1_and_the_others_are_saved_all_the_same():
-    config = load_config(None, ["sensors.seed=7"], None, "open-sea")
     host = Host(lambda key, sitl, code: host.request_stop())
-    vehicles = [Sitl(config, SitlOptions(sysid=key, speedup=10.0, listen=("127.0.0.1", 0), outs=()), hosted=True)
-                for key in (1, 2, 3)]
+    vehicles = hosted_vehicles(host, [10.0, 10.0, 10.0])
     saved = []
-    for key, sitl in enumerate(vehicles, start=1):
-        host.add(key, sitl)
-
+    for sitl in vehicles:
         def finish(sitl: Sitl = sitl, real=sitl.finish) -> None:
             if sitl is vehicles[0]:
                 raise OSError(28, "No space left on device")
