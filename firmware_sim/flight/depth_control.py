@@ -17,7 +17,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 
 from firmware_sim.control import ardusub_psc as psc
-from firmware_sim.control.ardusub_psc import PSC, STATE, PscParams
+from firmware_sim.control.ardusub_psc import STATE, PscParams
 from firmware_sim.flight.mode_host import ModeHost
 from firmware_sim.flight.pilot import fly_pilot_rate
 from firmware_sim.vehicle.config import FirmwareConfig
@@ -55,16 +55,15 @@ class DepthControl(Protocol):
 
 
 class SpanPart(NamedTuple):
-    """A depth controller's part of fast_tick's rows: ArduSub's controller's (flies: it flies, else the SMC)
-    state row x (STATE) and parameters q (PSC), when it last ran and its step dt (s), whether it holds by a climb
-    rate of 0 (althold_step) rather than flying to its goal (guided_step)."""
+    """A depth controller's part of fast_tick's rows: ArduSub's controller's state row x (STATE) and parameters q
+    (PSC; None: the SMC flies), when it last ran and its step dt (s), whether it holds by a climb rate of 0
+    (althold_step) rather than flying to its goal (guided_step)."""
 
-    flies: bool
     holds: bool
     last_s: float
     period_s: float
     x: np.ndarray
-    q: np.ndarray
+    q: np.ndarray | None
 
 
 def depth_control(config: FirmwareConfig, params: ParamTable) -> DepthControl:
@@ -177,8 +176,7 @@ class PscTracking:
         return host.guidance.target_depth_m == self.goal_m
 
     def span_state(self) -> SpanPart:
-        return SpanPart(flies=True, holds=self.rate_hold, last_s=self.last_s, period_s=self.period_s, x=self.x,
-                        q=self.q)
+        return SpanPart(holds=self.rate_hold, last_s=self.last_s, period_s=self.period_s, x=self.x, q=self.q)
 
     def absorb_span(self, last_s: float, period_s: float, x: np.ndarray) -> None:
         self.last_s, self.period_s = last_s, period_s
@@ -198,8 +196,8 @@ class PscTracking:
         st.s_mps = 0.0
 
 
-_SMC_PART = SpanPart(flies=False, holds=False, last_s=math.nan, period_s=0.0, x=np.zeros(STATE.size),
-                     q=np.zeros(PSC.size))   # what an SMC's span carries of ArduSub's controller: never read
+_SMC_PART = SpanPart(holds=False, last_s=math.nan, period_s=0.0, x=np.zeros(STATE.size),
+                     q=None)   # what an SMC's span carries of ArduSub's controller: its state row, never read
 
 
 def throttle_of(thrust_n: float, max_n: float, min_n: float) -> float:

@@ -24,7 +24,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from firmware_sim.control.ardusub_psc import PSC, STATE, PscRow, PscState, althold_step, guided_step
+from firmware_sim.control.ardusub_psc import STATE, PscState, althold_step, guided_step
 from firmware_sim.control.energy import PowerTable
 from firmware_sim.control.smc import DESIGN, smc_integrate, smc_law
 from firmware_sim.control.trajectory import reference
@@ -69,16 +69,13 @@ class SpanSettings(NamedTuple):
     target_m: float              # the goal's depth and how near counts as there (m)
     tolerance_m: float
     watch_phi_mps: float         # SmcWatch's |s| bound (inf: none)
-    psc_flies: bool              # ArduSub's controller flies the depth, not the SMC
-    psc_holds: bool              # it holds by a climb rate of 0 (althold_step), else flies to its goal (guided_step)
-    psc_params: PscRow           # its parameters (PSC)
+    psc_holds: bool              # ArduSub's controller holds by a climb rate of 0 (althold_step), else its goal
 
 
 SPAN = layout(SpanState)
 SETTINGS = layout(SpanSettings)
-# where ArduSub's controller's rows are in them (numba reads a global tuple's ints as constants, not a layout's size)
+# where ArduSub's controller's row is in it (numba reads a global tuple's ints as constants, not a layout's size)
 PSC_STATE = (SPAN.psc, SPAN.psc + STATE.size)
-_PSC_PARAMS = (SETTINGS.psc_params, SETTINGS.psc_params + PSC.size)
 
 
 # the estimator's, compiled
@@ -87,18 +84,22 @@ _pressure_depth_m, _follow_reading = kernel(pressure_depth_m), kernel(follow_rea
 
 @kernel
 def fast_tick(t: float, pressure_pa: float, velocity_mps: float, accel_mps2: float, pressure_time_s: float,
-              state: np.ndarray, settings: np.ndarray, table: np.ndarray, design: np.ndarray, power: PowerTable,
-              checkpoint: np.ndarray, keep_checkpoint: bool) -> bool:
+              state: np.ndarray, settings: np.ndarray, table: np.ndarray | None, design: np.ndarray,
+              power: PowerTable, psc: np.ndarray | None, checkpoint: np.ndarray, keep_checkpoint: bool) -> bool:
     """Autopilot.tick at t (s) for a reading of a pressure sample pressure_pa (Pa) taken at pressure_time_s (s)
     with, the estimate inertial, the accelerometer's accel_mps2 (m/s^2), else a perfect velocity_mps (m/s), on the
     rows state (SPAN) and settings (SETTINGS) of a QuietWindow (the rows one by one: a tuple of arrays handed to a
     kernel costs their reference counts, every tick).
 
-    Battery drain of the last thrust since the last tick, the estimate, then, tracking, the reference of
-    table at t and the SMC (Eq. 44, design a smc_design row), or ArduSub's controller's step within design's
-    thrust bounds, or, disarmed, no thrust. True when done (state updated, and with keep_checkpoint the row after
-    the sensors in checkpoint's first SPAN.size); False, state untouched, when the tick needs the per-tick path
-    (see the module docstring).
+    Battery drain of the last thrust since the last tick, the estimate, then, tracking, the reference of the
+    plan's table at t and the SMC (Eq. 44, design a smc_design row), or ArduSub's controller's step on its
+    parameters psc (a PSC row) within design's thrust bounds, or, disarmed, no thrust. True when done (state
+    updated, and with keep_checkpoint the row after the sensors in checkpoint's first SPAN.size); False, state
+    untouched, when the tick needs the per-tick path (see the module docstring).
+
+    Of table and psc the controller that does not fly has None, the vehicle's whole run: numba drops a branch on
+    an argument's being None before typing, so a compile (this kernel's, and its callers' for these types) holds
+    one controller's kernels, not both, and a first run compiles only its own.
     """
     e, f = SPAN.estimate, SETTINGS.filter  # where the estimator's filters (FILTER) and constants start
     g = f + FILTER_SETTINGS.gains
@@ -130,12 +131,12 @@ def fast_tick(t: float, pressure_pa: float, velocity_mps: float, accel_mps2: flo
     u = 0.0
     z_d, v_d, a_d, s = state[SPAN.z_d_m], state[SPAN.v_d_mps], state[SPAN.a_d_mps2], state[SPAN.s_mps]
     integral, integral_t = state[SPAN.smc_integral_ms], state[SPAN.smc_integral_time_s]
-    tracking, psc_flies = settings[SETTINGS.tracking] == 1.0, settings[SETTINGS.psc_flies] == 1.0
+    tracking = settings[SETTINGS.tracking] == 1.0
     if tracking:
         if t >= settings[SETTINGS.arrive_from_s] and abs(depth - settings[SETTINGS.target_m]) <= \
                 settings[SETTINGS.tolerance_m]:
             return False
-        if not psc_flies:
+        if table is not None:
             z_d, v_d, a_d = reference(table, t)
             integral = smc_integrate(integral, depth - z_d, 0.0 if math.isnan(integral_t) else t - integral_t,
                                      design)
@@ -153,8 +154,8 @@ def fast_tick(t: float, pressure_pa: float, velocity_mps: float, accel_mps2: flo
     if keep_checkpoint:  # the sensors read; the thrust, the reference and ArduSub's controller still the last tick's
         for i in range(state.size):  # not a slice assignment: numba compiles its shape-mismatch message for one
             checkpoint[i] = state[i]
-    if tracking and psc_flies:
-        u, z_d, v_d, a_d = _psc_step(t, depth, velocity, accel, state, settings, design)
+    if tracking and psc is not None:
+        u, z_d, v_d, a_d = _psc_step(t, depth, velocity, accel, state, settings, design, psc)
         s = 0.0
     state[SPAN.thrust_n] = u
     state[SPAN.z_d_m], state[SPAN.v_d_mps], state[SPAN.a_d_mps2], state[SPAN.s_mps] = z_d, v_d, a_d, s
@@ -164,15 +165,16 @@ def fast_tick(t: float, pressure_pa: float, velocity_mps: float, accel_mps2: flo
 
 @kernel
 def _psc_step(t: float, depth: float, velocity: float, accel: float, state: np.ndarray, settings: np.ndarray,
-              design: np.ndarray) -> tuple[float, float, float, float]:
+              design: np.ndarray, q: np.ndarray) -> tuple[float, float, float, float]:
     """ArduSub's controller's tick at t (s) as PscTracking.track flies it, on the estimate (depth m, velocity m/s,
-    accel m/s^2, down positive) and its state row in state (SPAN.psc, updated with its step's time): its thrust
-    (N, + down) and the shaped path (m, m/s, m/s^2, down positive) the telemetry reports as the reference."""
+    accel m/s^2, down positive), its parameters q (PSC) and its state row in state (SPAN.psc, updated with its
+    step's time): its thrust (N, + down) and the shaped path (m, m/s, m/s^2, down positive) the telemetry reports
+    as the reference."""
     if t > state[SPAN.psc_last_s]:  # its step: the time since it last ran, or the last step when it runs again
         state[SPAN.psc_period_s] = t - state[SPAN.psc_last_s]
     state[SPAN.psc_last_s] = t
     dt, max_n, min_n = state[SPAN.psc_period_s], design[DESIGN.max_n], design[DESIGN.min_n]
-    x, q = state[PSC_STATE[0]:PSC_STATE[1]], settings[_PSC_PARAMS[0]:_PSC_PARAMS[1]]
+    x = state[PSC_STATE[0]:PSC_STATE[1]]
     if settings[SETTINGS.psc_holds] == 1.0:
         u = althold_step(0.0, depth, velocity, accel, dt, max_n, min_n, q, x)
     else:

@@ -36,7 +36,7 @@ from firmware_sim.vehicle.readings import SensorReading
 from firmware_sim.vehicle.scheduler import Scheduler
 from firmware_sim.vehicle.state import VehicleState
 
-_NO_PLAN = np.zeros((1, SEGMENT.size))  # the table a disarmed quiet window hands fast_tick (never read)
+_NO_PLAN = np.zeros((1, SEGMENT.size))  # the table a disarmed SMC's quiet window hands fast_tick (never read)
 # a SPAN row's battery, reference and SMC integral, each read in one call (at every checkpoint)
 _BATTERY = operator.itemgetter(SPAN.energy_j, SPAN.consumed_mah, SPAN.current_a, SPAN.voltage_v)
 _REFERENCE = operator.itemgetter(SPAN.z_d_m, SPAN.v_d_mps, SPAN.a_d_mps2, SPAN.s_mps)
@@ -46,15 +46,17 @@ _PSC = slice(*PSC_STATE)   # ArduSub's controller's state row in a SPAN row
 
 class QuietWindow(NamedTuple):
     """Ticks that are nothing but fast_tick's arithmetic: those before until_s (s), on the rows state (SPAN) and
-    settings (SETTINGS), the plan's table, the SMC design and the power table; the scheduled tasks are next due at
-    tasks_due (s, task_periods apart: Scheduler.deadlines)."""
+    settings (SETTINGS), the plan's table the SMC tracks (None: ArduSub's controller flies), the SMC design, the
+    power table and ArduSub's controller's parameters psc (PSC; None: the SMC flies); the scheduled tasks are next
+    due at tasks_due (s, task_periods apart: Scheduler.deadlines)."""
 
     until_s: float
     state: np.ndarray
     settings: np.ndarray
-    table: np.ndarray
+    table: np.ndarray | None
     design: np.ndarray
     power: PowerTable
+    psc: np.ndarray | None
     tasks_due: np.ndarray
     task_periods: np.ndarray
 
@@ -144,13 +146,13 @@ class Spans:
                 filter=est.filter_settings(), capacity_mah=ap.params.values["BATT_CAPACITY"], cells=bat.cells,
                 tracking=tracking, arrive_from_s=g.plan.t_end if tracking and not g.arrived else math.inf,
                 target_m=g.target_depth_m, tolerance_m=ap.config.arrival_tolerance_m,
-                watch_phi_mps=ctrl.phi if ctrl.switch == "sat" else math.inf, psc_flies=part.flies,
-                psc_holds=part.holds, psc_params=part.q))
+                watch_phi_mps=ctrl.phi if ctrl.switch == "sat" else math.inf, psc_holds=part.holds))
             self._settings = key, settings
         tasks_due, task_periods = ap.scheduler.deadlines()
-        return QuietWindow(until_s=until, state=state, settings=self._settings[1],
-                           table=g.plan.table if tracking else _NO_PLAN, design=ap.design, power=bat.power.table,
-                           tasks_due=np.array(tasks_due), task_periods=np.array(task_periods))
+        table = None if part.q is not None else g.plan.table if tracking else _NO_PLAN
+        return QuietWindow(until_s=until, state=state, settings=self._settings[1], table=table, design=ap.design,
+                           power=bat.power.table, psc=part.q, tasks_due=np.array(tasks_due),
+                           task_periods=np.array(task_periods))
 
     def absorb_span(self, window: QuietWindow, first_tick_s: Callable[[float], float],
                     checkpoints: np.ndarray) -> int | None:

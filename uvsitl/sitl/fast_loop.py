@@ -102,6 +102,7 @@ def fly_quiet(ticks: tuple, plant: np.ndarray, plant_state: np.ndarray, start: t
     done_steps, z, v, a = start.done_steps, start.z_m, start.v_mps, start.a_mps2
     sensor, held, noise, noise_first = sensors.row, sensors.held, sensors.noise, sensors.noise_first
     state, settings, table, design, power = window.state, window.settings, window.table, window.design, window.power
+    psc = window.psc  # it or table None: this kernel compiles for one depth controller, as fast_tick does
     tasks_due, task_periods = window.tasks_due, window.task_periods
     dt = 1.0 / phys_hz
     ran = kept = 0
@@ -141,7 +142,7 @@ def fly_quiet(ticks: tuple, plant: np.ndarray, plant_state: np.ndarray, start: t
             accel = _imu_accel(a_tick, sensor[SENSOR.accel_bias_mps2], sensor[SENSOR.accel_noise_mps2],
                                noise[draws, NOISE.accel])
         row = checkpoints[min(kept, room - 1)]
-        if not fast_tick(t, pressure, v_tick, accel, sampled_s, state, settings, table, design, power, row, due):
+        if not fast_tick(t, pressure, v_tick, accel, sampled_s, state, settings, table, design, power, psc, row, due):
             break
         z, v, a, done_steps = z_tick, v_tick, a_tick, done_steps + steps
         held[HELD.slot], held[HELD.pressure_pa], held[HELD.time_s] = held_slot, held_pa, held_s

@@ -43,8 +43,8 @@ def warm_up(firmware: FirmwareConfig, sensor_model: DepthSensorModel, plant: Pla
     (spans: unpaced), a few more as one span. It reads a sensor of its own (of sensor_model), leaving the loop's
     untouched. The goal is ALT_HOLD's (a depth alone), which needs no position source, so every vehicle warms up
     the same; with ArduSub's depth controller, the pilot's climb rate too, and the span disarmed (the stick still
-    held, no tick is quiet; a span's kernel and its argument types are the same armed or not, whichever controller
-    flies). Returns the throwaway autopilot."""
+    held, no tick is quiet; a span's kernel and its argument types are the same armed or not). Returns the
+    throwaway autopilot."""
     ap = Autopilot(firmware)
     sensor = DepthSensor(sensor_model)
     *engage, goal = _dive_commands(ap.sysid, firmware.planner.max_depth_m)

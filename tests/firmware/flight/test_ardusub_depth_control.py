@@ -10,7 +10,6 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from firmware_sim.control import ardusub_psc as psc
 from firmware_sim.flight.depth_control import PscTracking, SmcTracking
-from firmware_sim.flight.fast_tick import SETTINGS
 from firmware_sim.flight.pilot import pilot_climb_rate_mps
 from firmware_sim.vehicle.config import FirmwareConfig
 from tests.firmware.flight.test_ardusub_modes import stick
@@ -60,8 +59,8 @@ def test_a_guided_goal_is_flown_as_the_offline_emulation_flies_it():
         guided(vehicle, 6.0, 25.0)
         vehicle.ap.streaming = False      # no stream deadline ends a window
     window = rig.ap.quiet_window(rig.t)
-    assert window is not None and window.settings[SETTINGS.psc_flies] == 1.0
-    assert smc.ap.quiet_window(smc.t).settings[SETTINGS.psc_flies] == 0.0
+    assert window is not None and window.psc is rig.ap.depth_control.q and window.table is None   # no SMC's plan
+    assert smc.ap.quiet_window(smc.t).psc is None
     t, z = np.array(rig.trace)[:, 0], np.array(rig.trace)[:, 1]
     q = psc.PscParams().row()
     x = psc.new_state(q)
