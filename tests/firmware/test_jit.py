@@ -114,6 +114,32 @@ def test_the_first_compile_is_announced_once_for_the_whole_warm_up_then_cached(r
     assert any(tmp_path.rglob("*.nbi"))  # numba's cache index, under the given directory
 
 
+SPANS_PROBE = """
+import json
+from numba.core import event
+from uvsitl.config import load_config
+from uvsitl.sitl.warm_up import warm_up
+from uvsitl.world.build import plant_from_config, sensors_from_config
+compiled = event.RecordingListener()
+event.register("numba:compile", compiled)
+config = load_config()
+sensor = sensors_from_config(config, config["sitl"]["autopilot_hz"])[0].model
+warm_up(config.firmware(1), sensor, plant_from_config(config, ideal_thrusters=config["thrusters"]["ideal"]), spans=True)
+print(json.dumps(sorted({f"{e.data['dispatcher'].py_func.__module__}.{e.data['dispatcher'].py_func.__qualname__}"
+                         for _, e in compiled.buffer if e.is_start})))
+"""
+
+
+def test_an_smc_vehicles_spans_compile_none_of_ardusubs_controller(run_python, tmp_path):
+    """On an empty cache, the warm-up of a vehicle the SMC flies, compiled spans and all, compiles the span's
+    kernels and the SMC's, and none of ArduSub's depth controller, which its spans carry but never run."""
+    compiled = json.loads(run_python(SPANS_PROBE, NUMBA_CACHE_DIR=str(tmp_path)).stdout)
+    assert {"uvsitl.sitl.fast_loop.fly_quiet", "firmware_sim.flight.fast_tick.fast_tick",
+            "firmware_sim.control.smc.smc_law"} <= set(compiled), compiled
+    ardusubs = [name for name in compiled if name.startswith("firmware_sim.control.ardusub_psc.") or "psc" in name]
+    assert not ardusubs, ardusubs
+
+
 LOCK_PROBE = """
 import fcntl, pathlib, sys, threading
 sys.path.insert(0, sys.argv[1])
