@@ -170,13 +170,17 @@ class Kernel:
         return self._ready(*args)
 
     def _prepare(self, args: tuple) -> Callable:
-        """The dispatcher, compiled (or loaded from the cache) for args; a real compile is announced once."""
+        """The dispatcher, compiled (or loaded from the cache) for args' types; a compile is announced once, as a
+        process's first compile (a marker file a kernel and signature says the cache has the code). Later calls
+        go straight to the dispatcher, which compiles a new signature unannounced."""
         global _announced, _batch_began_s
         numba = _numba()
 
         fn = self.dispatcher()
-        marker = self._cache_dir / f"{self.py_func.__module__}.{self.py_func.__qualname__}.compiled"
         signature = tuple(_arg_type(a) for a in args)
+        # one marker a signature: a kernel compiled for one depth controller's types compiles again for the other's
+        typed = hashlib.sha256(str(signature).encode()).hexdigest()[:16]
+        marker = self._cache_dir / f"{self.py_func.__module__}.{self.py_func.__qualname__}.{typed}.compiled"
         if marker.exists() or _announced:
             fn.compile(signature)
         else:

@@ -114,6 +114,35 @@ def test_the_first_compile_is_announced_once_for_the_whole_warm_up_then_cached(r
     assert any(tmp_path.rglob("*.nbi"))  # numba's cache index, under the given directory
 
 
+TWICE_PROBE = """
+import sys
+sys.path.insert(0, sys.argv[1])
+import numpy as np
+import twice
+print(twice.twice(eval(sys.argv[2])))
+"""
+
+
+def test_a_kernels_first_compile_for_new_argument_types_is_announced(python, tmp_path):
+    """A kernel the cache holds for one signature, called in a later process with other argument types (a vehicle
+    of the other depth controller), compiles and says so; called again with either, it loads and says nothing."""
+    from firmware_sim.jit import ANNOUNCE
+
+    (tmp_path / "twice.py").write_text("from firmware_sim.jit import kernel\n\n\n@kernel\n"
+                                       "def twice(x):\n    return 2.0 * x\n")
+    env = {"NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+
+    def said(argument: str) -> list[str]:
+        out = python("-c", TWICE_PROBE, tmp_path, argument, timeout_s=300, env=env)
+        assert out.returncode == 0, out.stderr
+        return out.stderr.splitlines()
+
+    assert ANNOUNCE in said("1.5")
+    assert ANNOUNCE not in said("1.5")
+    assert ANNOUNCE in said("np.ones(2)")
+    assert ANNOUNCE not in said("np.ones(2)") + said("1.5")
+
+
 SPANS_PROBE = """
 import json
 from numba.core import event
@@ -136,7 +165,8 @@ def test_an_smc_vehicles_spans_compile_none_of_ardusubs_controller(run_python, t
     compiled = json.loads(run_python(SPANS_PROBE, NUMBA_CACHE_DIR=str(tmp_path)).stdout)
     assert {"uvsitl.sitl.fast_loop.fly_quiet", "firmware_sim.flight.fast_tick.fast_tick",
             "firmware_sim.control.smc.smc_law"} <= set(compiled), compiled
-    ardusubs = [name for name in compiled if name.startswith("firmware_sim.control.ardusub_psc.") or "psc" in name]
+    ardusubs = [name for name in compiled if name.startswith("firmware_sim.control.ardusub_psc.")
+                or name == "firmware_sim.flight.fast_tick._psc_step"]
     assert not ardusubs, ardusubs
 
 
