@@ -55,9 +55,9 @@ class DepthControl(Protocol):
 
 
 class SpanPart(NamedTuple):
-    """A depth controller's part of fast_tick's rows: ArduSub's controller's state row x (STATE) and parameters q
-    (PSC; None: the SMC flies), when it last ran and its step dt (s), whether it holds by a climb rate of 0
-    (althold_step) rather than flying to its goal (guided_step)."""
+    """A depth controller's part of a quiet window: ArduSub's controller's state row x (STATE, in fast_tick's
+    state row), its parameters q (PSC, fast_tick's psc; None: the SMC flies), when it last ran and its step dt
+    (s), whether it holds by a climb rate of 0 (althold_step) rather than flying to its goal (guided_step)."""
 
     holds: bool
     last_s: float
@@ -196,8 +196,8 @@ class PscTracking:
         st.s_mps = 0.0
 
 
-_SMC_PART = SpanPart(holds=False, last_s=math.nan, period_s=0.0, x=np.zeros(STATE.size),
-                     q=None)   # what an SMC's span carries of ArduSub's controller: its state row, never read
+# what an SMC's span carries of ArduSub's controller: a state row, never read, and no parameters
+_SMC_PART = SpanPart(holds=False, last_s=math.nan, period_s=0.0, x=np.zeros(STATE.size), q=None)
 
 
 def throttle_of(thrust_n: float, max_n: float, min_n: float) -> float:

@@ -2,7 +2,8 @@
 message, mode change or SMC warning is due, on the autopilot's numbers as a float row.
 
 Autopilot.quiet_window says when the next ticks are such ticks and hands out their state row (SpanState, laid out
-as SPAN) and settings (SpanSettings, SETTINGS) with the plan's, the SMC's and the power model's rows (a
+as SPAN) and settings (SpanSettings, SETTINGS) with the plan's, the SMC's, the power model's and ArduSub's
+controller's parameters' rows, the one of the controller that does not fly None (a
 firmware_sim.flight.spans.QuietWindow); a shell runs fast_tick on each (uvsitl.sitl.fast_loop, with the plant
 between) and gives the row back to Autopilot.absorb_span. fast_tick calls the kernels the per-tick path calls (the
 estimator's follow_reading or, for readings with an accelerometer, inertial_update, the battery's drain, then
@@ -69,12 +70,13 @@ class SpanSettings(NamedTuple):
     target_m: float              # the goal's depth and how near counts as there (m)
     tolerance_m: float
     watch_phi_mps: float         # SmcWatch's |s| bound (inf: none)
-    psc_holds: bool              # ArduSub's controller holds by a climb rate of 0 (althold_step), else its goal
+    psc_holds: bool              # ArduSub's controller holds a climb rate of 0 (althold_step), else flies to its
+                                 # goal (guided_step)
 
 
 SPAN = layout(SpanState)
 SETTINGS = layout(SpanSettings)
-# where ArduSub's controller's row is in it (numba reads a global tuple's ints as constants, not a layout's size)
+# where ArduSub's controller's row is in SPAN (numba reads a global tuple's ints as constants, not a layout's size)
 PSC_STATE = (SPAN.psc, SPAN.psc + STATE.size)
 
 

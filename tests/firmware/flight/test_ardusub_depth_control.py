@@ -60,7 +60,8 @@ def test_a_guided_goal_is_flown_as_the_offline_emulation_flies_it():
         vehicle.ap.streaming = False      # no stream deadline ends a window
     window = rig.ap.quiet_window(rig.t)
     assert window is not None and window.psc is rig.ap.depth_control.q and window.table is None   # no SMC's plan
-    assert smc.ap.quiet_window(smc.t).psc is None
+    smc_window = smc.ap.quiet_window(smc.t)
+    assert smc_window.psc is None and smc_window.table is smc.ap.guidance.plan.table   # the SMC's plan, no PSC row
     t, z = np.array(rig.trace)[:, 0], np.array(rig.trace)[:, 1]
     q = psc.PscParams().row()
     x = psc.new_state(q)
