@@ -4,6 +4,7 @@ recordings, parameters and summaries whole)."""
 
 from __future__ import annotations
 
+import argparse
 import itertools
 import json
 import os
@@ -21,8 +22,10 @@ from pymavlink import mavutil
 from gcs_tools.logs.foxglove_topics import STATE
 from tests.support.ground_station import Gcs, mavlink2
 from tests.support.whole_logs import mcap_messages, tlog_is_complete, tlog_messages
+from uvsitl.cli import add_config_arguments
+from uvsitl.cli import fleet as fleet_cli
 from uvsitl.config import load_config
-from uvsitl.fleet.host import GRID_PERIODS_SIM_S, START_LEAD_S, Host, phase_offset_sim_s
+from uvsitl.fleet.host import EPOLL_RESOLUTION_S, GRID_PERIODS_SIM_S, START_LEAD_S, Host, phase_offset_sim_s
 from uvsitl.sitl import params_file
 from uvsitl.sitl.options import SitlOptions
 from uvsitl.sitl.vehicle import Sitl
@@ -231,6 +234,25 @@ def test_the_vehicles_a_fleet_begins_with_fall_due_after_a_lead_each_at_its_phas
     assert vehicles[2].pacer.speedup is None
 
 
+@pytest.mark.parametrize("busy_wait", [False, True])
+def test_a_busy_waiting_host_never_sleeps_through_its_short_waits_and_flies_as_a_sleeping_one(monkeypatch, busy_wait):
+    """Eight vehicles at speedup 20 fall due every ~0.3 ms of wall time: a host sleeps through most such waits, one
+    that busy-waits never does (it polls its links until the next look is due); either flies every vehicle through
+    the ticks due when it stops."""
+    naps: list[float] = []
+    sleep = time.sleep
+    monkeypatch.setattr(time, "sleep", lambda wait_s: (naps.append(wait_s), sleep(wait_s))[1])
+    host = Host(lambda key, sitl, code: host.request_stop(), busy_wait=busy_wait)
+    vehicles = hosted_vehicles(host, [20.0] * 8)
+    stopped_s, codes = fly_then_stop(host, 0.5)
+    assert codes == dict.fromkeys(range(1, 9), 0)
+    for sitl in vehicles:
+        last_flown_s = sitl.pacer.deadline(tick_time_us(sitl.k - 1, sitl.autopilot_hz))
+        assert stopped_s - 0.1 < last_flown_s < stopped_s + 0.1
+    short = [wait_s for wait_s in naps if wait_s < EPOLL_RESOLUTION_S]
+    assert not short if busy_wait else len(short) > 100, len(short)
+
+
 def test_a_fleet_stops_every_vehicle_at_the_same_moment_however_long_one_takes_to_save():
     """Stopping the host flies every vehicle through the tick due then before any is saved: a first vehicle whose
     saving takes 0.2 s of wall time leaves the others at the stop, not flown on through it."""
@@ -342,6 +364,17 @@ def test_processes_spread_the_vehicles_and_one_killed_takes_only_its_own(tmp_pat
         code = fleet.stop()
     assert code == 1
     assert not os.path.exists(f"/proc/{pids[1]}") or "Z" in Path(f"/proc/{pids[1]}/stat").read_text().split()[2]
+
+
+def test_a_fleet_spread_over_processes_hands_each_its_busy_wait():
+    """--busy-wait reaches every process of a fleet spread with --processes, and only when given."""
+    parser = argparse.ArgumentParser()
+    add_config_arguments(parser)
+    fleet_cli.add_arguments(parser)
+    for given in ([], ["--busy-wait"]):
+        args = parser.parse_args(["--count", "4", "--processes", "2", "--no-zenoh", *given])
+        assert [fleet_cli._child_args(share, None, args).count("--busy-wait") for share in ((1, 2), (3, 4))] == \
+            [len(given)] * 2
 
 
 @pytest.mark.parametrize("args, message", [

@@ -49,6 +49,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="spread the vehicles over K processes, one per core (default 1: all in this one)")
     p.add_argument("--speedup", default="1", metavar="S",
                    help="simulated seconds per wall second, or 'max' (default 1)")
+    p.add_argument("--busy-wait", action="store_true",
+                   help="spin through the waits under 1 ms between looks instead of sleeping: on a virtual machine "
+                        "an idle CPU may wake milliseconds late; a dense fleet then keeps a core busy")
     p.add_argument("--zenoh-listen", metavar="ENDPOINT",
                    help=f"where the fleet's own router listens (default {DEFAULT_ROUTER})")
     p.add_argument("--zenoh-connect", metavar="ENDPOINT",
@@ -175,7 +178,7 @@ def run(args: argparse.Namespace, config: Config) -> int:
             return _run_children(fleet, args)
         from uvsitl.fleet.process import Fleet
 
-        return Fleet(fleet.router, router, args.control).run(
+        return Fleet(fleet.router, router, args.control, args.busy_wait).run(
             [(sysid, vehicle_args(sysid, fleet.router, args)) for sysid in fleet.sysids])
     finally:
         if router is not None:
@@ -243,6 +246,7 @@ def _child_args(share: tuple[int, ...], router: str | None, args: argparse.Names
         if value is not None:
             extra += ["--" + option.replace("_", "-"), value]
     return ["--count", str(len(share)), "--first-sysid", str(share[0]), "--speedup", args.speedup,
+            *(["--busy-wait"] if args.busy_wait else []),
             *(["--no-zenoh"] if router is None else ["--zenoh-connect", router]), *extra]
 
 

@@ -8,6 +8,10 @@ an idle vehicle costs the host a few calls a simulated second instead of one a t
 look after they fall due. What each
 vehicle flies is what `uvsitl run` flies, tick for tick: the same Sitl, its own pacer, its own files and links.
 A vehicle whose loop fails is logged with its cause, saved and closed, and reported to on_exit; the others fly on.
+Between looks the host sleeps; with busy_wait it spins through the waits shorter than its selector's resolution
+instead, as a dense fleet's are (100 vehicles at 20 Hz: a look every 0.5 ms): an idle virtual CPU may wake
+milliseconds late, every look due meanwhile a deadline miss, and a CPU that spins is not idle. It costs up to the
+core the loop runs on.
 Log lines written while the host works on a vehicle carry its key (uvsitl.fleet.log_tag), so a fleet's stderr
 says whose they are.
 """
@@ -76,11 +80,14 @@ class _Hosted:
 
 class Host:
     """The vehicles of one process, each under an integer key. on_exit(key, sitl, code) hears of a vehicle that
-    ended by itself (--duration: 0, a loop fault: 1), after it was saved and closed."""
+    ended by itself (--duration: 0, a loop fault: 1), after it was saved and closed. busy_wait: the waits shorter
+    than EPOLL_RESOLUTION_S are spun through on clock, not slept (the module docstring says why)."""
 
-    def __init__(self, on_exit: Callable[[int, Sitl, int], None], clock: Callable[[], float] = time.monotonic) -> None:
+    def __init__(self, on_exit: Callable[[int, Sitl, int], None], clock: Callable[[], float] = time.monotonic,
+                 busy_wait: bool = False) -> None:
         self.on_exit = on_exit
         self.clock = clock
+        self._pause = self._spin if busy_wait else self._sleep  # how a wait shorter than EPOLL_RESOLUTION_S passes
         self.stop_requested = False
         self._selector = selectors.DefaultSelector()
         self._vehicles: dict[int, _Hosted] = {}
@@ -237,7 +244,7 @@ class Host:
             if wait_s is not None and wait_s < EPOLL_RESOLUTION_S:
                 ready = select(0)
                 if not ready and wait_s > 0:
-                    time.sleep(wait_s)
+                    ready = self._pause(wait_s)
             else:  # whole ms, less half of one: the selector rounds up, so it never wakes late
                 ready = select(None if wait_s is None else (math.floor(wait_s * 1e3) - 0.5) * 1e-3)
             if ready:
@@ -250,6 +257,23 @@ class Host:
                         hosted = self._vehicles.get(target)
                         if hosted is not None:
                             self._look(hosted, min(woke, hosted.look_s), readable=True)
+
+    @staticmethod
+    def _sleep(wait_s: float) -> list:
+        """Sleep wait_s (s); nothing is read meanwhile (the next turn's select is)."""
+        time.sleep(wait_s)
+        return []
+
+    def _spin(self, wait_s: float) -> list:
+        """Let wait_s (s) pass on the clock polling the links (busy_wait): the selector at timeout 0 lets go of the
+        interpreter's lock, so the links' threads are not kept waiting for it, but not of the CPU. What became
+        readable meanwhile, as soon as it did."""
+        until_s, select = self.clock() + wait_s, self._selector.select
+        while self.clock() < until_s:
+            ready = select(0)
+            if ready:
+                return ready
+        return []
 
     def _look(self, hosted: _Hosted, since_s: float, readable: bool) -> None:
         """Fly the vehicle through the tick this look is for (a frame came: up to the tick due now, where

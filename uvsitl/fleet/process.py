@@ -83,11 +83,13 @@ class _Member:
 
 class Fleet:
     """The vehicles of this process. router: the endpoint vehicles connect to as clients (None: no Zenoh);
-    router_session: that router, when this process runs it (its vehicles then declare on it directly)."""
+    router_session: that router, when this process runs it (its vehicles then declare on it directly); busy_wait:
+    the host spins through its short waits (uvsitl.fleet.host)."""
 
-    def __init__(self, router: str | None, router_session: zenoh.Session | None, control: bool) -> None:
+    def __init__(self, router: str | None, router_session: zenoh.Session | None, control: bool,
+                 busy_wait: bool = False) -> None:
         self.router, self.router_session, self.control = router, router_session, control
-        self.host = Host(self._exited)
+        self.host = Host(self._exited, busy_wait=busy_wait)
         self.pool = SessionPool()
         self._parser = run_parser()
         self._members: dict[int, _Member] = {}
