@@ -51,7 +51,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="simulated seconds per wall second, or 'max' (default 1)")
     p.add_argument("--busy-wait", action="store_true",
                    help="spin through the waits under 1 ms between looks instead of sleeping: on a virtual machine "
-                        "an idle CPU may wake milliseconds late; a dense fleet then keeps a core busy")
+                        "an idle CPU may wake milliseconds late; a dense fleet then keeps a core a process busy")
     p.add_argument("--zenoh-listen", metavar="ENDPOINT",
                    help=f"where the fleet's own router listens (default {DEFAULT_ROUTER})")
     p.add_argument("--zenoh-connect", metavar="ENDPOINT",

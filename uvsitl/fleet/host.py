@@ -11,7 +11,7 @@ A vehicle whose loop fails is logged with its cause, saved and closed, and repor
 Between looks the host sleeps; with busy_wait it spins through the waits shorter than its selector's resolution
 instead, as a dense fleet's are (100 vehicles at 20 Hz: a look every 0.5 ms): an idle virtual CPU may wake
 milliseconds late, every look due meanwhile a deadline miss, and a CPU that spins is not idle. It costs up to the
-core the loop runs on.
+core the loop runs on, which the process's other threads (Zenoh's) and the machine's other work then do not get.
 Log lines written while the host works on a vehicle carry its key (uvsitl.fleet.log_tag), so a fleet's stderr
 says whose they are.
 """
@@ -259,15 +259,15 @@ class Host:
                             self._look(hosted, min(woke, hosted.look_s), readable=True)
 
     @staticmethod
-    def _sleep(wait_s: float) -> list:
+    def _sleep(wait_s: float) -> list[tuple[selectors.SelectorKey, int]]:
         """Sleep wait_s (s); nothing is read meanwhile (the next turn's select is)."""
         time.sleep(wait_s)
         return []
 
-    def _spin(self, wait_s: float) -> list:
-        """Let wait_s (s) pass on the clock polling the links (busy_wait): the selector at timeout 0 lets go of the
-        interpreter's lock, so the links' threads are not kept waiting for it, but not of the CPU. What became
-        readable meanwhile, as soon as it did."""
+    def _spin(self, wait_s: float) -> list[tuple[selectors.SelectorKey, int]]:
+        """Let wait_s (s) pass on the clock polling the links (busy_wait): what became readable meanwhile, as soon as
+        it did. The selector at timeout 0 lets go of the interpreter's lock for each poll, not of the CPU: a
+        links' thread waiting for the lock may take it then, though not as surely as from a sleep."""
         until_s, select = self.clock() + wait_s, self._selector.select
         while self.clock() < until_s:
             ready = select(0)
