@@ -81,7 +81,7 @@ class _Hosted:
 class Host:
     """The vehicles of one process, each under an integer key. on_exit(key, sitl, code) hears of a vehicle that
     ended by itself (--duration: 0, a loop fault: 1), after it was saved and closed. busy_wait: the waits shorter
-    than EPOLL_RESOLUTION_S are spun through on clock, not slept (the module docstring says why)."""
+    than EPOLL_RESOLUTION_S are spun through, the links polled, not slept (the module docstring says why)."""
 
     def __init__(self, on_exit: Callable[[int, Sitl, int], None], clock: Callable[[], float] = time.monotonic,
                  busy_wait: bool = False) -> None:
