@@ -62,6 +62,7 @@ VECTOR_WIDTH = 4  # doubles in an AVX2 register: the width a kernel's vector_wid
 RUNTIME_CACHE = "numba-runtime"  # the start of the cache file of numba's runtime's compiled functions
 INDEX_LOCK = "index.lock"  # in a kernel's numba cache directory: held while its index is saved (_index_lock)
 _announced = False
+_listening = False  # numba's compile events are announced (_listen_for_compiles)
 _counted: list[Any] = []  # the dispatchers of the counted kernels made so far, which a lane kernel gets copies of
 _plain_blocks = 0  # plain_python() blocks open: kernels called inside one run as Python
 _batch_began_s: float | None = None  # inside announcing(), once a compile was announced: when it began (perf_counter s)
@@ -95,7 +96,6 @@ class Kernel:
         self._dispatcher: Any = None
         self._ready: Callable = self._first_call
         self._plain: Callable | None = None
-        self._cache_dir = Path()
         functools.update_wrapper(self, fn)
 
     def _globals_named(self, kind: type) -> list[str]:
@@ -136,8 +136,7 @@ class Kernel:
             for name in self._globals_named(_Prange):
                 g[name] = numba.prange
             digest = hashlib.sha256(b"".join(Path(f).read_bytes() for f in sorted(files))).hexdigest()
-            self._cache_dir = cache_root() / digest[:16]
-            numba.config.CACHE_DIR = str(self._cache_dir)  # read when the dispatcher sets up its cache
+            numba.config.CACHE_DIR = str(cache_root() / digest[:16])  # read when the dispatcher sets up its cache
             # numba's own switch for its runtime's counts; no C-callable wrapper (ctypes, first-class functions),
             # which no caller uses and each kernel would compile
             options = {} if self.counted else {"_nrt": False}
@@ -170,32 +169,9 @@ class Kernel:
         return self._ready(*args)
 
     def _prepare(self, args: tuple) -> Callable:
-        """The dispatcher, compiled (or loaded from the cache) for args' types; a compile is announced once, as a
-        process's first compile (a marker file a kernel and signature says the cache has the code). Later calls
-        go straight to the dispatcher, which compiles a new signature unannounced."""
-        global _announced, _batch_began_s
-        numba = _numba()
-
+        """The dispatcher, compiled (or loaded from the cache) for args' types (a compile announced: _Announcer)."""
         fn = self.dispatcher()
-        signature = tuple(_arg_type(a) for a in args)
-        # one marker a signature: a kernel compiled for one depth controller's types compiles again for the other's
-        typed = hashlib.sha256(str(signature).encode()).hexdigest()[:16]
-        marker = self._cache_dir / f"{self.py_func.__module__}.{self.py_func.__qualname__}.{typed}.compiled"
-        if marker.exists() or _announced:
-            fn.compile(signature)
-        else:
-            _announced = True
-            began = time.perf_counter()
-            print(ANNOUNCE, file=sys.stderr, flush=True)
-            fn.compile(signature)
-            if _batching:
-                _batch_began_s = began
-            else:
-                print(COMPILED.format(time.perf_counter() - began), file=sys.stderr, flush=True)
-        try:
-            marker.touch()
-        except OSError:  # an unwritable cache: numba compiles every run and warns about it itself
-            pass
+        fn.compile(tuple(_arg_type(a) for a in args))
         return fn
 
 
@@ -218,13 +194,47 @@ def _absent(module: str) -> Iterator[None]:
 
 def _numba() -> types.ModuleType:
     """numba, imported (once) without scipy where scipy is not imported yet: numba's import imports scipy only to
-    check its version (>= 1.0; pyproject asks more), ~20 ms of every start that loads a kernel."""
+    check its version (>= 1.0; pyproject asks more), ~20 ms of every start that loads a kernel. Its compiles are
+    announced from then on (_listen_for_compiles)."""
     if "numba" not in sys.modules:
         with _absent("scipy"):
             import numba
     import numba
 
+    if not _listening:
+        _listen_for_compiles(numba)
     return numba
+
+
+def _listen_for_compiles(numba: types.ModuleType) -> None:
+    """Announce the process's first compile on stderr as it begins (ANNOUNCE) and, outside announcing(), its time
+    when the outermost compile ends (COMPILED). numba's compile event fires only when a signature is not in the
+    cache, whichever kernel, signature or caller asks for it: a load from the cache says nothing."""
+    global _listening
+
+    class Announcer(numba.core.event.Listener):
+        def __init__(self) -> None:
+            self.depth, self.began_s = 0, None
+
+        def on_start(self, event: Any) -> None:
+            global _announced, _batch_began_s
+            if self.depth == 0 and not _announced:
+                _announced = True
+                self.began_s = time.perf_counter()
+                print(ANNOUNCE, file=sys.stderr, flush=True)
+                if _batching:
+                    _batch_began_s = self.began_s
+            self.depth += 1
+
+        def on_end(self, event: Any) -> None:
+            self.depth -= 1
+            if self.depth == 0 and self.began_s is not None:
+                if not _batching:
+                    print(COMPILED.format(time.perf_counter() - self.began_s), file=sys.stderr, flush=True)
+                self.began_s = None
+
+    numba.core.event.register("numba:compile", Announcer())
+    _listening = True
 
 
 def _arg_type(value: Any) -> Any:
