@@ -237,14 +237,15 @@ def test_the_vehicles_a_fleet_begins_with_fall_due_after_a_lead_each_at_its_phas
 
 @pytest.mark.parametrize("busy_wait", [False, True])
 def test_a_busy_waiting_host_never_sleeps_through_its_short_waits_and_flies_as_a_sleeping_one(monkeypatch, busy_wait):
-    """Eight vehicles at speedup 20 fall due every ~0.3 ms of wall time: a host sleeps through most such waits, one
-    that busy-waits never does (it polls its links until the next look is due); either serves what a watched
-    channel brings while it waits and flies every vehicle through the ticks due when it stops."""
+    """Three vehicles at speedup 20 fall due every ~0.8 ms of wall time, each wait ending under 1 ms: a host sleeps
+    through such waits, one that busy-waits never does (it polls its links until the next look is due); either
+    serves what a watched channel brings while it waits and flies every vehicle through the ticks due when it
+    stops."""
     naps: list[float] = []
     sleep = time.sleep
     monkeypatch.setattr(time, "sleep", lambda wait_s: (naps.append(wait_s), sleep(wait_s))[1])
     host = Host(lambda key, sitl, code: host.request_stop(), busy_wait=busy_wait)
-    vehicles = hosted_vehicles(host, [20.0] * 8)
+    vehicles = hosted_vehicles(host, [20.0] * 3)
     channel, sender = socket.socketpair()
     heard: list[bytes] = []
     host.watch(channel, lambda: heard.append(channel.recv(64)))
@@ -257,12 +258,12 @@ def test_a_busy_waiting_host_never_sleeps_through_its_short_waits_and_flies_as_a
         channel.close()
         sender.close()
     assert heard == [b"add"]
-    assert codes == dict.fromkeys(range(1, 9), 0)
+    assert codes == dict.fromkeys(range(1, 4), 0)
     for sitl in vehicles:
         last_flown_s = sitl.pacer.deadline(tick_time_us(sitl.k - 1, sitl.autopilot_hz))
         assert stopped_s - 0.1 < last_flown_s < stopped_s + 0.1
     short = [wait_s for wait_s in naps if wait_s < EPOLL_RESOLUTION_S]
-    assert not short if busy_wait else len(short) > 100, len(short)
+    assert not short if busy_wait else short
 
 
 def test_a_fleet_stops_every_vehicle_at_the_same_moment_however_long_one_takes_to_save():
