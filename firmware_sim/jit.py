@@ -61,8 +61,6 @@ FLATTEN_INLINE_THRESHOLD = 100_000  # a flattened kernel's: every callee, whatev
 VECTOR_WIDTH = 4  # doubles in an AVX2 register: the width a kernel's vector_width usually asks for
 RUNTIME_CACHE = "numba-runtime"  # the start of the cache file of numba's runtime's compiled functions
 INDEX_LOCK = "index.lock"  # in a kernel's numba cache directory: held while its index is saved (_index_lock)
-_announced = False
-_listening = False  # numba's compile events are announced (_listen_for_compiles)
 _counted: list[Any] = []  # the dispatchers of the counted kernels made so far, which a lane kernel gets copies of
 _plain_blocks = 0  # plain_python() blocks open: kernels called inside one run as Python
 _batch_began_s: float | None = None  # inside announcing(), once a compile was announced: when it began (perf_counter s)
@@ -169,7 +167,8 @@ class Kernel:
         return self._ready(*args)
 
     def _prepare(self, args: tuple) -> Callable:
-        """The dispatcher, compiled (or loaded from the cache) for args' types (a compile announced: _Announcer)."""
+        """The dispatcher, compiled (or loaded from the cache) for args' types (a compile announced:
+        _listen_for_compiles)."""
         fn = self.dispatcher()
         fn.compile(tuple(_arg_type(a) for a in args))
         return fn
@@ -201,25 +200,24 @@ def _numba() -> types.ModuleType:
             import numba
     import numba
 
-    if not _listening:
-        _listen_for_compiles(numba)
+    _listen_for_compiles(numba)
     return numba
 
 
+@functools.cache  # one listener a process
 def _listen_for_compiles(numba: types.ModuleType) -> None:
     """Announce the process's first compile on stderr as it begins (ANNOUNCE) and, outside announcing(), its time
     when the outermost compile ends (COMPILED). numba's compile event fires only when a signature is not in the
     cache, whichever kernel, signature or caller asks for it: a load from the cache says nothing."""
-    global _listening
 
     class Announcer(numba.core.event.Listener):
         def __init__(self) -> None:
-            self.depth, self.began_s = 0, None
+            self.depth, self.began_s, self.announced = 0, None, False
 
         def on_start(self, event: Any) -> None:
-            global _announced, _batch_began_s
-            if self.depth == 0 and not _announced:
-                _announced = True
+            global _batch_began_s
+            if self.depth == 0 and not self.announced:
+                self.announced = True
                 self.began_s = time.perf_counter()
                 print(ANNOUNCE, file=sys.stderr, flush=True)
                 if _batching:
@@ -234,7 +232,6 @@ def _listen_for_compiles(numba: types.ModuleType) -> None:
                 self.began_s = None
 
     numba.core.event.register("numba:compile", Announcer())
-    _listening = True
 
 
 def _arg_type(value: Any) -> Any:
