@@ -23,11 +23,11 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from gcs_tools.errors import GcsError
-from uvsitl.sitl.parent_watch import PARENT_FD_ENV  # the pipe a launched child stops at the end of
 
 READY_PREFIX = "uvsitl ready:"
 COMPILING_PREFIX = "compiling the numerical core"  # a first run's line before it compiles (docs/sitl.md)
 COMPILED_PREFIX = "compiled the numerical core"  # ... and after, with the time it took
+PARENT_FD_ENV = "UVSITL_PARENT_FD"  # "FD:PID": the pipe whose end stops a `uvsitl run` child (uvsitl.sitl.parent_watch)
 FIRST_COMPILE_TIMEOUT_S = 600.0  # wall s the ready line may take once that line is out: tens of s on 2 cores
 
 
