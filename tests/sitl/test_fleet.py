@@ -237,15 +237,15 @@ def test_the_vehicles_a_fleet_begins_with_fall_due_after_a_lead_each_at_its_phas
 
 @pytest.mark.parametrize("busy_wait", [False, True])
 def test_a_busy_waiting_host_never_sleeps_through_its_short_waits_and_flies_as_a_sleeping_one(monkeypatch, busy_wait):
-    """Three vehicles at speedup 20 fall due every ~0.8 ms of wall time, each wait ending under 1 ms: a host sleeps
-    through such waits, one that busy-waits never does (it polls its links until the next look is due); either
-    serves what a watched channel brings while it waits and flies every vehicle through the ticks due when it
-    stops."""
+    """Three vehicles at speedup 60 fall due every ~0.55 ms of wall time, each gap between looks under 1 ms: a host
+    sleeps through such gaps, one that busy-waits never does (it polls its links until the next look is due);
+    either serves what a watched channel brings while it waits and flies every vehicle through the ticks due when
+    it stops."""
     naps: list[float] = []
     sleep = time.sleep
     monkeypatch.setattr(time, "sleep", lambda wait_s: (naps.append(wait_s), sleep(wait_s))[1])
     host = Host(lambda key, sitl, code: host.request_stop(), busy_wait=busy_wait)
-    vehicles = hosted_vehicles(host, [20.0] * 3)
+    vehicles = hosted_vehicles(host, [60.0] * 3)
     channel, sender = socket.socketpair()
     heard: list[bytes] = []
     host.watch(channel, lambda: heard.append(channel.recv(64)))
@@ -264,6 +264,43 @@ def test_a_busy_waiting_host_never_sleeps_through_its_short_waits_and_flies_as_a
         assert stopped_s - 0.1 < last_flown_s < stopped_s + 0.1
     short = [wait_s for wait_s in naps if wait_s < EPOLL_RESOLUTION_S]
     assert not short if busy_wait else short
+
+
+def test_a_busy_waiting_host_of_a_sparse_fleet_sleeps_its_waits_to_their_ends(monkeypatch):
+    """One vehicle at speedup 1 falls due every 100 ms: a busy-waiting host sleeps those waits, the selector's
+    whole milliseconds and the end under 1 ms after them too, so a sparse fleet does not spin a core."""
+    naps: list[float] = []
+    sleep = time.sleep
+    monkeypatch.setattr(time, "sleep", lambda wait_s: (naps.append(wait_s), sleep(wait_s))[1])
+    host = Host(lambda key, sitl, code: host.request_stop(), busy_wait=True)
+    spins: list[float] = []
+    spin = host._spin
+    host._pause = lambda wait_s: (spins.append(wait_s), spin(wait_s))[1]
+    hosted_vehicles(host, [1.0])
+    _, codes = fly_then_stop(host, 1.0)
+    assert codes == {1: 0}
+    assert len([wait_s for wait_s in naps if wait_s < EPOLL_RESOLUTION_S]) >= 5
+    assert len(spins) <= 1  # the first wait, right after the clock starts, is a gap between looks
+
+
+def test_a_fleet_busy_waits_by_default_only_where_each_process_has_a_cpu_to_spin(monkeypatch):
+    """--busy-wait auto (the default) spins while the fleet's processes are fewer than the CPUs it may run on;
+    on and off say so whatever the count; a spread fleet hands each process the whole fleet's answer."""
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1})
+    parser = argparse.ArgumentParser()
+    add_config_arguments(parser)
+    fleet_cli.add_arguments(parser)
+
+    def plan(*options: str) -> fleet_cli.Plan:
+        return fleet_cli.plan_of(parser.parse_args(["--count", "4", "--no-zenoh", *options]))
+
+    assert plan().busy_wait and plan("--busy-wait").busy_wait and plan("--busy-wait", "on").busy_wait
+    assert not plan("--busy-wait", "off").busy_wait
+    assert not plan("--processes", "2").busy_wait and plan("--processes", "2", "--busy-wait").busy_wait
+    for options, given in ((["--processes", "2"], "off"), (["--processes", "2", "--busy-wait", "on"], "on")):
+        args = parser.parse_args(["--count", "4", "--no-zenoh", *options])
+        child = [fleet_cli._child_args(share, fleet_cli.plan_of(args), args) for share in ((1, 2), (3, 4))]
+        assert [a[a.index("--busy-wait") + 1] for a in child] == [given, given]
 
 
 def test_a_fleet_stops_every_vehicle_at_the_same_moment_however_long_one_takes_to_save():
@@ -377,17 +414,6 @@ def test_processes_spread_the_vehicles_and_one_killed_takes_only_its_own(tmp_pat
         code = fleet.stop()
     assert code == 1
     assert not os.path.exists(f"/proc/{pids[1]}") or "Z" in Path(f"/proc/{pids[1]}/stat").read_text().split()[2]
-
-
-def test_a_fleet_spread_over_processes_hands_each_its_busy_wait():
-    """--busy-wait reaches every process of a fleet spread with --processes, and only when given."""
-    parser = argparse.ArgumentParser()
-    add_config_arguments(parser)
-    fleet_cli.add_arguments(parser)
-    for given in ([], ["--busy-wait"]):
-        args = parser.parse_args(["--count", "4", "--processes", "2", "--no-zenoh", *given])
-        assert [fleet_cli._child_args(share, None, args).count("--busy-wait") for share in ((1, 2), (3, 4))] == \
-            [len(given)] * 2
 
 
 @pytest.mark.parametrize("args, message", [

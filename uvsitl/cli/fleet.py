@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import queue
 import signal
 import sys
@@ -35,6 +36,7 @@ from uvsitl.fleet.table import table
 
 DEFAULT_ROUTER = "tcp/127.0.0.1:7447"
 MAVLINK_PREFIX = "uvsitl/{sysid}"
+BUSY_WAIT = ("auto", "on", "off")
 READY_TIMEOUT_S = 120.0          # a child fleet's start: numba loaded, then its vehicles built
 WATCH_S = 0.5                    # how often the fleet looks for child processes that exited (wall s)
 MAX_SYSID = 255
@@ -49,9 +51,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="spread the vehicles over K processes, one per core (default 1: all in this one)")
     p.add_argument("--speedup", default="1", metavar="S",
                    help="simulated seconds per wall second, or 'max' (default 1)")
-    p.add_argument("--busy-wait", action="store_true",
-                   help="spin through the waits under 1 ms between looks instead of sleeping: on a virtual machine "
-                        "an idle CPU may wake milliseconds late; a dense fleet then keeps a core a process busy")
+    p.add_argument("--busy-wait", nargs="?", const="on", default="auto", choices=BUSY_WAIT,
+                   help="spin through the gaps under 1 ms between looks instead of sleeping (a dense fleet's: on a "
+                        "virtual machine an idle CPU may wake milliseconds late), which keeps a core a process busy "
+                        "meanwhile; auto (the default): on while the fleet's processes are fewer than the CPUs")
     p.add_argument("--zenoh-listen", metavar="ENDPOINT",
                    help=f"where the fleet's own router listens (default {DEFAULT_ROUTER})")
     p.add_argument("--zenoh-connect", metavar="ENDPOINT",
@@ -81,6 +84,7 @@ class Plan:
     sysids: tuple[int, ...]
     processes: int
     router: str | None  # the Zenoh router's endpoint; None: no Zenoh
+    busy_wait: bool     # each process spins through its short gaps between looks (uvsitl.fleet.host)
 
 
 def config_options(args: argparse.Namespace) -> list[str]:
@@ -164,7 +168,14 @@ def plan_of(args: argparse.Namespace) -> Plan:
                            ("--tlog-dir", args.tlog_dir), ("--mcap-dir", args.mcap_dir)):
         if folder is not None and not Path(folder).is_dir():
             raise UvsitlError(f"{option} {folder}: not a directory")
-    return Plan(tuple(range(first, first + count)), processes, _router_endpoint(args))
+    busy_wait = args.busy_wait == "on" or args.busy_wait == "auto" and processes < _usable_cpus()
+    return Plan(tuple(range(first, first + count)), processes, _router_endpoint(args), busy_wait)
+
+
+def _usable_cpus() -> int:
+    """The CPUs this process may run on (its affinity where the system has one, else the machine's)."""
+    affinity = getattr(os, "sched_getaffinity", None)
+    return len(affinity(0)) if affinity is not None else os.cpu_count() or 1
 
 
 def run(args: argparse.Namespace, config: Config) -> int:
@@ -178,7 +189,7 @@ def run(args: argparse.Namespace, config: Config) -> int:
             return _run_children(fleet, args)
         from uvsitl.fleet.process import Fleet
 
-        return Fleet(fleet.router, router, args.control, args.busy_wait).run(
+        return Fleet(fleet.router, router, args.control, fleet.busy_wait).run(
             [(sysid, vehicle_args(sysid, fleet.router, args)) for sysid in fleet.sysids])
     finally:
         if router is not None:
@@ -206,7 +217,7 @@ def _run_children(fleet: Plan, args: argparse.Namespace) -> int:
                 for sig in (signal.SIGINT, signal.SIGTERM)}
     exits: queue.Queue[tuple[int, int]] = queue.Queue()
     try:
-        children = [FleetProcess(_child_args(share, fleet.router, args), ready_timeout_s=READY_TIMEOUT_S,
+        children = [FleetProcess(_child_args(share, fleet, args), ready_timeout_s=READY_TIMEOUT_S,
                                  on_exit=lambda key, code: exits.put((key, code)), echo_stderr=True)
                     for i, share in enumerate(_shares(fleet.sysids, fleet.processes))]
         with ThreadPoolExecutor(len(children)) as pool:
@@ -238,16 +249,17 @@ def _shares(sysids: tuple[int, ...], processes: int) -> list[tuple[int, ...]]:
     return out
 
 
-def _child_args(share: tuple[int, ...], router: str | None, args: argparse.Namespace) -> list[str]:
-    """The `uvsitl fleet` options of one child: its share of the system ids, a client of the router."""
+def _child_args(share: tuple[int, ...], fleet: Plan, args: argparse.Namespace) -> list[str]:
+    """The `uvsitl fleet` options of one child: its share of the system ids, a client of the router, whether it
+    busy-waits as the whole fleet's plan says (a child alone would count itself one process)."""
     extra = config_options(args)
     for option in ("duration", "summary_dir", "params_dir", "tlog_dir", "mcap_dir", "signing_key_file"):
         value = getattr(args, option)
         if value is not None:
             extra += ["--" + option.replace("_", "-"), value]
     return ["--count", str(len(share)), "--first-sysid", str(share[0]), "--speedup", args.speedup,
-            *(["--busy-wait"] if args.busy_wait else []),
-            *(["--no-zenoh"] if router is None else ["--zenoh-connect", router]), *extra]
+            "--busy-wait", "on" if fleet.busy_wait else "off",
+            *(["--no-zenoh"] if fleet.router is None else ["--zenoh-connect", fleet.router]), *extra]
 
 
 def _start_child(child: FleetProcess) -> bool:

@@ -8,10 +8,11 @@ an idle vehicle costs the host a few calls a simulated second instead of one a t
 look after they fall due. What each
 vehicle flies is what `uvsitl run` flies, tick for tick: the same Sitl, its own pacer, its own files and links.
 A vehicle whose loop fails is logged with its cause, saved and closed, and reported to on_exit; the others fly on.
-Between looks the host sleeps; with busy_wait it spins through the waits shorter than its selector's resolution
-instead, as a dense fleet's are (100 vehicles at 20 Hz: a look every 0.5 ms): an idle virtual CPU may wake
-milliseconds late, every look due meanwhile a deadline miss, and a CPU that spins is not idle. It costs up to the
-core the loop runs on, which the process's other threads (Zenoh's) and the machine's other work then do not get.
+Between looks the host sleeps; with busy_wait it spins through the gaps between one look and the next that are
+shorter than its selector's resolution, as a dense fleet's are (100 vehicles at 20 Hz: a look every 0.5 ms): an
+idle virtual CPU may wake milliseconds late, every look due meanwhile a deadline miss, and a CPU that spins is not
+idle. A sparse fleet's longer waits are slept, their ends too, so it spins only while it is dense; then it costs
+the core the loop runs on, which the process's other threads (Zenoh's) and the machine's other work do not get.
 Log lines written while the host works on a vehicle carry its key (uvsitl.fleet.log_tag), so a fleet's stderr
 says whose they are.
 """
@@ -80,8 +81,8 @@ class _Hosted:
 
 class Host:
     """The vehicles of one process, each under an integer key. on_exit(key, sitl, code) hears of a vehicle that
-    ended by itself (--duration: 0, a loop fault: 1), after it was saved and closed. busy_wait: the waits shorter
-    than EPOLL_RESOLUTION_S are spun through, the links polled, not slept (the module docstring says why)."""
+    ended by itself (--duration: 0, a loop fault: 1), after it was saved and closed. busy_wait: a gap between looks
+    shorter than EPOLL_RESOLUTION_S is spun through, the links polled, not slept (the module docstring says why)."""
 
     def __init__(self, on_exit: Callable[[int, Sitl, int], None], clock: Callable[[], float] = time.monotonic,
                  busy_wait: bool = False) -> None:
@@ -226,6 +227,7 @@ class Host:
             self._start(hosted, start_s)
         self._freeze_s = max((t for t in starts_s if t is not None), default=self.clock()) + WARM_UP_S
         heap, select, clock = self._heap, self._selector.select, self.clock
+        between_looks = True  # the loop has not slept since it last worked: a short wait now is a gap between looks
         while not self.stop_requested:
             now = clock()  # the looks due by now, then the links: a look scheduled meanwhile waits its turn
             while heap and heap[0][0] <= now and not self.stop_requested:
@@ -233,6 +235,7 @@ class Host:
                 hosted = self._vehicles.get(key)
                 if hosted is not None and hosted.seq == seq:
                     self._look(hosted, hosted.look_s, readable=False)
+                    between_looks = True
             self._save_ended()  # a report may stop the fleet
             if self.stop_requested:
                 return
@@ -244,9 +247,10 @@ class Host:
             if wait_s is not None and wait_s < EPOLL_RESOLUTION_S:
                 ready = select(0)
                 if not ready and wait_s > 0:
-                    ready = self._pause(wait_s)
+                    ready = (self._pause if between_looks else self._sleep)(wait_s)
             else:  # whole ms, less half of one: the selector rounds up, so it never wakes late
                 ready = select(None if wait_s is None else (math.floor(wait_s * 1e3) - 0.5) * 1e-3)
+                between_looks = False
             if ready:
                 woke = clock()
                 for selector_key, _ in ready:
@@ -257,6 +261,7 @@ class Host:
                         hosted = self._vehicles.get(target)
                         if hosted is not None:
                             self._look(hosted, min(woke, hosted.look_s), readable=True)
+                            between_looks = True
 
     @staticmethod
     def _sleep(wait_s: float) -> list[tuple[selectors.SelectorKey, int]]:
