@@ -34,7 +34,9 @@ if TYPE_CHECKING:
     from gcs_tools.client.vehicle import Vehicle
 
 _OPTION_KEYS = ("args", "speedup", "tlog", "ready_timeout_s")
-SHARED_FLEET_ARGS = ("--count", "0", "--no-zenoh")  # `uvsitl fleet` options of the session's fleet: vehicles on request
+# `uvsitl fleet` options of the session's fleet: vehicles on request, and its loop asleep between looks, as it
+# shares the CPUs with the tests (a dense fleet would spin a core through its gaps: docs/sitl.md)
+SHARED_FLEET_ARGS = ("--count", "0", "--no-zenoh", "--busy-wait", "off")
 
 
 def pytest_configure(config: pytest.Config) -> None:

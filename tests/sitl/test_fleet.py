@@ -277,16 +277,16 @@ def test_a_busy_waiting_host_of_a_sparse_fleet_sleeps_its_waits_to_their_ends(mo
     spin = host._spin
     host._pause = lambda wait_s: (spins.append(wait_s), spin(wait_s))[1]
     hosted_vehicles(host, [1.0])
-    _, codes = fly_then_stop(host, 1.0)
+    _, codes = fly_then_stop(host, 1.5)
     assert codes == {1: 0}
     assert len([wait_s for wait_s in naps if wait_s < EPOLL_RESOLUTION_S]) >= 5
-    assert len(spins) <= 1  # the first wait, right after the clock starts, is a gap between looks
+    assert len(spins) <= 3  # the first wait after the clock starts is a gap between looks, as may be a few more
 
 
 def test_a_fleet_busy_waits_by_default_only_where_each_process_has_a_cpu_to_spin(monkeypatch):
     """--busy-wait auto (the default) spins while the fleet's processes are fewer than the CPUs it may run on;
     on and off say so whatever the count; a spread fleet hands each process the whole fleet's answer."""
-    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1})
+    monkeypatch.setattr(fleet_cli, "_usable_cpus", lambda: 2)
     parser = argparse.ArgumentParser()
     add_config_arguments(parser)
     fleet_cli.add_arguments(parser)

@@ -79,7 +79,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 @dataclass(frozen=True)
 class Plan:
-    """What the command line asks of the fleet, checked: its vehicles' system ids, processes and router."""
+    """What the command line asks of the fleet, checked: its vehicles' system ids, processes, router, and whether
+    they busy-wait."""
 
     sysids: tuple[int, ...]
     processes: int

@@ -88,7 +88,7 @@ class Host:
                  busy_wait: bool = False) -> None:
         self.on_exit = on_exit
         self.clock = clock
-        self._pause = self._spin if busy_wait else self._sleep  # how a wait shorter than EPOLL_RESOLUTION_S passes
+        self._pause = self._spin if busy_wait else self._sleep  # how a gap shorter than EPOLL_RESOLUTION_S passes
         self.stop_requested = False
         self._selector = selectors.DefaultSelector()
         self._vehicles: dict[int, _Hosted] = {}
@@ -227,7 +227,7 @@ class Host:
             self._start(hosted, start_s)
         self._freeze_s = max((t for t in starts_s if t is not None), default=self.clock()) + WARM_UP_S
         heap, select, clock = self._heap, self._selector.select, self.clock
-        between_looks = True  # the loop has not slept since it last worked: a short wait now is a gap between looks
+        between_looks = True  # no timed select since the last look: a short wait now is a gap between looks
         while not self.stop_requested:
             now = clock()  # the looks due by now, then the links: a look scheduled meanwhile waits its turn
             while heap and heap[0][0] <= now and not self.stop_requested:

@@ -84,7 +84,7 @@ class _Member:
 class Fleet:
     """The vehicles of this process. router: the endpoint vehicles connect to as clients (None: no Zenoh);
     router_session: that router, when this process runs it (its vehicles then declare on it directly); busy_wait:
-    the host spins through its short waits (uvsitl.fleet.host)."""
+    the host spins through the short gaps between its looks (uvsitl.fleet.host)."""
 
     def __init__(self, router: str | None, router_session: zenoh.Session | None, control: bool,
                  busy_wait: bool = False) -> None:
