@@ -16,6 +16,7 @@ from tests.support.reliability_rig import Flood, exit_drops, fly, hostile_datagr
 from uvsitl.links import rx_drops
 
 DEPTH_M = 8.0
+MOVED_M = 0.005  # m from the surface: the dive has departed (as reliability_rig.fly times it)
 
 
 def test_fuzz_during_a_dive_changes_nothing_and_is_counted_by_reason(fleet_running, config):
@@ -27,6 +28,9 @@ def test_fuzz_during_a_dive_changes_nothing_and_is_counted_by_reason(fleet_runni
         flood = Flood(udp_address(sitl.ready["mavlink"]),
                       hostile_datagrams(random.Random(11), 24_000, gcs.target), rate_hz=8000)
         gcs.dive(DEPTH_M, position_hz=50.0)
+        # its departure seen before the fuzz: the reports that come while the commands below wait for their answers
+        # are skipped, and a departure first seen late shortened the dive by as much (1.0-1.6 s under load)
+        departed = gcs.wait("GLOBAL_POSITION_INT", lambda m: -m.relative_alt / 1000.0 > MOVED_M).time_boot_ms / 1000.0
         flood.start()
         for _ in range(3):  # a real client is answered while the fuzz runs
             ack = gcs.command(M.MAV_CMD_REQUEST_MESSAGE, M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, timeout=2.0, attempts=5)
@@ -35,7 +39,7 @@ def test_fuzz_during_a_dive_changes_nothing_and_is_counted_by_reason(fleet_runni
         dive = fly(gcs, DEPTH_M, timeout_s=60, start_m=0.0)  # from rest at the surface
         flood.join(30)
         assert flood.sent > 20_000
-        assert abs(dive.duration_s - planned_s) < 1.0, (dive, planned_s)
+        assert abs(dive.arrived_s - departed - planned_s) < 1.0, (departed, dive, planned_s)
         assert dive.deepest_m < DEPTH_M + 0.1
         hb = gcs.wait("HEARTBEAT", lambda m: m.get_srcSystem() == gcs.target)
         assert hb.custom_mode == GUIDED and hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED
