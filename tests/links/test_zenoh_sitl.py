@@ -173,7 +173,7 @@ def test_the_mavlink_mirror_carries_the_heartbeat_when_enabled(ground):
 
 
 def test_zenoh_echo_prints_count_lines_from_the_real_process(uvgcs, sitl):
-    n = 4
+    n = 100  # 0.25 s of telemetry at speedup 20, for the liveliness reply to come within; 4 (10 ms) lost that race
     result = uvgcs("zenoh-echo", "uvsitl/1/telemetry", "--connect", sitl.ready["zenoh"], "--count", n,
                    "--duration", "60", timeout_s=90)
     assert result.returncode == 0, result.stderr
