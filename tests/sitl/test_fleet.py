@@ -275,7 +275,7 @@ def test_a_busy_waiting_host_of_a_sparse_fleet_sleeps_its_waits_to_their_ends(mo
     host = Host(lambda key, sitl, code: host.request_stop(), busy_wait=True)
     spins: list[float] = []
     spin = host._spin
-    host._pause = lambda wait_s: (spins.append(wait_s), spin(wait_s))[1]
+    host._spin = lambda wait_s: (spins.append(wait_s), spin(wait_s))[1]
     hosted_vehicles(host, [1.0])
     _, codes = fly_then_stop(host, 1.5)
     assert codes == {1: 0}

@@ -88,7 +88,7 @@ class Host:
                  busy_wait: bool = False) -> None:
         self.on_exit = on_exit
         self.clock = clock
-        self._pause = self._spin if busy_wait else self._sleep  # how a gap shorter than EPOLL_RESOLUTION_S passes
+        self.busy_wait = busy_wait
         self.stop_requested = False
         self._selector = selectors.DefaultSelector()
         self._vehicles: dict[int, _Hosted] = {}
@@ -247,7 +247,10 @@ class Host:
             if wait_s is not None and wait_s < EPOLL_RESOLUTION_S:
                 ready = select(0)
                 if not ready and wait_s > 0:
-                    ready = (self._pause if between_looks else self._sleep)(wait_s)
+                    if self.busy_wait and between_looks:
+                        ready = self._spin(wait_s)
+                    else:
+                        time.sleep(wait_s)  # nothing is read meanwhile: the next turn's select is
             else:  # whole ms, less half of one: the selector rounds up, so it never wakes late
                 ready = select(None if wait_s is None else (math.floor(wait_s * 1e3) - 0.5) * 1e-3)
                 between_looks = False
@@ -262,12 +265,6 @@ class Host:
                         if hosted is not None:
                             self._look(hosted, min(woke, hosted.look_s), readable=True)
                             between_looks = True
-
-    @staticmethod
-    def _sleep(wait_s: float) -> list[tuple[selectors.SelectorKey, int]]:
-        """Sleep wait_s (s); nothing is read meanwhile (the next turn's select is)."""
-        time.sleep(wait_s)
-        return []
 
     def _spin(self, wait_s: float) -> list[tuple[selectors.SelectorKey, int]]:
         """Let wait_s (s) pass on the clock polling the links (busy_wait): what became readable meanwhile, as soon as
